@@ -1,1 +1,40 @@
-//! placeholder
+//! Physics and control of the anseroid flock (Beaver et al., "A Constraint-Driven
+//! Approach to Line Flocking"), as pure functions of their inputs.
+//!
+//! No middleware and no clock: time, dt and the fleet's state are arguments, so the
+//! offline simulator, the ROS nodes and replays call the same code and get the same answer.
+//!
+//! Units are SI and frames follow REP-103 (x forward, y left, angles counter-clockwise).
+//! - [`vortex`]: one tip vortex with a rotational core and its span integrals;
+//! - [`wake`]: the closed-form upwash w and rolling tendency m of one agent, and the fleet
+//!   fields W, M with analytic gradients;
+//! - [`drag`]: the drag law and the drag-minimising speed (Lemmas 1–2);
+//! - [`controller`]: Problem 1 as a QP, the Theorem 3 switch, Problem 2.
+
+pub mod controller;
+pub mod drag;
+pub mod vortex;
+pub mod wake;
+
+pub use controller::{
+    integrate, step, step_with_fields, wrap_angle, ActiveConstraints, AgentModel, AgentParams,
+    AgentState, Command, ControlError, ControllerParams, Limits, Mode, QpSolver, StepOutput,
+};
+pub use drag::DragParams;
+pub use nalgebra::Vector2;
+pub use wake::{fields_at, Fields, PairEffect, Source, Wake, WakeParams};
+
+/// A parameter outside its domain.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("parameter `{field}` = {value}: {reason}")]
+pub struct ModelError {
+    pub field: &'static str,
+    pub value: f64,
+    pub reason: &'static str,
+}
+
+impl ModelError {
+    pub(crate) fn invalid(field: &'static str, value: f64, reason: &'static str) -> Self {
+        Self { field, value, reason }
+    }
+}

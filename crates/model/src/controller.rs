@@ -1,0 +1,539 @@
+//! The anseroid controller: Problem 1 (a QP), the Theorem 3 feasibility test
+//! and the closed-form relaxed Problem 2.
+//!
+//! # Discrete step
+//! In continuous time dE/dt does not depend on ω, so no agent could ever turn
+//! for a better seat. The step is therefore written on the *next* state: the
+//! agent flies (v, ω) for dt with the midpoint unicycle update
+//! p⁺ = p + v·dt·(cos θₘ, sin θₘ), θₘ = θ + ω·dt/2, and the constraint is
+//! E(p⁺, t + dt) − E(p, t) ≤ ρ·dt with the other agents moving at constant
+//! velocity (the paper's implementation choice). Linearising E at p and the
+//! heading term at (v̄, ω = 0), v̄ the current speed, gives the linear constraint
+//!
+//! ```text
+//!   v·(∇E·f) + ω·(v̄·dt/2)·(∇E·n) ≤ ρ − ∂E/∂t        f = (cos θ, sin θ), n = (−sin θ, cos θ)
+//! ```
+//!
+//! which tends to the paper's Theorem 3 inequality as dt → 0. The heading band
+//! |θ⁺ − θ_g| ≤ ε and the rate limit bound ω; v ∈ [v_min, v_max]. The
+//! objective ((v − v*)/(v_max − v_min))² + (ω/ω_max)² is separable, so the QP
+//! is tiny and convex; Theorem 3 decides feasibility exactly, before any solver
+//! runs, by minimising the constraint's left side over the box.
+
+use crate::drag::DragParams;
+use crate::wake::{fields_at, Fields, Source, Wake, WakeParams};
+use crate::ModelError;
+use nalgebra::Vector2;
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+
+/// Control bounds of one agent.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Limits {
+    /// Minimum airspeed, m/s (> 0).
+    pub v_min: f64,
+    /// Maximum airspeed, m/s (> v_min).
+    pub v_max: f64,
+    /// Maximum turn rate, rad/s (> 0); |ω| ≤ ω_max.
+    pub omega_max: f64,
+}
+
+/// Everything one agent knows about itself. (Configuration files use the flat layout of
+/// the simulator's scenario format; this struct is the validated-in-pieces model.)
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AgentParams {
+    pub wake: WakeParams,
+    pub drag: DragParams,
+    /// Weight κ of the rolling tendency in E = κ|M| − W, 1/m.
+    pub kappa: f64,
+    pub limits: Limits,
+}
+
+/// A validated agent model.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AgentModel {
+    pub params: AgentParams,
+    pub wake: Wake,
+    /// Isolated optimal speed v*₀, m/s.
+    pub v_iso: f64,
+}
+
+impl AgentModel {
+    pub fn new(params: AgentParams) -> Result<Self, ModelError> {
+        let wake = Wake::new(params.wake)?;
+        params.drag.validate()?;
+        if !(params.kappa.is_finite() && params.kappa >= 0.0) {
+            return Err(ModelError::invalid("kappa", params.kappa, "must be finite and >= 0"));
+        }
+        let l = params.limits;
+        if !(l.v_min.is_finite() && l.v_min > 0.0) {
+            return Err(ModelError::invalid("v_min", l.v_min, "must be finite and > 0"));
+        }
+        if !(l.v_max.is_finite() && l.v_max > l.v_min) {
+            return Err(ModelError::invalid("v_max", l.v_max, "must be finite and > v_min"));
+        }
+        if !(l.omega_max.is_finite() && l.omega_max > 0.0) {
+            return Err(ModelError::invalid("omega_max", l.omega_max, "must be finite and > 0"));
+        }
+        Ok(Self {
+            params,
+            wake,
+            v_iso: params.drag.isolated_optimal_speed(),
+        })
+    }
+
+    /// Half span b, m.
+    pub fn b(&self) -> f64 {
+        self.params.wake.b
+    }
+}
+
+/// Which QP solver handles Problem 1.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum QpSolver {
+    /// Clarabel's interior-point method (the design card's solver).
+    #[default]
+    Clarabel,
+    /// The exact solution of this two-variable QP by its KKT conditions; same answer, ~50× faster.
+    ActiveSet,
+}
+
+/// Controller parameters shared by the fleet.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerParams {
+    /// Heading band half width ε, rad (> 0).
+    pub epsilon: f64,
+    /// Global heading θ_g, rad, world frame, counter-clockwise from +x.
+    pub theta_g: f64,
+    /// Allowed rate of rise of E, ρ ≤ 0 (m²/s²).
+    pub rho: f64,
+    #[serde(default)]
+    pub solver: QpSolver,
+}
+
+impl ControllerParams {
+    pub fn validate(&self) -> Result<(), ModelError> {
+        if !(self.epsilon.is_finite() && self.epsilon > 0.0 && self.epsilon < PI) {
+            return Err(ModelError::invalid("epsilon", self.epsilon, "must be in (0, pi)"));
+        }
+        if !self.theta_g.is_finite() {
+            return Err(ModelError::invalid("theta_g", self.theta_g, "must be finite"));
+        }
+        if !(self.rho.is_finite() && self.rho <= 0.0) {
+            return Err(ModelError::invalid("rho", self.rho, "must be finite and <= 0"));
+        }
+        Ok(())
+    }
+}
+
+/// Planar state of one agent: world position (m), heading θ (rad, CCW from +x), speed (m/s).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AgentState {
+    pub pos: Vector2<f64>,
+    pub theta: f64,
+    pub v: f64,
+}
+
+/// A unicycle command: forward speed v (m/s) and turn rate ω (rad/s, CCW positive).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Command {
+    pub v: f64,
+    pub omega: f64,
+}
+
+/// Which problem produced the command.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Mode {
+    /// Problem 1: dE/dt ≤ ρ enforced.
+    Nominal,
+    /// Problem 2: Theorem 3 found Problem 1 infeasible; dE/dt ≤ ρ dropped.
+    Relaxed,
+}
+
+/// Constraints that hold with equality at the command.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct ActiveConstraints {
+    pub v_min: bool,
+    pub v_max: bool,
+    /// ω at −ω_max.
+    pub omega_min: bool,
+    /// ω at +ω_max.
+    pub omega_max: bool,
+    /// The next heading sits on the edge of [θ_g − ε, θ_g + ε].
+    pub heading_band: bool,
+    /// dE/dt ≤ ρ binds (nominal mode only).
+    pub flock_cost: bool,
+}
+
+impl ActiveConstraints {
+    /// Names of the active constraints, as written in logs and status messages.
+    pub fn names(&self) -> Vec<&'static str> {
+        let mut v = Vec::new();
+        for (on, n) in [
+            (self.v_min, "v_min"),
+            (self.v_max, "v_max"),
+            (self.omega_min, "omega_min"),
+            (self.omega_max, "omega_max"),
+            (self.heading_band, "heading_band"),
+            (self.flock_cost, "flock_cost"),
+        ] {
+            if on {
+                v.push(n);
+            }
+        }
+        v
+    }
+}
+
+/// Everything one controller step decided and why.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepOutput {
+    pub command: Command,
+    pub mode: Mode,
+    /// Linearised dE/dt at the command, m²/s³... (E per second).
+    pub e_dot_predicted: f64,
+    /// E = κ|M| − W at the current state.
+    pub e: f64,
+    /// W, m²/s.
+    pub w: f64,
+    /// M, m³/s.
+    pub m: f64,
+    /// Upwash speed w̄ = c_w W / 2b fed to the drag law, m/s.
+    pub upwash_speed: f64,
+    /// Drag-minimising speed v* at w̄ (Lemma 1), m/s.
+    pub v_star: f64,
+    pub active: ActiveConstraints,
+    /// Index into the sources of the one whose upwash helps most, if any.
+    pub leader: Option<usize>,
+    /// Clarabel's iteration count (0 for the active-set solver or relaxed mode).
+    pub qp_iterations: u32,
+    /// False when Clarabel did not report success and the exact solver's answer was used.
+    pub qp_ok: bool,
+}
+
+/// Input the controller cannot act on. Never a solver outcome: infeasibility is [`Mode::Relaxed`].
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ControlError {
+    #[error("non-finite {what} ({value})")]
+    NonFinite { what: &'static str, value: f64 },
+    #[error("time step dt must be finite and > 0, got {0}")]
+    BadDt(f64),
+}
+
+/// Wraps an angle to (−π, π].
+#[inline]
+pub fn wrap_angle(a: f64) -> f64 {
+    let r = (a + PI).rem_euclid(2.0 * PI) - PI;
+    if r == -PI {
+        PI
+    } else {
+        r
+    }
+}
+
+/// The unicycle's motion over dt with the midpoint rule the controller linearises.
+#[inline]
+pub fn integrate(s: &AgentState, c: Command, dt: f64) -> AgentState {
+    let th_m = s.theta + 0.5 * c.omega * dt;
+    let (sn, cs) = th_m.sin_cos();
+    AgentState {
+        pos: s.pos + Vector2::new(cs, sn) * (c.v * dt),
+        theta: wrap_angle(s.theta + c.omega * dt),
+        v: c.v,
+    }
+}
+
+fn finite(what: &'static str, value: f64) -> Result<(), ControlError> {
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(ControlError::NonFinite { what, value })
+    }
+}
+
+/// One controller step with the fleet's wakes as sources (the own agent excluded).
+pub fn step(
+    agent: &AgentModel,
+    ctrl: &ControllerParams,
+    own: &AgentState,
+    sources: &[Source],
+    dt: f64,
+) -> Result<StepOutput, ControlError> {
+    finite("position x", own.pos.x)?;
+    finite("position y", own.pos.y)?;
+    let fields = fields_at(&own.pos, agent.b(), sources);
+    step_with_fields(agent, ctrl, own, &fields, dt)
+}
+
+/// One controller step from fields already evaluated at the agent (e.g. received from the
+/// wake simulation node).
+pub fn step_with_fields(
+    agent: &AgentModel,
+    ctrl: &ControllerParams,
+    own: &AgentState,
+    fields: &Fields,
+    dt: f64,
+) -> Result<StepOutput, ControlError> {
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(ControlError::BadDt(dt));
+    }
+    finite("position x", own.pos.x)?;
+    finite("position y", own.pos.y)?;
+    finite("heading", own.theta)?;
+    finite("speed", own.v)?;
+    for (what, v) in [
+        ("W", fields.w),
+        ("M", fields.m),
+        ("dW/dx", fields.grad_w.x),
+        ("dW/dy", fields.grad_w.y),
+        ("dM/dx", fields.grad_m.x),
+        ("dM/dy", fields.grad_m.y),
+        ("dW/dt", fields.dw_dt),
+        ("dM/dt", fields.dm_dt),
+    ] {
+        finite(what, v)?;
+    }
+    let p = &agent.params;
+    let lim = p.limits;
+    let kappa = p.kappa;
+    let e = fields.cost(kappa);
+    let grad = fields.grad_cost(kappa);
+    let e_t = fields.dcost_dt(kappa);
+    let upwash_speed = p.drag.upwash_speed(fields.w, p.wake.b);
+    let v_star = p.drag.optimal_speed(upwash_speed);
+
+    let (sn, cs) = own.theta.sin_cos();
+    let fwd = Vector2::new(cs, sn);
+    let left = Vector2::new(-sn, cs);
+    let v_bar = own.v.clamp(lim.v_min, lim.v_max);
+    let a_v = grad.dot(&fwd);
+    let a_w = v_bar * 0.5 * dt * grad.dot(&left);
+    let c = ctrl.rho - e_t;
+
+    let band = omega_band(own.theta, ctrl, lim.omega_max, dt);
+    let qp = Qp {
+        v_star,
+        inv_dv2: 1.0 / (lim.v_max - lim.v_min).powi(2),
+        inv_w2: 1.0 / (lim.omega_max * lim.omega_max),
+        v_lo: lim.v_min,
+        v_hi: lim.v_max,
+        w_lo: band.lo,
+        w_hi: band.hi,
+        a_v,
+        a_w,
+        c,
+    };
+    let tol = 1e-12 * (c.abs() + a_v.abs() * lim.v_max + a_w.abs() * lim.omega_max) + 1e-300;
+    let feasible = qp.min_lhs() <= c + tol;
+
+    let (cmd, mode, iterations, qp_ok) = if feasible {
+        let (x, it, ok) = match ctrl.solver {
+            QpSolver::ActiveSet => (qp.solve_exact(), 0, true),
+            QpSolver::Clarabel => qp.solve_clarabel(),
+        };
+        (x, Mode::Nominal, it, ok)
+    } else {
+        (qp.box_optimum(), Mode::Relaxed, 0, true)
+    };
+
+    let near = |a: f64, b: f64| (a - b).abs() <= 1e-9 * (1.0 + b.abs());
+    let mut active = ActiveConstraints {
+        v_min: near(cmd.v, lim.v_min),
+        v_max: near(cmd.v, lim.v_max),
+        ..Default::default()
+    };
+    if near(cmd.omega, band.lo) {
+        active.omega_min |= band.lo_is_rate;
+        active.heading_band |= !band.lo_is_rate;
+    }
+    if near(cmd.omega, band.hi) {
+        active.omega_max |= band.hi_is_rate;
+        active.heading_band |= !band.hi_is_rate;
+    }
+    let lhs = a_v * cmd.v + a_w * cmd.omega;
+    active.flock_cost = mode == Mode::Nominal && lhs >= c - 1e-9 * (1.0 + c.abs());
+
+    Ok(StepOutput {
+        command: cmd,
+        mode,
+        e_dot_predicted: lhs + e_t,
+        e,
+        w: fields.w,
+        m: fields.m,
+        upwash_speed,
+        v_star,
+        active,
+        leader: fields.strongest.map(|(i, _)| i),
+        qp_iterations: iterations,
+        qp_ok,
+    })
+}
+
+struct OmegaBand {
+    lo: f64,
+    hi: f64,
+    lo_is_rate: bool,
+    hi_is_rate: bool,
+}
+
+/// ω range that keeps the next heading in the band, within the rate limit. When the band is
+/// out of reach this step (e.g. a drone that joins pointing elsewhere) it turns toward it at
+/// full rate.
+fn omega_band(theta: f64, ctrl: &ControllerParams, omega_max: f64, dt: f64) -> OmegaBand {
+    let off = wrap_angle(theta - ctrl.theta_g);
+    let band_lo = (-ctrl.epsilon - off) / dt;
+    let band_hi = (ctrl.epsilon - off) / dt;
+    let (lo, lo_is_rate) = if band_lo > -omega_max {
+        (band_lo, false)
+    } else {
+        (-omega_max, true)
+    };
+    let (hi, hi_is_rate) = if band_hi < omega_max {
+        (band_hi, false)
+    } else {
+        (omega_max, true)
+    };
+    if lo <= hi {
+        OmegaBand { lo, hi, lo_is_rate, hi_is_rate }
+    } else {
+        let w = if off > 0.0 { -omega_max } else { omega_max };
+        OmegaBand { lo: w, hi: w, lo_is_rate: true, hi_is_rate: true }
+    }
+}
+
+/// min α(v − v*)² + β ω²  s.t.  a_v v + a_w ω ≤ c,  v ∈ [v_lo, v_hi],  ω ∈ [w_lo, w_hi].
+struct Qp {
+    v_star: f64,
+    inv_dv2: f64,
+    inv_w2: f64,
+    v_lo: f64,
+    v_hi: f64,
+    w_lo: f64,
+    w_hi: f64,
+    a_v: f64,
+    a_w: f64,
+    c: f64,
+}
+
+impl Qp {
+    /// Theorem 3: the smallest left side over the box.
+    fn min_lhs(&self) -> f64 {
+        let v = if self.a_v >= 0.0 { self.v_lo } else { self.v_hi };
+        let w = if self.a_w >= 0.0 { self.w_lo } else { self.w_hi };
+        self.a_v * v + self.a_w * w
+    }
+
+    /// Problem 2's solution: the objective's minimiser over the box alone.
+    fn box_optimum(&self) -> Command {
+        Command {
+            v: self.v_star.clamp(self.v_lo, self.v_hi),
+            omega: 0.0f64.clamp(self.w_lo, self.w_hi),
+        }
+    }
+
+    fn at(&self, lambda: f64) -> Command {
+        // Stationarity of the Lagrangian, then projection on the box (the objective is separable).
+        Command {
+            v: (self.v_star - lambda * self.a_v / (2.0 * self.inv_dv2)).clamp(self.v_lo, self.v_hi),
+            omega: (-lambda * self.a_w / (2.0 * self.inv_w2)).clamp(self.w_lo, self.w_hi),
+        }
+    }
+
+    fn lhs(&self, x: Command) -> f64 {
+        self.a_v * x.v + self.a_w * x.omega
+    }
+
+    /// Exact KKT solution; the constraint's left side is piecewise linear and non-increasing in
+    /// the multiplier λ, so the root lies between two breakpoints and is found by interpolation.
+    fn solve_exact(&self) -> Command {
+        let x0 = self.box_optimum();
+        if self.lhs(x0) <= self.c {
+            return x0;
+        }
+        let mut bps: [f64; 5] = [0.0; 5];
+        let mut n = 1;
+        let mut push = |l: f64| {
+            if l.is_finite() && l > 0.0 {
+                bps[n] = l;
+                n += 1;
+            }
+        };
+        if self.a_v != 0.0 {
+            let k = 2.0 * self.inv_dv2 / self.a_v;
+            push((self.v_star - self.v_lo) * k);
+            push((self.v_star - self.v_hi) * k);
+        }
+        if self.a_w != 0.0 {
+            let k = -2.0 * self.inv_w2 / self.a_w;
+            push(self.w_lo * k);
+            push(self.w_hi * k);
+        }
+        let bps = &mut bps[..n];
+        bps.sort_by(|a, b| a.total_cmp(b));
+        let mut prev_l = 0.0;
+        let mut prev_g = self.lhs(self.at(0.0));
+        for &l in bps.iter().skip(1) {
+            let g = self.lhs(self.at(l));
+            if g <= self.c {
+                let t = if prev_g > g { (prev_g - self.c) / (prev_g - g) } else { 1.0 };
+                return self.at(prev_l + t * (l - prev_l));
+            }
+            prev_l = l;
+            prev_g = g;
+        }
+        // Past the last breakpoint both variables sit on bounds: the box corner minimising lhs.
+        self.at(f64::MAX / 4.0)
+    }
+
+    /// Problem 1 with Clarabel. Falls back to the exact solution if Clarabel does not succeed
+    /// (feasibility was established beforehand, so that can only be numerical trouble).
+    fn solve_clarabel(&self) -> (Command, u32, bool) {
+        use clarabel::algebra::CscMatrix;
+        use clarabel::solver::{
+            DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus,
+        };
+        // ½xᵀPx + qᵀx with x = (v, ω): P = diag(2α, 2β), q = (−2αv*, 0).
+        let p = CscMatrix::new(2, 2, vec![0, 1, 2], vec![0, 1], vec![2.0 * self.inv_dv2, 2.0 * self.inv_w2]);
+        let q = [-2.0 * self.inv_dv2 * self.v_star, 0.0];
+        // Rows: flock-cost constraint, v ≤ v_hi, −v ≤ −v_lo, ω ≤ w_hi, −ω ≤ −w_lo.
+        let a = CscMatrix::new(
+            5,
+            2,
+            vec![0, 3, 6],
+            vec![0, 1, 2, 0, 3, 4],
+            vec![self.a_v, 1.0, -1.0, self.a_w, 1.0, -1.0],
+        );
+        let b = [self.c, self.v_hi, -self.v_lo, self.w_hi, -self.w_lo];
+        let cones = [NonnegativeConeT(5)];
+        let settings = match DefaultSettingsBuilder::default()
+            .verbose(false)
+            .presolve_enable(false)
+            .build()
+        {
+            Ok(s) => s,
+            Err(_) => return (self.solve_exact(), 0, false),
+        };
+        let mut solver = match DefaultSolver::new(&p, &q, &a, &b, &cones, settings) {
+            Ok(s) => s,
+            Err(_) => return (self.solve_exact(), 0, false),
+        };
+        solver.solve();
+        let sol = &solver.solution;
+        let ok = matches!(sol.status, SolverStatus::Solved | SolverStatus::AlmostSolved);
+        if !ok || sol.x.len() != 2 || !sol.x.iter().all(|x| x.is_finite()) {
+            return (self.solve_exact(), sol.iterations, false);
+        }
+        let cmd = Command {
+            v: sol.x[0].clamp(self.v_lo, self.v_hi),
+            omega: sol.x[1].clamp(self.w_lo, self.w_hi),
+        };
+        (cmd, sol.iterations, true)
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,326 @@
+//! The wake of one agent seen by another (paper eqs. spanwise, streamwise,
+//! moment, force) in closed form, with analytic gradients, and the fields
+//! W, M summed over a fleet (eq. fields).
+//!
+//! Frames and signs: a source agent's frame has x forward along its heading
+//! and y to its left (REP-103, counter-clockwise positive). The wake trails
+//! *behind* the source, so the streamwise Gaussian peaks at x = −μ:
+//! g(x) = 2 exp(−(x + μ)² / 2σ²). (The paper writes (x − μ) but places the
+//! equilibrium at x = −μ; with x measured forward only this sign puts the
+//! benefit behind the leader.)
+//!
+//! Units: w is a span integral of an upwash speed, m²/s; m is its first
+//! moment about the receiver's centre line, m³/s, positive when the left
+//! (+y) half-wing sees more upwash than the right one.
+
+use crate::vortex::Vortex;
+use crate::ModelError;
+use nalgebra::Vector2;
+use serde::{Deserialize, Serialize};
+
+/// Aerodynamic parameters of one agent, both as a wake source and as a receiver.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WakeParams {
+    /// Half wing span b, m (the span is 2b).
+    pub b: f64,
+    /// Tip-vortex circulation Γ, m²/s.
+    pub gamma: f64,
+    /// Vortex-core rotation rate Ω, 1/s.
+    pub omega_core: f64,
+    /// Distance behind the source at which the wake is strongest, m (> 0).
+    pub mu: f64,
+    /// Streamwise length scale of the wake, m (> 0).
+    pub sigma: f64,
+    /// Range cut-off: sources farther than this many σ from the peak, streamwise, cost nothing.
+    #[serde(default = "default_sigma_cutoff")]
+    pub sigma_cutoff: f64,
+    /// Range cut-off: sources farther than this many b sideways cost nothing.
+    /// The last `taper_b` of that range fades the wake out smoothly (C¹), so E has no jump.
+    #[serde(default = "default_span_cutoff_b")]
+    pub span_cutoff_b: f64,
+    /// Width of the smooth fade at the spanwise cut-off, in units of b.
+    #[serde(default = "default_taper_b")]
+    pub taper_b: f64,
+}
+
+fn default_sigma_cutoff() -> f64 {
+    6.0
+}
+fn default_span_cutoff_b() -> f64 {
+    20.0
+}
+fn default_taper_b() -> f64 {
+    5.0
+}
+
+/// A validated wake, with derived constants precomputed for the hot path.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Wake {
+    pub params: WakeParams,
+    pub vortex: Vortex,
+    inv_two_sigma2: f64,
+    x_reach: f64,
+    y_in: f64,
+    y_out: f64,
+}
+
+/// Effect of one source's wake on one receiver, in the *source's* frame.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct PairEffect {
+    /// Span-integrated upwash w, m²/s.
+    pub w: f64,
+    /// Rolling tendency m, m³/s.
+    pub m: f64,
+    /// ∂w/∂x, ∂w/∂y (x forward, y left in the source frame), m/s.
+    pub dw_dx: f64,
+    pub dw_dy: f64,
+    /// ∂m/∂x, ∂m/∂y, m²/s.
+    pub dm_dx: f64,
+    pub dm_dy: f64,
+}
+
+impl Wake {
+    pub fn new(p: WakeParams) -> Result<Self, ModelError> {
+        let positive = [
+            ("b", p.b),
+            ("gamma", p.gamma),
+            ("omega_core", p.omega_core),
+            ("mu", p.mu),
+            ("sigma", p.sigma),
+            ("sigma_cutoff", p.sigma_cutoff),
+            ("span_cutoff_b", p.span_cutoff_b),
+            ("taper_b", p.taper_b),
+        ];
+        for (name, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(ModelError::invalid(name, v, "must be finite and > 0"));
+            }
+        }
+        if p.taper_b >= p.span_cutoff_b {
+            return Err(ModelError::invalid(
+                "taper_b",
+                p.taper_b,
+                "must be smaller than span_cutoff_b",
+            ));
+        }
+        let vortex = Vortex::new(p.gamma, p.omega_core);
+        if vortex.r_star >= p.b {
+            return Err(ModelError::invalid(
+                "omega_core",
+                p.omega_core,
+                "vortex core radius sqrt(gamma / (2 pi omega_core)) must be smaller than b",
+            ));
+        }
+        Ok(Self {
+            params: p,
+            vortex,
+            inv_two_sigma2: 1.0 / (2.0 * p.sigma * p.sigma),
+            x_reach: p.sigma_cutoff * p.sigma,
+            y_in: (p.span_cutoff_b - p.taper_b) * p.b,
+            y_out: p.span_cutoff_b * p.b,
+        })
+    }
+
+    /// Streamwise decay g(x) = 2 exp(−(x + μ)² / 2σ²) (dimensionless).
+    #[inline]
+    pub fn g(&self, x: f64) -> f64 {
+        let d = x + self.params.mu;
+        2.0 * (-d * d * self.inv_two_sigma2).exp()
+    }
+
+    /// Spanwise upwash speed behind the source, f(y) = u(y − b) − u(y + b), m/s.
+    #[inline]
+    pub fn f(&self, y: f64) -> f64 {
+        let b = self.params.b;
+        self.vortex.u(y - b) - self.vortex.u(y + b)
+    }
+
+    /// The span integrals at the source's streamwise peak, without g and the cut-off:
+    /// (∫f, ∫(ξ−y)f) over the receiver's wing [y − b_r, y + b_r].
+    pub fn span_integrals(&self, receiver_b: f64, y: f64) -> (f64, f64) {
+        let s = self.span_terms(receiver_b, y);
+        (s.w0, s.m0)
+    }
+
+    #[inline]
+    fn span_terms(&self, bi: f64, y: f64) -> SpanTerms {
+        let v = &self.vortex;
+        let bk = self.params.b;
+        let (a1, a2, c1, c2) = (y - bi - bk, y + bi - bk, y - bi + bk, y + bi + bk);
+        let (ua1, ua2, uc1, uc2) = (v.big_u(a1), v.big_u(a2), v.big_u(c1), v.big_u(c2));
+        let (va1, va2, vc1, vc2) = (v.big_v(a1), v.big_v(a2), v.big_v(c1), v.big_v(c2));
+        let (sa1, sa2, sc1, sc2) = (v.u(a1), v.u(a2), v.u(c1), v.u(c2));
+        let w0 = (ua2 - ua1) - (uc2 - uc1);
+        let m0 = (va2 - va1) + (bk - y) * (ua2 - ua1) - (vc2 - vc1) + (bk + y) * (uc2 - uc1);
+        let dw0 = sa2 - sa1 - sc2 + sc1;
+        let dm0 = bi * (sa1 + sa2 - sc1 - sc2) - w0;
+        SpanTerms { w0, m0, dw0, dm0 }
+    }
+
+    /// The wake's effect on a receiver of half span `receiver_b` (m) at (x, y) (m)
+    /// in this source's frame. Zero beyond the range cut-off.
+    #[inline]
+    pub fn effect(&self, receiver_b: f64, x: f64, y: f64) -> PairEffect {
+        let d = x + self.params.mu;
+        let ay = y.abs();
+        if d.abs() > self.x_reach || ay >= self.y_out {
+            return PairEffect::default();
+        }
+        let g = 2.0 * (-d * d * self.inv_two_sigma2).exp();
+        let dg = -2.0 * d * self.inv_two_sigma2 * g;
+        let (s, ds) = if ay <= self.y_in {
+            (1.0, 0.0)
+        } else {
+            let span = self.y_out - self.y_in;
+            let t = (ay - self.y_in) / span;
+            let s = 1.0 - t * t * (3.0 - 2.0 * t);
+            (s, -6.0 * t * (1.0 - t) / span * y.signum())
+        };
+        let st = self.span_terms(receiver_b, y);
+        PairEffect {
+            w: g * s * st.w0,
+            m: g * s * st.m0,
+            dw_dx: dg * s * st.w0,
+            dw_dy: g * (s * st.dw0 + ds * st.w0),
+            dm_dx: dg * s * st.m0,
+            dm_dy: g * (s * st.dm0 + ds * st.m0),
+        }
+    }
+
+    /// Largest distance (m) from a source at which its wake can be felt; used by spatial indexes.
+    pub fn reach(&self) -> f64 {
+        let x = self.params.mu + self.x_reach;
+        x.hypot(self.y_out + self.params.b)
+    }
+}
+
+struct SpanTerms {
+    w0: f64,
+    m0: f64,
+    dw0: f64,
+    dm0: f64,
+}
+
+/// One wake source as seen at one instant: world position (m), unit heading
+/// vector, forward speed (m/s) and its wake.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Source {
+    pub pos: Vector2<f64>,
+    /// (cos θ, sin θ) of the source's heading θ, world frame.
+    pub dir: Vector2<f64>,
+    /// Forward speed, m/s; the fields' time derivatives assume it stays constant.
+    pub speed: f64,
+    pub wake: Wake,
+}
+
+impl Source {
+    pub fn new(pos: Vector2<f64>, heading: f64, speed: f64, wake: Wake) -> Self {
+        let (s, c) = heading.sin_cos();
+        Self {
+            pos,
+            dir: Vector2::new(c, s),
+            speed,
+            wake,
+        }
+    }
+
+    /// The receiver's position in this source's frame: (x forward, y left), m.
+    #[inline]
+    pub fn to_local(&self, p: &Vector2<f64>) -> (f64, f64) {
+        let s = p - self.pos;
+        (
+            s.x * self.dir.x + s.y * self.dir.y,
+            -s.x * self.dir.y + s.y * self.dir.x,
+        )
+    }
+}
+
+/// W, M at one receiver, their world-frame gradients and partial time
+/// derivatives (sources moving at constant velocity along their headings).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Fields {
+    /// W = Σ w_k, m²/s.
+    pub w: f64,
+    /// M = Σ m_k, m³/s.
+    pub m: f64,
+    /// ∇W in the world frame, m/s.
+    pub grad_w: Vector2<f64>,
+    /// ∇M in the world frame, m²/s.
+    pub grad_m: Vector2<f64>,
+    /// ∂W/∂t, m²/s².
+    pub dw_dt: f64,
+    /// ∂M/∂t, m³/s².
+    pub dm_dt: f64,
+    /// Number of sources within range.
+    pub contributors: u32,
+    /// Index (in the iteration order) and w of the source whose upwash helps most, if any helps.
+    pub strongest: Option<(usize, f64)>,
+}
+
+impl Fields {
+    /// Cost to flock E = κ|M| − W (κ in 1/m, so E is in m²/s); E < 0 is a benefit.
+    #[inline]
+    pub fn cost(&self, kappa: f64) -> f64 {
+        kappa * self.m.abs() - self.w
+    }
+
+    /// sign(M) with sign(0) = 0: the subgradient of |M| that treats M = 0 as flat.
+    #[inline]
+    fn sign_m(&self) -> f64 {
+        if self.m > 0.0 {
+            1.0
+        } else if self.m < 0.0 {
+            -1.0
+        } else {
+            0.0
+        }
+    }
+
+    /// ∇E in the world frame, m/s.
+    #[inline]
+    pub fn grad_cost(&self, kappa: f64) -> Vector2<f64> {
+        self.grad_m * (kappa * self.sign_m()) - self.grad_w
+    }
+
+    /// ∂E/∂t, m²/s².
+    #[inline]
+    pub fn dcost_dt(&self, kappa: f64) -> f64 {
+        kappa * self.sign_m() * self.dm_dt - self.dw_dt
+    }
+}
+
+/// Sums the wakes of `sources` at a receiver of half span `receiver_b` (m) at
+/// world position `p` (m). The receiver must not be among the sources.
+pub fn fields_at<'a>(
+    p: &Vector2<f64>,
+    receiver_b: f64,
+    sources: impl IntoIterator<Item = &'a Source>,
+) -> Fields {
+    let mut out = Fields::default();
+    let mut best = 0.0;
+    for (i, src) in sources.into_iter().enumerate() {
+        let (x, y) = src.to_local(p);
+        let e = src.wake.effect(receiver_b, x, y);
+        if e.w == 0.0 && e.m == 0.0 && e.dw_dy == 0.0 {
+            continue;
+        }
+        out.contributors += 1;
+        out.w += e.w;
+        out.m += e.m;
+        let n = Vector2::new(-src.dir.y, src.dir.x);
+        out.grad_w += src.dir * e.dw_dx + n * e.dw_dy;
+        out.grad_m += src.dir * e.dm_dx + n * e.dm_dy;
+        // The source moving forward at v shifts the receiver back in its frame: ∂/∂t = −v ∂/∂x.
+        out.dw_dt -= src.speed * e.dw_dx;
+        out.dm_dt -= src.speed * e.dm_dx;
+        if e.w > best {
+            best = e.w;
+            out.strongest = Some((i, e.w));
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests;
