@@ -64,17 +64,33 @@ impl AgentModel {
         let wake = Wake::new(params.wake)?;
         params.drag.validate()?;
         if !(params.kappa.is_finite() && params.kappa >= 0.0) {
-            return Err(ModelError::invalid("kappa", params.kappa, "must be finite and >= 0"));
+            return Err(ModelError::invalid(
+                "kappa",
+                params.kappa,
+                "must be finite and >= 0",
+            ));
         }
         let l = params.limits;
         if !(l.v_min.is_finite() && l.v_min > 0.0) {
-            return Err(ModelError::invalid("v_min", l.v_min, "must be finite and > 0"));
+            return Err(ModelError::invalid(
+                "v_min",
+                l.v_min,
+                "must be finite and > 0",
+            ));
         }
         if !(l.v_max.is_finite() && l.v_max > l.v_min) {
-            return Err(ModelError::invalid("v_max", l.v_max, "must be finite and > v_min"));
+            return Err(ModelError::invalid(
+                "v_max",
+                l.v_max,
+                "must be finite and > v_min",
+            ));
         }
         if !(l.omega_max.is_finite() && l.omega_max > 0.0) {
-            return Err(ModelError::invalid("omega_max", l.omega_max, "must be finite and > 0"));
+            return Err(ModelError::invalid(
+                "omega_max",
+                l.omega_max,
+                "must be finite and > 0",
+            ));
         }
         Ok(Self {
             params,
@@ -112,18 +128,41 @@ pub struct ControllerParams {
     pub rho: f64,
     #[serde(default)]
     pub solver: QpSolver,
+    /// Look-ahead τ over which the turn-rate term of the constraint is linearised, s; the
+    /// one-step formulation is τ = dt (None). See the module docs.
+    #[serde(default)]
+    pub horizon_s: Option<f64>,
 }
 
 impl ControllerParams {
     pub fn validate(&self) -> Result<(), ModelError> {
         if !(self.epsilon.is_finite() && self.epsilon > 0.0 && self.epsilon < PI) {
-            return Err(ModelError::invalid("epsilon", self.epsilon, "must be in (0, pi)"));
+            return Err(ModelError::invalid(
+                "epsilon",
+                self.epsilon,
+                "must be in (0, pi)",
+            ));
         }
         if !self.theta_g.is_finite() {
-            return Err(ModelError::invalid("theta_g", self.theta_g, "must be finite"));
+            return Err(ModelError::invalid(
+                "theta_g",
+                self.theta_g,
+                "must be finite",
+            ));
+        }
+        if self.horizon_s.is_some_and(|h| !(h.is_finite() && h > 0.0)) {
+            return Err(ModelError::invalid(
+                "horizon_s",
+                self.horizon_s.unwrap_or(f64::NAN),
+                "must be finite and > 0",
+            ));
         }
         if !(self.rho.is_finite() && self.rho <= 0.0) {
-            return Err(ModelError::invalid("rho", self.rho, "must be finite and <= 0"));
+            return Err(ModelError::invalid(
+                "rho",
+                self.rho,
+                "must be finite and <= 0",
+            ));
         }
         Ok(())
     }
@@ -311,7 +350,8 @@ pub fn step_with_fields(
     let left = Vector2::new(-sn, cs);
     let v_bar = own.v.clamp(lim.v_min, lim.v_max);
     let a_v = grad.dot(&fwd);
-    let a_w = v_bar * 0.5 * dt * grad.dot(&left);
+    let tau = ctrl.horizon_s.unwrap_or(dt).max(dt);
+    let a_w = v_bar * 0.5 * tau * grad.dot(&left);
     let c = ctrl.rho - e_t;
 
     let band = omega_band(own.theta, ctrl, lim.omega_max, dt);
@@ -398,10 +438,20 @@ fn omega_band(theta: f64, ctrl: &ControllerParams, omega_max: f64, dt: f64) -> O
         (omega_max, true)
     };
     if lo <= hi {
-        OmegaBand { lo, hi, lo_is_rate, hi_is_rate }
+        OmegaBand {
+            lo,
+            hi,
+            lo_is_rate,
+            hi_is_rate,
+        }
     } else {
         let w = if off > 0.0 { -omega_max } else { omega_max };
-        OmegaBand { lo: w, hi: w, lo_is_rate: true, hi_is_rate: true }
+        OmegaBand {
+            lo: w,
+            hi: w,
+            lo_is_rate: true,
+            hi_is_rate: true,
+        }
     }
 }
 
@@ -422,8 +472,16 @@ struct Qp {
 impl Qp {
     /// Theorem 3: the smallest left side over the box.
     fn min_lhs(&self) -> f64 {
-        let v = if self.a_v >= 0.0 { self.v_lo } else { self.v_hi };
-        let w = if self.a_w >= 0.0 { self.w_lo } else { self.w_hi };
+        let v = if self.a_v >= 0.0 {
+            self.v_lo
+        } else {
+            self.v_hi
+        };
+        let w = if self.a_w >= 0.0 {
+            self.w_lo
+        } else {
+            self.w_hi
+        };
         self.a_v * v + self.a_w * w
     }
 
@@ -479,7 +537,11 @@ impl Qp {
         for &l in bps.iter().skip(1) {
             let g = self.lhs(self.at(l));
             if g <= self.c {
-                let t = if prev_g > g { (prev_g - self.c) / (prev_g - g) } else { 1.0 };
+                let t = if prev_g > g {
+                    (prev_g - self.c) / (prev_g - g)
+                } else {
+                    1.0
+                };
                 return self.at(prev_l + t * (l - prev_l));
             }
             prev_l = l;
@@ -497,7 +559,13 @@ impl Qp {
             DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus,
         };
         // ½xᵀPx + qᵀx with x = (v, ω): P = diag(2α, 2β), q = (−2αv*, 0).
-        let p = CscMatrix::new(2, 2, vec![0, 1, 2], vec![0, 1], vec![2.0 * self.inv_dv2, 2.0 * self.inv_w2]);
+        let p = CscMatrix::new(
+            2,
+            2,
+            vec![0, 1, 2],
+            vec![0, 1],
+            vec![2.0 * self.inv_dv2, 2.0 * self.inv_w2],
+        );
         let q = [-2.0 * self.inv_dv2 * self.v_star, 0.0];
         // Rows: flock-cost constraint, v ≤ v_hi, −v ≤ −v_lo, ω ≤ w_hi, −ω ≤ −w_lo.
         let a = CscMatrix::new(
@@ -523,7 +591,10 @@ impl Qp {
         };
         solver.solve();
         let sol = &solver.solution;
-        let ok = matches!(sol.status, SolverStatus::Solved | SolverStatus::AlmostSolved);
+        let ok = matches!(
+            sol.status,
+            SolverStatus::Solved | SolverStatus::AlmostSolved
+        );
         if !ok || sol.x.len() != 2 || !sol.x.iter().all(|x| x.is_finite()) {
             return (self.solve_exact(), sol.iterations, false);
         }

@@ -67,7 +67,10 @@ impl DragParams {
     /// Drag-minimising speed with upwash speed w̄ (m/s): the unique positive root of
     /// v⁴ + (L/2C₁)·w̄·v − C₂/C₁ = 0 (Lemma 1). Falls as w̄ rises (Lemma 2).
     pub fn optimal_speed(&self, upwash_speed: f64) -> f64 {
-        positive_quartic_root(self.lift / (2.0 * self.c1) * upwash_speed, self.c2 / self.c1)
+        positive_quartic_root(
+            self.lift / (2.0 * self.c1) * upwash_speed,
+            self.c2 / self.c1,
+        )
     }
 
     /// Fraction of drag (energy per distance) saved against isolated flight at its own v*:
@@ -88,7 +91,10 @@ pub fn positive_quartic_root(a: f64, c: f64) -> f64 {
         // Benefit-dominated (a^{4/3} ≥ c): v = u·c/a with k·u⁴ + u − 1 = 0, k = c³/a⁴ ≤ 1.
         let r = c / a;
         let k = r * r * r / a;
-        let u = newton_from_right(|u| (k * u * u * u * u + u - 1.0, 4.0 * k * u * u * u + 1.0), 1.0);
+        let u = newton_from_right(
+            |u| (k * u * u * u * u + u - 1.0, 4.0 * k * u * u * u + 1.0),
+            1.0,
+        );
         return u * r;
     }
     // Otherwise scale by s = max(c^¼, |a|^⅓): t⁴ + (a/s³)t − c/s⁴ = 0 with coefficients ≤ 1.
@@ -100,7 +106,10 @@ pub fn positive_quartic_root(a: f64, c: f64) -> f64 {
     } else {
         cc.powf(0.25) + (-aa).cbrt()
     };
-    newton_from_right(|t| (t * t * t * t + aa * t - cc, 4.0 * t * t * t + aa), start) * s
+    newton_from_right(
+        |t| (t * t * t * t + aa * t - cc, 4.0 * t * t * t + aa),
+        start,
+    ) * s
 }
 
 /// Newton's method on a function convex to the right of its root, started at or right of it:
@@ -131,7 +140,12 @@ mod tests {
     }
 
     fn raven() -> DragParams {
-        DragParams { c1: 5e-3, c2: 95.0, lift: 18.7, upwash_gain: 1.0 }
+        DragParams {
+            c1: 5e-3,
+            c2: 95.0,
+            lift: 18.7,
+            upwash_gain: 1.0,
+        }
     }
 
     #[test]
@@ -143,11 +157,17 @@ mod tests {
 
     #[test]
     fn root_has_tiny_residual_for_large_benefit_cost_and_zero() {
-        for &a in &[0.0, 1e-9, 1.0, -1.0, 1e6, -1e6, 1e150, -1e150, 1e200, -1e200] {
+        for &a in &[
+            0.0, 1e-9, 1.0, -1.0, 1e6, -1e6, 1e150, -1e150, 1e200, -1e200,
+        ] {
             for &c in &[1e-8, 0.03125, 1.0, 19000.0, 1e12] {
                 let v = positive_quartic_root(a, c);
                 assert!(v > 0.0 && v.is_finite(), "a={a} c={c} v={v}");
-                assert!(residual(a, c, v) < 1e-12, "a={a} c={c} v={v} r={}", residual(a, c, v));
+                assert!(
+                    residual(a, c, v) < 1e-12,
+                    "a={a} c={c} v={v} r={}",
+                    residual(a, c, v)
+                );
             }
         }
     }

@@ -35,6 +35,10 @@ pub struct ModelError {
 
 impl ModelError {
     pub(crate) fn invalid(field: &'static str, value: f64, reason: &'static str) -> Self {
-        Self { field, value, reason }
+        Self {
+            field,
+            value,
+            reason,
+        }
     }
 }

@@ -16,9 +16,9 @@ pub struct Vortex {
     pub omega_core: f64,
     /// Core radius r* = √(Γ / 2πΩ), m.
     pub r_star: f64,
-    k: f64,       // Γ / 2π
-    u_edge: f64,  // U(r*) = Γ / 4π
-    v_edge: f64,  // V(r*) = Ω r*³ / 3
+    k: f64,      // Γ / 2π
+    u_edge: f64, // U(r*) = Γ / 4π
+    v_edge: f64, // V(r*) = Ω r*³ / 3
 }
 
 impl Vortex {
@@ -106,8 +106,14 @@ mod tests {
             let h = 1e-6;
             let du = (v.big_u(r + h) - v.big_u(r - h)) / (2.0 * h);
             let dv = (v.big_v(r + h) - v.big_v(r - h)) / (2.0 * h);
-            assert!((du - v.u(r)).abs() < 1e-5 * (1.0 + v.u(r).abs()), "U' at {r}");
-            assert!((dv - r * v.u(r)).abs() < 1e-5 * (1.0 + (r * v.u(r)).abs()), "V' at {r}");
+            assert!(
+                (du - v.u(r)).abs() < 1e-5 * (1.0 + v.u(r).abs()),
+                "U' at {r}"
+            );
+            assert!(
+                (dv - r * v.u(r)).abs() < 1e-5 * (1.0 + (r * v.u(r)).abs()),
+                "V' at {r}"
+            );
         }
     }
 

@@ -1,1 +1,13 @@
-//! placeholder
+//! Offline simulation of an anseroid flock: scenario files, a deterministic fixed-step
+//! simulator, and the analysis that turns a run into the paper's figures of merit.
+
+pub mod analysis;
+pub mod engine;
+pub mod figures;
+pub mod run;
+pub mod scenario;
+
+pub use analysis::Shape;
+pub use engine::{SimError, Simulator};
+pub use run::{run, RunResult, Summary};
+pub use scenario::{ConfigError, Scenario};

@@ -15,15 +15,30 @@ pub(crate) fn crazyswarm() -> AgentModel {
             span_cutoff_b: 20.0,
             taper_b: 5.0,
         },
-        drag: DragParams { c1: 160000.0, c2: 5000.0, lift: 1870.0, upwash_gain: 0.01 },
+        drag: DragParams {
+            c1: 160000.0,
+            c2: 5000.0,
+            lift: 1870.0,
+            upwash_gain: 0.01,
+        },
         kappa: 0.0,
-        limits: Limits { v_min: 0.01, v_max: 2.0, omega_max: 1.0 },
+        limits: Limits {
+            v_min: 0.01,
+            v_max: 2.0,
+            omega_max: 1.0,
+        },
     })
     .expect("valid")
 }
 
 fn ctrl(solver: QpSolver) -> ControllerParams {
-    ControllerParams { epsilon: 0.3, theta_g: 0.0, rho: 0.0, solver }
+    ControllerParams {
+        epsilon: 0.3,
+        theta_g: 0.0,
+        rho: 0.0,
+        solver,
+        horizon_s: None,
+    }
 }
 
 fn src(m: &AgentModel, x: f64, y: f64, th: f64, v: f64) -> Source {
@@ -31,7 +46,11 @@ fn src(m: &AgentModel, x: f64, y: f64, th: f64, v: f64) -> Source {
 }
 
 fn state(x: f64, y: f64, th: f64, v: f64) -> AgentState {
-    AgentState { pos: Vector2::new(x, y), theta: th, v }
+    AgentState {
+        pos: Vector2::new(x, y),
+        theta: th,
+        v,
+    }
 }
 
 #[test]
@@ -52,7 +71,14 @@ fn follower_ahead_of_its_seat_may_not_speed_past_the_leader() {
     // dE/dt <= 0 caps its speed at the leader's even though its v* is higher.
     let m = crazyswarm();
     let leader = src(&m, 0.0, 0.0, 0.0, 0.2);
-    let out = step(&m, &ctrl(QpSolver::ActiveSet), &state(-0.1, 0.45, 0.0, 0.2), &[leader], 0.01).unwrap();
+    let out = step(
+        &m,
+        &ctrl(QpSolver::ActiveSet),
+        &state(-0.1, 0.45, 0.0, 0.2),
+        &[leader],
+        0.01,
+    )
+    .unwrap();
     assert_eq!(out.mode, Mode::Nominal);
     assert!(out.active.flock_cost, "{:?}", out.active);
     assert!(out.command.v <= 0.2 + 1e-5, "{:?}", out.command);
@@ -84,9 +110,20 @@ fn clarabel_and_the_exact_solver_agree() {
     let mut nominal = 0;
     for i in 0..400 {
         let t = i as f64;
-        let leader = src(&m, 0.0, 0.0, 0.02 * (t * 0.7).sin(), 0.3 + 0.2 * (t * 0.3).cos());
+        let leader = src(
+            &m,
+            0.0,
+            0.0,
+            0.02 * (t * 0.7).sin(),
+            0.3 + 0.2 * (t * 0.3).cos(),
+        );
         let other = src(&m, -0.6, -0.45, 0.0, 0.35);
-        let me = state(-0.1 - 0.8 * (t * 0.13).sin().abs(), 0.3 + 0.3 * (t * 0.71).cos(), 0.2 * (t * 0.37).sin(), 0.3);
+        let me = state(
+            -0.1 - 0.8 * (t * 0.13).sin().abs(),
+            0.3 + 0.3 * (t * 0.71).cos(),
+            0.2 * (t * 0.37).sin(),
+            0.3,
+        );
         let a = step(&m, &ctrl(QpSolver::ActiveSet), &me, &[leader, other], 0.05).unwrap();
         let b = step(&m, &ctrl(QpSolver::Clarabel), &me, &[leader, other], 0.05).unwrap();
         assert_eq!(a.mode, b.mode);
@@ -113,8 +150,17 @@ fn nominal_command_keeps_the_true_next_step_cost_within_the_linearisation_error(
         let mut worst: f64 = 0.0;
         for i in 0..200 {
             let t = i as f64;
-            let leader = AgentState { pos: Vector2::new(0.0, 0.0), theta: 0.0, v: 0.42 };
-            let me = state(-0.2 - 0.5 * (t * 0.17).sin().abs(), 0.36 + 0.1 * (t * 0.29).cos(), 0.1 * (t * 0.5).sin(), 0.4);
+            let leader = AgentState {
+                pos: Vector2::new(0.0, 0.0),
+                theta: 0.0,
+                v: 0.42,
+            };
+            let me = state(
+                -0.2 - 0.5 * (t * 0.17).sin().abs(),
+                0.36 + 0.1 * (t * 0.29).cos(),
+                0.1 * (t * 0.5).sin(),
+                0.4,
+            );
             let s0 = [src(&m, leader.pos.x, leader.pos.y, leader.theta, leader.v)];
             let out = step(&m, &c, &me, &s0, dt).unwrap();
             if out.mode != Mode::Nominal {
@@ -122,7 +168,14 @@ fn nominal_command_keeps_the_true_next_step_cost_within_the_linearisation_error(
             }
             let e0 = out.e;
             let next = integrate(&me, out.command, dt);
-            let l1 = integrate(&leader, Command { v: leader.v, omega: 0.0 }, dt);
+            let l1 = integrate(
+                &leader,
+                Command {
+                    v: leader.v,
+                    omega: 0.0,
+                },
+                dt,
+            );
             let s1 = [src(&m, l1.pos.x, l1.pos.y, l1.theta, l1.v)];
             let e1 = fields_at(&next.pos, m.b(), &s1).cost(m.params.kappa);
             worst = worst.max(e1 - e0 - c.rho * dt);
@@ -132,14 +185,27 @@ fn nominal_command_keeps_the_true_next_step_cost_within_the_linearisation_error(
     }
     // Second order: the excess per dt² stays bounded as dt shrinks (it is ½|∇²E|·|Δp_rel|²
     // with |Δp_rel| ≤ (v_max − v_min)·dt; |∇²E| ~ W/b² ≈ 10³ m⁻² here).
-    assert!(ratios.iter().all(|r| *r < 1000.0), "excess/dt² = {ratios:?}");
-    assert!(ratios[2] < 2.0 * ratios[0], "excess does not shrink like dt²: {ratios:?}");
+    assert!(
+        ratios.iter().all(|r| *r < 1000.0),
+        "excess/dt² = {ratios:?}"
+    );
+    assert!(
+        ratios[2] < 2.0 * ratios[0],
+        "excess does not shrink like dt²: {ratios:?}"
+    );
 }
 
 #[test]
 fn heading_outside_the_band_turns_back_at_full_rate() {
     let m = crazyswarm();
-    let out = step(&m, &ctrl(QpSolver::ActiveSet), &state(0.0, 0.0, 1.0, 0.3), &[], 0.01).unwrap();
+    let out = step(
+        &m,
+        &ctrl(QpSolver::ActiveSet),
+        &state(0.0, 0.0, 1.0, 0.3),
+        &[],
+        0.01,
+    )
+    .unwrap();
     assert!((out.command.omega + 1.0).abs() < 1e-12);
     assert!(out.active.omega_min);
 }
@@ -147,7 +213,14 @@ fn heading_outside_the_band_turns_back_at_full_rate() {
 #[test]
 fn heading_band_bounds_the_turn() {
     let m = crazyswarm();
-    let out = step(&m, &ctrl(QpSolver::ActiveSet), &state(0.0, 0.0, 0.2999, 0.3), &[], 0.01).unwrap();
+    let out = step(
+        &m,
+        &ctrl(QpSolver::ActiveSet),
+        &state(0.0, 0.0, 0.2999, 0.3),
+        &[],
+        0.01,
+    )
+    .unwrap();
     assert!(0.2999 + out.command.omega * 0.01 <= 0.3 + 1e-12);
 }
 
@@ -163,7 +236,10 @@ fn non_finite_input_is_an_error_not_a_panic() {
         step(&m, &c, &state(0.0, 0.0, f64::INFINITY, 0.3), &[], 0.01),
         Err(ControlError::NonFinite { .. })
     ));
-    assert!(matches!(step(&m, &c, &state(0.0, 0.0, 0.0, 0.3), &[], 0.0), Err(ControlError::BadDt(_))));
+    assert!(matches!(
+        step(&m, &c, &state(0.0, 0.0, 0.0, 0.3), &[], 0.0),
+        Err(ControlError::BadDt(_))
+    ));
     let mut f = Fields::default();
     f.grad_w.x = f64::NAN;
     assert!(step_with_fields(&m, &c, &state(0.0, 0.0, 0.0, 0.3), &f, 0.01).is_err());
@@ -174,6 +250,9 @@ fn wrap_angle_stays_in_range() {
     for &a in &[0.0, PI, -PI, 3.0 * PI, -7.5, 100.0] {
         let w = wrap_angle(a);
         assert!(w > -PI && w <= PI, "{a} -> {w}");
-        assert!(((w - a) / (2.0 * PI)).fract().abs() < 1e-9 || ((w - a) / (2.0 * PI)).fract().abs() > 1.0 - 1e-9);
+        assert!(
+            ((w - a) / (2.0 * PI)).fract().abs() < 1e-9
+                || ((w - a) / (2.0 * PI)).fract().abs() > 1.0 - 1e-9
+        );
     }
 }

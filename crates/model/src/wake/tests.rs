@@ -138,8 +138,14 @@ fn best_place_to_sit_is_behind_the_leader() {
             best_x = x;
         }
     }
-    assert!((best_x + wk.params.mu).abs() < 0.011, "peak at x = {best_x}");
-    assert!(wk.effect(0.7, wk.params.mu, y).w < 0.2 * best_w, "ahead must be worse");
+    assert!(
+        (best_x + wk.params.mu).abs() < 0.011,
+        "peak at x = {best_x}"
+    );
+    assert!(
+        wk.effect(0.7, wk.params.mu, y).w < 0.2 * best_w,
+        "ahead must be worse"
+    );
 }
 
 #[test]
@@ -147,7 +153,10 @@ fn far_agents_cost_nothing_and_the_cutoff_is_continuous() {
     let wk = raven();
     let b = wk.params.b;
     assert_eq!(wk.effect(b, 0.0, 20.0 * b + 1e-9), PairEffect::default());
-    assert_eq!(wk.effect(b, -wk.params.mu - 6.0 * 1.4 - 1e-9, 1.5), PairEffect::default());
+    assert_eq!(
+        wk.effect(b, -wk.params.mu - 6.0 * 1.4 - 1e-9, 1.5),
+        PairEffect::default()
+    );
     let just_in = wk.effect(b, -1.4, 20.0 * b - 1e-7);
     assert!(just_in.w.abs() < 1e-9 && just_in.dw_dy.abs() < 1e-6);
 }
@@ -212,7 +221,12 @@ fn time_derivative_matches_moving_the_sources() {
     let at = |t: f64| {
         let s = [
             Source::new(Vector2::new(12.0 * t, 0.0), 0.0, 12.0, wk),
-            Source::new(Vector2::new(-0.2 + 11.0 * t * 0.2f64.cos(), 11.0 * t * 0.2f64.sin()), 0.2, 11.0, wk),
+            Source::new(
+                Vector2::new(-0.2 + 11.0 * t * 0.2f64.cos(), 11.0 * t * 0.2f64.sin()),
+                0.2,
+                11.0,
+                wk,
+            ),
         ];
         fields_at(&Vector2::new(-1.2, 1.3), 0.7, &s)
     };

@@ -1,0 +1,29 @@
+# The paper's Crazyswarm simulation (Section V-C, Table II): 11 agents line abreast, 60 s.
+# Gamma, Omega and L are the Raven's scaled by 100, as in the paper; kappa = 0, rho = 0.
+name: flock11
+duration_s: 60.0
+dt: 0.01
+seed: 7
+params:
+  b: 0.2
+  gamma: 124.0
+  omega_core: 6768.0
+  mu: 0.4
+  sigma: 0.4
+  kappa: 0.0
+  c1: 160000.0
+  c2: 5000.0
+  lift: 1870.0
+  upwash_gain: 0.01
+  v_min: 0.01
+  v_max: 2.0
+  omega_max: 1.0
+controller:
+  epsilon: 0.2
+  theta_g: 0.0
+  rho: 0.0
+  solver: clarabel
+line_abreast:
+  count: 11
+  spacing_m: 0.5
+  jitter_x_m: 0.02

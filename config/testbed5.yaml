@@ -1,0 +1,29 @@
+# The paper's Crazyflie experiment (Section V-C): 5 drones in a line 0.5 m apart.
+# Same parameters as flock11 (Table II).
+name: testbed5
+duration_s: 20.0
+dt: 0.01
+seed: 7
+params:
+  b: 0.2
+  gamma: 124.0
+  omega_core: 6768.0
+  mu: 0.4
+  sigma: 0.4
+  kappa: 0.0
+  c1: 160000.0
+  c2: 5000.0
+  lift: 1870.0
+  upwash_gain: 0.01
+  v_min: 0.01
+  v_max: 2.0
+  omega_max: 1.0
+controller:
+  epsilon: 0.2
+  theta_g: 0.0
+  rho: 0.0
+  solver: clarabel
+line_abreast:
+  count: 5
+  spacing_m: 0.5
+  jitter_x_m: 0.02

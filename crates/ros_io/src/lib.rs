@@ -1,0 +1,623 @@
+//! Thin typed layer over `ros2-client` 0.12 (RustDDS) for the anseroids nodes.
+//!
+//! This is the only crate (besides the nodes' `ros.rs` modules) that touches `ros2-client`.
+//! It adds what ros2-client leaves to the caller:
+//! - `ROS_DOMAIN_ID` handling ([`domain_id_from_env`]; ros2-client itself always uses 0),
+//! - a background thread running the node's discovery [`ros2_client::Spinner`] (without
+//!   it rclpy never sees our node's graph information and `wait_for_*` never resolve),
+//! - QoS profiles that interoperate with rclpy ([`qos`]),
+//! - typed [`Publisher`]/[`Subscription`]/[`ServiceClient`]/[`ServiceServer`] over the
+//!   generated [`anseroids_msgs`] types, with non-blocking receive and bounded waits.
+//!
+//! ```no_run
+//! use anseroids_msgs::geometry_msgs::msg::{PoseStamped, Twist};
+//! use anseroids_ros::{qos, RosNode};
+//! # fn main() -> Result<(), anseroids_ros::RosError> {
+//! let mut node = RosNode::new("/cf1", "anseroid")?; // domain from ROS_DOMAIN_ID
+//! let poses = node.subscription::<PoseStamped>("pose", &qos::reliable(10))?; // /cf1/pose
+//! let cmd = node.publisher::<Twist>("/cf1/cmd_vel", &qos::reliable(10))?;
+//! for rx in poses.try_recv_all()? {
+//!     let _ = rx.message.pose.position.x;
+//! }
+//! cmd.publish(Twist::default())?;
+//! # Ok(()) }
+//! ```
+
+use std::marker::PhantomData;
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use anseroids_msgs::builtin_interfaces::msg::Time;
+use anseroids_msgs::{RosMessage, RosService};
+use futures::FutureExt as _;
+use ros2_client::{MessageTypeName, Name, NodeName, NodeOptions, ServiceMapping, ServiceTypeName};
+use serde::{Deserialize, Serialize};
+
+pub mod qos;
+
+pub use ros2_client;
+
+/// Highest `ROS_DOMAIN_ID` that maps to valid UDP ports under the default RTPS port mapping
+/// (same limit rcl enforces on Linux).
+pub const MAX_DOMAIN_ID: u16 = 232;
+
+/// Maximum number of samples [`Subscription::try_recv_all`] drains in one call, so a
+/// flooding publisher cannot stall a control loop.
+pub const MAX_DRAIN: usize = 1024;
+
+/// Errors from the ROS layer.
+#[derive(Debug, thiserror::Error)]
+pub enum RosError {
+    /// `ROS_DOMAIN_ID` is set but is not an integer in 0..=232.
+    #[error("ROS_DOMAIN_ID={value:?} is invalid: expected an integer in 0..={MAX_DOMAIN_ID}")]
+    BadDomainId {
+        /// The offending environment value.
+        value: String,
+    },
+    /// A node, topic or service name was rejected.
+    #[error("invalid ROS name {name:?}: {reason}")]
+    BadName {
+        /// The name as given.
+        name: String,
+        /// Why it was rejected.
+        reason: String,
+    },
+    /// Creating the DDS participant, node, topic, publisher, subscription or service failed.
+    #[error("could not create {what}: {reason}")]
+    Create {
+        /// What was being created.
+        what: String,
+        /// Middleware error text.
+        reason: String,
+    },
+    /// Publishing or sending a request/response failed.
+    #[error("write on {topic} failed: {reason}")]
+    Write {
+        /// Topic or service name.
+        topic: String,
+        /// Middleware error text.
+        reason: String,
+    },
+    /// Reading from a subscription or service failed (other than a bad sample).
+    #[error("read on {topic} failed: {reason}")]
+    Read {
+        /// Topic or service name.
+        topic: String,
+        /// Middleware error text.
+        reason: String,
+    },
+    /// A bounded wait ended without the awaited event.
+    #[error("timed out after {0:?} waiting for {1}")]
+    Timeout(Duration, String),
+    /// The spinner thread could not be started.
+    #[error("could not start the spinner thread: {0}")]
+    Spinner(String),
+}
+
+/// Reads `ROS_DOMAIN_ID` like rcl does: unset or empty means 0, otherwise an integer in
+/// 0..=[`MAX_DOMAIN_ID`].
+pub fn domain_id_from_env() -> Result<u16, RosError> {
+    parse_domain_id(std::env::var("ROS_DOMAIN_ID").ok().as_deref())
+}
+
+/// Parses a `ROS_DOMAIN_ID` value (`None` = unset).
+pub fn parse_domain_id(value: Option<&str>) -> Result<u16, RosError> {
+    let Some(raw) = value else { return Ok(0) };
+    let v = raw.trim();
+    if v.is_empty() {
+        return Ok(0);
+    }
+    match v.parse::<u16>() {
+        Ok(id) if id <= MAX_DOMAIN_ID => Ok(id),
+        _ => Err(RosError::BadDomainId {
+            value: raw.to_string(),
+        }),
+    }
+}
+
+/// Serde-transparent wrapper so generated messages satisfy `ros2_client::Message`
+/// (orphan rule: neither the trait nor the types live in this crate). Same bytes as `T`.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(transparent)]
+pub struct Wire<T>(pub T);
+
+impl<T: RosMessage> ros2_client::Message for Wire<T> {}
+
+/// A received message with its DDS metadata.
+#[derive(Clone, Debug)]
+pub struct Received<T> {
+    /// The message.
+    pub message: T,
+    /// Publisher's source timestamp (wall clock of the sender at publish time, ns since the
+    /// Unix epoch as `builtin_interfaces/Time`), when the sender supplied one.
+    pub source_time: Option<Time>,
+    /// Publisher GID as ROS prints it (hex), to tell publishers apart.
+    pub publisher: String,
+}
+
+/// A ROS 2 node with its discovery spinner running on a background thread.
+pub struct RosNode {
+    // Declared before `_context` so the node (which signals the spinner to stop on drop)
+    // is dropped first.
+    node: ros2_client::Node,
+    spinner: Option<JoinHandle<()>>,
+    _context: ros2_client::Context,
+    domain_id: u16,
+}
+
+fn create_err(what: impl Into<String>) -> impl FnOnce(String) -> RosError {
+    let what = what.into();
+    move |reason| RosError::Create { what, reason }
+}
+
+impl RosNode {
+    /// Creates node `name` in `namespace` (e.g. `"/cf1"`, or `"/"` for none) on the domain
+    /// given by `ROS_DOMAIN_ID`, and starts its spinner.
+    pub fn new(namespace: &str, name: &str) -> Result<Self, RosError> {
+        Self::with_domain(domain_id_from_env()?, namespace, name)
+    }
+
+    /// Like [`RosNode::new`] with an explicit domain id (0..=232).
+    pub fn with_domain(domain_id: u16, namespace: &str, name: &str) -> Result<Self, RosError> {
+        if domain_id > MAX_DOMAIN_ID {
+            return Err(RosError::BadDomainId {
+                value: domain_id.to_string(),
+            });
+        }
+        let ns = if namespace.is_empty() { "/" } else { namespace };
+        let node_name = NodeName::new(ns, name).map_err(|e| RosError::BadName {
+            name: format!("{ns}/{name}"),
+            reason: e.to_string(),
+        })?;
+        let context = ros2_client::Context::with_options(
+            ros2_client::ContextOptions::new().domain_id(domain_id),
+        )
+        .map_err(|e| create_err(format!("DDS participant on domain {domain_id}"))(e.to_string()))?;
+        let mut node = context
+            .new_node(node_name, NodeOptions::new())
+            .map_err(|e| create_err(format!("node {ns}/{name}"))(e.to_string()))?;
+        let spinner = node
+            .spinner()
+            .map_err(|e| create_err("spinner")(e.to_string()))?;
+        let fq = node.fully_qualified_name();
+        let handle = std::thread::Builder::new()
+            .name(format!("ros-spin{}", fq.replace('/', "-")))
+            .spawn(move || {
+                if let Err(e) = futures::executor::block_on(spinner.spin()) {
+                    tracing::error!(node = %fq, error = %e, "ROS spinner stopped with an error");
+                }
+            })
+            .map_err(|e| RosError::Spinner(e.to_string()))?;
+        tracing::info!(node = %node.fully_qualified_name(), domain_id, "ROS node started");
+        Ok(Self {
+            node,
+            spinner: Some(handle),
+            _context: context,
+            domain_id,
+        })
+    }
+
+    /// DDS domain id this node lives on.
+    pub fn domain_id(&self) -> u16 {
+        self.domain_id
+    }
+
+    /// Fully qualified node name, e.g. `/cf1/anseroid`.
+    pub fn fully_qualified_name(&self) -> String {
+        self.node.fully_qualified_name()
+    }
+
+    /// Current ROS time (sim time when the node's `use_sim_time` parameter is set) as a
+    /// message stamp, ns since the Unix epoch.
+    pub fn now(&self) -> Time {
+        Time::from_nanos(self.node.time_now().to_nanos())
+    }
+
+    /// The underlying ros2-client node, for what this wrapper does not cover.
+    pub fn inner(&mut self) -> &mut ros2_client::Node {
+        &mut self.node
+    }
+
+    fn topic(
+        &mut self,
+        topic: &str,
+        type_name: MessageTypeName,
+        qos: &ros2_client::QosProfile,
+    ) -> Result<ros2_client::dds::rustdds::Topic, RosError> {
+        let name = parse_name(topic)?;
+        self.node
+            .create_topic(&name, type_name, qos)
+            .map_err(|e| create_err(format!("topic {topic}"))(e.to_string()))
+    }
+
+    /// Publisher of `T` on `topic` (absolute `/cf1/cmd_vel`, or relative to the node
+    /// namespace). Use [`qos::reliable`] unless the table in [`qos`] says otherwise.
+    pub fn publisher<T: RosMessage>(
+        &mut self,
+        topic: &str,
+        qos: &ros2_client::QosProfile,
+    ) -> Result<Publisher<T>, RosError> {
+        let t = self.topic(topic, MessageTypeName::new(T::PACKAGE, T::NAME), qos)?;
+        let inner = self
+            .node
+            .create_publisher::<Wire<T>>(&t, Some(qos.clone()))
+            .map_err(|e| create_err(format!("publisher {topic}"))(e.to_string()))?;
+        Ok(Publisher {
+            inner,
+            topic: topic.to_string(),
+        })
+    }
+
+    /// Subscription to `T` on `topic`; see [`RosNode::publisher`] for names and QoS.
+    pub fn subscription<T: RosMessage>(
+        &mut self,
+        topic: &str,
+        qos: &ros2_client::QosProfile,
+    ) -> Result<Subscription<T>, RosError> {
+        let t = self.topic(topic, MessageTypeName::new(T::PACKAGE, T::NAME), qos)?;
+        let inner = self
+            .node
+            .create_subscription::<Wire<T>>(&t, Some(qos.clone()))
+            .map_err(|e| create_err(format!("subscription {topic}"))(e.to_string()))?;
+        Ok(Subscription {
+            inner,
+            topic: topic.to_string(),
+        })
+    }
+
+    /// Client of service `S` at `service` (e.g. `/cf1/takeoff`), with the Fast DDS
+    /// ("Enhanced") request/reply mapping that rclpy/rclcpp on Fast DDS use.
+    pub fn client<S: RosService>(&mut self, service: &str) -> Result<ServiceClient<S>, RosError> {
+        let name = parse_name(service)?;
+        let q = qos::services();
+        let inner = self
+            .node
+            .create_client::<Wire<S::Request>, Wire<S::Response>>(
+                ServiceMapping::Enhanced,
+                &name,
+                &ServiceTypeName::new(S::PACKAGE, S::NAME),
+                q.clone(),
+                q,
+            )
+            .map_err(|e| create_err(format!("service client {service}"))(e.to_string()))?;
+        Ok(ServiceClient {
+            inner,
+            service: service.to_string(),
+            _s: PhantomData,
+        })
+    }
+
+    /// Server of service `S` at `service`; see [`RosNode::client`].
+    pub fn server<S: RosService>(&mut self, service: &str) -> Result<ServiceServer<S>, RosError> {
+        let name = parse_name(service)?;
+        let q = qos::services();
+        let inner = self
+            .node
+            .create_server::<Wire<S::Request>, Wire<S::Response>>(
+                ServiceMapping::Enhanced,
+                &name,
+                &ServiceTypeName::new(S::PACKAGE, S::NAME),
+                q.clone(),
+                q,
+            )
+            .map_err(|e| create_err(format!("service server {service}"))(e.to_string()))?;
+        Ok(ServiceServer {
+            inner,
+            service: service.to_string(),
+            _s: PhantomData,
+        })
+    }
+
+    /// Waits until `publisher` has at least one matched subscriber, at most `timeout`.
+    pub fn wait_for_subscriber<T: RosMessage>(
+        &self,
+        publisher: &Publisher<T>,
+        timeout: Duration,
+    ) -> Result<(), RosError> {
+        block_on_timeout(publisher.inner.wait_for_subscription(&self.node), timeout).ok_or_else(
+            || RosError::Timeout(timeout, format!("a subscriber of {}", publisher.topic)),
+        )
+    }
+
+    /// Waits until `subscription` has at least one matched publisher, at most `timeout`.
+    pub fn wait_for_publisher<T: RosMessage>(
+        &self,
+        subscription: &Subscription<T>,
+        timeout: Duration,
+    ) -> Result<(), RosError> {
+        block_on_timeout(subscription.inner.wait_for_publisher(&self.node), timeout).ok_or_else(
+            || RosError::Timeout(timeout, format!("a publisher of {}", subscription.topic)),
+        )
+    }
+
+    /// Waits until a server for `client`'s service is matched, at most `timeout`.
+    pub fn wait_for_service<S: RosService>(
+        &self,
+        client: &ServiceClient<S>,
+        timeout: Duration,
+    ) -> Result<(), RosError> {
+        block_on_timeout(client.inner.wait_for_service(&self.node), timeout)
+            .ok_or_else(|| RosError::Timeout(timeout, format!("service {}", client.service)))
+    }
+}
+
+impl Drop for RosNode {
+    fn drop(&mut self) {
+        self.node.stop_spinner();
+        if let Some(h) = self.spinner.take() {
+            // The spinner exits on the stop signal; do not hang shutdown if it does not.
+            let deadline = Instant::now() + Duration::from_secs(2);
+            while !h.is_finished() && Instant::now() < deadline {
+                std::thread::sleep(Duration::from_millis(10));
+            }
+            if h.is_finished() {
+                let _ = h.join();
+            }
+        }
+    }
+}
+
+/// Parses a topic/service name; `~` (private) names are not supported by ros2-client.
+fn parse_name(name: &str) -> Result<Name, RosError> {
+    if name.starts_with('~') {
+        return Err(RosError::BadName {
+            name: name.to_string(),
+            reason: "private (~) names are not supported; use a relative name".into(),
+        });
+    }
+    Name::parse(name).map_err(|e| RosError::BadName {
+        name: name.to_string(),
+        reason: e.to_string(),
+    })
+}
+
+/// Runs `fut` on this thread until it completes or `timeout` passes (`None` then).
+fn block_on_timeout<F: std::future::Future>(fut: F, timeout: Duration) -> Option<F::Output> {
+    let (tx, rx) = futures::channel::oneshot::channel::<()>();
+    // A sleeper thread is the simplest timer that works with any executor.
+    let _sleeper = std::thread::spawn(move || {
+        std::thread::sleep(timeout);
+        let _ = tx.send(());
+    });
+    let fut = std::pin::pin!(fut.fuse());
+    match futures::executor::block_on(futures::future::select(fut, rx)) {
+        futures::future::Either::Left((out, _)) => Some(out),
+        futures::future::Either::Right(_) => None,
+    }
+}
+
+/// Typed publisher.
+pub struct Publisher<T: RosMessage> {
+    inner: ros2_client::Publisher<Wire<T>>,
+    topic: String,
+}
+
+impl<T: RosMessage> Publisher<T> {
+    /// Publishes `message` (non-blocking unless a reliable send window is full; then it
+    /// waits at most ros2-client's 100 ms and reports an error).
+    pub fn publish(&self, message: T) -> Result<(), RosError> {
+        self.inner
+            .publish(Wire(message))
+            .map_err(|e| RosError::Write {
+                topic: self.topic.clone(),
+                reason: e.to_string(),
+            })
+    }
+
+    /// Topic name as given at creation.
+    pub fn topic(&self) -> &str {
+        &self.topic
+    }
+}
+
+/// Typed subscription.
+pub struct Subscription<T: RosMessage> {
+    inner: ros2_client::Subscription<Wire<T>>,
+    topic: String,
+}
+
+impl<T: RosMessage> Subscription<T> {
+    /// Takes one received message if any (non-blocking). A sample that fails to
+    /// deserialise is dropped with a warning and reported as `Ok(None)`.
+    pub fn take(&self) -> Result<Option<Received<T>>, RosError> {
+        Ok(match self.take_one()? {
+            Take::Message(m) => Some(m),
+            Take::Empty | Take::Skipped => None,
+        })
+    }
+
+    /// Drains everything received so far (oldest first, at most [`MAX_DRAIN`]);
+    /// non-blocking. Undecodable samples are skipped with a warning.
+    pub fn try_recv_all(&self) -> Result<Vec<Received<T>>, RosError> {
+        let mut out = Vec::new();
+        for _ in 0..MAX_DRAIN {
+            match self.take_one()? {
+                Take::Message(m) => out.push(m),
+                Take::Skipped => {}
+                Take::Empty => break,
+            }
+        }
+        Ok(out)
+    }
+
+    fn take_one(&self) -> Result<Take<T>, RosError> {
+        match self.inner.take() {
+            Ok(Some((Wire(message), info))) => Ok(Take::Message(Received {
+                message,
+                source_time: info
+                    .source_timestamp()
+                    .map(|t| Time::from_nanos(t.to_nanos())),
+                publisher: format!("{:?}", info.publisher_gid()),
+            })),
+            Ok(None) => Ok(Take::Empty),
+            Err(ros2_client::ReadError::Deserialization { reason }) => {
+                tracing::warn!(topic = %self.topic, %reason, "dropping undecodable sample");
+                Ok(Take::Skipped)
+            }
+            Err(e) => Err(RosError::Read {
+                topic: self.topic.clone(),
+                reason: e.to_string(),
+            }),
+        }
+    }
+
+    /// Topic name as given at creation.
+    pub fn topic(&self) -> &str {
+        &self.topic
+    }
+}
+
+enum Take<T> {
+    Message(Received<T>),
+    Empty,
+    Skipped,
+}
+
+/// Request id of a received service request, needed to answer it.
+pub type RequestId = ros2_client::RmwRequestId;
+
+/// Typed service client.
+pub struct ServiceClient<S: RosService> {
+    inner: ros2_client::Client<Wire<S::Request>, Wire<S::Response>>,
+    service: String,
+    _s: PhantomData<S>,
+}
+
+impl<S: RosService> ServiceClient<S> {
+    /// Sends `request` and waits at most `timeout` for its response, polling every 5 ms.
+    /// Call [`RosNode::wait_for_service`] first: requests sent before the server is
+    /// matched are lost.
+    pub fn call(&self, request: S::Request, timeout: Duration) -> Result<S::Response, RosError> {
+        let id = self.send(request)?;
+        let deadline = Instant::now() + timeout;
+        loop {
+            while let Some((rid, resp)) = self.try_response()? {
+                if rid == id {
+                    return Ok(resp);
+                }
+                tracing::debug!(service = %self.service, "discarding response to an older request");
+            }
+            if Instant::now() >= deadline {
+                return Err(RosError::Timeout(
+                    timeout,
+                    format!("response from {}", self.service),
+                ));
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+    }
+
+    /// Sends `request` without waiting; match the answer from [`Self::try_response`].
+    pub fn send(&self, request: S::Request) -> Result<RequestId, RosError> {
+        self.inner
+            .send_request(Wire(request))
+            .map_err(|e| RosError::Write {
+                topic: self.service.clone(),
+                reason: e.to_string(),
+            })
+    }
+
+    /// Takes one received response if any (non-blocking).
+    pub fn try_response(&self) -> Result<Option<(RequestId, S::Response)>, RosError> {
+        match self.inner.receive_response() {
+            Ok(r) => Ok(r.map(|(id, Wire(resp))| (id, resp))),
+            Err(e) => Err(RosError::Read {
+                topic: self.service.clone(),
+                reason: e.to_string(),
+            }),
+        }
+    }
+}
+
+/// Typed service server.
+pub struct ServiceServer<S: RosService> {
+    inner: ros2_client::Server<Wire<S::Request>, Wire<S::Response>>,
+    service: String,
+    _s: PhantomData<S>,
+}
+
+impl<S: RosService> ServiceServer<S> {
+    /// Takes one pending request if any (non-blocking).
+    pub fn try_request(&self) -> Result<Option<(RequestId, S::Request)>, RosError> {
+        match self.inner.receive_request() {
+            Ok(r) => Ok(r.map(|(id, Wire(req))| (id, req))),
+            Err(e) => Err(RosError::Read {
+                topic: self.service.clone(),
+                reason: e.to_string(),
+            }),
+        }
+    }
+
+    /// Answers request `id`.
+    pub fn respond(&self, id: RequestId, response: S::Response) -> Result<(), RosError> {
+        self.inner
+            .send_response(id, Wire(response))
+            .map_err(|e| RosError::Write {
+                topic: self.service.clone(),
+                reason: e.to_string(),
+            })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn domain_id_unset_or_empty_is_zero() {
+        assert_eq!(parse_domain_id(None).ok(), Some(0));
+        assert_eq!(parse_domain_id(Some("")).ok(), Some(0));
+        assert_eq!(parse_domain_id(Some(" 42 ")).ok(), Some(42));
+        assert_eq!(parse_domain_id(Some("232")).ok(), Some(232));
+    }
+
+    #[test]
+    fn domain_id_out_of_range_or_garbage_is_rejected() {
+        for bad in ["233", "-1", "abc", "1.5", "70000"] {
+            assert!(
+                matches!(
+                    parse_domain_id(Some(bad)),
+                    Err(RosError::BadDomainId { .. })
+                ),
+                "{bad} accepted"
+            );
+        }
+    }
+
+    #[test]
+    fn private_and_malformed_names_are_rejected() {
+        assert!(matches!(
+            parse_name("~/pose"),
+            Err(RosError::BadName { .. })
+        ));
+        assert!(matches!(
+            parse_name("/cf1//pose"),
+            Err(RosError::BadName { .. })
+        ));
+        assert!(matches!(parse_name("/cf1/"), Err(RosError::BadName { .. })));
+        assert_eq!(
+            parse_name("/cf1/pose")
+                .map(|n| n.to_string())
+                .ok()
+                .as_deref(),
+            Some("/cf1/pose")
+        );
+        assert_eq!(
+            parse_name("pose").map(|n| n.is_absolute()).ok(),
+            Some(false)
+        );
+    }
+
+    #[test]
+    fn timeout_helper_returns_none_after_timeout_and_value_when_ready() {
+        let t0 = Instant::now();
+        assert!(
+            block_on_timeout(futures::future::pending::<()>(), Duration::from_millis(50)).is_none()
+        );
+        assert!(t0.elapsed() >= Duration::from_millis(50));
+        assert_eq!(
+            block_on_timeout(async { 7 }, Duration::from_secs(5)),
+            Some(7)
+        );
+    }
+}

@@ -1,0 +1,177 @@
+//! What a run means: the flock's shape, who follows whom, and each agent's costs and savings.
+//!
+//! Shape rule (README, "Reading a summary"), applied to the agents present at one instant,
+//! in the frame of θ_g (x along it, y to its left):
+//! - `line`: the streamwise spread of the flock is under μ/4 — nobody has fallen back;
+//! - otherwise take the frontmost agent F and split the others by side of F; on each side,
+//!   ordered outward from F, every agent must sit no farther forward than the one inside it
+//!   (tolerance μ/10), and at least 70 % of all followers must have a leader whose upwash
+//!   they receive; then both sides occupied → `V`, one side → `echelon`;
+//! - anything else → `fragmented`.
+
+use serde::Serialize;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum Shape {
+    #[serde(rename = "V")]
+    V,
+    #[serde(rename = "echelon")]
+    Echelon,
+    #[serde(rename = "line")]
+    Line,
+    #[serde(rename = "fragmented")]
+    Fragmented,
+}
+
+impl Shape {
+    pub fn is_formation(self) -> bool {
+        matches!(self, Shape::V | Shape::Echelon)
+    }
+}
+
+/// One agent at one instant, as the shape rule sees it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Placed {
+    /// World position, m.
+    pub x: f64,
+    pub y: f64,
+    /// Has a leader whose upwash it receives (W > 0).
+    pub in_upwash: bool,
+}
+
+pub fn classify(agents: &[Placed], theta_g: f64, mu: f64) -> Shape {
+    if agents.len() < 2 {
+        return Shape::Line;
+    }
+    let (s, c) = theta_g.sin_cos();
+    let local: Vec<(f64, f64)> = agents
+        .iter()
+        .map(|a| (a.x * c + a.y * s, -a.x * s + a.y * c))
+        .collect();
+    let (xmin, xmax) = local
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+            (lo.min(p.0), hi.max(p.0))
+        });
+    if xmax - xmin < 0.25 * mu {
+        return Shape::Line;
+    }
+    let front = local
+        .iter()
+        .enumerate()
+        .max_by(|a, b| a.1 .0.total_cmp(&b.1 .0))
+        .map(|(i, _)| i)
+        .unwrap_or(0);
+    let (fx, fy) = local[front];
+    let mut left: Vec<(f64, f64)> = Vec::new();
+    let mut right: Vec<(f64, f64)> = Vec::new();
+    for (i, &(x, y)) in local.iter().enumerate() {
+        if i == front {
+            continue;
+        }
+        if y >= fy {
+            left.push((y - fy, x - fx));
+        } else {
+            right.push((fy - y, x - fx));
+        }
+    }
+    let tol = 0.1 * mu;
+    let monotone = |side: &mut Vec<(f64, f64)>| {
+        side.sort_by(|a, b| a.0.total_cmp(&b.0));
+        side.windows(2).all(|w| w[1].1 <= w[0].1 + tol)
+    };
+    let followers = agents.len() - 1;
+    let helped = agents
+        .iter()
+        .enumerate()
+        .filter(|(i, a)| *i != front && a.in_upwash)
+        .count();
+    if !(monotone(&mut left) && monotone(&mut right)) || (helped as f64) < 0.7 * followers as f64 {
+        return Shape::Fragmented;
+    }
+    if !left.is_empty() && !right.is_empty() {
+        Shape::V
+    } else {
+        Shape::Echelon
+    }
+}
+
+/// Earliest time from which every later sample is a formation (V or echelon).
+pub fn emergence_time(samples: &[(f64, Shape)]) -> Option<f64> {
+    let mut t = None;
+    for &(ts, s) in samples.iter().rev() {
+        if s.is_formation() {
+            t = Some(ts);
+        } else {
+            break;
+        }
+    }
+    t
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn p(x: f64, y: f64) -> Placed {
+        Placed {
+            x,
+            y,
+            in_upwash: true,
+        }
+    }
+
+    #[test]
+    fn a_v_is_a_v() {
+        let a = [
+            p(0.0, 0.0),
+            p(-0.4, 0.5),
+            p(-0.4, -0.5),
+            p(-0.8, 1.0),
+            p(-0.8, -1.0),
+        ];
+        assert_eq!(classify(&a, 0.0, 0.4), Shape::V);
+    }
+
+    #[test]
+    fn one_sided_stagger_is_an_echelon() {
+        let a = [p(0.0, 0.0), p(-0.4, 0.5), p(-0.8, 1.0)];
+        assert_eq!(classify(&a, 0.0, 0.4), Shape::Echelon);
+    }
+
+    #[test]
+    fn unstaggered_is_a_line_and_a_zigzag_is_fragmented() {
+        let a = [p(0.0, 0.0), p(0.01, 0.5), p(-0.01, 1.0)];
+        assert_eq!(classify(&a, 0.0, 0.4), Shape::Line);
+        let z = [p(0.0, 0.0), p(-0.8, 0.5), p(-0.1, 1.0)];
+        assert_eq!(classify(&z, 0.0, 0.4), Shape::Fragmented);
+    }
+
+    #[test]
+    fn the_rule_works_in_the_frame_of_theta_g() {
+        // The V of a_v_is_a_v flying north (θ_g = π/2).
+        let a = [p(0.0, 0.0), p(-0.5, -0.4), p(0.5, -0.4)];
+        assert_eq!(classify(&a, std::f64::consts::FRAC_PI_2, 0.4), Shape::V);
+    }
+
+    #[test]
+    fn followers_outside_upwash_make_it_fragmented() {
+        let mut a = vec![p(0.0, 0.0), p(-0.4, 0.5), p(-0.8, 1.0)];
+        a[1].in_upwash = false;
+        a[2].in_upwash = false;
+        assert_eq!(classify(&a, 0.0, 0.4), Shape::Fragmented);
+    }
+
+    #[test]
+    fn emergence_is_the_start_of_the_final_formation_run() {
+        let s = [
+            (0.0, Shape::Line),
+            (1.0, Shape::V),
+            (2.0, Shape::Fragmented),
+            (3.0, Shape::V),
+            (4.0, Shape::Echelon),
+        ];
+        assert_eq!(emergence_time(&s), Some(3.0));
+        assert_eq!(emergence_time(&[(0.0, Shape::Line)]), None);
+    }
+}

@@ -1,0 +1,368 @@
+//! Running a scenario to the end and what it leaves behind: trajectory rows, shape samples,
+//! the summary of the format, and the files (summary.json, trajectory.csv).
+
+use crate::analysis::{classify, emergence_time, Placed, Shape};
+use crate::engine::{leader_threshold, SimError, Simulator};
+use crate::scenario::{ParamsConfig, Scenario};
+use anseroids_model::{fields_at, Mode, QpSolver, Source};
+use serde::Serialize;
+use std::io::Write;
+use std::path::Path;
+
+/// Interval between shape samples for the emergence time, s.
+pub const SHAPE_SAMPLE_S: f64 = 0.5;
+/// Above this many agents shapes are sampled only at the end (the rule is O(N log N) but the
+/// leader search is O(N²) without the grid).
+const SHAPE_SAMPLE_MAX_AGENTS: usize = 300;
+
+/// One row of trajectory.csv: the state at t and the decision taken there.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrajRow {
+    /// s
+    pub t: f64,
+    pub agent: usize,
+    /// m, world
+    pub x: f64,
+    pub y: f64,
+    /// rad
+    pub theta: f64,
+    /// commanded speed, m/s
+    pub v: f64,
+    /// commanded turn rate, rad/s
+    pub omega: f64,
+    pub w: f64,
+    pub m: f64,
+    pub e: f64,
+    pub mode: Mode,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct ParamsSummary {
+    pub b: f64,
+    pub gamma: f64,
+    pub omega_core: f64,
+    pub mu: f64,
+    pub sigma: f64,
+    pub kappa: f64,
+    pub c1: f64,
+    pub c2: f64,
+    pub lift: f64,
+    pub upwash_gain: f64,
+    pub v_min: f64,
+    pub v_max: f64,
+    pub omega_max: f64,
+    pub epsilon: f64,
+    pub theta_g: f64,
+    pub rho: f64,
+    pub sigma_cutoff: f64,
+    pub span_cutoff_b: f64,
+    pub taper_b: f64,
+    pub solver: QpSolver,
+    /// Isolated drag-minimising speed (C2/C1)^¼, m/s.
+    pub v_star_isolated: f64,
+}
+
+#[derive(Debug, Clone, Serialize)]
+#[allow(non_snake_case)]
+pub struct AgentDetail {
+    pub id: String,
+    pub leader: Option<String>,
+    pub offset_x_over_mu: Option<f64>,
+    pub offset_y_over_b: Option<f64>,
+    pub final_E: f64,
+    pub final_W: f64,
+    /// ∫E dt over the agent's flight (Table I's "total cost").
+    pub total_cost: f64,
+    pub max_cost: f64,
+    pub min_cost: f64,
+    pub energy_saving_pct: f64,
+    pub final_speed: f64,
+    pub v_star_final: f64,
+    pub relaxed_fraction: f64,
+    pub joined_s: f64,
+    pub left_s: Option<f64>,
+    /// Present only where this agent's parameters differ from the scenario's defaults.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub params: Option<ParamsConfig>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary {
+    pub scenario: String,
+    pub agents: usize,
+    pub duration_s: f64,
+    pub dt: f64,
+    pub seed: u64,
+    pub params: ParamsSummary,
+    pub final_shape: Shape,
+    pub emergence_time_s: Option<f64>,
+    pub relaxed_fraction: f64,
+    pub min_separation_m: f64,
+    /// Mean speed of the agents present at the end, m/s.
+    pub flock_speed_final: f64,
+    /// Followers (agents with a leader) whose final W is positive.
+    pub followers_in_upwash: usize,
+    pub agents_detail: Vec<AgentDetail>,
+}
+
+/// Everything a run produced, in memory.
+pub struct RunResult {
+    pub summary: Summary,
+    pub ids: Vec<String>,
+    pub rows: Vec<TrajRow>,
+    pub shapes: Vec<(f64, Shape)>,
+}
+
+/// Runs the scenario to its end. `progress(done, total)` is called every few hundred steps.
+pub fn run(scenario: &Scenario, progress: &mut dyn FnMut(u64, u64)) -> Result<RunResult, SimError> {
+    let mut sim = Simulator::new(scenario);
+    let total = sim.total_steps();
+    let dt = scenario.file.dt;
+    let record_every = ((scenario.record_every_s / dt).round() as u64).max(1);
+    let shape_every = ((SHAPE_SAMPLE_S / dt).round() as u64).max(1);
+    let mut rows = Vec::new();
+    let mut shapes = Vec::new();
+    let mut pre: Vec<(usize, anseroids_model::AgentState)> = Vec::new();
+    for k in 0..total {
+        let record = k % record_every == 0;
+        if record {
+            pre.clear();
+            pre.extend(sim.agents.iter().enumerate().map(|(i, a)| (i, a.state)));
+        }
+        sim.step()?;
+        if record {
+            for &(i, s) in &pre {
+                let a = &sim.agents[i];
+                if let (true, Some(o)) = (a.active, a.last) {
+                    rows.push(TrajRow {
+                        t: k as f64 * dt,
+                        agent: i,
+                        x: s.pos.x,
+                        y: s.pos.y,
+                        theta: s.theta,
+                        v: o.command.v,
+                        omega: o.command.omega,
+                        w: o.w,
+                        m: o.m,
+                        e: o.e,
+                        mode: o.mode,
+                    });
+                }
+            }
+        }
+        let last = k + 1 == total;
+        if (k + 1) % shape_every == 0 && (sim.agents.len() <= SHAPE_SAMPLE_MAX_AGENTS || last) {
+            shapes.push((sim.t, shape_now(&sim)));
+        }
+        if k % 500 == 0 || last {
+            progress(k + 1, total);
+        }
+    }
+    if shapes.is_empty() {
+        shapes.push((sim.t, shape_now(&sim)));
+    }
+    let summary = summarise(&sim, &shapes);
+    Ok(RunResult {
+        summary,
+        ids: sim.agents.iter().map(|a| a.id.clone()).collect(),
+        rows,
+        shapes,
+    })
+}
+
+fn shape_now(sim: &Simulator) -> Shape {
+    let placed: Vec<Placed> = sim
+        .agents
+        .iter()
+        .filter(|a| a.active)
+        .map(|a| Placed {
+            x: a.state.pos.x,
+            y: a.state.pos.y,
+            in_upwash: a.leader.is_some() && a.last.is_some_and(|o| o.w > 0.0),
+        })
+        .collect();
+    let mu = sim.scenario().file.params.mu;
+    classify(&placed, sim.scenario().controller.theta_g, mu)
+}
+
+fn summarise(sim: &Simulator, shapes: &[(f64, Shape)]) -> Summary {
+    let sc = sim.scenario();
+    let f = &sc.file;
+    let p = &f.params;
+    let ctrl = sc.controller;
+    let sources: Vec<(usize, Source)> = sim
+        .agents
+        .iter()
+        .enumerate()
+        .filter(|(_, a)| a.active)
+        .map(|(i, a)| {
+            (
+                i,
+                Source::new(
+                    a.state.pos,
+                    a.state.theta,
+                    a.state.v,
+                    sc.agents[i].model.wake,
+                ),
+            )
+        })
+        .collect();
+    let mut details = Vec::new();
+    let mut total_steps = 0u64;
+    let mut relaxed = 0u64;
+    let mut followers_in_upwash = 0;
+    for (i, a) in sim.agents.iter().enumerate() {
+        let spec = &sc.agents[i];
+        total_steps += a.stats.steps;
+        relaxed += a.stats.relaxed_steps;
+        let model = &spec.model;
+        // Final fields: recomputed at the final state for present agents, last step for departed.
+        let (final_w, final_e, leader) = if a.active {
+            let others: Vec<Source> = sources
+                .iter()
+                .filter(|(j, _)| *j != i)
+                .map(|(_, s)| *s)
+                .collect();
+            let fl = fields_at(&a.state.pos, model.b(), &others);
+            let leader = fl.strongest.and_then(|(k, w)| {
+                (w > leader_threshold(&others[k])).then(|| {
+                    sources
+                        .iter()
+                        .filter(|(j, _)| *j != i)
+                        .nth(k)
+                        .map(|(j, _)| *j)
+                })
+            });
+            (fl.w, fl.cost(model.params.kappa), leader.flatten())
+        } else {
+            (
+                a.last.map_or(0.0, |o| o.w),
+                a.last.map_or(0.0, |o| o.e),
+                None,
+            )
+        };
+        let (ox, oy) = match leader {
+            Some(l) => {
+                let ls = Source::new(
+                    sim.agents[l].state.pos,
+                    sim.agents[l].state.theta,
+                    0.0,
+                    sc.agents[l].model.wake,
+                );
+                let (x, y) = ls.to_local(&a.state.pos);
+                (
+                    Some(x / sc.agents[l].params.mu),
+                    Some(y / sc.agents[l].params.b),
+                )
+            }
+            None => (None, None),
+        };
+        if leader.is_some() && final_w > 0.0 {
+            followers_in_upwash += 1;
+        }
+        let speed = a.state.v;
+        let upwash = model.params.drag.upwash_speed(final_w, model.b());
+        let has = a.stats.steps > 0;
+        details.push(AgentDetail {
+            id: a.id.clone(),
+            leader: leader.map(|l| sim.agents[l].id.clone()),
+            offset_x_over_mu: ox,
+            offset_y_over_b: oy,
+            final_E: final_e,
+            final_W: final_w,
+            total_cost: a.stats.total,
+            max_cost: if has { a.stats.max } else { 0.0 },
+            min_cost: if has { a.stats.min } else { 0.0 },
+            energy_saving_pct: 100.0 * model.params.drag.saving_fraction(speed, upwash),
+            final_speed: speed,
+            v_star_final: model.params.drag.optimal_speed(upwash),
+            relaxed_fraction: if has {
+                a.stats.relaxed_steps as f64 / a.stats.steps as f64
+            } else {
+                0.0
+            },
+            joined_s: spec.join_s,
+            left_s: spec.leave_s,
+            params: (spec.params != *p).then_some(spec.params),
+        });
+    }
+    let present: Vec<f64> = sim
+        .agents
+        .iter()
+        .filter(|a| a.active)
+        .map(|a| a.state.v)
+        .collect();
+    Summary {
+        scenario: f.name.clone(),
+        agents: sim.agents.len(),
+        duration_s: f.duration_s,
+        dt: f.dt,
+        seed: f.seed,
+        params: ParamsSummary {
+            b: p.b,
+            gamma: p.gamma,
+            omega_core: p.omega_core,
+            mu: p.mu,
+            sigma: p.sigma,
+            kappa: p.kappa,
+            c1: p.c1,
+            c2: p.c2,
+            lift: p.lift,
+            upwash_gain: p.upwash_gain,
+            v_min: p.v_min,
+            v_max: p.v_max,
+            omega_max: p.omega_max,
+            epsilon: ctrl.epsilon,
+            theta_g: ctrl.theta_g,
+            rho: ctrl.rho,
+            sigma_cutoff: p.sigma_cutoff,
+            span_cutoff_b: p.span_cutoff_b,
+            taper_b: p.taper_b,
+            solver: ctrl.solver,
+            v_star_isolated: (p.c2 / p.c1).powf(0.25),
+        },
+        final_shape: shapes.last().map_or(Shape::Line, |s| s.1),
+        emergence_time_s: emergence_time(shapes),
+        relaxed_fraction: if total_steps > 0 {
+            relaxed as f64 / total_steps as f64
+        } else {
+            0.0
+        },
+        min_separation_m: if sim.min_separation.is_finite() {
+            sim.min_separation
+        } else {
+            0.0
+        },
+        flock_speed_final: if present.is_empty() {
+            0.0
+        } else {
+            present.iter().sum::<f64>() / present.len() as f64
+        },
+        followers_in_upwash,
+        agents_detail: details,
+    }
+}
+
+/// Writes trajectory.csv (columns `t,agent,x,y,theta,v,omega,W,M,E,mode`).
+pub fn write_trajectory(path: &Path, result: &RunResult) -> std::io::Result<()> {
+    let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
+    writeln!(w, "t,agent,x,y,theta,v,omega,W,M,E,mode")?;
+    for r in &result.rows {
+        let mode = match r.mode {
+            Mode::Nominal => "nominal",
+            Mode::Relaxed => "relaxed",
+        };
+        writeln!(
+            w,
+            "{:.4},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6e},{:.6e},{:.6e},{}",
+            r.t, result.ids[r.agent], r.x, r.y, r.theta, r.v, r.omega, r.w, r.m, r.e, mode
+        )?;
+    }
+    w.flush()
+}
+
+/// Writes summary.json.
+pub fn write_summary(path: &Path, summary: &Summary) -> std::io::Result<()> {
+    let text = serde_json::to_string_pretty(summary).map_err(std::io::Error::other)?;
+    std::fs::write(path, text + "\n")
+}

@@ -1,0 +1,485 @@
+//! Scenario files: YAML, strict (unknown keys are errors), every error naming the file, the
+//! field and the reason.
+
+use anseroids_model::{
+    AgentModel, AgentParams, ControllerParams, DragParams, Limits, ModelError, QpSolver, WakeParams,
+};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// A configuration problem: which file, which field, why.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    #[error("{file}: cannot read: {source}")]
+    Io {
+        file: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{file}: field `{field}`: {reason}")]
+    Invalid {
+        file: PathBuf,
+        field: String,
+        reason: String,
+    },
+}
+
+/// Every per-agent parameter, flat, under the names the summary reports.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParamsConfig {
+    /// Half wing span, m.
+    pub b: f64,
+    /// Tip-vortex circulation Γ, m²/s.
+    pub gamma: f64,
+    /// Vortex-core rotation rate Ω, 1/s.
+    pub omega_core: f64,
+    /// Distance behind the source of the wake's peak, m.
+    pub mu: f64,
+    /// Streamwise length scale of the wake, m.
+    pub sigma: f64,
+    /// Weight of the rolling tendency in E, 1/m.
+    pub kappa: f64,
+    /// Profile-drag constant, N·s²/m².
+    pub c1: f64,
+    /// Induced-drag constant, N·m²/s².
+    pub c2: f64,
+    /// Lift (weight), N.
+    pub lift: f64,
+    /// Calibration from span-averaged W to the drag law's upwash speed (dimensionless).
+    #[serde(default = "one")]
+    pub upwash_gain: f64,
+    /// Airspeed bounds, m/s.
+    pub v_min: f64,
+    pub v_max: f64,
+    /// Turn-rate bound, rad/s.
+    pub omega_max: f64,
+    /// Range cut-offs (σ streamwise, b spanwise, and the spanwise fade width in b).
+    #[serde(default = "six")]
+    pub sigma_cutoff: f64,
+    #[serde(default = "twenty")]
+    pub span_cutoff_b: f64,
+    #[serde(default = "five")]
+    pub taper_b: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+fn six() -> f64 {
+    6.0
+}
+fn twenty() -> f64 {
+    20.0
+}
+fn five() -> f64 {
+    5.0
+}
+
+/// Per-agent overrides for heterogeneous fleets; absent fields keep the defaults.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParamsOverride {
+    pub b: Option<f64>,
+    pub gamma: Option<f64>,
+    pub omega_core: Option<f64>,
+    pub mu: Option<f64>,
+    pub sigma: Option<f64>,
+    pub kappa: Option<f64>,
+    pub c1: Option<f64>,
+    pub c2: Option<f64>,
+    pub lift: Option<f64>,
+    pub upwash_gain: Option<f64>,
+    pub v_min: Option<f64>,
+    pub v_max: Option<f64>,
+    pub omega_max: Option<f64>,
+}
+
+impl ParamsConfig {
+    fn with(mut self, o: &ParamsOverride) -> Self {
+        macro_rules! take {
+            ($($f:ident),*) => { $( if let Some(v) = o.$f { self.$f = v; } )* };
+        }
+        take!(
+            b,
+            gamma,
+            omega_core,
+            mu,
+            sigma,
+            kappa,
+            c1,
+            c2,
+            lift,
+            upwash_gain,
+            v_min,
+            v_max,
+            omega_max
+        );
+        self
+    }
+
+    pub fn to_model(&self) -> Result<AgentModel, ModelError> {
+        AgentModel::new(AgentParams {
+            wake: WakeParams {
+                b: self.b,
+                gamma: self.gamma,
+                omega_core: self.omega_core,
+                mu: self.mu,
+                sigma: self.sigma,
+                sigma_cutoff: self.sigma_cutoff,
+                span_cutoff_b: self.span_cutoff_b,
+                taper_b: self.taper_b,
+            },
+            drag: DragParams {
+                c1: self.c1,
+                c2: self.c2,
+                lift: self.lift,
+                upwash_gain: self.upwash_gain,
+            },
+            kappa: self.kappa,
+            limits: Limits {
+                v_min: self.v_min,
+                v_max: self.v_max,
+                omega_max: self.omega_max,
+            },
+        })
+    }
+}
+
+/// Controller parameters as written in a file.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerConfig {
+    /// Heading band half width, rad.
+    pub epsilon: f64,
+    /// Global heading, rad (CCW from world +x).
+    pub theta_g: f64,
+    /// Allowed rise rate of E (≤ 0).
+    pub rho: f64,
+    #[serde(default)]
+    pub solver: QpSolver,
+    /// Look-ahead of the turn-rate term, s (default: one step).
+    #[serde(default)]
+    pub horizon_s: Option<f64>,
+    /// What an agent assumes of the others' speeds over a step.
+    #[serde(default)]
+    pub neighbour_speed: NeighbourSpeed,
+}
+
+/// The paper's constant-speed assumption, read two ways.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NeighbourSpeed {
+    /// Each neighbour keeps the speed it was last seen flying.
+    #[default]
+    Measured,
+    /// Each neighbour flies at its isolated optimal speed (C2/C1)^(1/4).
+    IsolatedOptimum,
+}
+
+impl From<ControllerConfig> for ControllerParams {
+    fn from(c: ControllerConfig) -> Self {
+        ControllerParams {
+            epsilon: c.epsilon,
+            theta_g: c.theta_g,
+            rho: c.rho,
+            solver: c.solver,
+            horizon_s: c.horizon_s,
+        }
+    }
+}
+
+/// A line of agents side by side across θ_g.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LineAbreast {
+    pub count: usize,
+    /// Centre-to-centre spacing, m.
+    pub spacing_m: f64,
+    /// Uniform random streamwise offsets in ±jitter, m (seeded).
+    #[serde(default)]
+    pub jitter_x_m: f64,
+    /// Uniform random lateral offsets in ±jitter, m (seeded).
+    #[serde(default)]
+    pub jitter_y_m: f64,
+    /// Initial speed, m/s; default each agent's isolated v*.
+    #[serde(default)]
+    pub speed_mps: Option<f64>,
+}
+
+/// One explicitly placed agent; it may join late and leave early (open system).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AgentConfig {
+    pub id: String,
+    /// World position, m.
+    pub x: f64,
+    pub y: f64,
+    /// Heading, rad; default θ_g.
+    #[serde(default)]
+    pub heading: Option<f64>,
+    /// Initial speed, m/s; default the isolated v*.
+    #[serde(default)]
+    pub speed: Option<f64>,
+    /// Time it appears, s.
+    #[serde(default)]
+    pub join_s: f64,
+    /// Time it leaves, s (never if absent).
+    #[serde(default)]
+    pub leave_s: Option<f64>,
+    #[serde(default)]
+    pub params: ParamsOverride,
+}
+
+/// Agents of the line that leave or are replaced: `id` names a generated agent (`a0`, `a1`, …).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LeaveEvent {
+    pub id: String,
+    pub at_s: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioFile {
+    pub name: String,
+    pub duration_s: f64,
+    /// Control and integration step, s.
+    pub dt: f64,
+    #[serde(default)]
+    pub seed: u64,
+    pub params: ParamsConfig,
+    pub controller: ControllerConfig,
+    #[serde(default)]
+    pub line_abreast: Option<LineAbreast>,
+    #[serde(default)]
+    pub agents: Vec<AgentConfig>,
+    #[serde(default)]
+    pub leave: Vec<LeaveEvent>,
+    /// Interval between trajectory rows, s; default 0.05.
+    #[serde(default)]
+    pub record_every_s: Option<f64>,
+}
+
+/// One agent as the simulator starts it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AgentSpec {
+    pub id: String,
+    pub params: ParamsConfig,
+    pub model: AgentModel,
+    pub x: f64,
+    pub y: f64,
+    pub heading: f64,
+    pub speed: f64,
+    pub join_s: f64,
+    pub leave_s: Option<f64>,
+}
+
+/// A validated scenario.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    pub file: ScenarioFile,
+    pub controller: ControllerParams,
+    pub agents: Vec<AgentSpec>,
+    pub record_every_s: f64,
+}
+
+impl Scenario {
+    pub fn load(path: &Path) -> Result<Self, ConfigError> {
+        Self::load_with_seed(path, None)
+    }
+
+    /// Loads a file, replacing its seed (which places the jittered line) when one is given.
+    pub fn load_with_seed(path: &Path, seed: Option<u64>) -> Result<Self, ConfigError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+            file: path.to_path_buf(),
+            source,
+        })?;
+        Self::from_yaml_with_seed(&text, path, seed)
+    }
+
+    /// Parses and validates; `origin` names the file in errors.
+    pub fn from_yaml(text: &str, origin: &Path) -> Result<Self, ConfigError> {
+        Self::from_yaml_with_seed(text, origin, None)
+    }
+
+    fn from_yaml_with_seed(
+        text: &str,
+        origin: &Path,
+        seed: Option<u64>,
+    ) -> Result<Self, ConfigError> {
+        let invalid = |field: String, reason: String| ConfigError::Invalid {
+            file: origin.to_path_buf(),
+            field,
+            reason,
+        };
+        let de = serde_yaml::Deserializer::from_str(text);
+        let mut file: ScenarioFile = serde_path_to_error::deserialize(de).map_err(|e| {
+            let path = e.path().to_string();
+            invalid(
+                if path == "." {
+                    "(top level)".into()
+                } else {
+                    path
+                },
+                e.into_inner().to_string(),
+            )
+        })?;
+        if let Some(s) = seed {
+            file.seed = s;
+        }
+        Self::validate(file, &invalid)
+    }
+
+    fn validate(
+        file: ScenarioFile,
+        invalid: &dyn Fn(String, String) -> ConfigError,
+    ) -> Result<Self, ConfigError> {
+        let model_err = |prefix: &str, e: ModelError| {
+            invalid(
+                format!("{prefix}{}", e.field),
+                format!("{} (got {})", e.reason, e.value),
+            )
+        };
+        if !(file.duration_s.is_finite() && file.duration_s > 0.0) {
+            return Err(invalid(
+                "duration_s".into(),
+                "must be finite and > 0".into(),
+            ));
+        }
+        if !(file.dt.is_finite() && file.dt > 0.0 && file.dt <= file.duration_s) {
+            return Err(invalid(
+                "dt".into(),
+                "must be finite, > 0 and <= duration_s".into(),
+            ));
+        }
+        let record_every_s = file.record_every_s.unwrap_or(0.05).max(file.dt);
+        if !record_every_s.is_finite() {
+            return Err(invalid("record_every_s".into(), "must be finite".into()));
+        }
+        let base = file
+            .params
+            .to_model()
+            .map_err(|e| model_err("params.", e))?;
+        let controller: ControllerParams = file.controller.into();
+        controller
+            .validate()
+            .map_err(|e| model_err("controller.", e))?;
+
+        let mut agents = Vec::new();
+        if let Some(line) = &file.line_abreast {
+            if line.count == 0 || line.count > 100_000 {
+                return Err(invalid(
+                    "line_abreast.count".into(),
+                    "must be in 1..=100000".into(),
+                ));
+            }
+            for (name, v) in [
+                ("spacing_m", line.spacing_m),
+                ("jitter_x_m", line.jitter_x_m),
+                ("jitter_y_m", line.jitter_y_m),
+            ] {
+                if !(v.is_finite() && v >= 0.0) {
+                    return Err(invalid(
+                        format!("line_abreast.{name}"),
+                        "must be finite and >= 0".into(),
+                    ));
+                }
+            }
+            if line.spacing_m == 0.0 {
+                return Err(invalid(
+                    "line_abreast.spacing_m".into(),
+                    "must be > 0".into(),
+                ));
+            }
+            use rand::{Rng, SeedableRng};
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(file.seed);
+            let (s, c) = controller.theta_g.sin_cos();
+            let half = (line.count as f64 - 1.0) / 2.0;
+            for k in 0..line.count {
+                let lateral = (k as f64 - half) * line.spacing_m
+                    + line.jitter_y_m * rng.gen_range(-1.0..=1.0);
+                let along = line.jitter_x_m * rng.gen_range(-1.0..=1.0);
+                let speed = line.speed_mps.unwrap_or(base.v_iso);
+                agents.push(AgentSpec {
+                    id: format!("a{k}"),
+                    params: file.params,
+                    model: base,
+                    x: along * c - lateral * s,
+                    y: along * s + lateral * c,
+                    heading: controller.theta_g,
+                    speed,
+                    join_s: 0.0,
+                    leave_s: None,
+                });
+            }
+        }
+        for (i, a) in file.agents.iter().enumerate() {
+            let at = |f: &str| format!("agents[{i}].{f}");
+            let params = file.params.with(&a.params);
+            let model = params
+                .to_model()
+                .map_err(|e| model_err(&at("params."), e))?;
+            for (f, v) in [("x", a.x), ("y", a.y), ("join_s", a.join_s)] {
+                if !v.is_finite() {
+                    return Err(invalid(at(f), "must be finite".into()));
+                }
+            }
+            if a.heading.is_some_and(|h| !h.is_finite()) {
+                return Err(invalid(at("heading"), "must be finite".into()));
+            }
+            if a.speed.is_some_and(|v| !(v.is_finite() && v > 0.0)) {
+                return Err(invalid(at("speed"), "must be finite and > 0".into()));
+            }
+            if a.leave_s.is_some_and(|l| !(l.is_finite() && l > a.join_s)) {
+                return Err(invalid(at("leave_s"), "must be finite and > join_s".into()));
+            }
+            agents.push(AgentSpec {
+                id: a.id.clone(),
+                params,
+                model,
+                x: a.x,
+                y: a.y,
+                heading: a.heading.unwrap_or(controller.theta_g),
+                speed: a.speed.unwrap_or(model.v_iso),
+                join_s: a.join_s,
+                leave_s: a.leave_s,
+            });
+        }
+        for (i, ev) in file.leave.iter().enumerate() {
+            let Some(a) = agents.iter_mut().find(|a| a.id == ev.id) else {
+                return Err(invalid(
+                    format!("leave[{i}].id"),
+                    format!("no agent `{}`", ev.id),
+                ));
+            };
+            if !(ev.at_s.is_finite() && ev.at_s > a.join_s) {
+                return Err(invalid(
+                    format!("leave[{i}].at_s"),
+                    "must be finite and after the agent joins".into(),
+                ));
+            }
+            a.leave_s = Some(ev.at_s);
+        }
+        if agents.is_empty() {
+            return Err(invalid(
+                "agents".into(),
+                "the scenario has no agents (give line_abreast or agents)".into(),
+            ));
+        }
+        let mut ids: Vec<&str> = agents.iter().map(|a| a.id.as_str()).collect();
+        ids.sort_unstable();
+        if let Some(w) = ids.windows(2).find(|w| w[0] == w[1]) {
+            return Err(invalid(
+                "agents".into(),
+                format!("duplicate agent id `{}`", w[0]),
+            ));
+        }
+        Ok(Self {
+            file,
+            controller,
+            agents,
+            record_every_s,
+        })
+    }
+}

@@ -1,0 +1,216 @@
+//! A recording backend for tests: every call is logged with its time, and faults can be injected
+//! per drone.
+
+use super::{BackendError, FleetBackend, LinkState, Telemetry};
+use crate::command::DroneId;
+use crate::mapping::{HoverSetpoint, VelocityWorldSetpoint};
+use std::collections::BTreeMap;
+
+/// One operation as the fake saw it.
+#[derive(Debug, Clone, PartialEq)]
+pub enum BackendOp {
+    /// `connect`.
+    Connect,
+    /// `send_velocity_world`.
+    VelocityWorld(VelocityWorldSetpoint),
+    /// `send_hover`.
+    Hover(HoverSetpoint),
+    /// `takeoff(height m, duration s)`.
+    Takeoff {
+        /// m.
+        height_m: f64,
+        /// s.
+        duration_s: f64,
+    },
+    /// `land(height m, duration s)`.
+    Land {
+        /// m.
+        height_m: f64,
+        /// s.
+        duration_s: f64,
+    },
+    /// `notify_setpoints_stop(ms)`.
+    NotifySetpointsStop(u32),
+    /// `emergency_stop`.
+    EmergencyStop,
+}
+
+/// A recorded call.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FakeCall {
+    /// Bridge time of the call, s.
+    pub t: f64,
+    /// Time the drone would act on it (`t` + injected delay), s; `None` if lost or refused.
+    pub delivered_at: Option<f64>,
+    /// Drone.
+    pub id: DroneId,
+    /// What.
+    pub op: BackendOp,
+    /// Whether the call returned `Ok`.
+    pub ok: bool,
+}
+
+/// Faults to inject for one drone.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FakeFaults {
+    /// Commands return `Ok` but never arrive.
+    pub lose_commands: bool,
+    /// Delivery delay, s.
+    pub delay_s: f64,
+    /// Every call returns [`BackendError::Refused`].
+    pub refuse: bool,
+    /// Link down: calls return [`BackendError::LinkLost`], telemetry says `Failed`.
+    pub link_down: bool,
+}
+
+/// Recording fake backend.
+#[derive(Debug, Default)]
+pub struct FakeBackend {
+    calls: Vec<FakeCall>,
+    faults: BTreeMap<DroneId, FakeFaults>,
+    battery_v: BTreeMap<DroneId, f64>,
+    connected: BTreeMap<DroneId, bool>,
+}
+
+impl FakeBackend {
+    /// Empty fake; every drone connects and reports 4.0 V unless told otherwise.
+    pub fn new() -> Self {
+        Self::default()
+    }
+    /// Set the faults for one drone.
+    pub fn set_faults(&mut self, id: &DroneId, f: FakeFaults) {
+        self.faults.insert(id.clone(), f);
+    }
+    /// Report this battery voltage (V) for a drone from now on.
+    pub fn set_battery(&mut self, id: &DroneId, volts: f64) {
+        self.battery_v.insert(id.clone(), volts);
+    }
+    /// Every call so far, in order.
+    pub fn calls(&self) -> &[FakeCall] {
+        &self.calls
+    }
+    /// Calls for one drone.
+    pub fn calls_for<'a>(&'a self, id: &'a DroneId) -> impl Iterator<Item = &'a FakeCall> + 'a {
+        self.calls.iter().filter(move |c| &c.id == id)
+    }
+    /// Forget recorded calls.
+    pub fn clear_calls(&mut self) {
+        self.calls.clear();
+    }
+
+    fn record(&mut self, id: &DroneId, op: BackendOp, now: f64) -> Result<(), BackendError> {
+        let f = self.faults.get(id).copied().unwrap_or_default();
+        let result = if f.link_down {
+            Err(BackendError::LinkLost {
+                id: id.clone(),
+                reason: "injected link drop".into(),
+            })
+        } else if f.refuse {
+            Err(BackendError::Refused {
+                id: id.clone(),
+                reason: "injected refusal".into(),
+            })
+        } else {
+            Ok(())
+        };
+        let delivered_at = match (&result, f.lose_commands) {
+            (Ok(()), false) => Some(now + f.delay_s),
+            _ => None,
+        };
+        self.calls.push(FakeCall {
+            t: now,
+            delivered_at,
+            id: id.clone(),
+            op,
+            ok: result.is_ok(),
+        });
+        result
+    }
+}
+
+impl FleetBackend for FakeBackend {
+    fn connect(&mut self, id: &DroneId, now: f64) -> Result<(), BackendError> {
+        let r = self.record(id, BackendOp::Connect, now);
+        if r.is_ok() {
+            self.connected.insert(id.clone(), true);
+        }
+        r
+    }
+    fn send_velocity_world(
+        &mut self,
+        id: &DroneId,
+        sp: &VelocityWorldSetpoint,
+        now: f64,
+    ) -> Result<(), BackendError> {
+        self.record(id, BackendOp::VelocityWorld(*sp), now)
+    }
+    fn send_hover(
+        &mut self,
+        id: &DroneId,
+        sp: &HoverSetpoint,
+        now: f64,
+    ) -> Result<(), BackendError> {
+        self.record(id, BackendOp::Hover(*sp), now)
+    }
+    fn takeoff(
+        &mut self,
+        id: &DroneId,
+        height_m: f64,
+        duration_s: f64,
+        now: f64,
+    ) -> Result<(), BackendError> {
+        self.record(
+            id,
+            BackendOp::Takeoff {
+                height_m,
+                duration_s,
+            },
+            now,
+        )
+    }
+    fn land(
+        &mut self,
+        id: &DroneId,
+        height_m: f64,
+        duration_s: f64,
+        now: f64,
+    ) -> Result<(), BackendError> {
+        self.record(
+            id,
+            BackendOp::Land {
+                height_m,
+                duration_s,
+            },
+            now,
+        )
+    }
+    fn notify_setpoints_stop(
+        &mut self,
+        id: &DroneId,
+        remain_valid_ms: u32,
+        now: f64,
+    ) -> Result<(), BackendError> {
+        self.record(id, BackendOp::NotifySetpointsStop(remain_valid_ms), now)
+    }
+    fn emergency_stop(&mut self, id: &DroneId, now: f64) -> Result<(), BackendError> {
+        self.record(id, BackendOp::EmergencyStop, now)
+    }
+    fn poll_telemetry(&mut self, id: &DroneId, _now: f64) -> Result<Telemetry, BackendError> {
+        let f = self.faults.get(id).copied().unwrap_or_default();
+        if f.link_down {
+            return Ok(Telemetry {
+                battery_v: None,
+                link: LinkState::Failed,
+            });
+        }
+        let link = if self.connected.get(id).copied().unwrap_or(false) {
+            LinkState::Connected
+        } else {
+            LinkState::Disconnected
+        };
+        Ok(Telemetry {
+            battery_v: Some(self.battery_v.get(id).copied().unwrap_or(4.0)),
+            link,
+        })
+    }
+}

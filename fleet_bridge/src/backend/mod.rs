@@ -1,0 +1,166 @@
+//! Per-drone operations the bridge needs from a Crazyflie stack.
+//!
+//! Every method must return quickly (non-blocking or bounded by a short timeout) so one failing
+//! drone never stalls the others: a backend queues work per drone and reports failures later
+//! through [`FleetBackend::poll_telemetry`] if it cannot tell at once.
+
+use crate::command::DroneId;
+use crate::mapping::{HoverSetpoint, VelocityWorldSetpoint};
+
+#[cfg(feature = "crazyflie")]
+pub mod crazyflie;
+mod fake;
+mod mock;
+
+pub use fake::{BackendOp, FakeBackend, FakeCall, FakeFaults};
+pub use mock::{MockConfig, MockDynamics, MockFleet, MockMode};
+
+/// Errors from a backend, always naming the drone.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum BackendError {
+    /// The backend has no drone of that name.
+    #[error("drone {id}: unknown to this backend")]
+    UnknownDrone {
+        /// Drone name.
+        id: DroneId,
+    },
+    /// Operation before a successful connect.
+    #[error("drone {id}: not connected")]
+    NotConnected {
+        /// Drone name.
+        id: DroneId,
+    },
+    /// The link to the drone is down.
+    #[error("drone {id}: link lost: {reason}")]
+    LinkLost {
+        /// Drone name.
+        id: DroneId,
+        /// What was seen.
+        reason: String,
+    },
+    /// No Crazyradio (or USB at all) on this machine.
+    #[error("drone {id}: no Crazyradio available: {reason}")]
+    NoRadio {
+        /// Drone name.
+        id: DroneId,
+        /// What was checked.
+        reason: String,
+    },
+    /// The command was refused (queue full, drone locked, …).
+    #[error("drone {id}: command refused: {reason}")]
+    Refused {
+        /// Drone name.
+        id: DroneId,
+        /// Why.
+        reason: String,
+    },
+    /// The link task of this drone died (panic or error); the other drones are unaffected.
+    #[error("drone {id}: link task failed: {reason}")]
+    TaskFailed {
+        /// Drone name.
+        id: DroneId,
+        /// Panic message or error text.
+        reason: String,
+    },
+    /// A bounded operation ran out of time.
+    #[error("drone {id}: timed out after {after_s} s")]
+    Timeout {
+        /// Drone name.
+        id: DroneId,
+        /// Time limit, s.
+        after_s: f64,
+    },
+}
+
+impl BackendError {
+    /// The drone this error is about.
+    pub fn drone(&self) -> &DroneId {
+        match self {
+            BackendError::UnknownDrone { id }
+            | BackendError::NotConnected { id }
+            | BackendError::LinkLost { id, .. }
+            | BackendError::NoRadio { id, .. }
+            | BackendError::Refused { id, .. }
+            | BackendError::TaskFailed { id, .. }
+            | BackendError::Timeout { id, .. } => id,
+        }
+    }
+}
+
+/// State of one drone's link as the backend knows it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LinkState {
+    /// Never connected.
+    #[default]
+    Disconnected,
+    /// Connect in progress.
+    Connecting,
+    /// Link up.
+    Connected,
+    /// Link failed or lost.
+    Failed,
+}
+
+/// Telemetry of one drone.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Telemetry {
+    /// Battery voltage, V (`pm.vbat`), if known.
+    pub battery_v: Option<f64>,
+    /// Link state.
+    pub link: LinkState,
+}
+
+impl Telemetry {
+    /// True when the link is up.
+    pub fn link_ok(&self) -> bool {
+        self.link == LinkState::Connected
+    }
+}
+
+/// Per-drone operations. `now` is the bridge clock, s.
+pub trait FleetBackend {
+    /// Open (or start opening) the link. Must not block for long.
+    fn connect(&mut self, id: &DroneId, now: f64) -> Result<(), BackendError>;
+    /// Stream a velocity-world setpoint (SI; converted at the wire by the backend).
+    fn send_velocity_world(
+        &mut self,
+        id: &DroneId,
+        sp: &VelocityWorldSetpoint,
+        now: f64,
+    ) -> Result<(), BackendError>;
+    /// Stream a hover setpoint (SI).
+    fn send_hover(
+        &mut self,
+        id: &DroneId,
+        sp: &HoverSetpoint,
+        now: f64,
+    ) -> Result<(), BackendError>;
+    /// High-level commander take-off to `height_m` (m, absolute) over `duration_s` (s).
+    fn takeoff(
+        &mut self,
+        id: &DroneId,
+        height_m: f64,
+        duration_s: f64,
+        now: f64,
+    ) -> Result<(), BackendError>;
+    /// High-level commander land to `height_m` (m) over `duration_s` (s).
+    fn land(
+        &mut self,
+        id: &DroneId,
+        height_m: f64,
+        duration_s: f64,
+        now: f64,
+    ) -> Result<(), BackendError>;
+    /// Hand control from streamed setpoints back to the high-level commander; the last setpoint
+    /// stays valid for `remain_valid_ms` ms.
+    fn notify_setpoints_stop(
+        &mut self,
+        id: &DroneId,
+        remain_valid_ms: u32,
+        now: f64,
+    ) -> Result<(), BackendError>;
+    /// Cut the motors now; the drone locks until reboot.
+    fn emergency_stop(&mut self, id: &DroneId, now: f64) -> Result<(), BackendError>;
+    /// Latest telemetry (never waits for the drone).
+    fn poll_telemetry(&mut self, id: &DroneId, now: f64) -> Result<Telemetry, BackendError>;
+}

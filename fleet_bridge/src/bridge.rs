@@ -1,0 +1,610 @@
+//! The bridge: one `tick` per cycle decides, per drone, what to send; no sleeping inside.
+
+use crate::backend::{BackendError, FleetBackend, LinkState};
+use crate::command::{DroneId, DronePose, UnicycleCommand};
+use crate::mapping::{unicycle_to_velocity_world, AltitudeHold, HoverSetpoint, LabFrame};
+use crate::safety::{
+    BatteryConfig, BatteryMonitor, DroneHealth, Geofence, SafetyReason, SentKind, WatchdogConfig,
+    WatchdogVerdict,
+};
+use crate::sequencer::{FlightPhase, Sequencer, SequencerTiming};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// One drone in the bridge configuration.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DroneConfig {
+    /// Name (crazyflies.yaml key).
+    pub id: DroneId,
+    /// Flight height, m above the lab floor.
+    pub flight_height_m: f64,
+    /// Per-drone critical battery voltage, V (overrides `battery.critical_v`).
+    #[serde(default)]
+    pub battery_critical_v: Option<f64>,
+}
+
+/// Bridge configuration.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BridgeConfig {
+    /// Drones to fly.
+    pub drones: Vec<DroneConfig>,
+    /// Model plane placement in the lab.
+    #[serde(default)]
+    pub frame: LabFrame,
+    /// Altitude hold used while streaming.
+    #[serde(default)]
+    pub altitude: AltitudeHold,
+    /// High-level take-off duration, s.
+    #[serde(default = "default_takeoff_s")]
+    pub takeoff_duration_s: f64,
+    /// High-level land duration, s.
+    #[serde(default = "default_land_s")]
+    pub land_duration_s: f64,
+    /// Height the land segment ends at, m.
+    #[serde(default)]
+    pub land_height_m: f64,
+    /// Extra wait after a high-level segment, s.
+    #[serde(default = "default_settle_s")]
+    pub settle_s: f64,
+    /// Command watchdog.
+    #[serde(default)]
+    pub watchdog: WatchdogConfig,
+    /// Geofence box.
+    #[serde(default)]
+    pub geofence: Geofence,
+    /// Battery rule.
+    #[serde(default)]
+    pub battery: BatteryConfig,
+    /// A drone whose backend calls keep failing this long is dropped as lost, s.
+    #[serde(default = "default_link_timeout_s")]
+    pub link_timeout_s: f64,
+    /// `remain_valid_ms` passed with notify-setpoints-stop before landing, ms.
+    #[serde(default)]
+    pub notify_stop_remain_valid_ms: u32,
+}
+
+fn default_takeoff_s() -> f64 {
+    2.5
+}
+fn default_land_s() -> f64 {
+    3.0
+}
+fn default_settle_s() -> f64 {
+    0.5
+}
+fn default_link_timeout_s() -> f64 {
+    1.0
+}
+
+/// Invalid bridge configuration.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ConfigError {
+    /// A field is out of range.
+    #[error("bridge config: {field}: {reason}")]
+    Invalid {
+        /// Field path.
+        field: String,
+        /// Why.
+        reason: String,
+    },
+    /// YAML did not parse.
+    #[error("bridge config: {path}: {reason}")]
+    Parse {
+        /// Field path.
+        path: String,
+        /// Parser message.
+        reason: String,
+    },
+}
+
+impl BridgeConfig {
+    /// Config with defaults for the given drones.
+    pub fn with_drones(drones: Vec<DroneConfig>) -> Self {
+        Self {
+            drones,
+            frame: LabFrame::default(),
+            altitude: AltitudeHold::default(),
+            takeoff_duration_s: default_takeoff_s(),
+            land_duration_s: default_land_s(),
+            land_height_m: 0.0,
+            settle_s: default_settle_s(),
+            watchdog: WatchdogConfig::default(),
+            geofence: Geofence::default(),
+            battery: BatteryConfig::default(),
+            link_timeout_s: default_link_timeout_s(),
+            notify_stop_remain_valid_ms: 0,
+        }
+    }
+    /// Parse from YAML and validate.
+    pub fn from_yaml_str(text: &str) -> Result<Self, ConfigError> {
+        let de = serde_yaml::Deserializer::from_str(text);
+        let cfg: Self = serde_path_to_error::deserialize(de).map_err(|e| ConfigError::Parse {
+            path: e.path().to_string(),
+            reason: e.inner().to_string(),
+        })?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+    /// Check ranges (finite, positive durations, non-empty box, unique drones).
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let bad = |field: &str, reason: &str| {
+            Err(ConfigError::Invalid {
+                field: field.into(),
+                reason: reason.into(),
+            })
+        };
+        let pos = |x: f64| x.is_finite() && x > 0.0;
+        if self.drones.is_empty() {
+            return bad("drones", "no drones");
+        }
+        let mut seen = std::collections::BTreeSet::new();
+        for (i, d) in self.drones.iter().enumerate() {
+            if !seen.insert(&d.id) {
+                return bad(&format!("drones[{i}].id"), "duplicate drone");
+            }
+            if !pos(d.flight_height_m) {
+                return bad(
+                    &format!("drones[{i}].flight_height_m"),
+                    "must be finite and > 0",
+                );
+            }
+            if d.battery_critical_v.is_some_and(|v| !pos(v)) {
+                return bad(
+                    &format!("drones[{i}].battery_critical_v"),
+                    "must be finite and > 0",
+                );
+            }
+        }
+        let f = &self.frame;
+        if !(pos(f.scale)
+            && f.origin_x_m.is_finite()
+            && f.origin_y_m.is_finite()
+            && f.heading_rad.is_finite())
+        {
+            return bad("frame", "origin/heading must be finite and scale > 0");
+        }
+        if !(pos(self.altitude.kp_per_s) && pos(self.altitude.vz_max_mps)) {
+            return bad("altitude", "kp_per_s and vz_max_mps must be > 0");
+        }
+        for (name, v) in [
+            ("takeoff_duration_s", self.takeoff_duration_s),
+            ("land_duration_s", self.land_duration_s),
+            ("link_timeout_s", self.link_timeout_s),
+            ("watchdog.hover_after_s", self.watchdog.hover_after_s),
+            ("watchdog.land_after_s", self.watchdog.land_after_s),
+            ("geofence.lookahead_s", self.geofence.lookahead_s),
+            ("battery.critical_v", self.battery.critical_v),
+        ] {
+            if !pos(v) {
+                return bad(name, "must be finite and > 0");
+            }
+        }
+        let non_negative = |x: f64| x.is_finite() && x >= 0.0;
+        if !non_negative(self.settle_s) || !non_negative(self.battery.debounce_s) {
+            return bad("settle_s/battery.debounce_s", "must be finite and >= 0");
+        }
+        if !(self.land_height_m.is_finite() && self.land_height_m >= 0.0) {
+            return bad("land_height_m", "must be finite and >= 0");
+        }
+        if self.watchdog.land_after_s <= self.watchdog.hover_after_s {
+            return bad("watchdog", "land_after_s must exceed hover_after_s");
+        }
+        let g = &self.geofence;
+        for i in 0..3 {
+            if !(g.min_m[i].is_finite() && g.max_m[i].is_finite() && g.min_m[i] < g.max_m[i]) {
+                return bad("geofence", "min_m < max_m on every axis, finite");
+            }
+        }
+        if !(g.margin_m.is_finite() && g.margin_m >= 0.0) {
+            return bad("geofence.margin_m", "must be finite and >= 0");
+        }
+        for d in &self.drones {
+            if d.flight_height_m > g.max_m[2] || d.flight_height_m < g.min_m[2] {
+                return bad(
+                    &format!("drones.{}.flight_height_m", d.id),
+                    "outside the geofence height range",
+                );
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Result of one tick.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TickReport {
+    /// Bridge time, s.
+    pub now: f64,
+    /// Per-drone health, in drone-name order.
+    pub drones: Vec<DroneHealth>,
+    /// True when every active drone hovers or flies formation.
+    pub all_up: bool,
+    /// True when every drone is landed, stopped or lost: the run is over.
+    pub finished: bool,
+}
+
+#[derive(Debug, Clone, Default)]
+struct DroneState {
+    flight_height_m: f64,
+    critical_v: f64,
+    last_cmd: Option<(UnicycleCommand, f64)>,
+    pose: Option<DronePose>,
+    battery: BatteryMonitor,
+    battery_v: Option<f64>,
+    link_ok: bool,
+    failing_since: Option<f64>,
+    last_error: Option<String>,
+    reason: Option<SafetyReason>,
+}
+
+/// The bridge. Generic over the backend so tests use [`crate::backend::FakeBackend`].
+#[derive(Debug)]
+pub struct Bridge<B: FleetBackend> {
+    cfg: BridgeConfig,
+    backend: B,
+    seq: Sequencer,
+    drones: BTreeMap<DroneId, DroneState>,
+    estop: bool,
+}
+
+impl<B: FleetBackend> Bridge<B> {
+    /// Validate the config and build a bridge with every drone idle.
+    pub fn new(cfg: BridgeConfig, backend: B) -> Result<Self, ConfigError> {
+        cfg.validate()?;
+        let timing = SequencerTiming {
+            takeoff_s: cfg.takeoff_duration_s,
+            land_s: cfg.land_duration_s,
+            settle_s: cfg.settle_s,
+        };
+        let seq = Sequencer::new(cfg.drones.iter().map(|d| d.id.clone()), timing);
+        let drones = cfg
+            .drones
+            .iter()
+            .map(|d| {
+                (
+                    d.id.clone(),
+                    DroneState {
+                        flight_height_m: d.flight_height_m,
+                        critical_v: d.battery_critical_v.unwrap_or(cfg.battery.critical_v),
+                        ..DroneState::default()
+                    },
+                )
+            })
+            .collect();
+        Ok(Self {
+            cfg,
+            backend,
+            seq,
+            drones,
+            estop: false,
+        })
+    }
+    /// The backend (e.g. to step a [`crate::backend::MockFleet`]).
+    pub fn backend(&self) -> &B {
+        &self.backend
+    }
+    /// Mutable backend.
+    pub fn backend_mut(&mut self) -> &mut B {
+        &mut self.backend
+    }
+    /// The config in use.
+    pub fn config(&self) -> &BridgeConfig {
+        &self.cfg
+    }
+    /// Phase of one drone.
+    pub fn phase(&self, id: &DroneId) -> Option<FlightPhase> {
+        self.seq.phase(id)
+    }
+    /// True when every drone is in a terminal phase.
+    pub fn is_finished(&self) -> bool {
+        self.seq.is_finished()
+    }
+
+    /// Connect every drone. A drone that fails is dropped out (reason `LinkLost`), the rest go on.
+    pub fn connect_all(&mut self, now: f64) -> Vec<(DroneId, Result<(), BackendError>)> {
+        let ids: Vec<DroneId> = self.seq.ids().cloned().collect();
+        let mut out = Vec::with_capacity(ids.len());
+        for id in ids {
+            let r = self.backend.connect(&id, now);
+            if let Err(e) = &r {
+                tracing::warn!(drone = %id, error = %e, "connect failed; drone dropped");
+                self.seq.drop_out(&id);
+                self.seq.set_phase(&id, FlightPhase::Lost);
+                if let Some(s) = self.drones.get_mut(&id) {
+                    s.reason = Some(SafetyReason::LinkLost);
+                    s.last_error = Some(e.to_string());
+                }
+            }
+            out.push((id, r));
+        }
+        out
+    }
+    /// Start the run: every connected drone takes off (sent on the next tick).
+    pub fn start(&mut self, _now: f64) {
+        self.seq.start();
+    }
+    /// Abort (Ctrl-C): every airborne drone lands; the run ends when all are down.
+    pub fn abort(&mut self, _now: f64) {
+        tracing::info!("abort: landing every drone");
+        self.seq.abort();
+        for s in self.drones.values_mut() {
+            if s.reason.is_none() {
+                s.reason = Some(SafetyReason::Abort);
+            }
+        }
+    }
+    /// Finish normally: same as abort but with reason `Finished`.
+    pub fn finish(&mut self, now: f64) {
+        for s in self.drones.values_mut() {
+            s.reason.get_or_insert(SafetyReason::Finished);
+        }
+        self.abort(now);
+    }
+    /// Emergency stop: cut the motors of every drone **now**, and again on every later tick.
+    pub fn emergency_stop(&mut self, now: f64) -> Vec<(DroneId, Result<(), BackendError>)> {
+        tracing::error!("EMERGENCY STOP");
+        self.estop = true;
+        let ids: Vec<DroneId> = self.seq.ids().cloned().collect();
+        ids.into_iter()
+            .map(|id| {
+                let r = self.estop_one(&id, now);
+                (id, r)
+            })
+            .collect()
+    }
+
+    fn estop_one(&mut self, id: &DroneId, now: f64) -> Result<(), BackendError> {
+        let r = self.backend.emergency_stop(id, now);
+        self.seq.set_phase(id, FlightPhase::EmergencyStopped);
+        self.seq.drop_out(id);
+        if let Some(s) = self.drones.get_mut(id) {
+            s.reason = Some(SafetyReason::EmergencyStop);
+            s.last_error = r.as_ref().err().map(|e| e.to_string());
+        }
+        r
+    }
+
+    /// One bridge cycle at time `now` s. `commands` are `(drone, command, stamp s)` received since
+    /// the last tick (latest stamp wins); `poses` the latest lab poses.
+    pub fn tick(
+        &mut self,
+        now: f64,
+        commands: &[(DroneId, UnicycleCommand, f64)],
+        poses: &[(DroneId, DronePose)],
+    ) -> TickReport {
+        for (id, cmd, stamp) in commands {
+            if let Some(s) = self.drones.get_mut(id) {
+                if !cmd.is_finite() || !stamp.is_finite() {
+                    tracing::warn!(drone = %id, "non-finite command ignored");
+                    continue;
+                }
+                if s.last_cmd.is_none_or(|(_, t)| *stamp >= t) {
+                    s.last_cmd = Some((*cmd, *stamp));
+                }
+            }
+        }
+        for (id, p) in poses {
+            if let Some(s) = self.drones.get_mut(id) {
+                if p.is_finite() {
+                    s.pose = Some(*p);
+                }
+            }
+        }
+        let ids: Vec<DroneId> = self.seq.ids().cloned().collect();
+        let mut sent: BTreeMap<DroneId, SentKind> = BTreeMap::new();
+
+        if self.estop {
+            for id in &ids {
+                let _ = self.estop_one(id, now);
+                sent.insert(id.clone(), SentKind::EmergencyStop);
+            }
+            return self.report(now, sent);
+        }
+
+        // Telemetry and the per-drone safety rules that change phase.
+        for id in &ids {
+            let tel = self.backend.poll_telemetry(id, now);
+            let phase = self.seq.phase(id).unwrap_or(FlightPhase::Lost);
+            let Some(s) = self.drones.get_mut(id) else {
+                continue;
+            };
+            match tel {
+                Ok(t) => {
+                    s.battery_v = t.battery_v.or(s.battery_v);
+                    s.link_ok = t.link == LinkState::Connected;
+                    if t.link == LinkState::Failed {
+                        s.failing_since.get_or_insert(now);
+                    }
+                    let low = s.battery.update(
+                        t.battery_v,
+                        s.critical_v,
+                        self.cfg.battery.debounce_s,
+                        now,
+                    );
+                    if low && phase.is_airborne() && !matches!(phase, FlightPhase::Landing { .. }) {
+                        tracing::warn!(drone = %id, volts = ?t.battery_v, "battery critical: landing and dropping out");
+                        s.reason = Some(SafetyReason::LowBattery);
+                        self.seq.land(id);
+                        self.seq.drop_out(id);
+                    }
+                }
+                Err(e) => {
+                    s.link_ok = false;
+                    s.failing_since.get_or_insert(now);
+                    s.last_error = Some(e.to_string());
+                }
+            }
+            if let Some(p) = s.pose {
+                if phase.is_airborne()
+                    && !matches!(phase, FlightPhase::Landing { .. })
+                    && self.cfg.geofence.breached(&p)
+                {
+                    tracing::warn!(drone = %id, ?p, "outside the geofence: landing");
+                    s.reason = Some(SafetyReason::GeofenceLand);
+                    self.seq.land(id);
+                    self.seq.drop_out(id);
+                }
+            }
+            if let Some(since) = s.failing_since {
+                if now - since >= self.cfg.link_timeout_s
+                    && !self.seq.phase(id).is_some_and(|p| p.is_terminal())
+                {
+                    tracing::warn!(drone = %id, "link failing for {:.2} s: dropped as lost", now - since);
+                    s.reason = Some(SafetyReason::LinkLost);
+                    self.seq.drop_out(id);
+                    self.seq.set_phase(id, FlightPhase::Lost);
+                }
+            }
+        }
+
+        self.seq.advance(now);
+
+        // Per-drone action for its phase.
+        for id in &ids {
+            let phase = self.seq.phase(id).unwrap_or(FlightPhase::Lost);
+            let kind = self.act(id, phase, now);
+            sent.insert(id.clone(), kind);
+        }
+        self.seq.advance(now);
+        self.report(now, sent)
+    }
+
+    fn act(&mut self, id: &DroneId, phase: FlightPhase, now: f64) -> SentKind {
+        let Some(s) = self.drones.get(id) else {
+            return SentKind::None;
+        };
+        let height = s.flight_height_m;
+        let (kind, result) = match phase {
+            FlightPhase::TakingOff { accepted_at: None } => {
+                let r = self
+                    .backend
+                    .takeoff(id, height, self.cfg.takeoff_duration_s, now);
+                if r.is_ok() {
+                    self.seq.set_phase(
+                        id,
+                        FlightPhase::TakingOff {
+                            accepted_at: Some(now),
+                        },
+                    );
+                }
+                (SentKind::Takeoff, r)
+            }
+            FlightPhase::Landing { accepted_at: None } => {
+                // A streamed setpoint pre-empts the high-level commander: hand back first.
+                let r = self
+                    .backend
+                    .notify_setpoints_stop(id, self.cfg.notify_stop_remain_valid_ms, now)
+                    .and_then(|()| {
+                        self.backend
+                            .land(id, self.cfg.land_height_m, self.cfg.land_duration_s, now)
+                    });
+                if r.is_ok() {
+                    self.seq.set_phase(
+                        id,
+                        FlightPhase::Landing {
+                            accepted_at: Some(now),
+                        },
+                    );
+                }
+                (SentKind::Land, r)
+            }
+            FlightPhase::Formation { since } => return self.fly(id, since, height, now),
+            _ => return SentKind::None,
+        };
+        self.note_result(id, result, now);
+        kind
+    }
+
+    fn fly(&mut self, id: &DroneId, since: f64, height: f64, now: f64) -> SentKind {
+        let Some(s) = self.drones.get_mut(id) else {
+            return SentKind::None;
+        };
+        let age = match s.last_cmd {
+            Some((_, stamp)) => now - stamp,
+            None => now - since,
+        };
+        let verdict = self.cfg.watchdog.verdict(age.max(0.0));
+        let pose = s.pose;
+        let (kind, result) = match (verdict, s.last_cmd, pose) {
+            (WatchdogVerdict::Land, _, _) => {
+                tracing::warn!(drone = %id, age, "no command for {age:.2} s: landing");
+                s.reason = Some(SafetyReason::WatchdogLand);
+                self.seq.land(id);
+                return self.act(id, FlightPhase::Landing { accepted_at: None }, now);
+            }
+            (WatchdogVerdict::Fresh, Some((cmd, _)), Some(p)) => {
+                let sp = unicycle_to_velocity_world(
+                    &cmd,
+                    &p,
+                    &self.cfg.frame,
+                    height,
+                    &self.cfg.altitude,
+                );
+                let (sp, clipped) = self.cfg.geofence.clip(&p, &sp);
+                s.reason = clipped.then_some(SafetyReason::GeofenceClip);
+                (
+                    SentKind::VelocityWorld,
+                    self.backend.send_velocity_world(id, &sp, now),
+                )
+            }
+            (v, _, p) => {
+                s.reason = Some(if p.is_none() && v == WatchdogVerdict::Fresh {
+                    SafetyReason::NoPose
+                } else {
+                    SafetyReason::WatchdogHover
+                });
+                (
+                    SentKind::Hover,
+                    self.backend
+                        .send_hover(id, &HoverSetpoint::hold(height), now),
+                )
+            }
+        };
+        self.note_result(id, result, now);
+        kind
+    }
+
+    fn note_result(&mut self, id: &DroneId, r: Result<(), BackendError>, now: f64) {
+        let Some(s) = self.drones.get_mut(id) else {
+            return;
+        };
+        match r {
+            Ok(()) => {
+                s.last_error = None;
+                s.failing_since = None;
+            }
+            Err(e) => {
+                tracing::debug!(drone = %id, error = %e, "backend call failed");
+                s.link_ok = false;
+                s.failing_since.get_or_insert(now);
+                s.last_error = Some(e.to_string());
+            }
+        }
+    }
+
+    fn report(&self, now: f64, sent: BTreeMap<DroneId, SentKind>) -> TickReport {
+        let drones = self
+            .drones
+            .iter()
+            .map(|(id, s)| DroneHealth {
+                id: id.clone(),
+                phase: self.seq.phase(id).unwrap_or(FlightPhase::Lost),
+                battery_v: s.battery_v,
+                link_ok: s.link_ok && s.last_error.is_none(),
+                last_command_age_s: s.last_cmd.map(|(_, t)| now - t),
+                reason: s.reason,
+                last_error: s.last_error.clone(),
+                sent: sent.get(id).copied().unwrap_or_default(),
+                active: self.seq.is_active(id),
+            })
+            .collect();
+        TickReport {
+            now,
+            drones,
+            all_up: self.seq.all_active_up(),
+            finished: self.seq.is_finished(),
+        }
+    }
+}

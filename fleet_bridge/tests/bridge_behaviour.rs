@@ -1,0 +1,432 @@
+//! Bridge behaviours through FakeBackend (and a closed loop through MockFleet).
+
+use fleet_bridge::backend::{BackendOp, FakeBackend, FakeFaults, MockConfig, MockFleet};
+use fleet_bridge::safety::{SafetyReason, SentKind};
+use fleet_bridge::{
+    Bridge, BridgeConfig, DroneConfig, DroneId, DronePose, FlightPhase, TickReport, UnicycleCommand,
+};
+
+const DT: f64 = 0.02; // 50 Hz bridge cycle
+
+fn ids() -> Vec<DroneId> {
+    ["a", "b", "c"].map(DroneId::from).to_vec()
+}
+
+fn config() -> BridgeConfig {
+    BridgeConfig::with_drones(
+        ids()
+            .into_iter()
+            .map(|id| DroneConfig {
+                id,
+                flight_height_m: 1.0,
+                battery_critical_v: None,
+            })
+            .collect(),
+    )
+}
+
+fn pose_at(x: f64) -> DronePose {
+    DronePose {
+        x,
+        y: 0.0,
+        z: 1.0,
+        yaw: 0.0,
+    }
+}
+
+fn poses() -> Vec<(DroneId, DronePose)> {
+    ids()
+        .into_iter()
+        .enumerate()
+        .map(|(i, id)| (id, pose_at(i as f64 * 0.5 - 0.5)))
+        .collect()
+}
+
+fn cmds(now: f64) -> Vec<(DroneId, UnicycleCommand, f64)> {
+    ids()
+        .into_iter()
+        .map(|id| {
+            (
+                id,
+                UnicycleCommand {
+                    v_mps: 0.2,
+                    omega_radps: 0.1,
+                },
+                now,
+            )
+        })
+        .collect()
+}
+
+fn health<'a>(r: &'a TickReport, id: &str) -> &'a fleet_bridge::safety::DroneHealth {
+    r.drones
+        .iter()
+        .find(|h| h.id.as_str() == id)
+        .expect("drone in report")
+}
+
+/// Connect, start, and tick until every drone flies formation. Returns the time.
+fn to_formation(b: &mut Bridge<FakeBackend>) -> f64 {
+    for (_, r) in b.connect_all(0.0) {
+        r.expect("fake connects");
+    }
+    b.start(0.0);
+    let mut t = 0.0;
+    while t < 10.0 {
+        let r = b.tick(t, &cmds(t), &poses());
+        if r.drones
+            .iter()
+            .all(|h| !h.active || matches!(h.phase, FlightPhase::Formation { .. }))
+            && r.all_up
+        {
+            return t;
+        }
+        t += DT;
+    }
+    panic!("no formation within 10 s");
+}
+
+fn ops_for(b: &Bridge<FakeBackend>, id: &str, after: f64) -> Vec<BackendOp> {
+    let id = DroneId::from(id);
+    b.backend()
+        .calls_for(&id)
+        .filter(|c| c.t >= after)
+        .map(|c| c.op.clone())
+        .collect()
+}
+
+#[test]
+fn takeoff_to_each_height_then_formation_streams_velocity_world() {
+    let mut b = Bridge::new(config(), FakeBackend::new()).expect("config ok");
+    let t = to_formation(&mut b);
+    assert!(
+        (t - 3.0).abs() < 2.0 * DT,
+        "formation after takeoff 2.5 s + settle 0.5 s, at {t}"
+    );
+    let first = ops_for(&b, "a", 0.0);
+    assert_eq!(
+        first[1],
+        BackendOp::Takeoff {
+            height_m: 1.0,
+            duration_s: 2.5
+        }
+    );
+    let r = b.tick(t + DT, &cmds(t + DT), &poses());
+    for h in &r.drones {
+        assert_eq!(h.sent, SentKind::VelocityWorld, "{h:?}");
+    }
+    match ops_for(&b, "a", t + DT).last() {
+        Some(BackendOp::VelocityWorld(sp)) => {
+            assert!(
+                (sp.vx_mps - 0.2).abs() < 1e-9
+                    && sp.vy_mps.abs() < 1e-9
+                    && (sp.yaw_rate_radps - 0.1).abs() < 1e-12,
+                "{sp:?}"
+            );
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn watchdog_hovers_at_250ms_and_lands_at_2s() {
+    let mut b = Bridge::new(config(), FakeBackend::new()).expect("config ok");
+    let t0 = to_formation(&mut b);
+    let stamp = t0;
+    let only_bc = |t: f64| {
+        cmds(t)
+            .into_iter()
+            .filter(|(id, _, _)| id.as_str() != "a")
+            .collect::<Vec<_>>()
+    };
+    let mut r = b.tick(t0 + 0.24, &only_bc(t0 + 0.24), &poses());
+    assert_eq!(
+        health(&r, "a").sent,
+        SentKind::VelocityWorld,
+        "fresh at 240 ms"
+    );
+    r = b.tick(t0 + 0.26, &only_bc(t0 + 0.26), &poses());
+    assert_eq!(
+        health(&r, "a").sent,
+        SentKind::Hover,
+        "stale at 260 ms → hover"
+    );
+    assert_eq!(health(&r, "a").reason, Some(SafetyReason::WatchdogHover));
+    assert_eq!(
+        health(&r, "b").sent,
+        SentKind::VelocityWorld,
+        "others unaffected"
+    );
+    r = b.tick(stamp + 1.99, &only_bc(stamp + 1.99), &poses());
+    assert_eq!(health(&r, "a").sent, SentKind::Hover);
+    r = b.tick(stamp + 2.01, &only_bc(stamp + 2.01), &poses());
+    assert_eq!(health(&r, "a").sent, SentKind::Land, "dead at 2 s → land");
+    assert_eq!(health(&r, "a").reason, Some(SafetyReason::WatchdogLand));
+    assert!(matches!(health(&r, "a").phase, FlightPhase::Landing { .. }));
+    assert_eq!(health(&r, "b").sent, SentKind::VelocityWorld);
+}
+
+#[test]
+fn landing_sends_notify_setpoints_stop_before_land_for_every_drone() {
+    let mut b = Bridge::new(config(), FakeBackend::new()).expect("config ok");
+    let t = to_formation(&mut b);
+    b.abort(t);
+    let r = b.tick(t + DT, &[], &poses());
+    for id in ["a", "b", "c"] {
+        let ops = ops_for(&b, id, t + DT);
+        assert_eq!(
+            ops,
+            vec![
+                BackendOp::NotifySetpointsStop(0),
+                BackendOp::Land {
+                    height_m: 0.0,
+                    duration_s: 3.0
+                }
+            ],
+            "{id}"
+        );
+        assert_eq!(health(&r, id).reason, Some(SafetyReason::Abort));
+    }
+    let mut t2 = t + DT;
+    while !b.is_finished() {
+        t2 += DT;
+        assert!(t2 < t + 10.0, "run must end with every drone landed");
+        b.tick(t2, &[], &poses());
+    }
+    assert!(b.phase(&DroneId::from("a")) == Some(FlightPhase::Landed));
+}
+
+#[test]
+fn geofence_clips_at_boundary_and_lands_a_drone_far_outside() {
+    let mut b = Bridge::new(config(), FakeBackend::new()).expect("config ok");
+    let t = to_formation(&mut b);
+    // default box x ∈ [-2, 2], margin 0.3, lookahead 0.3 s
+    let mut p = poses();
+    p[0].1 = pose_at(1.99); // a: near the +x wall, flying +x at 0.2 m/s
+    p[1].1 = pose_at(2.5); // b: 0.5 m outside → land
+    let r = b.tick(t + DT, &cmds(t + DT), &p);
+    assert_eq!(health(&r, "a").reason, Some(SafetyReason::GeofenceClip));
+    match ops_for(&b, "a", t + DT).last() {
+        Some(BackendOp::VelocityWorld(sp)) => {
+            assert!((sp.vx_mps - 0.01 / 0.3).abs() < 1e-9, "{sp:?}")
+        }
+        other => panic!("{other:?}"),
+    }
+    assert_eq!(health(&r, "b").sent, SentKind::Land);
+    assert_eq!(health(&r, "b").reason, Some(SafetyReason::GeofenceLand));
+    assert!(!health(&r, "b").active);
+    assert_eq!(health(&r, "c").sent, SentKind::VelocityWorld);
+}
+
+#[test]
+fn emergency_stop_cuts_every_drone_within_one_tick_and_repeats() {
+    let mut b = Bridge::new(config(), FakeBackend::new()).expect("config ok");
+    let t = to_formation(&mut b);
+    b.backend_mut().set_faults(
+        &DroneId::from("b"),
+        FakeFaults {
+            refuse: true,
+            ..Default::default()
+        },
+    );
+    let before = b.backend().calls().len();
+    let res = b.emergency_stop(t);
+    assert_eq!(res.len(), 3);
+    for id in ["a", "b", "c"] {
+        assert_eq!(
+            ops_for(&b, id, t).last(),
+            Some(&BackendOp::EmergencyStop),
+            "{id} stopped at once"
+        );
+    }
+    let r = b.tick(t + DT, &cmds(t + DT), &poses());
+    for h in &r.drones {
+        assert_eq!(h.sent, SentKind::EmergencyStop, "repeated next tick: {h:?}");
+        assert_eq!(h.phase, FlightPhase::EmergencyStopped);
+    }
+    assert!(r.finished);
+    // nothing but e-stops after the stop
+    assert!(b.backend().calls()[before..]
+        .iter()
+        .all(|c| c.op == BackendOp::EmergencyStop));
+}
+
+#[test]
+fn low_battery_lands_that_drone_and_the_others_carry_on() {
+    let mut b = Bridge::new(config(), FakeBackend::new()).expect("config ok");
+    let t = to_formation(&mut b);
+    b.backend_mut().set_battery(&DroneId::from("c"), 3.0);
+    let mut now = t;
+    let mut landed_at = None;
+    while now < t + 2.0 {
+        now += DT;
+        let r = b.tick(now, &cmds(now), &poses());
+        if health(&r, "c").sent == SentKind::Land {
+            landed_at = Some(now);
+            assert_eq!(health(&r, "c").reason, Some(SafetyReason::LowBattery));
+            assert!(!health(&r, "c").active);
+        }
+        assert_eq!(health(&r, "a").sent, SentKind::VelocityWorld);
+    }
+    let landed_at = landed_at.expect("c landed");
+    assert!(
+        (landed_at - t - 1.0).abs() < 2.0 * DT,
+        "after the 1 s debounce: {}",
+        landed_at - t
+    );
+}
+
+#[test]
+fn refusing_drone_does_not_block_takeoff_or_formation_of_others() {
+    let mut fake = FakeBackend::new();
+    fake.set_faults(
+        &DroneId::from("b"),
+        FakeFaults {
+            refuse: true,
+            ..Default::default()
+        },
+    );
+    let mut b = Bridge::new(config(), fake).expect("config ok");
+    let _ = b.connect_all(0.0);
+    assert_eq!(
+        b.phase(&DroneId::from("b")),
+        Some(FlightPhase::Lost),
+        "refused connect → dropped"
+    );
+    b.start(0.0);
+    let mut t = 0.0;
+    let mut formation_at = None;
+    while t < 5.0 {
+        let r = b.tick(t, &cmds(t), &poses());
+        if formation_at.is_none() && matches!(health(&r, "a").phase, FlightPhase::Formation { .. })
+        {
+            formation_at = Some(t);
+            assert!(matches!(
+                health(&r, "c").phase,
+                FlightPhase::Formation { .. }
+            ));
+        }
+        t += DT;
+    }
+    assert!(formation_at.is_some_and(|f| f < 3.1), "{formation_at:?}");
+}
+
+#[test]
+fn link_lost_in_flight_drops_drone_after_timeout_others_continue() {
+    let mut b = Bridge::new(config(), FakeBackend::new()).expect("config ok");
+    let t = to_formation(&mut b);
+    b.backend_mut().set_faults(
+        &DroneId::from("a"),
+        FakeFaults {
+            link_down: true,
+            ..Default::default()
+        },
+    );
+    let mut now = t;
+    let mut r = b.tick(now, &cmds(now), &poses());
+    while now < t + 1.5 {
+        now += DT;
+        r = b.tick(now, &cmds(now), &poses());
+        assert_eq!(
+            health(&r, "b").sent,
+            SentKind::VelocityWorld,
+            "b keeps flying at {now}"
+        );
+    }
+    assert_eq!(health(&r, "a").phase, FlightPhase::Lost);
+    assert_eq!(health(&r, "a").reason, Some(SafetyReason::LinkLost));
+    assert!(!health(&r, "a").link_ok);
+}
+
+#[test]
+fn lost_commands_are_invisible_but_delayed_ones_are_recorded_with_delivery_time() {
+    let mut fake = FakeBackend::new();
+    let a = DroneId::from("a");
+    fake.set_faults(
+        &a,
+        FakeFaults {
+            delay_s: 0.1,
+            ..Default::default()
+        },
+    );
+    let mut b = Bridge::new(config(), fake).expect("config ok");
+    let t = to_formation(&mut b);
+    b.tick(t + DT, &cmds(t + DT), &poses());
+    let last = b.backend().calls_for(&a).last().cloned().expect("call");
+    assert_eq!(last.delivered_at, Some(t + DT + 0.1));
+    b.backend_mut().set_faults(
+        &a,
+        FakeFaults {
+            lose_commands: true,
+            ..Default::default()
+        },
+    );
+    b.tick(t + 2.0 * DT, &cmds(t + 2.0 * DT), &poses());
+    let last = b.backend().calls_for(&a).last().cloned().expect("call");
+    assert!(last.ok && last.delivered_at.is_none());
+}
+
+#[test]
+fn closed_loop_with_mock_fleet_takes_off_flies_and_lands_everyone() {
+    let start: Vec<(DroneId, DronePose)> = ids()
+        .into_iter()
+        .enumerate()
+        .map(|(i, id)| {
+            (
+                id,
+                DronePose {
+                    x: i as f64 * 0.5 - 0.5,
+                    ..Default::default()
+                },
+            )
+        })
+        .collect();
+    let fleet = MockFleet::new(MockConfig::default(), start).with_noise(0.005, 0.05, 7);
+    let mut b = Bridge::new(config(), fleet).expect("config ok");
+    for (_, r) in b.connect_all(0.0) {
+        r.expect("mock connects");
+    }
+    b.start(0.0);
+    let mut t = 0.0;
+    let mut flew = false;
+    while t < 20.0 {
+        b.backend_mut().step_to(t);
+        let p = b.backend_mut().poses();
+        let r = b.tick(t, &cmds(t), &p);
+        if r.drones
+            .iter()
+            .all(|h| matches!(h.phase, FlightPhase::Formation { .. }))
+        {
+            flew = true;
+            for (_, pose) in &p {
+                assert!(
+                    (pose.z - 1.0).abs() < 0.05,
+                    "altitude hold at 1 m: {pose:?}"
+                );
+            }
+        }
+        if t > 6.0
+            && !b.is_finished()
+            && !b
+                .phase(&DroneId::from("a"))
+                .is_some_and(|p| matches!(p, FlightPhase::Landing { .. } | FlightPhase::Landed))
+        {
+            b.finish(t);
+        }
+        if r.finished {
+            break;
+        }
+        t += DT;
+    }
+    assert!(flew, "formation reached");
+    assert!(b.is_finished(), "run ended by {t}");
+    for id in ids() {
+        let d = b.backend().drone(&id).expect("mock drone");
+        assert!(!d.is_locked(), "{id} landed, not timed out");
+        assert!(
+            !d.motors_on() && d.pose().z == 0.0,
+            "{id} on the ground: {:?}",
+            d.mode()
+        );
+    }
+}

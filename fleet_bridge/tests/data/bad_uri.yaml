@@ -1,0 +1,10 @@
+fileversion: 3
+robots:
+  cf1:
+    enabled: true
+    uri: radio://0/80/3M/E7E7E7E701
+    initial_position: [0.0, 0.0, 0.0]
+    type: cf21
+robot_types:
+  cf21:
+    battery: {voltage_warning: 3.8, voltage_critical: 3.7}

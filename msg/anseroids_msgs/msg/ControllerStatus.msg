@@ -1,0 +1,34 @@
+# Status of one agent's constraint-driven flocking controller after a solve.
+std_msgs/Header header
+
+# Agent that this status belongs to (e.g. "cf1").
+string agent_id
+
+# Controller mode: nominal QP or relaxed (flock-cost constraint softened).
+uint8 MODE_NOMINAL=0
+uint8 MODE_RELAXED=1
+uint8 mode
+
+# Desired cruise speed v*, m/s.
+float64 v_star
+# Predicted rate of change of the cost to flock dE/dt under the chosen input, m^2/s^2.
+float64 e_dot_predicted
+# Cost to flock E, m^2/s; upwash W, m^2/s; rolling tendency M, m^3/s.
+float64 e
+float64 w
+float64 m
+
+# Commanded forward speed, m/s, and yaw rate, rad/s (counter-clockwise positive).
+float64 v_cmd
+float64 omega_cmd
+
+# Names of constraints active at the solution, any of:
+# "v_min", "v_max", "omega_min", "omega_max", "heading_band", "flock_cost".
+string[] active_constraints
+
+# Agent this one is following ("" if none).
+string leader
+# Number of neighbours considered in the solve.
+uint32 neighbours
+# Wall-clock time spent in the solver, microseconds.
+float64 solve_time_us

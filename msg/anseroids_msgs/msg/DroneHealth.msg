@@ -1,0 +1,24 @@
+# Health of one physical or simulated drone as seen by the fleet bridge.
+std_msgs/Header header
+
+# Drone name (e.g. "cf1").
+string drone_id
+
+uint8 STATE_IDLE=0
+uint8 STATE_TAKING_OFF=1
+uint8 STATE_HOVERING=2
+uint8 STATE_FLYING=3
+uint8 STATE_LANDING=4
+uint8 STATE_LANDED=5
+uint8 STATE_EMERGENCY=6
+uint8 STATE_FAILED=7
+uint8 state
+
+# Battery voltage, V.
+float32 battery_voltage
+# True while the radio link delivers packets.
+bool link_ok
+# Time since the last velocity command was sent to the drone, s.
+float64 last_command_age_s
+# Human-readable reason for the current state ("" if nominal).
+string reason

@@ -1,0 +1,139 @@
+use anseroids_sim::run::{write_summary, write_trajectory};
+use anseroids_sim::Scenario;
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "anseroids",
+    version,
+    about = "Emergent V-formation flight (Beaver et al.) for drone fleets"
+)]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Simulate a scenario offline (no ROS) and write summary.json, trajectory.csv and plots.
+    Sim {
+        /// Scenario file (YAML), e.g. config/flock11.yaml.
+        config: PathBuf,
+        /// Output folder (created).
+        #[arg(long, default_value = "runs/sim")]
+        out: PathBuf,
+        /// Override the scenario's random seed.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Skip the PNG plots.
+        #[arg(long)]
+        no_plots: bool,
+    },
+    /// Tabulate the wake of one leader at the origin heading +x (scenario's parameters).
+    Field {
+        config: PathBuf,
+        /// Output CSV; a PNG map is written beside it.
+        #[arg(long, default_value = "field.csv")]
+        out: PathBuf,
+        /// Grid points per axis (x from −(μ + 4σ) to +2σ, y from −6b to +6b).
+        #[arg(long, default_value_t = 201)]
+        resolution: usize,
+    },
+}
+
+pub fn main() -> ExitCode {
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
+        )
+        .with_writer(std::io::stderr)
+        .init();
+    let cli = Cli::parse();
+    let res = match cli.cmd {
+        Cmd::Sim {
+            config,
+            out,
+            seed,
+            no_plots,
+        } => sim(&config, &out, seed, !no_plots),
+        Cmd::Field {
+            config,
+            out,
+            resolution,
+        } => field(&config, &out, resolution),
+    };
+    match res {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn load(config: &Path) -> Result<Scenario> {
+    Ok(Scenario::load(config)?)
+}
+
+fn sim(config: &Path, out: &Path, seed: Option<u64>, plots: bool) -> Result<()> {
+    let scenario = Scenario::load_with_seed(config, seed)?;
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let tty = std::io::stderr().is_terminal();
+    let mut last_pct = u64::MAX;
+    let mut progress = |done: u64, total: u64| {
+        if tty {
+            let pct = done * 100 / total.max(1);
+            if pct != last_pct {
+                last_pct = pct;
+                let bar = "#".repeat((pct / 2) as usize);
+                eprint!("\r[{bar:<50}] {pct:3}%  {done}/{total} steps");
+                if done == total {
+                    eprintln!();
+                }
+            }
+        }
+    };
+    let t0 = std::time::Instant::now();
+    let result = anseroids_sim::run(&scenario, &mut progress)
+        .with_context(|| format!("simulating {}", config.display()))?;
+    let wall = t0.elapsed().as_secs_f64();
+    write_summary(&out.join("summary.json"), &result.summary).context("writing summary.json")?;
+    write_trajectory(&out.join("trajectory.csv"), &result).context("writing trajectory.csv")?;
+    if plots {
+        anseroids_sim::figures::write_all(out, &scenario, &result).context("drawing plots")?;
+    }
+    let s = &result.summary;
+    tracing::info!(
+        scenario = %s.scenario, agents = s.agents, shape = ?s.final_shape,
+        emergence_s = ?s.emergence_time_s, relaxed = s.relaxed_fraction,
+        wall_s = format!("{wall:.2}"), out = %out.display(), "simulation done"
+    );
+    println!(
+        "{}",
+        serde_json::to_string_pretty(&serde_json::json!({
+            "scenario": s.scenario, "final_shape": s.final_shape, "emergence_time_s": s.emergence_time_s,
+            "followers_in_upwash": s.followers_in_upwash, "relaxed_fraction": s.relaxed_fraction,
+            "flock_speed_final": s.flock_speed_final, "out": out.display().to_string(),
+        }))?
+    );
+    Ok(())
+}
+
+fn field(config: &Path, out: &Path, resolution: usize) -> Result<()> {
+    let scenario = load(config)?;
+    if !(3..=2001).contains(&resolution) {
+        anyhow::bail!("--resolution must be in 3..=2001, got {resolution}");
+    }
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    anseroids_sim::figures::write_field(out, &scenario, resolution)
+        .with_context(|| format!("writing {}", out.display()))?;
+    println!("{}", out.display());
+    Ok(())
+}
