@@ -10,7 +10,7 @@ pub mod backend;
 pub mod bridge;
 pub mod command;
 pub mod mapping;
-pub mod registry;
+pub use anseroids_fleet::registry;
 pub mod safety;
 pub mod sequencer;
 

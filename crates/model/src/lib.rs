@@ -11,6 +11,7 @@
 //! - [`drag`]: the drag law and the drag-minimising speed (Lemmas 1–2);
 //! - [`controller`]: Problem 1 as a QP, the Theorem 3 switch, Problem 2.
 
+pub mod config;
 pub mod controller;
 pub mod drag;
 pub mod vortex;

@@ -1,0 +1,356 @@
+//! The fleet file: one YAML that `anseroids launch` and every node read.
+//!
+//! ```yaml
+//! fleet: {name: testbed5, backend: mock, rate_hz: 100, pose_timeout_s: 0.5}
+//! params: {...}          # the model's parameters (same keys as a simulator scenario)
+//! controller: {...}
+//! lab: {flight_height_m: 0.5, geofence: {min: [-3, -3, 0], max: [6, 3, 1.5]}}
+//! mock: {tau_s: 0.2, noise_m: 0.0, latency_s: 0.0, drop_rate: 0.0, seed: 1}
+//! crazyflies: crazyflies.yaml   # a crazyswarm2 file, relative to this one; or inline:
+//! robots: {cf1: {enabled: true, uri: radio://0/80/2M/E7E7E7E701, initial_position: [0, 0, 0]}}
+//! ```
+//!
+//! The suite's sections reject unknown keys. The crazyswarm2 sections (`robots`,
+//! `robot_types`, `all`, `fileversion`) are handed to [`crate::registry`], which accepts the
+//! many keys crazyswarm2 has and validates the ones the suite uses.
+
+use crate::registry::{Registry, RegistryError, RobotEntry};
+use anseroids_model::config::{ControllerConfig, ParamsConfig};
+use anseroids_model::{AgentModel, ControllerParams};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, thiserror::Error)]
+pub enum FleetError {
+    #[error("{file}: cannot read: {source}")]
+    Io {
+        file: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{file}: field `{field}`: {reason}")]
+    Invalid {
+        file: PathBuf,
+        field: String,
+        reason: String,
+    },
+    #[error(transparent)]
+    Registry(#[from] RegistryError),
+}
+
+/// How the bridge reaches the drones.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BackendKind {
+    /// The mock fleet node (simulated Crazyflies behind crazyswarm2's topics and services).
+    Mock,
+    /// A running crazyswarm2 server.
+    Crazyswarm2,
+    /// Direct radio links with crazyflie-lib (cargo feature `crazyflie`).
+    Crazyflie,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FleetSection {
+    pub name: String,
+    pub backend: BackendKind,
+    /// Controller, wake and bridge rate, Hz.
+    #[serde(default = "default_rate")]
+    pub rate_hz: f64,
+    /// A drone whose pose is older than this is dropped from the others' fields, s.
+    #[serde(default = "default_pose_timeout")]
+    pub pose_timeout_s: f64,
+}
+
+fn default_rate() -> f64 {
+    100.0
+}
+fn default_pose_timeout() -> f64 {
+    0.5
+}
+
+/// Axis-aligned box in the lab frame, m.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GeofenceConfig {
+    pub min: [f64; 3],
+    pub max: [f64; 3],
+    /// A drone farther outside than this lands, m.
+    #[serde(default = "default_margin")]
+    pub margin_m: f64,
+}
+
+fn default_margin() -> f64 {
+    0.2
+}
+
+/// Where the model's plane sits in the lab.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LabConfig {
+    /// Lab position of the model's origin, m.
+    #[serde(default)]
+    pub origin: [f64; 2],
+    /// Lab heading of the model's +x axis, rad (CCW from lab +x).
+    #[serde(default)]
+    pub heading_rad: f64,
+    /// Lab metres per model metre.
+    #[serde(default = "one")]
+    pub scale: f64,
+    /// Formation flight height, m.
+    #[serde(default = "default_height")]
+    pub flight_height_m: f64,
+    #[serde(default)]
+    pub geofence: Option<GeofenceConfig>,
+    /// Take-off duration, s.
+    #[serde(default = "default_takeoff")]
+    pub takeoff_s: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+fn default_height() -> f64 {
+    0.5
+}
+fn default_takeoff() -> f64 {
+    2.0
+}
+
+impl Default for LabConfig {
+    fn default() -> Self {
+        Self {
+            origin: [0.0, 0.0],
+            heading_rad: 0.0,
+            scale: 1.0,
+            flight_height_m: default_height(),
+            geofence: None,
+            takeoff_s: default_takeoff(),
+        }
+    }
+}
+
+/// The simulated hardware of the mock fleet.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MockConfig {
+    /// First-order velocity response time constant, s.
+    #[serde(default = "default_tau")]
+    pub tau_s: f64,
+    /// Pose publication rate, Hz (motion capture).
+    #[serde(default = "default_rate")]
+    pub pose_rate_hz: f64,
+    /// Uniform pose noise amplitude, m.
+    #[serde(default)]
+    pub noise_m: f64,
+    /// Pose latency, s.
+    #[serde(default)]
+    pub latency_s: f64,
+    /// Fraction of pose messages dropped, [0, 1).
+    #[serde(default)]
+    pub drop_rate: f64,
+    #[serde(default)]
+    pub seed: u64,
+}
+
+fn default_tau() -> f64 {
+    0.2
+}
+
+impl Default for MockConfig {
+    fn default() -> Self {
+        Self {
+            tau_s: default_tau(),
+            pose_rate_hz: default_rate(),
+            noise_m: 0.0,
+            latency_s: 0.0,
+            drop_rate: 0.0,
+            seed: 0,
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Raw {
+    fleet: FleetSection,
+    params: ParamsConfig,
+    controller: ControllerConfig,
+    #[serde(default)]
+    lab: LabConfig,
+    #[serde(default)]
+    mock: MockConfig,
+    /// A crazyswarm2 crazyflies.yaml, relative to this file.
+    #[serde(default)]
+    crazyflies: Option<PathBuf>,
+    #[serde(default)]
+    fileversion: Option<serde_yaml::Value>,
+    #[serde(default)]
+    robots: Option<serde_yaml::Value>,
+    #[serde(default)]
+    robot_types: Option<serde_yaml::Value>,
+    #[serde(default)]
+    all: Option<serde_yaml::Value>,
+}
+
+/// A validated fleet file.
+#[derive(Debug, Clone)]
+pub struct FleetFile {
+    pub path: PathBuf,
+    pub fleet: FleetSection,
+    pub params: ParamsConfig,
+    pub model: AgentModel,
+    pub controller_config: ControllerConfig,
+    pub controller: ControllerParams,
+    pub lab: LabConfig,
+    pub mock: MockConfig,
+    pub registry: Registry,
+}
+
+impl FleetFile {
+    pub fn load(path: &Path) -> Result<Self, FleetError> {
+        let text = std::fs::read_to_string(path).map_err(|source| FleetError::Io {
+            file: path.to_path_buf(),
+            source,
+        })?;
+        Self::from_yaml(&text, path)
+    }
+
+    pub fn from_yaml(text: &str, path: &Path) -> Result<Self, FleetError> {
+        let invalid = |field: &str, reason: String| FleetError::Invalid {
+            file: path.to_path_buf(),
+            field: field.to_string(),
+            reason,
+        };
+        let de = serde_yaml::Deserializer::from_str(text);
+        let raw: Raw = serde_path_to_error::deserialize(de).map_err(|e| {
+            let p = e.path().to_string();
+            invalid(
+                if p == "." { "(top level)" } else { &p },
+                e.into_inner().to_string(),
+            )
+        })?;
+        let model = raw.params.to_model().map_err(|e| {
+            invalid(
+                &format!("params.{}", e.field),
+                format!("{} (got {})", e.reason, e.value),
+            )
+        })?;
+        let controller: ControllerParams = raw.controller.into();
+        controller.validate().map_err(|e| {
+            invalid(
+                &format!("controller.{}", e.field),
+                format!("{} (got {})", e.reason, e.value),
+            )
+        })?;
+        let f = &raw.fleet;
+        if !(f.rate_hz.is_finite() && f.rate_hz > 0.0 && f.rate_hz <= 1000.0) {
+            return Err(invalid("fleet.rate_hz", "must be in (0, 1000]".into()));
+        }
+        if !(f.pose_timeout_s.is_finite() && f.pose_timeout_s > 0.0) {
+            return Err(invalid(
+                "fleet.pose_timeout_s",
+                "must be finite and > 0".into(),
+            ));
+        }
+        let lab = raw.lab;
+        if !(lab.scale.is_finite() && lab.scale > 0.0) {
+            return Err(invalid("lab.scale", "must be finite and > 0".into()));
+        }
+        if !(lab.flight_height_m.is_finite() && lab.flight_height_m > 0.0) {
+            return Err(invalid(
+                "lab.flight_height_m",
+                "must be finite and > 0".into(),
+            ));
+        }
+        if !(lab.origin.iter().all(|v| v.is_finite()) && lab.heading_rad.is_finite()) {
+            return Err(invalid("lab.origin", "must be finite".into()));
+        }
+        if let Some(g) = lab.geofence {
+            if !(0..3).all(|k| g.min[k].is_finite() && g.max[k].is_finite() && g.min[k] < g.max[k])
+            {
+                return Err(invalid(
+                    "lab.geofence",
+                    "min must be below max on every axis".into(),
+                ));
+            }
+        }
+        let m = raw.mock;
+        if !(m.tau_s.is_finite() && m.tau_s > 0.0) {
+            return Err(invalid("mock.tau_s", "must be finite and > 0".into()));
+        }
+        if !(m.drop_rate.is_finite() && (0.0..1.0).contains(&m.drop_rate)) {
+            return Err(invalid("mock.drop_rate", "must be in [0, 1)".into()));
+        }
+        if !(m.noise_m.is_finite()
+            && m.noise_m >= 0.0
+            && m.latency_s.is_finite()
+            && m.latency_s >= 0.0)
+        {
+            return Err(invalid(
+                "mock",
+                "noise_m and latency_s must be finite and >= 0".into(),
+            ));
+        }
+        let registry = match (&raw.crazyflies, &raw.robots) {
+            (Some(_), Some(_)) => {
+                return Err(invalid(
+                    "crazyflies",
+                    "give either `crazyflies` (a file) or inline `robots`, not both".into(),
+                ))
+            }
+            (Some(rel), None) => {
+                let full = path.parent().map_or_else(|| rel.clone(), |d| d.join(rel));
+                Registry::load(&full)?
+            }
+            (None, Some(_)) => {
+                // Re-serialise just the crazyswarm2 sections so the registry sees its own layout.
+                let mut map = serde_yaml::Mapping::new();
+                for (k, v) in [
+                    ("fileversion", &raw.fileversion),
+                    ("robots", &raw.robots),
+                    ("robot_types", &raw.robot_types),
+                    ("all", &raw.all),
+                ] {
+                    if let Some(v) = v {
+                        map.insert(k.into(), v.clone());
+                    }
+                }
+                let text =
+                    serde_yaml::to_string(&map).map_err(|e| invalid("robots", e.to_string()))?;
+                Registry::from_yaml_str(&text, &path.display().to_string())?
+            }
+            (None, None) => {
+                return Err(invalid(
+                    "robots",
+                    "no drones: give `crazyflies` or `robots`".into(),
+                ))
+            }
+        };
+        if registry.flyable().next().is_none() {
+            return Err(invalid("robots", "no enabled drone".into()));
+        }
+        Ok(Self {
+            path: path.to_path_buf(),
+            fleet: raw.fleet,
+            params: raw.params,
+            model,
+            controller_config: raw.controller,
+            controller,
+            lab,
+            mock: raw.mock,
+            registry,
+        })
+    }
+
+    /// The enabled drones, in file order.
+    pub fn drones(&self) -> Vec<&RobotEntry> {
+        self.registry.flyable().collect()
+    }
+
+    /// Control period, s.
+    pub fn dt(&self) -> f64 {
+        1.0 / self.fleet.rate_hz
+    }
+}

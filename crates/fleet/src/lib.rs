@@ -1,0 +1,8 @@
+//! What a testbed run is made of, read from files: the drones (crazyswarm2's
+//! `crazyflies.yaml` layout, so a lab's existing file works as it is) and the suite's own
+//! parameters (model, controller, lab frame, safety, mock hardware, recording).
+
+pub mod fleet_file;
+pub mod registry;
+
+pub use fleet_file::{FleetError, FleetFile};

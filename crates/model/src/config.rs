@@ -1,0 +1,173 @@
+//! The model's parameters as configuration files write them: flat, strict (unknown keys are
+//! errors), under the names the run summaries report.
+
+use crate::{
+    AgentModel, AgentParams, ControllerParams, DragParams, Limits, ModelError, QpSolver, WakeParams,
+};
+use serde::{Deserialize, Serialize};
+
+/// Every per-agent parameter, flat, under the names the summary reports.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParamsConfig {
+    /// Half wing span, m.
+    pub b: f64,
+    /// Tip-vortex circulation Γ, m²/s.
+    pub gamma: f64,
+    /// Vortex-core rotation rate Ω, 1/s.
+    pub omega_core: f64,
+    /// Distance behind the source of the wake's peak, m.
+    pub mu: f64,
+    /// Streamwise length scale of the wake, m.
+    pub sigma: f64,
+    /// Weight of the rolling tendency in E, 1/m.
+    pub kappa: f64,
+    /// Profile-drag constant, N·s²/m².
+    pub c1: f64,
+    /// Induced-drag constant, N·m²/s².
+    pub c2: f64,
+    /// Lift (weight), N.
+    pub lift: f64,
+    /// Calibration from span-averaged W to the drag law's upwash speed (dimensionless).
+    #[serde(default = "one")]
+    pub upwash_gain: f64,
+    /// Airspeed bounds, m/s.
+    pub v_min: f64,
+    pub v_max: f64,
+    /// Turn-rate bound, rad/s.
+    pub omega_max: f64,
+    /// Range cut-offs (σ streamwise, b spanwise, and the spanwise fade width in b).
+    #[serde(default = "six")]
+    pub sigma_cutoff: f64,
+    #[serde(default = "twenty")]
+    pub span_cutoff_b: f64,
+    #[serde(default = "five")]
+    pub taper_b: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+fn six() -> f64 {
+    6.0
+}
+fn twenty() -> f64 {
+    20.0
+}
+fn five() -> f64 {
+    5.0
+}
+
+/// Per-agent overrides for heterogeneous fleets; absent fields keep the defaults.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParamsOverride {
+    pub b: Option<f64>,
+    pub gamma: Option<f64>,
+    pub omega_core: Option<f64>,
+    pub mu: Option<f64>,
+    pub sigma: Option<f64>,
+    pub kappa: Option<f64>,
+    pub c1: Option<f64>,
+    pub c2: Option<f64>,
+    pub lift: Option<f64>,
+    pub upwash_gain: Option<f64>,
+    pub v_min: Option<f64>,
+    pub v_max: Option<f64>,
+    pub omega_max: Option<f64>,
+}
+
+impl ParamsConfig {
+    /// These parameters with the given fields replaced (heterogeneous fleets).
+    pub fn with_overrides(mut self, o: &ParamsOverride) -> Self {
+        macro_rules! take {
+            ($($f:ident),*) => { $( if let Some(v) = o.$f { self.$f = v; } )* };
+        }
+        take!(
+            b,
+            gamma,
+            omega_core,
+            mu,
+            sigma,
+            kappa,
+            c1,
+            c2,
+            lift,
+            upwash_gain,
+            v_min,
+            v_max,
+            omega_max
+        );
+        self
+    }
+
+    pub fn to_model(&self) -> Result<AgentModel, ModelError> {
+        AgentModel::new(AgentParams {
+            wake: WakeParams {
+                b: self.b,
+                gamma: self.gamma,
+                omega_core: self.omega_core,
+                mu: self.mu,
+                sigma: self.sigma,
+                sigma_cutoff: self.sigma_cutoff,
+                span_cutoff_b: self.span_cutoff_b,
+                taper_b: self.taper_b,
+            },
+            drag: DragParams {
+                c1: self.c1,
+                c2: self.c2,
+                lift: self.lift,
+                upwash_gain: self.upwash_gain,
+            },
+            kappa: self.kappa,
+            limits: Limits {
+                v_min: self.v_min,
+                v_max: self.v_max,
+                omega_max: self.omega_max,
+            },
+        })
+    }
+}
+
+/// Controller parameters as written in a file.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerConfig {
+    /// Heading band half width, rad.
+    pub epsilon: f64,
+    /// Global heading, rad (CCW from world +x).
+    pub theta_g: f64,
+    /// Allowed rise rate of E (≤ 0).
+    pub rho: f64,
+    #[serde(default)]
+    pub solver: QpSolver,
+    /// Look-ahead of the turn-rate term, s (default: one step).
+    #[serde(default)]
+    pub horizon_s: Option<f64>,
+    /// What an agent assumes of the others' speeds over a step.
+    #[serde(default)]
+    pub neighbour_speed: NeighbourSpeed,
+}
+
+/// The paper's constant-speed assumption, read two ways.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NeighbourSpeed {
+    /// Each neighbour keeps the speed it was last seen flying.
+    #[default]
+    Measured,
+    /// Each neighbour flies at its isolated optimal speed (C2/C1)^(1/4).
+    IsolatedOptimum,
+}
+
+impl From<ControllerConfig> for ControllerParams {
+    fn from(c: ControllerConfig) -> Self {
+        ControllerParams {
+            epsilon: c.epsilon,
+            theta_g: c.theta_g,
+            rho: c.rho,
+            solver: c.solver,
+            horizon_s: c.horizon_s,
+        }
+    }
+}
