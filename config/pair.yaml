@@ -10,12 +10,12 @@ params:
   gamma: 1.24       # m^2/s, Kutta-Joukowski at 9 m/s
   omega_core: 67.68 # 1/s, so that r* = sqrt(gamma / (2 pi omega_core)) = 0.054 m
   mu: 1.4           # m, wake peak one span behind
-  sigma: 1.4        # m
+  sigma: 0.9         # m
   kappa: 0.25       # 1/m
   c1: 0.005         # N s^2/m^2
   c2: 95.0          # N m^2/s^2
   lift: 18.7        # N
-  upwash_gain: 0.25
+  upwash_gain: 0.12
   v_min: 8.0        # m/s
   v_max: 16.0       # m/s
   omega_max: 1.0    # rad/s
@@ -24,7 +24,8 @@ controller:
   theta_g: 0.0      # rad
   rho: 0.0
   solver: clarabel
+  neighbour_speed: isolated_optimum
 line_abreast:
   count: 2
   spacing_m: 1.4
-  jitter_x_m: 0.01
+  jitter_x_m: 0.05

@@ -23,7 +23,7 @@
 //!   `send_velocity_world_setpoint` (deg/s). Current cflib packs `-yawrate` with the legacy type for
 //!   CRTP protocol ≤ 8 and `+yawrate` with type 8 otherwise, so the net effect is CCW positive:
 //!   `yaw_rate = +degrees(ω)`. (Old cflib releases sent type 1 unchanged and behave like the cpp
-//!   backend; choose [`Crazyswarm2Backend::Cpp`] for those.)
+//!   backend; choose [`Crazyswarm2Server::Cpp`] for those.)
 //! * `Hover.yaw_rate` in crazyswarm2 is in **rad/s** and both servers convert with
 //!   `-degrees(yaw_rate)` into a legacy hover packet: the message is CCW positive rad/s as is.
 
@@ -194,9 +194,9 @@ pub fn cflib_rs_yaw_rate_degps(yaw_rate_radps: f64) -> f32 {
 }
 
 /// Which crazyswarm2 server runs the lab (`backend:=cpp|cflib` at launch).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "snake_case")]
-pub enum Crazyswarm2Backend {
+pub enum Crazyswarm2Server {
     /// `crazyflie_server.cpp` → crazyflie_cpp legacy type-1 packet → firmware negates.
     Cpp,
     /// `crazyflie_server.py` → cflib (current releases; net CCW positive).
@@ -205,14 +205,31 @@ pub enum Crazyswarm2Backend {
 
 /// `crazyflie_interfaces/VelocityWorld.yaw_rate` (deg/s, sent as-is to firmware) that makes the
 /// drone turn CCW at `yaw_rate_radps`.
-pub fn crazyswarm2_velocity_world_yaw_rate(
-    yaw_rate_radps: f64,
-    backend: Crazyswarm2Backend,
-) -> f32 {
+pub fn crazyswarm2_velocity_world_yaw_rate(yaw_rate_radps: f64, backend: Crazyswarm2Server) -> f32 {
     let deg = yaw_rate_radps.to_degrees();
     match backend {
-        Crazyswarm2Backend::Cpp => (-deg) as f32,
-        Crazyswarm2Backend::Cflib => deg as f32,
+        Crazyswarm2Server::Cpp => (-deg) as f32,
+        Crazyswarm2Server::Cflib => deg as f32,
+    }
+}
+
+/// Inverse of [`crazyswarm2_velocity_world_yaw_rate`]: the CCW yaw rate (rad/s) a
+/// `VelocityWorld.yaw_rate` (deg/s, wire) makes the drone turn at. Used by the mock fleet.
+pub fn crazyswarm2_velocity_world_yaw_rate_radps(
+    yaw_rate_degps: f32,
+    server: Crazyswarm2Server,
+) -> f64 {
+    let rad = f64::from(yaw_rate_degps).to_radians();
+    match server {
+        Crazyswarm2Server::Cpp => -rad,
+        Crazyswarm2Server::Cflib => rad,
+    }
+}
+
+impl Default for Crazyswarm2Server {
+    /// The cflib server: `yaw_rate = +degrees(ω)`, the convention of the suite's mock fleet.
+    fn default() -> Self {
+        Crazyswarm2Server::Cflib
     }
 }
 
@@ -303,8 +320,8 @@ mod tests {
     #[test]
     fn crazyswarm2_velocity_world_sign_depends_on_backend() {
         // +0.5 rad/s CCW = +28.6479 deg/s
-        let cpp = crazyswarm2_velocity_world_yaw_rate(0.5, Crazyswarm2Backend::Cpp);
-        let py = crazyswarm2_velocity_world_yaw_rate(0.5, Crazyswarm2Backend::Cflib);
+        let cpp = crazyswarm2_velocity_world_yaw_rate(0.5, Crazyswarm2Server::Cpp);
+        let py = crazyswarm2_velocity_world_yaw_rate(0.5, Crazyswarm2Server::Cflib);
         assert!(
             (cpp + 28.647_89).abs() < 1e-3,
             "cpp legacy packet is negated: {cpp}"

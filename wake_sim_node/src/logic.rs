@@ -1,0 +1,295 @@
+//! The wake simulation, without middleware: poses in ([`WakeLogic::on_pose`]), one wake field
+//! per fresh drone out ([`WakeLogic::tick`]). Model plane throughout (see [`crate::fleet_view`]).
+
+use anseroids_fleet::FleetFile;
+use anseroids_model::config::NeighbourSpeed;
+use anseroids_model::{fields_at, AgentModel, Fields, Vector2};
+
+use crate::fleet_view::{FleetView, LabPose, PoseVerdict};
+
+/// The wake field one drone feels at one tick, model plane.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WakeOutput {
+    /// Receiving drone.
+    pub id: String,
+    /// W, M, gradients (model plane), ∂/∂t with neighbours at constant speed, contributors.
+    /// `strongest` indexes `source_ids`.
+    pub fields: Fields,
+    /// E = κ|M| − W, m²/s.
+    pub e: f64,
+    /// ∇E, model plane, m/s.
+    pub grad_e: Vector2<f64>,
+    /// ∂E/∂t, m²/s².
+    pub de_dt: f64,
+    /// Upwash speed fed to the drag law, m/s.
+    pub upwash_speed: f64,
+    /// Names of the fresh neighbours whose wakes were summed (same order as the sources).
+    pub source_ids: Vec<String>,
+}
+
+/// Pose streams in, wake fields out.
+#[derive(Debug, Clone)]
+pub struct WakeLogic {
+    view: FleetView,
+    model: AgentModel,
+    rule: NeighbourSpeed,
+}
+
+impl WakeLogic {
+    /// `model` is every drone's model; `rule` is `controller.neighbour_speed`.
+    pub fn new(view: FleetView, model: AgentModel, rule: NeighbourSpeed) -> Self {
+        Self { view, model, rule }
+    }
+
+    /// The logic for a fleet file.
+    pub fn from_fleet(fleet: &FleetFile) -> Self {
+        Self::new(
+            FleetView::for_fleet(fleet),
+            fleet.model,
+            fleet.controller_config.neighbour_speed,
+        )
+    }
+
+    /// One pose of drone `id`; see [`FleetView::on_pose`].
+    pub fn on_pose(&mut self, id: &str, stamp_s: f64, pose: LabPose, now: f64) -> PoseVerdict {
+        self.view.on_pose(id, stamp_s, pose, now)
+    }
+
+    /// The wake field of every fresh drone from all the other fresh drones at `now` (s).
+    pub fn tick(&mut self, now: f64) -> Vec<WakeOutput> {
+        self.view.update_freshness(now);
+        let kappa = self.model.params.kappa;
+        let b = self.model.b();
+        let mut out = Vec::new();
+        for id in self.view.fresh_ids(now) {
+            let Some(me) = self.view.state(id, now) else {
+                continue;
+            };
+            let (source_ids, sources) = self.view.sources_except(id, now, &self.model, self.rule);
+            let fields = fields_at(&me.pos, b, &sources);
+            out.push(WakeOutput {
+                id: id.to_string(),
+                e: fields.cost(kappa),
+                grad_e: fields.grad_cost(kappa),
+                de_dt: fields.dcost_dt(kappa),
+                upwash_speed: self
+                    .model
+                    .params
+                    .drag
+                    .upwash_speed(fields.w, self.model.params.wake.b),
+                fields,
+                source_ids,
+            });
+        }
+        out
+    }
+
+    pub fn view(&self) -> &FleetView {
+        &self.view
+    }
+
+    pub fn model(&self) -> &AgentModel {
+        &self.model
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fleet_view::TrackerConfig;
+    use anseroids_model::config::ParamsConfig;
+    use anseroids_model::{Source, Wake};
+    use fleet_bridge::mapping::LabFrame;
+
+    fn model() -> AgentModel {
+        // config/fleet_testbed5.yaml's params
+        ParamsConfig {
+            b: 0.2,
+            gamma: 124.0,
+            omega_core: 6768.0,
+            mu: 0.4,
+            sigma: 0.4,
+            kappa: 0.0,
+            c1: 160000.0,
+            c2: 5000.0,
+            lift: 1870.0,
+            upwash_gain: 0.01,
+            v_min: 0.01,
+            v_max: 2.0,
+            omega_max: 1.0,
+            sigma_cutoff: 6.0,
+            span_cutoff_b: 20.0,
+            taper_b: 5.0,
+        }
+        .to_model()
+        .expect("valid params")
+    }
+
+    fn logic(rule: NeighbourSpeed) -> WakeLogic {
+        let view = FleetView::new(
+            LabFrame::default(),
+            TrackerConfig {
+                window_s: 0.2,
+                max_samples: 64,
+                pose_timeout_s: 0.5,
+            },
+        );
+        WakeLogic::new(view, model(), rule)
+    }
+
+    /// Feeds `n` poses at 100 Hz of drones flying +x at `v` from the given start points.
+    fn fly(l: &mut WakeLogic, drones: &[(&str, f64, f64)], v: f64, n: usize) -> f64 {
+        let mut t = 0.0;
+        for k in 0..n {
+            t = k as f64 * 0.01;
+            for (id, x, y) in drones {
+                l.on_pose(
+                    id,
+                    t,
+                    LabPose {
+                        x: x + v * t,
+                        y: *y,
+                        z: 0.5,
+                        yaw: 0.0,
+                    },
+                    t,
+                );
+            }
+        }
+        t
+    }
+
+    fn by_id<'a>(out: &'a [WakeOutput], id: &str) -> &'a WakeOutput {
+        out.iter().find(|o| o.id == id).expect("output for id")
+    }
+
+    #[test]
+    fn follower_in_the_leaders_upwash_feels_positive_w_from_it() {
+        let mut l = logic(NeighbourSpeed::Measured);
+        let b = l.model().b();
+        // follower one wake-peak distance behind the leader, offset by ~ a span to its side
+        let mu = l.model().wake.params.mu;
+        let now = fly(
+            &mut l,
+            &[("lead", 0.0, 0.0), ("follow", -mu, 2.0 * b)],
+            0.3,
+            20,
+        );
+        let out = l.tick(now);
+        let f = by_id(&out, "follow");
+        assert!(f.fields.w > 0.0, "upwash expected, W = {}", f.fields.w);
+        assert_eq!(f.fields.contributors, 1);
+        assert_eq!(f.source_ids, vec!["lead".to_string()]);
+        assert_eq!(f.fields.strongest.map(|(i, _)| i), Some(0));
+        // the leader, ahead, feels nothing from the follower's wake behind it
+        let lo = by_id(&out, "lead");
+        assert_eq!(lo.fields.contributors, 0);
+        assert_eq!(lo.fields.w, 0.0);
+    }
+
+    #[test]
+    fn directly_behind_the_leader_is_downwash() {
+        let mut l = logic(NeighbourSpeed::Measured);
+        let mu = l.model().wake.params.mu;
+        let now = fly(&mut l, &[("lead", 0.0, 0.0), ("follow", -mu, 0.0)], 0.3, 20);
+        let f = by_id(&l.tick(now), "follow").clone();
+        assert!(f.fields.w < 0.0, "downwash expected, W = {}", f.fields.w);
+    }
+
+    #[test]
+    fn fields_equal_the_model_on_the_same_sources() {
+        for rule in [NeighbourSpeed::Measured, NeighbourSpeed::IsolatedOptimum] {
+            let mut l = logic(rule);
+            let m = l.model().clone();
+            let now = fly(
+                &mut l,
+                &[("a", 0.0, 0.0), ("b", -0.3, 0.4), ("c", -0.6, -0.35)],
+                0.25,
+                30,
+            );
+            let out = l.tick(now);
+            let c = by_id(&out, "c");
+            let speed = match rule {
+                NeighbourSpeed::Measured => 0.25,
+                NeighbourSpeed::IsolatedOptimum => m.v_iso,
+            };
+            let src = |x: f64, y: f64| Source::new(Vector2::new(x + 0.25 * now, y), 0.0, speed, m.wake);
+            let expected = fields_at(
+                &Vector2::new(-0.6 + 0.25 * now, -0.35),
+                m.b(),
+                &[src(0.0, 0.0), src(-0.3, 0.4)],
+            );
+            let tol = 1e-9 * (1.0 + expected.dw_dt.abs());
+            assert!((c.fields.w - expected.w).abs() < 1e-12, "{rule:?}");
+            assert!((c.fields.dw_dt - expected.dw_dt).abs() < tol, "{rule:?}: {} vs {}", c.fields.dw_dt, expected.dw_dt);
+            assert!((c.fields.dm_dt - expected.dm_dt).abs() < tol, "{rule:?}");
+            assert_eq!(c.fields.contributors, expected.contributors);
+            assert_eq!(c.e, c.fields.cost(m.params.kappa));
+            assert_eq!(
+                c.upwash_speed,
+                m.params.drag.upwash_speed(c.fields.w, m.params.wake.b)
+            );
+        }
+    }
+
+    #[test]
+    fn isolated_optimum_rule_ignores_the_measured_speed() {
+        let mut a = logic(NeighbourSpeed::IsolatedOptimum);
+        let mut b = logic(NeighbourSpeed::IsolatedOptimum);
+        let mu = a.model().wake.params.mu;
+        let geo = [("lead", 0.0, 0.0), ("follow", -mu, 0.4)];
+        let ta = fly(&mut a, &geo, 0.1, 20);
+        let tb = fly(&mut b, &geo, 0.5, 20);
+        let fa = by_id(&a.tick(ta), "follow").fields;
+        let fb = by_id(&b.tick(tb), "follow").fields;
+        // same relative geometry, same assumed speed: same dW/dt whatever the measured speed
+        assert!((fa.dw_dt - fb.dw_dt).abs() < 1e-9 * (1.0 + fa.dw_dt.abs()));
+        let _: Wake = a.model().wake; // every source carries the fleet's wake
+    }
+
+    #[test]
+    fn stale_neighbour_drops_out_and_new_drone_is_taken_in() {
+        let mut l = logic(NeighbourSpeed::Measured);
+        let mu = l.model().wake.params.mu;
+        let b = l.model().b();
+        fly(&mut l, &[("follow", -mu, 2.0 * b)], 0.0, 10);
+        let out = l.tick(0.09);
+        assert_eq!(by_id(&out, "follow").fields.contributors, 0);
+        // a drone the fleet file never named appears ahead: taken in
+        l.on_pose("cf99", 0.1, LabPose { x: 0.0, y: 0.0, z: 0.5, yaw: 0.0 }, 0.1);
+        l.on_pose("follow", 0.1, LabPose { x: -mu, y: 2.0 * b, z: 0.5, yaw: 0.0 }, 0.1);
+        let out = l.tick(0.1);
+        let f = by_id(&out, "follow");
+        assert_eq!(f.fields.contributors, 1);
+        assert!(f.fields.w > 0.0);
+        // cf99 goes silent; the follower keeps publishing: after the 0.5 s timeout cf99 is gone
+        for k in 1..=60 {
+            let t = 0.1 + k as f64 * 0.01;
+            l.on_pose("follow", t, LabPose { x: -mu, y: 2.0 * b, z: 0.5, yaw: 0.0 }, t);
+        }
+        let out = l.tick(0.55);
+        assert_eq!(by_id(&out, "follow").fields.contributors, 1, "within timeout");
+        let out = l.tick(0.7);
+        assert_eq!(by_id(&out, "follow").fields.contributors, 0, "stale neighbour dropped");
+        assert!(out.iter().all(|o| o.id != "cf99"), "no wake published for a stale drone");
+    }
+
+    #[test]
+    fn nan_pose_never_reaches_the_fields() {
+        let mut l = logic(NeighbourSpeed::Measured);
+        let mu = l.model().wake.params.mu;
+        let now = fly(&mut l, &[("lead", 0.0, 0.0), ("follow", -mu, 0.4)], 0.3, 20);
+        let before = by_id(&l.tick(now), "follow").fields;
+        let v = l.on_pose(
+            "lead",
+            now + 0.005,
+            LabPose { x: f64::NAN, y: 0.0, z: 0.5, yaw: 0.0 },
+            now + 0.005,
+        );
+        assert_eq!(v, PoseVerdict::NonFinite);
+        let after = by_id(&l.tick(now + 0.005), "follow").fields;
+        assert_eq!(before, after);
+        assert!(after.w.is_finite());
+        assert_eq!(l.view().stats().non_finite, 1);
+    }
+}
