@@ -105,7 +105,14 @@ fn sim(config: &Path, out: &Path, seed: Option<u64>, plots: bool) -> Result<()> 
     write_summary(&out.join("summary.json"), &result.summary).context("writing summary.json")?;
     write_trajectory(&out.join("trajectory.csv"), &result).context("writing trajectory.csv")?;
     if plots {
-        anseroids_sim::figures::write_all(out, &scenario, &result).context("drawing plots")?;
+        anseroids_sim::figures::write_all(
+            out,
+            &scenario.file.name,
+            &scenario.file.params,
+            scenario.controller.theta_g,
+            &result,
+        )
+        .context("drawing plots")?;
     }
     let s = &result.summary;
     tracing::info!(

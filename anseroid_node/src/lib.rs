@@ -1,1 +1,99 @@
-//! placeholder
+//! `anseroid_node`: one drone's constraint-driven flocking controller (Beaver et al.).
+//!
+//! Per tick (fleet rate): the drone's own state from its `/<id>/pose` stream (heading = yaw,
+//! speed estimated by `wake_sim_node::fleet_view`), the fields from the latest fresh
+//! `/<id>/wake` (or, if that is missing/stale, computed here from the neighbours' poses with
+//! [`anseroids_model::fields_at`]), one [`anseroids_model::step_with_fields`], then
+//! `/<id>/cmd_vel` (Twist: linear.x = v m/s, angular.z = ω rad/s CCW+, model plane) and
+//! `/<id>/status` (ControllerStatus). With its own pose stale it publishes nothing (a
+//! fixed-wing unicycle cannot be told to stop); the bridge's watchdog then hovers the drone.
+//!
+//! - [`logic`]: [`logic::AnseroidLogic`], pure and clock-injected;
+//! - [`ros`]: the only module touching ROS.
+
+pub mod logic;
+pub mod ros;
+
+use std::path::PathBuf;
+
+use anseroids_fleet::FleetFile;
+use clap::Parser;
+use wake_sim_node::runtime;
+
+/// Command line of `anseroid_node` (also `anseroids node anseroid ...`).
+#[derive(Debug, Clone, Parser)]
+#[command(
+    name = "anseroid_node",
+    about = "One drone's flocking controller: /<id>/cmd_vel, /<id>/status"
+)]
+pub struct NodeArgs {
+    /// Fleet file (e.g. config/fleet_testbed5.yaml).
+    #[arg(long)]
+    pub fleet: PathBuf,
+    /// This drone's name (namespace of its topics), e.g. cf1. Need not be in the fleet file.
+    #[arg(long)]
+    pub id: String,
+    /// Stop after this many seconds (default: run until SIGINT/SIGTERM).
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Tag added to every log line of this node (default: the id).
+    #[arg(long)]
+    pub log_prefix: Option<String>,
+    /// Further drone names to subscribe `/<id>/pose` for, beyond the fleet file (comma separated).
+    #[arg(long, value_delimiter = ',')]
+    pub extra_ids: Vec<String>,
+    /// Do not scan DDS discovery for new `/<id>/pose` topics (fleet + --extra-ids only).
+    #[arg(long)]
+    pub no_discovery: bool,
+}
+
+impl NodeArgs {
+    /// Parses from an argument list whose first item is the program name.
+    pub fn parse_from_iter<I, T>(args: I) -> Result<Self, clap::Error>
+    where
+        I: IntoIterator<Item = T>,
+        T: Into<std::ffi::OsString> + Clone,
+    {
+        Self::try_parse_from(args)
+    }
+}
+
+/// Runs drone `args.id`'s controller until SIGINT/SIGTERM (or `--duration`). Errors: unreadable
+/// fleet file, invalid id (not a ROS name), ROS node creation failures.
+pub fn run(args: NodeArgs) -> anyhow::Result<()> {
+    let prefix = args.log_prefix.clone().unwrap_or_else(|| args.id.clone());
+    let span = tracing::info_span!("node", tag = %prefix);
+    let _g = span.enter();
+    if wake_sim_node::ros::pose_topic_id(&format!("rt/{}/pose", args.id)) != Some(args.id.as_str())
+    {
+        anyhow::bail!("--id {:?} is not a valid ROS name segment", args.id);
+    }
+    let fleet = FleetFile::load(&args.fleet)?;
+    let mut ids: Vec<String> = fleet.drones().iter().map(|d| d.name.clone()).collect();
+    if !ids.contains(&args.id) {
+        tracing::warn!(drone = %args.id, "not in the fleet file: flying the fleet's default params");
+    }
+    for e in args.extra_ids.iter().chain(std::iter::once(&args.id)) {
+        if !ids.contains(e) {
+            ids.push(e.clone());
+        }
+    }
+    let stop = runtime::stop_flag()?;
+    let logic = logic::AnseroidLogic::from_fleet(&fleet, &args.id);
+    tracing::info!(
+        fleet = %fleet.fleet.name,
+        file = %args.fleet.display(),
+        drone = %args.id,
+        v_iso = fleet.model.v_iso,
+        pose_timeout_s = fleet.fleet.pose_timeout_s,
+        "anseroid_node starting"
+    );
+    ros::run_loop(
+        logic,
+        ids,
+        fleet.fleet.rate_hz,
+        !args.no_discovery,
+        args.duration,
+        &stop,
+    )
+}

@@ -119,7 +119,10 @@ impl PoseTracker {
         self.last_recv_s = now;
         let oldest_kept = s.stamp_s - cfg.window_s;
         while self.history.len() > cfg.max_samples.max(2)
-            || self.history.front().is_some_and(|f| f.stamp_s < oldest_kept)
+            || self
+                .history
+                .front()
+                .is_some_and(|f| f.stamp_s < oldest_kept)
         {
             self.history.pop_front();
         }
@@ -478,7 +481,9 @@ mod tests {
             PoseVerdict::NonFinite
         );
         assert_eq!(v.stats().non_finite, 4);
-        let s = v.state("cf1", 0.02).expect("still fresh from the good pose");
+        let s = v
+            .state("cf1", 0.02)
+            .expect("still fresh from the good pose");
         assert_eq!(s.pos, Vector2::new(1.0, 2.0));
     }
 
@@ -487,7 +492,10 @@ mod tests {
         let mut v = FleetView::new(LabFrame::default(), cfg());
         v.on_pose("cf1", 0.0, pose(0.0, 0.0, 0.0), 0.0);
         assert!(v.state("cf1", 0.5).is_some(), "at the timeout: still fresh");
-        assert!(v.state("cf1", 0.5001).is_none(), "past the timeout: dropped");
+        assert!(
+            v.state("cf1", 0.5001).is_none(),
+            "past the timeout: dropped"
+        );
         assert!(v.fresh_ids(0.6).is_empty());
     }
 
@@ -510,7 +518,10 @@ mod tests {
             0.1,
         );
         let s = v.state("cf1", 0.1).expect("fresh");
-        assert!((s.pos.x - 1.02).abs() < 1e-12 && s.pos.y.abs() < 1e-12, "{s:?}");
+        assert!(
+            (s.pos.x - 1.02).abs() < 1e-12 && s.pos.y.abs() < 1e-12,
+            "{s:?}"
+        );
         assert!(s.theta.abs() < 1e-12);
         assert!((s.speed.expect("speed") - 0.2).abs() < 1e-9);
     }

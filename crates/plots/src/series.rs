@@ -111,7 +111,7 @@ pub fn render_costs(costs: &CostSeries, style: &PlotStyle) -> Result<Vec<u8>> {
             &entries,
             tr,
             vr,
-            "cost E (-)",
+            "cost to flock E (m²/s)",
             |chart| {
                 // Zero = flying in isolation, the reference of the paper's Fig. 4.
                 hline(chart, style, 0.0, BLACK)

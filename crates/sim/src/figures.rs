@@ -1,9 +1,14 @@
 //! The files a reader of the paper looks at: the wake table of `anseroids field` and the PNG
 //! figures of a run.
 
-use crate::run::RunResult;
+use crate::run::{RunResult, TrajRow};
 use crate::scenario::Scenario;
-use anseroids_model::{Source, Vector2};
+use anseroids_model::config::ParamsConfig;
+use anseroids_model::{AgentModel, Source, Vector2};
+use anseroids_plots::{
+    plot_costs, plot_field_map, plot_span_profile, plot_speeds, plot_tracks, AgentTrack,
+    CostSeries, FieldGrid, Marker, PlotError, PlotStyle, SpanProfile, SpeedSeries, Tracks,
+};
 use std::io::Write;
 use std::path::Path;
 
@@ -71,33 +76,266 @@ pub fn write_field(path: &Path, scenario: &Scenario, n: usize) -> Result<(), Fig
         }
     }
     f.flush().map_err(io(path))?;
-    plots::field_map(&path.with_extension("png"), &xs, &ys, &grid_e, &model)
+    field_map(&path.with_extension("png"), &xs, &ys, &grid_e, &model)
 }
 
 /// Every PNG of a run: tracks with the flock outline (Fig. 5), cost over time (Fig. 4),
-/// the span profile of the wake (Figs. 2–3) and the speeds.
-pub fn write_all(out: &Path, scenario: &Scenario, result: &RunResult) -> Result<(), FigureError> {
-    plots::run_figures(out, scenario, result)
+/// speeds, and the span profile of the wake (Figs. 2–3).
+pub fn write_all(
+    out: &Path,
+    name: &str,
+    params: &ParamsConfig,
+    theta_g: f64,
+    result: &RunResult,
+) -> Result<(), FigureError> {
+    let params_theta = |_: &RunResult| theta_g;
+    let model = params.to_model().map_err(|e| FigureError::Plot {
+        path: out.display().to_string(),
+        reason: e.to_string(),
+    })?;
+    let series = Resampled::new(result, 0.05);
+    let style = |title: String| PlotStyle::default().with_title(title);
+    let plot = |file: &str, r: Result<(), PlotError>| {
+        r.map_err(|e| FigureError::Plot {
+            path: out.join(file).display().to_string(),
+            reason: e.to_string(),
+        })
+    };
+    if series.t.is_empty() {
+        return Err(FigureError::Plot {
+            path: out.display().to_string(),
+            reason: "no samples to plot".into(),
+        });
+    }
+    let t_end = *series.t.last().unwrap_or(&0.0);
+    let tracks = Tracks {
+        agents: result
+            .ids
+            .iter()
+            .enumerate()
+            .map(|(i, id)| {
+                let rows = result.rows.iter().filter(|r| r.agent == i);
+                let (mut t, mut x, mut y) = (Vec::new(), Vec::new(), Vec::new());
+                for r in rows {
+                    t.push(r.t);
+                    x.push(r.x);
+                    y.push(r.y);
+                }
+                AgentTrack {
+                    id: id.clone(),
+                    t,
+                    x,
+                    y,
+                }
+            })
+            .collect(),
+        snapshot_times: (0..=4).map(|k| t_end * k as f64 / 4.0).collect(),
+    };
+    // Tall enough for the flock's lateral extent at equal aspect.
+    let mut track_style = style(format!("{name}: tracks and flock shape"));
+    track_style.height_px = 900;
+    track_style.width_px = 1800;
+    plot(
+        "tracks.png",
+        plot_tracks(out.join("tracks.png"), &tracks, &track_style),
+    )?;
+    // The same flock in the frame of its front agent: the shape itself, at any speed.
+    let (sg, cg) = params_theta(result).sin_cos();
+    let along = series.pick(|r| r.x * cg + r.y * sg);
+    let across = series.pick(|r| -r.x * sg + r.y * cg);
+    let front: Vec<f64> = (0..series.t.len())
+        .map(|k| {
+            along
+                .iter()
+                .map(|(_, v)| v[k])
+                .filter(|v| v.is_finite())
+                .fold(f64::NEG_INFINITY, f64::max)
+        })
+        .collect();
+    let relative = Tracks {
+        agents: along
+            .iter()
+            .zip(&across)
+            .map(|((id, xs), (_, ys))| AgentTrack {
+                id: id.clone(),
+                t: series.t.clone(),
+                x: xs.iter().zip(&front).map(|(x, f)| x - f).collect(),
+                y: ys.clone(),
+            })
+            .collect(),
+        snapshot_times: tracks.snapshot_times.clone(),
+    };
+    let mut rel_style = style(format!(
+        "{name}: formation relative to the front agent (m, along / across the flight direction)"
+    ));
+    rel_style.height_px = 1200;
+    plot(
+        "formation.png",
+        plot_tracks(out.join("formation.png"), &relative, &rel_style),
+    )?;
+    let costs = CostSeries {
+        t: series.t.clone(),
+        agents: series.pick(|r| r.e),
+    };
+    plot(
+        "costs.png",
+        plot_costs(
+            out.join("costs.png"),
+            &costs,
+            &style(format!("{name}: cost to flock E per agent")),
+        ),
+    )?;
+    let speeds = SpeedSeries {
+        t: series.t.clone(),
+        flock: series.flock_speed(),
+        agents: series.pick(|r| r.v),
+        references: vec![("isolated v*".into(), model.v_iso)],
+    };
+    plot(
+        "speeds.png",
+        plot_speeds(
+            out.join("speeds.png"),
+            &speeds,
+            &style(format!("{name}: speeds")),
+        ),
+    )?;
+    let profile = span_profile(&model);
+    plot(
+        "span_profile.png",
+        plot_span_profile(
+            out.join("span_profile.png"),
+            &profile,
+            &style(format!("{name}: wake across the span")),
+        ),
+    )
 }
 
-mod plots {
-    use super::FigureError;
-    use crate::run::RunResult;
-    use crate::scenario::Scenario;
-    use anseroids_model::AgentModel;
-    use std::path::Path;
+/// f(y), w(y), m(y) across the span at g = 1 (the paper's Figs. 2–3).
+pub fn span_profile(model: &AgentModel) -> SpanProfile {
+    let b = model.b();
+    let n = 801;
+    let ys: Vec<f64> = (0..n)
+        .map(|i| -4.0 + 8.0 * i as f64 / (n - 1) as f64)
+        .collect();
+    let (mut f, mut w, mut m) = (Vec::new(), Vec::new(), Vec::new());
+    for &yb in &ys {
+        let y = yb * b;
+        f.push(model.wake.f(y));
+        let (wi, mi) = model.wake.span_integrals(b, y);
+        w.push(wi);
+        m.push(mi);
+    }
+    SpanProfile {
+        y_over_b: ys,
+        f,
+        w,
+        m,
+    }
+}
 
-    pub fn field_map(
-        _p: &Path,
-        _xs: &[f64],
-        _ys: &[f64],
-        _e: &[f64],
-        _m: &AgentModel,
-    ) -> Result<(), FigureError> {
-        Ok(())
+/// Rows resampled on one time grid (zero-order hold), so agents recorded at different
+/// instants (a bag) share the axis of the plots.
+struct Resampled<'a> {
+    t: Vec<f64>,
+    result: &'a RunResult,
+    /// Per agent, per grid time, the index of its row, if present.
+    idx: Vec<Vec<Option<usize>>>,
+}
+
+impl<'a> Resampled<'a> {
+    fn new(result: &'a RunResult, step: f64) -> Self {
+        let t_end = result.rows.iter().map(|r| r.t).fold(0.0, f64::max);
+        let n = (t_end / step).floor() as usize + 1;
+        let t: Vec<f64> = (0..n).map(|k| k as f64 * step).collect();
+        let mut per_agent: Vec<Vec<usize>> = vec![Vec::new(); result.ids.len()];
+        for (k, r) in result.rows.iter().enumerate() {
+            if let Some(v) = per_agent.get_mut(r.agent) {
+                v.push(k);
+            }
+        }
+        let idx = per_agent
+            .iter()
+            .map(|rows| {
+                let mut out = Vec::with_capacity(n);
+                let mut j = 0;
+                for &tk in &t {
+                    while j + 1 < rows.len() && result.rows[rows[j + 1]].t <= tk + 1e-9 {
+                        j += 1;
+                    }
+                    let hit = rows.get(j).filter(|&&r| {
+                        let tr = result.rows[r].t;
+                        tr <= tk + 1e-9 && tk - tr <= 0.25
+                    });
+                    out.push(hit.copied());
+                }
+                out
+            })
+            .collect();
+        Self { t, result, idx }
     }
 
-    pub fn run_figures(_out: &Path, _s: &Scenario, _r: &RunResult) -> Result<(), FigureError> {
-        Ok(())
+    fn pick(&self, f: impl Fn(&TrajRow) -> f64) -> Vec<(String, Vec<f64>)> {
+        self.result
+            .ids
+            .iter()
+            .zip(&self.idx)
+            .map(|(id, ix)| {
+                (
+                    id.clone(),
+                    ix.iter()
+                        .map(|o| o.map_or(f64::NAN, |k| f(&self.result.rows[k])))
+                        .collect(),
+                )
+            })
+            .collect()
     }
+
+    fn flock_speed(&self) -> Vec<f64> {
+        (0..self.t.len())
+            .map(|k| {
+                let v: Vec<f64> = self
+                    .idx
+                    .iter()
+                    .filter_map(|ix| ix[k].map(|r| self.result.rows[r].v))
+                    .collect();
+                if v.is_empty() {
+                    f64::NAN
+                } else {
+                    v.iter().sum::<f64>() / v.len() as f64
+                }
+            })
+            .collect()
+    }
+}
+
+fn field_map(
+    path: &Path,
+    xs: &[f64],
+    ys: &[f64],
+    e: &[f64],
+    model: &AgentModel,
+) -> Result<(), FigureError> {
+    // write_field fills rows from the top (largest y) down; the plot wants increasing y.
+    let n = xs.len();
+    let mut values = Vec::with_capacity(e.len());
+    for row in (0..ys.len()).rev() {
+        values.extend_from_slice(&e[row * n..(row + 1) * n]);
+    }
+    let grid = FieldGrid {
+        xs: xs.to_vec(),
+        ys: ys.to_vec(),
+        values,
+        label: "cost to flock E (m²/s)".into(),
+        limit: None,
+        markers: vec![Marker {
+            label: "x = -μ".into(),
+            x: -model.params.wake.mu,
+            y: 0.0,
+        }],
+    };
+    let style = PlotStyle::default().with_title("wake of a leader at the origin heading +x");
+    plot_field_map(path, &grid, &style).map_err(|e| FigureError::Plot {
+        path: path.display().to_string(),
+        reason: e.to_string(),
+    })
 }

@@ -4,6 +4,7 @@
 pub mod analysis;
 pub mod engine;
 pub mod figures;
+pub mod recorded;
 pub mod run;
 pub mod scenario;
 

@@ -62,6 +62,34 @@ pub struct ParamsSummary {
     pub v_star_isolated: f64,
 }
 
+impl ParamsSummary {
+    pub fn new(p: &ParamsConfig, ctrl: &anseroids_model::ControllerParams) -> Self {
+        Self {
+            b: p.b,
+            gamma: p.gamma,
+            omega_core: p.omega_core,
+            mu: p.mu,
+            sigma: p.sigma,
+            kappa: p.kappa,
+            c1: p.c1,
+            c2: p.c2,
+            lift: p.lift,
+            upwash_gain: p.upwash_gain,
+            v_min: p.v_min,
+            v_max: p.v_max,
+            omega_max: p.omega_max,
+            epsilon: ctrl.epsilon,
+            theta_g: ctrl.theta_g,
+            rho: ctrl.rho,
+            sigma_cutoff: p.sigma_cutoff,
+            span_cutoff_b: p.span_cutoff_b,
+            taper_b: p.taper_b,
+            solver: ctrl.solver,
+            v_star_isolated: (p.c2 / p.c1).powf(0.25),
+        }
+    }
+}
+
 #[derive(Debug, Clone, Serialize)]
 #[allow(non_snake_case)]
 pub struct AgentDetail {
@@ -298,29 +326,7 @@ fn summarise(sim: &Simulator, shapes: &[(f64, Shape)]) -> Summary {
         duration_s: f.duration_s,
         dt: f.dt,
         seed: f.seed,
-        params: ParamsSummary {
-            b: p.b,
-            gamma: p.gamma,
-            omega_core: p.omega_core,
-            mu: p.mu,
-            sigma: p.sigma,
-            kappa: p.kappa,
-            c1: p.c1,
-            c2: p.c2,
-            lift: p.lift,
-            upwash_gain: p.upwash_gain,
-            v_min: p.v_min,
-            v_max: p.v_max,
-            omega_max: p.omega_max,
-            epsilon: ctrl.epsilon,
-            theta_g: ctrl.theta_g,
-            rho: ctrl.rho,
-            sigma_cutoff: p.sigma_cutoff,
-            span_cutoff_b: p.span_cutoff_b,
-            taper_b: p.taper_b,
-            solver: ctrl.solver,
-            v_star_isolated: (p.c2 / p.c1).powf(0.25),
-        },
+        params: ParamsSummary::new(p, &ctrl),
         final_shape: shapes.last().map_or(Shape::Line, |s| s.1),
         emergence_time_s: emergence_time(shapes),
         relaxed_fraction: if total_steps > 0 {

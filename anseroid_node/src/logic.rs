@@ -1,0 +1,260 @@
+//! One drone's controller without middleware: poses and wake fields in, one command per tick out.
+//! Model plane throughout (poses enter through `wake_sim_node::fleet_view`).
+
+use std::time::Instant;
+
+use anseroids_fleet::FleetFile;
+use anseroids_model::config::NeighbourSpeed;
+use anseroids_model::{
+    fields_at, step_with_fields, AgentModel, AgentState, ControlError, ControllerParams, Fields,
+    StepOutput,
+};
+use wake_sim_node::fleet_view::{FleetView, LabPose, PoseVerdict, RateLimiter};
+
+/// Where the fields of a step came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FieldSource {
+    /// The latest `/<id>/wake` from wake_sim_node, fresh.
+    WakeTopic,
+    /// Computed here with `fields_at` from the neighbour poses (wake missing or stale).
+    Local,
+}
+
+/// A wake field as received on `/<id>/wake` (model plane).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WakeInput {
+    /// W, M, gradients, ∂/∂t, contributors (`strongest` is ignored: the leader is named from
+    /// the poses).
+    pub fields: Fields,
+}
+
+/// Why a wake field was not taken.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum WakeRejected {
+    #[error("wake field has a non-finite value")]
+    NonFinite,
+}
+
+/// One step's decision, ready for `/<id>/cmd_vel` and `/<id>/status`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControlOutput {
+    /// The model's full output (command: v m/s model plane, ω rad/s CCW+).
+    pub step: StepOutput,
+    /// Name of the neighbour whose wake helps most (from the poses), if any helps.
+    pub leader: Option<String>,
+    /// Fresh neighbours considered.
+    pub neighbours: u32,
+    pub field_source: FieldSource,
+    /// Wall-clock time of `step_with_fields`, µs (informational; not part of the decision).
+    pub solve_time_us: f64,
+}
+
+/// What a tick produced.
+#[derive(Debug, Clone, PartialEq)]
+pub enum TickOutput {
+    Command(Box<ControlOutput>),
+    /// Nothing to publish; the bridge's watchdog hovers the drone (a fixed-wing unicycle
+    /// cannot be told to stop, so no zero-speed command is ever sent).
+    Silent(SilentReason),
+}
+
+/// Why nothing was published.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SilentReason {
+    /// No pose of this drone yet.
+    NoOwnPose,
+    /// Own pose older than the pose timeout.
+    OwnPoseStale { age_s: f64 },
+    /// The controller refused the input (cannot happen with checked poses/wakes; kept total).
+    Control(ControlError),
+}
+
+/// The controller of drone `id`.
+#[derive(Debug, Clone)]
+pub struct AnseroidLogic {
+    id: String,
+    view: FleetView,
+    model: AgentModel,
+    ctrl: ControllerParams,
+    rule: NeighbourSpeed,
+    dt: f64,
+    wake: Option<(f64, Fields)>,
+    wake_timeout_s: f64,
+    last_source: Option<FieldSource>,
+    silent: bool,
+    warn: RateLimiter,
+    wake_rejected: u64,
+}
+
+impl AnseroidLogic {
+    /// `dt` is the control period (s); a wake field older than `wake_timeout_s` (receiver clock)
+    /// is stale.
+    pub fn new(
+        id: &str,
+        view: FleetView,
+        model: AgentModel,
+        ctrl: ControllerParams,
+        rule: NeighbourSpeed,
+        dt: f64,
+        wake_timeout_s: f64,
+    ) -> Self {
+        Self {
+            id: id.to_string(),
+            view,
+            model,
+            ctrl,
+            rule,
+            dt,
+            wake: None,
+            wake_timeout_s,
+            last_source: None,
+            silent: false,
+            warn: RateLimiter::new(1.0),
+            wake_rejected: 0,
+        }
+    }
+
+    /// The controller of `id` in `fleet` (fleet model and controller, dt = 1/rate, wake timeout =
+    /// pose timeout). An id the fleet file does not list gets the fleet's default params.
+    pub fn from_fleet(fleet: &FleetFile, id: &str) -> Self {
+        Self::new(
+            id,
+            FleetView::for_fleet(fleet),
+            fleet.model,
+            fleet.controller,
+            fleet.controller_config.neighbour_speed,
+            fleet.dt(),
+            fleet.fleet.pose_timeout_s,
+        )
+    }
+
+    pub fn id(&self) -> &str {
+        &self.id
+    }
+
+    pub fn view(&self) -> &FleetView {
+        &self.view
+    }
+
+    /// Wake fields rejected so far (non-finite).
+    pub fn wake_rejected(&self) -> u64 {
+        self.wake_rejected
+    }
+
+    /// One pose of any drone (own or neighbour); see [`FleetView::on_pose`].
+    pub fn on_pose(&mut self, id: &str, stamp_s: f64, pose: LabPose, now: f64) -> PoseVerdict {
+        self.view.on_pose(id, stamp_s, pose, now)
+    }
+
+    /// The latest wake field of this drone, received at `now` (s).
+    pub fn on_wake(&mut self, w: WakeInput, now: f64) -> Result<(), WakeRejected> {
+        let f = &w.fields;
+        let all_finite = [
+            f.w, f.m, f.grad_w.x, f.grad_w.y, f.grad_m.x, f.grad_m.y, f.dw_dt, f.dm_dt,
+        ]
+        .iter()
+        .all(|v| v.is_finite());
+        if !all_finite {
+            self.wake_rejected += 1;
+            if self.warn.allow("wake", now) {
+                tracing::warn!(
+                    drone = %self.id,
+                    rejected_so_far = self.wake_rejected,
+                    "non-finite wake field dropped"
+                );
+            }
+            return Err(WakeRejected::NonFinite);
+        }
+        self.wake = Some((
+            now,
+            Fields {
+                strongest: None,
+                ..w.fields
+            },
+        ));
+        Ok(())
+    }
+
+    /// The own state the controller uses at `now`: latest pose, estimated speed (v_iso until two
+    /// poses are held). `None` if the own pose is missing or stale.
+    pub fn own_state(&self, now: f64) -> Option<AgentState> {
+        let s = self.view.state(&self.id, now)?;
+        Some(AgentState {
+            pos: s.pos,
+            theta: s.theta,
+            v: s.speed.unwrap_or(self.model.v_iso),
+        })
+    }
+
+    /// One control step at `now` (s).
+    pub fn tick(&mut self, now: f64) -> TickOutput {
+        self.view.update_freshness(now);
+        let Some(own) = self.own_state(now) else {
+            let reason = match self.view.tracker(&self.id) {
+                Some(t) => SilentReason::OwnPoseStale {
+                    age_s: now - t.last_recv_s(),
+                },
+                None => SilentReason::NoOwnPose,
+            };
+            if !self.silent || self.warn.allow("own_pose", now) {
+                tracing::warn!(
+                    drone = %self.id,
+                    ?reason,
+                    "own pose missing or stale: publishing nothing (the bridge watchdog hovers the drone)"
+                );
+                self.silent = true;
+            }
+            return TickOutput::Silent(reason);
+        };
+        if self.silent {
+            tracing::info!(drone = %self.id, "own pose fresh: controlling");
+            self.silent = false;
+        }
+        let (ids, sources) = self
+            .view
+            .sources_except(&self.id, now, &self.model, self.rule);
+        // Always evaluated: names the leader, and is the fallback when the wake topic is silent.
+        let local = fields_at(&own.pos, self.model.b(), &sources);
+        let fresh_wake = self
+            .wake
+            .filter(|(t, _)| now - *t <= self.wake_timeout_s)
+            .map(|(_, f)| f);
+        let (fields, source) = match fresh_wake {
+            Some(f) => (f, FieldSource::WakeTopic),
+            None => (local, FieldSource::Local),
+        };
+        if self.last_source != Some(source) {
+            match source {
+                FieldSource::Local => tracing::warn!(
+                    drone = %self.id,
+                    "wake field missing or stale: computing the fields from the neighbour poses"
+                ),
+                FieldSource::WakeTopic => {
+                    tracing::info!(drone = %self.id, "using the wake field from /wake")
+                }
+            }
+            self.last_source = Some(source);
+        }
+        let t0 = Instant::now();
+        let result = step_with_fields(&self.model, &self.ctrl, &own, &fields, self.dt);
+        let solve_time_us = t0.elapsed().as_secs_f64() * 1e6;
+        match result {
+            Ok(step) => TickOutput::Command(Box::new(ControlOutput {
+                step,
+                leader: local.strongest.and_then(|(i, _)| ids.get(i)).cloned(),
+                neighbours: ids.len() as u32,
+                field_source: source,
+                solve_time_us,
+            })),
+            Err(e) => {
+                if self.warn.allow("control", now) {
+                    tracing::warn!(drone = %self.id, error = %e, "controller refused the input");
+                }
+                TickOutput::Silent(SilentReason::Control(e))
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,15 @@
+//! `anseroid_node --fleet FILE --id NAME`: see the library docs.
+
+use clap::Parser;
+
+fn main() -> std::process::ExitCode {
+    wake_sim_node::runtime::init_logging();
+    let args = anseroid_node::NodeArgs::parse();
+    match anseroid_node::run(args) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            tracing::error!("anseroid_node: {e:#}");
+            std::process::ExitCode::from(1)
+        }
+    }
+}

@@ -1,0 +1,265 @@
+//! Summaries of runs that were not simulated here: a flight recorded in a bag (launch) is
+//! read back into per-agent samples and judged by the same rules as the offline simulator.
+
+use crate::analysis::{classify, emergence_time, Placed, Shape};
+use crate::engine::leader_threshold;
+use crate::run::{AgentDetail, ParamsSummary, RunResult, Summary, TrajRow, SHAPE_SAMPLE_S};
+use anseroids_model::config::ParamsConfig;
+use anseroids_model::{fields_at, AgentModel, ControllerParams, ModelError, Source, Vector2};
+
+/// One recorded sample of one agent, in the model plane (m, rad, m/s, rad/s).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    /// s since the start of the run.
+    pub t: f64,
+    pub x: f64,
+    pub y: f64,
+    pub theta: f64,
+    /// Commanded speed, m/s.
+    pub v: f64,
+    /// Commanded turn rate, rad/s.
+    pub omega: f64,
+    pub w: f64,
+    pub m: f64,
+    pub e: f64,
+    pub relaxed: bool,
+}
+
+/// All samples of one agent, in time order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordedAgent {
+    pub id: String,
+    pub samples: Vec<Sample>,
+}
+
+/// The flight in one struct: what the summary needs besides the samples.
+pub struct Recording<'a> {
+    pub name: &'a str,
+    pub params: &'a ParamsConfig,
+    pub controller: &'a ControllerParams,
+    pub duration_s: f64,
+    /// Control period, s.
+    pub dt: f64,
+    pub agents: Vec<RecordedAgent>,
+}
+
+fn at(samples: &[Sample], t: f64) -> Option<&Sample> {
+    // Latest sample at or before t, if it is recent (within 0.25 s): the agent is present.
+    let i = samples.partition_point(|s| s.t <= t);
+    let s = samples.get(i.checked_sub(1)?)?;
+    (t - s.t <= 0.25).then_some(s)
+}
+
+/// Leader of each agent: the one whose wake gives it the most non-negligible upwash.
+fn leaders(states: &[(usize, Sample)], model: &AgentModel) -> Vec<(Option<usize>, f64)> {
+    let sources: Vec<Source> = states
+        .iter()
+        .map(|(_, s)| Source::new(Vector2::new(s.x, s.y), s.theta, s.v, model.wake))
+        .collect();
+    states
+        .iter()
+        .enumerate()
+        .map(|(k, (_, s))| {
+            let others: Vec<Source> = sources
+                .iter()
+                .enumerate()
+                .filter(|(j, _)| *j != k)
+                .map(|(_, s)| *s)
+                .collect();
+            let f = fields_at(&Vector2::new(s.x, s.y), model.b(), &others);
+            let lead = f.strongest.and_then(|(j, w)| {
+                (w > leader_threshold(&others[j])).then(|| {
+                    let j = if j >= k { j + 1 } else { j };
+                    states[j].0
+                })
+            });
+            (lead, f.w)
+        })
+        .collect()
+}
+
+/// Judges a recorded flight: the same summary fields and figures as an offline run. Every
+/// agent flies the fleet's default parameters (the fleet file has no per-drone overrides).
+pub fn summarise(rec: &Recording) -> Result<RunResult, ModelError> {
+    let model = rec.params.to_model()?;
+    let mu = rec.params.mu;
+    let theta_g = rec.controller.theta_g;
+    let t_end = rec
+        .agents
+        .iter()
+        .filter_map(|a| a.samples.last().map(|s| s.t))
+        .fold(0.0, f64::max);
+    let snapshot = |t: f64| -> Vec<(usize, Sample)> {
+        rec.agents
+            .iter()
+            .enumerate()
+            .filter_map(|(i, a)| at(&a.samples, t).map(|s| (i, *s)))
+            .collect()
+    };
+    let mut shapes = Vec::new();
+    let mut t = SHAPE_SAMPLE_S;
+    while t <= t_end + 1e-9 {
+        let snap = snapshot(t);
+        let ls = leaders(&snap, &model);
+        let placed: Vec<Placed> = snap
+            .iter()
+            .zip(&ls)
+            .map(|((_, s), (l, w))| Placed {
+                x: s.x,
+                y: s.y,
+                in_upwash: l.is_some() && *w > 0.0,
+            })
+            .collect();
+        shapes.push((t, classify(&placed, theta_g, mu)));
+        t += SHAPE_SAMPLE_S;
+    }
+    let final_snap = snapshot(t_end);
+    let final_leaders = leaders(&final_snap, &model);
+    let mut details = Vec::new();
+    let (mut steps, mut relaxed_steps) = (0usize, 0usize);
+    let mut min_sep = f64::INFINITY;
+    for (i, a) in rec.agents.iter().enumerate() {
+        let n = a.samples.len();
+        steps += n;
+        relaxed_steps += a.samples.iter().filter(|s| s.relaxed).count();
+        // ∫E dt with each sample held until the next (the controller's zero-order hold).
+        let total: f64 = a
+            .samples
+            .windows(2)
+            .map(|w| w[0].e * (w[1].t - w[0].t).min(0.25))
+            .sum::<f64>()
+            + a.samples.last().map_or(0.0, |s| s.e * rec.dt);
+        let (max, min) = a
+            .samples
+            .iter()
+            .fold((f64::NEG_INFINITY, f64::INFINITY), |(hi, lo), s| {
+                (hi.max(s.e), lo.min(s.e))
+            });
+        let last = a.samples.last().copied();
+        let fin = final_snap.iter().position(|(j, _)| *j == i);
+        let (leader, final_w) = match fin {
+            Some(k) => final_leaders[k],
+            None => (None, last.map_or(0.0, |s| s.w)),
+        };
+        let (ox, oy) = match (leader, last) {
+            (Some(l), Some(me)) => {
+                let ls = final_snap.iter().find(|(j, _)| *j == l).map(|(_, s)| *s);
+                match ls {
+                    Some(ls) => {
+                        let src = Source::new(Vector2::new(ls.x, ls.y), ls.theta, 0.0, model.wake);
+                        let (x, y) = src.to_local(&Vector2::new(me.x, me.y));
+                        (Some(x / mu), Some(y / rec.params.b))
+                    }
+                    None => (None, None),
+                }
+            }
+            _ => (None, None),
+        };
+        let speed = last.map_or(0.0, |s| s.v);
+        let upwash = model.params.drag.upwash_speed(final_w, model.b());
+        let final_e = match fin {
+            Some(_) => rec.params.kappa * last.map_or(0.0, |s| s.m.abs()) - final_w,
+            None => last.map_or(0.0, |s| s.e),
+        };
+        details.push(AgentDetail {
+            id: a.id.clone(),
+            leader: leader.map(|l| rec.agents[l].id.clone()),
+            offset_x_over_mu: ox,
+            offset_y_over_b: oy,
+            final_E: final_e,
+            final_W: final_w,
+            total_cost: total,
+            max_cost: if n > 0 { max } else { 0.0 },
+            min_cost: if n > 0 { min } else { 0.0 },
+            energy_saving_pct: if n > 0 {
+                100.0
+                    * model
+                        .params
+                        .drag
+                        .saving_fraction(speed.max(rec.params.v_min), upwash)
+            } else {
+                0.0
+            },
+            final_speed: speed,
+            v_star_final: model.params.drag.optimal_speed(upwash),
+            relaxed_fraction: if n > 0 {
+                a.samples.iter().filter(|s| s.relaxed).count() as f64 / n as f64
+            } else {
+                0.0
+            },
+            joined_s: a.samples.first().map_or(0.0, |s| s.t),
+            left_s: last.filter(|_| fin.is_none()).map(|s| s.t),
+            params: None,
+        });
+    }
+    // Separation over the whole flight, on the shape-sampling grid.
+    let mut t = 0.0;
+    while t <= t_end + 1e-9 {
+        let snap = snapshot(t);
+        for (a, (_, p)) in snap.iter().enumerate() {
+            for (_, q) in &snap[a + 1..] {
+                min_sep = min_sep.min((p.x - q.x).hypot(p.y - q.y));
+            }
+        }
+        t += 0.1;
+    }
+    let followers_in_upwash = details
+        .iter()
+        .filter(|d| d.leader.is_some() && d.final_W > 0.0)
+        .count();
+    let speeds: Vec<f64> = final_snap.iter().map(|(_, s)| s.v).collect();
+    let p = rec.params;
+    let summary = Summary {
+        scenario: rec.name.to_string(),
+        agents: rec.agents.len(),
+        duration_s: rec.duration_s,
+        dt: rec.dt,
+        seed: 0,
+        params: ParamsSummary::new(p, rec.controller),
+        final_shape: shapes.last().map_or(Shape::Line, |s| s.1),
+        emergence_time_s: emergence_time(&shapes),
+        relaxed_fraction: if steps > 0 {
+            relaxed_steps as f64 / steps as f64
+        } else {
+            0.0
+        },
+        min_separation_m: if min_sep.is_finite() { min_sep } else { 0.0 },
+        flock_speed_final: if speeds.is_empty() {
+            0.0
+        } else {
+            speeds.iter().sum::<f64>() / speeds.len() as f64
+        },
+        followers_in_upwash,
+        agents_detail: details,
+    };
+    let rows = rec
+        .agents
+        .iter()
+        .enumerate()
+        .flat_map(|(i, a)| {
+            a.samples.iter().map(move |s| TrajRow {
+                t: s.t,
+                agent: i,
+                x: s.x,
+                y: s.y,
+                theta: s.theta,
+                v: s.v,
+                omega: s.omega,
+                w: s.w,
+                m: s.m,
+                e: s.e,
+                mode: if s.relaxed {
+                    anseroids_model::Mode::Relaxed
+                } else {
+                    anseroids_model::Mode::Nominal
+                },
+            })
+        })
+        .collect();
+    Ok(RunResult {
+        summary,
+        ids: rec.agents.iter().map(|a| a.id.clone()).collect(),
+        rows,
+        shapes,
+    })
+}

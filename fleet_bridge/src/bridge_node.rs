@@ -1,0 +1,439 @@
+//! Logic of the `fleet_bridge` node around [`Bridge`]: message intake, run control (start,
+//! `--duration`, Ctrl-C, emergency stop), 10 Hz health and the exit decision. Pure and
+//! clock-injected (`now` in s on the node's monotonic clock); `crate::ros` does the I/O.
+
+use crate::backend::FleetBackend;
+use crate::bridge::{Bridge, BridgeConfig, ConfigError, DroneConfig, TickReport};
+use crate::command::{DroneId, DronePose, UnicycleCommand};
+use crate::convert;
+use crate::mapping::LabFrame;
+use crate::mock_node::WarnLimiter;
+use crate::safety::{DroneHealth, Geofence};
+use anseroids_fleet::FleetFile;
+use anseroids_msgs::geometry_msgs::msg::{PoseStamped, Twist};
+use std::collections::BTreeMap;
+
+/// Bridge configuration from a fleet file: every enabled drone at `lab.flight_height_m`,
+/// take-off over `lab.takeoff_s`, the lab frame, the geofence (library default box if the file
+/// has none) and each drone's `voltage_critical`.
+pub fn bridge_config_from_fleet(f: &FleetFile) -> Result<BridgeConfig, ConfigError> {
+    let drones = f
+        .drones()
+        .into_iter()
+        .map(|r| DroneConfig {
+            id: DroneId::new(r.name.clone()),
+            flight_height_m: f.lab.flight_height_m,
+            battery_critical_v: r.battery_critical_v,
+        })
+        .collect();
+    let mut cfg = BridgeConfig::with_drones(drones);
+    cfg.frame = LabFrame {
+        origin_x_m: f.lab.origin[0],
+        origin_y_m: f.lab.origin[1],
+        heading_rad: f.lab.heading_rad,
+        scale: f.lab.scale,
+    };
+    cfg.takeoff_duration_s = f.lab.takeoff_s;
+    match f.lab.geofence {
+        Some(g) => {
+            cfg.geofence = Geofence {
+                min_m: g.min,
+                max_m: g.max,
+                margin_m: g.margin_m,
+                ..Geofence::default()
+            }
+        }
+        None => tracing::warn!(
+            "fleet file has no lab.geofence: using the default box {:?}..{:?} m",
+            cfg.geofence.min_m,
+            cfg.geofence.max_m
+        ),
+    }
+    cfg.validate()?;
+    Ok(cfg)
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Exit {
+    /// Every drone landed after the end of the run or a shutdown request (exit code 0).
+    Done,
+    /// Emergency stop: every drone was told to cut its motors (exit code 3).
+    EmergencyStopped,
+    /// The landing did not finish within the deadline (exit code 4).
+    LandTimeout,
+    /// Every drone was dropped (link lost, no server) before the run ended (exit code 5).
+    AllLost,
+}
+
+impl Exit {
+    /// Process exit code.
+    pub fn code(self) -> i32 {
+        match self {
+            Exit::Done => 0,
+            Exit::EmergencyStopped => 3,
+            Exit::LandTimeout => 4,
+            Exit::AllLost => 5,
+        }
+    }
+}
+
+/// Run control options.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunOptions {
+    /// Formation flight time before landing, s (`None` = until shutdown).
+    pub duration_s: Option<f64>,
+    /// Health publication period, s (0.1 = 10 Hz).
+    pub health_period_s: f64,
+    /// After a land or shutdown request, give up waiting after this long, s.
+    pub land_deadline_s: f64,
+    /// After an emergency stop, keep re-sending it this long before exiting, s.
+    pub estop_grace_s: f64,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        Self {
+            duration_s: None,
+            health_period_s: 0.1,
+            land_deadline_s: 8.0,
+            estop_grace_s: 1.0,
+        }
+    }
+}
+
+/// What one tick produced.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BridgeOutputs {
+    /// The bridge's report.
+    pub report: TickReport,
+    /// Health records to publish now (empty between the 10 Hz slots).
+    pub health: Vec<DroneHealth>,
+    /// Set when the node should exit.
+    pub exit: Option<Exit>,
+}
+
+/// The bridge node's logic.
+#[derive(Debug)]
+pub struct BridgeNode<B: FleetBackend> {
+    bridge: Bridge<B>,
+    opts: RunOptions,
+    cmds: Vec<(DroneId, UnicycleCommand, f64)>,
+    poses: BTreeMap<DroneId, DronePose>,
+    warn: WarnLimiter,
+    last_health: Option<f64>,
+    formation_since: Option<f64>,
+    landing_since: Option<f64>,
+    estop_requested: bool,
+    estop_at: Option<f64>,
+}
+
+impl<B: FleetBackend> BridgeNode<B> {
+    /// Wrap a bridge.
+    pub fn new(bridge: Bridge<B>, opts: RunOptions) -> Self {
+        Self {
+            bridge,
+            opts,
+            cmds: Vec::new(),
+            poses: BTreeMap::new(),
+            warn: WarnLimiter::default(),
+            last_health: None,
+            formation_since: None,
+            landing_since: None,
+            estop_requested: false,
+            estop_at: None,
+        }
+    }
+    /// The bridge.
+    pub fn bridge(&self) -> &Bridge<B> {
+        &self.bridge
+    }
+    /// Mutable bridge (e.g. its backend).
+    pub fn bridge_mut(&mut self) -> &mut Bridge<B> {
+        &mut self.bridge
+    }
+    /// Connect every drone and order the take-off. Returns how many drones connected.
+    pub fn start(&mut self, now: f64) -> usize {
+        let ok = self
+            .bridge
+            .connect_all(now)
+            .iter()
+            .filter(|(_, r)| r.is_ok())
+            .count();
+        self.bridge.start(now);
+        ok
+    }
+    /// `/<id>/cmd_vel` received at `now` (the stamp: Twist has no header).
+    pub fn on_twist(&mut self, id: &DroneId, t: &Twist, now: f64) {
+        match convert::twist_to_command(t) {
+            Some(c) => self.cmds.push((id.clone(), c, now)),
+            None => {
+                if self.warn.allow(&format!("cmd/{id}"), now) {
+                    tracing::warn!(drone = %id, "non-finite cmd_vel dropped");
+                }
+            }
+        }
+    }
+    /// `/<id>/pose` received at `now`; NaN/inf or zero-quaternion poses are dropped with a
+    /// warning at most once per second per drone.
+    pub fn on_pose(&mut self, id: &DroneId, m: &PoseStamped, now: f64) {
+        match convert::pose_from_msg(m) {
+            Ok(p) => {
+                self.poses.insert(id.clone(), p);
+            }
+            Err(e) => {
+                if self.warn.allow(&format!("pose/{id}"), now) {
+                    tracing::warn!(drone = %id, "pose dropped: {e}");
+                }
+            }
+        }
+    }
+    /// Emergency stop (service or topic): applied at the start of the next tick.
+    pub fn on_emergency_stop(&mut self) {
+        self.estop_requested = true;
+    }
+    /// SIGINT/SIGTERM: land everyone.
+    pub fn on_shutdown(&mut self, now: f64) {
+        if self.landing_since.is_none() && self.estop_at.is_none() {
+            tracing::info!("shutdown requested: landing every drone");
+            self.bridge.abort(now);
+            self.landing_since = Some(now);
+        }
+    }
+    /// Latest pose of a drone (lab frame).
+    pub fn pose(&self, id: &DroneId) -> Option<DronePose> {
+        self.poses.get(id).copied()
+    }
+
+    /// One cycle at `now` s.
+    pub fn tick(&mut self, now: f64) -> BridgeOutputs {
+        if self.estop_requested && self.estop_at.is_none() {
+            self.bridge.emergency_stop(now);
+            self.estop_at = Some(now);
+        }
+        let poses: Vec<(DroneId, DronePose)> =
+            self.poses.iter().map(|(k, v)| (k.clone(), *v)).collect();
+        let cmds = std::mem::take(&mut self.cmds);
+        let report = self.bridge.tick(now, &cmds, &poses);
+
+        if report.all_up && self.formation_since.is_none() {
+            tracing::info!("every drone up: formation flight");
+            self.formation_since = Some(now);
+        }
+        if let (Some(d), Some(since), None) =
+            (self.opts.duration_s, self.formation_since, self.landing_since)
+        {
+            if now - since >= d {
+                tracing::info!("formation flight of {d} s done: landing");
+                self.bridge.finish(now);
+                self.landing_since = Some(now);
+            }
+        }
+        let health = match self.last_health {
+            Some(t) if now - t < self.opts.health_period_s - 1e-9 => Vec::new(),
+            _ => {
+                self.last_health = Some(now);
+                report.drones.clone()
+            }
+        };
+        let exit = if let Some(at) = self.estop_at {
+            (now - at >= self.opts.estop_grace_s).then_some(Exit::EmergencyStopped)
+        } else if report.finished {
+            let any_landed = report
+                .drones
+                .iter()
+                .any(|d| d.phase == crate::sequencer::FlightPhase::Landed);
+            Some(if self.landing_since.is_some() || any_landed {
+                Exit::Done
+            } else {
+                Exit::AllLost
+            })
+        } else {
+            self.landing_since
+                .filter(|s| now - s > self.opts.land_deadline_s)
+                .map(|_| Exit::LandTimeout)
+        };
+        BridgeOutputs {
+            report,
+            health,
+            exit,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::backend::{BackendOp, FakeBackend};
+    use crate::sequencer::FlightPhase;
+    use anseroids_msgs::builtin_interfaces::msg::Time;
+
+    fn node(duration_s: Option<f64>) -> BridgeNode<FakeBackend> {
+        let drones = ["cf1", "cf2"]
+            .map(|n| DroneConfig {
+                id: DroneId::from(n),
+                flight_height_m: 0.5,
+                battery_critical_v: None,
+            })
+            .to_vec();
+        let mut cfg = BridgeConfig::with_drones(drones);
+        cfg.takeoff_duration_s = 1.0;
+        cfg.land_duration_s = 1.0;
+        cfg.settle_s = 0.0;
+        let bridge = Bridge::new(cfg, FakeBackend::new()).ok();
+        let Some(bridge) = bridge else {
+            panic!("test config invalid");
+        };
+        BridgeNode::new(
+            bridge,
+            RunOptions {
+                duration_s,
+                ..RunOptions::default()
+            },
+        )
+    }
+
+    fn pose(yaw: f64) -> PoseStamped {
+        convert::pose_to_msg(
+            &DronePose {
+                x: 0.0,
+                y: 0.0,
+                z: 0.5,
+                yaw,
+            },
+            Time::default(),
+        )
+    }
+
+    fn twist(v: f64, w: f64) -> Twist {
+        let mut t = Twist::default();
+        t.linear.x = v;
+        t.angular.z = w;
+        t
+    }
+
+    /// Fly both drones with commands and poses at 100 Hz from `from` to `to`.
+    fn fly(n: &mut BridgeNode<FakeBackend>, from: f64, to: f64) -> Vec<BridgeOutputs> {
+        let mut out = Vec::new();
+        let mut t = from;
+        while t < to - 1e-9 {
+            t += 0.01;
+            for id in ["cf1", "cf2"].map(DroneId::from) {
+                n.on_pose(&id, &pose(0.3), t);
+                n.on_twist(&id, &twist(0.4, 0.5), t);
+            }
+            out.push(n.tick(t));
+        }
+        out
+    }
+
+    #[test]
+    fn recorded_twist_and_pose_become_velocity_world_along_the_pose_yaw() {
+        let mut n = node(None);
+        assert_eq!(n.start(0.0), 2);
+        fly(&mut n, 0.0, 1.5);
+        let id = DroneId::from("cf1");
+        assert!(matches!(
+            n.bridge().phase(&id),
+            Some(FlightPhase::Formation { .. })
+        ));
+        let last = n
+            .bridge()
+            .backend()
+            .calls_for(&id)
+            .filter_map(|c| match c.op {
+                BackendOp::VelocityWorld(sp) => Some(sp),
+                _ => None,
+            })
+            .last();
+        let Some(sp) = last else {
+            panic!("no velocity-world setpoint sent");
+        };
+        assert!((sp.vx_mps - 0.4 * 0.3_f64.cos()).abs() < 1e-9, "{sp:?}");
+        assert!((sp.vy_mps - 0.4 * 0.3_f64.sin()).abs() < 1e-9);
+        assert!((sp.yaw_rate_radps - 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn bad_messages_never_reach_the_bridge() {
+        let mut n = node(None);
+        let id = DroneId::from("cf1");
+        let mut p = pose(0.0);
+        p.pose.position.x = f64::NAN;
+        n.on_pose(&id, &p, 0.0);
+        assert!(n.pose(&id).is_none());
+        n.on_twist(&id, &twist(f64::INFINITY, 0.0), 0.0);
+        assert!(n.cmds.is_empty());
+    }
+
+    #[test]
+    fn duration_lands_after_formation_time_and_exits_done() {
+        let mut n = node(Some(0.5));
+        n.start(0.0);
+        let out = fly(&mut n, 0.0, 4.0);
+        let exit_at = out.iter().position(|o| o.exit.is_some());
+        let Some(i) = exit_at else {
+            panic!("never exited");
+        };
+        assert_eq!(out[i].exit, Some(Exit::Done));
+        // take-off 1 s, formation 0.5 s, land 1 s → ≈2.5 s
+        let t = out[i].report.now;
+        assert!((2.4..2.7).contains(&t), "exit at {t}");
+        let id = DroneId::from("cf1");
+        let ops: Vec<_> = n
+            .bridge()
+            .backend()
+            .calls_for(&id)
+            .map(|c| c.op.clone())
+            .filter(|o| matches!(o, BackendOp::NotifySetpointsStop(_) | BackendOp::Land { .. }))
+            .collect();
+        assert!(matches!(
+            ops.as_slice(),
+            [BackendOp::NotifySetpointsStop(_), BackendOp::Land { .. }]
+        ), "{ops:?}");
+    }
+
+    #[test]
+    fn health_is_published_at_10_hz() {
+        let mut n = node(None);
+        n.start(0.0);
+        let out = fly(&mut n, 0.0, 1.0);
+        let slots = out.iter().filter(|o| !o.health.is_empty()).count();
+        assert!((9..=11).contains(&slots), "{slots} health slots in 1 s");
+        assert!(out.iter().filter(|o| !o.health.is_empty()).all(|o| o.health.len() == 2));
+    }
+
+    #[test]
+    fn emergency_stop_cuts_every_drone_on_the_next_tick_and_exits() {
+        let mut n = node(None);
+        n.start(0.0);
+        fly(&mut n, 0.0, 1.5);
+        n.on_emergency_stop();
+        let o = n.tick(1.51);
+        for id in ["cf1", "cf2"].map(DroneId::from) {
+            assert!(
+                n.bridge()
+                    .backend()
+                    .calls_for(&id)
+                    .any(|c| c.op == BackendOp::EmergencyStop && c.t == 1.51),
+                "{id} not stopped within one cycle"
+            );
+            assert_eq!(n.bridge().phase(&id), Some(FlightPhase::EmergencyStopped));
+        }
+        assert_eq!(o.exit, None, "keeps re-sending for the grace time");
+        assert_eq!(n.tick(2.52).exit, Some(Exit::EmergencyStopped));
+        assert_eq!(Exit::EmergencyStopped.code(), 3);
+    }
+
+    #[test]
+    fn shutdown_lands_and_exits_zero() {
+        let mut n = node(None);
+        n.start(0.0);
+        fly(&mut n, 0.0, 1.5);
+        n.on_shutdown(1.5);
+        let out = fly(&mut n, 1.5, 3.0);
+        let e = out.iter().find_map(|o| o.exit);
+        assert_eq!(e, Some(Exit::Done));
+        assert_eq!(Exit::Done.code(), 0);
+    }
+}

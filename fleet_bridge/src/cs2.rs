@@ -1,0 +1,621 @@
+//! [`Crazyswarm2Backend`]: the bridge's backend for the `mock` and `crazyswarm2` fleet backends,
+//! speaking crazyswarm2's per-drone protocol (topics `/<id>/cmd_velocity_world`,
+//! `/<id>/cmd_hover`; services `/<id>/takeoff`, `land`, `notify_setpoints_stop`, `emergency`).
+//!
+//! Pure request bookkeeping over a [`Cs2Transport`] (the ROS side lives in `crate::ros`), so it is
+//! tested without DDS. Nothing blocks: a service call is *sent* and its response *polled* later.
+//! Per drone at most one request is in flight; the next waits in a queue until the previous one
+//! is answered or times out. This keeps `notify_setpoints_stop` strictly before `land` on the wire
+//! (two services have no ordering guarantee otherwise). A refused send or a timeout marks only
+//! that drone as failed ([`LinkState::Failed`] with the error text); the other drones go on.
+//! Emergency stop skips the queue, drops what was waiting, and is re-sent at most every
+//! [`Cs2Options::estop_resend_s`] while the bridge keeps asking.
+
+use crate::backend::{BackendError, FleetBackend, LinkState, Telemetry};
+use crate::command::DroneId;
+use crate::convert;
+use crate::mapping::{Crazyswarm2Server, HoverSetpoint, VelocityWorldSetpoint};
+use anseroids_msgs::crazyflie_interfaces::msg::{Hover, VelocityWorld};
+use std::collections::{BTreeMap, VecDeque};
+
+/// A crazyswarm2 service request, in SI units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Cs2Request {
+    /// `/<id>/takeoff`: absolute height (m) over `duration_s` (s).
+    Takeoff {
+        /// m, absolute.
+        height_m: f64,
+        /// s.
+        duration_s: f64,
+    },
+    /// `/<id>/land`: to `height_m` (m) over `duration_s` (s).
+    Land {
+        /// m.
+        height_m: f64,
+        /// s.
+        duration_s: f64,
+    },
+    /// `/<id>/notify_setpoints_stop`: last streamed setpoint stays valid `remain_valid_ms` ms.
+    NotifySetpointsStop {
+        /// ms.
+        remain_valid_ms: u32,
+    },
+    /// `/<id>/emergency` (std_srvs/Empty): motors off, drone locked until reboot.
+    Emergency,
+}
+
+impl Cs2Request {
+    /// Service name below the drone namespace.
+    pub fn service(&self) -> &'static str {
+        match self {
+            Cs2Request::Takeoff { .. } => "takeoff",
+            Cs2Request::Land { .. } => "land",
+            Cs2Request::NotifySetpointsStop { .. } => "notify_setpoints_stop",
+            Cs2Request::Emergency => "emergency",
+        }
+    }
+}
+
+/// Handle of one sent request, unique per transport.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct Ticket(pub u64);
+
+/// What the backend needs from the middleware. Every method must return at once.
+pub trait Cs2Transport {
+    /// True when this transport has topics and services for the drone.
+    fn has_drone(&self, id: &DroneId) -> bool;
+    /// True when the drone's services were discovered (requests sent before are lost).
+    fn is_ready(&self, id: &DroneId) -> bool;
+    /// Publish on `/<id>/cmd_velocity_world` (the transport fills the header stamp).
+    fn publish_velocity_world(&mut self, id: &DroneId, msg: VelocityWorld) -> Result<(), String>;
+    /// Publish on `/<id>/cmd_hover` (the transport fills the header stamp).
+    fn publish_hover(&mut self, id: &DroneId, msg: Hover) -> Result<(), String>;
+    /// Send a request without waiting. `Err` = refused at once (the drone is marked failed).
+    fn send_request(&mut self, id: &DroneId, req: &Cs2Request) -> Result<Ticket, String>;
+    /// Responses received since the last call.
+    fn poll_responses(&mut self) -> Vec<(DroneId, Ticket)>;
+}
+
+/// Options of the crazyswarm2 backend.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Cs2Options {
+    /// Which crazyswarm2 server runs (sets the `VelocityWorld.yaw_rate` sign).
+    pub server: Crazyswarm2Server,
+    /// A request without response after this long fails its drone, s.
+    pub service_timeout_s: f64,
+    /// Minimum interval between repeated emergency requests to one drone, s.
+    pub estop_resend_s: f64,
+}
+
+impl Default for Cs2Options {
+    fn default() -> Self {
+        Self {
+            server: Crazyswarm2Server::Cflib,
+            service_timeout_s: 1.0,
+            estop_resend_s: 0.5,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy)]
+struct InFlight {
+    req: Cs2Request,
+    ticket: Ticket,
+    sent_at: f64,
+}
+
+#[derive(Debug, Default)]
+struct DroneBook {
+    connected: bool,
+    queue: VecDeque<Cs2Request>,
+    in_flight: Option<InFlight>,
+    failed: Option<String>,
+    last_estop_at: Option<f64>,
+    answered: Vec<Cs2Request>,
+}
+
+/// The crazyswarm2-protocol backend (see the module docs).
+#[derive(Debug)]
+pub struct Crazyswarm2Backend<T: Cs2Transport> {
+    transport: T,
+    opts: Cs2Options,
+    drones: BTreeMap<DroneId, DroneBook>,
+    last_pump: Option<f64>,
+}
+
+impl<T: Cs2Transport> Crazyswarm2Backend<T> {
+    /// A backend over `transport` for the given drones.
+    pub fn new(transport: T, ids: impl IntoIterator<Item = DroneId>, opts: Cs2Options) -> Self {
+        Self {
+            transport,
+            opts,
+            drones: ids.into_iter().map(|id| (id, DroneBook::default())).collect(),
+            last_pump: None,
+        }
+    }
+    /// The transport (tests inspect what was sent).
+    pub fn transport(&self) -> &T {
+        &self.transport
+    }
+    /// Mutable transport.
+    pub fn transport_mut(&mut self) -> &mut T {
+        &mut self.transport
+    }
+    /// Last error of a drone, if it is marked failed.
+    pub fn failure(&self, id: &DroneId) -> Option<&str> {
+        self.drones.get(id).and_then(|d| d.failed.as_deref())
+    }
+    /// Requests of a drone that got a response, oldest first.
+    pub fn answered(&self, id: &DroneId) -> &[Cs2Request] {
+        self.drones.get(id).map_or(&[], |d| d.answered.as_slice())
+    }
+    /// True when no request is in flight or queued for any drone.
+    pub fn is_idle(&self) -> bool {
+        self.drones
+            .values()
+            .all(|d| d.in_flight.is_none() && d.queue.is_empty())
+    }
+
+    /// Collect responses, fail timed-out requests and send queued ones. Idempotent per `now`;
+    /// also run from [`FleetBackend::poll_telemetry`], so the bridge drives it every tick.
+    pub fn pump(&mut self, now: f64) {
+        self.last_pump = Some(now);
+        for (id, ticket) in self.transport.poll_responses() {
+            let Some(d) = self.drones.get_mut(&id) else {
+                continue;
+            };
+            match d.in_flight {
+                Some(f) if f.ticket == ticket => {
+                    tracing::debug!(drone = %id, service = f.req.service(), "response");
+                    d.in_flight = None;
+                    d.failed = None;
+                    d.answered.push(f.req);
+                }
+                // A late answer to a request we gave up on, or a superseded one.
+                _ => tracing::debug!(drone = %id, "stale service response ignored"),
+            }
+        }
+        let timeout = self.opts.service_timeout_s;
+        let ids: Vec<DroneId> = self.drones.keys().cloned().collect();
+        for id in ids {
+            if let Some(d) = self.drones.get_mut(&id) {
+                if let Some(f) = d.in_flight {
+                    if now - f.sent_at > timeout {
+                        let e = BackendError::Timeout {
+                            id: id.clone(),
+                            after_s: timeout,
+                        };
+                        tracing::warn!(drone = %id, service = f.req.service(), "{e}");
+                        d.failed = Some(format!("/{id}/{}: {e}", f.req.service()));
+                        d.in_flight = None;
+                    }
+                }
+            }
+            self.send_next(&id, now);
+        }
+    }
+
+    /// Send queued requests of one drone until one is in flight or the queue is empty.
+    /// Returns the error of the first refused send, if any.
+    fn send_next(&mut self, id: &DroneId, now: f64) -> Option<BackendError> {
+        let mut first_err = None;
+        loop {
+            let Some(d) = self.drones.get_mut(id) else {
+                return first_err;
+            };
+            if d.in_flight.is_some() {
+                return first_err;
+            }
+            let Some(req) = d.queue.pop_front() else {
+                return first_err;
+            };
+            match self.transport.send_request(id, &req) {
+                Ok(ticket) => {
+                    d.in_flight = Some(InFlight {
+                        req,
+                        ticket,
+                        sent_at: now,
+                    });
+                }
+                Err(reason) => {
+                    let e = BackendError::Refused {
+                        id: id.clone(),
+                        reason: format!("/{id}/{}: {reason}", req.service()),
+                    };
+                    tracing::warn!(drone = %id, "{e}");
+                    d.failed = Some(e.to_string());
+                    first_err.get_or_insert(e);
+                }
+            }
+        }
+    }
+
+    fn book(&mut self, id: &DroneId) -> Result<&mut DroneBook, BackendError> {
+        let d = self
+            .drones
+            .get_mut(id)
+            .ok_or_else(|| BackendError::UnknownDrone { id: id.clone() })?;
+        if !d.connected {
+            return Err(BackendError::NotConnected { id: id.clone() });
+        }
+        Ok(d)
+    }
+
+    fn enqueue(&mut self, id: &DroneId, req: Cs2Request, now: f64) -> Result<(), BackendError> {
+        self.book(id)?.queue.push_back(req);
+        match self.send_next(id, now) {
+            Some(e) => Err(e),
+            None => Ok(()),
+        }
+    }
+
+    fn stream_result(&mut self, id: &DroneId, r: Result<(), String>) -> Result<(), BackendError> {
+        let d = self.book(id)?;
+        if let Some(reason) = d.failed.clone() {
+            return Err(BackendError::LinkLost {
+                id: id.clone(),
+                reason,
+            });
+        }
+        r.map_err(|reason| BackendError::LinkLost {
+            id: id.clone(),
+            reason,
+        })
+    }
+}
+
+impl<T: Cs2Transport> FleetBackend for Crazyswarm2Backend<T> {
+    fn connect(&mut self, id: &DroneId, _now: f64) -> Result<(), BackendError> {
+        if !self.drones.contains_key(id) || !self.transport.has_drone(id) {
+            return Err(BackendError::UnknownDrone { id: id.clone() });
+        }
+        if !self.transport.is_ready(id) {
+            return Err(BackendError::LinkLost {
+                id: id.clone(),
+                reason: format!("no crazyswarm2 server answers /{id}/takeoff (services not found)"),
+            });
+        }
+        if let Some(d) = self.drones.get_mut(id) {
+            d.connected = true;
+        }
+        Ok(())
+    }
+
+    fn send_velocity_world(
+        &mut self,
+        id: &DroneId,
+        sp: &VelocityWorldSetpoint,
+        _now: f64,
+    ) -> Result<(), BackendError> {
+        self.book(id)?;
+        let msg = convert::velocity_world_to_msg(sp, self.opts.server);
+        let r = self.transport.publish_velocity_world(id, msg);
+        self.stream_result(id, r)
+    }
+
+    fn send_hover(
+        &mut self,
+        id: &DroneId,
+        sp: &HoverSetpoint,
+        _now: f64,
+    ) -> Result<(), BackendError> {
+        self.book(id)?;
+        let r = self.transport.publish_hover(id, convert::hover_to_msg(sp));
+        self.stream_result(id, r)
+    }
+
+    fn takeoff(
+        &mut self,
+        id: &DroneId,
+        height_m: f64,
+        duration_s: f64,
+        now: f64,
+    ) -> Result<(), BackendError> {
+        self.enqueue(
+            id,
+            Cs2Request::Takeoff {
+                height_m,
+                duration_s,
+            },
+            now,
+        )
+    }
+
+    fn land(
+        &mut self,
+        id: &DroneId,
+        height_m: f64,
+        duration_s: f64,
+        now: f64,
+    ) -> Result<(), BackendError> {
+        self.enqueue(
+            id,
+            Cs2Request::Land {
+                height_m,
+                duration_s,
+            },
+            now,
+        )
+    }
+
+    fn notify_setpoints_stop(
+        &mut self,
+        id: &DroneId,
+        remain_valid_ms: u32,
+        now: f64,
+    ) -> Result<(), BackendError> {
+        self.enqueue(
+            id,
+            Cs2Request::NotifySetpointsStop { remain_valid_ms },
+            now,
+        )
+    }
+
+    fn emergency_stop(&mut self, id: &DroneId, now: f64) -> Result<(), BackendError> {
+        let resend = self.opts.estop_resend_s;
+        let d = self
+            .drones
+            .get_mut(id)
+            .ok_or_else(|| BackendError::UnknownDrone { id: id.clone() })?;
+        // Whatever was waiting (take-off, land) must not go out after the stop.
+        d.queue.clear();
+        let confirmed = d.answered.last() == Some(&Cs2Request::Emergency);
+        let recent = d.last_estop_at.is_some_and(|t| now - t < resend);
+        if confirmed || recent {
+            return Ok(());
+        }
+        d.last_estop_at = Some(now);
+        // Even a drone that never connected gets it: stopping motors is always safe.
+        match self.transport.send_request(id, &Cs2Request::Emergency) {
+            Ok(ticket) => {
+                d.in_flight = Some(InFlight {
+                    req: Cs2Request::Emergency,
+                    ticket,
+                    sent_at: now,
+                });
+                Ok(())
+            }
+            Err(reason) => {
+                let e = BackendError::Refused {
+                    id: id.clone(),
+                    reason: format!("/{id}/emergency: {reason}"),
+                };
+                d.failed = Some(e.to_string());
+                Err(e)
+            }
+        }
+    }
+
+    fn poll_telemetry(&mut self, id: &DroneId, now: f64) -> Result<Telemetry, BackendError> {
+        if self.last_pump != Some(now) {
+            self.pump(now);
+        }
+        let d = self
+            .drones
+            .get(id)
+            .ok_or_else(|| BackendError::UnknownDrone { id: id.clone() })?;
+        let link = match (d.connected, &d.failed) {
+            (_, Some(_)) => LinkState::Failed,
+            (true, None) => LinkState::Connected,
+            (false, None) => LinkState::Disconnected,
+        };
+        // crazyswarm2 reports battery on /<id>/status (crazyflie_interfaces/Status), not read yet.
+        Ok(Telemetry {
+            battery_v: None,
+            link,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Records everything; refuses or swallows requests per drone on demand.
+    #[derive(Debug, Default)]
+    struct FakeTransport {
+        sent: Vec<(DroneId, Cs2Request, Ticket)>,
+        vel: Vec<(DroneId, VelocityWorld)>,
+        refuse: Vec<DroneId>,
+        unready: Vec<DroneId>,
+        next: u64,
+        inbox: Vec<(DroneId, Ticket)>,
+    }
+
+    impl FakeTransport {
+        fn answer_all(&mut self, except: &DroneId) {
+            let answers: Vec<_> = self
+                .sent
+                .iter()
+                .filter(|(id, _, _)| id != except)
+                .map(|(id, _, t)| (id.clone(), *t))
+                .collect();
+            self.inbox.extend(answers);
+        }
+        fn sent_for(&self, id: &DroneId) -> Vec<Cs2Request> {
+            self.sent
+                .iter()
+                .filter(|(i, _, _)| i == id)
+                .map(|(_, r, _)| *r)
+                .collect()
+        }
+    }
+
+    impl Cs2Transport for FakeTransport {
+        fn has_drone(&self, _id: &DroneId) -> bool {
+            true
+        }
+        fn is_ready(&self, id: &DroneId) -> bool {
+            !self.unready.contains(id)
+        }
+        fn publish_velocity_world(
+            &mut self,
+            id: &DroneId,
+            msg: VelocityWorld,
+        ) -> Result<(), String> {
+            self.vel.push((id.clone(), msg));
+            Ok(())
+        }
+        fn publish_hover(&mut self, _id: &DroneId, _msg: Hover) -> Result<(), String> {
+            Ok(())
+        }
+        fn send_request(&mut self, id: &DroneId, req: &Cs2Request) -> Result<Ticket, String> {
+            if self.refuse.contains(id) {
+                return Err("injected refusal".into());
+            }
+            self.next += 1;
+            let t = Ticket(self.next);
+            self.sent.push((id.clone(), *req, t));
+            Ok(t)
+        }
+        fn poll_responses(&mut self) -> Vec<(DroneId, Ticket)> {
+            std::mem::take(&mut self.inbox)
+        }
+    }
+
+    fn backend(t: FakeTransport) -> Crazyswarm2Backend<FakeTransport> {
+        let mut b = Crazyswarm2Backend::new(
+            t,
+            ["a", "b"].map(DroneId::from),
+            Cs2Options::default(),
+        );
+        for id in ["a", "b"].map(DroneId::from) {
+            let _ = b.connect(&id, 0.0);
+        }
+        b
+    }
+
+    fn link(b: &mut Crazyswarm2Backend<FakeTransport>, id: &DroneId, now: f64) -> LinkState {
+        b.poll_telemetry(id, now).map(|t| t.link).unwrap_or(LinkState::Disconnected)
+    }
+
+    #[test]
+    fn land_waits_for_the_notify_response_so_the_server_sees_notify_first() {
+        let mut b = backend(FakeTransport::default());
+        let a = DroneId::from("a");
+        assert!(b.notify_setpoints_stop(&a, 0, 1.0).is_ok());
+        assert!(b.land(&a, 0.0, 3.0, 1.0).is_ok());
+        assert_eq!(
+            b.transport().sent_for(&a),
+            vec![Cs2Request::NotifySetpointsStop { remain_valid_ms: 0 }],
+            "land must not be on the wire before notify is answered"
+        );
+        b.transport_mut().answer_all(&DroneId::from("none"));
+        b.pump(1.05);
+        assert_eq!(
+            b.transport().sent_for(&a),
+            vec![
+                Cs2Request::NotifySetpointsStop { remain_valid_ms: 0 },
+                Cs2Request::Land {
+                    height_m: 0.0,
+                    duration_s: 3.0
+                }
+            ]
+        );
+        assert_eq!(link(&mut b, &a, 1.06), LinkState::Connected);
+    }
+
+    #[test]
+    fn timeout_marks_only_the_silent_drone_failed() {
+        let mut b = backend(FakeTransport::default());
+        let (a, bb) = (DroneId::from("a"), DroneId::from("b"));
+        assert!(b.takeoff(&a, 0.5, 2.0, 0.0).is_ok());
+        assert!(b.takeoff(&bb, 0.5, 2.0, 0.0).is_ok());
+        // b answers, a stays silent
+        b.transport_mut().answer_all(&a);
+        b.pump(0.5);
+        assert_eq!(link(&mut b, &a, 0.5), LinkState::Connected, "not yet timed out");
+        assert_eq!(link(&mut b, &a, 1.2), LinkState::Failed);
+        assert_eq!(link(&mut b, &bb, 1.2), LinkState::Connected);
+        assert!(b.failure(&a).is_some_and(|e| e.contains("/a/takeoff")), "{:?}", b.failure(&a));
+        assert!(b.failure(&bb).is_none());
+        // streaming to the failed drone reports the error (the bridge drops it), b is fine
+        let sp = VelocityWorldSetpoint::default();
+        assert!(matches!(
+            b.send_velocity_world(&a, &sp, 1.3),
+            Err(BackendError::LinkLost { .. })
+        ));
+        assert!(b.send_velocity_world(&bb, &sp, 1.3).is_ok());
+        // a late answer to the given-up request does not revive it
+        b.transport_mut().answer_all(&bb);
+        b.pump(1.4);
+        assert_eq!(link(&mut b, &a, 1.4), LinkState::Failed);
+    }
+
+    #[test]
+    fn refused_send_fails_that_drone_at_once_and_not_the_other() {
+        let t = FakeTransport {
+            refuse: vec![DroneId::from("a")],
+            ..FakeTransport::default()
+        };
+        let mut b = backend(t);
+        let (a, bb) = (DroneId::from("a"), DroneId::from("b"));
+        assert!(matches!(
+            b.takeoff(&a, 0.5, 2.0, 0.0),
+            Err(BackendError::Refused { .. })
+        ));
+        assert!(b.takeoff(&bb, 0.5, 2.0, 0.0).is_ok());
+        assert_eq!(link(&mut b, &a, 0.01), LinkState::Failed);
+        assert_eq!(link(&mut b, &bb, 0.01), LinkState::Connected);
+    }
+
+    #[test]
+    fn emergency_skips_the_queue_and_is_rate_limited() {
+        let mut b = backend(FakeTransport::default());
+        let a = DroneId::from("a");
+        assert!(b.notify_setpoints_stop(&a, 0, 0.0).is_ok());
+        assert!(b.land(&a, 0.0, 3.0, 0.0).is_ok());
+        assert!(b.emergency_stop(&a, 0.01).is_ok());
+        assert!(b.emergency_stop(&a, 0.02).is_ok());
+        let sent = b.transport().sent_for(&a);
+        assert_eq!(
+            sent,
+            vec![
+                Cs2Request::NotifySetpointsStop { remain_valid_ms: 0 },
+                Cs2Request::Emergency
+            ],
+            "sent at once, once; the queued land is dropped"
+        );
+        b.pump(0.6);
+        assert!(b.emergency_stop(&a, 0.6).is_ok());
+        assert_eq!(b.transport().sent_for(&a).len(), 3, "re-sent after 0.5 s unanswered");
+        b.transport_mut().answer_all(&DroneId::from("none"));
+        b.pump(0.7);
+        assert!(b.emergency_stop(&a, 1.5).is_ok());
+        assert_eq!(b.transport().sent_for(&a).len(), 3, "confirmed: no more");
+    }
+
+    #[test]
+    fn velocity_world_uses_the_server_yaw_rate_convention() {
+        let mut b = backend(FakeTransport::default());
+        let a = DroneId::from("a");
+        let sp = VelocityWorldSetpoint {
+            vx_mps: 0.3,
+            vy_mps: -0.1,
+            vz_mps: 0.05,
+            yaw_rate_radps: 0.5,
+        };
+        assert!(b.send_velocity_world(&a, &sp, 0.0).is_ok());
+        let (_, m) = &b.transport().vel[0];
+        assert!((m.yaw_rate - 28.647_89).abs() < 1e-3, "cflib: +deg/s: {}", m.yaw_rate);
+        assert_eq!((m.vel.x, m.vel.y, m.vel.z), (0.3, -0.1, 0.05));
+    }
+
+    #[test]
+    fn connect_fails_when_services_were_not_found() {
+        let t = FakeTransport {
+            unready: vec![DroneId::from("b")],
+            ..FakeTransport::default()
+        };
+        let mut b = Crazyswarm2Backend::new(t, ["a", "b"].map(DroneId::from), Cs2Options::default());
+        assert!(b.connect(&DroneId::from("a"), 0.0).is_ok());
+        assert!(matches!(
+            b.connect(&DroneId::from("b"), 0.0),
+            Err(BackendError::LinkLost { .. })
+        ));
+        assert!(matches!(
+            b.takeoff(&DroneId::from("b"), 0.5, 2.0, 0.0),
+            Err(BackendError::NotConnected { .. })
+        ));
+    }
+}

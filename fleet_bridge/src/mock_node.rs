@@ -1,0 +1,372 @@
+//! Logic of the `mock_fleet` node: a crazyswarm2 server for simulated Crazyflies. Pure and
+//! clock-injected (`now` in s on the node's monotonic clock); `crate::ros` feeds it messages and
+//! publishes what [`MockFleetNode::tick`] returns.
+
+use crate::backend::{MockConfig, MockDynamics};
+use crate::command::{DroneId, DronePose};
+use crate::convert;
+use crate::mapping::Crazyswarm2Server;
+use anseroids_msgs::crazyflie_interfaces::msg::{Hover, VelocityWorld};
+use anseroids_msgs::crazyflie_interfaces::srv::{
+    LandRequest, NotifySetpointsStopRequest, TakeoffRequest,
+};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::collections::{BTreeMap, VecDeque};
+
+/// Measurement imperfections of the simulated motion capture.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MockNodeConfig {
+    /// Simulated drone parameters (τ, setpoint timeouts).
+    pub dynamics: MockConfig,
+    /// Uniform pose noise amplitude on x, y, z, m.
+    pub noise_m: f64,
+    /// Pose latency (publication after measurement), s.
+    pub latency_s: f64,
+    /// Probability that a pose sample is dropped, [0, 1).
+    pub drop_rate: f64,
+    /// RNG seed (noise and drops are reproducible).
+    pub seed: u64,
+    /// Which crazyswarm2 server's `VelocityWorld.yaw_rate` convention to execute.
+    pub server: Crazyswarm2Server,
+}
+
+impl MockNodeConfig {
+    /// From the fleet file's `mock` section (setpoint timeouts at firmware values 0.5 s / 2 s).
+    pub fn from_fleet(m: &anseroids_fleet::fleet_file::MockConfig) -> Self {
+        Self {
+            dynamics: MockConfig {
+                tau_s: m.tau_s,
+                ..MockConfig::default()
+            },
+            noise_m: m.noise_m,
+            latency_s: m.latency_s,
+            drop_rate: m.drop_rate,
+            seed: m.seed,
+            server: Crazyswarm2Server::Cflib,
+        }
+    }
+}
+
+/// One pose to publish.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PoseSample {
+    /// Drone.
+    pub id: DroneId,
+    /// Measured pose (lab ENU, m, rad), noise included.
+    pub pose: DronePose,
+    /// Measurement time on the node clock, s (earlier than now by the latency).
+    pub measured_at: f64,
+}
+
+/// Rate limit for warnings: at most one per `period_s` per key.
+#[derive(Debug, Clone, Default)]
+pub struct WarnLimiter {
+    last: BTreeMap<String, f64>,
+}
+
+impl WarnLimiter {
+    /// True (and remembered) when a warning for `key` may be logged at `now` s (1 s period).
+    pub fn allow(&mut self, key: &str, now: f64) -> bool {
+        match self.last.get(key) {
+            Some(&t) if now - t < 1.0 => false,
+            _ => {
+                self.last.insert(key.to_owned(), now);
+                true
+            }
+        }
+    }
+}
+
+/// The mock fleet.
+#[derive(Debug)]
+pub struct MockFleetNode {
+    cfg: MockNodeConfig,
+    drones: BTreeMap<DroneId, MockDynamics>,
+    rng: ChaCha8Rng,
+    pipeline: VecDeque<PoseSample>,
+    last_step: Option<f64>,
+    warn: WarnLimiter,
+}
+
+impl MockFleetNode {
+    /// Drones resting on the ground at their `initial_position` (lab m), yaw 0.
+    pub fn new(cfg: MockNodeConfig, drones: impl IntoIterator<Item = (DroneId, [f64; 3])>) -> Self {
+        let drones = drones
+            .into_iter()
+            .map(|(id, p)| {
+                let pose = DronePose {
+                    x: p[0],
+                    y: p[1],
+                    z: p[2].max(0.0),
+                    yaw: 0.0,
+                };
+                (id, MockDynamics::new(cfg.dynamics, pose))
+            })
+            .collect();
+        Self {
+            cfg,
+            drones,
+            rng: ChaCha8Rng::seed_from_u64(cfg.seed),
+            pipeline: VecDeque::new(),
+            last_step: None,
+            warn: WarnLimiter::default(),
+        }
+    }
+    /// Drone names in order.
+    pub fn ids(&self) -> impl Iterator<Item = &DroneId> {
+        self.drones.keys()
+    }
+    /// One drone's simulator.
+    pub fn drone(&self, id: &DroneId) -> Option<&MockDynamics> {
+        self.drones.get(id)
+    }
+
+    /// Bring every drone's simulation up to `now` before applying an input at `now`.
+    fn catch_up(&mut self, now: f64) {
+        let dt = self.last_step.map_or(0.0, |t| now - t);
+        if dt > 0.0 {
+            for d in self.drones.values_mut() {
+                d.step(dt, now);
+            }
+        }
+        if self.last_step.is_none_or(|t| now > t) {
+            self.last_step = Some(now);
+        }
+    }
+
+    fn get(&mut self, id: &DroneId, now: f64) -> Option<&mut MockDynamics> {
+        self.catch_up(now);
+        self.drones.get_mut(id)
+    }
+
+    /// `/<id>/cmd_velocity_world` received at `now`. NaN/inf messages are dropped (warned at most
+    /// once per second per drone).
+    pub fn on_velocity_world(&mut self, id: &DroneId, m: &VelocityWorld, now: f64) {
+        match convert::velocity_world_from_msg(m, self.cfg.server) {
+            Some(sp) => {
+                if let Some(d) = self.get(id, now) {
+                    d.set_velocity_world(sp, now);
+                }
+            }
+            None => {
+                if self.warn.allow(&format!("vw/{id}"), now) {
+                    tracing::warn!(drone = %id, "non-finite VelocityWorld dropped");
+                }
+            }
+        }
+    }
+    /// `/<id>/cmd_hover` received at `now`.
+    pub fn on_hover(&mut self, id: &DroneId, m: &Hover, now: f64) {
+        match convert::hover_from_msg(m) {
+            Some(sp) => {
+                if let Some(d) = self.get(id, now) {
+                    d.set_hover(sp, now);
+                }
+            }
+            None => {
+                if self.warn.allow(&format!("hover/{id}"), now) {
+                    tracing::warn!(drone = %id, "non-finite Hover dropped");
+                }
+            }
+        }
+    }
+    /// `/<id>/takeoff`; returns whether the simulated high-level commander accepted it (a
+    /// crazyswarm2 server answers either way).
+    pub fn on_takeoff(&mut self, id: &DroneId, r: &TakeoffRequest, now: f64) -> bool {
+        let (h, dur) = (f64::from(r.height), convert::duration_secs(&r.duration));
+        if !(h.is_finite() && h >= 0.0) {
+            return false;
+        }
+        self.get(id, now).is_some_and(|d| d.takeoff(h, dur, now))
+    }
+    /// `/<id>/land`; see [`Self::on_takeoff`].
+    pub fn on_land(&mut self, id: &DroneId, r: &LandRequest, now: f64) -> bool {
+        let (h, dur) = (f64::from(r.height), convert::duration_secs(&r.duration));
+        if !(h.is_finite() && h >= 0.0) {
+            return false;
+        }
+        self.get(id, now).is_some_and(|d| d.land(h, dur, now))
+    }
+    /// `/<id>/notify_setpoints_stop`: control back to the high-level commander (holds position).
+    pub fn on_notify_setpoints_stop(
+        &mut self,
+        id: &DroneId,
+        _r: &NotifySetpointsStopRequest,
+        now: f64,
+    ) {
+        if let Some(d) = self.get(id, now) {
+            d.notify_setpoints_stop();
+        }
+    }
+    /// `/<id>/emergency`: motors off, locked.
+    pub fn on_emergency(&mut self, id: &DroneId, now: f64) {
+        if let Some(d) = self.get(id, now) {
+            tracing::warn!(drone = %id, "emergency stop: motors off, locked");
+            d.emergency_stop();
+        }
+    }
+
+    /// Advance to `now` s, take one pose measurement per drone (noise, drop) and return the
+    /// samples whose latency has elapsed, oldest first.
+    pub fn tick(&mut self, now: f64) -> Vec<PoseSample> {
+        self.catch_up(now);
+        let n = self.cfg.noise_m;
+        for (id, d) in &self.drones {
+            if self.cfg.drop_rate > 0.0 && self.rng.gen_bool(self.cfg.drop_rate.clamp(0.0, 1.0)) {
+                continue;
+            }
+            let mut p = d.pose();
+            if n > 0.0 {
+                p.x += self.rng.gen_range(-n..=n);
+                p.y += self.rng.gen_range(-n..=n);
+                p.z += self.rng.gen_range(-n..=n);
+            }
+            self.pipeline.push_back(PoseSample {
+                id: id.clone(),
+                pose: p,
+                measured_at: now,
+            });
+        }
+        let mut out = Vec::new();
+        while let Some(s) = self.pipeline.front() {
+            if s.measured_at + self.cfg.latency_s > now + 1e-9 {
+                break;
+            }
+            if let Some(s) = self.pipeline.pop_front() {
+                out.push(s);
+            }
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use anseroids_msgs::builtin_interfaces::msg::Duration as RosDuration;
+
+    fn cfg() -> MockNodeConfig {
+        MockNodeConfig {
+            dynamics: MockConfig::default(),
+            noise_m: 0.0,
+            latency_s: 0.0,
+            drop_rate: 0.0,
+            seed: 1,
+            server: Crazyswarm2Server::Cflib,
+        }
+    }
+
+    fn node(c: MockNodeConfig) -> MockFleetNode {
+        MockFleetNode::new(
+            c,
+            [("cf1", [0.0, -1.0, 0.0]), ("cf2", [0.0, 1.0, 0.0])]
+                .map(|(n, p)| (DroneId::from(n), p)),
+        )
+    }
+
+    fn run(n: &mut MockFleetNode, from: f64, to: f64) -> Vec<PoseSample> {
+        let mut t = from;
+        let mut last = Vec::new();
+        while t < to - 1e-9 {
+            t += 0.01;
+            last = n.tick(t);
+        }
+        last
+    }
+
+    fn pose_of(s: &[PoseSample], id: &str) -> DronePose {
+        s.iter()
+            .find(|p| p.id.as_str() == id)
+            .map(|p| p.pose)
+            .unwrap_or_default()
+    }
+
+    #[test]
+    fn drones_start_on_the_ground_at_initial_position_and_take_off_to_height() {
+        let mut n = node(cfg());
+        let s = n.tick(0.0);
+        assert_eq!(pose_of(&s, "cf1"), DronePose { x: 0.0, y: -1.0, z: 0.0, yaw: 0.0 });
+        let req = TakeoffRequest {
+            group_mask: 0,
+            height: 0.5,
+            duration: RosDuration::from_secs_f64(2.0),
+        };
+        assert!(n.on_takeoff(&DroneId::from("cf1"), &req, 0.0));
+        let s = run(&mut n, 0.0, 2.1);
+        assert!((pose_of(&s, "cf1").z - 0.5).abs() < 1e-6, "{s:?}");
+        assert_eq!(pose_of(&s, "cf2").z, 0.0, "only cf1 took off");
+    }
+
+    #[test]
+    fn velocity_world_moves_the_drone_and_yaw_rate_is_cflib_degrees() {
+        let mut n = node(cfg());
+        let id = DroneId::from("cf1");
+        let req = TakeoffRequest {
+            group_mask: 0,
+            height: 0.5,
+            duration: RosDuration::from_secs_f64(1.0),
+        };
+        n.on_takeoff(&id, &req, 0.0);
+        run(&mut n, 0.0, 1.0);
+        let mut m = VelocityWorld::default();
+        m.vel.x = 0.4;
+        m.yaw_rate = 0.5_f32.to_degrees(); // wire: deg/s, CCW+ (cflib server)
+        let mut t = 1.0;
+        let mut s = Vec::new();
+        for _ in 0..100 {
+            n.on_velocity_world(&id, &m, t);
+            t += 0.01;
+            s = n.tick(t);
+        }
+        let p = pose_of(&s, "cf1");
+        assert!(p.x > 0.2, "moved along +x: {p:?}");
+        assert!(p.yaw > 0.45 && p.yaw < 0.55, "turned CCW at 0.5 rad/s for 1 s: {p:?}");
+        // stop streaming: after 0.5 s the drone levels off and holds
+        let held = run(&mut n, t, t + 1.5);
+        let p2 = pose_of(&held, "cf1");
+        let later = run(&mut n, t + 1.5, t + 1.9);
+        let p3 = pose_of(&later, "cf1");
+        assert!(n.drone(&id).is_some_and(|d| d.is_leveled()));
+        assert!((p3.x - p2.x).abs() < 0.01, "holds: {p2:?} → {p3:?}");
+        assert!((p3.z - 0.5).abs() < 1e-6);
+    }
+
+    #[test]
+    fn latency_delays_samples_and_drops_and_noise_are_seeded() {
+        let mut c = cfg();
+        c.latency_s = 0.05;
+        let mut n = node(c);
+        assert!(n.tick(0.0).is_empty());
+        assert!(n.tick(0.04).is_empty());
+        let s = n.tick(0.05);
+        assert_eq!(s.len(), 2);
+        assert!(s.iter().all(|p| p.measured_at == 0.0));
+
+        let mut c = cfg();
+        c.noise_m = 0.01;
+        c.drop_rate = 0.3;
+        let draw = |c: MockNodeConfig| {
+            let mut n = node(c);
+            (0..200).flat_map(|i| n.tick(i as f64 * 0.01)).collect::<Vec<_>>()
+        };
+        let (a, b) = (draw(c), draw(c));
+        assert_eq!(a, b, "same seed, same samples");
+        let kept = a.len() as f64 / 400.0;
+        assert!((kept - 0.7).abs() < 0.08, "≈70 % kept: {kept}");
+        assert!(a.iter().all(|p| (p.pose.y.abs() - 1.0).abs() <= 0.01 + 1e-12));
+        assert!(a.iter().any(|p| p.pose.x != 0.0), "noise present");
+    }
+
+    #[test]
+    fn emergency_locks_and_nan_setpoints_are_ignored() {
+        let mut n = node(cfg());
+        let id = DroneId::from("cf1");
+        let mut m = VelocityWorld::default();
+        m.vel.x = f64::NAN;
+        n.on_velocity_world(&id, &m, 0.0);
+        assert_eq!(n.drone(&id).map(|d| d.mode()), Some(crate::backend::MockMode::Idle));
+        n.on_emergency(&id, 0.1);
+        assert!(n.drone(&id).is_some_and(|d| d.is_locked()));
+    }
+}
