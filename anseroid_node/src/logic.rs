@@ -196,7 +196,9 @@ impl AnseroidLogic {
                 },
                 None => SilentReason::NoOwnPose,
             };
-            if !self.silent || self.warn.allow("own_pose", now) {
+            // evaluate both: the limiter must register the first warning too
+            let allowed = self.warn.allow("own_pose", now);
+            if !self.silent || allowed {
                 tracing::warn!(
                     drone = %self.id,
                     ?reason,

@@ -168,7 +168,7 @@ impl PoseTracker {
             stx += dt * (s.pos.x - xm);
             sty += dt * (s.pos.y - ym);
         }
-        if !(stt > 0.0) {
+        if stt <= 0.0 || stt.is_nan() {
             return None;
         }
         let (sn, cs) = last.theta.sin_cos();

@@ -204,7 +204,7 @@ mod tests {
     fn fields_equal_the_model_on_the_same_sources() {
         for rule in [NeighbourSpeed::Measured, NeighbourSpeed::IsolatedOptimum] {
             let mut l = logic(rule);
-            let m = l.model().clone();
+            let m = *l.model();
             let now = fly(
                 &mut l,
                 &[("a", 0.0, 0.0), ("b", -0.3, 0.4), ("c", -0.6, -0.35)],

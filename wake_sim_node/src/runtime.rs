@@ -5,13 +5,14 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, OnceLock};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
-/// Installs a stderr `tracing` subscriber (`RUST_LOG`, default `info`) unless one is already set
-/// (the root `anseroids` CLI installs its own).
+/// Installs a stderr `tracing` subscriber (`RUST_LOG`; default `info` with the chatty DDS
+/// crates at `warn`) unless one is already set (the root `anseroids` CLI installs its own).
 pub fn init_logging() {
     let _ = tracing_subscriber::fmt()
         .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env()
-                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
+            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| {
+                tracing_subscriber::EnvFilter::new("info,rustdds=warn,ros2_client=warn")
+            }),
         )
         .with_writer(std::io::stderr)
         .try_init();

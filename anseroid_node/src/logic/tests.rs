@@ -58,11 +58,15 @@ const LINE: [(&str, f64, f64, f64); 3] = [
     ("cf3", 0.62, 0.45, -0.05),
 ];
 
-fn line_at(k: usize, v: f64) -> Vec<(f64, f64, f64)> {
-    let d = v * (k as f64 * 0.01);
+/// The neighbours' model-plane states as the view holds them (the lab → model conversion is
+/// tested in wake_sim_node::fleet_view; here only the controller path is compared).
+fn neighbours(a: &AnseroidLogic, now: f64) -> Vec<(f64, f64, f64)> {
     LINE[1..]
         .iter()
-        .map(|(_, x, y, th)| (x + d * th.cos(), y + d * th.sin(), *th))
+        .map(|(id, ..)| {
+            let s = a.view().state(id, now).expect("fresh neighbour");
+            (s.pos.x, s.pos.y, s.theta)
+        })
         .collect()
 }
 
@@ -79,7 +83,7 @@ fn local_fallback_output_equals_model_step_bit_for_bit() {
     let out = a.tick(now);
     let c = command(&out);
     assert_eq!(c.field_source, FieldSource::Local);
-    assert_eq!(c.step, reference(&f, &own, &line_at(29, 0.3)));
+    assert_eq!(c.step, reference(&f, &own, &neighbours(&a, now)));
     assert_eq!(c.neighbours, 2);
 }
 
@@ -105,7 +109,7 @@ fn wake_topic_output_equals_model_step_bit_for_bit() {
     let out = a.tick(now);
     let c = command(&out);
     assert_eq!(c.field_source, FieldSource::WakeTopic);
-    let r = reference(&f, &own, &line_at(29, 0.3));
+    let r = reference(&f, &own, &neighbours(&a, now));
     assert_eq!(c.step.command, r.command);
     assert_eq!((c.step.e, c.step.w, c.step.m), (r.e, r.w, r.m));
     assert_eq!(

@@ -1,1 +1,37 @@
-fn main() {}
+//! Simulator throughput in agent-steps per second at N = 11, 100, 1000 agents (line abreast,
+//! 0.5 m apart, Crazyswarm parameters). Run: cargo bench -p anseroids_sim
+use anseroids_sim::{Scenario, Simulator};
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use std::path::Path;
+
+fn scenario(n: usize, solver: &str) -> Scenario {
+    let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config/flock11.yaml"))
+        .expect("config/flock11.yaml");
+    let text = text
+        .replace("count: 11", &format!("count: {n}"))
+        .replace("solver: clarabel", &format!("solver: {solver}"));
+    Scenario::from_yaml(&text, Path::new("bench")).expect("valid")
+}
+
+fn bench(c: &mut Criterion) {
+    let mut g = c.benchmark_group("sim_step");
+    g.sample_size(10);
+    for solver in ["active_set", "clarabel"] {
+        for n in [11usize, 100, 1000] {
+            let sc = scenario(n, solver);
+            g.throughput(Throughput::Elements(n as u64));
+            g.bench_with_input(BenchmarkId::new(solver, n), &sc, |b, sc| {
+                let mut sim = Simulator::new(sc);
+                // Warm the flock up so the fields are those of a flying line, not of t = 0.
+                for _ in 0..10 {
+                    let _ = sim.step();
+                }
+                b.iter(|| sim.step().expect("step"))
+            });
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -148,6 +148,29 @@ mod tests {
     }
 
     #[test]
+    fn edge_led_inverted_v_and_alternating_pairs_are_fragmented() {
+        // What Lemma 2 produces from a line abreast (edges lead, centre last), seen in the
+        // 5-agent runs: two echelons meeting at the back is two groups, not a V.
+        let inverted = [
+            p(0.0, -1.0),
+            p(-0.2, -0.5),
+            p(-0.45, 0.0),
+            p(-0.2, 0.5),
+            p(-0.01, 1.0),
+        ];
+        assert_eq!(classify(&inverted, 0.0, 0.4), Shape::Fragmented);
+        // Leaders and followers alternating across the line (small σ): a zigzag.
+        let alternating = [
+            p(-0.2, -1.0),
+            p(-0.5, -0.5),
+            p(0.0, 0.0),
+            p(-0.43, 0.5),
+            p(0.0, 1.0),
+        ];
+        assert_eq!(classify(&alternating, 0.0, 0.4), Shape::Fragmented);
+    }
+
+    #[test]
     fn the_rule_works_in_the_frame_of_theta_g() {
         // The V of a_v_is_a_v flying north (θ_g = π/2).
         let a = [p(0.0, 0.0), p(-0.5, -0.4), p(0.5, -0.4)];
