@@ -11,7 +11,7 @@ params:
   gamma: 124.0
   omega_core: 6768.0
   mu: 0.4
-  sigma: 0.4
+  sigma: 0.26
   kappa: 0.0
   c1: 160000.0
   c2: 5000.0

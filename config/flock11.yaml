@@ -9,7 +9,7 @@ params:
   gamma: 124.0
   omega_core: 6768.0
   mu: 0.4
-  sigma: 0.4
+  sigma: 0.26
   kappa: 0.0
   c1: 160000.0
   c2: 5000.0
@@ -23,6 +23,7 @@ controller:
   theta_g: 0.0
   rho: 0.0
   solver: clarabel
+  neighbour_speed: isolated_optimum
 line_abreast:
   count: 11
   spacing_m: 0.5

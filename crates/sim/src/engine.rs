@@ -206,13 +206,7 @@ impl<'s> Simulator<'s> {
                 t: self.t,
                 source,
             })?;
-            let leader = out.leader.and_then(|l| {
-                let src = &self.buf[l];
-                let (x, y) = src.to_local(&me);
-                let wl = src.wake.effect(spec.model.b(), x, y).w;
-                (wl > leader_threshold(src)).then(|| active[self.buf_idx[l]])
-            });
-            outs.push((i, out, leader));
+            outs.push((i, out, None));
         }
         for (i, out, leader) in outs {
             let a = &mut self.agents[i];
@@ -234,9 +228,22 @@ impl<'s> Simulator<'s> {
     }
 }
 
-/// An upwash below this is "negligible" (1 % of the source's Γ/π, the scale of its w).
-pub fn leader_threshold(src: &Source) -> f64 {
-    0.01 * src.wake.params.gamma / std::f64::consts::PI
+/// The agent's leader: of the sources *ahead* of it (x < 0 in the source's frame), the one
+/// whose upwash helps it most, if that upwash is not negligible (1 % of Γ/π, the scale of w).
+/// Returns the index into `sources` and the upwash it gives.
+pub fn leader_of(p: &Vector2<f64>, receiver_b: f64, sources: &[Source]) -> Option<(usize, f64)> {
+    let mut best: Option<(usize, f64)> = None;
+    for (j, src) in sources.iter().enumerate() {
+        let (x, y) = src.to_local(p);
+        if x >= 0.0 {
+            continue;
+        }
+        let w = src.wake.effect(receiver_b, x, y).w;
+        if w > 0.01 * src.wake.params.gamma / std::f64::consts::PI && best.is_none_or(|(_, bw)| w > bw) {
+            best = Some((j, w));
+        }
+    }
+    best
 }
 
 /// Uniform hash grid with cells the size of the largest wake reach: every source that can

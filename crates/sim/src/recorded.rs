@@ -2,7 +2,7 @@
 //! read back into per-agent samples and judged by the same rules as the offline simulator.
 
 use crate::analysis::{classify, emergence_time, Placed, Shape};
-use crate::engine::leader_threshold;
+use crate::engine::leader_of;
 use crate::run::{AgentDetail, ParamsSummary, RunResult, Summary, TrajRow, SHAPE_SAMPLE_S};
 use anseroids_model::config::ParamsConfig;
 use anseroids_model::{fields_at, AgentModel, ControllerParams, ModelError, Source, Vector2};
@@ -50,7 +50,7 @@ fn at(samples: &[Sample], t: f64) -> Option<&Sample> {
     (t - s.t <= 0.25).then_some(s)
 }
 
-/// Leader of each agent: the one whose wake gives it the most non-negligible upwash.
+/// Leader of each agent (see [`leader_of`]) and its W.
 fn leaders(states: &[(usize, Sample)], model: &AgentModel) -> Vec<(Option<usize>, f64)> {
     let sources: Vec<Source> = states
         .iter()
@@ -60,20 +60,10 @@ fn leaders(states: &[(usize, Sample)], model: &AgentModel) -> Vec<(Option<usize>
         .iter()
         .enumerate()
         .map(|(k, (_, s))| {
-            let others: Vec<Source> = sources
-                .iter()
-                .enumerate()
-                .filter(|(j, _)| *j != k)
-                .map(|(_, s)| *s)
-                .collect();
-            let f = fields_at(&Vector2::new(s.x, s.y), model.b(), &others);
-            let lead = f.strongest.and_then(|(j, w)| {
-                (w > leader_threshold(&others[j])).then(|| {
-                    let j = if j >= k { j + 1 } else { j };
-                    states[j].0
-                })
-            });
-            (lead, f.w)
+            let others: Vec<Source> = sources.iter().enumerate().filter(|(j, _)| *j != k).map(|(_, s)| *s).collect();
+            let p = Vector2::new(s.x, s.y);
+            let lead = leader_of(&p, model.b(), &others).map(|(j, _)| states[if j >= k { j + 1 } else { j }].0);
+            (lead, fields_at(&p, model.b(), &others).w)
         })
         .collect()
 }

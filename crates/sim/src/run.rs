@@ -2,7 +2,7 @@
 //! the summary of the format, and the files (summary.json, trajectory.csv).
 
 use crate::analysis::{classify, emergence_time, Placed, Shape};
-use crate::engine::{leader_threshold, SimError, Simulator};
+use crate::engine::{leader_of, SimError, Simulator};
 use crate::scenario::{ParamsConfig, Scenario};
 use anseroids_model::{fields_at, Mode, QpSolver, Source};
 use serde::Serialize;
@@ -199,18 +199,26 @@ pub fn run(scenario: &Scenario, progress: &mut dyn FnMut(u64, u64)) -> Result<Ru
 }
 
 fn shape_now(sim: &Simulator) -> Shape {
-    let placed: Vec<Placed> = sim
-        .agents
+    let sc = sim.scenario();
+    let present: Vec<usize> = (0..sim.agents.len()).filter(|&i| sim.agents[i].active).collect();
+    let sources: Vec<Source> = present
         .iter()
-        .filter(|a| a.active)
-        .map(|a| Placed {
-            x: a.state.pos.x,
-            y: a.state.pos.y,
-            in_upwash: a.leader.is_some() && a.last.is_some_and(|o| o.w > 0.0),
+        .map(|&i| {
+            let a = &sim.agents[i];
+            Source::new(a.state.pos, a.state.theta, a.state.v, sc.agents[i].model.wake)
         })
         .collect();
-    let mu = sim.scenario().file.params.mu;
-    classify(&placed, sim.scenario().controller.theta_g, mu)
+    let placed: Vec<Placed> = present
+        .iter()
+        .enumerate()
+        .map(|(k, &i)| {
+            let a = &sim.agents[i];
+            let others: Vec<Source> = sources.iter().enumerate().filter(|(j, _)| *j != k).map(|(_, s)| *s).collect();
+            let led = leader_of(&a.state.pos, sc.agents[i].model.b(), &others).is_some();
+            Placed { x: a.state.pos.x, y: a.state.pos.y, in_upwash: led && a.last.is_some_and(|o| o.w > 0.0) }
+        })
+        .collect();
+    classify(&placed, sc.controller.theta_g, sc.file.params.mu)
 }
 
 fn summarise(sim: &Simulator, shapes: &[(f64, Shape)]) -> Summary {
@@ -252,16 +260,9 @@ fn summarise(sim: &Simulator, shapes: &[(f64, Shape)]) -> Summary {
                 .map(|(_, s)| *s)
                 .collect();
             let fl = fields_at(&a.state.pos, model.b(), &others);
-            let leader = fl.strongest.and_then(|(k, w)| {
-                (w > leader_threshold(&others[k])).then(|| {
-                    sources
-                        .iter()
-                        .filter(|(j, _)| *j != i)
-                        .nth(k)
-                        .map(|(j, _)| *j)
-                })
-            });
-            (fl.w, fl.cost(model.params.kappa), leader.flatten())
+            let leader = leader_of(&a.state.pos, model.b(), &others)
+                .and_then(|(k, _)| sources.iter().filter(|(j, _)| *j != i).nth(k).map(|(j, _)| *j));
+            (fl.w, fl.cost(model.params.kappa), leader)
         } else {
             (
                 a.last.map_or(0.0, |o| o.w),

@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# Every test of the suite, on a fresh machine: Rust unit/integration tests, the crazyflie-lib
+# backend behind its feature, and the interop tests against real ROS 2 Jazzy (rclpy from PyPI,
+# our interface packages built with plain cmake, rosbags as the independent bag reader).
+#
+#   scripts/test.sh            everything
+#   SKIP_ROS=1 scripts/test.sh Rust tests only (no Python venv)
+set -euo pipefail
+repo=$(cd "$(dirname "$0")/.." && pwd)
+cd "$repo"
+step() { printf '\n==> %s\n' "$*"; }
+
+step "cargo test --workspace"
+cargo test --workspace --quiet
+
+step "fleet_bridge with the crazyflie-lib backend (feature crazyflie; radio tests are ignored without a radio)"
+cargo test -p fleet_bridge --features crazyflie --quiet
+
+if [[ "${SKIP_ROS:-0}" == 1 ]]; then
+  echo "SKIP_ROS=1: interop tests against rclpy skipped"
+  exit 0
+fi
+
+step "ROS 2 Jazzy environment (.venv-ros, interface packages)"
+scripts/ros-env.sh
+# shellcheck disable=SC1091
+. scripts/ros-env.sh
+
+step "binaries the interop tests start"
+cargo build --workspace --bins --examples --quiet
+
+step "interop tests against rclpy and rosbags"
+python -m pytest -q tests/interop crates/bag/tests/interop
