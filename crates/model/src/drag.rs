@@ -121,7 +121,8 @@ fn newton_from_right(h: impl Fn(f64) -> (f64, f64), mut t: f64) -> f64 {
             break;
         }
         let next = t - v / d;
-        if !(next < t) || next <= 0.0 {
+        // Stop when the iterates stop decreasing (or turn NaN): the root is reached.
+        if next.partial_cmp(&t) != Some(std::cmp::Ordering::Less) || next <= 0.0 {
             break;
         }
         t = next;
