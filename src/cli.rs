@@ -1,3 +1,7 @@
+// `launch` lives beside this file; declared here so main.rs stays as it is.
+#[path = "launch.rs"]
+pub mod launch;
+
 use anseroids_sim::run::{write_summary, write_trajectory};
 use anseroids_sim::Scenario;
 use anyhow::{Context, Result};
@@ -43,6 +47,33 @@ enum Cmd {
         #[arg(long, default_value_t = 201)]
         resolution: usize,
     },
+    /// Fly a fleet file's ROS 2 node graph (recorder, mock fleet, wake, controllers, bridge)
+    /// as child processes, then write summary.json, trajectory.csv and plots from the bag.
+    Launch {
+        /// Fleet file (YAML), e.g. config/fleet_testbed5.yaml.
+        fleet: PathBuf,
+        /// Formation flight time, s, once every drone is up (take-off and landing come on top).
+        #[arg(long, default_value_t = 60.0)]
+        duration: f64,
+        /// Output folder: bag/, logs/, summary.json, trajectory.csv, plots.
+        #[arg(long, default_value = "runs/launch")]
+        out: PathBuf,
+        /// ROS domain for every node (default: $ROS_DOMAIN_ID, else 0).
+        #[arg(long)]
+        domain_id: Option<u16>,
+        /// Skip the PNG plots.
+        #[arg(long)]
+        no_plots: bool,
+    },
+    /// Run one node of the suite: anseroid, wake-sim, mock-fleet, fleet-bridge, recorder.
+    /// Arguments after the name go to the node (see `anseroids node <name> --help`).
+    Node {
+        /// Node name.
+        name: String,
+        /// The node's own arguments.
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+        args: Vec<String>,
+    },
 }
 
 pub fn main() -> ExitCode {
@@ -66,6 +97,35 @@ pub fn main() -> ExitCode {
             out,
             resolution,
         } => field(&config, &out, resolution),
+        Cmd::Launch {
+            fleet,
+            duration,
+            out,
+            domain_id,
+            no_plots,
+        } => {
+            let opts = launch::LaunchOptions {
+                fleet,
+                duration_s: duration,
+                out,
+                domain_id,
+                plots: !no_plots,
+                exe: None,
+            };
+            return match launch::launch(&opts) {
+                Ok(r) => {
+                    for (name, status) in &r.unexpected_exits {
+                        eprintln!("[launch] during the run {name} died ({status})");
+                    }
+                    ExitCode::from(r.exit_code())
+                }
+                Err(e) => {
+                    eprintln!("error: {e:#}");
+                    ExitCode::from(2)
+                }
+            };
+        }
+        Cmd::Node { name, args } => return node(&name, args),
     };
     match res {
         Ok(()) => ExitCode::SUCCESS,
@@ -143,4 +203,54 @@ fn field(config: &Path, out: &Path, resolution: usize) -> Result<()> {
         .with_context(|| format!("writing {}", out.display()))?;
     println!("{}", out.display());
     Ok(())
+}
+
+/// `anseroids node <name> [args]`: runs one node in this process. Exit code: the node's
+/// (the bridge's documented codes), 2 for bad arguments or an unknown name.
+fn node(name: &str, args: Vec<String>) -> ExitCode {
+    use clap::Parser as _;
+    let argv = std::iter::once(name.to_string()).chain(args);
+    let res: std::result::Result<anyhow::Result<()>, clap::Error> = match name {
+        "anseroid" | "anseroid_node" => {
+            anseroid_node::NodeArgs::try_parse_from(argv).map(anseroid_node::run)
+        }
+        "wake-sim" | "wake_sim" | "wake_sim_node" => {
+            wake_sim_node::NodeArgs::try_parse_from(argv).map(wake_sim_node::run)
+        }
+        "mock-fleet" | "mock_fleet" => fleet_bridge::run_mock_fleet::NodeArgs::try_parse_from(argv)
+            .map(fleet_bridge::run_mock_fleet::run),
+        "fleet-bridge" | "fleet_bridge" => {
+            match fleet_bridge::run_bridge::NodeArgs::try_parse_from(argv) {
+                Ok(a) => {
+                    let r = fleet_bridge::run_bridge::run(a);
+                    let code = fleet_bridge::run_bridge::exit_code(&r);
+                    if let Err(e) = &r {
+                        eprintln!("fleet_bridge: {e:#}");
+                    }
+                    return ExitCode::from(u8::try_from(code).unwrap_or(1));
+                }
+                Err(e) => Err(e),
+            }
+        }
+        "recorder" => {
+            anseroids_recorder::RecorderArgs::try_parse_from(argv).map(anseroids_recorder::run)
+        }
+        other => {
+            eprintln!(
+                "error: unknown node {other:?}; one of: anseroid, wake-sim, mock-fleet, fleet-bridge, recorder"
+            );
+            return ExitCode::from(2);
+        }
+    };
+    match res {
+        Ok(Ok(())) => ExitCode::SUCCESS,
+        Ok(Err(e)) => {
+            eprintln!("{name}: {e:#}");
+            ExitCode::FAILURE
+        }
+        Err(e) => {
+            let _ = e.print();
+            ExitCode::from(if e.use_stderr() { 2 } else { 0 })
+        }
+    }
 }

@@ -16,21 +16,73 @@ fn repo(p: &str) -> std::path::PathBuf {
 fn sim_writes_summary_trajectory_and_plots() {
     let out = tempdir("sim");
     let st = bin()
-        .args(["sim", repo("config/pair.yaml").to_str().unwrap(), "--out", out.to_str().unwrap()])
+        .args([
+            "sim",
+            repo("config/pair.yaml").to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
         .output()
         .expect("runs");
-    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
-    for f in ["summary.json", "trajectory.csv", "tracks.png", "formation.png", "costs.png", "speeds.png", "span_profile.png"] {
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+    for f in [
+        "summary.json",
+        "trajectory.csv",
+        "tracks.png",
+        "formation.png",
+        "costs.png",
+        "speeds.png",
+        "span_profile.png",
+    ] {
         let p = out.join(f);
-        assert!(p.metadata().map(|m| m.len() > 0).unwrap_or(false), "{f} missing");
+        assert!(
+            p.metadata().map(|m| m.len() > 0).unwrap_or(false),
+            "{f} missing"
+        );
     }
     let csv = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
-    assert_eq!(csv.lines().next(), Some("t,agent,x,y,theta,v,omega,W,M,E,mode"));
-    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
-    for k in ["scenario", "agents", "duration_s", "dt", "params", "final_shape", "emergence_time_s", "relaxed_fraction", "min_separation_m", "flock_speed_final", "agents_detail"] {
+    assert_eq!(
+        csv.lines().next(),
+        Some("t,agent,x,y,theta,v,omega,W,M,E,mode")
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    for k in [
+        "scenario",
+        "agents",
+        "duration_s",
+        "dt",
+        "params",
+        "final_shape",
+        "emergence_time_s",
+        "relaxed_fraction",
+        "min_separation_m",
+        "flock_speed_final",
+        "agents_detail",
+    ] {
         assert!(summary.get(k).is_some(), "summary lacks {k}");
     }
-    for k in ["b", "gamma", "omega_core", "mu", "sigma", "kappa", "c1", "c2", "lift", "v_min", "v_max", "omega_max", "epsilon", "theta_g", "rho"] {
+    for k in [
+        "b",
+        "gamma",
+        "omega_core",
+        "mu",
+        "sigma",
+        "kappa",
+        "c1",
+        "c2",
+        "lift",
+        "v_min",
+        "v_max",
+        "omega_max",
+        "epsilon",
+        "theta_g",
+        "rho",
+    ] {
         assert!(summary["params"].get(k).is_some(), "params lacks {k}");
     }
     // Not a terminal: no progress bar in the output.
@@ -41,12 +93,26 @@ fn sim_writes_summary_trajectory_and_plots() {
 fn field_writes_the_grid_and_its_map() {
     let out = tempdir("field").join("field.csv");
     let st = bin()
-        .args(["field", repo("config/testbed5.yaml").to_str().unwrap(), "--out", out.to_str().unwrap(), "--resolution", "41"])
+        .args([
+            "field",
+            repo("config/testbed5.yaml").to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--resolution",
+            "41",
+        ])
         .output()
         .expect("runs");
-    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
     let csv = std::fs::read_to_string(&out).unwrap();
-    assert_eq!(csv.lines().next(), Some("x,y,w,m,dw_dx,dw_dy,dm_dx,dm_dy,E"));
+    assert_eq!(
+        csv.lines().next(),
+        Some("x,y,w,m,dw_dx,dw_dy,dm_dx,dm_dy,E")
+    );
     assert_eq!(csv.lines().count(), 1 + 41 * 41);
     assert!(out.with_extension("png").exists());
 }
@@ -61,16 +127,31 @@ fn bad_config_ends_with_one_clear_message_and_nonzero_exit() {
         ("missing.yaml", "cannot read"),
     ] {
         let path = repo("crates/sim/tests/data").join(file);
-        let st = bin().args(["sim", path.to_str().unwrap(), "--out", tempdir("bad").to_str().unwrap()]).output().unwrap();
+        let st = bin()
+            .args([
+                "sim",
+                path.to_str().unwrap(),
+                "--out",
+                tempdir("bad").to_str().unwrap(),
+            ])
+            .output()
+            .unwrap();
         assert!(!st.status.success(), "{file} accepted");
         let err = String::from_utf8_lossy(&st.stderr);
-        let line = err.lines().find(|l| l.starts_with("error:")).unwrap_or_default();
+        let line = err
+            .lines()
+            .find(|l| l.starts_with("error:"))
+            .unwrap_or_default();
         assert!(line.contains(file) && line.contains(field), "{file}: {err}");
     }
 }
 
 fn tempdir(tag: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("anseroids-cli-{tag}-{}-{:?}", std::process::id(), std::thread::current().id()));
+    let d = std::env::temp_dir().join(format!(
+        "anseroids-cli-{tag}-{}-{:?}",
+        std::process::id(),
+        std::thread::current().id()
+    ));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d

@@ -1,5 +1,5 @@
 //! The only module of this crate that touches ROS: `/<id>/wake` and the fleet's poses in,
-//! `/<id>/cmd_vel` and `/<id>/status` out.
+//! `/<id>/cmd_vel` and `/<id>/controller_status` out.
 
 use std::time::{Duration, Instant};
 
@@ -45,7 +45,7 @@ pub fn twist(o: &ControlOutput) -> Twist {
     }
 }
 
-/// `/<id>/status` for one step, stamped `now` (s since the Unix epoch).
+/// `/<id>/controller_status` for one step, stamped `now` (s since the Unix epoch).
 pub fn status(id: &str, o: &ControlOutput, now: f64) -> ControllerStatus {
     let s = &o.step;
     ControllerStatus {
@@ -86,7 +86,8 @@ pub(crate) fn run_loop(
     let mut poses = PoseInputs::new(&mut node, fleet_ids.iter().map(String::as_str), discover)?;
     let wake = node.subscription::<WakeField>(&format!("/{id}/wake"), &qos::reliable(10))?;
     let cmd = node.publisher::<Twist>(&format!("/{id}/cmd_vel"), &qos::reliable(10))?;
-    let stat = node.publisher::<ControllerStatus>(&format!("/{id}/status"), &qos::reliable(10))?;
+    let stat = node
+        .publisher::<ControllerStatus>(&format!("/{id}/controller_status"), &qos::reliable(10))?;
     tracing::info!(
         node = %node.fully_qualified_name(),
         domain_id = node.domain_id(),

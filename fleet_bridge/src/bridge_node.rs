@@ -220,9 +220,11 @@ impl<B: FleetBackend> BridgeNode<B> {
             tracing::info!("every drone up: formation flight");
             self.formation_since = Some(now);
         }
-        if let (Some(d), Some(since), None) =
-            (self.opts.duration_s, self.formation_since, self.landing_since)
-        {
+        if let (Some(d), Some(since), None) = (
+            self.opts.duration_s,
+            self.formation_since,
+            self.landing_since,
+        ) {
             if now - since >= d {
                 tracing::info!("formation flight of {d} s done: landing");
                 self.bridge.finish(now);
@@ -385,12 +387,20 @@ mod tests {
             .backend()
             .calls_for(&id)
             .map(|c| c.op.clone())
-            .filter(|o| matches!(o, BackendOp::NotifySetpointsStop(_) | BackendOp::Land { .. }))
+            .filter(|o| {
+                matches!(
+                    o,
+                    BackendOp::NotifySetpointsStop(_) | BackendOp::Land { .. }
+                )
+            })
             .collect();
-        assert!(matches!(
-            ops.as_slice(),
-            [BackendOp::NotifySetpointsStop(_), BackendOp::Land { .. }]
-        ), "{ops:?}");
+        assert!(
+            matches!(
+                ops.as_slice(),
+                [BackendOp::NotifySetpointsStop(_), BackendOp::Land { .. }]
+            ),
+            "{ops:?}"
+        );
     }
 
     #[test]
@@ -400,7 +410,10 @@ mod tests {
         let out = fly(&mut n, 0.0, 1.0);
         let slots = out.iter().filter(|o| !o.health.is_empty()).count();
         assert!((9..=11).contains(&slots), "{slots} health slots in 1 s");
-        assert!(out.iter().filter(|o| !o.health.is_empty()).all(|o| o.health.len() == 2));
+        assert!(out
+            .iter()
+            .filter(|o| !o.health.is_empty())
+            .all(|o| o.health.len() == 2));
     }
 
     #[test]

@@ -11,34 +11,76 @@ use crate::safety::DroneHealth;
 use crate::sequencer::FlightPhase;
 use anseroids_msgs::anseroids_msgs::msg::DroneHealth as DroneHealthMsg;
 use anseroids_msgs::builtin_interfaces::msg::{Duration as RosDuration, Time};
-use anseroids_msgs::crazyflie_interfaces::msg::{Hover, VelocityWorld};
+use anseroids_msgs::crazyflie_interfaces::msg::{Hover, Status, VelocityWorld};
 use anseroids_msgs::crazyflie_interfaces::srv::{
     LandRequest, NotifySetpointsStopRequest, TakeoffRequest,
 };
 use anseroids_msgs::geometry_msgs::msg::{Point, Pose, PoseStamped, Quaternion, Twist, Vector3};
 use anseroids_msgs::std_msgs::msg::Header;
-use anseroids_msgs::RosMessage;
-use serde::{Deserialize, Serialize};
 
 /// Frame id of every pose the suite publishes (crazyswarm2's lab frame, ENU).
 pub const WORLD_FRAME: &str = "world";
 
-/// `std_msgs/msg/Empty`, the type of the `/emergency_stop` topic (any message = stop).
-/// Defined here because `anseroids_msgs` does not ship it; same wire bytes as ROS (rosidl puts
-/// one placeholder byte into empty structures).
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-pub struct StdEmpty {
-    /// Placeholder byte of empty rosidl structures.
-    pub structure_needs_at_least_one_member: u8,
+/// Type of the `/emergency_stop` topic (any message = stop): the generated `std_msgs/msg/Empty`.
+pub use anseroids_msgs::std_msgs::msg::Empty as StdEmpty;
+
+/// Lowest battery voltage taken as a real reading, V. A 1S LiPo (Crazyflie) browns out near
+/// 3.0 V; anything far below is a wrong-type message on the topic or a sensor glitch (see
+/// [`battery_from_status`]).
+pub const BATTERY_PLAUSIBLE_MIN_V: f64 = 2.5;
+/// Highest battery voltage taken as a real reading, V (a charging 1S cell reads ≤ 4.4 V).
+pub const BATTERY_PLAUSIBLE_MAX_V: f64 = 5.0;
+
+/// Why a `crazyflie_interfaces/Status` gave no battery reading.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum BatteryError {
+    /// NaN/inf, or outside [`BATTERY_PLAUSIBLE_MIN_V`, `BATTERY_PLAUSIBLE_MAX_V`].
+    #[error("implausible battery voltage {0} V")]
+    Implausible(f64),
 }
 
-impl RosMessage for StdEmpty {
-    const TYPE_NAME: &'static str = "std_msgs/msg/Empty";
-    const PACKAGE: &'static str = "std_msgs";
-    const INTERFACE: &'static str = "msg";
-    const NAME: &'static str = "Empty";
-    fn definition() -> &'static str {
-        ""
+/// Battery voltage (V) of a plausible reading; `Err` for NaN/inf or a value outside
+/// [`BATTERY_PLAUSIBLE_MIN_V`, `BATTERY_PLAUSIBLE_MAX_V`]. The range check matters: DDS
+/// implementations that match topics by name only (RustDDS) hand a subscriber any message on
+/// `/<id>/status`, and another type's bytes decode to a tiny or huge "voltage" that must not
+/// land the drone.
+pub fn battery_voltage_checked(volts: f64) -> Result<f64, BatteryError> {
+    if volts.is_finite() && (BATTERY_PLAUSIBLE_MIN_V..=BATTERY_PLAUSIBLE_MAX_V).contains(&volts) {
+        Ok(volts)
+    } else {
+        Err(BatteryError::Implausible(volts))
+    }
+}
+
+/// Battery voltage (V) from crazyswarm2's `/<id>/status`; see [`battery_voltage_checked`].
+pub fn battery_from_status(m: &Status) -> Result<f64, BatteryError> {
+    battery_voltage_checked(f64::from(m.battery_voltage))
+}
+
+/// Below this the firmware's power manager reports LOW_POWER, V (`PM_BAT_LOW_VOLTAGE`).
+pub const PM_LOW_POWER_V: f64 = 3.2;
+
+/// A `crazyflie_interfaces/Status` as crazyswarm2 publishes it, for the mock fleet: battery
+/// `volts` (V), `pm_state` BATTERY (LOW_POWER below [`PM_LOW_POWER_V`]), supervisor "can fly"
+/// and, when `flying`, "is flying"; radio counters 0.
+pub fn status_msg(volts: f64, flying: bool, stamp: Time) -> Status {
+    let mut supervisor_info = Status::SUPERVISOR_INFO_CAN_FLY;
+    if flying {
+        supervisor_info |= Status::SUPERVISOR_INFO_IS_FLYING;
+    }
+    Status {
+        header: Header {
+            stamp,
+            frame_id: String::new(),
+        },
+        supervisor_info,
+        battery_voltage: volts as f32,
+        pm_state: if volts < PM_LOW_POWER_V {
+            Status::PM_STATE_LOW_POWER
+        } else {
+            Status::PM_STATE_BATTERY
+        },
+        ..Status::default()
     }
 }
 
@@ -182,7 +224,10 @@ pub fn health_to_msg(h: &DroneHealth, stamp: Time) -> DroneHealthMsg {
 
 /// SI setpoint → `crazyflie_interfaces/VelocityWorld` (vel m/s lab ENU; yaw_rate deg/s with the
 /// sign `server` needs, see [`crate::mapping`]). Header left for the sender to stamp.
-pub fn velocity_world_to_msg(sp: &VelocityWorldSetpoint, server: Crazyswarm2Server) -> VelocityWorld {
+pub fn velocity_world_to_msg(
+    sp: &VelocityWorldSetpoint,
+    server: Crazyswarm2Server,
+) -> VelocityWorld {
     VelocityWorld {
         header: Header::default(),
         vel: Vector3 {
@@ -315,9 +360,14 @@ mod tests {
             };
             let m = pose_to_msg(&p, Time::from_nanos(1_500_000_000));
             assert_eq!(m.header.frame_id, "world");
-            assert_eq!((m.header.stamp.sec, m.header.stamp.nanosec), (1, 500_000_000));
+            assert_eq!(
+                (m.header.stamp.sec, m.header.stamp.nanosec),
+                (1, 500_000_000)
+            );
             let q = &m.pose.orientation;
-            assert!((q.z - (yaw / 2.0).sin()).abs() < 1e-12 && (q.w - (yaw / 2.0).cos()).abs() < 1e-12);
+            assert!(
+                (q.z - (yaw / 2.0).sin()).abs() < 1e-12 && (q.w - (yaw / 2.0).cos()).abs() < 1e-12
+            );
             let back = pose_from_msg(&m).ok().unwrap_or_default();
             let dy = crate::mapping::wrap_angle(back.yaw - yaw);
             assert!(dy.abs() < 1e-9, "yaw {yaw} came back as {}", back.yaw);
@@ -390,7 +440,10 @@ mod tests {
         assert!(m.battery_voltage.is_nan() && m.last_command_age_s.is_nan());
         assert_eq!(m.reason, "link_lost: drone cf3: timed out after 1 s");
         assert_eq!(phase_to_state(FlightPhase::EmergencyStopped), 6);
-        assert_eq!(phase_to_state(FlightPhase::TakingOff { accepted_at: None }), 1);
+        assert_eq!(
+            phase_to_state(FlightPhase::TakingOff { accepted_at: None }),
+            1
+        );
     }
 
     #[test]
@@ -402,7 +455,11 @@ mod tests {
             yaw_rate_radps: 0.5,
         };
         let m = velocity_world_to_msg(&sp, Crazyswarm2Server::Cflib);
-        assert!((m.yaw_rate - 28.647_89).abs() < 1e-3, "cflib: +28.65 deg/s, got {}", m.yaw_rate);
+        assert!(
+            (m.yaw_rate - 28.647_89).abs() < 1e-3,
+            "cflib: +28.65 deg/s, got {}",
+            m.yaw_rate
+        );
         let back = velocity_world_from_msg(&m, Crazyswarm2Server::Cflib);
         assert!(back.is_some_and(|b| (b.yaw_rate_radps - 0.5).abs() < 1e-6 && b.vx_mps == 0.4));
         let cpp = velocity_world_to_msg(&sp, Crazyswarm2Server::Cpp);
@@ -425,6 +482,9 @@ mod tests {
         assert!((duration_secs(&t.duration) - 2.5).abs() < 1e-12);
         assert_eq!(land_request(0.0, 3.0).duration.sec, 3);
         assert_eq!(notify_request(100).remain_valid_millisecs, 100);
-        assert_eq!(stamp_minus(Time::from_nanos(2_000_000_000), 0.5).to_nanos(), 1_500_000_000);
+        assert_eq!(
+            stamp_minus(Time::from_nanos(2_000_000_000), 0.5).to_nanos(),
+            1_500_000_000
+        );
     }
 }

@@ -10,12 +10,18 @@
 //! that drone as failed ([`LinkState::Failed`] with the error text); the other drones go on.
 //! Emergency stop skips the queue, drops what was waiting, and is re-sent at most every
 //! [`Cs2Options::estop_resend_s`] while the bridge keeps asking.
+//!
+//! Battery: crazyswarm2 publishes `/<id>/status` (`crazyflie_interfaces/Status`,
+//! `battery_voltage` in V); the transport hands those over in [`Cs2Transport::poll_status`],
+//! [`Crazyswarm2Backend::pump`] keeps the latest plausible voltage per drone and
+//! [`FleetBackend::poll_telemetry`] reports it as `battery_v`, so the bridge's low-battery rule
+//! works the same for crazyswarm2 and the mock fleet.
 
 use crate::backend::{BackendError, FleetBackend, LinkState, Telemetry};
 use crate::command::DroneId;
 use crate::convert;
 use crate::mapping::{Crazyswarm2Server, HoverSetpoint, VelocityWorldSetpoint};
-use anseroids_msgs::crazyflie_interfaces::msg::{Hover, VelocityWorld};
+use anseroids_msgs::crazyflie_interfaces::msg::{Hover, Status, VelocityWorld};
 use std::collections::{BTreeMap, VecDeque};
 
 /// A crazyswarm2 service request, in SI units.
@@ -74,6 +80,11 @@ pub trait Cs2Transport {
     fn send_request(&mut self, id: &DroneId, req: &Cs2Request) -> Result<Ticket, String>;
     /// Responses received since the last call.
     fn poll_responses(&mut self) -> Vec<(DroneId, Ticket)>;
+    /// `/<id>/status` messages received since the last call, oldest first (none by default:
+    /// a transport without telemetry reports no battery).
+    fn poll_status(&mut self) -> Vec<(DroneId, Status)> {
+        Vec::new()
+    }
 }
 
 /// Options of the crazyswarm2 backend.
@@ -112,6 +123,10 @@ struct DroneBook {
     failed: Option<String>,
     last_estop_at: Option<f64>,
     answered: Vec<Cs2Request>,
+    /// Latest plausible `/<id>/status` battery voltage, V.
+    battery_v: Option<f64>,
+    /// Bridge time of the last implausible-voltage warning, s (rate limit 1/s).
+    warned_at: Option<f64>,
 }
 
 /// The crazyswarm2-protocol backend (see the module docs).
@@ -129,7 +144,10 @@ impl<T: Cs2Transport> Crazyswarm2Backend<T> {
         Self {
             transport,
             opts,
-            drones: ids.into_iter().map(|id| (id, DroneBook::default())).collect(),
+            drones: ids
+                .into_iter()
+                .map(|id| (id, DroneBook::default()))
+                .collect(),
             last_pump: None,
         }
     }
@@ -173,6 +191,20 @@ impl<T: Cs2Transport> Crazyswarm2Backend<T> {
                 }
                 // A late answer to a request we gave up on, or a superseded one.
                 _ => tracing::debug!(drone = %id, "stale service response ignored"),
+            }
+        }
+        for (id, status) in self.transport.poll_status() {
+            let Some(d) = self.drones.get_mut(&id) else {
+                continue;
+            };
+            match convert::battery_from_status(&status) {
+                Ok(v) => d.battery_v = Some(v),
+                Err(e) => {
+                    if d.warned_at.is_none_or(|t| now - t >= 1.0) {
+                        d.warned_at = Some(now);
+                        tracing::warn!(drone = %id, "/{id}/status ignored: {e}");
+                    }
+                }
             }
         }
         let timeout = self.opts.service_timeout_s;
@@ -344,14 +376,14 @@ impl<T: Cs2Transport> FleetBackend for Crazyswarm2Backend<T> {
         remain_valid_ms: u32,
         now: f64,
     ) -> Result<(), BackendError> {
-        self.enqueue(
-            id,
-            Cs2Request::NotifySetpointsStop { remain_valid_ms },
-            now,
-        )
+        self.enqueue(id, Cs2Request::NotifySetpointsStop { remain_valid_ms }, now)
     }
 
     fn emergency_stop(&mut self, id: &DroneId, now: f64) -> Result<(), BackendError> {
+        // The bridge skips telemetry after an emergency stop, so collect answers here.
+        if self.last_pump != Some(now) {
+            self.pump(now);
+        }
         let resend = self.opts.estop_resend_s;
         let d = self
             .drones
@@ -399,9 +431,8 @@ impl<T: Cs2Transport> FleetBackend for Crazyswarm2Backend<T> {
             (true, None) => LinkState::Connected,
             (false, None) => LinkState::Disconnected,
         };
-        // crazyswarm2 reports battery on /<id>/status (crazyflie_interfaces/Status), not read yet.
         Ok(Telemetry {
-            battery_v: None,
+            battery_v: d.battery_v,
             link,
         })
     }
@@ -420,6 +451,7 @@ mod tests {
         unready: Vec<DroneId>,
         next: u64,
         inbox: Vec<(DroneId, Ticket)>,
+        status: Vec<(DroneId, Status)>,
     }
 
     impl FakeTransport {
@@ -471,14 +503,21 @@ mod tests {
         fn poll_responses(&mut self) -> Vec<(DroneId, Ticket)> {
             std::mem::take(&mut self.inbox)
         }
+        fn poll_status(&mut self) -> Vec<(DroneId, Status)> {
+            std::mem::take(&mut self.status)
+        }
+    }
+
+    fn status(volts: f32) -> Status {
+        Status {
+            battery_voltage: volts,
+            ..Status::default()
+        }
     }
 
     fn backend(t: FakeTransport) -> Crazyswarm2Backend<FakeTransport> {
-        let mut b = Crazyswarm2Backend::new(
-            t,
-            ["a", "b"].map(DroneId::from),
-            Cs2Options::default(),
-        );
+        let mut b =
+            Crazyswarm2Backend::new(t, ["a", "b"].map(DroneId::from), Cs2Options::default());
         for id in ["a", "b"].map(DroneId::from) {
             let _ = b.connect(&id, 0.0);
         }
@@ -486,7 +525,9 @@ mod tests {
     }
 
     fn link(b: &mut Crazyswarm2Backend<FakeTransport>, id: &DroneId, now: f64) -> LinkState {
-        b.poll_telemetry(id, now).map(|t| t.link).unwrap_or(LinkState::Disconnected)
+        b.poll_telemetry(id, now)
+            .map(|t| t.link)
+            .unwrap_or(LinkState::Disconnected)
     }
 
     #[test]
@@ -524,10 +565,18 @@ mod tests {
         // b answers, a stays silent
         b.transport_mut().answer_all(&a);
         b.pump(0.5);
-        assert_eq!(link(&mut b, &a, 0.5), LinkState::Connected, "not yet timed out");
+        assert_eq!(
+            link(&mut b, &a, 0.5),
+            LinkState::Connected,
+            "not yet timed out"
+        );
         assert_eq!(link(&mut b, &a, 1.2), LinkState::Failed);
         assert_eq!(link(&mut b, &bb, 1.2), LinkState::Connected);
-        assert!(b.failure(&a).is_some_and(|e| e.contains("/a/takeoff")), "{:?}", b.failure(&a));
+        assert!(
+            b.failure(&a).is_some_and(|e| e.contains("/a/takeoff")),
+            "{:?}",
+            b.failure(&a)
+        );
         assert!(b.failure(&bb).is_none());
         // streaming to the failed drone reports the error (the bridge drops it), b is fine
         let sp = VelocityWorldSetpoint::default();
@@ -578,9 +627,13 @@ mod tests {
         );
         b.pump(0.6);
         assert!(b.emergency_stop(&a, 0.6).is_ok());
-        assert_eq!(b.transport().sent_for(&a).len(), 3, "re-sent after 0.5 s unanswered");
+        assert_eq!(
+            b.transport().sent_for(&a).len(),
+            3,
+            "re-sent after 0.5 s unanswered"
+        );
         b.transport_mut().answer_all(&DroneId::from("none"));
-        b.pump(0.7);
+        // no explicit pump: emergency_stop collects the answer itself
         assert!(b.emergency_stop(&a, 1.5).is_ok());
         assert_eq!(b.transport().sent_for(&a).len(), 3, "confirmed: no more");
     }
@@ -597,7 +650,11 @@ mod tests {
         };
         assert!(b.send_velocity_world(&a, &sp, 0.0).is_ok());
         let (_, m) = &b.transport().vel[0];
-        assert!((m.yaw_rate - 28.647_89).abs() < 1e-3, "cflib: +deg/s: {}", m.yaw_rate);
+        assert!(
+            (m.yaw_rate - 28.647_89).abs() < 1e-3,
+            "cflib: +deg/s: {}",
+            m.yaw_rate
+        );
         assert_eq!((m.vel.x, m.vel.y, m.vel.z), (0.3, -0.1, 0.05));
     }
 
@@ -607,7 +664,8 @@ mod tests {
             unready: vec![DroneId::from("b")],
             ..FakeTransport::default()
         };
-        let mut b = Crazyswarm2Backend::new(t, ["a", "b"].map(DroneId::from), Cs2Options::default());
+        let mut b =
+            Crazyswarm2Backend::new(t, ["a", "b"].map(DroneId::from), Cs2Options::default());
         assert!(b.connect(&DroneId::from("a"), 0.0).is_ok());
         assert!(matches!(
             b.connect(&DroneId::from("b"), 0.0),
@@ -617,5 +675,127 @@ mod tests {
             b.takeoff(&DroneId::from("b"), 0.5, 2.0, 0.0),
             Err(BackendError::NotConnected { .. })
         ));
+    }
+
+    #[test]
+    fn status_battery_reaches_telemetry_and_implausible_readings_are_ignored() {
+        let mut b = backend(FakeTransport::default());
+        let (a, bb) = (DroneId::from("a"), DroneId::from("b"));
+        let battery = |b: &mut Crazyswarm2Backend<FakeTransport>, id: &DroneId, now: f64| {
+            b.poll_telemetry(id, now).ok().and_then(|t| t.battery_v)
+        };
+        assert_eq!(battery(&mut b, &a, 0.0), None, "no status yet: unknown");
+        b.transport_mut().status.push((a.clone(), status(3.9)));
+        b.transport_mut().status.push((a.clone(), status(3.7)));
+        let v = battery(&mut b, &a, 0.1).unwrap_or_default();
+        assert!((v - 3.7).abs() < 1e-6, "latest reading wins: {v}");
+        assert_eq!(battery(&mut b, &bb, 0.1), None, "other drone unaffected");
+        // Another message type's bytes on /<id>/status decode to nonsense voltages.
+        for junk in [4.5e-39, 0.0, 11.08, f32::NAN, f32::INFINITY] {
+            b.transport_mut().status.push((a.clone(), status(junk)));
+        }
+        let v = battery(&mut b, &a, 0.2).unwrap_or_default();
+        assert!(
+            (v - 3.7).abs() < 1e-6,
+            "implausible readings keep the last good one: {v}"
+        );
+    }
+
+    /// The code path of the ROS backend end to end: `/<id>/status` → backend telemetry →
+    /// bridge low-battery rule → notify-stop, land, drop-out; the other drone flies on.
+    #[test]
+    fn low_battery_on_status_lands_that_drone_and_the_other_keeps_flying() {
+        use crate::bridge::{Bridge, BridgeConfig, DroneConfig};
+        use crate::command::{DronePose, UnicycleCommand};
+        use crate::sequencer::FlightPhase;
+        let (a, bb) = (DroneId::from("a"), DroneId::from("b"));
+        let cfg = BridgeConfig::with_drones(
+            [&a, &bb]
+                .map(|id| DroneConfig {
+                    id: id.clone(),
+                    flight_height_m: 0.5,
+                    battery_critical_v: None,
+                })
+                .to_vec(),
+        );
+        let t = Crazyswarm2Backend::new(
+            FakeTransport::default(),
+            [a.clone(), bb.clone()],
+            Cs2Options::default(),
+        );
+        let mut bridge = Bridge::new(cfg, t).expect("valid config");
+        assert!(bridge.connect_all(0.0).iter().all(|(_, r)| r.is_ok()));
+        bridge.start(0.0);
+        let cmd = UnicycleCommand {
+            v_mps: 0.3,
+            omega_radps: 0.0,
+        };
+        let pose = |y: f64| DronePose {
+            x: 0.0,
+            y,
+            z: 0.5,
+            yaw: 0.0,
+        };
+        let poses = [(a.clone(), pose(0.0)), (bb.clone(), pose(0.5))];
+        let (low_from, end) = (5.0, 10.0);
+        let mut vel_at: Vec<(f64, DroneId)> = Vec::new();
+        let mut k = 0_u32;
+        loop {
+            let now = f64::from(k) * 0.01;
+            if now > end {
+                break;
+            }
+            k += 1;
+            // crazyswarm2 status at 2 Hz: b's battery reads critical from `low_from` on.
+            if k.is_multiple_of(50) {
+                let vb = if now >= low_from { 3.0 } else { 3.9 };
+                let tr = bridge.backend_mut().transport_mut();
+                tr.status.push((a.clone(), status(3.9)));
+                tr.status.push((bb.clone(), status(vb)));
+            }
+            let cmds = [(a.clone(), cmd, now), (bb.clone(), cmd, now)];
+            let before = bridge.backend().transport().vel.len();
+            bridge.tick(now, &cmds, &poses);
+            let tr = bridge.backend_mut().transport_mut();
+            vel_at.extend(tr.vel[before..].iter().map(|(id, _)| (now, id.clone())));
+            tr.answer_all(&DroneId::from("none"));
+        }
+        let sent_b = bridge.backend().transport().sent_for(&bb);
+        let services: Vec<&str> = sent_b.iter().map(|r| r.service()).collect();
+        assert_eq!(
+            services,
+            vec!["takeoff", "notify_setpoints_stop", "land"],
+            "b: notify-stop before land, nothing else"
+        );
+        assert_eq!(
+            bridge.backend().transport().sent_for(&a).len(),
+            1,
+            "a: only its take-off"
+        );
+        assert!(matches!(
+            bridge.phase(&bb),
+            Some(FlightPhase::Landing { .. } | FlightPhase::Landed)
+        ));
+        assert!(matches!(
+            bridge.phase(&a),
+            Some(FlightPhase::Formation { .. })
+        ));
+        let last_b = vel_at
+            .iter()
+            .filter(|(_, id)| *id == bb)
+            .map(|(t, _)| *t)
+            .fold(f64::NAN, f64::max);
+        assert!(
+            (low_from..low_from + 1.6).contains(&last_b),
+            "b streamed until the debounced low battery, then stopped: {last_b}"
+        );
+        let a_after = vel_at
+            .iter()
+            .filter(|(t, id)| *id == a && *t > last_b + 0.5)
+            .count();
+        assert!(
+            a_after > 300,
+            "a keeps getting formation setpoints: {a_after}"
+        );
     }
 }

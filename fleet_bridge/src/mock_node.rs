@@ -6,6 +6,7 @@ use crate::backend::{MockConfig, MockDynamics};
 use crate::command::{DroneId, DronePose};
 use crate::convert;
 use crate::mapping::Crazyswarm2Server;
+use anseroids_fleet::fleet_file::MockBatteryConfig;
 use anseroids_msgs::crazyflie_interfaces::msg::{Hover, VelocityWorld};
 use anseroids_msgs::crazyflie_interfaces::srv::{
     LandRequest, NotifySetpointsStopRequest, TakeoffRequest,
@@ -14,8 +15,8 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::collections::{BTreeMap, VecDeque};
 
-/// Measurement imperfections of the simulated motion capture.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Measurement imperfections of the simulated motion capture, and the simulated batteries.
+#[derive(Debug, Clone, PartialEq)]
 pub struct MockNodeConfig {
     /// Simulated drone parameters (τ, setpoint timeouts).
     pub dynamics: MockConfig,
@@ -29,6 +30,22 @@ pub struct MockNodeConfig {
     pub seed: u64,
     /// Which crazyswarm2 server's `VelocityWorld.yaw_rate` convention to execute.
     pub server: Crazyswarm2Server,
+    /// Simulated batteries (`mock.battery`); `None` = publish no `/<id>/status`.
+    pub battery: Option<MockBatteryConfig>,
+}
+
+/// Period of the mock's `/<id>/status` (crazyswarm2's `crazyflie_interfaces/Status`), s.
+pub const STATUS_PERIOD_S: f64 = 0.5;
+
+/// One `/<id>/status` to publish.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BatterySample {
+    /// Drone.
+    pub id: DroneId,
+    /// Battery voltage, V.
+    pub volts: f64,
+    /// Motors on (supervisor "is flying").
+    pub flying: bool,
 }
 
 impl MockNodeConfig {
@@ -44,6 +61,7 @@ impl MockNodeConfig {
             drop_rate: m.drop_rate,
             seed: m.seed,
             server: Crazyswarm2Server::Cflib,
+            battery: m.battery.clone(),
         }
     }
 }
@@ -87,6 +105,7 @@ pub struct MockFleetNode {
     pipeline: VecDeque<PoseSample>,
     last_step: Option<f64>,
     warn: WarnLimiter,
+    next_status: f64,
 }
 
 impl MockFleetNode {
@@ -104,13 +123,15 @@ impl MockFleetNode {
                 (id, MockDynamics::new(cfg.dynamics, pose))
             })
             .collect();
+        let rng = ChaCha8Rng::seed_from_u64(cfg.seed);
         Self {
             cfg,
             drones,
-            rng: ChaCha8Rng::seed_from_u64(cfg.seed),
+            rng,
             pipeline: VecDeque::new(),
             last_step: None,
             warn: WarnLimiter::default(),
+            next_status: 0.0,
         }
     }
     /// Drone names in order.
@@ -207,6 +228,28 @@ impl MockFleetNode {
         }
     }
 
+    /// Battery status of every drone when one is due (every [`STATUS_PERIOD_S`] on the node
+    /// clock, whose 0 is the node's start and the origin of `mock.battery` times); empty when
+    /// not due or without `mock.battery`.
+    pub fn battery_status(&mut self, now: f64) -> Vec<BatterySample> {
+        let Some(b) = &self.cfg.battery else {
+            return Vec::new();
+        };
+        if now < self.next_status {
+            return Vec::new();
+        }
+        // Re-base after a stall instead of bursting.
+        self.next_status = (self.next_status + STATUS_PERIOD_S).max(now);
+        self.drones
+            .iter()
+            .map(|(id, d)| BatterySample {
+                id: id.clone(),
+                volts: b.voltage(id.as_str(), now),
+                flying: d.motors_on(),
+            })
+            .collect()
+    }
+
     /// Advance to `now` s, take one pose measurement per drone (noise, drop) and return the
     /// samples whose latency has elapsed, oldest first.
     pub fn tick(&mut self, now: f64) -> Vec<PoseSample> {
@@ -254,7 +297,42 @@ mod tests {
             drop_rate: 0.0,
             seed: 1,
             server: Crazyswarm2Server::Cflib,
+            battery: None,
         }
+    }
+
+    #[test]
+    fn battery_status_at_2hz_with_the_failed_drone_low_from_its_time() {
+        let mut c = cfg();
+        c.battery = Some(MockBatteryConfig {
+            fail: [("cf2".to_owned(), 3.0)].into_iter().collect(),
+            ..MockBatteryConfig::default()
+        });
+        let mut n = node(c);
+        let mut got: Vec<(f64, BatterySample)> = Vec::new();
+        let mut t = 0.0;
+        while t < 5.0 {
+            n.tick(t);
+            got.extend(n.battery_status(t).into_iter().map(|s| (t, s)));
+            t += 0.01;
+        }
+        let cf1: Vec<_> = got.iter().filter(|(_, s)| s.id.as_str() == "cf1").collect();
+        assert!(
+            (9..=11).contains(&cf1.len()),
+            "2 Hz over 5 s: {}",
+            cf1.len()
+        );
+        assert!(cf1
+            .iter()
+            .all(|(_, s)| (s.volts - 4.1).abs() < 1e-12 && !s.flying));
+        for (t, s) in got.iter().filter(|(_, s)| s.id.as_str() == "cf2") {
+            let want = if *t >= 3.0 { 3.0 } else { 4.1 };
+            assert_eq!(s.volts, want, "cf2 at {t}");
+        }
+        assert!(
+            node(cfg()).battery_status(1.0).is_empty(),
+            "no battery section: no status"
+        );
     }
 
     fn node(c: MockNodeConfig) -> MockFleetNode {
@@ -286,7 +364,15 @@ mod tests {
     fn drones_start_on_the_ground_at_initial_position_and_take_off_to_height() {
         let mut n = node(cfg());
         let s = n.tick(0.0);
-        assert_eq!(pose_of(&s, "cf1"), DronePose { x: 0.0, y: -1.0, z: 0.0, yaw: 0.0 });
+        assert_eq!(
+            pose_of(&s, "cf1"),
+            DronePose {
+                x: 0.0,
+                y: -1.0,
+                z: 0.0,
+                yaw: 0.0
+            }
+        );
         let req = TakeoffRequest {
             group_mask: 0,
             height: 0.5,
@@ -321,7 +407,10 @@ mod tests {
         }
         let p = pose_of(&s, "cf1");
         assert!(p.x > 0.2, "moved along +x: {p:?}");
-        assert!(p.yaw > 0.45 && p.yaw < 0.55, "turned CCW at 0.5 rad/s for 1 s: {p:?}");
+        assert!(
+            p.yaw > 0.45 && p.yaw < 0.55,
+            "turned CCW at 0.5 rad/s for 1 s: {p:?}"
+        );
         // stop streaming: after 0.5 s the drone levels off and holds
         let held = run(&mut n, t, t + 1.5);
         let p2 = pose_of(&held, "cf1");
@@ -348,13 +437,17 @@ mod tests {
         c.drop_rate = 0.3;
         let draw = |c: MockNodeConfig| {
             let mut n = node(c);
-            (0..200).flat_map(|i| n.tick(i as f64 * 0.01)).collect::<Vec<_>>()
+            (0..200)
+                .flat_map(|i| n.tick(i as f64 * 0.01))
+                .collect::<Vec<_>>()
         };
-        let (a, b) = (draw(c), draw(c));
+        let (a, b) = (draw(c.clone()), draw(c));
         assert_eq!(a, b, "same seed, same samples");
         let kept = a.len() as f64 / 400.0;
         assert!((kept - 0.7).abs() < 0.08, "≈70 % kept: {kept}");
-        assert!(a.iter().all(|p| (p.pose.y.abs() - 1.0).abs() <= 0.01 + 1e-12));
+        assert!(a
+            .iter()
+            .all(|p| (p.pose.y.abs() - 1.0).abs() <= 0.01 + 1e-12));
         assert!(a.iter().any(|p| p.pose.x != 0.0), "noise present");
     }
 
@@ -365,7 +458,10 @@ mod tests {
         let mut m = VelocityWorld::default();
         m.vel.x = f64::NAN;
         n.on_velocity_world(&id, &m, 0.0);
-        assert_eq!(n.drone(&id).map(|d| d.mode()), Some(crate::backend::MockMode::Idle));
+        assert_eq!(
+            n.drone(&id).map(|d| d.mode()),
+            Some(crate::backend::MockMode::Idle)
+        );
         n.on_emergency(&id, 0.1);
         assert!(n.drone(&id).is_some_and(|d| d.is_locked()));
     }

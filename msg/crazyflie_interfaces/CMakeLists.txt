@@ -11,6 +11,7 @@ find_package(geometry_msgs REQUIRED)
 # that our nodes interoperate with a real crazyflie_server.
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Hover.msg"
+  "msg/Status.msg"
   "msg/VelocityWorld.msg"
   "srv/Land.srv"
   "srv/NotifySetpointsStop.srv"

@@ -101,7 +101,7 @@ class Fleet:
         self.twists, self.wakes, self.statuses = [], [], []
         self.node.create_subscription(Twist, "/cf1/cmd_vel", self.twists.append, 10)
         self.node.create_subscription(WakeField, "/cf1/wake", self.wakes.append, 10)
-        self.node.create_subscription(ControllerStatus, "/cf1/status", self.statuses.append, 10)
+        self.node.create_subscription(ControllerStatus, "/cf1/controller_status", self.statuses.append, 10)
         self.pubs = {}
         self.starts = {}
         for k, s in START.items():
@@ -168,7 +168,7 @@ def test_topics_have_ros_type_names(fleet, nodes):
     want = {
         "/cf1/cmd_vel": "geometry_msgs/msg/Twist",
         "/cf1/wake": "anseroids_msgs/msg/WakeField",
-        "/cf1/status": "anseroids_msgs/msg/ControllerStatus",
+        "/cf1/controller_status": "anseroids_msgs/msg/ControllerStatus",
         "/cf5/wake": "anseroids_msgs/msg/WakeField",
     }
     seen: dict = {}

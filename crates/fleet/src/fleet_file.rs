@@ -5,7 +5,8 @@
 //! params: {...}          # the model's parameters (same keys as a simulator scenario)
 //! controller: {...}
 //! lab: {flight_height_m: 0.5, geofence: {min: [-3, -3, 0], max: [6, 3, 1.5]}}
-//! mock: {tau_s: 0.2, noise_m: 0.0, latency_s: 0.0, drop_rate: 0.0, seed: 1}
+//! mock: {tau_s: 0.2, noise_m: 0.0, latency_s: 0.0, drop_rate: 0.0, seed: 1,
+//!        battery: {start_v: 4.1, drain_v_per_s: 0.0, fail: {cf3: 40.0}}}   # battery optional
 //! crazyflies: crazyflies.yaml   # a crazyswarm2 file, relative to this one; or inline:
 //! robots: {cf1: {enabled: true, uri: radio://0/80/2M/E7E7E7E701, initial_position: [0, 0, 0]}}
 //! ```
@@ -132,7 +133,7 @@ impl Default for LabConfig {
 }
 
 /// The simulated hardware of the mock fleet.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MockConfig {
     /// First-order velocity response time constant, s.
@@ -152,6 +153,74 @@ pub struct MockConfig {
     pub drop_rate: f64,
     #[serde(default)]
     pub seed: u64,
+    /// Simulated batteries. When given, the mock publishes crazyswarm2's `/<id>/status`
+    /// (`crazyflie_interfaces/Status`, `battery_voltage` V) at 2 Hz; when absent it publishes
+    /// no status and the bridge sees no battery reading.
+    #[serde(default)]
+    pub battery: Option<MockBatteryConfig>,
+}
+
+/// Lowest/highest voltage a 1S LiPo (Crazyflie) reading can have, V; the bridge ignores
+/// readings outside this range, so the mock's voltages must stay inside it.
+pub const BATTERY_RANGE_V: (f64, f64) = (2.5, 5.0);
+
+/// The mock fleet's batteries (section `mock.battery`). Times count from the mock node's
+/// start, s. Voltage of drone `d` at time `t`:
+/// `max(start_v − drain_v_per_s·t, empty_v)`, or `fail_v` once `t ≥ fail[d]`.
+///
+/// ```yaml
+/// battery: {start_v: 4.1, drain_v_per_s: 0.0, fail: {cf3: 40.0}}  # cf3 reads 3.0 V from 40 s
+/// ```
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MockBatteryConfig {
+    /// Voltage of every drone at the start, V.
+    #[serde(default = "default_start_v")]
+    pub start_v: f64,
+    /// Linear drain of every drone, V/s (0 = constant).
+    #[serde(default)]
+    pub drain_v_per_s: f64,
+    /// The drain stops at this voltage, V.
+    #[serde(default = "default_empty_v")]
+    pub empty_v: f64,
+    /// Drone name → time (s after the start) from which its battery reads `fail_v`.
+    #[serde(default)]
+    pub fail: std::collections::BTreeMap<String, f64>,
+    /// Voltage of a failed battery, V (default 3.0, below the bridge's critical 3.2 V).
+    #[serde(default = "default_fail_v")]
+    pub fail_v: f64,
+}
+
+fn default_start_v() -> f64 {
+    4.1
+}
+fn default_empty_v() -> f64 {
+    3.0
+}
+fn default_fail_v() -> f64 {
+    3.0
+}
+
+impl Default for MockBatteryConfig {
+    fn default() -> Self {
+        Self {
+            start_v: default_start_v(),
+            drain_v_per_s: 0.0,
+            empty_v: default_empty_v(),
+            fail: Default::default(),
+            fail_v: default_fail_v(),
+        }
+    }
+}
+
+impl MockBatteryConfig {
+    /// Battery voltage of `drone` at `t_s` s after the start, V (see the type docs).
+    pub fn voltage(&self, drone: &str, t_s: f64) -> f64 {
+        if self.fail.get(drone).is_some_and(|&t| t_s >= t) {
+            return self.fail_v;
+        }
+        (self.start_v - self.drain_v_per_s * t_s.max(0.0)).max(self.empty_v)
+    }
 }
 
 fn default_tau() -> f64 {
@@ -167,6 +236,7 @@ impl Default for MockConfig {
             latency_s: 0.0,
             drop_rate: 0.0,
             seed: 0,
+            battery: None,
         }
     }
 }
@@ -276,7 +346,7 @@ impl FleetFile {
                 ));
             }
         }
-        let m = raw.mock;
+        let m = &raw.mock;
         if !(m.tau_s.is_finite() && m.tau_s > 0.0) {
             return Err(invalid("mock.tau_s", "must be finite and > 0".into()));
         }
@@ -330,6 +400,42 @@ impl FleetFile {
         };
         if registry.flyable().next().is_none() {
             return Err(invalid("robots", "no enabled drone".into()));
+        }
+        if let Some(b) = &raw.mock.battery {
+            let (lo, hi) = BATTERY_RANGE_V;
+            let in_range = |v: f64| v.is_finite() && (lo..=hi).contains(&v);
+            for (field, v) in [
+                ("mock.battery.start_v", b.start_v),
+                ("mock.battery.empty_v", b.empty_v),
+                ("mock.battery.fail_v", b.fail_v),
+            ] {
+                if !in_range(v) {
+                    return Err(invalid(
+                        field,
+                        format!("must be in [{lo}, {hi}] V (got {v})"),
+                    ));
+                }
+            }
+            if !(b.drain_v_per_s.is_finite() && b.drain_v_per_s >= 0.0) {
+                return Err(invalid(
+                    "mock.battery.drain_v_per_s",
+                    "must be finite and >= 0".into(),
+                ));
+            }
+            for (name, t) in &b.fail {
+                if !(t.is_finite() && *t >= 0.0) {
+                    return Err(invalid(
+                        &format!("mock.battery.fail.{name}"),
+                        "must be finite and >= 0 s".into(),
+                    ));
+                }
+                if !registry.flyable().any(|r| r.name == *name) {
+                    return Err(invalid(
+                        &format!("mock.battery.fail.{name}"),
+                        "no enabled drone of that name".into(),
+                    ));
+                }
+            }
         }
         Ok(Self {
             path: path.to_path_buf(),

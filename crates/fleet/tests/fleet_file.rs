@@ -40,3 +40,45 @@ fn v_min_above_v_max_names_the_field() {
         .to_string();
     assert!(err.contains("params.v_max"), "{err}");
 }
+
+fn testbed_with_mock_battery(battery: &str) -> Result<FleetFile, String> {
+    let text = std::fs::read_to_string(repo("config/fleet_testbed5.yaml")).unwrap();
+    let (head, tail) = text
+        .split_once("\nmock:\n")
+        .expect("testbed has a mock section");
+    let with = format!("{head}\nmock:\n  battery: {battery}\n{tail}");
+    FleetFile::from_yaml(&with, std::path::Path::new("f.yaml")).map_err(|e| e.to_string())
+}
+
+#[test]
+fn mock_battery_is_optional_and_fails_the_named_drone_at_its_time() {
+    let f = FleetFile::load(&repo("config/fleet_testbed5.yaml")).expect("valid");
+    assert!(
+        f.mock.battery.is_none(),
+        "absent section: no simulated battery"
+    );
+    let f = testbed_with_mock_battery("{start_v: 4.1, drain_v_per_s: 0.01, fail: {cf3: 40.0}}")
+        .expect("valid battery section");
+    let b = f.mock.battery.expect("parsed");
+    assert!((b.voltage("cf3", 39.9) - (4.1 - 0.399)).abs() < 1e-9);
+    assert_eq!(b.voltage("cf3", 40.0), 3.0, "failed: fail_v");
+    assert!(
+        (b.voltage("cf1", 40.0) - 3.7).abs() < 1e-9,
+        "others just drain"
+    );
+    assert_eq!(b.voltage("cf1", 1e6), 3.0, "drain stops at empty_v");
+}
+
+#[test]
+fn mock_battery_rejects_unknown_drones_keys_and_bad_voltages() {
+    let err = testbed_with_mock_battery("{fail: {cf9: 1.0}}").unwrap_err();
+    assert!(err.contains("mock.battery.fail.cf9"), "{err}");
+    let err = testbed_with_mock_battery("{start_v: 4.1, colour: red}").unwrap_err();
+    assert!(err.contains("colour"), "{err}");
+    let err = testbed_with_mock_battery("{fail_v: 0.5}").unwrap_err();
+    assert!(err.contains("mock.battery.fail_v"), "{err}");
+    let err = testbed_with_mock_battery("{drain_v_per_s: -1}").unwrap_err();
+    assert!(err.contains("drain_v_per_s"), "{err}");
+    let err = testbed_with_mock_battery("{fail: {cf2: .nan}}").unwrap_err();
+    assert!(err.contains("mock.battery.fail.cf2"), "{err}");
+}

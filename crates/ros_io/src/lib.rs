@@ -137,10 +137,11 @@ pub struct Received<T> {
 
 /// A ROS 2 node with its discovery spinner running on a background thread.
 pub struct RosNode {
-    // Declared before `_context` so the node (which signals the spinner to stop on drop)
-    // is dropped first.
+    // Declared before `_context` so the node is dropped first: its drop signals the spinner
+    // to stop (signalling it a second time would log an error), and the spinner thread then
+    // ends by itself; its handle is only kept to show the thread belongs to this node.
     node: ros2_client::Node,
-    spinner: Option<JoinHandle<()>>,
+    _spinner: JoinHandle<()>,
     _context: ros2_client::Context,
     domain_id: u16,
 }
@@ -191,7 +192,7 @@ impl RosNode {
         tracing::info!(node = %node.fully_qualified_name(), domain_id, "ROS node started");
         Ok(Self {
             node,
-            spinner: Some(handle),
+            _spinner: handle,
             _context: context,
             domain_id,
         })
@@ -314,9 +315,10 @@ impl RosNode {
         publisher: &Publisher<T>,
         timeout: Duration,
     ) -> Result<(), RosError> {
-        block_on_timeout(publisher.inner.wait_for_subscription(&self.node), timeout).ok_or_else(
-            || RosError::Timeout(timeout, format!("a subscriber of {}", publisher.topic)),
-        )
+        retry_until(timeout, |slice| {
+            block_on_timeout(publisher.inner.wait_for_subscription(&self.node), slice)
+        })
+        .ok_or_else(|| RosError::Timeout(timeout, format!("a subscriber of {}", publisher.topic)))
     }
 
     /// Waits until `subscription` has at least one matched publisher, at most `timeout`.
@@ -325,9 +327,10 @@ impl RosNode {
         subscription: &Subscription<T>,
         timeout: Duration,
     ) -> Result<(), RosError> {
-        block_on_timeout(subscription.inner.wait_for_publisher(&self.node), timeout).ok_or_else(
-            || RosError::Timeout(timeout, format!("a publisher of {}", subscription.topic)),
-        )
+        retry_until(timeout, |slice| {
+            block_on_timeout(subscription.inner.wait_for_publisher(&self.node), slice)
+        })
+        .ok_or_else(|| RosError::Timeout(timeout, format!("a publisher of {}", subscription.topic)))
     }
 
     /// Waits until a server for `client`'s service is matched, at most `timeout`.
@@ -336,23 +339,25 @@ impl RosNode {
         client: &ServiceClient<S>,
         timeout: Duration,
     ) -> Result<(), RosError> {
-        block_on_timeout(client.inner.wait_for_service(&self.node), timeout)
-            .ok_or_else(|| RosError::Timeout(timeout, format!("service {}", client.service)))
+        retry_until(timeout, |slice| {
+            block_on_timeout(client.inner.wait_for_service(&self.node), slice)
+        })
+        .ok_or_else(|| RosError::Timeout(timeout, format!("service {}", client.service)))
     }
 }
 
-impl Drop for RosNode {
-    fn drop(&mut self) {
-        self.node.stop_spinner();
-        if let Some(h) = self.spinner.take() {
-            // The spinner exits on the stop signal; do not hang shutdown if it does not.
-            let deadline = Instant::now() + Duration::from_secs(2);
-            while !h.is_finished() && Instant::now() < deadline {
-                std::thread::sleep(Duration::from_millis(10));
-            }
-            if h.is_finished() {
-                let _ = h.join();
-            }
+/// Retries a wait in short slices until `timeout`. ros2-client's waits check the match tables
+/// once and then follow the node's status events, which a busy discovery (dozens of service
+/// endpoints) can overflow; a fresh wait re-reads the tables, so a match is never missed.
+fn retry_until(timeout: Duration, mut wait: impl FnMut(Duration) -> Option<()>) -> Option<()> {
+    let deadline = Instant::now() + timeout;
+    loop {
+        let left = deadline.saturating_duration_since(Instant::now());
+        if wait(left.min(Duration::from_millis(250))).is_some() {
+            return Some(());
+        }
+        if left.is_zero() {
+            return None;
         }
     }
 }

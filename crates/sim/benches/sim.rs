@@ -5,8 +5,10 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Through
 use std::path::Path;
 
 fn scenario(n: usize, solver: &str) -> Scenario {
-    let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config/flock11.yaml"))
-        .expect("config/flock11.yaml");
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config/flock11.yaml"),
+    )
+    .expect("config/flock11.yaml");
     let text = text
         .replace("count: 11", &format!("count: {n}"))
         .replace("solver: clarabel", &format!("solver: {solver}"));

@@ -239,7 +239,9 @@ pub fn leader_of(p: &Vector2<f64>, receiver_b: f64, sources: &[Source]) -> Optio
             continue;
         }
         let w = src.wake.effect(receiver_b, x, y).w;
-        if w > 0.01 * src.wake.params.gamma / std::f64::consts::PI && best.is_none_or(|(_, bw)| w > bw) {
+        if w > 0.01 * src.wake.params.gamma / std::f64::consts::PI
+            && best.is_none_or(|(_, bw)| w > bw)
+        {
             best = Some((j, w));
         }
     }

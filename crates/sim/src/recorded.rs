@@ -60,9 +60,15 @@ fn leaders(states: &[(usize, Sample)], model: &AgentModel) -> Vec<(Option<usize>
         .iter()
         .enumerate()
         .map(|(k, (_, s))| {
-            let others: Vec<Source> = sources.iter().enumerate().filter(|(j, _)| *j != k).map(|(_, s)| *s).collect();
+            let others: Vec<Source> = sources
+                .iter()
+                .enumerate()
+                .filter(|(j, _)| *j != k)
+                .map(|(_, s)| *s)
+                .collect();
             let p = Vector2::new(s.x, s.y);
-            let lead = leader_of(&p, model.b(), &others).map(|(j, _)| states[if j >= k { j + 1 } else { j }].0);
+            let lead = leader_of(&p, model.b(), &others)
+                .map(|(j, _)| states[if j >= k { j + 1 } else { j }].0);
             (lead, fields_at(&p, model.b(), &others).w)
         })
         .collect()

@@ -200,12 +200,19 @@ pub fn run(scenario: &Scenario, progress: &mut dyn FnMut(u64, u64)) -> Result<Ru
 
 fn shape_now(sim: &Simulator) -> Shape {
     let sc = sim.scenario();
-    let present: Vec<usize> = (0..sim.agents.len()).filter(|&i| sim.agents[i].active).collect();
+    let present: Vec<usize> = (0..sim.agents.len())
+        .filter(|&i| sim.agents[i].active)
+        .collect();
     let sources: Vec<Source> = present
         .iter()
         .map(|&i| {
             let a = &sim.agents[i];
-            Source::new(a.state.pos, a.state.theta, a.state.v, sc.agents[i].model.wake)
+            Source::new(
+                a.state.pos,
+                a.state.theta,
+                a.state.v,
+                sc.agents[i].model.wake,
+            )
         })
         .collect();
     let placed: Vec<Placed> = present
@@ -213,9 +220,18 @@ fn shape_now(sim: &Simulator) -> Shape {
         .enumerate()
         .map(|(k, &i)| {
             let a = &sim.agents[i];
-            let others: Vec<Source> = sources.iter().enumerate().filter(|(j, _)| *j != k).map(|(_, s)| *s).collect();
+            let others: Vec<Source> = sources
+                .iter()
+                .enumerate()
+                .filter(|(j, _)| *j != k)
+                .map(|(_, s)| *s)
+                .collect();
             let led = leader_of(&a.state.pos, sc.agents[i].model.b(), &others).is_some();
-            Placed { x: a.state.pos.x, y: a.state.pos.y, in_upwash: led && a.last.is_some_and(|o| o.w > 0.0) }
+            Placed {
+                x: a.state.pos.x,
+                y: a.state.pos.y,
+                in_upwash: led && a.last.is_some_and(|o| o.w > 0.0),
+            }
         })
         .collect();
     classify(&placed, sc.controller.theta_g, sc.file.params.mu)
@@ -260,8 +276,13 @@ fn summarise(sim: &Simulator, shapes: &[(f64, Shape)]) -> Summary {
                 .map(|(_, s)| *s)
                 .collect();
             let fl = fields_at(&a.state.pos, model.b(), &others);
-            let leader = leader_of(&a.state.pos, model.b(), &others)
-                .and_then(|(k, _)| sources.iter().filter(|(j, _)| *j != i).nth(k).map(|(j, _)| *j));
+            let leader = leader_of(&a.state.pos, model.b(), &others).and_then(|(k, _)| {
+                sources
+                    .iter()
+                    .filter(|(j, _)| *j != i)
+                    .nth(k)
+                    .map(|(j, _)| *j)
+            });
             (fl.w, fl.cost(model.params.kappa), leader)
         } else {
             (

@@ -6,11 +6,15 @@ use anseroids_sim::{run, Scenario, Shape};
 use std::path::{Path, PathBuf};
 
 fn config(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config").join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../config")
+        .join(name)
 }
 
 fn data(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data")
+        .join(name)
 }
 
 fn simulate(path: &Path) -> RunResult {
@@ -25,7 +29,11 @@ fn pair_settles_into_theorem_two_equilibrium_with_table_one_costs() {
     assert_eq!(s.final_shape, Shape::Echelon);
     let (rear, front) = {
         let a = &s.agents_detail;
-        if a[0].leader.is_some() && a[0].offset_x_over_mu.unwrap_or(0.0) < 0.0 { (&a[0], &a[1]) } else { (&a[1], &a[0]) }
+        if a[0].leader.is_some() && a[0].offset_x_over_mu.unwrap_or(0.0) < 0.0 {
+            (&a[0], &a[1])
+        } else {
+            (&a[1], &a[0])
+        }
     };
     // Theorem 2: about μ behind, just outside √2 b sideways.
     let ox = rear.offset_x_over_mu.expect("follower has a leader");
@@ -34,13 +42,30 @@ fn pair_settles_into_theorem_two_equilibrium_with_table_one_costs() {
     assert!((1.42..=2.5).contains(&oy), "offset_y_over_b = {oy}");
     // Table I: both benefit, the rear at least three times as much.
     assert!(front.total_cost < 0.0 && rear.total_cost < 0.0);
-    assert!(rear.total_cost <= 3.0 * front.total_cost, "rear {} front {}", rear.total_cost, front.total_cost);
+    assert!(
+        rear.total_cost <= 3.0 * front.total_cost,
+        "rear {} front {}",
+        rear.total_cost,
+        front.total_cost
+    );
     // Plausible savings: follower 5–15 % of drag, leader near zero.
-    assert!((5.0..=15.0).contains(&rear.energy_saving_pct), "{}", rear.energy_saving_pct);
-    assert!(front.energy_saving_pct.abs() < 1.0, "{}", front.energy_saving_pct);
+    assert!(
+        (5.0..=15.0).contains(&rear.energy_saving_pct),
+        "{}",
+        rear.energy_saving_pct
+    );
+    assert!(
+        front.energy_saving_pct.abs() < 1.0,
+        "{}",
+        front.energy_saving_pct
+    );
     // The leader ends near its isolated optimum speed.
     let v_iso = s.params.v_star_isolated;
-    assert!((front.final_speed - v_iso).abs() < 0.02 * v_iso, "{} vs {v_iso}", front.final_speed);
+    assert!(
+        (front.final_speed - v_iso).abs() < 0.02 * v_iso,
+        "{} vs {v_iso}",
+        front.final_speed
+    );
 }
 
 #[test]
@@ -62,14 +87,41 @@ fn agents_join_and_leave_at_their_times_with_their_own_parameters() {
     let r = simulate(&data("open_system.yaml"));
     let late = r.ids.iter().position(|i| i == "late").unwrap();
     let a0 = r.ids.iter().position(|i| i == "a0").unwrap();
-    let times = |k: usize| r.rows.iter().filter(|row| row.agent == k).map(|row| row.t).collect::<Vec<_>>();
+    let times = |k: usize| {
+        r.rows
+            .iter()
+            .filter(|row| row.agent == k)
+            .map(|row| row.t)
+            .collect::<Vec<_>>()
+    };
     let (tl, t0) = (times(late), times(a0));
-    assert!(tl.first().is_some_and(|t| (*t - 2.0).abs() < 0.06), "late joins at 2 s: {:?}", tl.first());
-    assert!(t0.last().is_some_and(|t| *t < 4.0 && *t > 3.9), "a0 leaves at 4 s: {:?}", t0.last());
+    assert!(
+        tl.first().is_some_and(|t| (*t - 2.0).abs() < 0.06),
+        "late joins at 2 s: {:?}",
+        tl.first()
+    );
+    assert!(
+        t0.last().is_some_and(|t| *t < 4.0 && *t > 3.9),
+        "a0 leaves at 4 s: {:?}",
+        t0.last()
+    );
     // The late agent's own parameters are reported.
-    let d = r.summary.agents_detail.iter().find(|d| d.id == "late").unwrap();
+    let d = r
+        .summary
+        .agents_detail
+        .iter()
+        .find(|d| d.id == "late")
+        .unwrap();
     assert!(d.params.is_some_and(|p| p.c1 == 150000.0));
-    assert_eq!(r.summary.agents_detail.iter().find(|d| d.id == "a0").unwrap().left_s, Some(4.0));
+    assert_eq!(
+        r.summary
+            .agents_detail
+            .iter()
+            .find(|d| d.id == "a0")
+            .unwrap()
+            .left_s,
+        Some(4.0)
+    );
 }
 
 #[test]
@@ -81,19 +133,27 @@ fn every_scenario_in_config_is_valid() {
 }
 
 fn error_of(name: &str) -> String {
-    Scenario::load(&data(name)).expect_err("must be rejected").to_string()
+    Scenario::load(&data(name))
+        .expect_err("must be rejected")
+        .to_string()
 }
 
 #[test]
 fn an_unknown_key_is_rejected_naming_file_field_and_key() {
     let e = error_of("unknown_key.yaml");
-    assert!(e.contains("unknown_key.yaml") && e.contains("params") && e.contains("wingspan"), "{e}");
+    assert!(
+        e.contains("unknown_key.yaml") && e.contains("params") && e.contains("wingspan"),
+        "{e}"
+    );
 }
 
 #[test]
 fn a_wrong_type_names_the_field() {
     let e = error_of("wrong_type.yaml");
-    assert!(e.contains("wrong_type.yaml") && e.contains("`dt`") && e.contains("invalid type"), "{e}");
+    assert!(
+        e.contains("wrong_type.yaml") && e.contains("`dt`") && e.contains("invalid type"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -111,5 +171,8 @@ fn a_negative_span_names_b() {
 #[test]
 fn a_missing_file_says_it_cannot_be_read() {
     let e = error_of("does_not_exist.yaml");
-    assert!(e.contains("does_not_exist.yaml") && e.contains("cannot read"), "{e}");
+    assert!(
+        e.contains("does_not_exist.yaml") && e.contains("cannot read"),
+        "{e}"
+    );
 }

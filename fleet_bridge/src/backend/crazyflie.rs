@@ -10,14 +10,21 @@
 //! link task runs inside a supervisor that turns a panic (tokio `JoinError::is_panic`) into a
 //! `Failed` link state with the panic text, visible through `poll_telemetry`.
 //!
-//! Not done yet: battery telemetry (needs a `pm.vbat` log block), so `battery_v` is `None`.
+//! Battery: after connecting, each link task starts a log block with `pm.vbat` (V, f32) at
+//! [`CrazyflieOptions::battery_period_ms`] (500 ms = 2 Hz) and waits on it next to its command
+//! queue (`tokio::select!`), so reading the battery never delays a setpoint. The latest
+//! plausible value is what `poll_telemetry` reports as `battery_v`. A drone whose firmware lacks
+//! `pm.vbat`, or whose log setup fails or times out, flies on without battery telemetry (logged
+//! once, `battery_v` stays `None`); a failing stream stops only the battery reading — a lost
+//! link shows up on the next command as before.
 
 use super::{BackendError, FleetBackend, LinkState, Telemetry};
 use crate::command::DroneId;
 use crate::mapping::{cflib_rs_yaw_rate_degps, HoverSetpoint, VelocityWorldSetpoint};
-use crazyflie_lib::{Crazyflie, NoTocCache};
+use crazyflie_lib::subsystems::log::{LogPeriod, LogStream};
+use crazyflie_lib::{Crazyflie, NoTocCache, Value};
 use crazyflie_link::LinkContext;
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashMap};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 use tokio::runtime::Handle;
@@ -38,6 +45,77 @@ enum LinkCmd {
 struct Status {
     link: LinkState,
     error: Option<String>,
+    /// Latest plausible `pm.vbat`, V.
+    battery_v: Option<f64>,
+    /// Why there is no battery reading (setup failed, stream ended), if so.
+    battery_error: Option<String>,
+}
+
+/// Firmware log variable of the battery voltage (V, float).
+pub const VBAT_VARIABLE: &str = "pm.vbat";
+
+/// Why a log sample gave no battery voltage.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum VbatError {
+    /// The sample has no `pm.vbat`.
+    #[error("log sample without {VBAT_VARIABLE}")]
+    Missing,
+    /// NaN/inf or outside the plausible range of a 1S LiPo.
+    #[error(transparent)]
+    Implausible(#[from] crate::convert::BatteryError),
+}
+
+/// Battery voltage (V) of one log sample (`LogData::data`). Pure, so tested without a radio.
+pub fn vbat_from_log(data: &HashMap<String, Value>) -> Result<f64, VbatError> {
+    let v = data.get(VBAT_VARIABLE).ok_or(VbatError::Missing)?;
+    Ok(crate::convert::battery_voltage_checked(v.to_f64_lossy())?)
+}
+
+/// What the link task does with one battery stream result. Returns false when the stream is
+/// finished (error from `LogStream::next`, e.g. disconnected) and must not be polled again.
+fn on_vbat_sample(
+    status: &Mutex<Status>,
+    sample: Result<HashMap<String, Value>, crazyflie_lib::Error>,
+) -> bool {
+    let Ok(mut s) = status.lock() else {
+        return false;
+    };
+    match sample {
+        Ok(data) => {
+            match vbat_from_log(&data) {
+                Ok(v) => {
+                    s.battery_v = Some(v);
+                    s.battery_error = None;
+                }
+                Err(e) => s.battery_error = Some(e.to_string()),
+            }
+            true
+        }
+        Err(e) => {
+            s.battery_error = Some(format!("battery log stream ended: {e:?}"));
+            false
+        }
+    }
+}
+
+/// Create and start the `pm.vbat` log block (bounded by `timeout`).
+async fn start_vbat_log(
+    cf: &Crazyflie,
+    period_ms: u64,
+    timeout: Duration,
+) -> Result<LogStream, String> {
+    let setup = async {
+        let period = LogPeriod::from_millis(period_ms).map_err(|e| format!("{e:?}"))?;
+        let mut block = cf.log.create_block().await.map_err(|e| format!("{e:?}"))?;
+        block
+            .add_variable(VBAT_VARIABLE)
+            .await
+            .map_err(|e| format!("{VBAT_VARIABLE}: {e:?}"))?;
+        block.start(period).await.map_err(|e| format!("{e:?}"))
+    };
+    tokio::time::timeout(timeout, setup)
+        .await
+        .map_err(|_| format!("battery log setup timed out after {timeout:?}"))?
 }
 
 struct Link {
@@ -56,6 +134,10 @@ pub struct CrazyflieOptions {
     pub send_timeout_s: f64,
     /// Queue length per drone (old streamed setpoints are refused, not buffered).
     pub queue_len: usize,
+    /// Period of the `pm.vbat` log block, ms (10..=2550; 0 = no battery telemetry).
+    pub battery_period_ms: u64,
+    /// Time limit for setting up the battery log block, s.
+    pub battery_setup_timeout_s: f64,
 }
 
 impl Default for CrazyflieOptions {
@@ -65,6 +147,8 @@ impl Default for CrazyflieOptions {
             connect_timeout_s: 10.0,
             send_timeout_s: 0.2,
             queue_len: 8,
+            battery_period_ms: 500,
+            battery_setup_timeout_s: 2.0,
         }
     }
 }
@@ -194,7 +278,42 @@ async fn run_link(
     if let Ok(mut s) = status.lock() {
         s.link = LinkState::Connected;
     }
-    while let Some(cmd) = rx.recv().await {
+    let mut vbat = None;
+    if opts.battery_period_ms > 0 {
+        let limit = Duration::from_secs_f64(opts.battery_setup_timeout_s.max(0.01));
+        match start_vbat_log(&cf, opts.battery_period_ms, limit).await {
+            Ok(stream) => vbat = Some(stream),
+            Err(e) => {
+                tracing::warn!(uri = %uri, error = %e, "no battery telemetry; flying without it");
+                if let Ok(mut s) = status.lock() {
+                    s.battery_error = Some(e);
+                }
+            }
+        }
+    }
+    enum Event {
+        Cmd(Option<LinkCmd>),
+        Vbat(Result<HashMap<String, Value>, crazyflie_lib::Error>),
+    }
+    loop {
+        let event = match &vbat {
+            Some(stream) => tokio::select! {
+                c = rx.recv() => Event::Cmd(c),
+                d = stream.next() => Event::Vbat(d.map(|d| d.data)),
+            },
+            None => Event::Cmd(rx.recv().await),
+        };
+        let cmd = match event {
+            Event::Vbat(sample) => {
+                if !on_vbat_sample(&status, sample) {
+                    tracing::warn!(uri = %uri, "battery log stream ended");
+                    vbat = None;
+                }
+                continue;
+            }
+            Event::Cmd(None) => break,
+            Event::Cmd(Some(cmd)) => cmd,
+        };
         match tokio::time::timeout(Duration::from_secs_f64(opts.send_timeout_s), send(&cf, cmd))
             .await
         {
@@ -223,7 +342,7 @@ impl FleetBackend for CrazyflieBackend {
         let (tx, rx) = mpsc::channel(self.opts.queue_len.max(1));
         let status = Arc::new(Mutex::new(Status {
             link: LinkState::Connecting,
-            error: None,
+            ..Status::default()
         }));
         let (ctx, st, opts, name) = (self.ctx.clone(), status.clone(), self.opts, id.clone());
         // Supervisor: the inner task may panic inside crazyradio; its JoinError is caught here.
@@ -313,8 +432,121 @@ impl FleetBackend for CrazyflieBackend {
             });
         }
         Ok(Telemetry {
-            battery_v: None,
+            battery_v: s.battery_v,
             link: s.link,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample(v: Option<Value>) -> HashMap<String, Value> {
+        v.map(|v| (VBAT_VARIABLE.to_owned(), v))
+            .into_iter()
+            .collect()
+    }
+
+    #[test]
+    fn vbat_parses_float_and_rejects_missing_or_implausible() {
+        assert_eq!(vbat_from_log(&sample(Some(Value::F32(3.75)))), Ok(3.75));
+        assert_eq!(vbat_from_log(&sample(None)), Err(VbatError::Missing));
+        assert!(matches!(
+            vbat_from_log(&sample(Some(Value::F32(f32::NAN)))),
+            Err(VbatError::Implausible(_))
+        ));
+        assert!(matches!(
+            vbat_from_log(&sample(Some(Value::F32(0.0)))),
+            Err(VbatError::Implausible(_))
+        ));
+    }
+
+    #[test]
+    fn vbat_samples_update_status_and_a_stream_error_stops_only_the_battery() {
+        let st = Mutex::new(Status::default());
+        assert!(on_vbat_sample(&st, Ok(sample(Some(Value::F32(3.9))))));
+        assert!(
+            on_vbat_sample(&st, Ok(sample(None))),
+            "bad sample: keep streaming"
+        );
+        let battery = |st: &Mutex<Status>| st.lock().map(|s| s.battery_v).unwrap_or_default();
+        assert!(
+            (battery(&st).unwrap_or_default() - 3.9).abs() < 1e-6,
+            "last good reading kept"
+        );
+        assert!(!on_vbat_sample(
+            &st,
+            Err(crazyflie_lib::Error::Disconnected)
+        ));
+        let s = st.lock().expect("not poisoned");
+        assert!(s
+            .battery_error
+            .as_deref()
+            .is_some_and(|e| e.contains("Disconnected")));
+        assert_eq!(
+            s.link,
+            LinkState::Disconnected,
+            "link state untouched by the battery"
+        );
+    }
+
+    /// poll_telemetry reports what the link task stored (here written directly, no radio).
+    #[test]
+    fn poll_telemetry_surfaces_the_link_tasks_battery_reading() {
+        let rt = tokio::runtime::Builder::new_current_thread()
+            .build()
+            .expect("runtime");
+        let id = DroneId::from("cf1");
+        let mut b = CrazyflieBackend::new(
+            rt.handle().clone(),
+            [(id.clone(), "radio://0/80/2M/E7E7E7E7E7".to_owned())],
+            CrazyflieOptions::default(),
+        );
+        let status = Arc::new(Mutex::new(Status {
+            link: LinkState::Connected,
+            ..Status::default()
+        }));
+        let (tx, _rx) = mpsc::channel(1);
+        b.links.insert(
+            id.clone(),
+            Link {
+                tx,
+                status: status.clone(),
+            },
+        );
+        assert_eq!(b.poll_telemetry(&id, 0.0).map(|t| t.battery_v), Ok(None));
+        assert!(on_vbat_sample(&status, Ok(sample(Some(Value::F32(3.1))))));
+        let t = b.poll_telemetry(&id, 0.5).expect("telemetry");
+        assert_eq!(
+            (t.link, t.battery_v.map(|v| (v * 100.0).round())),
+            (LinkState::Connected, Some(310.0))
+        );
+    }
+
+    #[test]
+    #[ignore = "needs a Crazyradio and a powered Crazyflie"]
+    fn real_drone_reports_a_battery_voltage_within_15_s() {
+        let rt = tokio::runtime::Runtime::new().expect("runtime");
+        let uri = std::env::var("CF_URI").unwrap_or_else(|_| "radio://0/80/2M/E7E7E7E7E7".into());
+        let id = DroneId::from("cf");
+        let mut b = CrazyflieBackend::new(
+            rt.handle().clone(),
+            [(id.clone(), uri)],
+            CrazyflieOptions::default(),
+        );
+        b.connect(&id, 0.0).expect("radio present");
+        let t0 = std::time::Instant::now();
+        while t0.elapsed() < Duration::from_secs(15) {
+            if let Ok(Telemetry {
+                battery_v: Some(v), ..
+            }) = b.poll_telemetry(&id, 0.0)
+            {
+                assert!((3.0..=4.4).contains(&v), "{v}");
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(100));
+        }
+        panic!("no pm.vbat within 15 s");
     }
 }

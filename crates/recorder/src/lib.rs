@@ -1,0 +1,118 @@
+//! `anseroids_recorder`: a ROS 2 node that records every suite topic of every fleet drone
+//! into a rosbag2 folder with MCAP storage (readable by `ros2 bag`, Foxglove, `rosbags`).
+//!
+//! Topics per drone `<id>`: `/<id>/pose`, `/<id>/wake`, `/<id>/cmd_vel`, `/<id>/controller_status`,
+//! `/<id>/cmd_velocity_world`, `/<id>/health`, subscribed with their known types.
+//! Subscription QoS: **best effort** for `/<id>/pose` (so it matches any pose publisher,
+//! incl. mocap and crazyswarm2), **reliable(10)** for the rest. Each message is
+//! re-serialised to CDR; log time = receive time, publish time = header stamp (else DDS
+//! source time, else receive time), ns since the Unix epoch. The bag is flushed every
+//! `--flush-period` s and finished (metadata.yaml + MCAP summary) on SIGINT/SIGTERM or at
+//! the end of `--duration`.
+//!
+//! - [`logic`]: [`logic::Recorder`], pure (no DDS), tested with messages in → bag out;
+//! - [`ros`]: the only module touching ROS.
+
+pub mod logic;
+pub mod ros;
+
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, OnceLock};
+
+use anseroids_fleet::FleetFile;
+use clap::Parser;
+
+pub use logic::{Recorder, RecorderError, RecorderOptions, Stamped, SuiteTopic};
+
+/// Command line of the recorder (also `anseroids node recorder ...`).
+#[derive(Debug, Clone, Parser)]
+#[command(
+    name = "recorder",
+    about = "Records every suite topic of every fleet drone into a rosbag2 (MCAP) folder"
+)]
+pub struct RecorderArgs {
+    /// Fleet file (its drones' topics are recorded).
+    #[arg(long)]
+    pub fleet: PathBuf,
+    /// Bag folder to create (must be absent or empty).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Stop after this many seconds (default: until SIGINT/SIGTERM).
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Tag added to every log line of this node.
+    #[arg(long)]
+    pub log_prefix: Option<String>,
+    /// Further drone names to record, beyond the fleet file (comma separated).
+    #[arg(long, value_delimiter = ',')]
+    pub extra_ids: Vec<String>,
+    /// Close the current MCAP chunk at least this often, s (what a crash can lose).
+    #[arg(long, default_value_t = 1.0)]
+    pub flush_period: f64,
+}
+
+impl RecorderArgs {
+    /// Parses from an argument list whose first item is the program name.
+    pub fn parse_from_iter<I, T>(args: I) -> Result<Self, clap::Error>
+    where
+        I: IntoIterator<Item = T>,
+        T: Into<std::ffi::OsString> + Clone,
+    {
+        Self::try_parse_from(args)
+    }
+}
+
+/// Installs a stderr `tracing` subscriber (`RUST_LOG`, default `info`) unless one is set.
+pub fn init_logging() {
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
+        )
+        .with_writer(std::io::stderr)
+        .try_init();
+}
+
+static STOP: OnceLock<Arc<AtomicBool>> = OnceLock::new();
+
+fn stop_flag() -> anyhow::Result<Arc<AtomicBool>> {
+    if let Some(f) = STOP.get() {
+        return Ok(f.clone());
+    }
+    let flag = Arc::new(AtomicBool::new(false));
+    let f2 = flag.clone();
+    ctrlc::set_handler(move || f2.store(true, Ordering::SeqCst))
+        .map_err(|e| anyhow::anyhow!("cannot install the SIGINT/SIGTERM handler: {e}"))?;
+    Ok(STOP.get_or_init(|| flag).clone())
+}
+
+/// Records until SIGINT/SIGTERM (or `--duration`), then finishes the bag. Errors: unreadable
+/// fleet file, bag folder not empty, ROS node creation, disk errors.
+pub fn run(args: RecorderArgs) -> anyhow::Result<()> {
+    let prefix = args.log_prefix.clone().unwrap_or_else(|| "recorder".into());
+    let span = tracing::info_span!("node", tag = %prefix);
+    let _g = span.enter();
+    if !(args.flush_period > 0.0 && args.flush_period.is_finite()) {
+        anyhow::bail!("--flush-period must be a positive number of seconds");
+    }
+    let fleet = FleetFile::load(&args.fleet)?;
+    let mut ids: Vec<String> = fleet.drones().iter().map(|d| d.name.clone()).collect();
+    for e in &args.extra_ids {
+        if !ids.contains(e) {
+            ids.push(e.clone());
+        }
+    }
+    let stop = stop_flag()?;
+    let rec = Recorder::create(
+        &args.out,
+        &ids,
+        RecorderOptions {
+            flush_period_s: args.flush_period,
+            ..RecorderOptions::default()
+        },
+    )?;
+    tracing::info!(bag = %args.out.display(), fleet = %fleet.fleet.name, "recorder starting");
+    ros::run_loop(rec, &ids, args.duration, &stop)?;
+    Ok(())
+}

@@ -1,0 +1,556 @@
+//! The only module of `fleet_bridge` that touches `anseroids_ros`: topics, services and the
+//! fixed-rate loops of the `fleet_bridge` and `mock_fleet` nodes. Everything decided here is
+//! decided by [`crate::bridge_node`], [`crate::mock_node`] and [`crate::cs2`]; this module moves
+//! messages and sleeps.
+
+use crate::backend::FleetBackend;
+use crate::bridge::Bridge;
+use crate::bridge_node::{bridge_config_from_fleet, BridgeNode, Exit, RunOptions};
+use crate::command::DroneId;
+use crate::convert::{self, StdEmpty};
+use crate::cs2::{Crazyswarm2Backend, Cs2Options, Cs2Request, Cs2Transport, Ticket};
+use crate::mock_node::{MockFleetNode, MockNodeConfig};
+use anseroids_fleet::fleet_file::BackendKind;
+use anseroids_fleet::FleetFile;
+use anseroids_msgs::anseroids_msgs::msg::DroneHealth as DroneHealthMsg;
+use anseroids_msgs::crazyflie_interfaces::msg::{Hover, Status, VelocityWorld};
+use anseroids_msgs::crazyflie_interfaces::srv::{Land, NotifySetpointsStop, Takeoff};
+use anseroids_msgs::geometry_msgs::msg::{PoseStamped, Twist};
+use anseroids_msgs::std_srvs::srv::{Empty, EmptyResponse};
+use anseroids_ros::{
+    qos, Publisher, RequestId, RosNode, ServiceClient, ServiceServer, Subscription,
+};
+use anyhow::Context as _;
+use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
+
+/// Signals (SIGINT/SIGTERM) received by this process.
+static SIGNALS: AtomicUsize = AtomicUsize::new(0);
+static HANDLER: std::sync::Once = std::sync::Once::new();
+
+fn install_signal_handler() {
+    HANDLER.call_once(|| {
+        if let Err(e) = ctrlc::set_handler(|| {
+            SIGNALS.fetch_add(1, Ordering::SeqCst);
+        }) {
+            tracing::warn!("cannot install the SIGINT/SIGTERM handler: {e}");
+        }
+    });
+}
+
+/// Fixed-rate sleeper: sleeps until the next multiple of the period, never busy-spins, and
+/// re-bases after an overrun instead of bursting to catch up.
+struct Rate {
+    period: Duration,
+    next: Instant,
+}
+
+impl Rate {
+    fn new(hz: f64) -> Self {
+        let period = Duration::from_secs_f64(1.0 / hz.clamp(0.1, 1000.0));
+        Self {
+            period,
+            next: Instant::now() + period,
+        }
+    }
+    fn sleep(&mut self) {
+        let now = Instant::now();
+        if self.next > now {
+            std::thread::sleep(self.next - now);
+            self.next += self.period;
+        } else {
+            self.next = now + self.period;
+        }
+    }
+}
+
+fn drone_ids(f: &FleetFile) -> Vec<DroneId> {
+    f.drones()
+        .into_iter()
+        .map(|r| DroneId::new(r.name.clone()))
+        .collect()
+}
+
+// ------------------------------------------------------------------------------------------
+// fleet_bridge
+
+/// ROS side of the crazyswarm2 protocol for one drone.
+struct Cs2Io {
+    vel: Publisher<VelocityWorld>,
+    hover: Publisher<Hover>,
+    takeoff: ServiceClient<Takeoff>,
+    land: ServiceClient<Land>,
+    notify: ServiceClient<NotifySetpointsStop>,
+    emergency: ServiceClient<Empty>,
+    /// crazyswarm2's `/<id>/status` (battery), best effort: it is telemetry.
+    status: Subscription<Status>,
+    pending: Vec<(RequestId, Ticket)>,
+    ready: bool,
+}
+
+/// [`Cs2Transport`] over `anseroids_ros`.
+pub struct RosCs2Transport {
+    drones: BTreeMap<DroneId, Cs2Io>,
+    next_ticket: u64,
+}
+
+impl RosCs2Transport {
+    fn new(node: &mut RosNode, ids: &[DroneId]) -> anyhow::Result<Self> {
+        let q = qos::reliable(10);
+        let mut drones = BTreeMap::new();
+        for id in ids {
+            let io = Cs2Io {
+                vel: node.publisher(&format!("/{id}/cmd_velocity_world"), &q)?,
+                hover: node.publisher(&format!("/{id}/cmd_hover"), &q)?,
+                takeoff: node.client(&format!("/{id}/takeoff"))?,
+                land: node.client(&format!("/{id}/land"))?,
+                notify: node.client(&format!("/{id}/notify_setpoints_stop"))?,
+                emergency: node.client(&format!("/{id}/emergency"))?,
+                status: node.subscription(&format!("/{id}/status"), &qos::sensor_data(10))?,
+                pending: Vec::new(),
+                ready: false,
+            };
+            drones.insert(id.clone(), io);
+        }
+        Ok(Self {
+            drones,
+            next_ticket: 0,
+        })
+    }
+
+    /// Wait (bounded by `timeout` in total) until every drone's four services are matched.
+    fn wait_ready(&mut self, node: &RosNode, timeout: Duration) {
+        let deadline = Instant::now() + timeout;
+        let left = || {
+            deadline
+                .saturating_duration_since(Instant::now())
+                .max(Duration::from_millis(10))
+        };
+        for (id, io) in self.drones.iter_mut() {
+            let ok = node.wait_for_service(&io.takeoff, left()).is_ok()
+                && node.wait_for_service(&io.land, left()).is_ok()
+                && node.wait_for_service(&io.notify, left()).is_ok()
+                && node.wait_for_service(&io.emergency, left()).is_ok();
+            io.ready = ok;
+            if ok {
+                tracing::info!(drone = %id, "crazyswarm2 services found");
+            } else {
+                tracing::error!(drone = %id, "crazyswarm2 services of /{id} not found within {timeout:?}");
+            }
+        }
+    }
+}
+
+fn collect<S: anseroids_msgs::RosService>(
+    c: &ServiceClient<S>,
+    pending: &mut Vec<(RequestId, Ticket)>,
+    id: &DroneId,
+    out: &mut Vec<(DroneId, Ticket)>,
+) {
+    loop {
+        match c.try_response() {
+            Ok(Some((rid, _))) => {
+                if let Some(i) = pending.iter().position(|(r, _)| *r == rid) {
+                    out.push((id.clone(), pending.swap_remove(i).1));
+                }
+            }
+            Ok(None) => return,
+            Err(e) => {
+                tracing::debug!(drone = %id, "reading a service response failed: {e}");
+                return;
+            }
+        }
+    }
+}
+
+impl Cs2Transport for RosCs2Transport {
+    fn has_drone(&self, id: &DroneId) -> bool {
+        self.drones.contains_key(id)
+    }
+    fn is_ready(&self, id: &DroneId) -> bool {
+        self.drones.get(id).is_some_and(|d| d.ready)
+    }
+    fn publish_velocity_world(
+        &mut self,
+        id: &DroneId,
+        mut msg: VelocityWorld,
+    ) -> Result<(), String> {
+        let io = self.drones.get(id).ok_or("unknown drone")?;
+        msg.header.stamp = convert::wall_stamp();
+        io.vel.publish(msg).map_err(|e| e.to_string())
+    }
+    fn publish_hover(&mut self, id: &DroneId, mut msg: Hover) -> Result<(), String> {
+        let io = self.drones.get(id).ok_or("unknown drone")?;
+        msg.header.stamp = convert::wall_stamp();
+        io.hover.publish(msg).map_err(|e| e.to_string())
+    }
+    fn send_request(&mut self, id: &DroneId, req: &Cs2Request) -> Result<Ticket, String> {
+        let io = self.drones.get_mut(id).ok_or("unknown drone")?;
+        let rid = match *req {
+            Cs2Request::Takeoff {
+                height_m,
+                duration_s,
+            } => io
+                .takeoff
+                .send(convert::takeoff_request(height_m, duration_s)),
+            Cs2Request::Land {
+                height_m,
+                duration_s,
+            } => io.land.send(convert::land_request(height_m, duration_s)),
+            Cs2Request::NotifySetpointsStop { remain_valid_ms } => {
+                io.notify.send(convert::notify_request(remain_valid_ms))
+            }
+            Cs2Request::Emergency => io.emergency.send(Default::default()),
+        }
+        .map_err(|e| e.to_string())?;
+        self.next_ticket += 1;
+        let t = Ticket(self.next_ticket);
+        io.pending.push((rid, t));
+        // Bound the bookkeeping of requests that never get an answer.
+        if io.pending.len() > 64 {
+            io.pending.remove(0);
+        }
+        Ok(t)
+    }
+    fn poll_responses(&mut self) -> Vec<(DroneId, Ticket)> {
+        let mut out = Vec::new();
+        for (id, io) in self.drones.iter_mut() {
+            collect(&io.takeoff, &mut io.pending, id, &mut out);
+            collect(&io.land, &mut io.pending, id, &mut out);
+            collect(&io.notify, &mut io.pending, id, &mut out);
+            collect(&io.emergency, &mut io.pending, id, &mut out);
+        }
+        out
+    }
+    fn poll_status(&mut self) -> Vec<(DroneId, Status)> {
+        let mut out = Vec::new();
+        for (id, io) in &self.drones {
+            match io.status.try_recv_all() {
+                Ok(v) => out.extend(v.into_iter().map(|r| (id.clone(), r.message))),
+                Err(e) => tracing::debug!(drone = %id, "/{id}/status read: {e}"),
+            }
+        }
+        out
+    }
+}
+
+/// Settings of the bridge node that are not in the fleet file.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BridgeRosOptions {
+    /// crazyswarm2 backend options.
+    pub cs2: Cs2Options,
+    /// Bound on waiting for the crazyswarm2 services at startup, s.
+    pub wait_services_s: f64,
+    /// Run control.
+    pub run: RunOptions,
+}
+
+struct BridgeIo {
+    ids: Vec<DroneId>,
+    poses: Vec<Subscription<PoseStamped>>,
+    cmds: Vec<Subscription<Twist>>,
+    health: Vec<Publisher<DroneHealthMsg>>,
+    estop_srv: ServiceServer<Empty>,
+    estop_topic: Subscription<StdEmpty>,
+}
+
+/// Run the bridge node on `fleet` until it ends; returns how.
+pub fn run_bridge(fleet: &FleetFile, opts: BridgeRosOptions) -> anyhow::Result<Exit> {
+    install_signal_handler();
+    let cfg = bridge_config_from_fleet(fleet).context("bridge configuration")?;
+    let ids = drone_ids(fleet);
+    let mut node = RosNode::new("/", "fleet_bridge").context("starting the ROS node")?;
+    let (q, sensor) = (qos::reliable(10), qos::sensor_data(10));
+    let mut io = BridgeIo {
+        ids: ids.clone(),
+        poses: Vec::new(),
+        cmds: Vec::new(),
+        health: Vec::new(),
+        estop_srv: node.server::<Empty>("/emergency_stop")?,
+        estop_topic: node.subscription::<StdEmpty>("/emergency_stop", &q)?,
+    };
+    for id in &ids {
+        io.poses
+            .push(node.subscription(&format!("/{id}/pose"), &sensor)?);
+        io.cmds
+            .push(node.subscription(&format!("/{id}/cmd_vel"), &q)?);
+        io.health
+            .push(node.publisher(&format!("/{id}/health"), &q)?);
+    }
+    let rate = fleet.fleet.rate_hz;
+    match fleet.fleet.backend {
+        BackendKind::Mock | BackendKind::Crazyswarm2 => {
+            let mut transport = RosCs2Transport::new(&mut node, &ids)?;
+            transport.wait_ready(&node, Duration::from_secs_f64(opts.wait_services_s));
+            let backend = Crazyswarm2Backend::new(transport, ids.iter().cloned(), opts.cs2);
+            let bridge = Bridge::new(cfg, backend).context("bridge configuration")?;
+            bridge_loop(&io, BridgeNode::new(bridge, opts.run), rate)
+        }
+        BackendKind::Crazyflie => run_crazyflie(fleet, cfg, &io, opts, rate),
+    }
+}
+
+#[cfg(feature = "crazyflie")]
+fn run_crazyflie(
+    fleet: &FleetFile,
+    cfg: crate::bridge::BridgeConfig,
+    io: &BridgeIo,
+    opts: BridgeRosOptions,
+    rate: f64,
+) -> anyhow::Result<Exit> {
+    use crate::backend::crazyflie::{CrazyflieBackend, CrazyflieOptions};
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .context("tokio runtime for crazyflie-lib")?;
+    let drones = fleet
+        .drones()
+        .into_iter()
+        .map(|r| (DroneId::new(r.name.clone()), r.uri.as_str().to_owned()));
+    let backend = CrazyflieBackend::new(rt.handle().clone(), drones, CrazyflieOptions::default());
+    let bridge = Bridge::new(cfg, backend).context("bridge configuration")?;
+    bridge_loop(io, BridgeNode::new(bridge, opts.run), rate)
+}
+
+#[cfg(not(feature = "crazyflie"))]
+fn run_crazyflie(
+    _fleet: &FleetFile,
+    _cfg: crate::bridge::BridgeConfig,
+    _io: &BridgeIo,
+    _opts: BridgeRosOptions,
+    _rate: f64,
+) -> anyhow::Result<Exit> {
+    anyhow::bail!(
+        "fleet.backend `crazyflie` needs fleet_bridge built with the cargo feature `crazyflie` \
+         (cargo build -p fleet_bridge --features crazyflie); or use backend `crazyswarm2`/`mock`"
+    )
+}
+
+fn bridge_loop<B: FleetBackend>(
+    io: &BridgeIo,
+    mut logic: BridgeNode<B>,
+    rate_hz: f64,
+) -> anyhow::Result<Exit> {
+    if SIGNALS.load(Ordering::SeqCst) > 0 {
+        tracing::info!("signal during startup: exiting before take-off");
+        return Ok(Exit::Done);
+    }
+    let t0 = Instant::now();
+    let clock = || t0.elapsed().as_secs_f64();
+    let connected = logic.start(clock());
+    tracing::info!(connected, drones = io.ids.len(), "take-off ordered");
+    println!(
+        "READY fleet_bridge drones={} connected={connected}",
+        io.ids.len()
+    );
+    let mut signals_seen = 0;
+    let mut rate = Rate::new(rate_hz);
+    loop {
+        let now = clock();
+        let signals = SIGNALS.load(Ordering::SeqCst);
+        if signals > signals_seen {
+            signals_seen = signals;
+            if signals >= 2 {
+                tracing::error!("second signal: exiting without waiting for the landing");
+                return Ok(Exit::LandTimeout);
+            }
+            logic.on_shutdown(now);
+        }
+        loop {
+            match io.estop_srv.try_request() {
+                Ok(Some((rid, _))) => {
+                    tracing::error!("/emergency_stop service called");
+                    logic.on_emergency_stop();
+                    if let Err(e) = io.estop_srv.respond(rid, EmptyResponse::default()) {
+                        tracing::warn!("answering /emergency_stop: {e}");
+                    }
+                }
+                Ok(None) => break,
+                Err(e) => {
+                    tracing::warn!("/emergency_stop service: {e}");
+                    break;
+                }
+            }
+        }
+        match io.estop_topic.try_recv_all() {
+            Ok(v) if !v.is_empty() => {
+                tracing::error!("/emergency_stop topic message");
+                logic.on_emergency_stop();
+            }
+            Ok(_) => {}
+            Err(e) => tracing::warn!("/emergency_stop topic: {e}"),
+        }
+        for (k, id) in io.ids.iter().enumerate() {
+            match io.poses[k].try_recv_all() {
+                Ok(v) => v.iter().for_each(|r| logic.on_pose(id, &r.message, now)),
+                Err(e) => tracing::debug!(drone = %id, "pose read: {e}"),
+            }
+            match io.cmds[k].try_recv_all() {
+                Ok(v) => v.iter().for_each(|r| logic.on_twist(id, &r.message, now)),
+                Err(e) => tracing::debug!(drone = %id, "cmd_vel read: {e}"),
+            }
+        }
+        let out = logic.tick(now);
+        if !out.health.is_empty() {
+            let stamp = convert::wall_stamp();
+            for h in &out.health {
+                if let Some(k) = io.ids.iter().position(|i| *i == h.id) {
+                    if let Err(e) = io.health[k].publish(convert::health_to_msg(h, stamp.clone())) {
+                        tracing::debug!(drone = %h.id, "health publish: {e}");
+                    }
+                }
+            }
+        }
+        if let Some(e) = out.exit {
+            tracing::info!(?e, "bridge run ended");
+            return Ok(e);
+        }
+        rate.sleep();
+    }
+}
+
+// ------------------------------------------------------------------------------------------
+// mock_fleet
+
+struct MockIo {
+    id: DroneId,
+    pose: Publisher<PoseStamped>,
+    /// crazyswarm2's `/<id>/status`; only with `mock.battery`.
+    status: Option<Publisher<Status>>,
+    vel: Subscription<VelocityWorld>,
+    hover: Subscription<Hover>,
+    takeoff: ServiceServer<Takeoff>,
+    land: ServiceServer<Land>,
+    notify: ServiceServer<NotifySetpointsStop>,
+    emergency: ServiceServer<Empty>,
+}
+
+fn serve<S: anseroids_msgs::RosService>(
+    srv: &ServiceServer<S>,
+    id: &DroneId,
+    mut handle: impl FnMut(&S::Request),
+) {
+    loop {
+        match srv.try_request() {
+            Ok(Some((rid, req))) => {
+                handle(&req);
+                if let Err(e) = srv.respond(rid, S::Response::default()) {
+                    tracing::warn!(drone = %id, "service response: {e}");
+                }
+            }
+            Ok(None) => return,
+            Err(e) => {
+                tracing::warn!(drone = %id, "service request: {e}");
+                return;
+            }
+        }
+    }
+}
+
+/// Run the mock fleet node for `duration_s` s (`None` = until SIGINT/SIGTERM).
+pub fn run_mock_fleet(
+    fleet: &FleetFile,
+    cfg: MockNodeConfig,
+    duration_s: Option<f64>,
+) -> anyhow::Result<()> {
+    install_signal_handler();
+    let drones: Vec<(DroneId, [f64; 3])> = fleet
+        .drones()
+        .into_iter()
+        .map(|r| (DroneId::new(r.name.clone()), r.initial_position))
+        .collect();
+    let cfg_battery = cfg.battery.is_some();
+    let mut logic = MockFleetNode::new(cfg, drones.iter().cloned());
+    let mut node = RosNode::new("/", "mock_fleet").context("starting the ROS node")?;
+    let q = qos::reliable(10);
+    let mut io = Vec::new();
+    for (id, _) in &drones {
+        io.push(MockIo {
+            id: id.clone(),
+            pose: node.publisher(&format!("/{id}/pose"), &q)?,
+            status: match cfg_battery {
+                true => Some(node.publisher(&format!("/{id}/status"), &q)?),
+                false => None,
+            },
+            vel: node.subscription(&format!("/{id}/cmd_velocity_world"), &q)?,
+            hover: node.subscription(&format!("/{id}/cmd_hover"), &q)?,
+            takeoff: node.server(&format!("/{id}/takeoff"))?,
+            land: node.server(&format!("/{id}/land"))?,
+            notify: node.server(&format!("/{id}/notify_setpoints_stop"))?,
+            emergency: node.server(&format!("/{id}/emergency"))?,
+        });
+    }
+    let t0 = Instant::now();
+    let clock = || t0.elapsed().as_secs_f64();
+    println!("READY mock_fleet drones={}", io.len());
+    tracing::info!(drones = io.len(), "mock fleet serving");
+    let mut rate = Rate::new(fleet.mock.pose_rate_hz);
+    loop {
+        let now = clock();
+        if SIGNALS.load(Ordering::SeqCst) > 0 || duration_s.is_some_and(|d| now >= d) {
+            tracing::info!("mock fleet stopping");
+            return Ok(());
+        }
+        for d in &io {
+            let id = &d.id;
+            match d.vel.try_recv_all() {
+                Ok(v) => v
+                    .iter()
+                    .for_each(|r| logic.on_velocity_world(id, &r.message, now)),
+                Err(e) => tracing::debug!(drone = %id, "cmd_velocity_world read: {e}"),
+            }
+            match d.hover.try_recv_all() {
+                Ok(v) => v.iter().for_each(|r| logic.on_hover(id, &r.message, now)),
+                Err(e) => tracing::debug!(drone = %id, "cmd_hover read: {e}"),
+            }
+            serve(&d.takeoff, id, |r| {
+                let ok = logic.on_takeoff(id, r, now);
+                tracing::info!(drone = %id, height = r.height, accepted = ok, "takeoff");
+            });
+            serve(&d.notify, id, |r| {
+                logic.on_notify_setpoints_stop(id, r, now);
+                tracing::info!(drone = %id, "notify_setpoints_stop");
+            });
+            serve(&d.land, id, |r| {
+                let ok = logic.on_land(id, r, now);
+                tracing::info!(drone = %id, height = r.height, accepted = ok, "land");
+            });
+            serve(&d.emergency, id, |_| logic.on_emergency(id, now));
+        }
+        let statuses = logic.battery_status(now);
+        if !statuses.is_empty() {
+            let stamp = convert::wall_stamp();
+            for b in statuses {
+                let Some(p) = io
+                    .iter()
+                    .find(|d| d.id == b.id)
+                    .and_then(|d| d.status.as_ref())
+                else {
+                    continue;
+                };
+                let msg = convert::status_msg(b.volts, b.flying, stamp.clone());
+                if let Err(e) = p.publish(msg) {
+                    tracing::debug!(drone = %b.id, "status publish: {e}");
+                }
+            }
+        }
+        let samples = logic.tick(now);
+        if !samples.is_empty() {
+            let stamp = convert::wall_stamp();
+            for s in samples {
+                let msg = convert::pose_to_msg(
+                    &s.pose,
+                    convert::stamp_minus(stamp.clone(), (now - s.measured_at).max(0.0)),
+                );
+                if let Some(d) = io.iter().find(|d| d.id == s.id) {
+                    if let Err(e) = d.pose.publish(msg) {
+                        tracing::debug!(drone = %s.id, "pose publish: {e}");
+                    }
+                }
+            }
+        }
+        rate.sleep();
+    }
+}

@@ -1,0 +1,164 @@
+//! `fleet_bridge` node entry point: [`NodeArgs`] and [`run`].
+//!
+//! Topics: subscribes `/<id>/cmd_vel` (geometry_msgs/Twist, reliable) and `/<id>/pose`
+//! (geometry_msgs/PoseStamped, best effort); publishes `/<id>/health`
+//! (anseroids_msgs/DroneHealth, 10 Hz). With backend `mock`/`crazyswarm2` it speaks crazyswarm2:
+//! publishes `/<id>/cmd_velocity_world`, `/<id>/cmd_hover`, calls `/<id>/takeoff`, `land`,
+//! `notify_setpoints_stop`, `emergency`. Emergency stop: service `/emergency_stop`
+//! (std_srvs/srv/Empty) or any message on topic `/emergency_stop` (std_msgs/msg/Empty).
+//!
+//! Prints `READY fleet_bridge drones=N connected=M` on stdout once take-off is ordered.
+//! Exit codes (see [`exit_code`]): 0 landed (end of `--duration` or SIGINT/SIGTERM), 1 error,
+//! 3 emergency stop, 4 landing not finished in time (or second signal), 5 every drone lost.
+
+use crate::bridge_node::{Exit, RunOptions};
+use crate::cs2::Cs2Options;
+use crate::mapping::Crazyswarm2Server;
+use crate::ros::{run_bridge, BridgeRosOptions};
+use anseroids_fleet::FleetFile;
+use anyhow::Context as _;
+use clap::Parser;
+use std::path::PathBuf;
+
+/// Command line of the `fleet_bridge` node.
+#[derive(Debug, Clone, Parser)]
+#[command(
+    name = "fleet_bridge",
+    about = "Unicycle commands → Crazyflie setpoints, flight sequencing and lab safety"
+)]
+pub struct NodeArgs {
+    /// Fleet file (YAML), e.g. config/fleet_testbed5.yaml.
+    #[arg(long)]
+    pub fleet: PathBuf,
+    /// Formation flight time, s, counted from when every drone is up; then land and exit.
+    /// Without it the bridge flies until SIGINT/SIGTERM.
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Prefix shown on every log line of this node.
+    #[arg(long, default_value = "")]
+    pub log_prefix: String,
+    /// crazyswarm2 server flavour (sign of VelocityWorld.yaw_rate): `cflib` sends
+    /// +degrees(ω), `cpp` −degrees(ω). The mock fleet follows `cflib`.
+    #[arg(long, value_enum, default_value_t = Crazyswarm2Server::Cflib)]
+    pub server: Crazyswarm2Server,
+    /// A crazyswarm2 service call without answer after this long fails its drone, s.
+    #[arg(long, default_value_t = 1.0)]
+    pub service_timeout: f64,
+    /// Bound on waiting for every drone's crazyswarm2 services at startup, s.
+    #[arg(long, default_value_t = 15.0)]
+    pub wait_services: f64,
+    /// After landing starts, exit with code 4 if not all down after this long, s.
+    #[arg(long, default_value_t = 10.0)]
+    pub land_deadline: f64,
+}
+
+/// A run that ended other than by a normal landing (carries the process exit code).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("fleet_bridge ended: {0:?} (exit code {code})", code = .0.code())]
+pub struct RunEnded(pub Exit);
+
+/// Process exit code for the result of [`run`]: 0 ok, the [`Exit`] code for [`RunEnded`], else 1.
+pub fn exit_code(r: &anyhow::Result<()>) -> i32 {
+    match r {
+        Ok(()) => 0,
+        Err(e) => e.downcast_ref::<RunEnded>().map_or(1, |r| r.0.code()),
+    }
+}
+
+fn positive(name: &str, v: f64) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        v.is_finite() && v > 0.0,
+        "--{name} must be finite and > 0 (got {v})"
+    );
+    Ok(())
+}
+
+/// Fails with a message naming the cargo feature when `kind` is `crazyflie` and this build
+/// lacks the `crazyflie` feature (checked before any ROS or radio setup).
+pub fn check_backend_available(
+    kind: anseroids_fleet::fleet_file::BackendKind,
+) -> anyhow::Result<()> {
+    if kind == anseroids_fleet::fleet_file::BackendKind::Crazyflie && !cfg!(feature = "crazyflie") {
+        anyhow::bail!(
+            "fleet.backend `crazyflie` needs fleet_bridge built with the cargo feature `crazyflie` \
+             (cargo build -p fleet_bridge --features crazyflie); or use backend `crazyswarm2`/`mock`"
+        );
+    }
+    Ok(())
+}
+
+/// Run the bridge node with already-parsed arguments.
+pub fn run(args: NodeArgs) -> anyhow::Result<()> {
+    if let Some(d) = args.duration {
+        anyhow::ensure!(
+            d.is_finite() && d >= 0.0,
+            "--duration must be finite and >= 0 (got {d})"
+        );
+    }
+    positive("service-timeout", args.service_timeout)?;
+    positive("wait-services", args.wait_services)?;
+    positive("land-deadline", args.land_deadline)?;
+    let span = tracing::info_span!("fleet_bridge", prefix = %args.log_prefix);
+    let _g = span.enter();
+    let fleet = FleetFile::load(&args.fleet)
+        .with_context(|| format!("loading fleet file {}", args.fleet.display()))?;
+    check_backend_available(fleet.fleet.backend)?;
+    let opts = BridgeRosOptions {
+        cs2: Cs2Options {
+            server: args.server,
+            service_timeout_s: args.service_timeout,
+            ..Cs2Options::default()
+        },
+        wait_services_s: args.wait_services,
+        run: RunOptions {
+            duration_s: args.duration,
+            land_deadline_s: args.land_deadline,
+            ..RunOptions::default()
+        },
+    };
+    match run_bridge(&fleet, opts)? {
+        Exit::Done => Ok(()),
+        other => Err(RunEnded(other).into()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn args_parse_from_an_iterator_with_defaults() {
+        let a = NodeArgs::try_parse_from(["fleet_bridge", "--fleet", "f.yaml", "--duration", "5"]);
+        let Ok(a) = a else { panic!("{a:?}") };
+        assert_eq!(a.duration, Some(5.0));
+        assert_eq!(a.server, Crazyswarm2Server::Cflib);
+        assert_eq!(a.service_timeout, 1.0);
+        let a = NodeArgs::try_parse_from(["fleet_bridge", "--fleet", "f.yaml", "--server", "cpp"]);
+        assert!(a.is_ok_and(|a| a.server == Crazyswarm2Server::Cpp));
+        assert!(
+            NodeArgs::try_parse_from(["fleet_bridge"]).is_err(),
+            "--fleet is required"
+        );
+    }
+
+    #[test]
+    fn crazyflie_backend_without_feature_names_the_feature() {
+        use anseroids_fleet::fleet_file::BackendKind;
+        assert!(check_backend_available(BackendKind::Mock).is_ok());
+        assert!(check_backend_available(BackendKind::Crazyswarm2).is_ok());
+        let r = check_backend_available(BackendKind::Crazyflie);
+        if cfg!(feature = "crazyflie") {
+            assert!(r.is_ok());
+        } else {
+            assert!(r.is_err_and(|e| e.to_string().contains("--features crazyflie")));
+        }
+    }
+
+    #[test]
+    fn exit_codes_distinguish_estop_and_timeouts() {
+        assert_eq!(exit_code(&Ok(())), 0);
+        assert_eq!(exit_code(&Err(RunEnded(Exit::EmergencyStopped).into())), 3);
+        assert_eq!(exit_code(&Err(RunEnded(Exit::LandTimeout).into())), 4);
+        assert_eq!(exit_code(&Err(anyhow::anyhow!("bad file"))), 1);
+    }
+}

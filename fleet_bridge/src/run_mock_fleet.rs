@@ -1,0 +1,58 @@
+//! `mock_fleet` node entry point: [`NodeArgs`] and [`run`].
+//!
+//! Plays a crazyswarm2 server for every enabled drone of the fleet file: serves `/<id>/takeoff`,
+//! `/<id>/land`, `/<id>/notify_setpoints_stop`, `/<id>/emergency`; subscribes
+//! `/<id>/cmd_velocity_world` (yaw_rate deg/s, CCW positive as crazyswarm2's cflib server) and
+//! `/<id>/cmd_hover`; publishes `/<id>/pose` (PoseStamped, frame `world`, reliable) at
+//! `mock.pose_rate_hz` with the file's noise, latency and drop rate (seeded). Drones start on the
+//! ground at `initial_position`, yaw 0. With a `mock.battery` section it also publishes
+//! crazyswarm2's `/<id>/status` (`crazyflie_interfaces/Status`, `battery_voltage` V, reliable)
+//! at 2 Hz, so the bridge's low-battery landing runs on the same telemetry path as with
+//! crazyswarm2. Prints `READY mock_fleet drones=N` on stdout once its
+//! services exist. Exit code 0 on SIGINT/SIGTERM or after `--duration`, 1 on error.
+
+use crate::mapping::Crazyswarm2Server;
+use crate::mock_node::MockNodeConfig;
+use crate::ros::run_mock_fleet;
+use anseroids_fleet::FleetFile;
+use anyhow::Context as _;
+use clap::Parser;
+use std::path::PathBuf;
+
+/// Command line of the `mock_fleet` node.
+#[derive(Debug, Clone, Parser)]
+#[command(
+    name = "mock_fleet",
+    about = "Simulated Crazyflies behind crazyswarm2's topics and services"
+)]
+pub struct NodeArgs {
+    /// Fleet file (YAML); uses its drones and its `mock` section.
+    #[arg(long)]
+    pub fleet: PathBuf,
+    /// Stop after this long, s (default: until SIGINT/SIGTERM).
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Prefix shown on every log line of this node.
+    #[arg(long, default_value = "")]
+    pub log_prefix: String,
+    /// Which server's VelocityWorld.yaw_rate sign to execute (`cflib`: +deg/s is CCW).
+    #[arg(long, value_enum, default_value_t = Crazyswarm2Server::Cflib)]
+    pub server: Crazyswarm2Server,
+}
+
+/// Run the mock fleet node with already-parsed arguments.
+pub fn run(args: NodeArgs) -> anyhow::Result<()> {
+    if let Some(d) = args.duration {
+        anyhow::ensure!(
+            d.is_finite() && d >= 0.0,
+            "--duration must be finite and >= 0 (got {d})"
+        );
+    }
+    let span = tracing::info_span!("mock_fleet", prefix = %args.log_prefix);
+    let _g = span.enter();
+    let fleet = FleetFile::load(&args.fleet)
+        .with_context(|| format!("loading fleet file {}", args.fleet.display()))?;
+    let mut cfg = MockNodeConfig::from_fleet(&fleet.mock);
+    cfg.server = args.server;
+    run_mock_fleet(&fleet, cfg, args.duration)
+}

@@ -1,0 +1,271 @@
+//! End-to-end: `anseroids launch config/fleet_testbed5.yaml` flies the whole ROS 2 graph
+//! (recorder, mock fleet, wake, 5 controllers, bridge) on its own ROS_DOMAIN_ID, and the
+//! bag, summary.json and the `rosbags` check agree. Needs `scripts/ros-env.sh` (rosbags venv);
+//! set ANSEROIDS_SKIP_ROSBAGS=1 to skip only that part. About 45 s wall on 2 cores.
+
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+const EXE: &str = env!("CARGO_BIN_EXE_anseroids");
+const SUITE: [&str; 6] = [
+    "pose",
+    "wake",
+    "cmd_vel",
+    "controller_status",
+    "cmd_velocity_world",
+    "health",
+];
+const DRONES: [&str; 5] = ["cf1", "cf2", "cf3", "cf4", "cf5"];
+/// Formation flight time, s.
+const FORMATION_S: f64 = 25.0;
+
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Own domain per run so parallel runs and other tests do not cross-talk.
+fn domain_id() -> u16 {
+    std::env::var("ANSEROIDS_TEST_DOMAIN_ID")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(120 + (std::process::id() % 80) as u16)
+}
+
+/// Waits for `child` at most `timeout`, killing it (and failing) past that.
+fn wait_bounded(mut child: Child, timeout: Duration) -> (std::process::ExitStatus, String, String) {
+    let mut out = child.stdout.take().unwrap();
+    let mut err = child.stderr.take().unwrap();
+    let to = std::thread::spawn(move || {
+        let mut s = String::new();
+        let _ = out.read_to_string(&mut s);
+        s
+    });
+    let te = std::thread::spawn(move || {
+        let mut s = String::new();
+        let _ = err.read_to_string(&mut s);
+        s
+    });
+    let end = Instant::now() + timeout;
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        if Instant::now() > end {
+            // SIGINT first so the launcher stops its children, then kill.
+            unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
+            std::thread::sleep(Duration::from_secs(20));
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("launch did not finish within {timeout:?}");
+        }
+        std::thread::sleep(Duration::from_millis(200));
+    };
+    (status, to.join().unwrap(), te.join().unwrap())
+}
+
+fn offline_shape(out: &Path) -> String {
+    let o = Command::new(EXE)
+        .args(["sim", "config/testbed5.yaml", "--no-plots", "--out"])
+        .arg(out)
+        .current_dir(repo())
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "offline sim failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    s["final_shape"].as_str().unwrap_or("").to_string()
+}
+
+#[test]
+fn launch_testbed5_records_every_topic_and_writes_the_summary() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("run");
+    let t0 = Instant::now();
+    let child = Command::new(EXE)
+        .args(["launch", "config/fleet_testbed5.yaml", "--duration"])
+        .arg(FORMATION_S.to_string())
+        .arg("--out")
+        .arg(&out)
+        .arg("--domain-id")
+        .arg(domain_id().to_string())
+        .current_dir(repo())
+        .env_remove("RUST_LOG")
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let (status, stdout, stderr) = wait_bounded(child, Duration::from_secs(150));
+    let launch_lines: Vec<&str> = stderr
+        .lines()
+        .filter(|l| l.starts_with("[launch]"))
+        .collect();
+    eprintln!(
+        "launch took {:.1} s\n{}",
+        t0.elapsed().as_secs_f64(),
+        launch_lines.join("\n")
+    );
+    assert!(
+        status.success(),
+        "launch exited {status}\n{}",
+        launch_lines.join("\n")
+    );
+    assert!(
+        !stderr.contains("exited unexpectedly"),
+        "a node died during the run:\n{}",
+        launch_lines.join("\n")
+    );
+    // Child output is prefixed and also logged per node.
+    assert!(
+        stderr.contains("[cf3/anseroid] "),
+        "no prefixed controller output"
+    );
+    for log in [
+        "recorder.log",
+        "fleet_bridge.log",
+        "wake_sim.log",
+        "mock_fleet.log",
+        "cf1/anseroid.log",
+    ] {
+        assert!(out.join("logs").join(log).is_file(), "missing logs/{log}");
+    }
+
+    // The bag: metadata.yaml and every topic of every drone with messages.
+    let bag_dir = out.join("bag");
+    assert!(bag_dir.join("metadata.yaml").is_file(), "no metadata.yaml");
+    let bag = anseroids_bag::BagReader::open(&bag_dir).unwrap();
+    let mut topics = Vec::new();
+    for d in DRONES {
+        for s in SUITE {
+            let t = format!("/{d}/{s}");
+            let n = bag.topic_message_count(&t).unwrap_or(0);
+            assert!(n > 0, "{t}: {n} messages");
+            topics.push(t);
+        }
+    }
+    // Poses at ~100 Hz over at least the formation time.
+    let poses = bag.topic_message_count("/cf1/pose").unwrap();
+    assert!(
+        poses as f64 > 0.8 * 100.0 * FORMATION_S,
+        "only {poses} poses of cf1"
+    );
+
+    // summary.json with the simulator's fields.
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    for field in [
+        "scenario",
+        "agents",
+        "duration_s",
+        "dt",
+        "params",
+        "final_shape",
+        "emergence_time_s",
+        "relaxed_fraction",
+        "min_separation_m",
+        "flock_speed_final",
+        "followers_in_upwash",
+        "agents_detail",
+    ] {
+        assert!(
+            summary.get(field).is_some(),
+            "summary.json lacks {field}: {summary}"
+        );
+    }
+    assert_eq!(summary["agents"], 5);
+    let dur = summary["duration_s"].as_f64().unwrap();
+    assert!(
+        dur > 0.8 * FORMATION_S && dur < FORMATION_S + 5.0,
+        "formation window {dur} s"
+    );
+    // Drones 0.5 m apart must not have collided.
+    assert!(
+        summary["min_separation_m"].as_f64().unwrap() > 0.1,
+        "{summary}"
+    );
+    assert!(out.join("trajectory.csv").is_file());
+    assert!(
+        std::fs::read_dir(&out)
+            .unwrap()
+            .flatten()
+            .any(|e| e.path().extension().is_some_and(|x| x == "png")),
+        "no plots"
+    );
+    assert!(
+        stdout.contains("\"final_shape\""),
+        "no headline printed:\n{stdout}"
+    );
+
+    // Shape: asserted only when the offline simulator forms a V/echelon for this testbed.
+    let shape = summary["final_shape"].as_str().unwrap().to_string();
+    let offline = offline_shape(&tmp.path().join("offline"));
+    eprintln!("final shape: launch {shape}, offline sim {offline}");
+    if offline == "v" || offline == "echelon" {
+        assert_eq!(
+            shape, offline,
+            "offline sim forms a {offline}, the ROS graph a {shape}"
+        );
+    }
+
+    // Independent reader: every topic present, counts = metadata, every message decodes.
+    if std::env::var_os("ANSEROIDS_SKIP_ROSBAGS").is_some() {
+        eprintln!("ANSEROIDS_SKIP_ROSBAGS set: rosbags check skipped");
+        return;
+    }
+    // check_bag.py needs only rosbags (+ ruamel) from the venv: use it as is when it has them,
+    // else let scripts/ros-env.sh create it.
+    let mut script = String::from(
+        "py=.venv-ros/bin/python; \"$py\" -c 'import rosbags, ruamel.yaml' 2>/dev/null \
+         || scripts/ros-env.sh >&2 || exit 3; \
+         exec \"$py\" crates/bag/tests/interop/check_bag.py \"$0\"",
+    );
+    for t in &topics {
+        script.push_str(&format!(" --expect-topic {t}"));
+    }
+    let o = Command::new("bash")
+        .args(["-c", &script])
+        .arg(&bag_dir)
+        .current_dir(repo())
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "rosbags check failed:\n{}\n{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(String::from_utf8_lossy(&o.stdout).starts_with("OK "));
+}
+
+#[test]
+fn launch_rejects_a_malformed_fleet_file_naming_file_and_field() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(repo().join("config/fleet_testbed5.yaml"))
+        .unwrap()
+        .replace("rate_hz: 100", "rate_hz: -5");
+    let bad = tmp.path().join("bad_fleet.yaml");
+    std::fs::write(&bad, text).unwrap();
+    let o = Command::new(EXE)
+        .arg("launch")
+        .arg(&bad)
+        .args(["--duration", "1", "--out"])
+        .arg(tmp.path().join("out"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "accepted a negative rate");
+    assert!(
+        err.contains("bad_fleet.yaml") && err.contains("rate_hz"),
+        "unclear error: {err}"
+    );
+    assert!(
+        !tmp.path().join("out").join("bag").exists(),
+        "started nodes anyway"
+    );
+}
