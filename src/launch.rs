@@ -83,6 +83,72 @@ fn stop_flag() -> anyhow::Result<Arc<AtomicBool>> {
     Ok(STOP.get_or_init(|| flag).clone())
 }
 
+/// The launcher's emergency-stop key: on a terminal, a line `e` (e + Enter) publishes
+/// `/emergency_stop` (std_msgs/Empty), which the bridge turns into motor cut-offs for every
+/// drone within one cycle. The publisher exists from the start so discovery is done by the
+/// time the key is pressed.
+struct EstopKey {
+    node: anseroids_ros::RosNode,
+    publisher: anseroids_ros::Publisher<anseroids_msgs::std_msgs::msg::Empty>,
+    pressed: Arc<AtomicBool>,
+}
+
+impl EstopKey {
+    fn start(domain_id: u16) -> Option<Self> {
+        use std::io::{BufRead, IsTerminal};
+        if !std::io::stdin().is_terminal() {
+            return None;
+        }
+        let mut node = match anseroids_ros::RosNode::with_domain(domain_id, "/", "launcher") {
+            Ok(n) => n,
+            Err(e) => {
+                say(&format!("no emergency-stop key: {e}"));
+                return None;
+            }
+        };
+        let publisher = match node.publisher("/emergency_stop", &anseroids_ros::qos::reliable(10)) {
+            Ok(p) => p,
+            Err(e) => {
+                say(&format!("no emergency-stop key: {e}"));
+                return None;
+            }
+        };
+        let pressed = Arc::new(AtomicBool::new(false));
+        let flag = Arc::clone(&pressed);
+        std::thread::spawn(move || {
+            for line in std::io::stdin().lock().lines().map_while(Result::ok) {
+                if line.trim().eq_ignore_ascii_case("e") {
+                    flag.store(true, Ordering::SeqCst);
+                }
+            }
+        });
+        say("press e + Enter for an EMERGENCY STOP (cuts every motor); Ctrl-C lands the fleet");
+        Some(Self {
+            node,
+            publisher,
+            pressed,
+        })
+    }
+
+    fn poll(&self) {
+        if self.pressed.swap(false, Ordering::SeqCst) {
+            // Reliable, and repeated: one lost sample must not leave a drone flying.
+            for _ in 0..5 {
+                if let Err(e) = self
+                    .publisher
+                    .publish(anseroids_msgs::std_msgs::msg::Empty::default())
+                {
+                    say(&format!("emergency stop: publish failed: {e}"));
+                }
+            }
+            say(&format!(
+                "EMERGENCY STOP sent on /emergency_stop (node {})",
+                self.node.fully_qualified_name()
+            ));
+        }
+    }
+}
+
 fn say(msg: &str) {
     eprintln!("[launch] {msg}");
 }
@@ -198,6 +264,7 @@ pub fn launch(o: &LaunchOptions) -> anyhow::Result<LaunchReport> {
         3 + ids.len() + usize::from(mock.is_some()),
         t_start.elapsed().as_secs_f64()
     ));
+    let estop = EstopKey::start(domain_id);
 
     // Watch until the bridge is done, Ctrl-C, or the hard deadline (the bridge's own
     // service wait, take-off, formation, landing deadline, plus slack).
@@ -210,6 +277,9 @@ pub fn launch(o: &LaunchOptions) -> anyhow::Result<LaunchReport> {
         if let Some(s) = bridge.poll() {
             bridge_status = Some(s);
             break;
+        }
+        if let Some(k) = &estop {
+            k.poll();
         }
         if stop.load(Ordering::SeqCst) {
             say("Ctrl-C: landing the fleet");
