@@ -1,14 +1,23 @@
 #!/usr/bin/env bash
-# Every test of the suite, on a fresh machine: Rust unit/integration tests, the crazyflie-lib
-# backend behind its feature, and the interop tests against real ROS 2 Jazzy (rclpy from PyPI,
-# our interface packages built with plain cmake, rosbags as the independent bag reader).
+# Every test of the suite, on a fresh machine: Rust unit/integration tests (including the
+# end-to-end launch of 5 mock drones), the crazyflie-lib backend behind its feature, and the
+# interop tests against real ROS 2 Jazzy (rclpy from PyPI, our interface packages built with
+# plain cmake, rosbags as the independent bag reader).
 #
 #   scripts/test.sh            everything
-#   SKIP_ROS=1 scripts/test.sh Rust tests only (no Python venv)
+#   SKIP_ROS=1 scripts/test.sh Rust tests only, no pytest (the launch test still creates the
+#                              venv for its rosbags check if it is missing)
 set -euo pipefail
 repo=$(cd "$(dirname "$0")/.." && pwd)
 cd "$repo"
 step() { printf '\n==> %s\n' "$*"; }
+
+if [[ "${SKIP_ROS:-0}" != 1 ]]; then
+  step "ROS 2 Jazzy environment (.venv-ros with rclpy, rosbags, cmake; interface packages)"
+  scripts/ros-env.sh
+  # shellcheck disable=SC1091
+  . scripts/ros-env.sh
+fi
 
 step "cargo test --workspace"
 cargo test --workspace --quiet
@@ -20,11 +29,6 @@ if [[ "${SKIP_ROS:-0}" == 1 ]]; then
   echo "SKIP_ROS=1: interop tests against rclpy skipped"
   exit 0
 fi
-
-step "ROS 2 Jazzy environment (.venv-ros, interface packages)"
-scripts/ros-env.sh
-# shellcheck disable=SC1091
-. scripts/ros-env.sh
 
 step "binaries the interop tests start"
 cargo build --workspace --bins --examples --quiet
