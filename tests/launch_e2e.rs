@@ -206,7 +206,7 @@ fn launch_testbed5_records_every_topic_and_writes_the_summary() {
     let shape = summary["final_shape"].as_str().unwrap().to_string();
     let offline = offline_shape(&tmp.path().join("offline"));
     eprintln!("final shape: launch {shape}, offline sim {offline}");
-    if offline == "v" || offline == "echelon" {
+    if offline == "V" || offline == "echelon" {
         assert_eq!(
             shape, offline,
             "offline sim forms a {offline}, the ROS graph a {shape}"
@@ -268,4 +268,57 @@ fn launch_rejects_a_malformed_fleet_file_naming_file_and_field() {
         !tmp.path().join("out").join("bag").exists(),
         "started nodes anyway"
     );
+}
+
+/// Issue 4's "one change": the same fleet file with `backend: crazyswarm2` flies through a
+/// crazyswarm2 server. The mock fleet node *is* a crazyswarm2 server stand-in (same topics and
+/// services), started here by hand as a lab would start crazyswarm2; the launcher then starts
+/// no mock of its own.
+#[test]
+fn the_crazyswarm2_backend_flies_the_same_graph_against_a_crazyswarm2_server() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(repo().join("config/fleet_testbed5.yaml"))
+        .unwrap()
+        .replace("backend: mock", "backend: crazyswarm2");
+    let fleet = tmp.path().join("fleet_cs2.yaml");
+    std::fs::write(&fleet, text).unwrap();
+    let domain = (domain_id() + 1).to_string();
+    let mut server = Command::new(EXE)
+        .args(["node", "mock-fleet", "--fleet"])
+        .arg(&fleet)
+        .env("ROS_DOMAIN_ID", &domain)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let out = tmp.path().join("run");
+    let child = Command::new(EXE)
+        .arg("launch")
+        .arg(&fleet)
+        .args(["--duration", "8", "--no-plots", "--domain-id", &domain, "--out"])
+        .arg(&out)
+        .current_dir(repo())
+        .env_remove("RUST_LOG")
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let (status, _stdout, stderr) = wait_bounded(child, Duration::from_secs(120));
+    unsafe { libc::kill(server.id() as i32, libc::SIGINT) };
+    let _ = server.wait();
+    let launch_lines: Vec<&str> = stderr.lines().filter(|l| l.starts_with("[launch]")).collect();
+    assert!(status.success(), "launch exited {status}\n{}", launch_lines.join("\n"));
+    assert!(!out.join("logs").join("mock_fleet.log").exists(), "the launcher started its own mock");
+    let bag = anseroids_bag::BagReader::open(&out.join("bag")).unwrap();
+    for d in DRONES {
+        for s in ["pose", "cmd_vel", "cmd_velocity_world", "health"] {
+            let t = format!("/{d}/{s}");
+            assert!(bag.topic_message_count(&t).unwrap_or(0) > 0, "{t}: no messages");
+        }
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["agents"], 5, "{summary}");
 }

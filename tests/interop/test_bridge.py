@@ -218,7 +218,7 @@ def test_bridge_against_rclpy_crazyswarm2_server(crazyswarm2_fleet):
         n_cf1, n_cf2 = len(vel["cf1"]), len(vel["cf2"])
         time.sleep(1.0)
         # ~100 Hz nominal; on a loaded 2-core CI machine a third of that still shows it flies on.
-    assert len(vel["cf1"]) - n_cf1 >= 20, "cf1 keeps receiving VelocityWorld (~100 Hz)"
+        assert len(vel["cf1"]) - n_cf1 >= 20, "cf1 keeps receiving VelocityWorld (~100 Hz)"
         assert len(vel["cf2"]) - n_cf2 <= 2, "cf2 dropped out: no more VelocityWorld"
 
         n_before = len(calls)
