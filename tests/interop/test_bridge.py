@@ -275,6 +275,8 @@ def test_mock_fleet_takes_off_moves_and_holds():
         assert _wait(lambda: abs(poses[-1].pose.position.z - 0.5) < 1e-3, 10), poses[-1].pose
         x0 = poses[-1].pose.position.x
 
+        # Publish only once the mock's subscription is matched, or the first samples are lost.
+        assert _wait(lambda: vw.get_subscription_count() > 0, 10), "mock never subscribed"
         m = VelocityWorld()
         m.vel.x = 0.3
         t_end = time.monotonic() + 1.0

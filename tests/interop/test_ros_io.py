@@ -202,7 +202,12 @@ def test_rclpy_land_client_is_answered_by_rust_server(rclpy_node, echo):
     future = client.call_async(request)
     assert _spin_until(executor, future.done, ECHO_TIMEOUT_S), "no response from Rust Land server"
     assert isinstance(future.result(), Land.Response)
-    assert any(l.startswith("LAND_REQUEST height=0.125") for l in echo.stdout_lines)
+    # The server logs the request after answering it: wait for the line, do not race it.
+    assert _spin_until(
+        executor,
+        lambda: any(l.startswith("LAND_REQUEST height=0.125") for l in echo.stdout_lines),
+        ECHO_TIMEOUT_S,
+    ), echo.stdout_lines
 
 
 def test_wakefield_schema_text_parses_with_rosbags_like_the_interface_package():
