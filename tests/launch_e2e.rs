@@ -21,6 +21,29 @@ const DRONES: [&str; 5] = ["cf1", "cf2", "cf3", "cf4", "cf5"];
 /// Formation flight time, s.
 const FORMATION_S: f64 = 25.0;
 
+/// One flight at a time: two 9-process graphs on a 2-core machine starve each other's
+/// 100 Hz loops and discovery.
+static ONE_FLIGHT: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn one_flight() -> std::sync::MutexGuard<'static, ()> {
+    ONE_FLIGHT.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// The last lines of the bridge's and the mock fleet's logs, for failure messages.
+fn log_tails(out: &Path) -> String {
+    let mut s = String::new();
+    for name in ["fleet_bridge.log", "mock_fleet.log", "recorder.log"] {
+        if let Ok(text) = std::fs::read_to_string(out.join("logs").join(name)) {
+            let lines: Vec<&str> = text.lines().collect();
+            s.push_str(&format!(
+                "--- {name} (last 15 lines)\n{}\n",
+                lines[lines.len().saturating_sub(15)..].join("\n")
+            ));
+        }
+    }
+    s
+}
+
 fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
@@ -84,6 +107,7 @@ fn offline_shape(out: &Path) -> String {
 
 #[test]
 fn launch_testbed5_records_every_topic_and_writes_the_summary() {
+    let _flight = one_flight();
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("run");
     let t0 = Instant::now();
@@ -113,8 +137,9 @@ fn launch_testbed5_records_every_topic_and_writes_the_summary() {
     );
     assert!(
         status.success(),
-        "launch exited {status}\n{}",
-        launch_lines.join("\n")
+        "launch exited {status}\n{}\n{}",
+        launch_lines.join("\n"),
+        log_tails(&out)
     );
     assert!(
         !stderr.contains("exited unexpectedly"),
@@ -276,6 +301,7 @@ fn launch_rejects_a_malformed_fleet_file_naming_file_and_field() {
 /// no mock of its own.
 #[test]
 fn the_crazyswarm2_backend_flies_the_same_graph_against_a_crazyswarm2_server() {
+    let _flight = one_flight();
     let tmp = tempfile::tempdir().unwrap();
     let text = std::fs::read_to_string(repo().join("config/fleet_testbed5.yaml"))
         .unwrap()
@@ -296,7 +322,14 @@ fn the_crazyswarm2_backend_flies_the_same_graph_against_a_crazyswarm2_server() {
     let child = Command::new(EXE)
         .arg("launch")
         .arg(&fleet)
-        .args(["--duration", "8", "--no-plots", "--domain-id", &domain, "--out"])
+        .args([
+            "--duration",
+            "8",
+            "--no-plots",
+            "--domain-id",
+            &domain,
+            "--out",
+        ])
         .arg(&out)
         .current_dir(repo())
         .env_remove("RUST_LOG")
@@ -308,14 +341,28 @@ fn the_crazyswarm2_backend_flies_the_same_graph_against_a_crazyswarm2_server() {
     let (status, _stdout, stderr) = wait_bounded(child, Duration::from_secs(120));
     unsafe { libc::kill(server.id() as i32, libc::SIGINT) };
     let _ = server.wait();
-    let launch_lines: Vec<&str> = stderr.lines().filter(|l| l.starts_with("[launch]")).collect();
-    assert!(status.success(), "launch exited {status}\n{}", launch_lines.join("\n"));
-    assert!(!out.join("logs").join("mock_fleet.log").exists(), "the launcher started its own mock");
+    let launch_lines: Vec<&str> = stderr
+        .lines()
+        .filter(|l| l.starts_with("[launch]"))
+        .collect();
+    assert!(
+        status.success(),
+        "launch exited {status}\n{}\n{}",
+        launch_lines.join("\n"),
+        log_tails(&out)
+    );
+    assert!(
+        !out.join("logs").join("mock_fleet.log").exists(),
+        "the launcher started its own mock"
+    );
     let bag = anseroids_bag::BagReader::open(&out.join("bag")).unwrap();
     for d in DRONES {
         for s in ["pose", "cmd_vel", "cmd_velocity_world", "health"] {
             let t = format!("/{d}/{s}");
-            assert!(bag.topic_message_count(&t).unwrap_or(0) > 0, "{t}: no messages");
+            assert!(
+                bag.topic_message_count(&t).unwrap_or(0) > 0,
+                "{t}: no messages"
+            );
         }
     }
     let summary: serde_json::Value =
