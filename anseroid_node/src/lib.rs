@@ -5,7 +5,7 @@
 //! `/<id>/wake` (or, if that is missing/stale, computed here from the neighbours' poses with
 //! [`anseroids_model::fields_at`]), one [`anseroids_model::step_with_fields`], then
 //! `/<id>/cmd_vel` (Twist: linear.x = v m/s, angular.z = ω rad/s CCW+, model plane) and
-//! `/<id>/status` (ControllerStatus). With its own pose stale it publishes nothing (a
+//! `/<id>/controller_status` (ControllerStatus). With its own pose stale it publishes nothing (a
 //! fixed-wing unicycle cannot be told to stop); the bridge's watchdog then hovers the drone.
 //!
 //! - [`logic`]: [`logic::AnseroidLogic`], pure and clock-injected;
@@ -24,7 +24,7 @@ use wake_sim_node::runtime;
 #[derive(Debug, Clone, Parser)]
 #[command(
     name = "anseroid_node",
-    about = "One drone's flocking controller: /<id>/cmd_vel, /<id>/status"
+    about = "One drone's flocking controller: /<id>/cmd_vel, /<id>/controller_status"
 )]
 pub struct NodeArgs {
     /// Fleet file (e.g. config/fleet_testbed5.yaml).

@@ -35,7 +35,7 @@ pub enum WakeRejected {
     NonFinite,
 }
 
-/// One step's decision, ready for `/<id>/cmd_vel` and `/<id>/status`.
+/// One step's decision, ready for `/<id>/cmd_vel` and `/<id>/controller_status`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ControlOutput {
     /// The model's full output (command: v m/s model plane, ω rad/s CCW+).
