@@ -432,7 +432,10 @@ fn main() {
                 .unwrap_or_default()
                 .to_string();
             for kind in ["msg", "srv"] {
-                println!("cargo:rerun-if-changed={}", pd.join(kind).display());
+                // A path that does not exist would make cargo rerun this script on every build.
+                if pd.join(kind).exists() {
+                    println!("cargo:rerun-if-changed={}", pd.join(kind).display());
+                }
                 let mut files = Vec::new();
                 collect_files(&pd.join(kind), kind, &mut files);
                 for f in files {
