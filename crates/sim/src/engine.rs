@@ -55,8 +55,6 @@ pub struct SimAgent {
     pub ever_active: bool,
     /// The last controller step (None before the agent's first step).
     pub last: Option<StepOutput>,
-    /// Index (into the simulator's agents) of the agent whose wake helps most, if non-negligible.
-    pub leader: Option<usize>,
     pub stats: CostStats,
 }
 
@@ -90,7 +88,6 @@ impl<'s> Simulator<'s> {
                 active: false,
                 ever_active: false,
                 last: None,
-                leader: None,
                 stats: CostStats::default(),
             })
             .collect();
@@ -129,9 +126,6 @@ impl<'s> Simulator<'s> {
             if on && !a.active && !a.ever_active {
                 a.ever_active = true;
             }
-            if !on {
-                a.leader = None;
-            }
             a.active = on && a.ever_active;
         }
     }
@@ -157,7 +151,7 @@ impl<'s> Simulator<'s> {
             .collect();
         let grid = (active.len() > BRUTE_FORCE_MAX).then(|| Grid::new(&sources, self.reach));
 
-        let mut outs: Vec<(usize, StepOutput, Option<usize>)> = Vec::with_capacity(active.len());
+        let mut outs: Vec<(usize, StepOutput)> = Vec::with_capacity(active.len());
         for (k, &i) in active.iter().enumerate() {
             self.buf.clear();
             self.buf_idx.clear();
@@ -206,9 +200,9 @@ impl<'s> Simulator<'s> {
                 t: self.t,
                 source,
             })?;
-            outs.push((i, out, None));
+            outs.push((i, out));
         }
-        for (i, out, leader) in outs {
+        for (i, out) in outs {
             let a = &mut self.agents[i];
             a.stats.total += out.e * dt;
             a.stats.max = a.stats.max.max(out.e);
@@ -219,7 +213,6 @@ impl<'s> Simulator<'s> {
             }
             a.state = integrate(&a.state, out.command, dt);
             a.omega = out.command.omega;
-            a.leader = leader;
             a.last = Some(out);
         }
         self.steps += 1;
