@@ -6,8 +6,8 @@ use std::time::Instant;
 use anseroids_fleet::FleetFile;
 use anseroids_model::config::NeighbourSpeed;
 use anseroids_model::{
-    fields_at, step_with_fields, AgentModel, AgentState, ControlError, ControllerParams, Fields,
-    StepOutput,
+    fields_at, leader_of, step_with_fields, AgentModel, AgentState, ControlError, ControllerParams,
+    Fields, StepOutput,
 };
 use wake_sim_node::fleet_view::{FleetView, LabPose, PoseVerdict, RateLimiter};
 
@@ -243,7 +243,9 @@ impl AnseroidLogic {
         match result {
             Ok(step) => TickOutput::Command(Box::new(ControlOutput {
                 step,
-                leader: local.strongest.and_then(|(i, _)| ids.get(i)).cloned(),
+                leader: leader_of(&own.pos, self.model.b(), &sources)
+                    .and_then(|(i, _)| ids.get(i))
+                    .cloned(),
                 neighbours: ids.len() as u32,
                 field_source: source,
                 solve_time_us,

@@ -322,5 +322,25 @@ pub fn fields_at<'a>(
     out
 }
 
+/// The agent's leader: of the sources *ahead* of it (x < 0 in the source's frame), the one
+/// whose upwash helps it most, if that upwash is not negligible (1 % of Γ/π, the scale of w).
+/// Returns the index into `sources` and the upwash it gives.
+pub fn leader_of(p: &Vector2<f64>, receiver_b: f64, sources: &[Source]) -> Option<(usize, f64)> {
+    let mut best: Option<(usize, f64)> = None;
+    for (j, src) in sources.iter().enumerate() {
+        let (x, y) = src.to_local(p);
+        if x >= 0.0 {
+            continue;
+        }
+        let w = src.wake.effect(receiver_b, x, y).w;
+        if w > 0.01 * src.wake.params.gamma / std::f64::consts::PI
+            && best.is_none_or(|(_, bw)| w > bw)
+        {
+            best = Some((j, w));
+        }
+    }
+    best
+}
+
 #[cfg(test)]
 mod tests;
