@@ -553,56 +553,105 @@ impl Qp {
 
     /// Problem 1 with Clarabel. Falls back to the exact solution if Clarabel does not succeed
     /// (feasibility was established beforehand, so that can only be numerical trouble).
+    ///
+    /// Every QP of this controller has the same sparsity, so one solver per thread is set up
+    /// once and then given each step's data with Clarabel's data updates: the KKT structure
+    /// and its symbolic factorisation are reused, the interior-point method still starts cold,
+    /// so the answer depends only on this step's data (runs stay deterministic).
     fn solve_clarabel(&self) -> (Command, u32, bool) {
+        use clarabel::solver::{DefaultSolver, IPSolver, SolverStatus};
+        use std::cell::RefCell;
+        thread_local! {
+            static SOLVER: RefCell<Option<DefaultSolver<f64>>> = const { RefCell::new(None) };
+        }
+        let data = self.clarabel_data();
+        let solved = SOLVER.with(|cell| {
+            let mut slot = cell.borrow_mut();
+            let reused = match slot.as_mut() {
+                Some(s) => s
+                    .update_P(&data.p_values.to_vec())
+                    .and_then(|_| s.update_q(&data.q.to_vec()))
+                    .and_then(|_| s.update_A(&data.a_values.to_vec()))
+                    .and_then(|_| s.update_b(&data.b.to_vec()))
+                    .is_ok(),
+                None => false,
+            };
+            if !reused {
+                *slot = data.new_solver();
+            }
+            slot.as_mut().map(|s| {
+                s.solve();
+                let sol = &s.solution;
+                let ok = matches!(
+                    sol.status,
+                    SolverStatus::Solved | SolverStatus::AlmostSolved
+                ) && sol.x.len() == 2
+                    && sol.x.iter().all(|x| x.is_finite());
+                (
+                    ok,
+                    sol.x.first().copied(),
+                    sol.x.get(1).copied(),
+                    sol.iterations,
+                )
+            })
+        });
+        match solved {
+            Some((true, Some(v), Some(omega), it)) => (
+                Command {
+                    v: v.clamp(self.v_lo, self.v_hi),
+                    omega: omega.clamp(self.w_lo, self.w_hi),
+                },
+                it,
+                true,
+            ),
+            Some((_, _, _, it)) => (self.solve_exact(), it, false),
+            None => (self.solve_exact(), 0, false),
+        }
+    }
+
+    /// ½xᵀPx + qᵀx with x = (v, ω): P = diag(2α, 2β), q = (−2αv*, 0); rows of Ax ≤ b:
+    /// flock-cost constraint, v ≤ v_hi, −v ≤ −v_lo, ω ≤ w_hi, −ω ≤ −w_lo.
+    fn clarabel_data(&self) -> ClarabelData {
+        ClarabelData {
+            p_values: [2.0 * self.inv_dv2, 2.0 * self.inv_w2],
+            q: [-2.0 * self.inv_dv2 * self.v_star, 0.0],
+            a_values: [self.a_v, 1.0, -1.0, self.a_w, 1.0, -1.0],
+            b: [self.c, self.v_hi, -self.v_lo, self.w_hi, -self.w_lo],
+        }
+    }
+}
+
+struct ClarabelData {
+    p_values: [f64; 2],
+    q: [f64; 2],
+    a_values: [f64; 6],
+    b: [f64; 5],
+}
+
+impl ClarabelData {
+    fn new_solver(&self) -> Option<clarabel::solver::DefaultSolver<f64>> {
         use clarabel::algebra::CscMatrix;
-        use clarabel::solver::{
-            DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus,
-        };
-        // ½xᵀPx + qᵀx with x = (v, ω): P = diag(2α, 2β), q = (−2αv*, 0).
-        let p = CscMatrix::new(
-            2,
-            2,
-            vec![0, 1, 2],
-            vec![0, 1],
-            vec![2.0 * self.inv_dv2, 2.0 * self.inv_w2],
-        );
-        let q = [-2.0 * self.inv_dv2 * self.v_star, 0.0];
-        // Rows: flock-cost constraint, v ≤ v_hi, −v ≤ −v_lo, ω ≤ w_hi, −ω ≤ −w_lo.
+        use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, NonnegativeConeT};
+        let p = CscMatrix::new(2, 2, vec![0, 1, 2], vec![0, 1], self.p_values.to_vec());
         let a = CscMatrix::new(
             5,
             2,
             vec![0, 3, 6],
             vec![0, 1, 2, 0, 3, 4],
-            vec![self.a_v, 1.0, -1.0, self.a_w, 1.0, -1.0],
+            self.a_values.to_vec(),
         );
-        let b = [self.c, self.v_hi, -self.v_lo, self.w_hi, -self.w_lo];
-        let cones = [NonnegativeConeT(5)];
-        let settings = match DefaultSettingsBuilder::default()
+        // Data updates need the problem's structure untouched: no presolve, no dropped zeros
+        // (a_v or a_w may be exactly 0 at one step and not the next).
+        let settings = DefaultSettingsBuilder::default()
             .verbose(false)
             .presolve_enable(false)
+            .input_sparse_dropzeros(false)
+            .equilibrate_enable(false)
+            // Two variables and well-scaled data: refinement buys nothing but extra solves.
+            .iterative_refinement_enable(false)
             .build()
-        {
-            Ok(s) => s,
-            Err(_) => return (self.solve_exact(), 0, false),
-        };
-        let mut solver = match DefaultSolver::new(&p, &q, &a, &b, &cones, settings) {
-            Ok(s) => s,
-            Err(_) => return (self.solve_exact(), 0, false),
-        };
-        solver.solve();
-        let sol = &solver.solution;
-        let ok = matches!(
-            sol.status,
-            SolverStatus::Solved | SolverStatus::AlmostSolved
-        );
-        if !ok || sol.x.len() != 2 || !sol.x.iter().all(|x| x.is_finite()) {
-            return (self.solve_exact(), sol.iterations, false);
-        }
-        let cmd = Command {
-            v: sol.x[0].clamp(self.v_lo, self.v_hi),
-            omega: sol.x[1].clamp(self.w_lo, self.w_hi),
-        };
-        (cmd, sol.iterations, true)
+            .ok()?;
+        DefaultSolver::new(&p, &self.q, &a, &self.b, &[NonnegativeConeT(5)], settings).ok()
     }
 }
 

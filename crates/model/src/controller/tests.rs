@@ -256,3 +256,23 @@ fn wrap_angle_stays_in_range() {
         );
     }
 }
+
+#[test]
+fn reused_clarabel_solver_answers_from_this_steps_data_only() {
+    // The per-thread solver is refilled each call; the same problem must give the same bits
+    // whatever was solved before it.
+    let m = crazyswarm();
+    let c = ctrl(QpSolver::Clarabel);
+    let leader = src(&m, 0.0, 0.0, 0.0, 0.4);
+    let me = state(-0.2, 0.45, 0.05, 0.3);
+    let first = step(&m, &c, &me, &[leader], 0.05).unwrap();
+    for k in 0..20 {
+        let other = state(-0.1 * k as f64, 0.3 + 0.02 * k as f64, -0.1, 0.2);
+        let _ = step(&m, &c, &other, &[leader], 0.05).unwrap();
+    }
+    let again = step(&m, &c, &me, &[leader], 0.05).unwrap();
+    assert_eq!(first.mode, Mode::Nominal);
+    assert_eq!(first.command.v.to_bits(), again.command.v.to_bits());
+    assert_eq!(first.command.omega.to_bits(), again.command.omega.to_bits());
+    assert_eq!(first.qp_iterations, again.qp_iterations);
+}
