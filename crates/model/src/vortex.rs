@@ -36,6 +36,12 @@ impl Vortex {
     }
 
     /// Induced vertical speed u(r), m/s: Γ/(2πr) outside the core, Ω r inside (odd, continuous).
+    /// Γ / 2π, m²/s.
+    #[inline]
+    pub fn k(&self) -> f64 {
+        self.k
+    }
+
     #[inline]
     pub fn u(&self, r: f64) -> f64 {
         if r.abs() >= self.r_star {

@@ -3,9 +3,9 @@
 
 use crate::scenario::{NeighbourSpeed, Scenario};
 use anseroids_model::{
-    integrate, step, AgentState, ControlError, ControllerParams, Mode, Source, StepOutput, Vector2,
+    fields_at, integrate, step_with_fields, AgentState, ControlError, ControllerParams, Mode,
+    Source, StepOutput, Vector2,
 };
-use std::collections::HashMap;
 
 /// Fleets at most this large are searched exhaustively; larger ones use a spatial grid.
 const BRUTE_FORCE_MAX: usize = 32;
@@ -68,7 +68,8 @@ pub struct Simulator<'s> {
     /// Smallest centre distance between two active agents seen so far, m.
     pub min_separation: f64,
     reach: f64,
-    buf: Vec<Source>,
+    /// Fleets up to this size are searched exhaustively (tests lower it to compare the grid).
+    brute_force_max: usize,
     buf_idx: Vec<usize>,
 }
 
@@ -104,7 +105,7 @@ impl<'s> Simulator<'s> {
             steps: 0,
             min_separation: f64::INFINITY,
             reach,
-            buf: Vec::new(),
+            brute_force_max: BRUTE_FORCE_MAX,
             buf_idx: Vec::new(),
         }
     }
@@ -149,57 +150,46 @@ impl<'s> Simulator<'s> {
                 Source::new(a.state.pos, a.state.theta, speed, model.wake)
             })
             .collect();
-        let grid = (active.len() > BRUTE_FORCE_MAX).then(|| Grid::new(&sources, self.reach));
+        let grid = (active.len() > self.brute_force_max).then(|| Grid::new(&sources, self.reach));
 
         let mut outs: Vec<(usize, StepOutput)> = Vec::with_capacity(active.len());
         for (k, &i) in active.iter().enumerate() {
-            self.buf.clear();
+            // Candidates are gathered as indices and the fields summed over references: a
+            // Source carries its whole wake model, and copying tens of them per agent per step
+            // cost more than evaluating them.
             self.buf_idx.clear();
             let me = sources[k].pos;
-            let consider =
-                |j: usize, buf: &mut Vec<Source>, idx: &mut Vec<usize>, min_sep: &mut f64| {
-                    if j != k {
-                        let d = (sources[j].pos - me).norm();
-                        if d < *min_sep {
-                            *min_sep = d;
-                        }
-                        buf.push(sources[j]);
+            let mut min_sep2 = f64::INFINITY;
+            let reach2 = self.reach * self.reach;
+            let mut consider = |j: usize, idx: &mut Vec<usize>| {
+                if j != k {
+                    let d2 = (sources[j].pos - me).norm_squared();
+                    min_sep2 = min_sep2.min(d2);
+                    // Beyond the largest reach a wake is exactly zero (the cut-off).
+                    if d2 <= reach2 {
                         idx.push(j);
                     }
-                };
-            match &grid {
-                None => {
-                    for j in 0..sources.len() {
-                        consider(
-                            j,
-                            &mut self.buf,
-                            &mut self.buf_idx,
-                            &mut self.min_separation,
-                        );
-                    }
                 }
-                Some(g) => g.for_each_near(&me, |j| {
-                    consider(
-                        j,
-                        &mut self.buf,
-                        &mut self.buf_idx,
-                        &mut self.min_separation,
-                    )
-                }),
+            };
+            match &grid {
+                None => (0..sources.len()).for_each(|j| consider(j, &mut self.buf_idx)),
+                Some(g) => g.for_each_near(&me, |j| consider(j, &mut self.buf_idx)),
             }
+            self.min_separation = self.min_separation.min(min_sep2.sqrt());
             let spec = &self.scenario.agents[i];
-            let out = step(
-                &spec.model,
-                &self.ctrl,
-                &self.agents[i].state,
-                &self.buf,
-                dt,
-            )
-            .map_err(|source| SimError::Control {
-                agent: self.agents[i].id.clone(),
-                t: self.t,
-                source,
-            })?;
+            let state = &self.agents[i].state;
+            let fields = fields_at(
+                &state.pos,
+                spec.model.b(),
+                self.buf_idx.iter().map(|&j| &sources[j]),
+            );
+            let out = step_with_fields(&spec.model, &self.ctrl, state, &fields, dt).map_err(
+                |source| SimError::Control {
+                    agent: self.agents[i].id.clone(),
+                    t: self.t,
+                    source,
+                },
+            )?;
             outs.push((i, out));
         }
         for (i, out) in outs {
@@ -223,37 +213,88 @@ impl<'s> Simulator<'s> {
 
 pub use anseroids_model::leader_of;
 
-/// Uniform hash grid with cells the size of the largest wake reach: every source that can
-/// affect a point lies in the 3×3 cells around it.
+/// Uniform grid with cells the size of the largest wake reach: every source that can affect
+/// a point lies in the 3×3 cells around it. Stored as (cell, index) pairs sorted by cell, so
+/// a step allocates once and visits candidates in a fixed order (cell by cell, ascending
+/// index inside): runs are deterministic.
 struct Grid {
     cell: f64,
-    cells: HashMap<(i64, i64), Vec<usize>>,
+    entries: Vec<((i64, i64), usize)>,
 }
 
 impl Grid {
     fn new(sources: &[Source], reach: f64) -> Self {
         let cell = reach.max(1e-9);
-        let mut cells: HashMap<(i64, i64), Vec<usize>> = HashMap::new();
-        for (j, s) in sources.iter().enumerate() {
-            cells.entry(Self::key(cell, &s.pos)).or_default().push(j);
-        }
-        Self { cell, cells }
+        let mut entries: Vec<((i64, i64), usize)> = sources
+            .iter()
+            .enumerate()
+            .map(|(j, s)| (Self::key(cell, &s.pos), j))
+            .collect();
+        entries.sort_unstable();
+        Self { cell, entries }
     }
 
     fn key(cell: f64, p: &Vector2<f64>) -> (i64, i64) {
         ((p.x / cell).floor() as i64, (p.y / cell).floor() as i64)
     }
 
-    /// Visits candidates in a fixed order (cell by cell, insertion order inside), so runs are
-    /// deterministic whatever the hash map's layout.
     fn for_each_near(&self, p: &Vector2<f64>, mut f: impl FnMut(usize)) {
         let (cx, cy) = Self::key(self.cell, p);
         for dx in -1..=1 {
-            for dy in -1..=1 {
-                if let Some(v) = self.cells.get(&(cx + dx, cy + dy)) {
-                    v.iter().for_each(|&j| f(j));
-                }
+            // Cells (cx+dx, cy-1..=cy+1) are contiguous in the sorted order.
+            let lo = self.entries.partition_point(|e| e.0 < (cx + dx, cy - 1));
+            let hi = self.entries.partition_point(|e| e.0 <= (cx + dx, cy + 1));
+            self.entries[lo..hi].iter().for_each(|e| f(e.1));
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    #[test]
+    fn spatial_grid_finds_every_wake_the_exhaustive_search_finds() {
+        let text = std::fs::read_to_string(
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config/flock11.yaml"),
+        )
+        .expect("config/flock11.yaml")
+        .replace("count: 11", "count: 40")
+        .replace("solver: clarabel", "solver: active_set")
+        .replace("spacing_m: 0.5", "spacing_m: 0.3");
+        let sc = Scenario::from_yaml(&text, Path::new("grid-test")).expect("valid");
+        let mut grid = Simulator::new(&sc);
+        grid.brute_force_max = 0;
+        let mut brute = Simulator::new(&sc);
+        brute.brute_force_max = usize::MAX;
+        for _ in 0..300 {
+            grid.step().expect("grid step");
+            brute.step().expect("brute step");
+        }
+        let mut helped = 0;
+        for (g, b) in grid.agents.iter().zip(&brute.agents) {
+            // Same wakes, summed in another order: equal up to rounding.
+            assert!(
+                (g.state.pos - b.state.pos).norm() < 1e-9,
+                "{} moved apart",
+                g.id
+            );
+            let (gw, bw) = (g.last.map(|o| o.w), b.last.map(|o| o.w));
+            let (gw, bw) = (gw.unwrap_or(f64::NAN), bw.unwrap_or(f64::NAN));
+            assert!(
+                (gw - bw).abs() <= 1e-9 * (1.0 + bw.abs()),
+                "{}: W {gw} vs {bw}",
+                g.id
+            );
+            if bw > 0.0 {
+                helped += 1;
             }
         }
+        assert!(
+            helped > 30,
+            "the test fleet must actually interact ({helped})"
+        );
+        assert!((grid.min_separation - brute.min_separation).abs() < 1e-12);
     }
 }
