@@ -5,8 +5,9 @@
 //! - `line`: the streamwise spread of the flock is under μ/4 — nobody has fallen back;
 //! - otherwise take the frontmost agent F and split the others by side of F; on each side,
 //!   ordered outward from F, every agent must sit no farther forward than the one inside it
-//!   (tolerance μ/10), and at least 70 % of all followers must have a leader whose upwash
-//!   they receive; then both sides occupied → `V`, one side → `echelon`;
+//!   (tolerance μ/10), and at least 70 % of all followers must be *seated*: receiving upwash
+//!   from a leader at least μ/2 ahead of them (a follower merely level with its neighbour is
+//!   not in a formation); then both sides occupied → `V`, one side → `echelon`;
 //! - anything else → `fragmented`.
 
 use serde::Serialize;
@@ -37,6 +38,19 @@ pub struct Placed {
     pub y: f64,
     /// Has a leader whose upwash it receives (W > 0).
     pub in_upwash: bool,
+    /// Its leader's position, m (world), if it has one.
+    pub leader_at: Option<(f64, f64)>,
+}
+
+impl Placed {
+    /// In a leader's upwash, at least μ/2 behind it along θ_g.
+    fn seated(&self, theta_g: f64, mu: f64) -> bool {
+        let (s, c) = theta_g.sin_cos();
+        self.in_upwash
+            && self
+                .leader_at
+                .is_some_and(|(lx, ly)| (lx - self.x) * c + (ly - self.y) * s >= 0.5 * mu)
+    }
 }
 
 pub fn classify(agents: &[Placed], theta_g: f64, mu: f64) -> Shape {
@@ -84,7 +98,7 @@ pub fn classify(agents: &[Placed], theta_g: f64, mu: f64) -> Shape {
     let helped = agents
         .iter()
         .enumerate()
-        .filter(|(i, a)| *i != front && a.in_upwash)
+        .filter(|(i, a)| *i != front && a.seated(theta_g, mu))
         .count();
     if !(monotone(&mut left) && monotone(&mut right)) || (helped as f64) < 0.7 * followers as f64 {
         return Shape::Fragmented;
@@ -118,25 +132,66 @@ mod tests {
             x,
             y,
             in_upwash: true,
+            leader_at: None,
         }
+    }
+
+    /// Gives every agent the nearest agent ahead of it (along +x) as its leader.
+    fn led<const N: usize>(mut a: [Placed; N]) -> [Placed; N] {
+        let pos: Vec<(f64, f64)> = a.iter().map(|q| (q.x, q.y)).collect();
+        for q in a.iter_mut() {
+            q.leader_at = pos
+                .iter()
+                .filter(|(x, _)| *x > q.x)
+                .min_by(|u, v| {
+                    let du = (u.0 - q.x).hypot(u.1 - q.y);
+                    let dv = (v.0 - q.x).hypot(v.1 - q.y);
+                    du.total_cmp(&dv)
+                })
+                .copied();
+        }
+        a
     }
 
     #[test]
     fn a_v_is_a_v() {
-        let a = [
+        let a = led([
             p(0.0, 0.0),
             p(-0.4, 0.5),
             p(-0.4, -0.5),
             p(-0.8, 1.0),
             p(-0.8, -1.0),
-        ];
+        ]);
         assert_eq!(classify(&a, 0.0, 0.4), Shape::V);
     }
 
     #[test]
     fn one_sided_stagger_is_an_echelon() {
-        let a = [p(0.0, 0.0), p(-0.4, 0.5), p(-0.8, 1.0)];
+        let a = led([p(0.0, 0.0), p(-0.4, 0.5), p(-0.8, 1.0)]);
         assert_eq!(classify(&a, 0.0, 0.4), Shape::Echelon);
+    }
+
+    #[test]
+    fn a_shallow_stagger_is_not_a_formation() {
+        // A line abreast whose centre is 0.1 m ahead (μ/4): ordered like a V, but nobody sits
+        // in a wake seat (μ/2 or more behind a leader).
+        let a = led([
+            p(-0.1, -1.0),
+            p(-0.05, -0.5),
+            p(0.0, 0.0),
+            p(-0.05, 0.5),
+            p(-0.1, 1.0),
+        ]);
+        assert!(!classify(&a, 0.0, 0.4).is_formation());
+        // The same V stretched to wake seats is one.
+        let b = led([
+            p(-0.8, -1.0),
+            p(-0.4, -0.5),
+            p(0.0, 0.0),
+            p(-0.4, 0.5),
+            p(-0.8, 1.0),
+        ]);
+        assert_eq!(classify(&b, 0.0, 0.4), Shape::V);
     }
 
     #[test]
@@ -173,13 +228,17 @@ mod tests {
     #[test]
     fn the_rule_works_in_the_frame_of_theta_g() {
         // The V of a_v_is_a_v flying north (θ_g = π/2).
-        let a = [p(0.0, 0.0), p(-0.5, -0.4), p(0.5, -0.4)];
+        let mut a = [p(0.0, 0.0), p(-0.5, -0.4), p(0.5, -0.4)];
+        a[1].leader_at = Some((0.0, 0.0));
+        a[2].leader_at = Some((0.0, 0.0));
         assert_eq!(classify(&a, std::f64::consts::FRAC_PI_2, 0.4), Shape::V);
+        // Read in the wrong frame (θ_g = 0) the followers are level with the front: no V.
+        assert!(!classify(&a, 0.0, 0.4).is_formation());
     }
 
     #[test]
     fn followers_outside_upwash_make_it_fragmented() {
-        let mut a = vec![p(0.0, 0.0), p(-0.4, 0.5), p(-0.8, 1.0)];
+        let mut a = led([p(0.0, 0.0), p(-0.4, 0.5), p(-0.8, 1.0)]);
         a[1].in_upwash = false;
         a[2].in_upwash = false;
         assert_eq!(classify(&a, 0.0, 0.4), Shape::Fragmented);

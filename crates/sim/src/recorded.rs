@@ -104,6 +104,8 @@ pub fn summarise(rec: &Recording) -> Result<RunResult, ModelError> {
                 x: s.x,
                 y: s.y,
                 in_upwash: l.is_some() && *w > 0.0,
+                leader_at: l
+                    .and_then(|id| snap.iter().find(|(i, _)| *i == id).map(|(_, q)| (q.x, q.y))),
             })
             .collect();
         shapes.push((t, classify(&placed, theta_g, mu)));

@@ -226,11 +226,13 @@ fn shape_now(sim: &Simulator) -> Shape {
                 .filter(|(j, _)| *j != k)
                 .map(|(_, s)| *s)
                 .collect();
-            let led = leader_of(&a.state.pos, sc.agents[i].model.b(), &others).is_some();
+            let lead = leader_of(&a.state.pos, sc.agents[i].model.b(), &others)
+                .map(|(j, _)| others[j].pos);
             Placed {
                 x: a.state.pos.x,
                 y: a.state.pos.y,
-                in_upwash: led && a.last.is_some_and(|o| o.w > 0.0),
+                in_upwash: lead.is_some() && a.last.is_some_and(|o| o.w > 0.0),
+                leader_at: lead.map(|p| (p.x, p.y)),
             }
         })
         .collect();
