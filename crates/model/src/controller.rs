@@ -246,8 +246,6 @@ pub struct StepOutput {
     /// Drag-minimising speed v* at w̄ (Lemma 1), m/s.
     pub v_star: f64,
     pub active: ActiveConstraints,
-    /// Index into the sources of the one whose upwash helps most, if any.
-    pub leader: Option<usize>,
     /// Clarabel's iteration count (0 for the active-set solver or relaxed mode).
     pub qp_iterations: u32,
     /// False when Clarabel did not report success and the exact solver's answer was used.
@@ -407,7 +405,6 @@ pub fn step_with_fields(
         upwash_speed,
         v_star,
         active,
-        leader: fields.strongest.map(|(i, _)| i),
         qp_iterations: iterations,
         qp_ok,
     })
