@@ -181,7 +181,11 @@ pub fn read_flight(dir: &std::path::Path, fleet: &FleetFile) -> Result<Flight, R
                 w: st.w,
                 m: st.m,
                 e: st.e,
-                relaxed: st.mode == ControllerStatus::MODE_RELAXED,
+                mode: if st.mode == ControllerStatus::MODE_RELAXED {
+                    anseroids_model::Mode::Relaxed
+                } else {
+                    anseroids_model::Mode::Nominal
+                },
             });
         }
         if !samples.is_empty() {
@@ -271,7 +275,12 @@ mod tests {
             s[0].x
         );
         assert!((s[0].theta - std::f64::consts::FRAC_PI_2).abs() < 1e-9);
-        assert_eq!(s.iter().filter(|x| x.relaxed).count(), 1);
+        assert_eq!(
+            s.iter()
+                .filter(|x| x.mode == anseroids_model::Mode::Relaxed)
+                .count(),
+            1
+        );
         assert!(s.iter().all(|x| x.v == 0.4));
     }
 

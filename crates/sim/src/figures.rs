@@ -117,9 +117,9 @@ pub fn write_all(
                 let rows = result.rows.iter().filter(|r| r.agent == i);
                 let (mut t, mut x, mut y) = (Vec::new(), Vec::new(), Vec::new());
                 for r in rows {
-                    t.push(r.t);
-                    x.push(r.x);
-                    y.push(r.y);
+                    t.push(r.s.t);
+                    x.push(r.s.x);
+                    y.push(r.s.y);
                 }
                 AgentTrack {
                     id: id.clone(),
@@ -141,8 +141,8 @@ pub fn write_all(
     )?;
     // The same flock in the frame of its front agent: the shape itself, at any speed.
     let (sg, cg) = params_theta(result).sin_cos();
-    let along = series.pick(|r| r.x * cg + r.y * sg);
-    let across = series.pick(|r| -r.x * sg + r.y * cg);
+    let along = series.pick(|r| r.s.x * cg + r.s.y * sg);
+    let across = series.pick(|r| -r.s.x * sg + r.s.y * cg);
     let front: Vec<f64> = (0..series.t.len())
         .map(|k| {
             along
@@ -175,7 +175,7 @@ pub fn write_all(
     )?;
     let costs = CostSeries {
         t: series.t.clone(),
-        agents: series.pick(|r| r.e),
+        agents: series.pick(|r| r.s.e),
     };
     plot(
         "costs.png",
@@ -188,7 +188,7 @@ pub fn write_all(
     let speeds = SpeedSeries {
         t: series.t.clone(),
         flock: series.flock_speed(),
-        agents: series.pick(|r| r.v),
+        agents: series.pick(|r| r.s.v),
         references: vec![("isolated v*".into(), model.v_iso)],
     };
     plot(
@@ -244,7 +244,7 @@ struct Resampled<'a> {
 
 impl<'a> Resampled<'a> {
     fn new(result: &'a RunResult, step: f64) -> Self {
-        let t_end = result.rows.iter().map(|r| r.t).fold(0.0, f64::max);
+        let t_end = result.rows.iter().map(|r| r.s.t).fold(0.0, f64::max);
         let n = (t_end / step).floor() as usize + 1;
         let t: Vec<f64> = (0..n).map(|k| k as f64 * step).collect();
         let mut per_agent: Vec<Vec<usize>> = vec![Vec::new(); result.ids.len()];
@@ -259,11 +259,11 @@ impl<'a> Resampled<'a> {
                 let mut out = Vec::with_capacity(n);
                 let mut j = 0;
                 for &tk in &t {
-                    while j + 1 < rows.len() && result.rows[rows[j + 1]].t <= tk + 1e-9 {
+                    while j + 1 < rows.len() && result.rows[rows[j + 1]].s.t <= tk + 1e-9 {
                         j += 1;
                     }
                     let hit = rows.get(j).filter(|&&r| {
-                        let tr = result.rows[r].t;
+                        let tr = result.rows[r].s.t;
                         tr <= tk + 1e-9 && tk - tr <= 0.25
                     });
                     out.push(hit.copied());
@@ -296,7 +296,7 @@ impl<'a> Resampled<'a> {
                 let v: Vec<f64> = self
                     .idx
                     .iter()
-                    .filter_map(|ix| ix[k].map(|r| self.result.rows[r].v))
+                    .filter_map(|ix| ix[k].map(|r| self.result.rows[r].s.v))
                     .collect();
                 if v.is_empty() {
                     f64::NAN

@@ -3,27 +3,11 @@
 
 use crate::analysis::{classify, emergence_time, Placed, Shape};
 use crate::engine::leader_of;
+pub use crate::run::Sample;
 use crate::run::{AgentDetail, ParamsSummary, RunResult, Summary, TrajRow, SHAPE_SAMPLE_S};
 use anseroids_model::config::ParamsConfig;
+use anseroids_model::Mode;
 use anseroids_model::{fields_at, AgentModel, ControllerParams, ModelError, Source, Vector2};
-
-/// One recorded sample of one agent, in the model plane (m, rad, m/s, rad/s).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Sample {
-    /// s since the start of the run.
-    pub t: f64,
-    pub x: f64,
-    pub y: f64,
-    pub theta: f64,
-    /// Commanded speed, m/s.
-    pub v: f64,
-    /// Commanded turn rate, rad/s.
-    pub omega: f64,
-    pub w: f64,
-    pub m: f64,
-    pub e: f64,
-    pub relaxed: bool,
-}
 
 /// All samples of one agent, in time order.
 #[derive(Debug, Clone, PartialEq)]
@@ -119,7 +103,7 @@ pub fn summarise(rec: &Recording) -> Result<RunResult, ModelError> {
     for (i, a) in rec.agents.iter().enumerate() {
         let n = a.samples.len();
         steps += n;
-        relaxed_steps += a.samples.iter().filter(|s| s.relaxed).count();
+        relaxed_steps += a.samples.iter().filter(|s| s.mode == Mode::Relaxed).count();
         // ∫E dt with each sample held until the next (the controller's zero-order hold).
         let total: f64 = a
             .samples
@@ -181,7 +165,7 @@ pub fn summarise(rec: &Recording) -> Result<RunResult, ModelError> {
             final_speed: speed,
             v_star_final: model.params.drag.optimal_speed(upwash),
             relaxed_fraction: if n > 0 {
-                a.samples.iter().filter(|s| s.relaxed).count() as f64 / n as f64
+                a.samples.iter().filter(|s| s.mode == Mode::Relaxed).count() as f64 / n as f64
             } else {
                 0.0
             },
@@ -234,25 +218,7 @@ pub fn summarise(rec: &Recording) -> Result<RunResult, ModelError> {
         .agents
         .iter()
         .enumerate()
-        .flat_map(|(i, a)| {
-            a.samples.iter().map(move |s| TrajRow {
-                t: s.t,
-                agent: i,
-                x: s.x,
-                y: s.y,
-                theta: s.theta,
-                v: s.v,
-                omega: s.omega,
-                w: s.w,
-                m: s.m,
-                e: s.e,
-                mode: if s.relaxed {
-                    anseroids_model::Mode::Relaxed
-                } else {
-                    anseroids_model::Mode::Nominal
-                },
-            })
-        })
+        .flat_map(|(i, a)| a.samples.iter().map(move |s| TrajRow { agent: i, s: *s }))
         .collect();
     Ok(RunResult {
         summary,

@@ -15,25 +15,34 @@ pub const SHAPE_SAMPLE_S: f64 = 0.5;
 /// leader search is O(N²) without the grid).
 const SHAPE_SAMPLE_MAX_AGENTS: usize = 300;
 
-/// One row of trajectory.csv: the state at t and the decision taken there.
-#[derive(Debug, Clone, PartialEq)]
-pub struct TrajRow {
-    /// s
+/// One agent at one instant, in the model plane: the state at t and the decision taken
+/// there. Simulated runs and recorded flights both produce these.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    /// s since the start of the run.
     pub t: f64,
-    pub agent: usize,
-    /// m, world
+    /// m, world (model plane).
     pub x: f64,
     pub y: f64,
-    /// rad
+    /// rad, counter-clockwise from +x.
     pub theta: f64,
-    /// commanded speed, m/s
+    /// Commanded speed, m/s.
     pub v: f64,
-    /// commanded turn rate, rad/s
+    /// Commanded turn rate, rad/s.
     pub omega: f64,
+    /// W, m²/s; M, m³/s; E = κ|M| − W.
     pub w: f64,
     pub m: f64,
     pub e: f64,
     pub mode: Mode,
+}
+
+/// One row of trajectory.csv.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrajRow {
+    /// Index into the run's agent ids.
+    pub agent: usize,
+    pub s: Sample,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -163,17 +172,19 @@ pub fn run(scenario: &Scenario, progress: &mut dyn FnMut(u64, u64)) -> Result<Ru
                 let a = &sim.agents[i];
                 if let (true, Some(o)) = (a.active, a.last) {
                     rows.push(TrajRow {
-                        t: k as f64 * dt,
                         agent: i,
-                        x: s.pos.x,
-                        y: s.pos.y,
-                        theta: s.theta,
-                        v: o.command.v,
-                        omega: o.command.omega,
-                        w: o.w,
-                        m: o.m,
-                        e: o.e,
-                        mode: o.mode,
+                        s: Sample {
+                            t: k as f64 * dt,
+                            x: s.pos.x,
+                            y: s.pos.y,
+                            theta: s.theta,
+                            v: o.command.v,
+                            omega: o.command.omega,
+                            w: o.w,
+                            m: o.m,
+                            e: o.e,
+                            mode: o.mode,
+                        },
                     });
                 }
             }
@@ -377,7 +388,7 @@ fn summarise(sim: &Simulator, shapes: &[(f64, Shape)]) -> Summary {
 pub fn write_trajectory(path: &Path, result: &RunResult) -> std::io::Result<()> {
     let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
     writeln!(w, "t,agent,x,y,theta,v,omega,W,M,E,mode")?;
-    for r in &result.rows {
+    for TrajRow { agent, s: r } in &result.rows {
         let mode = match r.mode {
             Mode::Nominal => "nominal",
             Mode::Relaxed => "relaxed",
@@ -385,7 +396,7 @@ pub fn write_trajectory(path: &Path, result: &RunResult) -> std::io::Result<()> 
         writeln!(
             w,
             "{:.4},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6e},{:.6e},{:.6e},{}",
-            r.t, result.ids[r.agent], r.x, r.y, r.theta, r.v, r.omega, r.w, r.m, r.e, mode
+            r.t, result.ids[*agent], r.x, r.y, r.theta, r.v, r.omega, r.w, r.m, r.e, mode
         )?;
     }
     w.flush()

@@ -91,7 +91,7 @@ fn agents_join_and_leave_at_their_times_with_their_own_parameters() {
         r.rows
             .iter()
             .filter(|row| row.agent == k)
-            .map(|row| row.t)
+            .map(|row| row.s.t)
             .collect::<Vec<_>>()
     };
     let (tl, t0) = (times(late), times(a0));
@@ -184,15 +184,27 @@ fn an_approximate_v_is_kept_with_every_follower_in_a_wake_seat() {
     let r = simulate(&config("v5_approx.yaml"));
     let s = &r.summary;
     assert_eq!(s.final_shape, Shape::V);
-    assert_eq!(s.emergence_time_s, Some(0.5), "the V must hold from the first sample");
+    assert_eq!(
+        s.emergence_time_s,
+        Some(0.5),
+        "the V must hold from the first sample"
+    );
     for a in s.agents_detail.iter().filter(|a| a.id != "lead") {
-        assert!(a.leader.is_some() && a.final_W > 0.0, "{} is out of the wake", a.id);
+        assert!(
+            a.leader.is_some() && a.final_W > 0.0,
+            "{} is out of the wake",
+            a.id
+        );
         let ox = a.offset_x_over_mu.unwrap_or(f64::NAN);
         let oy = a.offset_y_over_b.unwrap_or(f64::NAN).abs();
         assert!((-2.0..=-0.5).contains(&ox), "{}: x/μ = {ox}", a.id);
         assert!((1.42..=2.5).contains(&oy), "{}: |y|/b = {oy}", a.id);
         assert!(a.energy_saving_pct > 0.0 && a.energy_saving_pct < 20.0);
     }
-    let lead = s.agents_detail.iter().find(|a| a.id == "lead").expect("lead");
+    let lead = s
+        .agents_detail
+        .iter()
+        .find(|a| a.id == "lead")
+        .expect("lead");
     assert!(lead.energy_saving_pct.abs() < 1.0);
 }
