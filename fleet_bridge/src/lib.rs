@@ -4,13 +4,14 @@
 //! clock-injected: every call takes `now` (s); nothing sleeps. The ROS nodes built on it are
 //! `fleet_bridge` ([`run_bridge`]) and `mock_fleet` ([`run_mock_fleet`]); only the private
 //! `ros` module touches `anseroids_ros`, their logic lives in [`bridge_node`], [`mock_node`],
-//! [`cs2`] and [`convert`].
+//! [`cs2`] and [`convert`], and the bridge node's loop and startup discovery in [`bridge_loop`].
 //!
 //! Units: SI and REP-103 inside (m, s, rad, CCW positive, lab world frame ENU); conversions to
 //! wire units (deg/s, sign flips) happen only in [`mapping`].
 
 pub mod backend;
 pub mod bridge;
+pub mod bridge_loop;
 pub mod bridge_node;
 pub mod command;
 pub mod convert;

@@ -5,11 +5,13 @@
 
 use crate::backend::FleetBackend;
 use crate::bridge::Bridge;
+use crate::bridge_loop::{discover, run_loop, DiscoveryPolicy, Inputs, LoopIo, WallClock};
 use crate::bridge_node::{bridge_config_from_fleet, BridgeNode, Exit, RunOptions};
 use crate::command::DroneId;
 use crate::convert::{self, StdEmpty};
 use crate::cs2::{Crazyswarm2Backend, Cs2Options, Cs2Request, Cs2Transport, Ticket};
 use crate::mock_node::{MockFleetNode, MockNodeConfig};
+use crate::safety::DroneHealth;
 use anseroids_fleet::fleet_file::BackendKind;
 use anseroids_fleet::FleetFile;
 use anseroids_msgs::anseroids_msgs::msg::DroneHealth as DroneHealthMsg;
@@ -119,26 +121,43 @@ impl RosCs2Transport {
         })
     }
 
-    /// Wait (bounded by `timeout` in total) until every drone's four services are matched.
-    fn wait_ready(&mut self, node: &RosNode, timeout: Duration) {
-        let deadline = Instant::now() + timeout;
-        let left = || {
-            deadline
-                .saturating_duration_since(Instant::now())
-                .max(Duration::from_millis(10))
-        };
-        for (id, io) in self.drones.iter_mut() {
-            let ok = node.wait_for_service(&io.takeoff, left()).is_ok()
-                && node.wait_for_service(&io.land, left()).is_ok()
-                && node.wait_for_service(&io.notify, left()).is_ok()
-                && node.wait_for_service(&io.emergency, left()).is_ok();
-            io.ready = ok;
-            if ok {
-                tracing::info!(drone = %id, "crazyswarm2 services found");
-            } else {
-                tracing::error!(drone = %id, "crazyswarm2 services of /{id} not found within {timeout:?}");
+    /// Find every drone's four services ([`discover`]: round-robin, backoff, a report per
+    /// missing drone); a drone not found by the deadline stays not ready, so it never connects
+    /// and is never commanded. Returns how many were found.
+    fn discover(&mut self, node: &RosNode, policy: &DiscoveryPolicy) -> usize {
+        let ids: Vec<DroneId> = self.drones.keys().cloned().collect();
+        // A found service stays found; only the missing ones are waited on, briefly.
+        let slice = Duration::from_millis(20);
+        let drones = &self.drones;
+        let found = discover(
+            &ids,
+            policy,
+            &mut WallClock::new(),
+            |id| {
+                let io = drones.get(id).ok_or_else(|| "unknown drone".to_owned())?;
+                let check = |ok: bool, service: &str| match ok {
+                    true => Ok(()),
+                    false => Err(format!("/{id}/{service} not matched")),
+                };
+                check(node.wait_for_service(&io.takeoff, slice).is_ok(), "takeoff")?;
+                check(node.wait_for_service(&io.land, slice).is_ok(), "land")?;
+                check(
+                    node.wait_for_service(&io.notify, slice).is_ok(),
+                    "notify_setpoints_stop",
+                )?;
+                check(
+                    node.wait_for_service(&io.emergency, slice).is_ok(),
+                    "emergency",
+                )
+            },
+            || SIGNALS.load(Ordering::SeqCst) > 0,
+        );
+        for id in found.found.keys() {
+            if let Some(io) = self.drones.get_mut(id) {
+                io.ready = true;
             }
         }
+        found.found.len()
     }
 }
 
@@ -282,12 +301,24 @@ pub fn run_bridge(fleet: &FleetFile, opts: BridgeRosOptions) -> anyhow::Result<E
     match fleet.fleet.backend {
         BackendKind::Mock | BackendKind::Crazyswarm2 => {
             let mut transport = RosCs2Transport::new(&mut node, &ids)?;
-            transport.wait_ready(&node, Duration::from_secs_f64(opts.wait_services_s));
+            let policy = DiscoveryPolicy {
+                deadline_s: opts.wait_services_s,
+                ..DiscoveryPolicy::default()
+            };
+            let found = transport.discover(&node, &policy);
+            if found < ids.len() {
+                tracing::warn!(
+                    found,
+                    drones = ids.len(),
+                    "flying the drones whose crazyswarm2 services were found; the others stay \
+                     on the ground"
+                );
+            }
             let backend = Crazyswarm2Backend::new(transport, ids.iter().cloned(), opts.cs2);
             let bridge = Bridge::new(cfg, backend).context("bridge configuration")?;
-            bridge_loop(&io, BridgeNode::new(bridge, opts.run), rate)
+            bridge_loop(&mut io, BridgeNode::new(bridge, opts.run), rate)
         }
-        BackendKind::Crazyflie => run_crazyflie(fleet, cfg, &io, opts, rate),
+        BackendKind::Crazyflie => run_crazyflie(fleet, cfg, &mut io, opts, rate),
     }
 }
 
@@ -295,7 +326,7 @@ pub fn run_bridge(fleet: &FleetFile, opts: BridgeRosOptions) -> anyhow::Result<E
 fn run_crazyflie(
     fleet: &FleetFile,
     cfg: crate::bridge::BridgeConfig,
-    io: &BridgeIo,
+    io: &mut BridgeIo,
     opts: BridgeRosOptions,
     rate: f64,
 ) -> anyhow::Result<Exit> {
@@ -318,7 +349,7 @@ fn run_crazyflie(
 fn run_crazyflie(
     _fleet: &FleetFile,
     _cfg: crate::bridge::BridgeConfig,
-    _io: &BridgeIo,
+    _io: &mut BridgeIo,
     _opts: BridgeRosOptions,
     _rate: f64,
 ) -> anyhow::Result<Exit> {
@@ -328,42 +359,19 @@ fn run_crazyflie(
     )
 }
 
-fn bridge_loop<B: FleetBackend>(
-    io: &BridgeIo,
-    mut logic: BridgeNode<B>,
-    rate_hz: f64,
-) -> anyhow::Result<Exit> {
-    if SIGNALS.load(Ordering::SeqCst) > 0 {
-        tracing::info!("signal during startup: exiting before take-off");
-        return Ok(Exit::Done);
+impl LoopIo for BridgeIo {
+    fn signals(&self) -> usize {
+        SIGNALS.load(Ordering::SeqCst)
     }
-    let t0 = Instant::now();
-    let clock = || t0.elapsed().as_secs_f64();
-    let connected = logic.start(clock());
-    tracing::info!(connected, drones = io.ids.len(), "take-off ordered");
-    println!(
-        "READY fleet_bridge drones={} connected={connected}",
-        io.ids.len()
-    );
-    let mut signals_seen = 0;
-    let mut rate = Rate::new(rate_hz);
-    loop {
-        let now = clock();
-        let signals = SIGNALS.load(Ordering::SeqCst);
-        if signals > signals_seen {
-            signals_seen = signals;
-            if signals >= 2 {
-                tracing::error!("second signal: exiting without waiting for the landing");
-                return Ok(Exit::LandTimeout);
-            }
-            logic.on_shutdown(now);
-        }
+
+    fn receive(&mut self) -> Inputs {
+        let mut inputs = Inputs::default();
         loop {
-            match io.estop_srv.try_request() {
+            match self.estop_srv.try_request() {
                 Ok(Some((rid, _))) => {
                     tracing::error!("/emergency_stop service called");
-                    logic.on_emergency_stop();
-                    if let Err(e) = io.estop_srv.respond(rid, EmptyResponse::default()) {
+                    inputs.emergency_stop = true;
+                    if let Err(e) = self.estop_srv.respond(rid, EmptyResponse::default()) {
                         tracing::warn!("answering /emergency_stop: {e}");
                     }
                 }
@@ -374,41 +382,54 @@ fn bridge_loop<B: FleetBackend>(
                 }
             }
         }
-        match io.estop_topic.try_recv_all() {
+        match self.estop_topic.try_recv_all() {
             Ok(v) if !v.is_empty() => {
                 tracing::error!("/emergency_stop topic message");
-                logic.on_emergency_stop();
+                inputs.emergency_stop = true;
             }
             Ok(_) => {}
             Err(e) => tracing::warn!("/emergency_stop topic: {e}"),
         }
-        for (k, id) in io.ids.iter().enumerate() {
-            match io.poses[k].try_recv_all() {
-                Ok(v) => v.iter().for_each(|r| logic.on_pose(id, &r.message, now)),
+        for (k, id) in self.ids.iter().enumerate() {
+            match self.poses[k].try_recv_all() {
+                Ok(v) => inputs
+                    .poses
+                    .extend(v.into_iter().map(|r| (id.clone(), r.message))),
                 Err(e) => tracing::debug!(drone = %id, "pose read: {e}"),
             }
-            match io.cmds[k].try_recv_all() {
-                Ok(v) => v.iter().for_each(|r| logic.on_twist(id, &r.message, now)),
+            match self.cmds[k].try_recv_all() {
+                Ok(v) => inputs
+                    .twists
+                    .extend(v.into_iter().map(|r| (id.clone(), r.message))),
                 Err(e) => tracing::debug!(drone = %id, "cmd_vel read: {e}"),
             }
         }
-        let out = logic.tick(now);
-        if !out.health.is_empty() {
-            let stamp = convert::wall_stamp();
-            for h in &out.health {
-                if let Some(k) = io.ids.iter().position(|i| *i == h.id) {
-                    if let Err(e) = io.health[k].publish(convert::health_to_msg(h, stamp.clone())) {
-                        tracing::debug!(drone = %h.id, "health publish: {e}");
-                    }
+        inputs
+    }
+
+    fn publish_health(&mut self, health: &[DroneHealth]) {
+        let stamp = convert::wall_stamp();
+        for h in health {
+            if let Some(k) = self.ids.iter().position(|i| *i == h.id) {
+                if let Err(e) = self.health[k].publish(convert::health_to_msg(h, stamp.clone())) {
+                    tracing::debug!(drone = %h.id, "health publish: {e}");
                 }
             }
         }
-        if let Some(e) = out.exit {
-            tracing::info!(?e, "bridge run ended");
-            return Ok(e);
-        }
-        rate.sleep();
     }
+
+    fn ready(&mut self, drones: usize, connected: usize) {
+        println!("READY fleet_bridge drones={drones} connected={connected}");
+    }
+}
+
+fn bridge_loop<B: FleetBackend>(
+    io: &mut BridgeIo,
+    mut logic: BridgeNode<B>,
+    rate_hz: f64,
+) -> anyhow::Result<Exit> {
+    let (exit, _stats) = run_loop(io, &mut logic, rate_hz, &mut WallClock::new());
+    Ok(exit)
 }
 
 // ------------------------------------------------------------------------------------------

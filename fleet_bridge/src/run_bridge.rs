@@ -44,8 +44,9 @@ pub struct NodeArgs {
     /// A crazyswarm2 service call without answer after this long fails its drone, s.
     #[arg(long, default_value_t = 1.0)]
     pub service_timeout: f64,
-    /// Bound on waiting for every drone's crazyswarm2 services at startup, s.
-    #[arg(long, default_value_t = 15.0)]
+    /// Bound on waiting for every drone's crazyswarm2 services at startup, s. A drone still
+    /// missing then is reported and stays on the ground; the others fly.
+    #[arg(long, default_value_t = 30.0)]
     pub wait_services: f64,
     /// After landing starts, exit with code 4 if not all down after this long, s.
     #[arg(long, default_value_t = 10.0)]

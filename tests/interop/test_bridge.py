@@ -10,7 +10,8 @@ wait is bounded, and the Rust process is always killed.
     (crazyswarm2 cflib convention, CCW positive); /<id>/status (crazyflie_interfaces/Status)
     at 2 Hz with cf2's battery_voltage dropping to 3.0 V (< critical 3.2 V) once formation
     flight runs → cf2 gets notify_setpoints_stop then land and no more VelocityWorld while cf1
-    keeps streaming; on SIGINT notify_setpoints_stop before land, exit 0.
+    keeps streaming with no gap over 300 ms on arrival (100 ms by the bridge's stamps); on
+    SIGINT notify_setpoints_stop before land, exit 0.
 (b) mock_fleet alone: take-off → pose rises to the height; VelocityWorld → pose moves; no
     setpoint for > 0.5 s → pose holds.
 """
@@ -87,6 +88,7 @@ class Ros:
         self.node = rclpy.create_node(name, context=self.context)
         self.executor = MultiThreadedExecutor(num_threads=2, context=self.context)
         self.executor.add_node(self.node)
+        self.extra = []
         self.thread = threading.Thread(target=self._spin, daemon=True)
         self.thread.start()
 
@@ -96,7 +98,29 @@ class Ros:
         except Exception:  # shutdown races are not test failures
             pass
 
+    def dedicated_node(self, name):
+        """A second node with its own single-threaded executor and thread, for a stream that must
+        not share an executor (and its queueing delays) with everything else."""
+        from rclpy.executors import SingleThreadedExecutor
+
+        node = self.rclpy.create_node(name, context=self.context)
+        executor = SingleThreadedExecutor(context=self.context)
+        executor.add_node(node)
+        self.extra.append((node, executor))
+        threading.Thread(target=self._spin_other, args=(executor,), daemon=True).start()
+        return node
+
+    @staticmethod
+    def _spin_other(executor):
+        try:
+            executor.spin()
+        except Exception:  # shutdown races are not test failures
+            pass
+
     def close(self):
+        for node, executor in self.extra:
+            executor.shutdown(timeout_sec=2.0)
+            node.destroy_node()
         self.executor.shutdown(timeout_sec=2.0)
         self.node.destroy_node()
         self.rclpy.shutdown(context=self.context)
@@ -109,6 +133,14 @@ def _wait(pred, timeout_s, step=0.05) -> bool:
             return True
         time.sleep(step)
     return False
+
+
+def _cadence_log(line: str):
+    """Print a measurement (pytest -s) and append it to $ANSEROIDS_CADENCE_LOG if set."""
+    print(line)
+    if os.environ.get("ANSEROIDS_CADENCE_LOG"):
+        with open(os.environ["ANSEROIDS_CADENCE_LOG"], "a") as f:
+            f.write(line + "\n")
 
 
 def _pose_msg(x, y, z, yaw):
@@ -143,6 +175,7 @@ def test_bridge_against_rclpy_crazyswarm2_server(crazyswarm2_fleet):
     vel = {d: [] for d in DRONES}
     lock = threading.Lock()
     node = ros.node
+    streams = ros.dedicated_node("fake_crazyswarm2_streams")
 
     def handler(drone, service):
         def h(request, response):
@@ -152,13 +185,27 @@ def test_bridge_against_rclpy_crazyswarm2_server(crazyswarm2_fleet):
 
         return h
 
+    arrivals = {d: [] for d in DRONES}  # (monotonic arrival time, bridge stamp s)
+
+    def on_vel(drone):
+        def cb(m):
+            arrivals[drone].append((time.monotonic(), m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec))
+            vel[drone].append(m)
+
+        return cb
+
     pubs = {}
     for d in DRONES:
         node.create_service(Takeoff, f"/{d}/takeoff", handler(d, "takeoff"))
         node.create_service(Land, f"/{d}/land", handler(d, "land"))
         node.create_service(NotifySetpointsStop, f"/{d}/notify_setpoints_stop", handler(d, "notify_setpoints_stop"))
         node.create_service(Empty, f"/{d}/emergency", handler(d, "emergency"))
-        node.create_subscription(VelocityWorld, f"/{d}/cmd_velocity_world", lambda m, d=d: vel[d].append(m), 10)
+        # cf1's and cf2's streams are judged by their cadence: their own executor thread and a
+        # history of 5 s, so a busy executor neither delays nor (KEEP_LAST) drops their samples.
+        judged = d in ("cf1", "cf2")
+        (streams if judged else node).create_subscription(
+            VelocityWorld, f"/{d}/cmd_velocity_world", on_vel(d), 500 if judged else 10
+        )
         pubs[d] = node.create_publisher(PoseStamped, f"/{d}/pose", 10)
     cmd = node.create_publisher(Twist, "/cf1/cmd_vel", 10)
     cmd2 = node.create_publisher(Twist, "/cf2/cmd_vel", 10)  # cf2 flies too (no watchdog land)
@@ -230,11 +277,24 @@ def test_bridge_against_rclpy_crazyswarm2_server(crazyswarm2_fleet):
         time.sleep(0.5)
         n_cf1, n_cf2 = len(vel["cf1"]), len(vel["cf2"])
         time.sleep(2.0)
-        # The bridge streams at 100 Hz; rclpy's executor cannot take 500 messages/s of five drones
-        # on a loaded 2-core machine and its KEEP_LAST 10 queues drop some. So: cf1 still gets a
-        # stream. (Gaps of up to ~1 s between cf1's setpoints were seen here while cf2 lands;
-        # whether the bridge or this harness causes them is not settled yet.)
-        assert len(vel["cf1"]) - n_cf1 >= 10, "cf1 keeps receiving VelocityWorld"
+        assert len(vel["cf1"]) - n_cf1 >= 100, "cf1 keeps receiving VelocityWorld"
+        # cf1's cadence while cf2 lands: from the low-battery reading to 2.5 s after cf2's land
+        # call (a Crazyflie levels off after 500 ms without setpoints). Arrival gaps include this
+        # harness's scheduling; gaps of the bridge's stamps show what it sent (history 500, so
+        # none are dropped here). With cf1's stream on the shared executor and depth 10, gaps of
+        # 140-590 ms were seen here, all the harness's: the bridge's own loop never ran late
+        # (its exit log) and fleet_bridge/tests/bridge_loop.rs pins the loop's cadence. On its
+        # own executor both gaps stayed <= 16 ms over 5 runs; the bounds leave room for load.
+        window = [a for a in list(arrivals["cf1"]) if t_low <= a[0] <= t_land + 2.5]
+        assert len(window) >= 100, f"only {len(window)} cf1 setpoints while cf2 landed"
+        arrival_gap = max(b[0] - a[0] for a, b in zip(window, window[1:]))
+        stamp_gap = max(b[1] - a[1] for a, b in zip(window, window[1:]))
+        _cadence_log(
+            f"cf1 during cf2's landing: {len(window)} setpoints, largest arrival gap "
+            f"{arrival_gap * 1e3:.0f} ms, largest stamp gap {stamp_gap * 1e3:.0f} ms"
+        )
+        assert stamp_gap < 0.1, f"the bridge paused cf1's setpoints for {stamp_gap * 1e3:.0f} ms"
+        assert arrival_gap < 0.3, f"cf1 got no setpoint for {arrival_gap * 1e3:.0f} ms"
         # Judge by the bridge's stamps: a reliable reader may still get old samples repaired late.
         stamp = lambda m: m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec
         late = [m for m in vel["cf2"][n_cf2 - 50 if n_cf2 > 50 else 0:] if stamp(m) > t_land_wall + 0.1]
@@ -247,6 +307,9 @@ def test_bridge_against_rclpy_crazyswarm2_server(crazyswarm2_fleet):
         except subprocess.TimeoutExpired:
             pytest.fail(f"bridge did not exit after SIGINT\n{bridge.log()}")
         assert rc == 0, f"rc={rc}\n{bridge.log()}"
+        timing = [l for l in bridge.err if "loop timing" in l]
+        assert timing, f"the bridge logs its loop timing when it ends\n{bridge.log()}"
+        _cadence_log(timing[-1].strip())
 
         with lock:
             seq = [(c[1], c[2]) for c in calls]
@@ -275,7 +338,9 @@ def test_mock_fleet_takes_off_moves_and_holds():
     ros = Ros(domain, "mock_probe")
     node = ros.node
     poses = []
-    node.create_subscription(PoseStamped, "/cf1/pose", poses.append, 10)
+    # On the shared executor the poses arrived in bursts up to ~1 s late while the main thread
+    # published (4 of 5 runs failed); on their own executor thread they arrive at 100 Hz.
+    ros.dedicated_node("mock_probe_poses").create_subscription(PoseStamped, "/cf1/pose", poses.append, 10)
     vw = node.create_publisher(VelocityWorld, "/cf1/cmd_velocity_world", 10)
     client = node.create_client(Takeoff, "/cf1/takeoff")
     mock = Proc([_binary("mock_fleet"), "--fleet", FLEET, "--duration", "90"], domain)
