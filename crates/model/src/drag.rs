@@ -87,7 +87,9 @@ impl DragParams {
 /// can overflow; on the scaled equation h(t) is convex for t > 0 and Newton's
 /// method started to the right of the root decreases monotonically onto it.
 pub fn positive_quartic_root(a: f64, c: f64) -> f64 {
-    if a > 0.0 && a * a.cbrt() >= c {
+    // The roots below are computed once: cbrt and the fourth root cost more than the Newton steps.
+    let a3 = a.abs().cbrt();
+    if a > 0.0 && a * a3 >= c {
         // Benefit-dominated (a^{4/3} ≥ c): v = u·c/a with k·u⁴ + u − 1 = 0, k = c³/a⁴ ≤ 1.
         let r = c / a;
         let k = r * r * r / a;
@@ -98,13 +100,15 @@ pub fn positive_quartic_root(a: f64, c: f64) -> f64 {
         return u * r;
     }
     // Otherwise scale by s = max(c^¼, |a|^⅓): t⁴ + (a/s³)t − c/s⁴ = 0 with coefficients ≤ 1.
-    let s = c.powf(0.25).max(a.abs().cbrt());
+    let c4 = c.sqrt().sqrt();
+    let s = c4.max(a3);
     let aa = a / s / s / s;
     let cc = c / s / s / s / s;
+    let cc4 = c4 / s;
     let start = if aa > 0.0 {
-        cc.powf(0.25).min(cc / aa)
+        cc4.min(cc / aa)
     } else {
-        cc.powf(0.25) + (-aa).cbrt()
+        cc4 + (-aa).cbrt()
     };
     newton_from_right(
         |t| (t * t * t * t + aa * t - cc, 4.0 * t * t * t + aa),

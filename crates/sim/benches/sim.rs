@@ -32,6 +32,31 @@ fn bench(c: &mut Criterion) {
             });
         }
     }
+    // The same N = 1000 line with the wake cut off at 10 b instead of the default 20 b (the
+    // spanwise effect there is ~2 % of the peak instead of ~0.5 %): what the cut-off costs.
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config/flock11.yaml"),
+    )
+    .expect("config/flock11.yaml")
+    .replace("count: 11", "count: 1000")
+    .replace("solver: clarabel", "solver: active_set")
+    .replace(
+        "  omega_max: 1.0",
+        "  omega_max: 1.0\n  span_cutoff_b: 10.0\n  taper_b: 3.0",
+    );
+    let sc = Scenario::from_yaml(&text, Path::new("bench")).expect("valid");
+    g.throughput(Throughput::Elements(1000));
+    g.bench_with_input(
+        BenchmarkId::new("active_set_cutoff_10b", 1000),
+        &sc,
+        |b, sc| {
+            let mut sim = Simulator::new(sc);
+            for _ in 0..10 {
+                let _ = sim.step();
+            }
+            b.iter(|| sim.step().expect("step"))
+        },
+    );
     g.finish();
 }
 

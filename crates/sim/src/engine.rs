@@ -153,6 +153,7 @@ impl<'s> Simulator<'s> {
         let grid = (active.len() > self.brute_force_max).then(|| Grid::new(&sources, self.reach));
 
         let mut outs: Vec<(usize, StepOutput)> = Vec::with_capacity(active.len());
+        let mut memo = None;
         for (k, &i) in active.iter().enumerate() {
             // Candidates are gathered as indices and the fields summed over references: a
             // Source carries its whole wake model, and copying tens of them per agent per step
@@ -173,7 +174,7 @@ impl<'s> Simulator<'s> {
             };
             match &grid {
                 None => (0..sources.len()).for_each(|j| consider(j, &mut self.buf_idx)),
-                Some(g) => g.for_each_near(&me, |j| consider(j, &mut self.buf_idx)),
+                Some(g) => g.for_each_near(&me, &mut memo, |j| consider(j, &mut self.buf_idx)),
             }
             self.min_separation = self.min_separation.min(min_sep2.sqrt());
             let spec = &self.scenario.agents[i];
@@ -238,12 +239,37 @@ impl Grid {
         ((p.x / cell).floor() as i64, (p.y / cell).floor() as i64)
     }
 
-    fn for_each_near(&self, p: &Vector2<f64>, mut f: impl FnMut(usize)) {
+    /// The three runs of `entries` holding the 3×3 cells around `p`'s cell: cells
+    /// (cx+dx, cy−1..=cy+1) are contiguous in the sorted order.
+    fn runs_near(&self, p: &Vector2<f64>) -> ((i64, i64), [(usize, usize); 3]) {
         let (cx, cy) = Self::key(self.cell, p);
-        for dx in -1..=1 {
-            // Cells (cx+dx, cy-1..=cy+1) are contiguous in the sorted order.
+        let mut runs = [(0, 0); 3];
+        for (r, dx) in runs.iter_mut().zip(-1..=1) {
             let lo = self.entries.partition_point(|e| e.0 < (cx + dx, cy - 1));
             let hi = self.entries.partition_point(|e| e.0 <= (cx + dx, cy + 1));
+            *r = (lo, hi);
+        }
+        ((cx, cy), runs)
+    }
+
+    /// Visits the candidates around `p`. `memo` keeps the last cell's runs: consecutive agents
+    /// usually share a cell, and the binary searches were a tenth of a step at N = 1000.
+    fn for_each_near(
+        &self,
+        p: &Vector2<f64>,
+        memo: &mut Option<((i64, i64), [(usize, usize); 3])>,
+        mut f: impl FnMut(usize),
+    ) {
+        let key = Self::key(self.cell, p);
+        let runs = match memo {
+            Some((k, runs)) if *k == key => *runs,
+            _ => {
+                let m = self.runs_near(p);
+                *memo = Some(m);
+                m.1
+            }
+        };
+        for (lo, hi) in runs {
             self.entries[lo..hi].iter().for_each(|e| f(e.1));
         }
     }
