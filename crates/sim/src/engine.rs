@@ -223,6 +223,9 @@ struct Grid {
     entries: Vec<((i64, i64), usize)>,
 }
 
+/// A cell and the three runs of [`Grid::entries`] around it.
+type CellRuns = ((i64, i64), [(usize, usize); 3]);
+
 impl Grid {
     fn new(sources: &[Source], reach: f64) -> Self {
         let cell = reach.max(1e-9);
@@ -241,7 +244,7 @@ impl Grid {
 
     /// The three runs of `entries` holding the 3×3 cells around `p`'s cell: cells
     /// (cx+dx, cy−1..=cy+1) are contiguous in the sorted order.
-    fn runs_near(&self, p: &Vector2<f64>) -> ((i64, i64), [(usize, usize); 3]) {
+    fn runs_near(&self, p: &Vector2<f64>) -> CellRuns {
         let (cx, cy) = Self::key(self.cell, p);
         let mut runs = [(0, 0); 3];
         for (r, dx) in runs.iter_mut().zip(-1..=1) {
@@ -257,7 +260,7 @@ impl Grid {
     fn for_each_near(
         &self,
         p: &Vector2<f64>,
-        memo: &mut Option<((i64, i64), [(usize, usize); 3])>,
+        memo: &mut Option<CellRuns>,
         mut f: impl FnMut(usize),
     ) {
         let key = Self::key(self.cell, p);
