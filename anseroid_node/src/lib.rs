@@ -1,14 +1,19 @@
 //! `anseroid_node`: one drone's constraint-driven flocking controller (Beaver et al.).
 //!
-//! Per tick (fleet rate): the drone's own state from its `/<id>/pose` stream (heading = yaw,
-//! speed estimated by `wake_sim_node::fleet_view`), the fields from the latest fresh
-//! `/<id>/wake` (or, if that is missing/stale, computed here from the neighbours' poses with
+//! Per step: the drone's own state from its `/<id>/pose` stream (heading = yaw, speed
+//! estimated by `wake_sim_node::fleet_view`), the fields from the latest fresh `/<id>/wake`
+//! (or, if that is missing/stale, computed here from the neighbours' poses with
 //! [`anseroids_model::fields_at`]), one [`anseroids_model::step_with_fields`], then
 //! `/<id>/cmd_vel` (Twist: linear.x = v m/s, angular.z = ω rad/s CCW+, model plane) and
-//! `/<id>/controller_status` (ControllerStatus). With its own pose stale it publishes nothing (a
-//! fixed-wing unicycle cannot be told to stop); the bridge's watchdog then hovers the drone.
+//! `/<id>/controller_status` (ControllerStatus, with the command's latency). With its own pose
+//! stale it publishes nothing (a fixed-wing unicycle cannot be told to stop); the bridge's
+//! watchdog then hovers the drone.
 //!
-//! - [`logic`]: [`logic::AnseroidLogic`], pure and clock-injected;
+//! Steps are event-driven ([`logic::StepSchedule`]): at once when a new wake field arrives
+//! (the wake node computes it from the newest poses), on a new own pose while no field comes,
+//! and on a fallback deadline of one control period when inputs stop; at most the fleet rate.
+//!
+//! - [`logic`]: [`logic::AnseroidLogic`] and [`logic::StepSchedule`], pure and clock-injected;
 //! - [`ros`]: the only module touching ROS.
 
 pub mod logic;

@@ -1,5 +1,6 @@
-//! One drone's controller without middleware: poses and wake fields in, one command per tick out.
-//! Model plane throughout (poses enter through `wake_sim_node::fleet_view`).
+//! One drone's controller without middleware: poses and wake fields in, one command per step
+//! out ([`AnseroidLogic`]), and when to step ([`StepSchedule`]). Model plane throughout (poses
+//! enter through `wake_sim_node::fleet_view`).
 
 use std::time::Instant;
 
@@ -10,6 +11,7 @@ use anseroids_model::{
     Fields, StepOutput,
 };
 use wake_sim_node::fleet_view::{FleetView, LabPose, PoseVerdict, RateLimiter};
+use wake_sim_node::pacing::{RateCap, RATE_HEADROOM};
 
 /// Where the fields of a step came from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -257,6 +259,114 @@ impl AnseroidLogic {
                 TickOutput::Silent(SilentReason::Control(e))
             }
         }
+    }
+}
+
+/// What made the controller step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Trigger {
+    /// A new `/<id>/wake` (computed by the wake node from the newest poses).
+    Wake,
+    /// A new own pose while no wake field arrives (the fields are then computed here).
+    OwnPose,
+    /// The fallback deadline: no trigger for a while (keeps timeouts and silence decisions
+    /// running when inputs stop).
+    Deadline,
+}
+
+/// How many control periods after the last wake field the next one is waited for before the
+/// fallback deadline steps without it (a late field then still triggers its own step).
+pub const WAKE_WAIT_PERIODS: f64 = 2.0;
+/// Steps allowed back to back by the rate cap (see [`wake_sim_node::pacing::RateCap`]).
+pub const STEP_BURST: u32 = 2;
+
+/// When the event-driven controller steps (times in s, wall clock).
+///
+/// - A new wake field triggers a step at once: it was computed from the newest poses, so acting
+///   on it gives the shortest pose → command path.
+/// - A new own pose triggers a step only while the wake stream is silent (no field within
+///   [`WAKE_WAIT_PERIODS`]): otherwise the field computed from that pose is on its way, and
+///   stepping now would only double the command rate.
+/// - Triggered steps are capped at the control rate × [`RATE_HEADROOM`] per [`RateCap`]
+///   (bursts of [`STEP_BURST`]); a capped trigger is held until the cap allows it, never
+///   dropped.
+/// - Fallback: with no step for one period (and no field expected: `WAKE_WAIT_PERIODS` after
+///   the last one), the deadline steps anyway, so a missing wake or pose still gives commands
+///   from the local fields, or the silence and timeouts of [`AnseroidLogic::tick`], at the
+///   control rate, as the fixed tick did.
+#[derive(Debug, Clone)]
+pub struct StepSchedule {
+    period_s: f64,
+    cap: RateCap,
+    last_step_s: f64,
+    last_wake_s: f64,
+    pending: Option<(Trigger, f64)>,
+}
+
+impl StepSchedule {
+    /// Control rate `rate_hz` (> 0; the fleet file validates it).
+    pub fn new(rate_hz: f64) -> Self {
+        let cap = RateCap::new(rate_hz * RATE_HEADROOM, STEP_BURST);
+        Self {
+            period_s: 1.0 / rate_hz.max(1e-3),
+            cap,
+            last_step_s: f64::NEG_INFINITY,
+            last_wake_s: f64::NEG_INFINITY,
+            pending: None,
+        }
+    }
+
+    /// Whether a wake field arrived within [`WAKE_WAIT_PERIODS`] before `now`.
+    pub fn wake_live(&self, now: f64) -> bool {
+        now - self.last_wake_s <= WAKE_WAIT_PERIODS * self.period_s
+    }
+
+    /// A new (accepted) wake field of this drone arrived at `arrival_s`.
+    pub fn on_wake(&mut self, arrival_s: f64) {
+        self.last_wake_s = self.last_wake_s.max(arrival_s);
+        self.pending = Some((Trigger::Wake, arrival_s));
+    }
+
+    /// A new (accepted) own pose arrived at `arrival_s`.
+    pub fn on_own_pose(&mut self, arrival_s: f64) {
+        if self.wake_live(arrival_s) {
+            return;
+        }
+        match self.pending {
+            Some((Trigger::Wake, _)) => {}
+            _ => self.pending = Some((Trigger::OwnPose, arrival_s)),
+        }
+    }
+
+    /// The fallback deadline, s: one period after the last step, but not before a wake field
+    /// stops being expected.
+    pub fn deadline_s(&self) -> f64 {
+        (self.last_step_s + self.period_s).max(self.last_wake_s + WAKE_WAIT_PERIODS * self.period_s)
+    }
+
+    /// Earliest time (s) [`StepSchedule::poll`] steps without new input.
+    pub fn next_event_s(&self) -> f64 {
+        let held = self
+            .pending
+            .map_or(f64::INFINITY, |_| self.cap.next_allowed(""));
+        held.min(self.deadline_s())
+    }
+
+    /// Whether to step at `now`: the trigger and the time it arrived (for a deadline, the
+    /// deadline itself). A step clears what is pending (the step reflects every input so far).
+    pub fn poll(&mut self, now: f64) -> Option<(Trigger, f64)> {
+        let step = match self.pending {
+            Some((trigger, at)) if self.cap.try_acquire("", now) => Some((trigger, at)),
+            _ => {
+                let d = self.deadline_s();
+                (now >= d).then(|| (Trigger::Deadline, if d.is_finite() { d } else { now }))
+            }
+        };
+        if step.is_some() {
+            self.pending = None;
+            self.last_step_s = now;
+        }
+        step
     }
 }
 

@@ -7,11 +7,17 @@ use anseroids_model::{Fields, Mode, Vector2};
 use anseroids_msgs::anseroids_msgs::msg::{ControllerStatus, WakeField};
 use anseroids_msgs::geometry_msgs::msg::{Twist, Vector3};
 use anseroids_msgs::std_msgs::msg::Header;
-use anseroids_ros::{qos, RosNode};
-use wake_sim_node::ros::{stamp, PoseInputs, WAKE_FRAME_ID};
-use wake_sim_node::runtime::{now_s, Ticker};
+use anseroids_ros::{qos, RosNode, Waiter};
+use wake_sim_node::fleet_view::PoseVerdict;
+use wake_sim_node::pacing::LatencyWindow;
+use wake_sim_node::ros::{instant_at, stamp, PoseInputs, MAX_SLEEP, WAKE_FRAME_ID};
+use wake_sim_node::runtime::now_s;
 
-use crate::logic::{AnseroidLogic, ControlOutput, TickOutput, WakeInput};
+use crate::logic::{AnseroidLogic, ControlOutput, StepSchedule, TickOutput, Trigger, WakeInput};
+
+/// [`Waiter`] key of the `/<id>/wake` subscription (poses use keys from
+/// [`wake_sim_node::ros::POSE_WAIT_KEY`] on).
+const WAKE_WAIT_KEY: usize = 0;
 
 /// The logic's view of a WakeField (model plane; z components ignored).
 pub fn wake_from_msg(m: &WakeField) -> WakeInput {
@@ -45,7 +51,23 @@ pub fn twist(o: &ControlOutput) -> Twist {
     }
 }
 
-/// `/<id>/controller_status` for one step, stamped `now` (s since the Unix epoch).
+/// Timing of one command, for `/<id>/controller_status` (wall clock, s since the Unix epoch).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CmdTiming {
+    /// What triggered the step.
+    pub trigger: Trigger,
+    /// Arrival of the trigger at this node (for a deadline, the deadline).
+    pub trigger_s: f64,
+    /// Header stamp of the own pose the step used (publisher clock).
+    pub pose_stamp_s: f64,
+    /// Arrival of that pose at this node.
+    pub pose_recv_s: f64,
+    /// When `/<id>/cmd_vel` was published.
+    pub sent_s: f64,
+}
+
+/// `/<id>/controller_status` for one step, stamped `now` (s since the Unix epoch), latency
+/// fields zero (see [`status_timed`]).
 pub fn status(id: &str, o: &ControlOutput, now: f64) -> ControllerStatus {
     let s = &o.step;
     ControllerStatus {
@@ -69,10 +91,31 @@ pub fn status(id: &str, o: &ControlOutput, now: f64) -> ControllerStatus {
         leader: o.leader.clone().unwrap_or_default(),
         neighbours: o.neighbours,
         solve_time_us: o.solve_time_us,
+        ..Default::default()
+    }
+}
+
+/// `/<id>/controller_status` with the command's timing: stamped when the command was sent.
+pub fn status_timed(id: &str, o: &ControlOutput, t: &CmdTiming) -> ControllerStatus {
+    ControllerStatus {
+        pose_stamp: stamp(t.pose_stamp_s),
+        pose_to_cmd_us: (t.sent_s - t.pose_recv_s) * 1e6,
+        trigger_to_cmd_us: (t.sent_s - t.trigger_s) * 1e6,
+        trigger: match t.trigger {
+            Trigger::Wake => ControllerStatus::TRIGGER_WAKE,
+            Trigger::OwnPose => ControllerStatus::TRIGGER_OWN_POSE,
+            Trigger::Deadline => ControllerStatus::TRIGGER_DEADLINE,
+        },
+        ..status(id, o, t.sent_s)
     }
 }
 
 /// Runs drone `logic.id()`'s controller until `stop` or `duration_s`.
+///
+/// Event-driven: the thread sleeps until its own pose or wake field arrives (the neighbours'
+/// poses are read on each wake-up, without waking it), and steps as [`StepSchedule`] decides:
+/// at once on a new own wake field, on a new own pose while no field arrives, and on the
+/// fallback deadline (one period) when inputs stop.
 pub(crate) fn run_loop(
     mut logic: AnseroidLogic,
     fleet_ids: Vec<String>,
@@ -81,33 +124,50 @@ pub(crate) fn run_loop(
     duration_s: Option<f64>,
     stop: &std::sync::atomic::AtomicBool,
 ) -> anyhow::Result<()> {
+    use anyhow::Context as _;
+    use std::sync::atomic::Ordering;
+
     let id = logic.id().to_string();
     let mut node = RosNode::new(&format!("/{id}"), "anseroid")?;
     let mut poses = PoseInputs::new(&mut node, fleet_ids.iter().map(String::as_str), discover)?;
-    let wake = node.subscription::<WakeField>(&format!("/{id}/wake"), &qos::reliable(10))?;
+    let mut wake = node.subscription::<WakeField>(&format!("/{id}/wake"), &qos::reliable(10))?;
     let cmd = node.publisher::<Twist>(&format!("/{id}/cmd_vel"), &qos::reliable(10))?;
     let stat = node
         .publisher::<ControllerStatus>(&format!("/{id}/controller_status"), &qos::reliable(10))?;
+    let mut waiter = Waiter::new()?;
+    poses.attach(&waiter, Some(&id))?;
+    waiter.add(&mut wake, WAKE_WAIT_KEY)?;
     tracing::info!(
         node = %node.fully_qualified_name(),
         domain_id = node.domain_id(),
         drone = %id,
         rate_hz,
         subscribed = ?poses.ids().collect::<Vec<_>>(),
-        "anseroid_node running"
+        "anseroid_node running (event-driven: steps on each new wake field)"
     );
     let start = Instant::now();
-    let mut ticker = Ticker::new(rate_hz);
+    let mut schedule = StepSchedule::new(rate_hz);
+    // (stamp s, arrival s) of the newest accepted own pose
+    let mut own_pose: Option<(f64, f64)> = None;
+    let mut pose_to_cmd = LatencyWindow::default();
+    let mut trigger_to_cmd = LatencyWindow::default();
+    let mut triggers = [0u64; 3];
     let mut last_report = Instant::now();
     let mut published: u64 = 0;
-    while ticker.wait(stop) {
-        if duration_s.is_some_and(|d| start.elapsed().as_secs_f64() >= d) {
+    loop {
+        if stop.load(Ordering::SeqCst)
+            || duration_s.is_some_and(|d| start.elapsed().as_secs_f64() >= d)
+        {
             break;
         }
         poses.discover(&mut node)?;
         let now = now_s();
-        for (pid, st, p) in poses.drain(now) {
-            logic.on_pose(&pid, st, p, now);
+        for a in poses.drain_timed(now) {
+            let verdict = logic.on_pose(&a.id, a.stamp_s, a.pose, now);
+            if a.id == id && verdict == PoseVerdict::Accepted {
+                own_pose = Some((a.stamp_s, a.recv_s));
+                schedule.on_own_pose(a.recv_s);
+            }
         }
         match wake.try_recv_all() {
             Ok(msgs) => {
@@ -116,23 +176,42 @@ pub(crate) fn run_loop(
                         continue;
                     }
                     // rejections are counted and logged (rate-limited) by the logic
-                    let _ = logic.on_wake(wake_from_msg(&rx.message), now);
+                    if logic.on_wake(wake_from_msg(&rx.message), now).is_ok() {
+                        let recv = rx.received_time.map_or(now, |t| t.to_nanos() as f64 * 1e-9);
+                        schedule.on_wake(recv);
+                    }
                 }
             }
             Err(e) => tracing::warn!(error = %e, "wake read failed"),
         }
-        if let TickOutput::Command(o) = logic.tick(now) {
-            if let Err(e) = cmd.publish(twist(&o)) {
-                tracing::warn!(error = %e, "cmd_vel publish failed");
+        if let Some((trigger, trigger_s)) = schedule.poll(now) {
+            triggers[trigger as usize] += 1;
+            if let TickOutput::Command(o) = logic.tick(now) {
+                if let Err(e) = cmd.publish(twist(&o)) {
+                    tracing::warn!(error = %e, "cmd_vel publish failed");
+                }
+                let sent_s = now_s();
+                let (pose_stamp_s, pose_recv_s) = own_pose.unwrap_or((f64::NAN, f64::NAN));
+                let timing = CmdTiming {
+                    trigger,
+                    trigger_s,
+                    pose_stamp_s,
+                    pose_recv_s,
+                    sent_s,
+                };
+                pose_to_cmd.push_s(sent_s - pose_recv_s);
+                trigger_to_cmd.push_s(sent_s - trigger_s);
+                if let Err(e) = stat.publish(status_timed(&id, &o, &timing)) {
+                    tracing::warn!(error = %e, "status publish failed");
+                }
+                published += 1;
             }
-            if let Err(e) = stat.publish(status(&id, &o, now)) {
-                tracing::warn!(error = %e, "status publish failed");
-            }
-            published += 1;
         }
         if last_report.elapsed() >= Duration::from_secs(10) {
             last_report = Instant::now();
             let s = logic.view().stats();
+            let p = pose_to_cmd.take_summary();
+            let t = trigger_to_cmd.take_summary();
             tracing::info!(
                 drone = %id,
                 published,
@@ -140,11 +219,97 @@ pub(crate) fn run_loop(
                 poses_accepted = s.accepted,
                 poses_non_finite = s.non_finite,
                 wake_rejected = logic.wake_rejected(),
-                overruns = ticker.overruns,
+                steps_on_wake = triggers[Trigger::Wake as usize],
+                steps_on_own_pose = triggers[Trigger::OwnPose as usize],
+                steps_on_deadline = triggers[Trigger::Deadline as usize],
+                pose_to_cmd_p50_us = p.map(|l| l.p50_us.round()),
+                pose_to_cmd_p99_us = p.map(|l| l.p99_us.round()),
+                trigger_to_cmd_p50_us = t.map(|l| l.p50_us.round()),
+                trigger_to_cmd_p99_us = t.map(|l| l.p99_us.round()),
                 "anseroid_node stats"
             );
         }
+        let (wall, inst) = (now_s(), Instant::now());
+        let deadline = instant_at(schedule.next_event_s(), wall, inst).min(inst + MAX_SLEEP);
+        waiter
+            .wait_until(deadline)
+            .context("waiting for poses and the wake field")?;
     }
     tracing::info!(drone = %id, "anseroid_node stopping");
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use anseroids_fleet::FleetFile;
+    use wake_sim_node::fleet_view::LabPose;
+
+    #[test]
+    fn status_carries_the_commands_latency_and_is_stamped_when_it_was_sent() {
+        let p =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../config/fleet_testbed5.yaml");
+        let f = FleetFile::load(&p).expect("testbed fleet file loads");
+        let mut l = AnseroidLogic::from_fleet(&f, "cf1");
+        for k in 0..10 {
+            let t = 100.0 + k as f64 * 0.01;
+            let pose = LabPose {
+                x: 0.003 * k as f64,
+                y: 0.0,
+                z: 0.5,
+                yaw: 0.0,
+            };
+            l.on_pose("cf1", t, pose, t);
+        }
+        let TickOutput::Command(o) = l.tick(100.09) else {
+            panic!("expected a command")
+        };
+        let t = CmdTiming {
+            trigger: Trigger::Wake,
+            trigger_s: 100.0915,
+            pose_stamp_s: 100.09,
+            pose_recv_s: 100.0905,
+            sent_s: 100.092,
+        };
+        let s = status_timed("cf1", &o, &t);
+        assert_eq!(s.trigger, ControllerStatus::TRIGGER_WAKE);
+        assert!(
+            (s.pose_to_cmd_us - 1500.0).abs() < 0.1,
+            "{}",
+            s.pose_to_cmd_us
+        );
+        assert!(
+            (s.trigger_to_cmd_us - 500.0).abs() < 0.1,
+            "{}",
+            s.trigger_to_cmd_us
+        );
+        assert_eq!(s.pose_stamp, stamp(100.09));
+        assert_eq!(s.header.stamp, stamp(100.092));
+        // the rest is the plain status
+        assert_eq!((s.v_cmd, s.agent_id.as_str()), (o.step.command.v, "cf1"));
+    }
+
+    #[test]
+    fn status_with_latency_fields_decodes_rclpy_bytes() {
+        // rclpy (Jazzy) serialize_message of a ControllerStatus: agent cf1, relaxed, leader cf2,
+        // 3 neighbours, solve 12.5 us, pose_stamp 7 s 500 ns, 1500 / 250 us, trigger deadline
+        let hex = "000100000100000000000000010000000000000004000000636631000100ab02000000000000000000\
+                   000000000000000000000000000000000000000000000000000000000000000000000000000000000000\
+                   0000000000000000000200000006000000765f6d61780000000b000000666c6f636b5f636f73740000\
+                   04000000636632000300000074040000000000000000294007000000f4010000000000000070974000\
+                   00000000406f4002";
+        let bytes: Vec<u8> = (0..hex.len())
+            .step_by(2)
+            .map(|i| u8::from_str_radix(&hex[i..i + 2], 16).expect("hex"))
+            .collect();
+        let s: ControllerStatus = anseroids_msgs::cdr::from_slice(&bytes).expect("decodes");
+        assert_eq!(
+            (s.agent_id.as_str(), s.leader.as_str(), s.neighbours),
+            ("cf1", "cf2", 3)
+        );
+        assert_eq!(s.solve_time_us, 12.5);
+        assert_eq!((s.pose_stamp.sec, s.pose_stamp.nanosec), (7, 500));
+        assert_eq!((s.pose_to_cmd_us, s.trigger_to_cmd_us), (1500.0, 250.0));
+        assert_eq!(s.trigger, ControllerStatus::TRIGGER_DEADLINE);
+    }
 }

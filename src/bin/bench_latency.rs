@@ -4,14 +4,19 @@
 //!
 //! Builds an N-drone fleet file from config/fleet_testbed5.yaml (drones 0.5 m apart in y, at
 //! 100 Hz), starts mock_fleet, wake_sim, N anseroid controllers and fleet_bridge as
-//! `anseroids node ...` children, and listens in-process to every `/<id>/pose`,
-//! `/<id>/cmd_vel` and `/<id>/controller_status` for `--seconds` of formation flight. Reports:
-//! - pose → command latency: for each `/<id>/cmd_vel` received here, its receive time minus
-//!   the header stamp of the newest `/<id>/pose` received here before it (wall clock, same
-//!   host). It includes DDS transport twice, the wake node's and the controller's 100 Hz tick
-//!   phase (the graph is not event-driven) and this listener's 1 ms polling;
-//! - the controller's own solve time (`ControllerStatus.solve_time_us`);
-//! - CPU (user + system, /proc/<pid>/stat) of every child over the run.
+//! `anseroids node ...` children, and listens in-process (event-driven, RustDDS receive
+//! stamps) to every `/<id>/pose`, `/<id>/cmd_vel` and `/<id>/controller_status` for
+//! `--seconds` of formation flight. Reports (wall clock, one host):
+//! - pose stamped → cmd_vel received here: for each `/<id>/cmd_vel`, its receive time minus
+//!   the header stamp of the newest `/<id>/pose` received here before it (end to end: pose
+//!   hop, wake node, wake hop, controller, command hop);
+//! - pose stamped → command sent, from `ControllerStatus` (header stamp = when cmd_vel was
+//!   published, `pose_stamp` = the own pose the step used): exact, no listener in the path;
+//! - pose arrival at the controller node → command leaving it (`pose_to_cmd_us`): the
+//!   in-node measure (it includes waiting for the wake node's field computed from that pose),
+//!   split into that wait (wake stage) and the controller's own part (`trigger_to_cmd_us`);
+//! - the controller's solve time (`solve_time_us`) and what triggered its steps;
+//! - CPU (user + system, /proc/<pid>/stat) of every child and of this listener over the run.
 
 #[allow(dead_code)]
 #[path = "../launch/procs.rs"]
@@ -23,7 +28,7 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use anseroids_msgs::anseroids_msgs::msg::ControllerStatus;
 use anseroids_msgs::geometry_msgs::msg::{PoseStamped, Twist};
-use anseroids_ros::{qos, RosNode};
+use anseroids_ros::{qos, RosNode, Waiter};
 use anyhow::Context as _;
 
 fn arg<T: std::str::FromStr>(args: &[String], name: &str, default: T) -> T {
@@ -33,6 +38,10 @@ fn arg<T: std::str::FromStr>(args: &[String], name: &str, default: T) -> T {
         .and_then(|v| v.parse().ok())
         .unwrap_or(default)
 }
+
+/// Waiter keys: pose subscription k is k, cmd_vel k is CMD_KEY + k, status k STATUS_KEY + k.
+const CMD_KEY: usize = 1000;
+const STATUS_KEY: usize = 2000;
 
 fn now_ns() -> i64 {
     SystemTime::now()
@@ -108,17 +117,24 @@ fn main() -> anyhow::Result<()> {
     let ids: Vec<String> = (1..=n).map(|k| format!("cf{k}")).collect();
     std::env::set_var("ROS_DOMAIN_ID", domain.to_string());
     let mut node = RosNode::new("/", "bench_latency")?;
+    let mut waiter = Waiter::new()?;
     let mut poses = Vec::new();
     let mut cmds = Vec::new();
     let mut stats = Vec::new();
-    for id in &ids {
-        poses
-            .push(node.subscription::<PoseStamped>(&format!("/{id}/pose"), &qos::sensor_data(10))?);
-        cmds.push(node.subscription::<Twist>(&format!("/{id}/cmd_vel"), &qos::reliable(10))?);
-        stats.push(node.subscription::<ControllerStatus>(
+    for (k, id) in ids.iter().enumerate() {
+        let mut p =
+            node.subscription::<PoseStamped>(&format!("/{id}/pose"), &qos::sensor_data(10))?;
+        let mut c = node.subscription::<Twist>(&format!("/{id}/cmd_vel"), &qos::reliable(10))?;
+        let mut st = node.subscription::<ControllerStatus>(
             &format!("/{id}/controller_status"),
             &qos::reliable(10),
-        )?);
+        )?;
+        waiter.add(&mut p, k)?;
+        waiter.add(&mut c, CMD_KEY + k)?;
+        waiter.add(&mut st, STATUS_KEY + k)?;
+        poses.push(p);
+        cmds.push(c);
+        stats.push(st);
     }
     let common = |name: &str| {
         vec![
@@ -178,54 +194,81 @@ fn main() -> anyhow::Result<()> {
     let mut lat_ms = Vec::new();
     let mut solve_us = Vec::new();
     let mut pose_ms = Vec::new();
-    let mut cpu0: Option<(Instant, f64)> = None;
+    let mut sent_ms = Vec::new();
+    let mut in_node_ms = Vec::new();
+    let mut wake_stage_ms = Vec::new();
+    let mut ctrl_ms = Vec::new();
+    let mut triggers = [0usize; 3];
+    let mut cpu0: Option<(Instant, Vec<Option<f64>>, f64)> = None;
     let warmup = Duration::from_secs(8);
     let end = warmup + Duration::from_secs_f64(seconds);
+    let recv_ns = |t: Option<anseroids_msgs::builtin_interfaces::msg::Time>| {
+        t.map_or_else(now_ns, |t| t.to_nanos())
+    };
+    // None: drain everything (first pass, after a timeout); else what the wake-up names.
+    let mut woken: Option<Vec<usize>> = None;
     while start.elapsed() < end {
         let measuring = start.elapsed() >= warmup;
+        let ready = woken.take();
+        let due = |key: usize| ready.as_ref().is_none_or(|r| r.contains(&key));
         if measuring && cpu0.is_none() {
-            let c: f64 = children
+            let c = children
                 .iter()
-                .filter_map(|p| procs::cpu_seconds(p.pid()))
-                .sum();
-            cpu0 = Some((Instant::now(), c));
+                .map(|p| procs::cpu_seconds(p.pid()))
+                .collect();
+            let me = procs::cpu_seconds(std::process::id()).unwrap_or(0.0);
+            cpu0 = Some((Instant::now(), c, me));
         }
-        for (k, s) in poses.iter().enumerate() {
-            let got = s.try_recv_all()?;
-            let r = now_ns();
-            for m in got {
+        for (k, s) in poses.iter().enumerate().filter(|(k, _)| due(*k)) {
+            for m in s.try_recv_all()? {
                 let t = m.message.header.stamp.to_nanos();
                 if measuring {
-                    pose_ms.push((r - t) as f64 * 1e-6);
+                    pose_ms.push((recv_ns(m.received_time) - t) as f64 * 1e-6);
                 }
                 let e = latest_pose.entry(k).or_insert(t);
                 *e = (*e).max(t);
             }
         }
-        for (k, s) in cmds.iter().enumerate() {
-            let got = s.try_recv_all()?;
-            let r = now_ns();
-            for _ in got {
-                if let (true, Some(&p)) = (measuring, latest_pose.get(&k)) {
-                    lat_ms.push((r - p) as f64 * 1e-6);
-                }
-            }
-        }
-        for s in &stats {
+        for (k, s) in cmds.iter().enumerate().filter(|(k, _)| due(CMD_KEY + k)) {
             for m in s.try_recv_all()? {
-                if measuring {
-                    solve_us.push(m.message.solve_time_us);
+                if let (true, Some(&p)) = (measuring, latest_pose.get(&k)) {
+                    lat_ms.push((recv_ns(m.received_time) - p) as f64 * 1e-6);
                 }
             }
         }
-        std::thread::sleep(Duration::from_millis(1));
+        for (_, s) in stats
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| due(STATUS_KEY + k))
+        {
+            for m in s.try_recv_all()? {
+                if !measuring {
+                    continue;
+                }
+                let st = &m.message;
+                solve_us.push(st.solve_time_us);
+                sent_ms.push((st.header.stamp.to_nanos() - st.pose_stamp.to_nanos()) as f64 * 1e-6);
+                in_node_ms.push(st.pose_to_cmd_us * 1e-3);
+                if let Some(n) = triggers.get_mut(usize::from(st.trigger)) {
+                    *n += 1;
+                }
+                if st.trigger == ControllerStatus::TRIGGER_WAKE {
+                    ctrl_ms.push(st.trigger_to_cmd_us * 1e-3);
+                    wake_stage_ms.push((st.pose_to_cmd_us - st.trigger_to_cmd_us) * 1e-3);
+                }
+            }
+        }
+        let keys = waiter.wait_until(Instant::now() + Duration::from_millis(50))?;
+        woken = (!keys.is_empty()).then_some(keys);
     }
-    let (t_cpu, c0) = cpu0.unwrap_or((start, 0.0));
-    let c1: f64 = children
+    let (t_cpu, c0, me0) = cpu0.unwrap_or((start, vec![None; children.len()], 0.0));
+    let c1: Vec<Option<f64>> = children
         .iter()
-        .filter_map(|p| procs::cpu_seconds(p.pid()))
-        .sum();
-    let wall = t_cpu.elapsed().as_secs_f64();
+        .map(|p| procs::cpu_seconds(p.pid()))
+        .collect();
+    let me1 = procs::cpu_seconds(std::process::id()).unwrap_or(0.0);
+    let wall = t_cpu.elapsed().as_secs_f64().max(1e-9);
+    let names: Vec<String> = children.iter().map(|p| p.name.clone()).collect();
     let bridge = children.len() - 1;
     let (rest, last) = children.split_at_mut(bridge);
     procs::stop_group(&mut [&mut last[0]], Duration::from_secs(15));
@@ -233,37 +276,73 @@ fn main() -> anyhow::Result<()> {
         &mut rest.iter_mut().collect::<Vec<_>>(),
         Duration::from_secs(5),
     );
-    lat_ms.sort_by(f64::total_cmp);
-    solve_us.sort_by(f64::total_cmp);
-    pose_ms.sort_by(f64::total_cmp);
-    let cpu = c1 - c0;
+    for v in [
+        &mut lat_ms,
+        &mut solve_us,
+        &mut pose_ms,
+        &mut sent_ms,
+        &mut in_node_ms,
+        &mut wake_stage_ms,
+        &mut ctrl_ms,
+    ] {
+        v.sort_by(f64::total_cmp);
+    }
+    let row = |label: &str, v: &[f64], unit: &str| {
+        println!(
+            "{label:<48} p50 {:>7.3}  p99 {:>7.3}  max {:>8.3} {unit}  (n = {})",
+            pct(v, 0.5),
+            pct(v, 0.99),
+            v.last().copied().unwrap_or(f64::NAN),
+            v.len()
+        );
+    };
     println!(
-        "drones                        {n} at 100 Hz ({seconds} s measured after {} s warm-up)",
+        "drones {n} at 100 Hz ({seconds} s measured after {} s warm-up)",
         warmup.as_secs()
     );
-    println!(
-        "pose -> cmd_vel latency, ms   p50 {:.2}  p99 {:.2}  max {:.2}  (n = {})",
-        pct(&lat_ms, 0.5),
-        pct(&lat_ms, 0.99),
-        lat_ms.last().copied().unwrap_or(f64::NAN),
-        lat_ms.len()
+    row("pose stamped -> cmd_vel received here", &lat_ms, "ms");
+    row("pose stamped -> command sent (status)", &sent_ms, "ms");
+    row(
+        "pose arrives at controller -> command leaves it",
+        &in_node_ms,
+        "ms",
     );
-    println!(
-        "pose transport to listener, ms p50 {:.2}  p99 {:.2}  (n = {})",
-        pct(&pose_ms, 0.5),
-        pct(&pose_ms, 0.99),
-        pose_ms.len()
+    row(
+        "  of which: waiting for the wake field",
+        &wake_stage_ms,
+        "ms",
     );
+    row("  of which: wake field arrives -> command", &ctrl_ms, "ms");
+    row("pose transport to this listener", &pose_ms, "ms");
+    row("controller solve time", &solve_us, "us");
     println!(
-        "controller solve time, us     p50 {:.0}  p99 {:.0}  (n = {})",
-        pct(&solve_us, 0.5),
-        pct(&solve_us, 0.99),
-        solve_us.len()
+        "controller steps triggered by wake / own pose / deadline: {} / {} / {}",
+        triggers[0], triggers[1], triggers[2]
     );
+    let cpu = |pred: &dyn Fn(&str) -> bool| -> (f64, usize) {
+        let mut s = 0.0;
+        let mut k = 0;
+        for (i, name) in names.iter().enumerate() {
+            if let (true, Some(a), Some(b)) = (pred(name), c0[i], c1[i]) {
+                s += b - a;
+                k += 1;
+            }
+        }
+        (100.0 * s / wall, k)
+    };
+    let (mock, _) = cpu(&|n| n == "mock_fleet");
+    let (wake, _) = cpu(&|n| n == "wake_sim");
+    let (ctrl, nc) = cpu(&|n| n.ends_with("/anseroid"));
+    let (brg, _) = cpu(&|n| n == "fleet_bridge");
+    let (all, np) = cpu(&|_| true);
+    let listener = 100.0 * (me1 - me0) / wall;
     println!(
-        "graph CPU                     {cpu:.1} s over {wall:.1} s = {:.0}% of one core ({} processes)",
-        100.0 * cpu / wall.max(1e-9),
-        rest.len() + 1
+        "CPU, % of one core over {wall:.1} s: mock_fleet {mock:.1}, wake_sim {wake:.1}, \
+         {nc} controllers {ctrl:.1} ({:.1} each), fleet_bridge {brg:.1}; \
+         controllers + wake {:.1} (target < 100); graph total {all:.1} ({np} processes); \
+         this listener {listener:.1}",
+        ctrl / nc.max(1) as f64,
+        ctrl + wake
     );
     Ok(())
 }

@@ -58,30 +58,44 @@ impl WakeLogic {
     /// The wake field of every fresh drone from all the other fresh drones at `now` (s).
     pub fn tick(&mut self, now: f64) -> Vec<WakeOutput> {
         self.view.update_freshness(now);
+        let ids: Vec<String> = self
+            .view
+            .fresh_ids(now)
+            .into_iter()
+            .map(str::to_string)
+            .collect();
+        ids.iter()
+            .filter_map(|id| self.field_for(id, now))
+            .collect()
+    }
+
+    /// The wake field of drone `id` from all the other fresh drones at `now` (s): what
+    /// [`WakeLogic::tick`] gives for `id`, alone (the event-driven node computes a drone's
+    /// field when its pose arrives). `None` if `id`'s own pose is missing or stale.
+    pub fn field_for(&self, id: &str, now: f64) -> Option<WakeOutput> {
         let kappa = self.model.params.kappa;
-        let b = self.model.b();
-        let mut out = Vec::new();
-        for id in self.view.fresh_ids(now) {
-            let Some(me) = self.view.state(id, now) else {
-                continue;
-            };
-            let (source_ids, sources) = self.view.sources_except(id, now, &self.model, self.rule);
-            let fields = fields_at(&me.pos, b, &sources);
-            out.push(WakeOutput {
-                id: id.to_string(),
-                e: fields.cost(kappa),
-                grad_e: fields.grad_cost(kappa),
-                de_dt: fields.dcost_dt(kappa),
-                upwash_speed: self
-                    .model
-                    .params
-                    .drag
-                    .upwash_speed(fields.w, self.model.params.wake.b),
-                fields,
-                source_ids,
-            });
-        }
-        out
+        let me = self.view.state(id, now)?;
+        let (source_ids, sources) = self.view.sources_except(id, now, &self.model, self.rule);
+        let fields = fields_at(&me.pos, self.model.b(), &sources);
+        Some(WakeOutput {
+            id: id.to_string(),
+            e: fields.cost(kappa),
+            grad_e: fields.grad_cost(kappa),
+            de_dt: fields.dcost_dt(kappa),
+            upwash_speed: self
+                .model
+                .params
+                .drag
+                .upwash_speed(fields.w, self.model.params.wake.b),
+            fields,
+            source_ids,
+        })
+    }
+
+    /// Logs drones going stale or coming back (see [`FleetView::update_freshness`]); the
+    /// event-driven loop calls it once per wake-up, [`WakeLogic::tick`] does it itself.
+    pub fn update_freshness(&mut self, now: f64) {
+        self.view.update_freshness(now);
     }
 
     pub fn view(&self) -> &FleetView {
@@ -322,6 +336,27 @@ mod tests {
         assert!(
             out.iter().all(|o| o.id != "cf99"),
             "no wake published for a stale drone"
+        );
+    }
+
+    #[test]
+    fn field_of_one_drone_equals_its_entry_in_a_tick() {
+        let mut l = logic(NeighbourSpeed::Measured);
+        let now = fly(
+            &mut l,
+            &[("a", 0.0, 0.0), ("b", -0.3, 0.4), ("c", -0.6, -0.35)],
+            0.25,
+            30,
+        );
+        let all = l.tick(now);
+        for id in ["a", "b", "c"] {
+            assert_eq!(l.field_for(id, now).as_ref(), Some(by_id(&all, id)), "{id}");
+        }
+        assert_eq!(l.field_for("nobody", now), None);
+        assert_eq!(
+            l.field_for("a", now + 1.0),
+            None,
+            "stale own pose: no field"
         );
     }
 

@@ -1,6 +1,6 @@
 //! The only module of this crate that touches ROS: pose subscriptions (with discovery of new
 //! `/<id>/pose` topics, shared with `anseroid_node`), message ↔ logic mapping and the
-//! wake node's loop.
+//! wake node's event-driven loop.
 
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
@@ -9,11 +9,12 @@ use anseroids_msgs::anseroids_msgs::msg::WakeField;
 use anseroids_msgs::builtin_interfaces::msg::Time;
 use anseroids_msgs::geometry_msgs::msg::{PoseStamped, Vector3};
 use anseroids_msgs::std_msgs::msg::Header;
-use anseroids_ros::{qos, Publisher, RosNode, Subscription};
+use anseroids_ros::{qos, Publisher, Registrar, RosNode, Subscription, Waiter};
 
-use crate::fleet_view::LabPose;
+use crate::fleet_view::{LabPose, PoseVerdict};
 use crate::logic::{WakeLogic, WakeOutput};
-use crate::runtime::{now_s, Ticker};
+use crate::pacing::{LatencyWindow, PublishSchedule, RATE_HEADROOM};
+use crate::runtime::now_s;
 
 /// DDS type name of `geometry_msgs/msg/PoseStamped` as discovery reports it.
 const POSE_DDS_TYPE: &str = "geometry_msgs::msg::dds_::PoseStamped_";
@@ -22,6 +23,14 @@ const DISCOVERY_PERIOD: Duration = Duration::from_secs(1);
 /// `frame_id` of published wake fields: the model plane (equals the lab `world` frame when the
 /// fleet file's `lab` transform is the identity).
 pub const WAKE_FRAME_ID: &str = "model";
+/// [`Waiter`] keys of the pose subscriptions of a [`PoseInputs`] start here (one key per
+/// drone, in subscription order); keys below it are free for a node's other subscriptions.
+pub const POSE_WAIT_KEY: usize = 16;
+/// Longest sleep of an event loop, so the stop flag and `--duration` are seen promptly.
+pub const MAX_SLEEP: Duration = Duration::from_millis(100);
+/// Fields a drone may get back to back before the per-drone rate cap holds it
+/// ([`PublishSchedule`]): 2 lets a pose stream at the fleet rate through despite jitter.
+pub const PUBLISH_BURST: u32 = 2;
 
 /// Yaw (rad, CCW about +z) of a quaternion; NaN for a non-finite or near-zero quaternion, so
 /// the pose is rejected downstream instead of read as yaw 0.
@@ -82,6 +91,25 @@ pub struct PoseInputs {
     subs: BTreeMap<String, Subscription<PoseStamped>>,
     discovery: Option<anseroids_ros::ros2_client::Context>,
     last_scan: Instant,
+    registrar: Option<Registrar>,
+    /// With a registrar: only this drone's pose wakes the waiter (`None`: every drone's).
+    wake_on: Option<String>,
+    /// Waiter key of each drone's subscription.
+    keys: BTreeMap<String, usize>,
+}
+
+/// One pose as drained from a subscription.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PoseArrival {
+    /// Drone name.
+    pub id: String,
+    /// Header stamp, s (a zero stamp replaced by the receive time).
+    pub stamp_s: f64,
+    /// The pose, lab frame.
+    pub pose: LabPose,
+    /// When RustDDS received it in this process (wall clock, s since the Unix epoch); the drain
+    /// time if the middleware gave none.
+    pub recv_s: f64,
 }
 
 impl PoseInputs {
@@ -95,6 +123,9 @@ impl PoseInputs {
             subs: BTreeMap::new(),
             discovery: None,
             last_scan: Instant::now() - DISCOVERY_PERIOD,
+            registrar: None,
+            wake_on: None,
+            keys: BTreeMap::new(),
         };
         for id in ids {
             s.add(node, id)?;
@@ -117,10 +148,44 @@ impl PoseInputs {
             return Ok(());
         }
         let topic = format!("/{id}/pose");
-        let sub = node.subscription::<PoseStamped>(&topic, &qos::sensor_data(10))?;
+        let mut sub = node.subscription::<PoseStamped>(&topic, &qos::sensor_data(10))?;
+        let key = POSE_WAIT_KEY + self.keys.len();
+        self.keys.insert(id.to_string(), key);
+        if let Some(r) = &self.registrar {
+            if self.wake_on.as_deref().is_none_or(|w| w == id) {
+                r.add(&mut sub, key)?;
+            }
+        }
         tracing::info!(%topic, "subscribed");
         self.subs.insert(id.to_string(), sub);
         Ok(())
+    }
+
+    /// Makes the pose subscriptions, present and discovered later, wake `waiter`: every
+    /// drone's, or with `only` just that drone's (a controller steps on its own pose; the
+    /// neighbours' are read when it steps). Each drone has its own key (from
+    /// [`POSE_WAIT_KEY`]; see [`PoseInputs::drain_keys`]). Drain everything once afterwards:
+    /// poses already received signal nothing.
+    pub fn attach(&mut self, waiter: &Waiter, only: Option<&str>) -> anyhow::Result<()> {
+        let r = waiter.registrar();
+        for (id, sub) in &mut self.subs {
+            if let (true, Some(&key)) = (only.is_none_or(|w| w == id), self.keys.get(id)) {
+                r.add(sub, key)?;
+            }
+        }
+        self.registrar = Some(r);
+        self.wake_on = only.map(str::to_string);
+        Ok(())
+    }
+
+    /// Number of subscriptions (grows as topics are discovered).
+    pub fn len(&self) -> usize {
+        self.subs.len()
+    }
+
+    /// No subscription at all.
+    pub fn is_empty(&self) -> bool {
+        self.subs.is_empty()
     }
 
     /// Names whose pose topic is subscribed.
@@ -159,19 +224,49 @@ impl PoseInputs {
     /// Drains every subscription: `(id, stamp s, lab pose)` in arrival order per drone.
     /// A read error on one topic is logged and that topic skipped for this tick.
     pub fn drain(&self, now: f64) -> Vec<(String, f64, LabPose)> {
+        self.drain_timed(now)
+            .into_iter()
+            .map(|a| (a.id, a.stamp_s, a.pose))
+            .collect()
+    }
+
+    /// Like [`PoseInputs::drain`], with each pose's receive time.
+    pub fn drain_timed(&self, now: f64) -> Vec<PoseArrival> {
         let mut out = Vec::new();
         for (id, sub) in &self.subs {
-            match sub.try_recv_all() {
-                Ok(msgs) => {
-                    for rx in msgs {
-                        let (st, p) = pose_from_msg(&rx.message, now);
-                        out.push((id.clone(), st, p));
-                    }
-                }
-                Err(e) => tracing::warn!(topic = %sub.topic(), error = %e, "pose read failed"),
+            Self::drain_one(id, sub, now, &mut out);
+        }
+        out
+    }
+
+    /// Like [`PoseInputs::drain_timed`], only the subscriptions whose waiter key is in `keys`
+    /// (those a wake-up reported; the others have nothing new unless they are not attached).
+    pub fn drain_keys(&self, keys: &[usize], now: f64) -> Vec<PoseArrival> {
+        let mut out = Vec::new();
+        for (id, sub) in &self.subs {
+            if self.keys.get(id).is_some_and(|k| keys.contains(k)) {
+                Self::drain_one(id, sub, now, &mut out);
             }
         }
         out
+    }
+
+    fn drain_one(id: &str, sub: &Subscription<PoseStamped>, now: f64, out: &mut Vec<PoseArrival>) {
+        match sub.try_recv_all() {
+            Ok(msgs) => {
+                for rx in msgs {
+                    let (stamp_s, pose) = pose_from_msg(&rx.message, now);
+                    let recv_s = rx.received_time.map_or(now, |t| t.to_nanos() as f64 * 1e-9);
+                    out.push(PoseArrival {
+                        id: id.to_string(),
+                        stamp_s,
+                        pose,
+                        recv_s,
+                    });
+                }
+            }
+            Err(e) => tracing::warn!(topic = %sub.topic(), error = %e, "pose read failed"),
+        }
     }
 }
 
@@ -206,7 +301,25 @@ pub fn wake_msg(o: &WakeOutput, now: f64) -> WakeField {
     }
 }
 
+/// The [`Instant`] of wall-clock time `t` (s since the Unix epoch), given the pair
+/// (`now_wall` s, `now` instant) read together.
+pub fn instant_at(t: f64, now_wall: f64, now: Instant) -> Instant {
+    let dt = t - now_wall;
+    if dt.is_finite() && dt > 0.0 {
+        now + Duration::from_secs_f64(dt.min(MAX_SLEEP.as_secs_f64()))
+    } else {
+        now
+    }
+}
+
 /// Runs the wake node until `stop` or `duration_s`.
+///
+/// Event-driven: the thread sleeps until a pose arrives; a drone's field is computed (from the
+/// newest poses of all) and published as soon as a new pose of that drone is in, at most
+/// `rate_hz` × [`RATE_HEADROOM`] per drone on average ([`PublishSchedule`], bursts of
+/// [`PUBLISH_BURST`]): a pose burst (say, a mocap hiccup delivering ten at once) gives one
+/// field, and a faster stream is held to the cap, each held drone published when its cap
+/// allows.
 pub(crate) fn run_loop(
     mut logic: WakeLogic,
     fleet_ids: Vec<String>,
@@ -215,8 +328,13 @@ pub(crate) fn run_loop(
     duration_s: Option<f64>,
     stop: &std::sync::atomic::AtomicBool,
 ) -> anyhow::Result<()> {
+    use anyhow::Context as _;
+    use std::sync::atomic::Ordering;
+
     let mut node = RosNode::new("/", "wake_sim")?;
     let mut inputs = PoseInputs::new(&mut node, fleet_ids.iter().map(String::as_str), discover)?;
+    let mut waiter = Waiter::new()?;
+    inputs.attach(&waiter, None)?;
     let mut pubs: BTreeMap<String, Publisher<WakeField>> = BTreeMap::new();
     for id in &fleet_ids {
         let p = node.publisher::<WakeField>(&format!("/{id}/wake"), &qos::reliable(10))?;
@@ -228,45 +346,90 @@ pub(crate) fn run_loop(
         rate_hz,
         drones = ?fleet_ids,
         discovery = discover && inputs.discovery.is_some(),
-        "wake_sim_node running"
+        "wake_sim_node running (event-driven: a field per new pose of each drone, capped near rate_hz)"
     );
     let start = Instant::now();
-    let mut ticker = Ticker::new(rate_hz);
+    let period = Duration::from_secs_f64(1.0 / rate_hz.max(1e-3));
+    let mut schedule = PublishSchedule::new(rate_hz * RATE_HEADROOM, PUBLISH_BURST);
+    let mut latency = LatencyWindow::default();
+    let mut published: u64 = 0;
+    let mut last_freshness = Instant::now();
     let mut last_report = Instant::now();
-    while ticker.wait(stop) {
-        if duration_s.is_some_and(|d| start.elapsed().as_secs_f64() >= d) {
+    // Everything is drained first, after a timeout and after discovery; otherwise only the
+    // subscriptions the wake-up names.
+    let mut woken: Option<Vec<usize>> = None;
+    let mut last_full_drain = Instant::now();
+    loop {
+        if stop.load(Ordering::SeqCst)
+            || duration_s.is_some_and(|d| start.elapsed().as_secs_f64() >= d)
+        {
             break;
         }
+        let known = inputs.len();
         inputs.discover(&mut node)?;
-        let now = now_s();
-        for (id, st, p) in inputs.drain(now) {
-            logic.on_pose(&id, st, p, now);
+        if inputs.len() != known || last_full_drain.elapsed() >= MAX_SLEEP {
+            woken = None;
         }
-        for o in logic.tick(now) {
+        let now = now_s();
+        if last_freshness.elapsed() >= period {
+            last_freshness = Instant::now();
+            logic.update_freshness(now);
+        }
+        let arrivals = match woken.take() {
+            Some(keys) => inputs.drain_keys(&keys, now),
+            None => {
+                last_full_drain = Instant::now();
+                inputs.drain_timed(now)
+            }
+        };
+        for a in arrivals {
+            if logic.on_pose(&a.id, a.stamp_s, a.pose, now) == PoseVerdict::Accepted {
+                schedule.on_input(&a.id, a.recv_s);
+            }
+        }
+        for (id, arrival_s) in schedule.due(now) {
+            let Some(o) = logic.field_for(&id, now) else {
+                continue;
+            };
             if !pubs.contains_key(&o.id) {
                 let p =
                     node.publisher::<WakeField>(&format!("/{}/wake", o.id), &qos::reliable(10))?;
                 pubs.insert(o.id.clone(), p);
             }
             if let Some(p) = pubs.get(&o.id) {
-                if let Err(e) = p.publish(wake_msg(&o, now)) {
-                    tracing::warn!(drone = %o.id, error = %e, "wake publish failed");
+                match p.publish(wake_msg(&o, now)) {
+                    Ok(()) => {
+                        published += 1;
+                        latency.push_s(now_s() - arrival_s);
+                    }
+                    Err(e) => tracing::warn!(drone = %o.id, error = %e, "wake publish failed"),
                 }
             }
         }
         if last_report.elapsed() >= Duration::from_secs(10) {
             last_report = Instant::now();
             let s = logic.view().stats();
+            let lat = latency.take_summary();
             tracing::info!(
                 fresh = ?logic.view().fresh_ids(now),
                 accepted = s.accepted,
                 non_finite = s.non_finite,
                 duplicate = s.duplicate,
                 out_of_order = s.out_of_order,
-                overruns = ticker.overruns,
+                published,
+                held_by_rate_cap = schedule.held(),
+                pose_to_wake_p50_us = lat.map(|l| l.p50_us.round()),
+                pose_to_wake_p99_us = lat.map(|l| l.p99_us.round()),
+                pose_to_wake_max_us = lat.map(|l| l.max_us.round()),
                 "wake_sim_node stats"
             );
         }
+        let (wall, inst) = (now_s(), Instant::now());
+        let deadline = schedule
+            .next_due()
+            .map_or(inst + MAX_SLEEP, |t| instant_at(t, wall, inst));
+        let keys = waiter.wait_until(deadline).context("waiting for poses")?;
+        woken = (!keys.is_empty()).then_some(keys);
     }
     tracing::info!("wake_sim_node stopping");
     Ok(())

@@ -245,3 +245,106 @@ fn drone_missing_from_the_fleet_file_is_taken_in() {
     let c = command(&out);
     assert_eq!((c.neighbours, c.leader.as_deref()), (1, Some("cf6")));
 }
+
+/// Polls `s` every 0.5 ms over [t0, t1) and returns the steps it gave.
+fn steps(s: &mut StepSchedule, t0: f64, t1: f64) -> Vec<(f64, Trigger, f64)> {
+    let mut out = Vec::new();
+    let mut k = 0;
+    loop {
+        let t = t0 + k as f64 * 0.0005;
+        if t >= t1 {
+            return out;
+        }
+        if let Some((tr, at)) = s.poll(t) {
+            out.push((t, tr, at));
+        }
+        k += 1;
+    }
+}
+
+#[test]
+fn each_wake_field_triggers_a_step_at_once_and_own_poses_do_not_while_it_flows() {
+    let mut s = StepSchedule::new(100.0);
+    assert_eq!(
+        s.poll(0.0).map(|x| x.0),
+        Some(Trigger::Deadline),
+        "first poll steps"
+    );
+    for k in 1..=50 {
+        let pose = k as f64 * 0.01;
+        let wake = pose + 0.002; // the field computed from that pose, 2 ms later
+        s.on_own_pose(pose);
+        if k > 1 {
+            assert_eq!(
+                s.poll(pose),
+                None,
+                "own pose {k} stepped with a wake on its way"
+            );
+        }
+        s.on_wake(wake);
+        assert_eq!(s.poll(wake), Some((Trigger::Wake, wake)), "wake {k}");
+        // nothing more until the next field
+        assert!(s.next_event_s() > wake + 0.01, "{k}: {}", s.next_event_s());
+    }
+}
+
+#[test]
+fn without_wake_fields_own_poses_trigger_and_the_deadline_keeps_the_rate() {
+    let mut s = StepSchedule::new(100.0);
+    s.poll(0.0);
+    // own poses every 10 ms, 3 ms off the deadline grid: each steps when it arrives
+    for k in 0..20 {
+        let t = 0.003 + k as f64 * 0.01;
+        s.on_own_pose(t);
+        assert_eq!(s.poll(t), Some((Trigger::OwnPose, t)), "pose {k}");
+    }
+    // every input stops: the deadline steps once per period (silence/timeouts keep running)
+    let last = 0.003 + 19.0 * 0.01;
+    let got = steps(&mut s, last + 0.0001, last + 0.5);
+    assert!(got.iter().all(|x| x.1 == Trigger::Deadline));
+    assert!(
+        (49..=50).contains(&got.len()),
+        "{} deadline steps in 0.5 s",
+        got.len()
+    );
+    for w in got.windows(2) {
+        let gap = w[1].0 - w[0].0;
+        assert!((0.0095..0.0115).contains(&gap), "gap {gap}");
+    }
+}
+
+#[test]
+fn a_late_wake_field_is_waited_for_two_periods_then_still_steps_on_arrival() {
+    let mut s = StepSchedule::new(100.0);
+    s.poll(0.0);
+    s.on_wake(0.01);
+    assert_eq!(s.poll(0.01).map(|x| x.0), Some(Trigger::Wake));
+    // the next field is 25 ms late: no step before the wait (2 periods) ends, one at its end
+    let got = steps(&mut s, 0.0105, 0.035);
+    assert_eq!(got.len(), 1, "{got:?}");
+    assert_eq!(got[0].1, Trigger::Deadline);
+    assert!((got[0].0 - 0.03).abs() < 1e-3, "{got:?}");
+    s.on_wake(0.035);
+    assert_eq!(
+        s.poll(0.035),
+        Some((Trigger::Wake, 0.035)),
+        "late field still acted on"
+    );
+}
+
+#[test]
+fn a_burst_of_wake_fields_is_capped_at_the_control_rate_and_the_last_is_held() {
+    let mut s = StepSchedule::new(100.0);
+    s.poll(0.0);
+    let mut stepped = 0;
+    for k in 0..10 {
+        let t = 1.0 + k as f64 * 0.0001;
+        s.on_wake(t);
+        stepped += usize::from(s.poll(t).is_some());
+    }
+    assert_eq!(stepped, STEP_BURST as usize, "burst beyond the cap");
+    // the newest field is held, and stepped on as soon as the cap allows
+    let due = s.next_event_s();
+    assert!(due > 1.001 && due <= 1.0 + 0.02, "held until {due}");
+    assert_eq!(s.poll(due), Some((Trigger::Wake, 1.0009)));
+}

@@ -7,7 +7,9 @@
 //!   it rclpy never sees our node's graph information and `wait_for_*` never resolve),
 //! - QoS profiles that interoperate with rclpy ([`qos`]),
 //! - typed [`Publisher`]/[`Subscription`]/[`ServiceClient`]/[`ServiceServer`] over the
-//!   generated [`anseroids_msgs`] types, with non-blocking receive and bounded waits.
+//!   generated [`anseroids_msgs`] types, with non-blocking receive and bounded waits,
+//! - a [`Waiter`] that blocks until any of several subscriptions has data or a deadline
+//!   passes, so a node acts on an input as soon as it arrives instead of on a fixed tick.
 //!
 //! ```no_run
 //! use anseroids_msgs::geometry_msgs::msg::{PoseStamped, Twist};
@@ -30,6 +32,7 @@ use std::time::{Duration, Instant};
 use anseroids_msgs::builtin_interfaces::msg::Time;
 use anseroids_msgs::{RosMessage, RosService};
 use futures::FutureExt as _;
+use ros2_client::dds::rustdds::mio1;
 use ros2_client::{MessageTypeName, Name, NodeName, NodeOptions, ServiceMapping, ServiceTypeName};
 use serde::{Deserialize, Serialize};
 
@@ -133,6 +136,9 @@ pub struct Received<T> {
     pub source_time: Option<Time>,
     /// Publisher GID as ROS prints it (hex), to tell publishers apart.
     pub publisher: String,
+    /// When RustDDS took the sample off the wire in this process (wall clock, ns since the
+    /// Unix epoch), before this node's thread read it; `None` if the middleware gave none.
+    pub received_time: Option<Time>,
 }
 
 /// A ROS 2 node with its discovery spinner running on a background thread.
@@ -453,6 +459,9 @@ impl<T: RosMessage> Subscription<T> {
                     .source_timestamp()
                     .map(|t| Time::from_nanos(t.to_nanos())),
                 publisher: format!("{:?}", info.publisher_gid()),
+                received_time: info
+                    .received_timestamp()
+                    .map(|t| Time::from_nanos(t.to_nanos())),
             })),
             Ok(None) => Ok(Take::Empty),
             Err(ros2_client::ReadError::Deserialization { reason }) => {
@@ -476,6 +485,100 @@ enum Take<T> {
     Message(Received<T>),
     Empty,
     Skipped,
+}
+
+/// Blocks a node's thread until one of its registered subscriptions has a new sample, or a
+/// deadline passes: the event-driven replacement for polling on a fixed tick.
+///
+/// Built on the mio 1 readiness that RustDDS gives every reader (a socket pair it writes to on
+/// each cache change; `take` drains it). Readiness is edge-triggered, so after a wake-up drain
+/// every subscription until it is empty ([`Subscription::try_recv_all`]), or the next sample
+/// may not wake the waiter again; data that arrived before a subscription was added signals
+/// nothing, so drain once after adding. A wake-up for a sample already taken can happen and is
+/// harmless.
+pub struct Waiter {
+    poll: mio1::Poll,
+    events: mio1::Events,
+    registrar: Registrar,
+}
+
+/// A handle that adds subscriptions to a [`Waiter`] (cheap to clone; can be kept by whatever
+/// creates subscriptions later, e.g. when a new topic is discovered).
+#[derive(Clone)]
+pub struct Registrar {
+    registry: std::sync::Arc<mio1::Registry>,
+}
+
+impl Registrar {
+    /// Wakes the waiter whenever `sub` receives a sample; [`Waiter::wait_until`] then reports
+    /// `key` (any number: keys need not be unique). A subscription belongs to one waiter.
+    pub fn add<T: RosMessage>(
+        &self,
+        sub: &mut Subscription<T>,
+        key: usize,
+    ) -> Result<(), RosError> {
+        mio1::event::Source::register(
+            &mut sub.inner,
+            &self.registry,
+            mio1::Token(key),
+            mio1::Interest::READABLE,
+        )
+        .map_err(|e| create_err(format!("waiter registration of {}", sub.topic))(e.to_string()))
+    }
+}
+
+impl Waiter {
+    /// A waiter with no subscriptions (one epoll instance).
+    pub fn new() -> Result<Self, RosError> {
+        let poll = mio1::Poll::new().map_err(|e| create_err("waiter")(e.to_string()))?;
+        let registry = poll
+            .registry()
+            .try_clone()
+            .map_err(|e| create_err("waiter")(e.to_string()))?;
+        Ok(Self {
+            poll,
+            events: mio1::Events::with_capacity(64),
+            registrar: Registrar {
+                registry: std::sync::Arc::new(registry),
+            },
+        })
+    }
+
+    /// See [`Registrar::add`].
+    pub fn add<T: RosMessage>(
+        &self,
+        sub: &mut Subscription<T>,
+        key: usize,
+    ) -> Result<(), RosError> {
+        self.registrar.add(sub, key)
+    }
+
+    /// A handle to add subscriptions later.
+    pub fn registrar(&self) -> Registrar {
+        self.registrar.clone()
+    }
+
+    /// Sleeps until a registered subscription is signalled or `deadline` passes, and returns
+    /// the keys signalled (sorted, no repeats; empty at the deadline or when a signal
+    /// interrupted the wait). The timeout has the kernel's millisecond resolution and is never
+    /// early, so a deadline may be overshot by up to ~1 ms; a sample wakes it at once.
+    pub fn wait_until(&mut self, deadline: Instant) -> Result<Vec<usize>, RosError> {
+        let timeout = deadline.saturating_duration_since(Instant::now());
+        match self.poll.poll(&mut self.events, Some(timeout)) {
+            Ok(()) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => return Ok(Vec::new()),
+            Err(e) => {
+                return Err(RosError::Read {
+                    topic: "(waiter)".into(),
+                    reason: e.to_string(),
+                })
+            }
+        }
+        let mut keys: Vec<usize> = self.events.iter().map(|e| e.token().0).collect();
+        keys.sort_unstable();
+        keys.dedup();
+        Ok(keys)
+    }
 }
 
 /// Request id of a received service request, needed to answer it.

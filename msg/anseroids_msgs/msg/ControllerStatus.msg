@@ -1,4 +1,5 @@
 # Status of one agent's constraint-driven flocking controller after a solve.
+# header.stamp: when this step's /<id>/cmd_vel was published (wall clock).
 std_msgs/Header header
 
 # Agent that this status belongs to (e.g. "cf1").
@@ -32,3 +33,20 @@ string leader
 uint32 neighbours
 # Wall-clock time spent in the solver, microseconds.
 float64 solve_time_us
+
+# Latency of this command (wall clock of this host, like the motion-capture stamps on a
+# testbed computer).
+# Header stamp of this agent's own /<id>/pose that the step used (motion-capture time).
+builtin_interfaces/Time pose_stamp
+# From that pose's arrival at this node (middleware receive time) to /<id>/cmd_vel being
+# published, microseconds; includes waiting for the wake field computed from it.
+float64 pose_to_cmd_us
+# From the arrival of the input that triggered the step (see trigger) to /<id>/cmd_vel being
+# published, microseconds: this node's own processing.
+float64 trigger_to_cmd_us
+# What triggered the step: a new /<id>/wake, a new own pose (while no wake field arrives), or
+# the fallback deadline (no wake field for one control period).
+uint8 TRIGGER_WAKE=0
+uint8 TRIGGER_OWN_POSE=1
+uint8 TRIGGER_DEADLINE=2
+uint8 trigger
