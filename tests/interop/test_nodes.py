@@ -200,6 +200,20 @@ def test_cf1_gets_finite_twists_wake_and_status(fleet, nodes):
     s = fleet.statuses[-1]
     assert s.agent_id == "cf1" and s.neighbours == 4, s
     assert math.isfinite(s.v_cmd) and math.isfinite(s.solve_time_us) and s.solve_time_us >= 0
+    # Latency fields: the stamp of a pose this test published for cf1, and in-node times.
+    from anseroids_msgs.msg import ControllerStatus
+
+    assert s.trigger in (
+        ControllerStatus.TRIGGER_WAKE,
+        ControllerStatus.TRIGGER_OWN_POSE,
+        ControllerStatus.TRIGGER_DEADLINE,
+    ), s.trigger
+    assert s.pose_stamp.sec > 0, "the step names the own pose it used"
+    for us in (s.pose_to_cmd_us, s.trigger_to_cmd_us):
+        assert math.isfinite(us) and 0.0 <= us < 1e6, us
+    assert any(
+        st.trigger == ControllerStatus.TRIGGER_WAKE for st in fleet.statuses
+    ), "with the wake node running, steps are triggered by wake fields"
     _alive(nodes)
 
 
