@@ -149,12 +149,24 @@ impl Wake {
         let bk = self.params.b;
         let (a1, a2, c1, c2) = (y - bi - bk, y + bi - bk, y - bi + bk, y + bi + bk);
         let rs = v.r_star;
-        // Outside every core U differences are logs of ratios: two logarithms instead of four.
-        let (du_a, du_c) = if a1.abs() >= rs && a2.abs() >= rs && c1.abs() >= rs && c2.abs() >= rs {
-            (v.k() * (a2 / a1).abs().ln(), v.k() * (c2 / c1).abs().ln())
-        } else {
-            (v.big_u(a2) - v.big_u(a1), v.big_u(c2) - v.big_u(c1))
-        };
+        if a1.abs() >= rs && a2.abs() >= rs && c1.abs() >= rs && c2.abs() >= rs {
+            // Outside every core (the common case): U differences are logs of ratios (two
+            // logarithms instead of four), V differences are linear, and u = k/r reuses the
+            // four reciprocals the ratios need.
+            let k = v.k();
+            let (ia1, ia2, ic1, ic2) = (1.0 / a1, 1.0 / a2, 1.0 / c1, 1.0 / c2);
+            let du_a = k * (a2 * ia1).abs().ln();
+            let du_c = k * (c2 * ic1).abs().ln();
+            let (va1, va2, vc1, vc2) = (v.big_v(a1), v.big_v(a2), v.big_v(c1), v.big_v(c2));
+            let (sa1, sa2, sc1, sc2) = (k * ia1, k * ia2, k * ic1, k * ic2);
+            let w0 = du_a - du_c;
+            let m0 = (va2 - va1) + (bk - y) * du_a - (vc2 - vc1) + (bk + y) * du_c;
+            let dw0 = sa2 - sa1 - sc2 + sc1;
+            let dm0 = bi * (sa1 + sa2 - sc1 - sc2) - w0;
+            return SpanTerms { w0, m0, dw0, dm0 };
+        }
+        let du_a = v.big_u(a2) - v.big_u(a1);
+        let du_c = v.big_u(c2) - v.big_u(c1);
         let (va1, va2, vc1, vc2) = (v.big_v(a1), v.big_v(a2), v.big_v(c1), v.big_v(c2));
         let (sa1, sa2, sc1, sc2) = (v.u(a1), v.u(a2), v.u(c1), v.u(c2));
         let w0 = du_a - du_c;
