@@ -189,6 +189,7 @@ fn draw_tracks(area: &Area<'_>, tr: &Tracks, style: &PlotStyle) -> Result<()> {
     let lateral = |p: &(f64, f64)| -dy * p.0 + dx * p.1;
     let dot_r = style.px(0.25);
     let mut dots: Vec<((f64, f64), RGBColor)> = Vec::new();
+    let mut labels: Vec<(f64, f64)> = Vec::new();
     for &ts in tr.snapshot_times.iter().filter(|t| t.is_finite()) {
         let mut pts: Vec<((f64, f64), RGBColor)> = tr
             .agents
@@ -202,12 +203,32 @@ fn draw_tracks(area: &Area<'_>, tr: &Tracks, style: &PlotStyle) -> Result<()> {
         pts.sort_by(|a, b| lateral(&a.0).total_cmp(&lateral(&b.0)));
         let outline: Vec<(f64, f64)> = pts.iter().map(|p| p.0).collect();
         polyline(&mut chart, &outline, BLACK, style.line_px)?;
-        // Time label beyond the outline's last (most lateral) agent.
+        // Time label beyond the outline's last (most lateral) agent; when snapshots coincide
+        // on screen (the formation view, a flock that holds its shape) the labels line up
+        // along the flight direction instead of printing over each other.
         if let Some(&(p, _)) = pts.last() {
             let off = style.font_px * 0.9;
             let (px, py) = chart.backend_coord(&p);
             // Screen y grows downward, so the lateral offset flips sign in y.
-            let (lx, ly) = (px as f64 - dy * off, py as f64 - dx * off);
+            let (lx0, ly0) = (px as f64 - dy * off, py as f64 - dx * off);
+            let clash = |x: f64, y: f64, placed: &[(f64, f64)]| {
+                placed.iter().any(|&(qx, qy)| {
+                    (qx - x).abs() < style.font_px * 5.5 && (qy - y).abs() < style.font_px
+                })
+            };
+            // Slots along the flight direction, alternating ahead and behind the first one.
+            let step = style.font_px * 6.0;
+            let (mut lx, mut ly) = (lx0, ly0);
+            for k in 0..=tr.snapshot_times.len() {
+                let j = if k % 2 == 1 { (k + 1) / 2 } else { k / 2 } as f64;
+                let sgn = if k % 2 == 1 { 1.0 } else { -1.0 };
+                // Screen y grows downward.
+                (lx, ly) = (lx0 + sgn * j * step * dx, ly0 - sgn * j * step * dy);
+                if !clash(lx, ly, &labels) {
+                    break;
+                }
+            }
+            labels.push((lx, ly));
             chart_text(
                 &chart,
                 &format!("t = {}", fmt_time(ts)),
