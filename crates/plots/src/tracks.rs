@@ -220,7 +220,7 @@ fn draw_tracks(area: &Area<'_>, tr: &Tracks, style: &PlotStyle) -> Result<()> {
             let step = style.font_px * 6.0;
             let (mut lx, mut ly) = (lx0, ly0);
             for k in 0..=tr.snapshot_times.len() {
-                let j = if k % 2 == 1 { (k + 1) / 2 } else { k / 2 } as f64;
+                let j = k.div_ceil(2) as f64;
                 let sgn = if k % 2 == 1 { 1.0 } else { -1.0 };
                 // Screen y grows downward.
                 (lx, ly) = (lx0 + sgn * j * step * dx, ly0 - sgn * j * step * dy);
