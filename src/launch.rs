@@ -153,6 +153,24 @@ fn say(msg: &str) {
     eprintln!("[launch] {msg}");
 }
 
+/// How often a node that stalled at start-up is started again.
+const STARTUP_RESTARTS: u32 = 2;
+
+/// `p` ended before READY with the bridge's "start-up stalled in the middleware" code (its
+/// watchdog found no progress while creating DDS endpoints; nothing was commanded).
+/// Its log is kept as `<name>.stalled-<n>.log` for the restart's log to start fresh.
+fn stalled_at_startup(p: &mut NodeProc, logs: &Path, attempt: u32) -> bool {
+    let stalled = !p.ready.load(Ordering::SeqCst)
+        && p.poll()
+            .and_then(|s| s.code())
+            .is_some_and(|c| c == fleet_bridge::EXIT_STARTUP_STALLED);
+    if stalled {
+        let from = procs::log_path(logs, &p.name);
+        let _ = std::fs::rename(&from, from.with_extension(format!("stalled-{attempt}.log")));
+    }
+    stalled
+}
+
 /// Waits until `p` printed READY (true), died, or `timeout` passed.
 fn wait_ready(p: &mut NodeProc, timeout: Duration, stop: &AtomicBool) -> bool {
     let end = Instant::now() + timeout;
@@ -226,17 +244,30 @@ pub fn launch(o: &LaunchOptions) -> anyhow::Result<LaunchReport> {
     }
     let mut mock = None;
     if fleet.fleet.backend == BackendKind::Mock {
-        let mut m = spawn(
-            &exe,
-            "mock_fleet",
-            "mock-fleet",
-            &base("mock_fleet"),
-            domain_id,
-            &logs,
-        )?;
-        if !wait_ready(&mut m, Duration::from_secs(15), &stop) {
-            say("mock_fleet not READY within 15 s; starting the others anyway");
-        }
+        let mut attempt = 0;
+        let m = loop {
+            let mut m = spawn(
+                &exe,
+                "mock_fleet",
+                "mock-fleet",
+                &base("mock_fleet"),
+                domain_id,
+                &logs,
+            )?;
+            if wait_ready(&mut m, Duration::from_secs(20), &stop) {
+                break m;
+            }
+            if attempt < STARTUP_RESTARTS && stalled_at_startup(&mut m, &logs, attempt + 1) {
+                attempt += 1;
+                say(&format!(
+                    "mock_fleet stalled while creating its endpoints (middleware): starting it \
+                     again ({attempt} of {STARTUP_RESTARTS})"
+                ));
+                continue;
+            }
+            say("mock_fleet not READY within 20 s; starting the others anyway");
+            break m;
+        };
         mock = Some(m);
     }
     let mut wake = spawn(
@@ -254,11 +285,20 @@ pub fn launch(o: &LaunchOptions) -> anyhow::Result<LaunchReport> {
         a.extend(["--id".into(), id.clone()]);
         controllers.push(spawn(&exe, &name, "anseroid", &a, domain_id, &logs)?);
     }
-    let mut bridge = {
+    let bridge_args = {
         let mut a = base("fleet_bridge");
         a.extend(["--duration".into(), o.duration_s.to_string()]);
-        spawn(&exe, "fleet_bridge", "fleet-bridge", &a, domain_id, &logs)?
+        a
     };
+    let mut bridge = spawn(
+        &exe,
+        "fleet_bridge",
+        "fleet-bridge",
+        &bridge_args,
+        domain_id,
+        &logs,
+    )?;
+    let mut bridge_restarts = 0;
     say(&format!(
         "{} nodes started in {:.1} s",
         3 + ids.len() + usize::from(mock.is_some()),
@@ -269,12 +309,32 @@ pub fn launch(o: &LaunchOptions) -> anyhow::Result<LaunchReport> {
     // Watch until the bridge is done, Ctrl-C, or the hard deadline (the bridge's own
     // service wait, take-off, formation, landing deadline, plus slack).
     let deadline = Duration::from_secs_f64(o.duration_s + fleet.lab.takeoff_s + 15.0 + 10.0 + 15.0);
-    let watch_start = Instant::now();
+    let mut watch_start = Instant::now();
     let mut unexpected = Vec::new();
     let mut bridge_status = None;
     let mut interrupted = false;
     loop {
         if let Some(s) = bridge.poll() {
+            if bridge_restarts < STARTUP_RESTARTS
+                && stalled_at_startup(&mut bridge, &logs, bridge_restarts + 1)
+            {
+                bridge_restarts += 1;
+                say(&format!(
+                    "fleet_bridge stalled while creating its endpoints (middleware), before \
+                     commanding anything: starting it again ({bridge_restarts} of \
+                     {STARTUP_RESTARTS})"
+                ));
+                bridge = spawn(
+                    &exe,
+                    "fleet_bridge",
+                    "fleet-bridge",
+                    &bridge_args,
+                    domain_id,
+                    &logs,
+                )?;
+                watch_start = Instant::now();
+                continue;
+            }
             bridge_status = Some(s);
             break;
         }

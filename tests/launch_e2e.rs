@@ -369,3 +369,52 @@ fn the_crazyswarm2_backend_flies_the_same_graph_against_a_crazyswarm2_server() {
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["agents"], 5, "{summary}");
 }
+
+/// A bridge whose start-up hangs in the middleware (injected here; seen in CI inside RustDDS
+/// endpoint creation) is ended by its watchdog before it commands anything, and the launcher
+/// starts it again: the flight still happens and the stalled attempt's log is kept.
+#[test]
+fn a_bridge_stalled_at_startup_is_restarted_and_the_fleet_flies() {
+    let _flight = one_flight();
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("run");
+    let flag = tmp.path().join("stalled-once");
+    let child = Command::new(EXE)
+        .arg("launch")
+        .arg(repo().join("config/fleet_testbed5.yaml"))
+        .args([
+            "--duration",
+            "4",
+            "--no-plots",
+            "--domain-id",
+            &(domain_id() + 2).to_string(),
+            "--out",
+        ])
+        .arg(&out)
+        .current_dir(repo())
+        .env_remove("RUST_LOG")
+        .env("ANSEROIDS_FAULT_STALL_STARTUP_ONCE", &flag)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let (status, _stdout, stderr) = wait_bounded(child, Duration::from_secs(150));
+    assert!(flag.exists(), "the fault was not injected");
+    assert!(
+        stderr.contains("fleet_bridge stalled while creating its endpoints"),
+        "no restart reported:\n{stderr}"
+    );
+    assert!(
+        status.success(),
+        "launch exited {status}\n{stderr}\n{}",
+        log_tails(&out)
+    );
+    let kept = out.join("logs/fleet_bridge.stalled-1.log");
+    let text = std::fs::read_to_string(&kept).unwrap_or_default();
+    assert!(
+        text.contains("start-up made no progress"),
+        "the stalled attempt's log ({}) lacks the watchdog's line: {text}",
+        kept.display()
+    );
+}

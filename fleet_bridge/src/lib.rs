@@ -31,4 +31,5 @@ pub use backend::{
 pub use bridge::{Bridge, BridgeConfig, ConfigError, DroneConfig, TickReport};
 pub use command::{DroneId, DronePose, UnicycleCommand};
 pub use cs2::{Crazyswarm2Backend, Cs2Options, Cs2Transport};
+pub use ros::EXIT_STARTUP_STALLED;
 pub use sequencer::FlightPhase;

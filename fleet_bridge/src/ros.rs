@@ -24,7 +24,8 @@ use anseroids_ros::{
 };
 use anyhow::Context as _;
 use std::collections::BTreeMap;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 /// Signals (SIGINT/SIGTERM) received by this process.
@@ -98,7 +99,7 @@ pub struct RosCs2Transport {
 }
 
 impl RosCs2Transport {
-    fn new(node: &mut RosNode, ids: &[DroneId]) -> anyhow::Result<Self> {
+    fn new(node: &mut RosNode, ids: &[DroneId], progress: &dyn Fn()) -> anyhow::Result<Self> {
         let q = qos::reliable(10);
         let mut drones = BTreeMap::new();
         for id in ids {
@@ -114,6 +115,7 @@ impl RosCs2Transport {
                 ready: false,
             };
             drones.insert(id.clone(), io);
+            progress();
         }
         Ok(Self {
             drones,
@@ -124,7 +126,7 @@ impl RosCs2Transport {
     /// Find every drone's four services ([`discover`]: round-robin, backoff, a report per
     /// missing drone); a drone not found by the deadline stays not ready, so it never connects
     /// and is never commanded. Returns how many were found.
-    fn discover(&mut self, node: &RosNode, policy: &DiscoveryPolicy) -> usize {
+    fn discover(&mut self, node: &RosNode, policy: &DiscoveryPolicy, progress: &dyn Fn()) -> usize {
         let ids: Vec<DroneId> = self.drones.keys().cloned().collect();
         // A found service stays found; only the missing ones are waited on, briefly.
         let slice = Duration::from_millis(20);
@@ -134,6 +136,7 @@ impl RosCs2Transport {
             policy,
             &mut WallClock::new(),
             |id| {
+                progress();
                 let io = drones.get(id).ok_or_else(|| "unknown drone".to_owned())?;
                 let check = |ok: bool, service: &str| match ok {
                     true => Ok(()),
@@ -275,8 +278,74 @@ struct BridgeIo {
 }
 
 /// Run the bridge node on `fleet` until it ends; returns how.
+/// Exit code of a bridge or mock fleet whose start-up stalled inside the middleware (see
+/// [`StartupWatchdog`]).
+pub const EXIT_STARTUP_STALLED: i32 = 6;
+
+/// Ends the process if start-up (creating the DDS endpoints, then finding the services) makes
+/// no progress for [`StartupWatchdog::STALL_S`]: RustDDS has been seen to block for good while
+/// creating endpoints during a discovery burst, with no CPU used and signals ignored. Nothing
+/// has been commanded (or served) yet at that point, so exiting (code [`EXIT_STARTUP_STALLED`])
+/// is safe and lets the launcher start a fresh process.
+struct StartupWatchdog {
+    t0: Instant,
+    last_ms: Arc<AtomicU64>,
+    done: Arc<AtomicBool>,
+}
+
+impl StartupWatchdog {
+    const STALL_S: f64 = 15.0;
+
+    fn start() -> Self {
+        let t0 = Instant::now();
+        let last_ms = Arc::new(AtomicU64::new(0));
+        let done = Arc::new(AtomicBool::new(false));
+        let (l, d) = (Arc::clone(&last_ms), Arc::clone(&done));
+        std::thread::spawn(move || {
+            while !d.load(Ordering::SeqCst) {
+                std::thread::sleep(Duration::from_millis(250));
+                let idle = t0.elapsed().as_secs_f64() - l.load(Ordering::SeqCst) as f64 / 1e3;
+                if !d.load(Ordering::SeqCst) && idle > Self::STALL_S {
+                    tracing::error!(
+                        idle_s = idle,
+                        "start-up made no progress for {:.0} s (the middleware is stuck creating                          endpoints); exiting with code {EXIT_STARTUP_STALLED} before anything                          was commanded",
+                        Self::STALL_S
+                    );
+                    std::process::exit(EXIT_STARTUP_STALLED);
+                }
+            }
+        });
+        Self { t0, last_ms, done }
+    }
+
+    fn progress(&self) {
+        let ms = self.t0.elapsed().as_millis().min(u128::from(u64::MAX)) as u64;
+        self.last_ms.store(ms, Ordering::SeqCst);
+    }
+
+    fn finish(&self) {
+        self.done.store(true, Ordering::SeqCst);
+    }
+}
+
 pub fn run_bridge(fleet: &FleetFile, opts: BridgeRosOptions) -> anyhow::Result<Exit> {
     install_signal_handler();
+    let watchdog = StartupWatchdog::start();
+    // Fault injection for the launcher's restart test: the first start (the one that creates
+    // the flag file) hangs like the middleware stall the watchdog exists for.
+    if let Some(flag) = std::env::var_os("ANSEROIDS_FAULT_STALL_STARTUP_ONCE") {
+        let first = std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&flag)
+            .is_ok();
+        if first {
+            tracing::warn!("fault injection: start-up stalls (ANSEROIDS_FAULT_STALL_STARTUP_ONCE)");
+            loop {
+                std::thread::sleep(Duration::from_secs(60));
+            }
+        }
+    }
     let cfg = bridge_config_from_fleet(fleet).context("bridge configuration")?;
     let ids = drone_ids(fleet);
     let mut node = RosNode::new("/", "fleet_bridge").context("starting the ROS node")?;
@@ -296,16 +365,18 @@ pub fn run_bridge(fleet: &FleetFile, opts: BridgeRosOptions) -> anyhow::Result<E
             .push(node.subscription(&format!("/{id}/cmd_vel"), &q)?);
         io.health
             .push(node.publisher(&format!("/{id}/health"), &q)?);
+        watchdog.progress();
     }
     let rate = fleet.fleet.rate_hz;
     match fleet.fleet.backend {
         BackendKind::Mock | BackendKind::Crazyswarm2 => {
-            let mut transport = RosCs2Transport::new(&mut node, &ids)?;
+            let mut transport = RosCs2Transport::new(&mut node, &ids, &|| watchdog.progress())?;
             let policy = DiscoveryPolicy {
                 deadline_s: opts.wait_services_s,
                 ..DiscoveryPolicy::default()
             };
-            let found = transport.discover(&node, &policy);
+            let found = transport.discover(&node, &policy, &|| watchdog.progress());
+            watchdog.finish();
             if found < ids.len() {
                 tracing::warn!(
                     found,
@@ -318,7 +389,10 @@ pub fn run_bridge(fleet: &FleetFile, opts: BridgeRosOptions) -> anyhow::Result<E
             let bridge = Bridge::new(cfg, backend).context("bridge configuration")?;
             bridge_loop(&mut io, BridgeNode::new(bridge, opts.run), rate)
         }
-        BackendKind::Crazyflie => run_crazyflie(fleet, cfg, &mut io, opts, rate),
+        BackendKind::Crazyflie => {
+            watchdog.finish();
+            run_crazyflie(fleet, cfg, &mut io, opts, rate)
+        }
     }
 }
 
@@ -477,6 +551,8 @@ pub fn run_mock_fleet(
     duration_s: Option<f64>,
 ) -> anyhow::Result<()> {
     install_signal_handler();
+    // The same RustDDS endpoint-creation stall can hit the mock fleet (seen at 11 drones).
+    let watchdog = StartupWatchdog::start();
     let drones: Vec<(DroneId, [f64; 3])> = fleet
         .drones()
         .into_iter()
@@ -502,7 +578,9 @@ pub fn run_mock_fleet(
             notify: node.server(&format!("/{id}/notify_setpoints_stop"))?,
             emergency: node.server(&format!("/{id}/emergency"))?,
         });
+        watchdog.progress();
     }
+    watchdog.finish();
     let t0 = Instant::now();
     let clock = || t0.elapsed().as_secs_f64();
     println!("READY mock_fleet drones={}", io.len());
