@@ -290,14 +290,17 @@ pub fn launch(o: &LaunchOptions) -> anyhow::Result<LaunchReport> {
         a.extend(["--duration".into(), o.duration_s.to_string()]);
         a
     };
-    let mut bridge = spawn(
-        &exe,
-        "fleet_bridge",
-        "fleet-bridge",
-        &bridge_args,
-        domain_id,
-        &logs,
-    )?;
+    let spawn_bridge = || {
+        spawn(
+            &exe,
+            "fleet_bridge",
+            "fleet-bridge",
+            &bridge_args,
+            domain_id,
+            &logs,
+        )
+    };
+    let mut bridge = spawn_bridge()?;
     let mut bridge_restarts = 0;
     say(&format!(
         "{} nodes started in {:.1} s",
@@ -307,8 +310,8 @@ pub fn launch(o: &LaunchOptions) -> anyhow::Result<LaunchReport> {
     let estop = EstopKey::start(domain_id);
 
     // Watch until the bridge is done, Ctrl-C, or the hard deadline (the bridge's own
-    // service wait, take-off, formation, landing deadline, plus slack).
-    let deadline = Duration::from_secs_f64(o.duration_s + fleet.lab.takeoff_s + 15.0 + 10.0 + 15.0);
+    // service wait of 30 s, take-off, formation, landing deadline of 10 s, plus slack).
+    let deadline = Duration::from_secs_f64(o.duration_s + fleet.lab.takeoff_s + 30.0 + 10.0 + 15.0);
     let mut watch_start = Instant::now();
     let mut unexpected = Vec::new();
     let mut bridge_status = None;
@@ -324,14 +327,7 @@ pub fn launch(o: &LaunchOptions) -> anyhow::Result<LaunchReport> {
                      commanding anything: starting it again ({bridge_restarts} of \
                      {STARTUP_RESTARTS})"
                 ));
-                bridge = spawn(
-                    &exe,
-                    "fleet_bridge",
-                    "fleet-bridge",
-                    &bridge_args,
-                    domain_id,
-                    &logs,
-                )?;
+                bridge = spawn_bridge()?;
                 watch_start = Instant::now();
                 continue;
             }
