@@ -3,7 +3,7 @@
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, OnceLock};
-use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+use std::time::{SystemTime, UNIX_EPOCH};
 
 /// Installs a stderr `tracing` subscriber (`RUST_LOG`; default `info` with the chatty DDS
 /// crates at `warn`) unless one is already set (the root `anseroids` CLI installs its own).
@@ -40,50 +40,4 @@ pub fn now_s() -> f64 {
         .duration_since(UNIX_EPOCH)
         .map(|d| d.as_secs_f64())
         .unwrap_or(0.0)
-}
-
-/// Fixed-rate loop timing: [`Ticker::wait`] sleeps until the next period boundary; a tick that
-/// overran skips the missed boundaries instead of bursting to catch up.
-#[derive(Debug)]
-pub struct Ticker {
-    period: Duration,
-    next: Instant,
-    /// Ticks whose boundary had already passed when `wait` was called.
-    pub overruns: u64,
-}
-
-impl Ticker {
-    /// `rate_hz` > 0 (validated by the fleet file).
-    pub fn new(rate_hz: f64) -> Self {
-        let period = Duration::from_secs_f64(1.0 / rate_hz.max(1e-3));
-        Self {
-            period,
-            next: Instant::now() + period,
-            overruns: 0,
-        }
-    }
-
-    /// Sleeps until the next tick, in slices of at most 100 ms so `stop` is seen promptly.
-    /// Returns false if `stop` was set.
-    pub fn wait(&mut self, stop: &AtomicBool) -> bool {
-        loop {
-            if stop.load(Ordering::SeqCst) {
-                return false;
-            }
-            let now = Instant::now();
-            if now >= self.next {
-                break;
-            }
-            std::thread::sleep((self.next - now).min(Duration::from_millis(100)));
-        }
-        self.next += self.period;
-        let now = Instant::now();
-        if self.next < now {
-            self.overruns += 1;
-            while self.next < now {
-                self.next += self.period;
-            }
-        }
-        true
-    }
 }
