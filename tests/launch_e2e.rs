@@ -56,6 +56,33 @@ fn domain_id() -> u16 {
         .unwrap_or(120 + (std::process::id() % 80) as u16)
 }
 
+/// Starts `anseroids launch FLEET ARGS --out OUT` from the repository root, with its output
+/// piped and `envs` set (RUST_LOG cleared so the logs are the default ones).
+fn launch_child(fleet: &Path, args: &[&str], out: &Path, envs: &[(&str, &Path)]) -> Child {
+    Command::new(EXE)
+        .arg("launch")
+        .arg(fleet)
+        .args(args)
+        .arg("--out")
+        .arg(out)
+        .current_dir(repo())
+        .env_remove("RUST_LOG")
+        .envs(envs.iter().copied())
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn anseroids launch")
+}
+
+/// The launcher's own lines of its stderr (the nodes' lines carry their own prefixes).
+fn launcher_lines(stderr: &str) -> Vec<&str> {
+    stderr
+        .lines()
+        .filter(|l| l.starts_with("[launch]"))
+        .collect()
+}
+
 /// Waits for `child` at most `timeout`, killing it (and failing) past that.
 fn wait_bounded(mut child: Child, timeout: Duration) -> (std::process::ExitStatus, String, String) {
     let mut out = child.stdout.take().unwrap();
@@ -111,25 +138,15 @@ fn launch_testbed5_records_every_topic_and_writes_the_summary() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("run");
     let t0 = Instant::now();
-    let child = Command::new(EXE)
-        .args(["launch", "config/fleet_testbed5.yaml", "--duration"])
-        .arg(FORMATION_S.to_string())
-        .arg("--out")
-        .arg(&out)
-        .arg("--domain-id")
-        .arg(domain_id().to_string())
-        .current_dir(repo())
-        .env_remove("RUST_LOG")
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let (duration, domain) = (FORMATION_S.to_string(), domain_id().to_string());
+    let child = launch_child(
+        &repo().join("config/fleet_testbed5.yaml"),
+        &["--duration", &duration, "--domain-id", &domain],
+        &out,
+        &[],
+    );
     let (status, stdout, stderr) = wait_bounded(child, Duration::from_secs(150));
-    let launch_lines: Vec<&str> = stderr
-        .lines()
-        .filter(|l| l.starts_with("[launch]"))
-        .collect();
+    let launch_lines = launcher_lines(&stderr);
     eprintln!(
         "launch took {:.1} s\n{}",
         t0.elapsed().as_secs_f64(),
@@ -319,32 +336,16 @@ fn the_crazyswarm2_backend_flies_the_same_graph_against_a_crazyswarm2_server() {
         .spawn()
         .unwrap();
     let out = tmp.path().join("run");
-    let child = Command::new(EXE)
-        .arg("launch")
-        .arg(&fleet)
-        .args([
-            "--duration",
-            "8",
-            "--no-plots",
-            "--domain-id",
-            &domain,
-            "--out",
-        ])
-        .arg(&out)
-        .current_dir(repo())
-        .env_remove("RUST_LOG")
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let child = launch_child(
+        &fleet,
+        &["--duration", "8", "--no-plots", "--domain-id", &domain],
+        &out,
+        &[],
+    );
     let (status, _stdout, stderr) = wait_bounded(child, Duration::from_secs(120));
     unsafe { libc::kill(server.id() as i32, libc::SIGINT) };
     let _ = server.wait();
-    let launch_lines: Vec<&str> = stderr
-        .lines()
-        .filter(|l| l.starts_with("[launch]"))
-        .collect();
+    let launch_lines = launcher_lines(&stderr);
     assert!(
         status.success(),
         "launch exited {status}\n{}\n{}",
@@ -379,26 +380,13 @@ fn a_bridge_stalled_at_startup_is_restarted_and_the_fleet_flies() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("run");
     let flag = tmp.path().join("stalled-once");
-    let child = Command::new(EXE)
-        .arg("launch")
-        .arg(repo().join("config/fleet_testbed5.yaml"))
-        .args([
-            "--duration",
-            "4",
-            "--no-plots",
-            "--domain-id",
-            &(domain_id() + 2).to_string(),
-            "--out",
-        ])
-        .arg(&out)
-        .current_dir(repo())
-        .env_remove("RUST_LOG")
-        .env("ANSEROIDS_FAULT_STALL_STARTUP_ONCE", &flag)
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let domain = (domain_id() + 2).to_string();
+    let child = launch_child(
+        &repo().join("config/fleet_testbed5.yaml"),
+        &["--duration", "4", "--no-plots", "--domain-id", &domain],
+        &out,
+        &[("ANSEROIDS_FAULT_STALL_STARTUP_ONCE", &flag)],
+    );
     let (status, _stdout, stderr) = wait_bounded(child, Duration::from_secs(150));
     assert!(flag.exists(), "the fault was not injected");
     assert!(

@@ -87,6 +87,26 @@ impl DragParams {
 /// can overflow; on the scaled equation h(t) is convex for t > 0 and Newton's
 /// method started to the right of the root decreases monotonically onto it.
 pub fn positive_quartic_root(a: f64, c: f64) -> f64 {
+    let c4 = c.sqrt().sqrt();
+    let c43 = c4 * c4 * c4;
+    if a.abs() <= c43 {
+        // The common case, |a|^⅓ ≤ c^¼ (upwash small against the drag constants): s = c^¼
+        // needs no cube root and |aa| ≤ 1, so h' = 4t³ + aa > 0.3 near the root. Newton starts
+        // from the second-order root 1 − aa/4 − aa²/32 and stops once a correction falls
+        // below 1e-9 of t: convergence is quadratic (h''/2h' < 2 here), so what remains is
+        // below 1e-17 relative, under an ulp: one step for |aa| ≤ 0.01, four at |aa| = 1.
+        let aa = a / c43;
+        let cc = c / (c43 * c4);
+        let mut t = 1.0 - 0.25 * aa - aa * aa / 32.0;
+        for _ in 0..16 {
+            let step = (t * t * t * t + aa * t - cc) / (4.0 * t * t * t + aa);
+            t -= step;
+            if step.abs() <= 1e-9 * t {
+                break;
+            }
+        }
+        return t * c4;
+    }
     // The roots below are computed once: cbrt and the fourth root cost more than the Newton steps.
     let a3 = a.abs().cbrt();
     if a > 0.0 && a * a3 >= c {
@@ -100,7 +120,6 @@ pub fn positive_quartic_root(a: f64, c: f64) -> f64 {
         return u * r;
     }
     // Otherwise scale by s = max(c^¼, |a|^⅓): t⁴ + (a/s³)t − c/s⁴ = 0 with coefficients ≤ 1.
-    let c4 = c.sqrt().sqrt();
     let s = c4.max(a3);
     let aa = a / s / s / s;
     let cc = c / s / s / s / s;

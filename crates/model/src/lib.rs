@@ -23,7 +23,9 @@ pub use controller::{
 };
 pub use drag::DragParams;
 pub use nalgebra::Vector2;
-pub use wake::{fields_at, leader_of, Fields, PairEffect, Source, Wake, WakeParams};
+pub use wake::{
+    fields_at, leader_of, upwash_fields_at, Fields, PairEffect, Source, Wake, WakeParams,
+};
 
 /// A parameter outside its domain.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -62,6 +62,12 @@ impl Vortex {
         }
     }
 
+    /// C in V(r) = C·sign(r) + (Γ/2π)·r, which holds outside the core: V(r*) − (Γ/2π)·r*, m³/s.
+    #[inline]
+    pub fn outer_v_offset(&self) -> f64 {
+        self.v_edge - self.k * self.r_star
+    }
+
     /// V(r) = ∫₀ʳ s·u(s) ds, m³/s (odd in r).
     #[inline]
     pub fn big_v(&self, r: f64) -> f64 {

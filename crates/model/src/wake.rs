@@ -63,6 +63,7 @@ pub struct Wake {
     x_reach: f64,
     y_in: f64,
     y_out: f64,
+    inv_taper: f64,
 }
 
 /// Effect of one source's wake on one receiver, in the *source's* frame.
@@ -119,6 +120,7 @@ impl Wake {
             x_reach: p.sigma_cutoff * p.sigma,
             y_in: (p.span_cutoff_b - p.taper_b) * p.b,
             y_out: p.span_cutoff_b * p.b,
+            inv_taper: 1.0 / (p.taper_b * p.b),
         })
     }
 
@@ -143,28 +145,55 @@ impl Wake {
         (s.w0, s.m0)
     }
 
-    #[inline]
+    /// The receiver's wing edges y ∓ b_i seen from the source's tip vortices at ±b_k, when
+    /// none lies in a core (the common case, where the closed forms are logs and reciprocals).
+    #[inline(always)]
+    fn outer_edges(&self, bi: f64, y: f64) -> Option<Edges> {
+        let bk = self.params.b;
+        let (a1, a2, c1, c2) = (y - bi - bk, y + bi - bk, y - bi + bk, y + bi + bk);
+        let rs = self.vortex.r_star;
+        let (pa, pc) = (a1 * a2, c1 * c2);
+        // 1/(pa·pc) is finite and non-zero for any geometry inside the cut-off; the general
+        // path takes the rest (spans of 1e76 m and more).
+        let r = 1.0 / (pa * pc);
+        let outside = a1.abs() >= rs && a2.abs() >= rs && c1.abs() >= rs && c2.abs() >= rs;
+        let edges = Edges {
+            a1,
+            a2,
+            c1,
+            c2,
+            pa,
+            pc,
+            r,
+        };
+        (outside && r.is_finite() && r != 0.0).then_some(edges)
+    }
+
+    #[inline(always)]
     fn span_terms(&self, bi: f64, y: f64) -> SpanTerms {
         let v = &self.vortex;
         let bk = self.params.b;
-        let (a1, a2, c1, c2) = (y - bi - bk, y + bi - bk, y - bi + bk, y + bi + bk);
-        let rs = v.r_star;
-        if a1.abs() >= rs && a2.abs() >= rs && c1.abs() >= rs && c2.abs() >= rs {
-            // Outside every core (the common case): U differences are logs of ratios (two
-            // logarithms instead of four), V differences are linear, and u = k/r reuses the
-            // four reciprocals the ratios need.
+        if let Some(e) = self.outer_edges(bi, y) {
+            let (a1, a2, c1, c2, r) = (e.a1, e.a2, e.c1, e.c2, e.r);
+            // Outside every core (the common case) everything reduces to two logarithms and one
+            // division. With k = Γ/2π: U differences are logs of ratios; V(r) = C·sign(r) + k·r
+            // with C = V(r*) − k·r*, so the linear parts of the V differences cancel in m; the
+            // reciprocals 1/(a1·a2), 1/(c1·c2) come from one shared division.
             let k = v.k();
-            let (ia1, ia2, ic1, ic2) = (1.0 / a1, 1.0 / a2, 1.0 / c1, 1.0 / c2);
-            let du_a = k * (a2 * ia1).abs().ln();
-            let du_c = k * (c2 * ic1).abs().ln();
-            let (va1, va2, vc1, vc2) = (v.big_v(a1), v.big_v(a2), v.big_v(c1), v.big_v(c2));
-            let (sa1, sa2, sc1, sc2) = (k * ia1, k * ia2, k * ic1, k * ic2);
+            let (ipa, ipc) = (e.pc * r, e.pa * r);
+            let du_a = k * (a2 * a2 * ipa).abs().ln();
+            let du_c = k * (c2 * c2 * ipc).abs().ln();
+            let jumps = (sgn(a2) - sgn(a1)) - (sgn(c2) - sgn(c1));
             let w0 = du_a - du_c;
-            let m0 = (va2 - va1) + (bk - y) * du_a - (vc2 - vc1) + (bk + y) * du_c;
-            let dw0 = sa2 - sa1 - sc2 + sc1;
-            let dm0 = bi * (sa1 + sa2 - sc1 - sc2) - w0;
+            let m0 = v.outer_v_offset() * jumps + (bk - y) * du_a + (bk + y) * du_c;
+            // u = k/r: Σ±u over the four edges, paired over a common denominator (a2 − a1 =
+            // c2 − c1 = 2·b_i, a1 + a2 = 2(y − b_k), c1 + c2 = 2(y + b_k)).
+            let two_bi_k = 2.0 * bi * k;
+            let dw0 = two_bi_k * (ipc - ipa);
+            let dm0 = two_bi_k * ((y - bk) * ipa - (y + bk) * ipc) - w0;
             return SpanTerms { w0, m0, dw0, dm0 };
         }
+        let (a1, a2, c1, c2) = (y - bi - bk, y + bi - bk, y - bi + bk, y + bi + bk);
         let du_a = v.big_u(a2) - v.big_u(a1);
         let du_c = v.big_u(c2) - v.big_u(c1);
         let (va1, va2, vc1, vc2) = (v.big_v(a1), v.big_v(a2), v.big_v(c1), v.big_v(c2));
@@ -180,20 +209,8 @@ impl Wake {
     /// in this source's frame. Zero beyond the range cut-off.
     #[inline]
     pub fn effect(&self, receiver_b: f64, x: f64, y: f64) -> PairEffect {
-        let d = x + self.params.mu;
-        let ay = y.abs();
-        if d.abs() > self.x_reach || ay >= self.y_out {
+        let Some((g, dg, s, ds)) = self.decay(x, y) else {
             return PairEffect::default();
-        }
-        let g = 2.0 * (-d * d * self.inv_two_sigma2).exp();
-        let dg = -2.0 * d * self.inv_two_sigma2 * g;
-        let (s, ds) = if ay <= self.y_in {
-            (1.0, 0.0)
-        } else {
-            let span = self.y_out - self.y_in;
-            let t = (ay - self.y_in) / span;
-            let s = 1.0 - t * t * (3.0 - 2.0 * t);
-            (s, -6.0 * t * (1.0 - t) / span * y.signum())
         };
         let st = self.span_terms(receiver_b, y);
         PairEffect {
@@ -206,11 +223,94 @@ impl Wake {
         }
     }
 
+    /// The upwash part of [`Wake::effect`] alone, (w, ∂w/∂x, ∂w/∂y) in the source's frame:
+    /// for receivers whose κ = 0, where the rolling moment does not enter the controller.
+    /// Outside the vortex cores it needs one logarithm instead of two.
+    #[inline]
+    pub fn upwash_effect(&self, receiver_b: f64, x: f64, y: f64) -> (f64, f64, f64) {
+        let Some((g, dg, s, ds)) = self.decay(x, y) else {
+            return (0.0, 0.0, 0.0);
+        };
+        let (w0, dw0) = self.span_upwash(receiver_b, y);
+        (g * s * w0, dg * s * w0, g * (s * dw0 + ds * w0))
+    }
+
+    /// (∫f, ∂/∂y ∫f) over the receiver's wing: w/g and its y-derivative.
+    #[inline]
+    fn span_upwash(&self, bi: f64, y: f64) -> (f64, f64) {
+        if let Some(Edges {
+            a2, c1, pa, pc, r, ..
+        }) = self.outer_edges(bi, y)
+        {
+            // w/g = k·ln|(a2/a1)/(c2/c1)| = k·ln|1 + z| with z = 4·b_i·b_k/(a1·c2) exactly
+            // (a2·c1 − a1·c2 = 4·b_i·b_k): no cancellation in the far field, where the ratio
+            // tends to 1 and ln_1p is also the faster call. ∂/∂y as in span_terms.
+            let k = self.vortex.k();
+            let z = 4.0 * bi * self.params.b * (a2 * c1) * r;
+            let l = if z > -1.0 { z.ln_1p() } else { (-1.0 - z).ln() };
+            return (k * l, 2.0 * bi * k * (pa - pc) * r);
+        }
+        self.span_upwash_general(bi, y)
+    }
+
+    /// Inside a core (or at absurd spans): rare, kept out of line so the hot path stays small.
+    #[cold]
+    #[inline(never)]
+    fn span_upwash_general(&self, bi: f64, y: f64) -> (f64, f64) {
+        let s = self.span_terms(bi, y);
+        (s.w0, s.dw0)
+    }
+
+    /// Streamwise decay g, dg/dx and the spanwise fade s, ds/dy at (x, y) in the source's
+    /// frame; None beyond the range cut-off, where the wake is exactly zero.
+    #[inline(always)]
+    fn decay(&self, x: f64, y: f64) -> Option<(f64, f64, f64, f64)> {
+        let d = x + self.params.mu;
+        if d.abs() > self.x_reach || y.abs() >= self.y_out {
+            return None;
+        }
+        let g = 2.0 * (-d * d * self.inv_two_sigma2).exp();
+        let dg = -2.0 * d * self.inv_two_sigma2 * g;
+        let (s, ds) = self.taper(y);
+        Some((g, dg, s, ds))
+    }
+
+    /// The C¹ fade over the last `taper_b` before the spanwise cut-off: factor and d/dy.
+    #[inline(always)]
+    fn taper(&self, y: f64) -> (f64, f64) {
+        let ay = y.abs();
+        if ay <= self.y_in {
+            (1.0, 0.0)
+        } else {
+            let t = (ay - self.y_in) * self.inv_taper;
+            let s = 1.0 - t * t * (3.0 - 2.0 * t);
+            (s, -6.0 * t * (1.0 - t) * self.inv_taper * y.signum())
+        }
+    }
+
     /// Largest distance (m) from a source at which its wake can be felt; used by spatial indexes.
     pub fn reach(&self) -> f64 {
         let x = self.params.mu + self.x_reach;
         x.hypot(self.y_out + self.params.b)
     }
+}
+
+/// sign(r) for r ≠ 0 (span terms only take it outside the vortex cores, where r ≠ 0).
+#[inline]
+fn sgn(r: f64) -> f64 {
+    1.0f64.copysign(r)
+}
+
+/// See [`Wake::outer_edges`]: a1, a2 = y ∓ b_i − b_k, c1, c2 = y ∓ b_i + b_k (m), their
+/// pair products pa = a1·a2, pc = c1·c2 (m²) and r = 1/(pa·pc) (1/m⁴).
+struct Edges {
+    a1: f64,
+    a2: f64,
+    c1: f64,
+    c2: f64,
+    pa: f64,
+    pc: f64,
+    r: f64,
 }
 
 struct SpanTerms {
@@ -315,11 +415,40 @@ pub fn fields_at<'a>(
     receiver_b: f64,
     sources: impl IntoIterator<Item = &'a Source>,
 ) -> Fields {
+    sum_fields(p, sources, |src, x, y| src.wake.effect(receiver_b, x, y))
+}
+
+/// [`fields_at`] without the rolling moment: W, ∇W, ∂W/∂t, with M, ∇M and ∂M/∂t left at
+/// zero. For receivers with κ = 0, whose controller never reads M (E = −W); about a third
+/// cheaper (one logarithm per source instead of two).
+pub fn upwash_fields_at<'a>(
+    p: &Vector2<f64>,
+    receiver_b: f64,
+    sources: impl IntoIterator<Item = &'a Source>,
+) -> Fields {
+    sum_fields(p, sources, |src, x, y| {
+        let (w, dw_dx, dw_dy) = src.wake.upwash_effect(receiver_b, x, y);
+        PairEffect {
+            w,
+            dw_dx,
+            dw_dy,
+            ..PairEffect::default()
+        }
+    })
+}
+
+/// Adds up `effect` (in each source's frame) over the sources, turned into the world frame.
+#[inline(always)]
+fn sum_fields<'a>(
+    p: &Vector2<f64>,
+    sources: impl IntoIterator<Item = &'a Source>,
+    effect: impl Fn(&Source, f64, f64) -> PairEffect,
+) -> Fields {
     let mut out = Fields::default();
     let mut best = 0.0;
     for (i, src) in sources.into_iter().enumerate() {
         let (x, y) = src.to_local(p);
-        let e = src.wake.effect(receiver_b, x, y);
+        let e = effect(src, x, y);
         if e.w == 0.0 && e.m == 0.0 && e.dw_dy == 0.0 {
             continue;
         }

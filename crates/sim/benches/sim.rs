@@ -1,5 +1,9 @@
 //! Simulator throughput in agent-steps per second at N = 11, 100, 1000 agents (line abreast,
 //! 0.5 m apart, Crazyswarm parameters). Run: cargo bench -p anseroids_sim
+//!
+//! The headline step is the run loop's: `step_control_only`, which skips the rolling moment
+//! where κ = 0 (the Crazyswarm case) on the steps the run does not record. `full/1000` is the
+//! step that evaluates M as well (every recorded step, and every step when κ > 0).
 use anseroids_sim::{Scenario, Simulator};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use std::path::Path;
@@ -28,10 +32,19 @@ fn bench(c: &mut Criterion) {
                 for _ in 0..10 {
                     let _ = sim.step();
                 }
-                b.iter(|| sim.step().expect("step"))
+                b.iter(|| sim.step_control_only().expect("step"))
             });
         }
     }
+    let sc = scenario(1000, "active_set");
+    g.throughput(Throughput::Elements(1000));
+    g.bench_with_input(BenchmarkId::new("active_set_full", 1000), &sc, |b, sc| {
+        let mut sim = Simulator::new(sc);
+        for _ in 0..10 {
+            let _ = sim.step();
+        }
+        b.iter(|| sim.step().expect("step"))
+    });
     // The same N = 1000 line with the wake cut off at 10 b instead of the default 20 b (the
     // spanwise effect there is ~2 % of the peak instead of ~0.5 %): what the cut-off costs.
     let text = std::fs::read_to_string(
@@ -54,7 +67,7 @@ fn bench(c: &mut Criterion) {
             for _ in 0..10 {
                 let _ = sim.step();
             }
-            b.iter(|| sim.step().expect("step"))
+            b.iter(|| sim.step_control_only().expect("step"))
         },
     );
     g.finish();

@@ -3,8 +3,8 @@
 
 use crate::scenario::{NeighbourSpeed, Scenario};
 use anseroids_model::{
-    fields_at, integrate, step_with_fields, AgentState, ControlError, ControllerParams, Mode,
-    Source, StepOutput, Vector2,
+    fields_at, integrate, step_with_fields, upwash_fields_at, AgentState, ControlError,
+    ControllerParams, Mode, Source, StepOutput, Vector2,
 };
 
 /// Fleets at most this large are searched exhaustively; larger ones use a spatial grid.
@@ -131,8 +131,20 @@ impl<'s> Simulator<'s> {
         }
     }
 
-    /// Advances one step of dt.
+    /// Advances one step of dt, evaluating every field the step reports (W, M, E).
     pub fn step(&mut self) -> Result<(), SimError> {
+        self.advance(true)
+    }
+
+    /// Advances one step of dt as [`Simulator::step`] does, with the same commands and states,
+    /// but skips the rolling moment M of agents whose κ = 0 (their controller never reads it):
+    /// their `last.m` is NaN, "not evaluated", and their `last.e` is −W as always. The run
+    /// loop takes it for the steps it does not record.
+    pub fn step_control_only(&mut self) -> Result<(), SimError> {
+        self.advance(false)
+    }
+
+    fn advance(&mut self, report_moment: bool) -> Result<(), SimError> {
         self.update_membership();
         let dt = self.scenario.file.dt;
         let active: Vec<usize> = (0..self.agents.len())
@@ -165,7 +177,10 @@ impl<'s> Simulator<'s> {
             let mut consider = |j: usize, idx: &mut Vec<usize>| {
                 if j != k {
                     let d2 = (sources[j].pos - me).norm_squared();
-                    min_sep2 = min_sep2.min(d2);
+                    // Positions are finite, so no NaN: a plain compare keeps the chain short.
+                    if d2 < min_sep2 {
+                        min_sep2 = d2;
+                    }
                     // Beyond the largest reach a wake is exactly zero (the cut-off).
                     if d2 <= reach2 {
                         idx.push(j);
@@ -179,18 +194,23 @@ impl<'s> Simulator<'s> {
             self.min_separation = self.min_separation.min(min_sep2.sqrt());
             let spec = &self.scenario.agents[i];
             let state = &self.agents[i].state;
-            let fields = fields_at(
-                &state.pos,
-                spec.model.b(),
-                self.buf_idx.iter().map(|&j| &sources[j]),
-            );
-            let out = step_with_fields(&spec.model, &self.ctrl, state, &fields, dt).map_err(
+            let near = self.buf_idx.iter().map(|&j| &sources[j]);
+            let moment = report_moment || spec.model.params.kappa != 0.0;
+            let fields = if moment {
+                fields_at(&state.pos, spec.model.b(), near)
+            } else {
+                upwash_fields_at(&state.pos, spec.model.b(), near)
+            };
+            let mut out = step_with_fields(&spec.model, &self.ctrl, state, &fields, dt).map_err(
                 |source| SimError::Control {
                     agent: self.agents[i].id.clone(),
                     t: self.t,
                     source,
                 },
             )?;
+            if !moment {
+                out.m = f64::NAN;
+            }
             outs.push((i, out));
         }
         for (i, out) in outs {
@@ -282,6 +302,44 @@ impl Grid {
 mod tests {
     use super::*;
     use std::path::Path;
+
+    /// The agents after `steps` of [`Simulator::step`] and of [`Simulator::step_control_only`].
+    fn run_both(config: &str, steps: usize) -> (Vec<SimAgent>, Vec<SimAgent>) {
+        let text = std::fs::read_to_string(
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config").join(config),
+        )
+        .expect("config file")
+        .replace("solver: clarabel", "solver: active_set");
+        let sc = Scenario::from_yaml(&text, Path::new(config)).expect("valid");
+        let (mut full, mut lean) = (Simulator::new(&sc), Simulator::new(&sc));
+        for _ in 0..steps {
+            full.step().expect("full step");
+            lean.step_control_only().expect("control-only step");
+        }
+        (full.agents, lean.agents)
+    }
+
+    #[test]
+    fn skipping_the_moment_at_kappa_zero_flies_the_same_flock() {
+        let (full, lean) = run_both("flock11.yaml", 500);
+        for (f, l) in full.iter().zip(&lean) {
+            // W takes another closed form (one logarithm): equal up to rounding.
+            assert!((f.state.pos - l.state.pos).norm() < 1e-9, "{} moved apart", f.id);
+            let (fo, lo) = (f.last.expect("stepped"), l.last.expect("stepped"));
+            assert!((fo.w - lo.w).abs() <= 1e-9 * (1.0 + fo.w.abs()));
+            assert_eq!(fo.mode, lo.mode);
+            assert!(fo.m.is_finite() && lo.m.is_nan(), "M is reported as not evaluated");
+        }
+    }
+
+    #[test]
+    fn agents_with_a_rolling_moment_cost_always_get_it() {
+        let (full, lean) = run_both("pair.yaml", 300);
+        for (f, l) in full.iter().zip(&lean) {
+            assert_eq!(f.state.pos, l.state.pos, "{}", f.id);
+            assert_eq!(f.last.map(|o| o.m), l.last.map(|o| o.m));
+        }
+    }
 
     #[test]
     fn spatial_grid_finds_every_wake_the_exhaustive_search_finds() {

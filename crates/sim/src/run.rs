@@ -166,7 +166,12 @@ pub fn run(scenario: &Scenario, progress: &mut dyn FnMut(u64, u64)) -> Result<Ru
             pre.clear();
             pre.extend(sim.agents.iter().enumerate().map(|(i, a)| (i, a.state)));
         }
-        sim.step()?;
+        let last = k + 1 == total;
+        if record || last {
+            sim.step()?;
+        } else {
+            sim.step_control_only()?;
+        }
         if record {
             for &(i, s) in &pre {
                 let a = &sim.agents[i];
@@ -189,7 +194,6 @@ pub fn run(scenario: &Scenario, progress: &mut dyn FnMut(u64, u64)) -> Result<Ru
                 }
             }
         }
-        let last = k + 1 == total;
         if (k + 1) % shape_every == 0 && (sim.agents.len() <= SHAPE_SAMPLE_MAX_AGENTS || last) {
             shapes.push((sim.t, shape_now(&sim)));
         }

@@ -278,3 +278,58 @@ proptest! {
         prop_assert!((p.m + q.m).abs() <= 1e-12 * (1.0 + p.m.abs()));
     }
 }
+
+proptest! {
+    #[test]
+    fn upwash_only_path_agrees_with_the_full_effect(x in -6.0f64..3.0, y in -16.0f64..16.0, bi in 0.05f64..1.5) {
+        let wk = raven();
+        let full = wk.effect(bi, x, y);
+        let (w, dw_dx, dw_dy) = wk.upwash_effect(bi, x, y);
+        let tol = |a: f64| 1e-10 * (1.0 + a.abs());
+        prop_assert!((w - full.w).abs() <= tol(full.w), "w {} vs {}", w, full.w);
+        prop_assert!((dw_dx - full.dw_dx).abs() <= tol(full.dw_dx));
+        prop_assert!((dw_dy - full.dw_dy).abs() <= tol(full.dw_dy), "dw_dy {} vs {}", dw_dy, full.dw_dy);
+    }
+
+    #[test]
+    fn upwash_only_path_is_finite_on_vortex_centres_and_span_edges(k in 0usize..8, x in -5.0f64..2.0, bi in 0.1f64..2.0) {
+        let wk = raven();
+        let (b, r) = (wk.params.b, wk.vortex.r_star);
+        let ys = [b - bi, b + bi, -b + bi, b + r - bi, b - r + bi, b, b + r, 0.0];
+        let (w, dw_dx, dw_dy) = wk.upwash_effect(bi, x, ys[k]);
+        prop_assert!(w.is_finite() && dw_dx.is_finite() && dw_dy.is_finite());
+    }
+}
+
+#[test]
+fn upwash_fields_are_the_w_part_of_the_full_fields() {
+    let wk = raven();
+    let sources: Vec<Source> = (0..12)
+        .map(|j| {
+            let j = j as f64;
+            Source::new(
+                Vector2::new(-0.4 * j, 1.1 * j - 6.0),
+                0.03 * j,
+                11.0 + 0.1 * j,
+                wk,
+            )
+        })
+        .collect();
+    for p in [
+        Vector2::new(-3.0, 0.4),
+        Vector2::new(-1.0, -2.2),
+        Vector2::new(-0.8, -1.4),
+    ] {
+        let full = fields_at(&p, 0.7, &sources);
+        let w = upwash_fields_at(&p, 0.7, &sources);
+        assert!(
+            full.contributors > 2,
+            "the test point must see several wakes"
+        );
+        assert!((w.w - full.w).abs() <= 1e-10 * (1.0 + full.w.abs()));
+        assert!((w.grad_w - full.grad_w).norm() <= 1e-10 * (1.0 + full.grad_w.norm()));
+        assert!((w.dw_dt - full.dw_dt).abs() <= 1e-10 * (1.0 + full.dw_dt.abs()));
+        assert_eq!(w.strongest.map(|s| s.0), full.strongest.map(|s| s.0));
+        assert_eq!((w.m, w.dm_dt), (0.0, 0.0));
+    }
+}
