@@ -20,7 +20,8 @@ use anseroids_msgs::crazyflie_interfaces::srv::{Land, NotifySetpointsStop, Takeo
 use anseroids_msgs::geometry_msgs::msg::{PoseStamped, Twist};
 use anseroids_msgs::std_srvs::srv::{Empty, EmptyResponse};
 use anseroids_ros::{
-    qos, Publisher, RequestId, RosNode, ServiceClient, ServiceServer, Subscription,
+    qos, Publisher, RequestId, RosError, RosNode, ServiceClient, ServiceServer, StallGuard,
+    Subscription,
 };
 use anyhow::Context as _;
 use std::collections::BTreeMap;
@@ -99,7 +100,7 @@ pub struct RosCs2Transport {
 }
 
 impl RosCs2Transport {
-    fn new(node: &mut RosNode, ids: &[DroneId], progress: &dyn Fn()) -> anyhow::Result<Self> {
+    fn new(node: &mut RosNode, ids: &[DroneId], progress: &dyn Fn()) -> Result<Self, RosError> {
         let q = qos::reliable(10);
         let mut drones = BTreeMap::new();
         for id in ids {
@@ -286,7 +287,10 @@ pub const EXIT_STARTUP_STALLED: i32 = 6;
 /// no progress for [`StartupWatchdog::STALL_S`]: RustDDS has been seen to block for good while
 /// creating endpoints during a discovery burst, with no CPU used and signals ignored. Nothing
 /// has been commanded (or served) yet at that point, so exiting (code [`EXIT_STARTUP_STALLED`])
-/// is safe and lets the launcher start a fresh process.
+/// is safe and lets the launcher start a fresh process. [`RosNode::build`] already starts the
+/// endpoints over on a fresh participant when that happens (the RustDDS discovery deadlock it
+/// documents), so this is the second guard.
+#[derive(Clone)]
 struct StartupWatchdog {
     t0: Instant,
     last_ms: Arc<AtomicU64>,
@@ -348,29 +352,37 @@ pub fn run_bridge(fleet: &FleetFile, opts: BridgeRosOptions) -> anyhow::Result<E
     }
     let cfg = bridge_config_from_fleet(fleet).context("bridge configuration")?;
     let ids = drone_ids(fleet);
-    let mut node = RosNode::new("/", "fleet_bridge").context("starting the ROS node")?;
-    let (q, sensor) = (qos::reliable(10), qos::sensor_data(10));
-    let mut io = BridgeIo {
-        ids: ids.clone(),
-        poses: Vec::new(),
-        cmds: Vec::new(),
-        health: Vec::new(),
-        estop_srv: node.server::<Empty>("/emergency_stop")?,
-        estop_topic: node.subscription::<StdEmpty>("/emergency_stop", &q)?,
-    };
-    for id in &ids {
-        io.poses
-            .push(node.subscription(&format!("/{id}/pose"), &sensor)?);
-        io.cmds
-            .push(node.subscription(&format!("/{id}/cmd_vel"), &q)?);
-        io.health
-            .push(node.publisher(&format!("/{id}/health"), &q)?);
-        watchdog.progress();
-    }
+    let backend = fleet.fleet.backend;
+    let cs2 = matches!(backend, BackendKind::Mock | BackendKind::Crazyswarm2);
+    let (setup_ids, wd) = (ids.clone(), watchdog.clone());
+    let (node, (mut io, transport)) = build_node("fleet_bridge", move |node| {
+        let (q, sensor) = (qos::reliable(10), qos::sensor_data(10));
+        let mut io = BridgeIo {
+            ids: setup_ids.clone(),
+            poses: Vec::new(),
+            cmds: Vec::new(),
+            health: Vec::new(),
+            estop_srv: node.server::<Empty>("/emergency_stop")?,
+            estop_topic: node.subscription::<StdEmpty>("/emergency_stop", &q)?,
+        };
+        for id in &setup_ids {
+            io.poses
+                .push(node.subscription(&format!("/{id}/pose"), &sensor)?);
+            io.cmds
+                .push(node.subscription(&format!("/{id}/cmd_vel"), &q)?);
+            io.health
+                .push(node.publisher(&format!("/{id}/health"), &q)?);
+            wd.progress();
+        }
+        let transport = match cs2 {
+            true => Some(RosCs2Transport::new(node, &setup_ids, &|| wd.progress())?),
+            false => None,
+        };
+        Ok((io, transport))
+    })?;
     let rate = fleet.fleet.rate_hz;
-    match fleet.fleet.backend {
-        BackendKind::Mock | BackendKind::Crazyswarm2 => {
-            let mut transport = RosCs2Transport::new(&mut node, &ids, &|| watchdog.progress())?;
+    match (backend, transport) {
+        (BackendKind::Mock | BackendKind::Crazyswarm2, Some(mut transport)) => {
             let policy = DiscoveryPolicy {
                 deadline_s: opts.wait_services_s,
                 ..DiscoveryPolicy::default()
@@ -389,10 +401,32 @@ pub fn run_bridge(fleet: &FleetFile, opts: BridgeRosOptions) -> anyhow::Result<E
             let bridge = Bridge::new(cfg, backend).context("bridge configuration")?;
             bridge_loop(&mut io, BridgeNode::new(bridge, opts.run), rate)
         }
-        BackendKind::Crazyflie => {
+        (BackendKind::Crazyflie, _) => {
             watchdog.finish();
             run_crazyflie(fleet, cfg, &mut io, opts, rate)
         }
+        (BackendKind::Mock | BackendKind::Crazyswarm2, None) => {
+            anyhow::bail!("the crazyswarm2 transport was not created")
+        }
+    }
+}
+
+/// [`RosNode::build`] on `ROS_DOMAIN_ID` with the default [`StallGuard`]; when every attempt
+/// stalled, exits with [`EXIT_STARTUP_STALLED`] (nothing was commanded or served yet) so the
+/// launcher starts a fresh process, as the watchdog would.
+fn build_node<T, F>(name: &str, setup: F) -> anyhow::Result<(RosNode, T)>
+where
+    T: Send + 'static,
+    F: Fn(&mut RosNode) -> Result<T, RosError> + Send + Sync + 'static,
+{
+    let domain = anseroids_ros::domain_id_from_env().context("ROS_DOMAIN_ID")?;
+    match RosNode::build(domain, "/", name, StallGuard::default(), setup) {
+        Ok(built) => Ok(built),
+        Err(e @ RosError::Stalled { .. }) => {
+            tracing::error!("{e}; exiting with code {EXIT_STARTUP_STALLED}");
+            std::process::exit(EXIT_STARTUP_STALLED);
+        }
+        Err(e) => Err(e).context("starting the ROS node"),
     }
 }
 
@@ -560,26 +594,32 @@ pub fn run_mock_fleet(
         .collect();
     let cfg_battery = cfg.battery.is_some();
     let mut logic = MockFleetNode::new(cfg, drones.iter().cloned());
-    let mut node = RosNode::new("/", "mock_fleet").context("starting the ROS node")?;
-    let q = qos::reliable(10);
-    let mut io = Vec::new();
-    for (id, _) in &drones {
-        io.push(MockIo {
-            id: id.clone(),
-            pose: node.publisher(&format!("/{id}/pose"), &q)?,
-            status: match cfg_battery {
-                true => Some(node.publisher(&format!("/{id}/status"), &q)?),
-                false => None,
-            },
-            vel: node.subscription(&format!("/{id}/cmd_velocity_world"), &q)?,
-            hover: node.subscription(&format!("/{id}/cmd_hover"), &q)?,
-            takeoff: node.server(&format!("/{id}/takeoff"))?,
-            land: node.server(&format!("/{id}/land"))?,
-            notify: node.server(&format!("/{id}/notify_setpoints_stop"))?,
-            emergency: node.server(&format!("/{id}/emergency"))?,
-        });
-        watchdog.progress();
-    }
+    let (ids, wd) = (
+        drones.iter().map(|(id, _)| id.clone()).collect::<Vec<_>>(),
+        watchdog.clone(),
+    );
+    let (_node, io) = build_node("mock_fleet", move |node| {
+        let q = qos::reliable(10);
+        let mut io = Vec::new();
+        for id in &ids {
+            io.push(MockIo {
+                id: id.clone(),
+                pose: node.publisher(&format!("/{id}/pose"), &q)?,
+                status: match cfg_battery {
+                    true => Some(node.publisher(&format!("/{id}/status"), &q)?),
+                    false => None,
+                },
+                vel: node.subscription(&format!("/{id}/cmd_velocity_world"), &q)?,
+                hover: node.subscription(&format!("/{id}/cmd_hover"), &q)?,
+                takeoff: node.server(&format!("/{id}/takeoff"))?,
+                land: node.server(&format!("/{id}/land"))?,
+                notify: node.server(&format!("/{id}/notify_setpoints_stop"))?,
+                emergency: node.server(&format!("/{id}/emergency"))?,
+            });
+            wd.progress();
+        }
+        Ok(io)
+    })?;
     watchdog.finish();
     let t0 = Instant::now();
     let clock = || t0.elapsed().as_secs_f64();

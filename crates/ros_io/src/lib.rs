@@ -9,7 +9,9 @@
 //! - typed [`Publisher`]/[`Subscription`]/[`ServiceClient`]/[`ServiceServer`] over the
 //!   generated [`anseroids_msgs`] types, with non-blocking receive and bounded waits,
 //! - a [`Waiter`] that blocks until any of several subscriptions has data or a deadline
-//!   passes, so a node acts on an input as soon as it arrives instead of on a fixed tick.
+//!   passes, so a node acts on an input as soon as it arrives instead of on a fixed tick,
+//! - [`RosNode::build`]: endpoint creation that survives the RustDDS discovery deadlock
+//!   (documented there) by starting over on a fresh participant.
 //!
 //! ```no_run
 //! use anseroids_msgs::geometry_msgs::msg::{PoseStamped, Twist};
@@ -26,6 +28,8 @@
 //! ```
 
 use std::marker::PhantomData;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
@@ -95,6 +99,17 @@ pub enum RosError {
     /// The spinner thread could not be started.
     #[error("could not start the spinner thread: {0}")]
     Spinner(String),
+    /// Every attempt of [`RosNode::build`] stalled inside RustDDS while creating endpoints.
+    #[error(
+        "creating the DDS endpoints of {node} stalled {attempts} times (RustDDS discovery \
+         deadlock, see RosNode::build)"
+    )]
+    Stalled {
+        /// Fully qualified node name.
+        node: String,
+        /// Attempts made, each on a fresh DDS participant.
+        attempts: usize,
+    },
 }
 
 /// Reads `ROS_DOMAIN_ID` like rcl does: unset or empty means 0, otherwise an integer in
@@ -150,6 +165,39 @@ pub struct RosNode {
     _spinner: JoinHandle<()>,
     _context: ros2_client::Context,
     domain_id: u16,
+    /// Steps of start-up completed (participant, node, spinner, every endpoint), for
+    /// [`RosNode::build`] to tell a stalled creation from a slow one.
+    progress: Arc<AtomicU64>,
+}
+
+/// How [`RosNode::build`] guards the creation of a node's endpoints.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct StallGuard {
+    /// A creation step (participant, node, one endpoint) that has not returned after this long
+    /// is taken as stalled. Normal steps take milliseconds even on a loaded host.
+    pub stall: Duration,
+    /// Attempts in all, each on a fresh DDS participant.
+    pub attempts: usize,
+}
+
+impl Default for StallGuard {
+    fn default() -> Self {
+        Self {
+            stall: Duration::from_secs(3),
+            attempts: 3,
+        }
+    }
+}
+
+/// Bound on the spinner creating its own readers at start-up.
+const SPINNER_START: Duration = Duration::from_secs(10);
+
+fn node_name(namespace: &str, name: &str) -> Result<NodeName, RosError> {
+    let ns = if namespace.is_empty() { "/" } else { namespace };
+    NodeName::new(ns, name).map_err(|e| RosError::BadName {
+        name: format!("{ns}/{name}"),
+        reason: e.to_string(),
+    })
 }
 
 fn create_err(what: impl Into<String>) -> impl FnOnce(String) -> RosError {
@@ -166,42 +214,158 @@ impl RosNode {
 
     /// Like [`RosNode::new`] with an explicit domain id (0..=232).
     pub fn with_domain(domain_id: u16, namespace: &str, name: &str) -> Result<Self, RosError> {
+        let node_name = node_name(namespace, name)?;
+        Self::start(domain_id, node_name, Arc::new(AtomicU64::new(0)))
+    }
+
+    fn start(
+        domain_id: u16,
+        node_name: NodeName,
+        progress: Arc<AtomicU64>,
+    ) -> Result<Self, RosError> {
         if domain_id > MAX_DOMAIN_ID {
             return Err(RosError::BadDomainId {
                 value: domain_id.to_string(),
             });
         }
-        let ns = if namespace.is_empty() { "/" } else { namespace };
-        let node_name = NodeName::new(ns, name).map_err(|e| RosError::BadName {
-            name: format!("{ns}/{name}"),
-            reason: e.to_string(),
-        })?;
+        let step = || progress.fetch_add(1, Ordering::SeqCst);
+        let fq = node_name.fully_qualified_name();
         let context = ros2_client::Context::with_options(
             ros2_client::ContextOptions::new().domain_id(domain_id),
         )
         .map_err(|e| create_err(format!("DDS participant on domain {domain_id}"))(e.to_string()))?;
+        step();
         let mut node = context
             .new_node(node_name, NodeOptions::new())
-            .map_err(|e| create_err(format!("node {ns}/{name}"))(e.to_string()))?;
+            .map_err(|e| create_err(format!("node {fq}"))(e.to_string()))?;
+        step();
         let spinner = node
             .spinner()
             .map_err(|e| create_err("spinner")(e.to_string()))?;
-        let fq = node.fully_qualified_name();
+        step();
+        // The spinner creates two readers of its own on its first poll. Endpoint creation on
+        // two threads at once is one way into the RustDDS discovery deadlock (see
+        // `RosNode::build`), so the caller's endpoints wait until the spinner's exist.
+        let (init_tx, init_rx) = std::sync::mpsc::sync_channel::<()>(1);
+        let spin_fq = fq.clone();
         let handle = std::thread::Builder::new()
             .name(format!("ros-spin{}", fq.replace('/', "-")))
             .spawn(move || {
-                if let Err(e) = futures::executor::block_on(spinner.spin()) {
-                    tracing::error!(node = %fq, error = %e, "ROS spinner stopped with an error");
+                let mut spin = std::pin::pin!(spinner.spin());
+                let mut init_tx = Some(init_tx);
+                let run = futures::future::poll_fn(|cx| {
+                    let poll = std::future::Future::poll(spin.as_mut(), cx);
+                    if let Some(tx) = init_tx.take() {
+                        let _ = tx.send(());
+                    }
+                    poll
+                });
+                if let Err(e) = futures::executor::block_on(run) {
+                    tracing::error!(node = %spin_fq, error = %e, "ROS spinner stopped with an error");
                 }
             })
             .map_err(|e| RosError::Spinner(e.to_string()))?;
-        tracing::info!(node = %node.fully_qualified_name(), domain_id, "ROS node started");
+        if init_rx.recv_timeout(SPINNER_START).is_err() {
+            // The spinner is stuck in RustDDS; dropping the node and participant could block on
+            // the same locks, so they are leaked with it.
+            std::mem::forget(node);
+            std::mem::forget(context);
+            return Err(RosError::Timeout(
+                SPINNER_START,
+                format!("the spinner of {fq}"),
+            ));
+        }
+        step();
+        tracing::info!(node = %fq, domain_id, "ROS node started");
         Ok(Self {
             node,
             _spinner: handle,
             _context: context,
             domain_id,
+            progress,
         })
+    }
+
+    /// Creates node `name` in `namespace` on `domain_id` and runs `setup` on it (create the
+    /// endpoints there), guarded against a RustDDS deadlock: on a fresh DDS participant again
+    /// if a creation step stalls for `guard.stall`, at most `guard.attempts` times.
+    ///
+    /// The deadlock (RustDDS 0.15): the discovery thread handles a new local endpoint in
+    /// `Discovery::add_local_reader`/`add_local_writer` holding the discovery-DB *read* guard
+    /// while it sends one notification per endpoint already on that topic into a 32-slot
+    /// channel that only the participant event loop drains. In a discovery burst that channel
+    /// is full; the next endpoint creation (`create_datawriter`/`create_datareader`) then waits
+    /// for the DB *write* lock, std's RwLock queues the event loop's next *read* behind that
+    /// waiting writer, and none of the three threads ever moves again (no CPU, and the caller,
+    /// blocked in the lock, never sees a signal). Nothing outside RustDDS can release it, so
+    /// the stalled attempt is abandoned: its threads stay blocked and its participant stays
+    /// silent until the peers' lease on it runs out. `setup` must therefore only create
+    /// endpoints and report progress: it may run more than once.
+    pub fn build<T, F>(
+        domain_id: u16,
+        namespace: &str,
+        name: &str,
+        guard: StallGuard,
+        setup: F,
+    ) -> Result<(RosNode, T), RosError>
+    where
+        T: Send + 'static,
+        F: Fn(&mut RosNode) -> Result<T, RosError> + Send + Sync + 'static,
+    {
+        let node_name = node_name(namespace, name)?;
+        let fq = node_name.fully_qualified_name();
+        let setup = Arc::new(setup);
+        let attempts = guard.attempts.max(1);
+        for attempt in 1..=attempts {
+            let progress = Arc::new(AtomicU64::new(0));
+            let (tx, rx) = std::sync::mpsc::channel();
+            let (setup, nn, p) = (Arc::clone(&setup), node_name.clone(), Arc::clone(&progress));
+            let span = tracing::Span::current();
+            std::thread::Builder::new()
+                .name("ros-setup".into())
+                .spawn(move || {
+                    let _span = span.enter();
+                    let built = RosNode::start(domain_id, nn, p).and_then(|mut node| {
+                        let t = setup(&mut node)?;
+                        Ok((node, t))
+                    });
+                    // The receiver is gone if this attempt was given up as stalled.
+                    let _ = tx.send(built);
+                })
+                .map_err(|e| RosError::Spinner(e.to_string()))?;
+            let (mut seen, mut since) = (progress.load(Ordering::SeqCst), Instant::now());
+            loop {
+                match rx.recv_timeout(Duration::from_millis(50)) {
+                    Ok(built) => return built,
+                    Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
+                        return Err(create_err(format!("node {fq}"))(
+                            "the setup thread ended without a result (panic)".into(),
+                        ))
+                    }
+                    Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {}
+                }
+                let now = progress.load(Ordering::SeqCst);
+                if now != seen {
+                    (seen, since) = (now, Instant::now());
+                } else if since.elapsed() >= guard.stall {
+                    tracing::warn!(
+                        node = %fq,
+                        attempt,
+                        attempts,
+                        steps = now,
+                        "DDS endpoint creation stalled (RustDDS discovery deadlock); abandoning \
+                         this participant and starting over on a fresh one"
+                    );
+                    break;
+                }
+            }
+        }
+        Err(RosError::Stalled { node: fq, attempts })
+    }
+
+    /// Counts one completed creation step (see [`RosNode::build`]).
+    fn step(&self) {
+        self.progress.fetch_add(1, Ordering::SeqCst);
     }
 
     /// DDS domain id this node lives on.
@@ -232,9 +396,12 @@ impl RosNode {
         qos: &ros2_client::QosProfile,
     ) -> Result<ros2_client::dds::rustdds::Topic, RosError> {
         let name = parse_name(topic)?;
-        self.node
+        let t = self
+            .node
             .create_topic(&name, type_name, qos)
-            .map_err(|e| create_err(format!("topic {topic}"))(e.to_string()))
+            .map_err(|e| create_err(format!("topic {topic}"))(e.to_string()))?;
+        self.step();
+        Ok(t)
     }
 
     /// Publisher of `T` on `topic` (absolute `/cf1/cmd_vel`, or relative to the node
@@ -249,6 +416,7 @@ impl RosNode {
             .node
             .create_publisher::<Wire<T>>(&t, Some(qos.clone()))
             .map_err(|e| create_err(format!("publisher {topic}"))(e.to_string()))?;
+        self.step();
         Ok(Publisher {
             inner,
             topic: topic.to_string(),
@@ -266,6 +434,7 @@ impl RosNode {
             .node
             .create_subscription::<Wire<T>>(&t, Some(qos.clone()))
             .map_err(|e| create_err(format!("subscription {topic}"))(e.to_string()))?;
+        self.step();
         Ok(Subscription {
             inner,
             topic: topic.to_string(),
@@ -287,6 +456,7 @@ impl RosNode {
                 q,
             )
             .map_err(|e| create_err(format!("service client {service}"))(e.to_string()))?;
+        self.step();
         Ok(ServiceClient {
             inner,
             service: service.to_string(),
@@ -308,6 +478,7 @@ impl RosNode {
                 q,
             )
             .map_err(|e| create_err(format!("service server {service}"))(e.to_string()))?;
+        self.step();
         Ok(ServiceServer {
             inner,
             service: service.to_string(),
