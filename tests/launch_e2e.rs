@@ -406,3 +406,52 @@ fn a_bridge_stalled_at_startup_is_restarted_and_the_fleet_flies() {
         kept.display()
     );
 }
+
+/// The paper's convergence claim through the whole graph: five mock drones started in a rough
+/// V (config/fleet_v5_approx.yaml, the offline config/v5_approx.yaml's start) still fly a V at
+/// the end, every follower seated in its leader's upwash near (−μ, ±2b), saving energy.
+#[test]
+fn the_graph_flies_an_approximate_v_into_wake_seats() {
+    let _flight = one_flight();
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("run");
+    let domain = (domain_id() + 3).to_string();
+    let child = launch_child(
+        &repo().join("config/fleet_v5_approx.yaml"),
+        &["--duration", "20", "--no-plots", "--domain-id", &domain],
+        &out,
+        &[],
+    );
+    let (status, _stdout, stderr) = wait_bounded(child, Duration::from_secs(150));
+    assert!(
+        status.success(),
+        "launch exited {status}\n{}\n{}",
+        launcher_lines(&stderr).join("\n"),
+        log_tails(&out)
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["final_shape"], "V", "{summary:#}");
+    let agents = summary["agents_detail"].as_array().unwrap();
+    let followers: Vec<_> = agents.iter().filter(|a| !a["leader"].is_null()).collect();
+    assert_eq!(
+        followers.len(),
+        4,
+        "every drone but the front one follows: {summary:#}"
+    );
+    for a in followers {
+        let (x, y) = (
+            a["offset_x_over_mu"].as_f64().unwrap(),
+            a["offset_y_over_b"].as_f64().unwrap().abs(),
+        );
+        let saving = a["energy_saving_pct"].as_f64().unwrap();
+        assert!((-1.6..=-0.6).contains(&x), "{}: x/μ = {x}", a["id"]);
+        assert!((1.3..=2.6).contains(&y), "{}: |y/b| = {y}", a["id"]);
+        assert!(
+            a["final_W"].as_f64().unwrap() > 0.0 && (1.0..=20.0).contains(&saving),
+            "{}: W {} saving {saving} %",
+            a["id"],
+            a["final_W"]
+        );
+    }
+}

@@ -1,0 +1,58 @@
+# Five Crazyflies placed in a rough V, the paper's convergence claim (Theorem 2; Section I:
+# "UAVs initialized in an approximate V or echelon formation will converge"), flown by the ROS 2
+# node graph. The same start as the offline config/v5_approx.yaml; the lab's own robots can be
+# placed the same way.
+fleet:
+  name: v5_approx
+  backend: mock
+  rate_hz: 100
+  pose_timeout_s: 0.5
+params:
+  b: 0.2
+  gamma: 124.0
+  omega_core: 6768.0
+  mu: 0.4
+  sigma: 0.26
+  kappa: 0.0
+  c1: 160000.0
+  c2: 5000.0
+  lift: 1870.0
+  upwash_gain: 0.01
+  v_min: 0.01
+  v_max: 2.0
+  omega_max: 1.0
+controller:
+  epsilon: 0.2
+  theta_g: 0.0
+  rho: 0.0
+  solver: clarabel
+  neighbour_speed: isolated_optimum
+lab:
+  flight_height_m: 0.5
+  takeoff_s: 2.0
+  geofence:
+    min: [-2.0, -2.0, 0.0]
+    max: [40.0, 2.0, 1.5]
+mock:
+  tau_s: 0.2
+  pose_rate_hz: 100
+  noise_m: 0.0
+  latency_s: 0.0
+  drop_rate: 0.0
+  seed: 1
+# crazyswarm2's crazyflies.yaml layout (a lab can point `crazyflies:` at its own file instead)
+fileversion: 3
+robots:
+  cf1: {enabled: true, uri: "radio://0/80/2M/E7E7E7E701", initial_position: [0.0, 0.0, 0.0], type: cf21}
+  cf2: {enabled: true, uri: "radio://0/80/2M/E7E7E7E702", initial_position: [-0.3, 0.35, 0.0], type: cf21}
+  cf3: {enabled: true, uri: "radio://0/80/2M/E7E7E7E703", initial_position: [-0.3, -0.45, 0.0], type: cf21}
+  cf4: {enabled: true, uri: "radio://0/90/2M/E7E7E7E704", initial_position: [-0.65, 0.8, 0.0], type: cf21}
+  cf5: {enabled: true, uri: "radio://0/90/2M/E7E7E7E705", initial_position: [-0.75, -0.75, 0.0], type: cf21}
+robot_types:
+  cf21:
+    motion_capture: {enabled: true, marker: default_single_marker, dynamics: default}
+    big_quad: false
+    battery: {voltage_warning: 3.8, voltage_critical: 3.7}
+all:
+  firmware_params:
+    commander: {enHighLevel: 1}
