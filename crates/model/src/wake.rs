@@ -243,11 +243,12 @@ impl Wake {
         }) = self.outer_edges(bi, y)
         {
             // w/g = k·ln|(a2/a1)/(c2/c1)| = k·ln|1 + z| with z = 4·b_i·b_k/(a1·c2) exactly
-            // (a2·c1 − a1·c2 = 4·b_i·b_k): no cancellation in the far field, where the ratio
-            // tends to 1 and ln_1p is also the faster call. ∂/∂y as in span_terms.
+            // (a2·c1 − a1·c2 = 4·b_i·b_k). ln of the sum, not ln_1p: glibc's log is the faster
+            // call here, and rounding 1 + z costs ~1e-14 relative where z is small (far field).
+            // ∂/∂y as in span_terms.
             let k = self.vortex.k();
             let z = 4.0 * bi * self.params.b * (a2 * c1) * r;
-            let l = if z > -1.0 { z.ln_1p() } else { (-1.0 - z).ln() };
+            let l = (1.0 + z).abs().ln();
             return (k * l, 2.0 * bi * k * (pa - pc) * r);
         }
         self.span_upwash_general(bi, y)
@@ -415,7 +416,7 @@ pub fn fields_at<'a>(
     receiver_b: f64,
     sources: impl IntoIterator<Item = &'a Source>,
 ) -> Fields {
-    sum_fields(p, sources, |src, x, y| src.wake.effect(receiver_b, x, y))
+    sum_fields::<true>(p, sources, |src, x, y| src.wake.effect(receiver_b, x, y))
 }
 
 /// [`fields_at`] without the rolling moment: W, ∇W, ∂W/∂t, with M, ∇M and ∂M/∂t left at
@@ -426,7 +427,7 @@ pub fn upwash_fields_at<'a>(
     receiver_b: f64,
     sources: impl IntoIterator<Item = &'a Source>,
 ) -> Fields {
-    sum_fields(p, sources, |src, x, y| {
+    sum_fields::<false>(p, sources, |src, x, y| {
         let (w, dw_dx, dw_dy) = src.wake.upwash_effect(receiver_b, x, y);
         PairEffect {
             w,
@@ -437,9 +438,10 @@ pub fn upwash_fields_at<'a>(
     })
 }
 
-/// Adds up `effect` (in each source's frame) over the sources, turned into the world frame.
+/// Adds up `effect` (in each source's frame) over the sources, turned into the world frame;
+/// the M terms only when `MOMENT` (compiled out otherwise).
 #[inline(always)]
-fn sum_fields<'a>(
+fn sum_fields<'a, const MOMENT: bool>(
     p: &Vector2<f64>,
     sources: impl IntoIterator<Item = &'a Source>,
     effect: impl Fn(&Source, f64, f64) -> PairEffect,
@@ -449,18 +451,20 @@ fn sum_fields<'a>(
     for (i, src) in sources.into_iter().enumerate() {
         let (x, y) = src.to_local(p);
         let e = effect(src, x, y);
-        if e.w == 0.0 && e.m == 0.0 && e.dw_dy == 0.0 {
+        if e.w == 0.0 && (!MOMENT || e.m == 0.0) && e.dw_dy == 0.0 {
             continue;
         }
         out.contributors += 1;
-        out.w += e.w;
-        out.m += e.m;
         let n = Vector2::new(-src.dir.y, src.dir.x);
+        out.w += e.w;
         out.grad_w += src.dir * e.dw_dx + n * e.dw_dy;
-        out.grad_m += src.dir * e.dm_dx + n * e.dm_dy;
         // The source moving forward at v shifts the receiver back in its frame: ∂/∂t = −v ∂/∂x.
         out.dw_dt -= src.speed * e.dw_dx;
-        out.dm_dt -= src.speed * e.dm_dx;
+        if MOMENT {
+            out.m += e.m;
+            out.grad_m += src.dir * e.dm_dx + n * e.dm_dy;
+            out.dm_dt -= src.speed * e.dm_dx;
+        }
         if e.w > best {
             best = e.w;
             out.strongest = Some((i, e.w));
