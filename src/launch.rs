@@ -6,7 +6,9 @@
 //! its `READY`), wake_sim, one anseroid per drone, fleet_bridge (given `--duration`: it flies
 //! the formation that long once every drone is up, then lands and exits). Each child's
 //! output lines are echoed as `[name] line` and written to `DIR/logs/<name>.log`. A child
-//! that dies unexpectedly is reported and the rest keep flying. Stop (bridge done, Ctrl-C,
+//! that exits before READY with the start-up-stalled code (6: its DDS endpoint creation hung
+//! in the middleware) is started again, at most twice, its log kept as
+//! `<name>.stalled-<n>.log`. A child that dies otherwise is reported and the rest keep flying. Stop (bridge done, Ctrl-C,
 //! or the hard deadline): SIGINT the bridge (it lands) and wait, then the controllers, wake,
 //! mock fleet, and last the recorder (so the landing is in the bag); SIGKILL after timeouts.
 //! Then `DIR/bag` is read back into `DIR/summary.json`, `DIR/trajectory.csv` and the plots.
@@ -156,8 +158,104 @@ fn say(msg: &str) {
 /// How often a node that stalled at start-up is started again.
 const STARTUP_RESTARTS: u32 = 2;
 
-/// `p` ended before READY with the bridge's "start-up stalled in the middleware" code (its
-/// watchdog found no progress while creating DDS endpoints; nothing was commanded).
+// The recorder cannot depend on fleet_bridge for the code; both must mean the same.
+const _: () =
+    assert!(anseroids_recorder::EXIT_STARTUP_STALLED == fleet_bridge::EXIT_STARTUP_STALLED);
+
+/// How to start a node again after a start-up stall, and how often it was.
+struct Restart {
+    kind: &'static str,
+    args: Vec<String>,
+    done: u32,
+}
+
+/// Nodes (by display name) that [`launch`] starts again, at most [`STARTUP_RESTARTS`] times
+/// each, when they exit with [`fleet_bridge::EXIT_STARTUP_STALLED`] before READY: the bridge
+/// and every other node of the graph (recorder, mock fleet, wake, controllers), all of which
+/// create their endpoints through `RosNode::build`.
+struct Restarts {
+    exe: PathBuf,
+    domain_id: u16,
+    logs: PathBuf,
+    nodes: std::collections::HashMap<String, Restart>,
+}
+
+impl Restarts {
+    /// Spawns node `name` and remembers how, for a restart.
+    fn spawn(
+        &mut self,
+        name: &str,
+        kind: &'static str,
+        args: Vec<String>,
+    ) -> anyhow::Result<NodeProc> {
+        let p = spawn(&self.exe, name, kind, &args, self.domain_id, &self.logs)?;
+        self.nodes.insert(
+            name.to_string(),
+            Restart {
+                kind,
+                args,
+                done: 0,
+            },
+        );
+        Ok(p)
+    }
+
+    /// If `p` (already exited) stalled at start-up and has restarts left: keeps its log as
+    /// `<name>.stalled-<n>.log`, starts it again into `p` and returns true.
+    fn restart_if_stalled(&mut self, p: &mut NodeProc) -> anyhow::Result<bool> {
+        let Some(r) = self.nodes.get_mut(&p.name) else {
+            return Ok(false);
+        };
+        if r.done >= STARTUP_RESTARTS || !stalled_at_startup(p, &self.logs, r.done + 1) {
+            return Ok(false);
+        }
+        r.done += 1;
+        say(&format!(
+            "{} stalled while creating its endpoints (middleware), before publishing or \
+             commanding anything: starting it again ({} of {STARTUP_RESTARTS})",
+            p.name, r.done
+        ));
+        *p = spawn(
+            &self.exe,
+            &p.name,
+            r.kind,
+            &r.args,
+            self.domain_id,
+            &self.logs,
+        )?;
+        Ok(true)
+    }
+
+    /// Spawns `name` and waits up to `timeout` for its READY, starting it again after a
+    /// start-up stall; says so if it is not READY in the end.
+    fn spawn_ready(
+        &mut self,
+        name: &str,
+        kind: &'static str,
+        args: Vec<String>,
+        timeout: Duration,
+        stop: &AtomicBool,
+    ) -> anyhow::Result<NodeProc> {
+        let mut p = self.spawn(name, kind, args)?;
+        loop {
+            if wait_ready(&mut p, timeout, stop) {
+                return Ok(p);
+            }
+            if p.poll().is_some() && self.restart_if_stalled(&mut p)? {
+                continue;
+            }
+            say(&format!(
+                "{name} not READY within {:.0} s; starting the others anyway",
+                timeout.as_secs_f64()
+            ));
+            return Ok(p);
+        }
+    }
+}
+
+/// `p` ended before READY with the "start-up stalled in the middleware" code (every
+/// `RosNode::build` attempt, or the bridge's watchdog, found no progress while creating DDS
+/// endpoints; nothing was published or commanded).
 /// Its log is kept as `<name>.stalled-<n>.log` for the restart's log to start fresh.
 fn stalled_at_startup(p: &mut NodeProc, logs: &Path, attempt: u32) -> bool {
     let stalled = !p.ready.load(Ordering::SeqCst)
@@ -234,56 +332,34 @@ pub fn launch(o: &LaunchOptions) -> anyhow::Result<LaunchReport> {
         ]
     };
     let t_start = Instant::now();
+    let mut restarts = Restarts {
+        exe: exe.clone(),
+        domain_id,
+        logs: logs.clone(),
+        nodes: std::collections::HashMap::new(),
+    };
     let mut recorder = {
         let mut a = base("recorder");
         a.extend(["--out".into(), bag_dir.display().to_string()]);
-        spawn(&exe, "recorder", "recorder", &a, domain_id, &logs)?
+        restarts.spawn_ready("recorder", "recorder", a, Duration::from_secs(15), &stop)?
     };
-    if !wait_ready(&mut recorder, Duration::from_secs(15), &stop) {
-        say("recorder not READY within 15 s; starting the others anyway");
-    }
     let mut mock = None;
     if fleet.fleet.backend == BackendKind::Mock {
-        let mut attempt = 0;
-        let m = loop {
-            let mut m = spawn(
-                &exe,
-                "mock_fleet",
-                "mock-fleet",
-                &base("mock_fleet"),
-                domain_id,
-                &logs,
-            )?;
-            if wait_ready(&mut m, Duration::from_secs(20), &stop) {
-                break m;
-            }
-            if attempt < STARTUP_RESTARTS && stalled_at_startup(&mut m, &logs, attempt + 1) {
-                attempt += 1;
-                say(&format!(
-                    "mock_fleet stalled while creating its endpoints (middleware): starting it \
-                     again ({attempt} of {STARTUP_RESTARTS})"
-                ));
-                continue;
-            }
-            say("mock_fleet not READY within 20 s; starting the others anyway");
-            break m;
-        };
-        mock = Some(m);
+        mock = Some(restarts.spawn_ready(
+            "mock_fleet",
+            "mock-fleet",
+            base("mock_fleet"),
+            Duration::from_secs(20),
+            &stop,
+        )?);
     }
-    let mut wake = spawn(
-        &exe,
-        "wake_sim",
-        "wake-sim",
-        &base("wake_sim"),
-        domain_id,
-        &logs,
-    )?;
+    let mut wake = restarts.spawn("wake_sim", "wake-sim", base("wake_sim"))?;
     let mut controllers = Vec::new();
     for id in &ids {
         let name = format!("{id}/anseroid");
         let mut a = base(&name);
         a.extend(["--id".into(), id.clone()]);
-        controllers.push(spawn(&exe, &name, "anseroid", &a, domain_id, &logs)?);
+        controllers.push(restarts.spawn(&name, "anseroid", a)?);
     }
     let bridge_args = {
         let mut a = base("fleet_bridge");
@@ -356,6 +432,9 @@ pub fn launch(o: &LaunchOptions) -> anyhow::Result<LaunchReport> {
         for p in others {
             if !p.reported {
                 if let Some(s) = p.poll() {
+                    if restarts.restart_if_stalled(p)? {
+                        continue;
+                    }
                     p.reported = true;
                     let d = describe(&s);
                     say(&format!(
@@ -515,4 +594,138 @@ pub fn summarise(fleet: &FleetFile, out: &Path, bag_dir: &Path, plots: bool) -> 
         }))?
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A stand-in `anseroids` executable: `node <kind> <dir> <mode>`, counting its starts in
+    /// `<dir>/starts`. Modes: `stall-once` (first start exits 6 before READY, later ones are
+    /// READY), `stall-always` (always exits 6 before READY), `ready-then-6` (READY, then 6).
+    fn fake_exe(dir: &Path) -> PathBuf {
+        let exe = dir.join("fake-anseroids");
+        let script = r#"#!/bin/sh
+d="$3"; n=$(cat "$d/starts" 2>/dev/null || echo 0); n=$((n + 1)); echo "$n" > "$d/starts"
+case "$4" in
+  stall-once) [ "$n" -eq 1 ] && { echo "start-up stalled (fake)"; exit 6; } ;;
+  stall-always) echo "start-up stalled (fake)"; exit 6 ;;
+  ready-then-6) echo READY; exit 6 ;;
+esac
+echo READY
+exec sleep 30
+"#;
+        std::fs::write(&exe, script).expect("write the fake executable");
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(&exe, std::fs::Permissions::from_mode(0o755))
+            .expect("make it executable");
+        exe
+    }
+
+    fn restarts(dir: &Path) -> Restarts {
+        Restarts {
+            exe: fake_exe(dir),
+            domain_id: 0,
+            logs: dir.join("logs"),
+            nodes: std::collections::HashMap::new(),
+        }
+    }
+
+    fn args(dir: &Path, mode: &str) -> Vec<String> {
+        vec![dir.display().to_string(), mode.into()]
+    }
+
+    fn starts(dir: &Path) -> String {
+        std::fs::read_to_string(dir.join("starts"))
+            .unwrap_or_default()
+            .trim()
+            .to_string()
+    }
+
+    #[test]
+    fn a_controller_that_stalls_at_startup_is_started_again_keeping_the_stalled_log() {
+        let tmp = tempfile::tempdir().expect("temp dir");
+        let mut r = restarts(tmp.path());
+        let stop = AtomicBool::new(false);
+        let name = "cf1/anseroid";
+        let mut p = r
+            .spawn_ready(
+                name,
+                "anseroid",
+                args(tmp.path(), "stall-once"),
+                Duration::from_secs(10),
+                &stop,
+            )
+            .expect("spawn");
+        assert!(p.ready.load(Ordering::SeqCst), "the second start is READY");
+        assert_eq!(starts(tmp.path()), "2");
+        assert_eq!(r.nodes[name].done, 1);
+        let kept = tmp.path().join("logs/cf1/anseroid.stalled-1.log");
+        let text = std::fs::read_to_string(&kept).unwrap_or_default();
+        assert!(
+            text.contains("stalled (fake)"),
+            "{}: {text:?}",
+            kept.display()
+        );
+        p.kill();
+    }
+
+    #[test]
+    fn a_node_that_keeps_stalling_is_started_again_at_most_twice() {
+        let tmp = tempfile::tempdir().expect("temp dir");
+        let mut r = restarts(tmp.path());
+        let stop = AtomicBool::new(false);
+        let mut p = r
+            .spawn_ready(
+                "recorder",
+                "recorder",
+                args(tmp.path(), "stall-always"),
+                Duration::from_secs(10),
+                &stop,
+            )
+            .expect("spawn");
+        assert!(!p.ready.load(Ordering::SeqCst));
+        assert_eq!(p.poll().and_then(|s| s.code()), Some(6));
+        assert_eq!(starts(tmp.path()), "3", "one start and two restarts");
+        assert!(!r.restart_if_stalled(&mut p).expect("no spawn"));
+        for n in 1..=2 {
+            assert!(tmp
+                .path()
+                .join(format!("logs/recorder.stalled-{n}.log"))
+                .is_file());
+        }
+    }
+
+    #[test]
+    fn exit_code_6_after_ready_is_not_taken_for_a_startup_stall() {
+        let tmp = tempfile::tempdir().expect("temp dir");
+        let mut r = restarts(tmp.path());
+        let mut p = r
+            .spawn("wake_sim", "wake-sim", args(tmp.path(), "ready-then-6"))
+            .expect("spawn");
+        assert!(p.wait_for(Duration::from_secs(10)).is_some());
+        // The READY line is read by the pumps; let them finish before judging.
+        p.join_output();
+        assert!(!r.restart_if_stalled(&mut p).expect("no spawn"));
+        assert_eq!(starts(tmp.path()), "1");
+    }
+
+    #[test]
+    fn nodes_not_started_through_restarts_are_never_restarted() {
+        let tmp = tempfile::tempdir().expect("temp dir");
+        let mut r = restarts(tmp.path());
+        let logs = tmp.path().join("logs");
+        let mut p = spawn(
+            &r.exe,
+            "other",
+            "x",
+            &args(tmp.path(), "stall-always"),
+            0,
+            &logs,
+        )
+        .expect("spawn");
+        assert!(p.wait_for(Duration::from_secs(10)).is_some());
+        assert!(!r.restart_if_stalled(&mut p).expect("no spawn"));
+        assert_eq!(starts(tmp.path()), "1");
+    }
 }

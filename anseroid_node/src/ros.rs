@@ -7,10 +7,10 @@ use anseroids_model::{Fields, Mode, Vector2};
 use anseroids_msgs::anseroids_msgs::msg::{ControllerStatus, WakeField};
 use anseroids_msgs::geometry_msgs::msg::{Twist, Vector3};
 use anseroids_msgs::std_msgs::msg::Header;
-use anseroids_ros::{qos, RosNode, Waiter};
+use anseroids_ros::{qos, Waiter};
 use wake_sim_node::fleet_view::PoseVerdict;
 use wake_sim_node::pacing::LatencyWindow;
-use wake_sim_node::ros::{instant_at, stamp, PoseInputs, MAX_SLEEP, WAKE_FRAME_ID};
+use wake_sim_node::ros::{build_node, instant_at, stamp, PoseInputs, MAX_SLEEP, WAKE_FRAME_ID};
 use wake_sim_node::runtime::now_s;
 
 use crate::logic::{AnseroidLogic, ControlOutput, StepSchedule, TickOutput, Trigger, WakeInput};
@@ -128,12 +128,18 @@ pub(crate) fn run_loop(
     use std::sync::atomic::Ordering;
 
     let id = logic.id().to_string();
-    let mut node = RosNode::new(&format!("/{id}"), "anseroid")?;
-    let mut poses = PoseInputs::new(&mut node, fleet_ids.iter().map(String::as_str), discover)?;
-    let mut wake = node.subscription::<WakeField>(&format!("/{id}/wake"), &qos::reliable(10))?;
-    let cmd = node.publisher::<Twist>(&format!("/{id}/cmd_vel"), &qos::reliable(10))?;
-    let stat = node
-        .publisher::<ControllerStatus>(&format!("/{id}/controller_status"), &qos::reliable(10))?;
+    let setup_id = id.clone();
+    let (mut node, (mut poses, mut wake, cmd, stat)) =
+        build_node(&format!("/{id}"), "anseroid", move |node| {
+            let id = &setup_id;
+            let q = qos::reliable(10);
+            let poses = PoseInputs::new(node, fleet_ids.iter().map(String::as_str), discover)?;
+            let wake = node.subscription::<WakeField>(&format!("/{id}/wake"), &q)?;
+            let cmd = node.publisher::<Twist>(&format!("/{id}/cmd_vel"), &q)?;
+            let stat =
+                node.publisher::<ControllerStatus>(&format!("/{id}/controller_status"), &q)?;
+            Ok((poses, wake, cmd, stat))
+        })?;
     let mut waiter = Waiter::new()?;
     poses.attach(&waiter, Some(&id))?;
     waiter.add(&mut wake, WAKE_WAIT_KEY)?;
@@ -145,6 +151,8 @@ pub(crate) fn run_loop(
         subscribed = ?poses.ids().collect::<Vec<_>>(),
         "anseroid_node running (event-driven: steps on each new wake field)"
     );
+    // Endpoints exist: a later exit is not a start-up stall (see `anseroids launch`).
+    println!("READY anseroid drone={id}");
     let start = Instant::now();
     let mut schedule = StepSchedule::new(rate_hz);
     // (stamp s, arrival s) of the newest accepted own pose

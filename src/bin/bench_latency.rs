@@ -28,7 +28,7 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use anseroids_msgs::anseroids_msgs::msg::ControllerStatus;
 use anseroids_msgs::geometry_msgs::msg::{PoseStamped, Twist};
-use anseroids_ros::{qos, RosNode, Waiter};
+use anseroids_ros::{qos, Waiter};
 use anyhow::Context as _;
 
 fn arg<T: std::str::FromStr>(args: &[String], name: &str, default: T) -> T {
@@ -116,25 +116,39 @@ fn main() -> anyhow::Result<()> {
     let f = fleet.display().to_string();
     let ids: Vec<String> = (1..=n).map(|k| format!("cf{k}")).collect();
     std::env::set_var("ROS_DOMAIN_ID", domain.to_string());
-    let mut node = RosNode::new("/", "bench_latency")?;
+    // The listener's endpoints go through RosNode::build (the RustDDS discovery-deadlock
+    // guard); a stalled listener fails the run before any child is started.
+    let setup_ids = ids.clone();
+    let (_node, (mut poses, mut cmds, mut stats)) =
+        wake_sim_node::ros::build_node("/", "bench_latency", move |node| {
+            let (mut poses, mut cmds, mut stats) = (Vec::new(), Vec::new(), Vec::new());
+            for id in &setup_ids {
+                poses.push(
+                    node.subscription::<PoseStamped>(
+                        &format!("/{id}/pose"),
+                        &qos::sensor_data(10),
+                    )?,
+                );
+                cmds.push(
+                    node.subscription::<Twist>(&format!("/{id}/cmd_vel"), &qos::reliable(10))?,
+                );
+                stats.push(node.subscription::<ControllerStatus>(
+                    &format!("/{id}/controller_status"),
+                    &qos::reliable(10),
+                )?);
+            }
+            Ok((poses, cmds, stats))
+        })?;
     let mut waiter = Waiter::new()?;
-    let mut poses = Vec::new();
-    let mut cmds = Vec::new();
-    let mut stats = Vec::new();
-    for (k, id) in ids.iter().enumerate() {
-        let mut p =
-            node.subscription::<PoseStamped>(&format!("/{id}/pose"), &qos::sensor_data(10))?;
-        let mut c = node.subscription::<Twist>(&format!("/{id}/cmd_vel"), &qos::reliable(10))?;
-        let mut st = node.subscription::<ControllerStatus>(
-            &format!("/{id}/controller_status"),
-            &qos::reliable(10),
-        )?;
-        waiter.add(&mut p, k)?;
-        waiter.add(&mut c, CMD_KEY + k)?;
-        waiter.add(&mut st, STATUS_KEY + k)?;
-        poses.push(p);
-        cmds.push(c);
-        stats.push(st);
+    for (k, ((p, c), st)) in poses
+        .iter_mut()
+        .zip(cmds.iter_mut())
+        .zip(stats.iter_mut())
+        .enumerate()
+    {
+        waiter.add(p, k)?;
+        waiter.add(c, CMD_KEY + k)?;
+        waiter.add(st, STATUS_KEY + k)?;
     }
     let common = |name: &str| {
         vec![

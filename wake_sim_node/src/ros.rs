@@ -9,7 +9,9 @@ use anseroids_msgs::anseroids_msgs::msg::WakeField;
 use anseroids_msgs::builtin_interfaces::msg::Time;
 use anseroids_msgs::geometry_msgs::msg::{PoseStamped, Vector3};
 use anseroids_msgs::std_msgs::msg::Header;
-use anseroids_ros::{qos, Publisher, Registrar, RosNode, Subscription, Waiter};
+use anseroids_ros::{
+    qos, Publisher, Registrar, RosError, RosNode, StallGuard, Subscription, Waiter,
+};
 
 use crate::fleet_view::{LabPose, PoseVerdict};
 use crate::logic::{WakeLogic, WakeOutput};
@@ -80,6 +82,30 @@ pub fn stamp(now: f64) -> Time {
     Time::from_nanos((now * 1e9) as i64)
 }
 
+/// Creates node `name` in `namespace` on `ROS_DOMAIN_ID` with `setup`'s endpoints through
+/// [`RosNode::build`] (default [`StallGuard`]), the guard against the RustDDS discovery
+/// deadlock that otherwise hangs a node at start-up for good. `setup` must only create
+/// endpoints: it may run more than once. When every attempt stalled, the process exits with
+/// [`fleet_bridge::EXIT_STARTUP_STALLED`] (nothing has been published yet), so `anseroids
+/// launch` starts it again, as it does the bridge.
+pub fn build_node<T, F>(namespace: &str, name: &str, setup: F) -> anyhow::Result<(RosNode, T)>
+where
+    T: Send + 'static,
+    F: Fn(&mut RosNode) -> Result<T, RosError> + Send + Sync + 'static,
+{
+    use anyhow::Context as _;
+    let code = fleet_bridge::EXIT_STARTUP_STALLED;
+    let domain = anseroids_ros::domain_id_from_env().context("ROS_DOMAIN_ID")?;
+    match RosNode::build(domain, namespace, name, StallGuard::default(), setup) {
+        Ok(built) => Ok(built),
+        Err(e @ RosError::Stalled { .. }) => {
+            tracing::error!("{e}; exiting with code {code}");
+            std::process::exit(code);
+        }
+        Err(e) => Err(e).context("starting the ROS node"),
+    }
+}
+
 /// Subscriptions to every drone's `/<id>/pose` (QoS `sensor_data(10)`).
 ///
 /// New drones: when `discover` is set, a second DDS participant on the node's domain reads the
@@ -113,12 +139,14 @@ pub struct PoseArrival {
 }
 
 impl PoseInputs {
-    /// Subscribes `/<id>/pose` for each of `ids`; `discover` enables topic discovery.
+    /// Subscribes `/<id>/pose` for each of `ids`; `discover` enables topic discovery (its
+    /// participant is created here too, so inside a [`RosNode::build`] setup a stall while
+    /// creating it, which also creates a writer, is guarded like the subscriptions).
     pub fn new<'a>(
         node: &mut RosNode,
         ids: impl IntoIterator<Item = &'a str>,
         discover: bool,
-    ) -> anyhow::Result<Self> {
+    ) -> Result<Self, RosError> {
         let mut s = Self {
             subs: BTreeMap::new(),
             discovery: None,
@@ -143,7 +171,7 @@ impl PoseInputs {
         Ok(s)
     }
 
-    fn add(&mut self, node: &mut RosNode, id: &str) -> anyhow::Result<()> {
+    fn add(&mut self, node: &mut RosNode, id: &str) -> Result<(), RosError> {
         if self.subs.contains_key(id) {
             return Ok(());
         }
@@ -331,15 +359,18 @@ pub(crate) fn run_loop(
     use anyhow::Context as _;
     use std::sync::atomic::Ordering;
 
-    let mut node = RosNode::new("/", "wake_sim")?;
-    let mut inputs = PoseInputs::new(&mut node, fleet_ids.iter().map(String::as_str), discover)?;
+    let ids = fleet_ids.clone();
+    let (mut node, (mut inputs, mut pubs)) = build_node("/", "wake_sim", move |node| {
+        let inputs = PoseInputs::new(node, ids.iter().map(String::as_str), discover)?;
+        let mut pubs: BTreeMap<String, Publisher<WakeField>> = BTreeMap::new();
+        for id in &ids {
+            let p = node.publisher::<WakeField>(&format!("/{id}/wake"), &qos::reliable(10))?;
+            pubs.insert(id.clone(), p);
+        }
+        Ok((inputs, pubs))
+    })?;
     let mut waiter = Waiter::new()?;
     inputs.attach(&waiter, None)?;
-    let mut pubs: BTreeMap<String, Publisher<WakeField>> = BTreeMap::new();
-    for id in &fleet_ids {
-        let p = node.publisher::<WakeField>(&format!("/{id}/wake"), &qos::reliable(10))?;
-        pubs.insert(id.clone(), p);
-    }
     tracing::info!(
         node = %node.fully_qualified_name(),
         domain_id = node.domain_id(),
@@ -348,6 +379,8 @@ pub(crate) fn run_loop(
         discovery = discover && inputs.discovery.is_some(),
         "wake_sim_node running (event-driven: a field per new pose of each drone, capped near rate_hz)"
     );
+    // Endpoints exist: a later exit is not a start-up stall (see `anseroids launch`).
+    println!("READY wake_sim drones={}", fleet_ids.len());
     let start = Instant::now();
     let period = Duration::from_secs_f64(1.0 / rate_hz.max(1e-3));
     let mut schedule = PublishSchedule::new(rate_hz * RATE_HEADROOM, PUBLISH_BURST);

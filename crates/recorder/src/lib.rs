@@ -24,6 +24,7 @@ use anseroids_fleet::FleetFile;
 use clap::Parser;
 
 pub use logic::{Recorder, RecorderError, RecorderOptions, Stamped, SuiteTopic};
+pub use ros::EXIT_STARTUP_STALLED;
 
 /// Command line of the recorder (also `anseroids node recorder ...`).
 #[derive(Debug, Clone, Parser)]
@@ -104,6 +105,9 @@ pub fn run(args: RecorderArgs) -> anyhow::Result<()> {
         }
     }
     let stop = stop_flag()?;
+    // Endpoints first: a node that stalls creating them exits without leaving a bag behind,
+    // so the launcher's restart finds `--out` empty.
+    let io = ros::subscribe(&ids)?;
     let rec = Recorder::create(
         &args.out,
         &ids,
@@ -113,6 +117,6 @@ pub fn run(args: RecorderArgs) -> anyhow::Result<()> {
         },
     )?;
     tracing::info!(bag = %args.out.display(), fleet = %fleet.fleet.name, "recorder starting");
-    ros::run_loop(rec, &ids, args.duration, &stop)?;
+    ros::run_loop(rec, io, args.duration, &stop)?;
     Ok(())
 }

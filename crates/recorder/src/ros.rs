@@ -9,7 +9,7 @@ use anseroids_msgs::anseroids_msgs::msg::{ControllerStatus, DroneHealth, WakeFie
 use anseroids_msgs::crazyflie_interfaces::msg::VelocityWorld;
 use anseroids_msgs::geometry_msgs::msg::{PoseStamped, Twist};
 use anseroids_msgs::RosMessage;
-use anseroids_ros::{qos, RosNode, Subscription};
+use anseroids_ros::{qos, RosError, RosNode, StallGuard, Subscription};
 
 use crate::logic::{Recorder, Stamped, SuiteTopic};
 
@@ -27,7 +27,7 @@ fn now_ns() -> u64 {
 struct Subs<T: RosMessage>(Vec<Subscription<T>>);
 
 impl<T: RosMessage + Stamped> Subs<T> {
-    fn new(node: &mut RosNode, ids: &[String], t: SuiteTopic) -> anyhow::Result<Self> {
+    fn new(node: &mut RosNode, ids: &[String], t: SuiteTopic) -> Result<Self, RosError> {
         let q = if t.best_effort_subscription() {
             qos::sensor_data(10)
         } else {
@@ -55,32 +55,88 @@ impl<T: RosMessage + Stamped> Subs<T> {
     }
 }
 
-/// Subscribes to every suite topic of `ids`, records until `stop` is set or `duration_s`
-/// has passed, then finishes the bag (metadata.yaml, MCAP summary).
+/// Exit code of a recorder whose start-up stalled inside the middleware: every
+/// [`RosNode::build`] attempt stalled. Equals `fleet_bridge::EXIT_STARTUP_STALLED`, which
+/// `anseroids launch` answers by starting the node again.
+pub const EXIT_STARTUP_STALLED: i32 = 6;
+
+/// The recorder's node and its subscriptions to every suite topic of the fleet.
+pub struct RecorderIo {
+    node: RosNode,
+    subs: SuiteSubs,
+}
+
+/// One subscription per drone to each suite topic.
+struct SuiteSubs {
+    poses: Subs<PoseStamped>,
+    wakes: Subs<WakeField>,
+    cmds: Subs<Twist>,
+    status: Subs<ControllerStatus>,
+    vw: Subs<VelocityWorld>,
+    health: Subs<DroneHealth>,
+}
+
+/// Creates the recorder node on `ROS_DOMAIN_ID` with a subscription to every suite topic of
+/// `ids`, through [`RosNode::build`] (the guard against the RustDDS discovery deadlock). When
+/// every attempt stalled, exits with [`EXIT_STARTUP_STALLED`]; nothing has been written yet
+/// (the bag is created after this), so a fresh process can start over.
+pub fn subscribe(ids: &[String]) -> anyhow::Result<RecorderIo> {
+    use anyhow::Context as _;
+    let domain = anseroids_ros::domain_id_from_env().context("ROS_DOMAIN_ID")?;
+    let ids = ids.to_vec();
+    let built = RosNode::build(
+        domain,
+        "/",
+        "anseroids_recorder",
+        StallGuard::default(),
+        move |node| {
+            Ok(SuiteSubs {
+                poses: Subs::new(node, &ids, SuiteTopic::Pose)?,
+                wakes: Subs::new(node, &ids, SuiteTopic::Wake)?,
+                cmds: Subs::new(node, &ids, SuiteTopic::CmdVel)?,
+                status: Subs::new(node, &ids, SuiteTopic::Status)?,
+                vw: Subs::new(node, &ids, SuiteTopic::CmdVelocityWorld)?,
+                health: Subs::new(node, &ids, SuiteTopic::Health)?,
+            })
+        },
+    );
+    let (node, subs) = match built {
+        Ok(b) => b,
+        Err(e @ RosError::Stalled { .. }) => {
+            tracing::error!("{e}; exiting with code {EXIT_STARTUP_STALLED}");
+            std::process::exit(EXIT_STARTUP_STALLED);
+        }
+        Err(e) => return Err(e).context("starting the ROS node"),
+    };
+    Ok(RecorderIo { node, subs })
+}
+
+/// Records what `io` receives into `rec` until `stop` is set or `duration_s` has passed,
+/// then finishes the bag (metadata.yaml, MCAP summary).
 pub fn run_loop(
     mut rec: Recorder,
-    ids: &[String],
+    io: RecorderIo,
     duration_s: Option<f64>,
     stop: &AtomicBool,
 ) -> anyhow::Result<BagSummary> {
-    let mut node = RosNode::new("/", "anseroids_recorder")?;
-    let poses = Subs::<PoseStamped>::new(&mut node, ids, SuiteTopic::Pose)?;
-    let wakes = Subs::<WakeField>::new(&mut node, ids, SuiteTopic::Wake)?;
-    let cmds = Subs::<Twist>::new(&mut node, ids, SuiteTopic::CmdVel)?;
-    let status = Subs::<ControllerStatus>::new(&mut node, ids, SuiteTopic::Status)?;
-    let vw = Subs::<VelocityWorld>::new(&mut node, ids, SuiteTopic::CmdVelocityWorld)?;
-    let health = Subs::<DroneHealth>::new(&mut node, ids, SuiteTopic::Health)?;
+    let RecorderIo { node, subs } = io;
+    let SuiteSubs {
+        poses,
+        wakes,
+        cmds,
+        status,
+        vw,
+        health,
+    } = subs;
+    let drones = poses.0.len();
     tracing::info!(
         domain = node.domain_id(),
-        drones = ids.len(),
-        topics = ids.len() * SuiteTopic::ALL.len(),
+        drones,
+        topics = drones * SuiteTopic::ALL.len(),
         "recorder subscribed"
     );
     // Launchers wait for this line before starting the publishers.
-    println!(
-        "READY recorder topics={}",
-        ids.len() * SuiteTopic::ALL.len()
-    );
+    println!("READY recorder topics={}", drones * SuiteTopic::ALL.len());
     let start = Instant::now();
     let mut last_report = Instant::now();
     let drain_all = |rec: &mut Recorder| -> anyhow::Result<usize> {
