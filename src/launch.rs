@@ -8,8 +8,8 @@
 //! output lines are echoed as `[name] line` and written to `DIR/logs/<name>.log`. A child
 //! that exits before READY with the start-up-stalled code (6: its DDS endpoint creation hung
 //! in the middleware) is started again, at most twice, its log kept as
-//! `<name>.stalled-<n>.log`. A child that dies otherwise is reported and the rest keep flying. Stop (bridge done, Ctrl-C,
-//! or the hard deadline): SIGINT the bridge (it lands) and wait, then the controllers, wake,
+//! `<name>.stalled-<n>.log`. A child that dies otherwise is reported and the rest keep
+//! flying. Stop (bridge done, Ctrl-C, or the hard deadline): SIGINT the bridge (it lands) and wait, then the controllers, wake,
 //! mock fleet, and last the recorder (so the landing is in the bag); SIGKILL after timeouts.
 //! Then `DIR/bag` is read back into `DIR/summary.json`, `DIR/trajectory.csv` and the plots.
 
@@ -158,10 +158,6 @@ fn say(msg: &str) {
 /// How often a node that stalled at start-up is started again.
 const STARTUP_RESTARTS: u32 = 2;
 
-// The recorder cannot depend on fleet_bridge for the code; both must mean the same.
-const _: () =
-    assert!(anseroids_recorder::EXIT_STARTUP_STALLED == fleet_bridge::EXIT_STARTUP_STALLED);
-
 /// How to start a node again after a start-up stall, and how often it was.
 struct Restart {
     kind: &'static str,
@@ -170,7 +166,7 @@ struct Restart {
 }
 
 /// Nodes (by display name) that [`launch`] starts again, at most [`STARTUP_RESTARTS`] times
-/// each, when they exit with [`fleet_bridge::EXIT_STARTUP_STALLED`] before READY: the bridge
+/// each, when they exit with [`anseroids_ros::EXIT_STARTUP_STALLED`] before READY: the bridge
 /// and every other node of the graph (recorder, mock fleet, wake, controllers), all of which
 /// create their endpoints through `RosNode::build`.
 struct Restarts {
@@ -261,7 +257,7 @@ fn stalled_at_startup(p: &mut NodeProc, logs: &Path, attempt: u32) -> bool {
     let stalled = !p.ready.load(Ordering::SeqCst)
         && p.poll()
             .and_then(|s| s.code())
-            .is_some_and(|c| c == fleet_bridge::EXIT_STARTUP_STALLED);
+            .is_some_and(|c| c == anseroids_ros::EXIT_STARTUP_STALLED);
     if stalled {
         let from = procs::log_path(logs, &p.name);
         let _ = std::fs::rename(&from, from.with_extension(format!("stalled-{attempt}.log")));

@@ -278,10 +278,7 @@ struct BridgeIo {
     estop_topic: Subscription<StdEmpty>,
 }
 
-/// Run the bridge node on `fleet` until it ends; returns how.
-/// Exit code of a bridge or mock fleet whose start-up stalled inside the middleware (see
-/// [`StartupWatchdog`]).
-pub const EXIT_STARTUP_STALLED: i32 = 6;
+pub use anseroids_ros::EXIT_STARTUP_STALLED;
 
 /// Ends the process if start-up (creating the DDS endpoints, then finding the services) makes
 /// no progress for [`StartupWatchdog::STALL_S`]: RustDDS has been seen to block for good while
@@ -312,7 +309,9 @@ impl StartupWatchdog {
                 if !d.load(Ordering::SeqCst) && idle > Self::STALL_S {
                     tracing::error!(
                         idle_s = idle,
-                        "start-up made no progress for {:.0} s (the middleware is stuck creating                          endpoints); exiting with code {EXIT_STARTUP_STALLED} before anything                          was commanded",
+                        "start-up made no progress for {:.0} s (the middleware is stuck creating \
+                         endpoints); exiting with code {EXIT_STARTUP_STALLED} before anything \
+                         was commanded",
                         Self::STALL_S
                     );
                     std::process::exit(EXIT_STARTUP_STALLED);
@@ -332,6 +331,7 @@ impl StartupWatchdog {
     }
 }
 
+/// Run the bridge node on `fleet` until it ends; returns how.
 pub fn run_bridge(fleet: &FleetFile, opts: BridgeRosOptions) -> anyhow::Result<Exit> {
     install_signal_handler();
     let watchdog = StartupWatchdog::start();

@@ -86,7 +86,7 @@ pub fn stamp(now: f64) -> Time {
 /// [`RosNode::build`] (default [`StallGuard`]), the guard against the RustDDS discovery
 /// deadlock that otherwise hangs a node at start-up for good. `setup` must only create
 /// endpoints: it may run more than once. When every attempt stalled, the process exits with
-/// [`fleet_bridge::EXIT_STARTUP_STALLED`] (nothing has been published yet), so `anseroids
+/// [`anseroids_ros::EXIT_STARTUP_STALLED`] (nothing has been published yet), so `anseroids
 /// launch` starts it again, as it does the bridge.
 pub fn build_node<T, F>(namespace: &str, name: &str, setup: F) -> anyhow::Result<(RosNode, T)>
 where
@@ -94,7 +94,7 @@ where
     F: Fn(&mut RosNode) -> Result<T, RosError> + Send + Sync + 'static,
 {
     use anyhow::Context as _;
-    let code = fleet_bridge::EXIT_STARTUP_STALLED;
+    let code = anseroids_ros::EXIT_STARTUP_STALLED;
     let domain = anseroids_ros::domain_id_from_env().context("ROS_DOMAIN_ID")?;
     match RosNode::build(domain, namespace, name, StallGuard::default(), setup) {
         Ok(built) => Ok(built),

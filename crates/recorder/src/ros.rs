@@ -55,10 +55,7 @@ impl<T: RosMessage + Stamped> Subs<T> {
     }
 }
 
-/// Exit code of a recorder whose start-up stalled inside the middleware: every
-/// [`RosNode::build`] attempt stalled. Equals `fleet_bridge::EXIT_STARTUP_STALLED`, which
-/// `anseroids launch` answers by starting the node again.
-pub const EXIT_STARTUP_STALLED: i32 = 6;
+pub use anseroids_ros::EXIT_STARTUP_STALLED;
 
 /// The recorder's node and its subscriptions to every suite topic of the fleet.
 pub struct RecorderIo {

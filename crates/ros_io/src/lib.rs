@@ -112,6 +112,11 @@ pub enum RosError {
     },
 }
 
+/// Exit code of a node whose start-up stalled inside the middleware (every
+/// [`RosNode::build`] attempt stalled, or a start-up watchdog fired) before it published or
+/// commanded anything; `anseroids launch` answers it by starting the node again.
+pub const EXIT_STARTUP_STALLED: i32 = 6;
+
 /// Reads `ROS_DOMAIN_ID` like rcl does: unset or empty means 0, otherwise an integer in
 /// 0..=[`MAX_DOMAIN_ID`].
 pub fn domain_id_from_env() -> Result<u16, RosError> {

@@ -306,7 +306,9 @@ mod tests {
     /// The agents after `steps` of [`Simulator::step`] and of [`Simulator::step_control_only`].
     fn run_both(config: &str, steps: usize) -> (Vec<SimAgent>, Vec<SimAgent>) {
         let text = std::fs::read_to_string(
-            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config").join(config),
+            Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("../../config")
+                .join(config),
         )
         .expect("config file")
         .replace("solver: clarabel", "solver: active_set");
@@ -324,11 +326,18 @@ mod tests {
         let (full, lean) = run_both("flock11.yaml", 500);
         for (f, l) in full.iter().zip(&lean) {
             // W takes another closed form (one logarithm): equal up to rounding.
-            assert!((f.state.pos - l.state.pos).norm() < 1e-9, "{} moved apart", f.id);
+            assert!(
+                (f.state.pos - l.state.pos).norm() < 1e-9,
+                "{} moved apart",
+                f.id
+            );
             let (fo, lo) = (f.last.expect("stepped"), l.last.expect("stepped"));
             assert!((fo.w - lo.w).abs() <= 1e-9 * (1.0 + fo.w.abs()));
             assert_eq!(fo.mode, lo.mode);
-            assert!(fo.m.is_finite() && lo.m.is_nan(), "M is reported as not evaluated");
+            assert!(
+                fo.m.is_finite() && lo.m.is_nan(),
+                "M is reported as not evaluated"
+            );
         }
     }
 
