@@ -420,8 +420,8 @@ pub fn fields_at<'a>(
 }
 
 /// [`fields_at`] without the rolling moment: W, ∇W, ∂W/∂t, with M, ∇M and ∂M/∂t left at
-/// zero. For receivers with κ = 0, whose controller never reads M (E = −W); about a third
-/// cheaper (one logarithm per source instead of two).
+/// zero. For receivers with κ = 0, whose controller never reads M (E = −W): one logarithm
+/// per source instead of two (a simulator step at N = 1000: 0.85 → 1.01 M agent-steps/s).
 pub fn upwash_fields_at<'a>(
     p: &Vector2<f64>,
     receiver_b: f64,
