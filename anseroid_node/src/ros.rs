@@ -7,10 +7,10 @@ use anseroids_model::{Fields, Mode, Vector2};
 use anseroids_msgs::anseroids_msgs::msg::{ControllerStatus, WakeField};
 use anseroids_msgs::geometry_msgs::msg::{Twist, Vector3};
 use anseroids_msgs::std_msgs::msg::Header;
-use anseroids_ros::{qos, Waiter};
+use anseroids_ros::{build_node, qos, Waiter};
 use wake_sim_node::fleet_view::PoseVerdict;
 use wake_sim_node::pacing::LatencyWindow;
-use wake_sim_node::ros::{build_node, instant_at, stamp, PoseInputs, MAX_SLEEP, WAKE_FRAME_ID};
+use wake_sim_node::ros::{instant_at, stamp, PoseInputs, MAX_SLEEP, WAKE_FRAME_ID};
 use wake_sim_node::runtime::now_s;
 
 use crate::logic::{AnseroidLogic, ControlOutput, StepSchedule, TickOutput, Trigger, WakeInput};
@@ -139,7 +139,8 @@ pub(crate) fn run_loop(
             let stat =
                 node.publisher::<ControllerStatus>(&format!("/{id}/controller_status"), &q)?;
             Ok((poses, wake, cmd, stat))
-        })?;
+        })
+        .context("starting the ROS node")?;
     let mut waiter = Waiter::new()?;
     poses.attach(&waiter, Some(&id))?;
     waiter.add(&mut wake, WAKE_WAIT_KEY)?;

@@ -20,7 +20,7 @@ use anseroids_msgs::crazyflie_interfaces::srv::{Land, NotifySetpointsStop, Takeo
 use anseroids_msgs::geometry_msgs::msg::{PoseStamped, Twist};
 use anseroids_msgs::std_srvs::srv::{Empty, EmptyResponse};
 use anseroids_ros::{
-    qos, Publisher, RequestId, RosError, RosNode, ServiceClient, ServiceServer, StallGuard,
+    build_node, qos, Publisher, RequestId, RosError, RosNode, ServiceClient, ServiceServer,
     Subscription,
 };
 use anyhow::Context as _;
@@ -355,7 +355,7 @@ pub fn run_bridge(fleet: &FleetFile, opts: BridgeRosOptions) -> anyhow::Result<E
     let backend = fleet.fleet.backend;
     let cs2 = matches!(backend, BackendKind::Mock | BackendKind::Crazyswarm2);
     let (setup_ids, wd) = (ids.clone(), watchdog.clone());
-    let (node, (mut io, transport)) = build_node("fleet_bridge", move |node| {
+    let (node, (mut io, transport)) = build_node("/", "fleet_bridge", move |node| {
         let (q, sensor) = (qos::reliable(10), qos::sensor_data(10));
         let mut io = BridgeIo {
             ids: setup_ids.clone(),
@@ -379,7 +379,8 @@ pub fn run_bridge(fleet: &FleetFile, opts: BridgeRosOptions) -> anyhow::Result<E
             false => None,
         };
         Ok((io, transport))
-    })?;
+    })
+    .context("starting the ROS node")?;
     let rate = fleet.fleet.rate_hz;
     match (backend, transport) {
         (BackendKind::Mock | BackendKind::Crazyswarm2, Some(mut transport)) => {
@@ -408,25 +409,6 @@ pub fn run_bridge(fleet: &FleetFile, opts: BridgeRosOptions) -> anyhow::Result<E
         (BackendKind::Mock | BackendKind::Crazyswarm2, None) => {
             anyhow::bail!("the crazyswarm2 transport was not created")
         }
-    }
-}
-
-/// [`RosNode::build`] on `ROS_DOMAIN_ID` with the default [`StallGuard`]; when every attempt
-/// stalled, exits with [`EXIT_STARTUP_STALLED`] (nothing was commanded or served yet) so the
-/// launcher starts a fresh process, as the watchdog would.
-fn build_node<T, F>(name: &str, setup: F) -> anyhow::Result<(RosNode, T)>
-where
-    T: Send + 'static,
-    F: Fn(&mut RosNode) -> Result<T, RosError> + Send + Sync + 'static,
-{
-    let domain = anseroids_ros::domain_id_from_env().context("ROS_DOMAIN_ID")?;
-    match RosNode::build(domain, "/", name, StallGuard::default(), setup) {
-        Ok(built) => Ok(built),
-        Err(e @ RosError::Stalled { .. }) => {
-            tracing::error!("{e}; exiting with code {EXIT_STARTUP_STALLED}");
-            std::process::exit(EXIT_STARTUP_STALLED);
-        }
-        Err(e) => Err(e).context("starting the ROS node"),
     }
 }
 
@@ -598,7 +580,7 @@ pub fn run_mock_fleet(
         drones.iter().map(|(id, _)| id.clone()).collect::<Vec<_>>(),
         watchdog.clone(),
     );
-    let (_node, io) = build_node("mock_fleet", move |node| {
+    let (_node, io) = build_node("/", "mock_fleet", move |node| {
         let q = qos::reliable(10);
         let mut io = Vec::new();
         for id in &ids {

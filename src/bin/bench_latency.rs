@@ -120,7 +120,7 @@ fn main() -> anyhow::Result<()> {
     // guard); a stalled listener fails the run before any child is started.
     let setup_ids = ids.clone();
     let (_node, (mut poses, mut cmds, mut stats)) =
-        wake_sim_node::ros::build_node("/", "bench_latency", move |node| {
+        anseroids_ros::build_node("/", "bench_latency", move |node| {
             let (mut poses, mut cmds, mut stats) = (Vec::new(), Vec::new(), Vec::new());
             for id in &setup_ids {
                 poses.push(
@@ -138,7 +138,8 @@ fn main() -> anyhow::Result<()> {
                 )?);
             }
             Ok((poses, cmds, stats))
-        })?;
+        })
+        .context("starting the ROS node")?;
     let mut waiter = Waiter::new()?;
     for (k, ((p, c), st)) in poses
         .iter_mut()

@@ -10,7 +10,7 @@ use anseroids_msgs::builtin_interfaces::msg::Time;
 use anseroids_msgs::geometry_msgs::msg::{PoseStamped, Vector3};
 use anseroids_msgs::std_msgs::msg::Header;
 use anseroids_ros::{
-    qos, Publisher, Registrar, RosError, RosNode, StallGuard, Subscription, Waiter,
+    build_node, qos, Publisher, Registrar, RosError, RosNode, Subscription, Waiter,
 };
 
 use crate::fleet_view::{LabPose, PoseVerdict};
@@ -80,30 +80,6 @@ pub fn pose_topic_id(dds_topic: &str) -> Option<&str> {
 /// A message stamp for `now` (s since the Unix epoch).
 pub fn stamp(now: f64) -> Time {
     Time::from_nanos((now * 1e9) as i64)
-}
-
-/// Creates node `name` in `namespace` on `ROS_DOMAIN_ID` with `setup`'s endpoints through
-/// [`RosNode::build`] (default [`StallGuard`]), the guard against the RustDDS discovery
-/// deadlock that otherwise hangs a node at start-up for good. `setup` must only create
-/// endpoints: it may run more than once. When every attempt stalled, the process exits with
-/// [`anseroids_ros::EXIT_STARTUP_STALLED`] (nothing has been published yet), so `anseroids
-/// launch` starts it again, as it does the bridge.
-pub fn build_node<T, F>(namespace: &str, name: &str, setup: F) -> anyhow::Result<(RosNode, T)>
-where
-    T: Send + 'static,
-    F: Fn(&mut RosNode) -> Result<T, RosError> + Send + Sync + 'static,
-{
-    use anyhow::Context as _;
-    let code = anseroids_ros::EXIT_STARTUP_STALLED;
-    let domain = anseroids_ros::domain_id_from_env().context("ROS_DOMAIN_ID")?;
-    match RosNode::build(domain, namespace, name, StallGuard::default(), setup) {
-        Ok(built) => Ok(built),
-        Err(e @ RosError::Stalled { .. }) => {
-            tracing::error!("{e}; exiting with code {code}");
-            std::process::exit(code);
-        }
-        Err(e) => Err(e).context("starting the ROS node"),
-    }
 }
 
 /// Subscriptions to every drone's `/<id>/pose` (QoS `sensor_data(10)`).
@@ -368,7 +344,8 @@ pub(crate) fn run_loop(
             pubs.insert(id.clone(), p);
         }
         Ok((inputs, pubs))
-    })?;
+    })
+    .context("starting the ROS node")?;
     let mut waiter = Waiter::new()?;
     inputs.attach(&waiter, None)?;
     tracing::info!(

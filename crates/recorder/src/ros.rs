@@ -9,7 +9,7 @@ use anseroids_msgs::anseroids_msgs::msg::{ControllerStatus, DroneHealth, WakeFie
 use anseroids_msgs::crazyflie_interfaces::msg::VelocityWorld;
 use anseroids_msgs::geometry_msgs::msg::{PoseStamped, Twist};
 use anseroids_msgs::RosMessage;
-use anseroids_ros::{qos, RosError, RosNode, StallGuard, Subscription};
+use anseroids_ros::{qos, RosError, RosNode, Subscription};
 
 use crate::logic::{Recorder, Stamped, SuiteTopic};
 
@@ -79,32 +79,18 @@ struct SuiteSubs {
 /// (the bag is created after this), so a fresh process can start over.
 pub fn subscribe(ids: &[String]) -> anyhow::Result<RecorderIo> {
     use anyhow::Context as _;
-    let domain = anseroids_ros::domain_id_from_env().context("ROS_DOMAIN_ID")?;
     let ids = ids.to_vec();
-    let built = RosNode::build(
-        domain,
-        "/",
-        "anseroids_recorder",
-        StallGuard::default(),
-        move |node| {
-            Ok(SuiteSubs {
-                poses: Subs::new(node, &ids, SuiteTopic::Pose)?,
-                wakes: Subs::new(node, &ids, SuiteTopic::Wake)?,
-                cmds: Subs::new(node, &ids, SuiteTopic::CmdVel)?,
-                status: Subs::new(node, &ids, SuiteTopic::Status)?,
-                vw: Subs::new(node, &ids, SuiteTopic::CmdVelocityWorld)?,
-                health: Subs::new(node, &ids, SuiteTopic::Health)?,
-            })
-        },
-    );
-    let (node, subs) = match built {
-        Ok(b) => b,
-        Err(e @ RosError::Stalled { .. }) => {
-            tracing::error!("{e}; exiting with code {EXIT_STARTUP_STALLED}");
-            std::process::exit(EXIT_STARTUP_STALLED);
-        }
-        Err(e) => return Err(e).context("starting the ROS node"),
-    };
+    let (node, subs) = anseroids_ros::build_node("/", "anseroids_recorder", move |node| {
+        Ok(SuiteSubs {
+            poses: Subs::new(node, &ids, SuiteTopic::Pose)?,
+            wakes: Subs::new(node, &ids, SuiteTopic::Wake)?,
+            cmds: Subs::new(node, &ids, SuiteTopic::CmdVel)?,
+            status: Subs::new(node, &ids, SuiteTopic::Status)?,
+            vw: Subs::new(node, &ids, SuiteTopic::CmdVelocityWorld)?,
+            health: Subs::new(node, &ids, SuiteTopic::Health)?,
+        })
+    })
+    .context("starting the ROS node")?;
     Ok(RecorderIo { node, subs })
 }
 

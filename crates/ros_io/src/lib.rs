@@ -117,6 +117,25 @@ pub enum RosError {
 /// commanded anything; `anseroids launch` answers it by starting the node again.
 pub const EXIT_STARTUP_STALLED: i32 = 6;
 
+/// The start-up of a node process: [`RosNode::build`] on `ROS_DOMAIN_ID` with the default
+/// [`StallGuard`]. `setup` must only create endpoints (it may run more than once). When every
+/// attempt stalled, the process exits with [`EXIT_STARTUP_STALLED`] — nothing has been
+/// published or commanded yet — so `anseroids launch` starts it again.
+pub fn build_node<T, F>(namespace: &str, name: &str, setup: F) -> Result<(RosNode, T), RosError>
+where
+    T: Send + 'static,
+    F: Fn(&mut RosNode) -> Result<T, RosError> + Send + Sync + 'static,
+{
+    let domain = domain_id_from_env()?;
+    match RosNode::build(domain, namespace, name, StallGuard::default(), setup) {
+        Err(e @ RosError::Stalled { .. }) => {
+            tracing::error!("{e}; exiting with code {EXIT_STARTUP_STALLED}");
+            std::process::exit(EXIT_STARTUP_STALLED);
+        }
+        built => built,
+    }
+}
+
 /// Reads `ROS_DOMAIN_ID` like rcl does: unset or empty means 0, otherwise an integer in
 /// 0..=[`MAX_DOMAIN_ID`].
 pub fn domain_id_from_env() -> Result<u16, RosError> {
