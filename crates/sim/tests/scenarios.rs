@@ -22,6 +22,23 @@ fn simulate(path: &Path) -> RunResult {
     run(&sc, &mut |_, _| {}).expect("run")
 }
 
+/// In its leader's upwash, at x/μ and |y|/b within the given ranges of that leader.
+fn assert_seated(
+    a: &anseroids_sim::run::AgentDetail,
+    x_over_mu: std::ops::RangeInclusive<f64>,
+    y_over_b: std::ops::RangeInclusive<f64>,
+) {
+    assert!(
+        a.leader.is_some() && a.final_W > 0.0,
+        "{} is out of the wake",
+        a.id
+    );
+    let ox = a.offset_x_over_mu.unwrap_or(f64::NAN);
+    let oy = a.offset_y_over_b.unwrap_or(f64::NAN).abs();
+    assert!(x_over_mu.contains(&ox), "{}: x/μ = {ox}", a.id);
+    assert!(y_over_b.contains(&oy), "{}: |y|/b = {oy}", a.id);
+}
+
 #[test]
 fn pair_settles_into_theorem_two_equilibrium_with_table_one_costs() {
     let r = simulate(&config("pair.yaml"));
@@ -126,7 +143,13 @@ fn agents_join_and_leave_at_their_times_with_their_own_parameters() {
 
 #[test]
 fn every_scenario_in_config_is_valid() {
-    for name in ["pair.yaml", "flock11.yaml", "testbed5.yaml"] {
+    for name in [
+        "pair.yaml",
+        "flock11.yaml",
+        "testbed5.yaml",
+        "testbed5_rho.yaml",
+        "v5_approx.yaml",
+    ] {
         Scenario::load(&config(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
     }
     Scenario::load(&data("valid_minimal.yaml")).expect("valid");
@@ -190,15 +213,7 @@ fn an_approximate_v_is_kept_with_every_follower_in_a_wake_seat() {
         "the V must hold from the first sample"
     );
     for a in s.agents_detail.iter().filter(|a| a.id != "lead") {
-        assert!(
-            a.leader.is_some() && a.final_W > 0.0,
-            "{} is out of the wake",
-            a.id
-        );
-        let ox = a.offset_x_over_mu.unwrap_or(f64::NAN);
-        let oy = a.offset_y_over_b.unwrap_or(f64::NAN).abs();
-        assert!((-2.0..=-0.5).contains(&ox), "{}: x/μ = {ox}", a.id);
-        assert!((1.42..=2.5).contains(&oy), "{}: |y|/b = {oy}", a.id);
+        assert_seated(a, -2.0..=-0.5, 1.42..=2.5);
         assert!(a.energy_saving_pct > 0.0 && a.energy_saving_pct < 20.0);
     }
     let lead = s
@@ -207,4 +222,74 @@ fn an_approximate_v_is_kept_with_every_follower_in_a_wake_seat() {
         .find(|a| a.id == "lead")
         .expect("lead");
     assert!(lead.energy_saving_pct.abs() < 1.0);
+}
+
+#[test]
+fn with_negative_rho_the_edges_fall_back_first_and_a_v_forms_behind_the_centre() {
+    // The paper's experiment: "the agents at the edge of the formation quickly fall back, and
+    // a V formation can be seen to emerge". With ρ < 0 the speed change that buys the required
+    // gain in upwash is |ρ| / |∂E/∂x|, largest at the edges, whose wake gradient is smallest.
+    let r = simulate(&config("testbed5_rho.yaml"));
+    let s = &r.summary;
+    let idx = |id: &str| r.ids.iter().position(|i| i == id).expect("agent id");
+    let (edges, inner) = ([idx("a0"), idx("a4")], [idx("a1"), idx("a2"), idx("a3")]);
+
+    // At 8 s both edges are behind every inner agent, and no one has a wake seat yet.
+    let at = |agent: usize, t: f64| {
+        r.rows
+            .iter()
+            .find(|row| row.agent == agent && (row.s.t - t).abs() < 1e-6)
+            .map(|row| row.s.x)
+            .expect("recorded sample")
+    };
+    let last_inner = inner
+        .iter()
+        .map(|&i| at(i, 8.0))
+        .fold(f64::INFINITY, f64::min);
+    for e in edges {
+        assert!(
+            at(e, 8.0) < last_inner - 0.05,
+            "edge {} at x = {} is not behind the inner agents (rearmost {last_inner})",
+            r.ids[e],
+            at(e, 8.0)
+        );
+    }
+
+    // A V, apex the centre drone, every follower in a wake seat behind its leader.
+    assert_eq!(s.final_shape, Shape::V);
+    let t = s.emergence_time_s.expect("emerges");
+    assert!(t < 25.0, "V only from {t} s");
+    let v_iso = s.params.v_star_isolated;
+    for a in &s.agents_detail {
+        if a.id == "a2" {
+            assert!(a.leader.is_none(), "the centre leads");
+            assert!(
+                (a.final_speed - v_iso).abs() < 0.02 * v_iso,
+                "{}",
+                a.final_speed
+            );
+            assert!(a.energy_saving_pct.abs() < 1.0);
+            continue;
+        }
+        assert_seated(a, -1.6..=-0.6, 1.42..=2.6);
+    }
+    assert!(s.min_separation_m > 0.3, "{}", s.min_separation_m);
+}
+
+#[test]
+fn with_negative_rho_most_seeds_form_a_v_behind_the_centre() {
+    // The dynamics are chaotic (nominal/relaxed switching), so one seed is a sample; the rate
+    // is what is claimed: 9 of seeds 1–12 at the time of writing.
+    let centre_led_v = (1..=12)
+        .filter(|&seed| {
+            let sc = Scenario::load_with_seed(&config("testbed5_rho.yaml"), Some(seed))
+                .expect("valid scenario");
+            let s = run(&sc, &mut |_, _| {}).expect("run").summary;
+            s.final_shape == Shape::V
+                && s.agents_detail
+                    .iter()
+                    .all(|a| (a.id == "a2") == a.leader.is_none())
+        })
+        .count();
+    assert!(centre_led_v >= 8, "{centre_led_v} of 12 seeds");
 }
