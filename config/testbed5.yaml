@@ -1,5 +1,6 @@
 # The paper's Crazyflie experiment (Section V-C): 5 drones in a line 0.5 m apart.
-# Same parameters as flock11 (Table II).
+# Same parameters and controller as flock11 (Table II; rho, horizon and accel_max explained
+# there). The edges fall back first and a V forms behind the centre drone: 12 of seeds 1-12.
 name: testbed5
 duration_s: 20.0
 dt: 0.01
@@ -18,12 +19,14 @@ params:
   v_min: 0.01
   v_max: 2.0
   omega_max: 1.0
+  accel_max: 1.5
 controller:
   epsilon: 0.2
   theta_g: 0.0
-  rho: 0.0
+  rho: -4.0
   solver: clarabel
-  neighbour_speed: isolated_optimum
+  neighbour_speed: measured
+  horizon_s: 0.5
 line_abreast:
   count: 5
   spacing_m: 0.5

@@ -115,23 +115,6 @@ fn wait_bounded(mut child: Child, timeout: Duration) -> (std::process::ExitStatu
     (status, to.join().unwrap(), te.join().unwrap())
 }
 
-fn offline_shape(out: &Path) -> String {
-    let o = Command::new(EXE)
-        .args(["sim", "config/testbed5.yaml", "--no-plots", "--out"])
-        .arg(out)
-        .current_dir(repo())
-        .output()
-        .unwrap();
-    assert!(
-        o.status.success(),
-        "offline sim failed: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    let s: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
-    s["final_shape"].as_str().unwrap_or("").to_string()
-}
-
 #[test]
 fn launch_testbed5_records_every_topic_and_writes_the_summary() {
     let _flight = one_flight();
@@ -244,16 +227,9 @@ fn launch_testbed5_records_every_topic_and_writes_the_summary() {
         "no headline printed:\n{stdout}"
     );
 
-    // Shape: asserted only when the offline simulator forms a V/echelon for this testbed.
-    let shape = summary["final_shape"].as_str().unwrap().to_string();
-    let offline = offline_shape(&tmp.path().join("offline"));
-    eprintln!("final shape: launch {shape}, offline sim {offline}");
-    if offline == "V" || offline == "echelon" {
-        assert_eq!(
-            shape, offline,
-            "offline sim forms a {offline}, the ROS graph a {shape}"
-        );
-    }
+    // No shape assertion: fleet_testbed5.yaml keeps ρ = 0, under which the graph, like the
+    // offline simulator, flies an edge-led zigzag (README, "How the V emerges").
+    eprintln!("final shape: {}", summary["final_shape"]);
 
     // Independent reader: every topic present, counts = metadata, every message decodes.
     if std::env::var_os("ANSEROIDS_SKIP_ROSBAGS").is_some() {

@@ -20,6 +20,7 @@ fn params() -> ParamsConfig {
         v_min: 0.01,
         v_max: 2.0,
         omega_max: 1.0,
+        accel_max: None,
         sigma_cutoff: 6.0,
         span_cutoff_b: 20.0,
         taper_b: 5.0,

@@ -36,6 +36,10 @@ pub struct ParamsConfig {
     pub v_max: f64,
     /// Turn-rate bound, rad/s.
     pub omega_max: f64,
+    /// Speed-change bound, m/s²: each step's speed stays within accel_max·dt of the current
+    /// speed. Absent: the paper's unicycle, whose speed may jump.
+    #[serde(default)]
+    pub accel_max: Option<f64>,
     /// Range cut-offs (σ streamwise, b spanwise, and the spanwise fade width in b).
     #[serde(default = "six")]
     pub sigma_cutoff: f64,
@@ -75,6 +79,7 @@ pub struct ParamsOverride {
     pub v_min: Option<f64>,
     pub v_max: Option<f64>,
     pub omega_max: Option<f64>,
+    pub accel_max: Option<f64>,
 }
 
 impl ParamsConfig {
@@ -98,6 +103,9 @@ impl ParamsConfig {
             v_max,
             omega_max
         );
+        if o.accel_max.is_some() {
+            self.accel_max = o.accel_max;
+        }
         self
     }
 
@@ -124,6 +132,7 @@ impl ParamsConfig {
                 v_min: self.v_min,
                 v_max: self.v_max,
                 omega_max: self.omega_max,
+                accel_max: self.accel_max,
             },
         })
     }

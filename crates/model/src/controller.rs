@@ -15,7 +15,10 @@
 //! ```
 //!
 //! which tends to the paper's Theorem 3 inequality as dt → 0. The heading band
-//! |θ⁺ − θ_g| ≤ ε and the rate limit bound ω; v ∈ [v_min, v_max]. The
+//! |θ⁺ − θ_g| ≤ ε and the rate limit bound ω; v ∈ [v_min, v_max], narrowed to
+//! v̄ ± accel_max·dt when the agent has a speed-change bound (Theorem 3 and Problem 2
+//! then use the reachable speeds; without it a follower at a seat, where ∂E/∂x → 0,
+//! jumps between v_min and v_max whenever ρ < 0). The
 //! objective ((v − v*)/(v_max − v_min))² + (ω/ω_max)² is separable, so the QP
 //! is tiny and convex; Theorem 3 decides feasibility exactly, before any solver
 //! runs, by minimising the constraint's left side over the box.
@@ -37,6 +40,23 @@ pub struct Limits {
     pub v_max: f64,
     /// Maximum turn rate, rad/s (> 0); |ω| ≤ ω_max.
     pub omega_max: f64,
+    /// Maximum speed change, m/s² (> 0): the command stays within accel_max·dt of the current
+    /// speed. None: the paper's unicycle, whose speed may jump to any value in the bounds.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub accel_max: Option<f64>,
+}
+
+impl Limits {
+    /// The speeds reachable from `v_now` within one step of `dt` s, m/s.
+    pub fn speed_range(&self, v_now: f64, dt: f64) -> (f64, f64) {
+        match self.accel_max {
+            None => (self.v_min, self.v_max),
+            Some(a) => {
+                let v = v_now.clamp(self.v_min, self.v_max);
+                ((v - a * dt).max(self.v_min), (v + a * dt).min(self.v_max))
+            }
+        }
+    }
 }
 
 /// Everything one agent knows about itself. (Configuration files use the flat layout of
@@ -89,6 +109,13 @@ impl AgentModel {
             return Err(ModelError::invalid(
                 "omega_max",
                 l.omega_max,
+                "must be finite and > 0",
+            ));
+        }
+        if let Some(a) = l.accel_max.filter(|a| !(a.is_finite() && *a > 0.0)) {
+            return Err(ModelError::invalid(
+                "accel_max",
+                a,
                 "must be finite and > 0",
             ));
         }
@@ -206,6 +233,8 @@ pub struct ActiveConstraints {
     pub heading_band: bool,
     /// dE/dt ≤ ρ binds (nominal mode only).
     pub flock_cost: bool,
+    /// The speed is as far from the current one as `accel_max` allows this step.
+    pub accel: bool,
 }
 
 impl ActiveConstraints {
@@ -219,6 +248,7 @@ impl ActiveConstraints {
             (self.omega_max, "omega_max"),
             (self.heading_band, "heading_band"),
             (self.flock_cost, "flock_cost"),
+            (self.accel, "accel"),
         ] {
             if on {
                 v.push(n);
@@ -353,12 +383,13 @@ pub fn step_with_fields(
     let c = ctrl.rho - e_t;
 
     let band = omega_band(own.theta, ctrl, lim.omega_max, dt);
+    let (v_lo, v_hi) = lim.speed_range(own.v, dt);
     let qp = Qp {
         v_star,
         inv_dv2: 1.0 / (lim.v_max - lim.v_min).powi(2),
         inv_w2: 1.0 / (lim.omega_max * lim.omega_max),
-        v_lo: lim.v_min,
-        v_hi: lim.v_max,
+        v_lo,
+        v_hi,
         w_lo: band.lo,
         w_hi: band.hi,
         a_v,
@@ -378,10 +409,12 @@ pub fn step_with_fields(
         (qp.box_optimum(), Mode::Relaxed, 0, true)
     };
 
-    let near = |a: f64, b: f64| (a - b).abs() <= 1e-9 * (1.0 + b.abs());
+    // Clarabel stops ~1e-8 inside a bound it presses against.
+    let near = |a: f64, b: f64| (a - b).abs() <= 1e-7 * (1.0 + b.abs());
     let mut active = ActiveConstraints {
         v_min: near(cmd.v, lim.v_min),
         v_max: near(cmd.v, lim.v_max),
+        accel: (v_lo > lim.v_min && near(cmd.v, v_lo)) || (v_hi < lim.v_max && near(cmd.v, v_hi)),
         ..Default::default()
     };
     if near(cmd.omega, band.lo) {

@@ -76,8 +76,12 @@ impl DragParams {
     /// Fraction of drag (energy per distance) saved against isolated flight at its own v*:
     /// 1 − F(v, w̄)/F(v*₀, 0). Positive is a saving.
     pub fn saving_fraction(&self, v: f64, upwash_speed: f64) -> f64 {
-        let v0 = self.isolated_optimal_speed();
-        1.0 - self.drag(v, upwash_speed) / self.drag(v0, 0.0)
+        self.saving_of_drag(self.drag(v, upwash_speed))
+    }
+
+    /// 1 − F/F(v*₀, 0) for a drag F (N), e.g. the mean over an interval.
+    pub fn saving_of_drag(&self, drag: f64) -> f64 {
+        1.0 - drag / self.drag(self.isolated_optimal_speed(), 0.0)
     }
 }
 

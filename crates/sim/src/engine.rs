@@ -30,7 +30,14 @@ pub struct CostStats {
     pub min: f64,
     pub steps: u64,
     pub relaxed_steps: u64,
+    /// Σ drag (N) and step count over the final [`SAVING_WINDOW_S`] of the run.
+    pub window_drag: f64,
+    pub window_steps: u64,
 }
+
+/// The energy saving is averaged over the run's last 5 s: a constraint-driven follower's speed
+/// moves step by step about its seat, so one instant's drag says little about the energy.
+pub const SAVING_WINDOW_S: f64 = 5.0;
 
 impl Default for CostStats {
     fn default() -> Self {
@@ -40,6 +47,8 @@ impl Default for CostStats {
             min: f64::INFINITY,
             steps: 0,
             relaxed_steps: 0,
+            window_drag: 0.0,
+            window_steps: 0,
         }
     }
 }
@@ -213,8 +222,15 @@ impl<'s> Simulator<'s> {
             }
             outs.push((i, out));
         }
+        let in_window = self.t >= self.scenario.file.duration_s - SAVING_WINDOW_S - 1e-9;
         for (i, out) in outs {
             let a = &mut self.agents[i];
+            if in_window {
+                let drag = &self.scenario.agents[i].model.params.drag;
+                let b = self.scenario.agents[i].model.b();
+                a.stats.window_drag += drag.drag(out.command.v, drag.upwash_speed(out.w, b));
+                a.stats.window_steps += 1;
+            }
             a.stats.total += out.e * dt;
             a.stats.max = a.stats.max.max(out.e);
             a.stats.min = a.stats.min.min(out.e);

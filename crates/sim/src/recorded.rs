@@ -2,7 +2,7 @@
 //! read back into per-agent samples and judged by the same rules as the offline simulator.
 
 use crate::analysis::{classify, emergence_time, Placed, Shape};
-use crate::engine::leader_of;
+use crate::engine::{leader_of, SAVING_WINDOW_S};
 pub use crate::run::Sample;
 use crate::run::{AgentDetail, ParamsSummary, RunResult, Summary, TrajRow, SHAPE_SAMPLE_S};
 use anseroids_model::config::ParamsConfig;
@@ -32,6 +32,22 @@ fn at(samples: &[Sample], t: f64) -> Option<&Sample> {
     let i = samples.partition_point(|s| s.t <= t);
     let s = samples.get(i.checked_sub(1)?)?;
     (t - s.t <= 0.25).then_some(s)
+}
+
+/// Saving against isolated flight from the mean drag over the samples of the last
+/// [`SAVING_WINDOW_S`] before `t_end`; 0 without samples.
+fn window_saving(samples: &[Sample], t_end: f64, model: &AgentModel, v_min: f64) -> f64 {
+    let d = &model.params.drag;
+    let drags: Vec<f64> = samples
+        .iter()
+        .filter(|s| s.t >= t_end - SAVING_WINDOW_S)
+        .map(|s| d.drag(s.v.max(v_min), d.upwash_speed(s.w, model.b())))
+        .collect();
+    match (drags.len(), samples.last()) {
+        (0, None) => 0.0,
+        (0, Some(s)) => d.saving_fraction(s.v.max(v_min), d.upwash_speed(s.w, model.b())),
+        (n, _) => d.saving_of_drag(drags.iter().sum::<f64>() / n as f64),
+    }
 }
 
 /// Leader of each agent (see [`leader_of`]) and its W.
@@ -153,15 +169,7 @@ pub fn summarise(rec: &Recording) -> Result<RunResult, ModelError> {
             total_cost: total,
             max_cost: if n > 0 { max } else { 0.0 },
             min_cost: if n > 0 { min } else { 0.0 },
-            energy_saving_pct: if n > 0 {
-                100.0
-                    * model
-                        .params
-                        .drag
-                        .saving_fraction(speed.max(rec.params.v_min), upwash)
-            } else {
-                0.0
-            },
+            energy_saving_pct: 100.0 * window_saving(&a.samples, t_end, &model, rec.params.v_min),
             final_speed: speed,
             v_star_final: model.params.drag.optimal_speed(upwash),
             relaxed_fraction: if n > 0 {

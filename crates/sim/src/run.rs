@@ -60,9 +60,13 @@ pub struct ParamsSummary {
     pub v_min: f64,
     pub v_max: f64,
     pub omega_max: f64,
+    /// m/s², null for the paper's unicycle (no bound).
+    pub accel_max: Option<f64>,
     pub epsilon: f64,
     pub theta_g: f64,
     pub rho: f64,
+    /// Turn-rate look-ahead, s; null for one step.
+    pub horizon_s: Option<f64>,
     pub sigma_cutoff: f64,
     pub span_cutoff_b: f64,
     pub taper_b: f64,
@@ -87,9 +91,11 @@ impl ParamsSummary {
             v_min: p.v_min,
             v_max: p.v_max,
             omega_max: p.omega_max,
+            accel_max: p.accel_max,
             epsilon: ctrl.epsilon,
             theta_g: ctrl.theta_g,
             rho: ctrl.rho,
+            horizon_s: ctrl.horizon_s,
             sigma_cutoff: p.sigma_cutoff,
             span_cutoff_b: p.span_cutoff_b,
             taper_b: p.taper_b,
@@ -340,7 +346,13 @@ fn summarise(sim: &Simulator, shapes: &[(f64, Shape)]) -> Summary {
             total_cost: a.stats.total,
             max_cost: if has { a.stats.max } else { 0.0 },
             min_cost: if has { a.stats.min } else { 0.0 },
-            energy_saving_pct: 100.0 * model.params.drag.saving_fraction(speed, upwash),
+            energy_saving_pct: 100.0
+                * if a.stats.window_steps > 0 {
+                    let d = &model.params.drag;
+                    d.saving_of_drag(a.stats.window_drag / a.stats.window_steps as f64)
+                } else {
+                    model.params.drag.saving_fraction(speed, upwash)
+                },
             final_speed: speed,
             v_star_final: model.params.drag.optimal_speed(upwash),
             relaxed_fraction: if has {

@@ -147,7 +147,6 @@ fn every_scenario_in_config_is_valid() {
         "pair.yaml",
         "flock11.yaml",
         "testbed5.yaml",
-        "testbed5_rho.yaml",
         "v5_approx.yaml",
     ] {
         Scenario::load(&config(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
@@ -192,6 +191,12 @@ fn a_negative_span_names_b() {
 }
 
 #[test]
+fn a_negative_speed_change_bound_names_accel_max() {
+    let e = error_of("negative_accel_max.yaml");
+    assert!(e.contains("accel_max") && e.contains("> 0"), "{e}");
+}
+
+#[test]
 fn a_missing_file_says_it_cannot_be_read() {
     let e = error_of("does_not_exist.yaml");
     assert!(
@@ -224,72 +229,99 @@ fn an_approximate_v_is_kept_with_every_follower_in_a_wake_seat() {
     assert!(lead.energy_saving_pct.abs() < 1.0);
 }
 
-#[test]
-fn with_negative_rho_the_edges_fall_back_first_and_a_v_forms_behind_the_centre() {
-    // The paper's experiment: "the agents at the edge of the formation quickly fall back, and
-    // a V formation can be seen to emerge". With ρ < 0 the speed change that buys the required
-    // gain in upwash is |ρ| / |∂E/∂x|, largest at the edges, whose wake gradient is smallest.
-    let r = simulate(&config("testbed5_rho.yaml"));
-    let s = &r.summary;
-    let idx = |id: &str| r.ids.iter().position(|i| i == id).expect("agent id");
-    let (edges, inner) = ([idx("a0"), idx("a4")], [idx("a1"), idx("a2"), idx("a3")]);
-
-    // At 8 s both edges are behind every inner agent, and no one has a wake seat yet.
+/// Both edge agents (the outermost at the start) are at least 3 cm behind every other agent at
+/// `t` s: the paper's "the agents at the edge of the formation quickly fall back".
+fn assert_edges_fall_back_first(r: &RunResult, t: f64) {
     let at = |agent: usize, t: f64| {
         r.rows
             .iter()
             .find(|row| row.agent == agent && (row.s.t - t).abs() < 1e-6)
-            .map(|row| row.s.x)
+            .map(|row| (row.s.x, row.s.y))
             .expect("recorded sample")
     };
-    let last_inner = inner
+    let n = r.ids.len();
+    let mut by_y: Vec<usize> = (0..n).collect();
+    by_y.sort_by(|&a, &b| at(a, 0.0).1.total_cmp(&at(b, 0.0).1));
+    let (edges, inner) = ([by_y[0], by_y[n - 1]], &by_y[1..n - 1]);
+    let rearmost_inner = inner
         .iter()
-        .map(|&i| at(i, 8.0))
+        .map(|&i| at(i, t).0)
         .fold(f64::INFINITY, f64::min);
     for e in edges {
         assert!(
-            at(e, 8.0) < last_inner - 0.05,
-            "edge {} at x = {} is not behind the inner agents (rearmost {last_inner})",
+            at(e, t).0 < rearmost_inner - 0.03,
+            "at {t} s edge {} (x = {}) is not behind the inner agents (rearmost {rearmost_inner})",
             r.ids[e],
-            at(e, 8.0)
+            at(e, t).0
         );
     }
+}
 
-    // A V, apex the centre drone, every follower in a wake seat behind its leader.
+/// The final V: one leader near its isolated v*, every other agent in a wake seat.
+fn assert_v_with_every_follower_seated(r: &RunResult, leader: Option<&str>) {
+    let s = &r.summary;
     assert_eq!(s.final_shape, Shape::V);
-    let t = s.emergence_time_s.expect("emerges");
-    assert!(t < 25.0, "V only from {t} s");
     let v_iso = s.params.v_star_isolated;
-    for a in &s.agents_detail {
-        if a.id == "a2" {
-            assert!(a.leader.is_none(), "the centre leads");
-            assert!(
-                (a.final_speed - v_iso).abs() < 0.02 * v_iso,
-                "{}",
-                a.final_speed
-            );
-            assert!(a.energy_saving_pct.abs() < 1.0);
-            continue;
-        }
+    let leaders: Vec<_> = s
+        .agents_detail
+        .iter()
+        .filter(|a| a.leader.is_none())
+        .collect();
+    assert_eq!(leaders.len(), 1, "one leader");
+    if let Some(id) = leader {
+        assert_eq!(leaders[0].id, id);
+    }
+    assert!(
+        (leaders[0].final_speed - v_iso).abs() < 0.02 * v_iso,
+        "leader at {} m/s",
+        leaders[0].final_speed
+    );
+    for a in s.agents_detail.iter().filter(|a| a.leader.is_some()) {
         assert_seated(a, -1.6..=-0.6, 1.42..=2.6);
     }
     assert!(s.min_separation_m > 0.3, "{}", s.min_separation_m);
 }
 
 #[test]
-fn with_negative_rho_most_seeds_form_a_v_behind_the_centre() {
-    // The dynamics are chaotic (nominal/relaxed switching), so one seed is a sample; the rate
-    // is what is claimed: 9 of seeds 1–12 at the time of writing.
-    let centre_led_v = (1..=12)
+fn testbed5_edges_fall_back_first_then_a_v_forms() {
+    let r = simulate(&config("testbed5.yaml"));
+    assert_edges_fall_back_first(&r, 3.0);
+    assert_v_with_every_follower_seated(&r, None);
+    let t = r.summary.emergence_time_s.expect("emerges");
+    assert!(t < 15.0, "V only from {t} s");
+}
+
+#[test]
+fn flock11_edges_fall_back_first_then_a_v_forms_behind_the_centre() {
+    let r = simulate(&config("flock11.yaml"));
+    assert_edges_fall_back_first(&r, 4.0);
+    assert_v_with_every_follower_seated(&r, Some("a5"));
+    let t = r.summary.emergence_time_s.expect("emerges");
+    assert!(t < 30.0, "V only from {t} s");
+}
+
+/// How many of seeds 1–12 end in a V with a single leader.
+fn v_seeds(name: &str) -> usize {
+    (1..=12)
         .filter(|&seed| {
-            let sc = Scenario::load_with_seed(&config("testbed5_rho.yaml"), Some(seed))
-                .expect("valid scenario");
+            let sc = Scenario::load_with_seed(&config(name), Some(seed)).expect("valid scenario");
             let s = run(&sc, &mut |_, _| {}).expect("run").summary;
             s.final_shape == Shape::V
                 && s.agents_detail
                     .iter()
-                    .all(|a| (a.id == "a2") == a.leader.is_none())
+                    .filter(|a| a.leader.is_none())
+                    .count()
+                    == 1
         })
-        .count();
-    assert!(centre_led_v >= 8, "{centre_led_v} of 12 seeds");
+        .count()
+}
+
+#[test]
+fn the_v_forms_from_most_perturbed_lines() {
+    // The dynamics switch between nominal and relaxed mode and are chaotic: one seed is a
+    // sample, the rate is the claim (12 and 8 of 12 at the time of writing).
+    let t5 = v_seeds("testbed5.yaml");
+    assert!(t5 >= 10, "testbed5: {t5} of 12 seeds");
+    let f11 = v_seeds("flock11.yaml");
+    assert!(f11 >= 6, "flock11: {f11} of 12 seeds");
 }

@@ -26,6 +26,7 @@ pub(crate) fn crazyswarm() -> AgentModel {
             v_min: 0.01,
             v_max: 2.0,
             omega_max: 1.0,
+            accel_max: None,
         },
     })
     .expect("valid")
@@ -275,4 +276,66 @@ fn reused_clarabel_solver_answers_from_this_steps_data_only() {
     assert_eq!(first.command.v.to_bits(), again.command.v.to_bits());
     assert_eq!(first.command.omega.to_bits(), again.command.omega.to_bits());
     assert_eq!(first.qp_iterations, again.qp_iterations);
+}
+
+fn with_accel(a: Option<f64>) -> AgentModel {
+    let mut p = crazyswarm().params;
+    p.limits.accel_max = a;
+    AgentModel::new(p).expect("valid")
+}
+
+#[test]
+fn a_speed_change_bound_keeps_the_command_within_accel_dt_of_the_current_speed() {
+    let m = with_accel(Some(1.5));
+    for s in [QpSolver::Clarabel, QpSolver::ActiveSet] {
+        let out = step(&m, &ctrl(s), &state(0.0, 0.0, 0.0, 0.1), &[], 0.01).unwrap();
+        assert_eq!(out.mode, Mode::Nominal);
+        assert!(
+            (out.command.v - 0.115).abs() < 1e-6,
+            "{:?} {s:?} {:e}",
+            out.command,
+            out.command.v - 0.115
+        );
+        assert!(
+            out.active.accel && !out.active.v_max,
+            "{s:?} {:e}",
+            out.command.v - 0.115
+        );
+        assert!(out.active.names().contains(&"accel"));
+    }
+    // Without the bound the same agent jumps straight to v*.
+    let free = step(
+        &crazyswarm(),
+        &ctrl(QpSolver::ActiveSet),
+        &state(0.0, 0.0, 0.0, 0.1),
+        &[],
+        0.01,
+    )
+    .unwrap();
+    assert!((free.command.v - free.v_star).abs() < 1e-9);
+    assert!(!free.active.accel);
+}
+
+#[test]
+fn with_a_speed_change_bound_theorem_three_tests_only_the_reachable_speeds() {
+    // The leader pulls away at 1.9 m/s: v_max could follow, but not from 0.3 m/s in one step.
+    let leader = src(&crazyswarm(), 0.0, 0.0, 0.0, 1.9);
+    let me = state(-0.5, 0.42, 0.0, 0.3);
+    let c = ctrl(QpSolver::ActiveSet);
+    let free = step(&crazyswarm(), &c, &me, &[leader], 0.01).unwrap();
+    assert_eq!(free.mode, Mode::Nominal);
+    let bounded = step(&with_accel(Some(1.5)), &c, &me, &[leader], 0.01).unwrap();
+    assert_eq!(bounded.mode, Mode::Relaxed);
+    // Problem 2 over the reachable speeds: v* clamped to [0.285, 0.315].
+    assert!((bounded.command.v - bounded.v_star.clamp(0.285, 0.315)).abs() < 1e-12);
+}
+
+#[test]
+fn a_speed_change_bound_must_be_positive_and_finite() {
+    for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        let mut p = crazyswarm().params;
+        p.limits.accel_max = Some(bad);
+        let e = AgentModel::new(p).expect_err("rejected").to_string();
+        assert!(e.contains("accel_max"), "{e}");
+    }
 }
