@@ -185,11 +185,20 @@ def test_topics_have_ros_type_names(fleet, nodes):
 
 
 def test_cf1_gets_finite_twists_wake_and_status(fleet, nodes):
+    from anseroids_msgs.msg import ControllerStatus
+
     def got():
-        return len(fleet.twists) >= 20 and fleet.wakes and fleet.statuses
+        # Until the first wake field arrives the controller steps on its own pose: wait for a
+        # wake-triggered step too (a loaded machine can take a while to discover /cf1/wake).
+        return (
+            len(fleet.twists) >= 20
+            and fleet.wakes
+            and any(st.trigger == ControllerStatus.TRIGGER_WAKE for st in fleet.statuses)
+        )
 
     assert fleet.run_until(got), (
-        f"twists={len(fleet.twists)} wakes={len(fleet.wakes)} statuses={len(fleet.statuses)}\n"
+        f"twists={len(fleet.twists)} wakes={len(fleet.wakes)} statuses={len(fleet.statuses)} "
+        f"triggers={sorted({st.trigger for st in fleet.statuses})}\n"
         f"anseroid: {nodes['anseroid_node'].tail()}"
     )
     for tw in fleet.twists:
@@ -201,8 +210,6 @@ def test_cf1_gets_finite_twists_wake_and_status(fleet, nodes):
     assert s.agent_id == "cf1" and s.neighbours == 4, s
     assert math.isfinite(s.v_cmd) and math.isfinite(s.solve_time_us) and s.solve_time_us >= 0
     # Latency fields: the stamp of a pose this test published for cf1, and in-node times.
-    from anseroids_msgs.msg import ControllerStatus
-
     assert s.trigger in (
         ControllerStatus.TRIGGER_WAKE,
         ControllerStatus.TRIGGER_OWN_POSE,
