@@ -1,10 +1,8 @@
 # Five Crazyflies 0.5 m apart, as in the paper's experiment, flown by the ROS 2 node graph.
 # Swap `backend: mock` for `crazyswarm2` (a running crazyswarm2 server) or `crazyflie`
 # (direct radio) to fly real drones; nothing else changes.
-# The controller keeps the paper's rho = 0 here: the V settings of config/testbed5.yaml
-# (rho = -4, measured speeds, 0.5 s turn horizon, accel_max 1.5) do not yet carry over to the
-# graph. In one 30 s mock run the edges fell back first for 10 s, then the drones drifted
-# sideways at the edge of the heading band and lost their seats (README, "How the V emerges").
+# The controller keeps the paper's rho = 0 here (an edge-led zigzag, no V): the settings under
+# which the V emerges are in fleet_testbed5_v.yaml, which forms it in some runs, not all.
 fleet:
   name: testbed5
   backend: mock

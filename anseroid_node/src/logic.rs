@@ -86,6 +86,8 @@ pub struct AnseroidLogic {
     silent: bool,
     warn: RateLimiter,
     wake_rejected: u64,
+    /// The last commanded speed (m/s) and when (s): the speed `accel_max` slews from.
+    last_cmd: Option<(f64, f64)>,
 }
 
 impl AnseroidLogic {
@@ -113,6 +115,7 @@ impl AnseroidLogic {
             silent: false,
             warn: RateLimiter::new(1.0),
             wake_rejected: 0,
+            last_cmd: None,
         }
     }
 
@@ -177,14 +180,21 @@ impl AnseroidLogic {
         Ok(())
     }
 
-    /// The own state the controller uses at `now`: latest pose, estimated speed (v_iso until two
-    /// poses are held). `None` if the own pose is missing or stale.
+    /// The own state the controller uses at `now`: latest pose, and as speed the estimate from
+    /// the poses (v_iso until two poses are held) — or, when the drone has an `accel_max`, its
+    /// last command of the past 0.5 s: the bound limits how fast the *command* may change, and
+    /// the pose estimate lags it by the velocity loop's time constant. `None` if the own pose
+    /// is missing or stale.
     pub fn own_state(&self, now: f64) -> Option<AgentState> {
         let s = self.view.state(&self.id, now)?;
+        let commanded = self
+            .last_cmd
+            .filter(|(t, _)| self.model.params.limits.accel_max.is_some() && now - t <= 0.5)
+            .map(|(_, v)| v);
         Some(AgentState {
             pos: s.pos,
             theta: s.theta,
-            v: s.speed.unwrap_or(self.model.v_iso),
+            v: commanded.unwrap_or(s.speed.unwrap_or(self.model.v_iso)),
         })
     }
 
@@ -242,6 +252,9 @@ impl AnseroidLogic {
         let t0 = Instant::now();
         let result = step_with_fields(&self.model, &self.ctrl, &own, &fields, self.dt);
         let solve_time_us = t0.elapsed().as_secs_f64() * 1e6;
+        if let Ok(step) = &result {
+            self.last_cmd = Some((now, step.command.v));
+        }
         match result {
             Ok(step) => TickOutput::Command(Box::new(ControlOutput {
                 step,

@@ -129,6 +129,29 @@ fn own_speed_comes_from_the_pose_stream() {
 }
 
 #[test]
+fn with_a_speed_change_bound_the_own_speed_is_the_last_command() {
+    // accel_max bounds how fast the command may change; the pose estimate lags the command by
+    // the velocity loop's time constant, so the bound slews from the last command.
+    let mut f = fleet();
+    f.model.params.limits.accel_max = Some(1.5);
+    let mut a = AnseroidLogic::from_fleet(&f, "cf1");
+    let now = fly(&mut a, None, &LINE, 0.37, 30);
+    assert!(
+        (a.own_state(now).expect("own").v - 0.37).abs() < 1e-9,
+        "no command yet"
+    );
+    let v_cmd = command(&a.tick(now)).step.command.v;
+    assert!((v_cmd - 0.37).abs() <= 1.5 * f.dt() + 1e-12, "{v_cmd}");
+    assert_ne!(v_cmd, 0.37);
+    assert_eq!(a.own_state(now).expect("own").v, v_cmd);
+    // Without the bound the pose estimate stays the speed.
+    let mut b = AnseroidLogic::from_fleet(&fleet(), "cf1");
+    let now = fly(&mut b, None, &LINE, 0.37, 30);
+    let _ = b.tick(now);
+    assert!((b.own_state(now).expect("own").v - 0.37).abs() < 1e-9);
+}
+
+#[test]
 fn leader_is_the_neighbour_whose_upwash_helps_most() {
     let f = fleet();
     let b = f.model.b();

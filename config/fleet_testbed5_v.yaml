@@ -1,0 +1,63 @@
+# The five-drone testbed of fleet_testbed5.yaml with the controller settings under which the V
+# emerges offline (config/testbed5.yaml; README, "How the V emerges"): rho = -4, measured
+# neighbour speeds, a 0.5 s turn horizon and a speed-change bound of 1.5 m/s^2 (with it, each
+# controller slews from its own last command). Through the graph with the mock fleet the edges
+# fall back first and a V behind the centre drone forms in about 11 s, but not every run:
+# in four runs (30-40 s) the V held to the end twice, broke after 12 s once, and once an edge
+# led. Closest approaches 0.33-0.39 m.
+fleet:
+  name: testbed5_v
+  backend: mock
+  rate_hz: 100
+  pose_timeout_s: 0.5
+params:
+  b: 0.2
+  gamma: 124.0
+  omega_core: 6768.0
+  mu: 0.4
+  sigma: 0.26
+  kappa: 0.0
+  c1: 160000.0
+  c2: 5000.0
+  lift: 1870.0
+  upwash_gain: 0.01
+  v_min: 0.01
+  v_max: 2.0
+  omega_max: 1.0
+  accel_max: 1.5
+controller:
+  epsilon: 0.2
+  theta_g: 0.0
+  rho: -4.0
+  solver: clarabel
+  neighbour_speed: measured
+  horizon_s: 0.5
+lab:
+  flight_height_m: 0.5
+  takeoff_s: 2.0
+  geofence:
+    min: [-2.0, -2.0, 0.0]
+    max: [40.0, 2.0, 1.5]
+mock:
+  tau_s: 0.2
+  pose_rate_hz: 100
+  noise_m: 0.0
+  latency_s: 0.0
+  drop_rate: 0.0
+  seed: 1
+# crazyswarm2's crazyflies.yaml layout (a lab can point `crazyflies:` at its own file instead)
+fileversion: 3
+robots:
+  cf1: {enabled: true, uri: "radio://0/80/2M/E7E7E7E701", initial_position: [0.0, -1.0, 0.0], type: cf21}
+  cf2: {enabled: true, uri: "radio://0/80/2M/E7E7E7E702", initial_position: [0.01, -0.5, 0.0], type: cf21}
+  cf3: {enabled: true, uri: "radio://0/80/2M/E7E7E7E703", initial_position: [-0.01, 0.0, 0.0], type: cf21}
+  cf4: {enabled: true, uri: "radio://0/90/2M/E7E7E7E704", initial_position: [0.015, 0.5, 0.0], type: cf21}
+  cf5: {enabled: true, uri: "radio://0/90/2M/E7E7E7E705", initial_position: [-0.005, 1.0, 0.0], type: cf21}
+robot_types:
+  cf21:
+    motion_capture: {enabled: true, marker: default_single_marker, dynamics: default}
+    big_quad: false
+    battery: {voltage_warning: 3.8, voltage_critical: 3.7}
+all:
+  firmware_params:
+    commander: {enHighLevel: 1}
