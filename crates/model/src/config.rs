@@ -146,7 +146,7 @@ pub struct ControllerConfig {
     pub epsilon: f64,
     /// Global heading, rad (CCW from world +x).
     pub theta_g: f64,
-    /// Allowed rise rate of E (≤ 0).
+    /// Allowed rise rate of E, ρ ≤ 0 (m²/s², E being in m²/s).
     pub rho: f64,
     #[serde(default)]
     pub solver: QpSolver,

@@ -263,7 +263,7 @@ impl ActiveConstraints {
 pub struct StepOutput {
     pub command: Command,
     pub mode: Mode,
-    /// Linearised dE/dt at the command, m²/s³... (E per second).
+    /// Linearised dE/dt at the command, m²/s² (E per second).
     pub e_dot_predicted: f64,
     /// E = κ|M| − W at the current state.
     pub e: f64,

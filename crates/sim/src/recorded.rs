@@ -38,15 +38,15 @@ fn at(samples: &[Sample], t: f64) -> Option<&Sample> {
 /// [`SAVING_WINDOW_S`] before `t_end`; 0 without samples.
 fn window_saving(samples: &[Sample], t_end: f64, model: &AgentModel, v_min: f64) -> f64 {
     let d = &model.params.drag;
-    let drags: Vec<f64> = samples
+    let drag = |s: &Sample| d.drag(s.v.max(v_min), d.upwash_speed(s.w, model.b()));
+    let (sum, n) = samples
         .iter()
         .filter(|s| s.t >= t_end - SAVING_WINDOW_S)
-        .map(|s| d.drag(s.v.max(v_min), d.upwash_speed(s.w, model.b())))
-        .collect();
-    match (drags.len(), samples.last()) {
+        .fold((0.0, 0usize), |(sum, n), s| (sum + drag(s), n + 1));
+    match (n, samples.last()) {
         (0, None) => 0.0,
-        (0, Some(s)) => d.saving_fraction(s.v.max(v_min), d.upwash_speed(s.w, model.b())),
-        (n, _) => d.saving_of_drag(drags.iter().sum::<f64>() / n as f64),
+        (0, Some(s)) => d.saving_of_drag(drag(s)),
+        (n, _) => d.saving_of_drag(sum / n as f64),
     }
 }
 
