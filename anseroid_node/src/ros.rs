@@ -110,10 +110,48 @@ pub fn status_timed(id: &str, o: &ControlOutput, t: &CmdTiming) -> ControllerSta
     }
 }
 
+/// Where the time of wake-triggered steps goes (p50/p99 per 10 s window, in the stats log).
+#[derive(Default)]
+struct Stages {
+    /// own pose arrives here → the wake node stamps the field computed from it
+    pose_to_field: LatencyWindow,
+    /// field stamped → RustDDS receives it here (one DDS hop)
+    field_hop: LatencyWindow,
+    /// RustDDS receives the field → this thread runs (reader notification + scheduling)
+    recv_to_woke: LatencyWindow,
+    /// thread runs → step starts (draining the poses and the field)
+    woke_to_tick: LatencyWindow,
+    /// the step (fields, solve, leader)
+    tick: LatencyWindow,
+    /// `cmd_vel` publish call
+    publish: LatencyWindow,
+}
+
+impl Stages {
+    fn log(&mut self, id: &str) {
+        let f = |w: &mut LatencyWindow| {
+            w.take_summary()
+                .map(|l| format!("{:.0}/{:.0}", l.p50_us, l.p99_us))
+                .unwrap_or_default()
+        };
+        tracing::info!(
+            drone = %id,
+            pose_to_field_us = %f(&mut self.pose_to_field),
+            field_hop_us = %f(&mut self.field_hop),
+            recv_to_woke_us = %f(&mut self.recv_to_woke),
+            woke_to_tick_us = %f(&mut self.woke_to_tick),
+            tick_us = %f(&mut self.tick),
+            publish_us = %f(&mut self.publish),
+            "anseroid_node stages (p50/p99)"
+        );
+    }
+}
+
 /// Runs drone `logic.id()`'s controller until `stop` or `duration_s`.
 ///
-/// Event-driven: the thread sleeps until its own pose or wake field arrives (the neighbours'
-/// poses are read on each wake-up, without waking it), and steps as [`StepSchedule`] decides:
+/// Event-driven: the thread sleeps until its wake field arrives, or its own pose while no field
+/// streams in (the neighbours' poses are read on each wake-up, without waking it; on a field,
+/// after the command is out), and steps as [`StepSchedule`] decides:
 /// at once on a new own wake field, on a new own pose while no field arrives, and on the
 /// fallback deadline (one period) when inputs stop.
 pub(crate) fn run_loop(
@@ -134,7 +172,12 @@ pub(crate) fn run_loop(
             let id = &setup_id;
             let q = qos::reliable(10);
             let poses = PoseInputs::new(node, fleet_ids.iter().map(String::as_str), discover)?;
-            let wake = node.subscription::<WakeField>(&format!("/{id}/wake"), &q)?;
+            // Best effort, like the poses: only the newest field matters, and a reliable reader
+            // answers every sample's heartbeat with an ACKNACK (sent to each of the writer's
+            // locators), which the wake node's event loop must take in the middle of its
+            // burst. A reliable (rclpy default) publisher still matches.
+            let wake =
+                node.subscription::<WakeField>(&format!("/{id}/wake"), &qos::sensor_data(10))?;
             let cmd = node.publisher::<Twist>(&format!("/{id}/cmd_vel"), &q)?;
             let stat =
                 node.publisher::<ControllerStatus>(&format!("/{id}/controller_status"), &q)?;
@@ -160,6 +203,11 @@ pub(crate) fn run_loop(
     let mut own_pose: Option<(f64, f64)> = None;
     let mut pose_to_cmd = LatencyWindow::default();
     let mut trigger_to_cmd = LatencyWindow::default();
+    let mut stages = Stages::default();
+    // wall clock right after the last wake-up (the thread ran again)
+    let mut woke_s = now_s();
+    // header stamp (wake node clock = this host's) of the newest accepted own field
+    let mut wake_stamp_s = f64::NAN;
     let mut triggers = [0u64; 3];
     let mut last_report = Instant::now();
     let mut published: u64 = 0;
@@ -171,9 +219,8 @@ pub(crate) fn run_loop(
         }
         poses.discover(&mut node)?;
         let now = now_s();
-        for a in poses.drain_timed(now) {
-            let verdict = logic.on_pose(&a.id, a.stamp_s, a.pose, now);
-            if a.id == id && verdict == PoseVerdict::Accepted {
+        for a in poses.drain_where(|d| d == id, now) {
+            if logic.on_pose(&a.id, a.stamp_s, a.pose, now) == PoseVerdict::Accepted {
                 own_pose = Some((a.stamp_s, a.recv_s));
                 schedule.on_own_pose(a.recv_s);
             }
@@ -187,19 +234,49 @@ pub(crate) fn run_loop(
                     // rejections are counted and logged (rate-limited) by the logic
                     if logic.on_wake(wake_from_msg(&rx.message), now).is_ok() {
                         let recv = rx.received_time.map_or(now, |t| t.to_nanos() as f64 * 1e-9);
+                        wake_stamp_s = rx.message.header.stamp.to_nanos() as f64 * 1e-9;
                         schedule.on_wake(recv);
                     }
                 }
             }
             Err(e) => tracing::warn!(error = %e, "wake read failed"),
         }
-        if let Some((trigger, trigger_s)) = schedule.poll(now) {
+        let step = schedule.poll(now);
+        // On a fresh field the command depends on the own pose and the field alone; the
+        // neighbours' poses (leader, neighbour count, the fallback fields) are taken after
+        // the command is out. Any other step uses them, so they are taken first.
+        let neighbours = |logic: &mut AnseroidLogic| {
+            for a in poses.drain_where(|d| d != id, now) {
+                logic.on_pose(&a.id, a.stamp_s, a.pose, now);
+            }
+        };
+        let mut neighbours_due = matches!(step, Some((Trigger::Wake, _)));
+        if !neighbours_due {
+            neighbours(&mut logic);
+        }
+        if let Some((trigger, trigger_s)) = step {
             triggers[trigger as usize] += 1;
+            let tick_start_s = now_s();
             if let TickOutput::Command(o) = logic.tick(now) {
+                let tick_end_s = now_s();
                 if let Err(e) = cmd.publish(twist(&o)) {
                     tracing::warn!(error = %e, "cmd_vel publish failed");
                 }
                 let sent_s = now_s();
+                if trigger == Trigger::Wake {
+                    stages
+                        .pose_to_field
+                        .push_s(wake_stamp_s - own_pose.map_or(f64::NAN, |p| p.1));
+                    stages.field_hop.push_s(trigger_s - wake_stamp_s);
+                    stages.recv_to_woke.push_s(woke_s - trigger_s);
+                    stages.woke_to_tick.push_s(tick_start_s - woke_s);
+                    stages.tick.push_s(tick_end_s - tick_start_s);
+                    stages.publish.push_s(sent_s - tick_end_s);
+                }
+                if neighbours_due {
+                    neighbours(&mut logic);
+                    neighbours_due = false;
+                }
                 let (pose_stamp_s, pose_recv_s) = own_pose.unwrap_or((f64::NAN, f64::NAN));
                 let timing = CmdTiming {
                     trigger,
@@ -215,6 +292,9 @@ pub(crate) fn run_loop(
                 }
                 published += 1;
             }
+        }
+        if neighbours_due {
+            neighbours(&mut logic);
         }
         if last_report.elapsed() >= Duration::from_secs(10) {
             last_report = Instant::now();
@@ -237,12 +317,16 @@ pub(crate) fn run_loop(
                 trigger_to_cmd_p99_us = t.map(|l| l.p99_us.round()),
                 "anseroid_node stats"
             );
+            stages.log(&id);
         }
+        // The own pose wakes the thread only while no field streams in (it then triggers steps).
+        poses.set_wake_on_own(!schedule.wake_live(now))?;
         let (wall, inst) = (now_s(), Instant::now());
         let deadline = instant_at(schedule.next_event_s(), wall, inst).min(inst + MAX_SLEEP);
         waiter
             .wait_until(deadline)
             .context("waiting for poses and the wake field")?;
+        woke_s = now_s();
     }
     tracing::info!(drone = %id, "anseroid_node stopping");
     Ok(())

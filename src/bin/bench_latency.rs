@@ -97,6 +97,27 @@ fn fleet_file(n: usize, out: &std::path::Path) -> anyhow::Result<PathBuf> {
     Ok(p)
 }
 
+/// How many times a child abandoned a stalled DDS participant (its log says so; see
+/// `RosNode::build`), over every log file below `dir`.
+fn stall_recoveries(dir: &std::path::Path) -> usize {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return 0;
+    };
+    entries
+        .flatten()
+        .map(|e| {
+            let p = e.path();
+            if p.is_dir() {
+                stall_recoveries(&p)
+            } else {
+                std::fs::read_to_string(&p)
+                    .map(|t| t.matches("abandoning this participant").count())
+                    .unwrap_or(0)
+            }
+        })
+        .sum()
+}
+
 fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().collect();
     let n: usize = arg(&args, "--drones", 11);
@@ -119,6 +140,8 @@ fn main() -> anyhow::Result<()> {
     // The listener's endpoints go through RosNode::build (the RustDDS discovery-deadlock
     // guard); a stalled listener fails the run before any child is started.
     let setup_ids = ids.clone();
+    // Best effort throughout: a reliable reader answers every sample with an ACKNACK (to each
+    // of the writer's locators), load the graph would not carry without this observer.
     let (_node, (mut poses, mut cmds, mut stats)) =
         anseroids_ros::build_node("/", "bench_latency", move |node| {
             let (mut poses, mut cmds, mut stats) = (Vec::new(), Vec::new(), Vec::new());
@@ -130,11 +153,11 @@ fn main() -> anyhow::Result<()> {
                     )?,
                 );
                 cmds.push(
-                    node.subscription::<Twist>(&format!("/{id}/cmd_vel"), &qos::reliable(10))?,
+                    node.subscription::<Twist>(&format!("/{id}/cmd_vel"), &qos::sensor_data(10))?,
                 );
                 stats.push(node.subscription::<ControllerStatus>(
                     &format!("/{id}/controller_status"),
-                    &qos::reliable(10),
+                    &qos::sensor_data(10),
                 )?);
             }
             Ok((poses, cmds, stats))
@@ -291,6 +314,7 @@ fn main() -> anyhow::Result<()> {
         &mut rest.iter_mut().collect::<Vec<_>>(),
         Duration::from_secs(5),
     );
+    let stalls = stall_recoveries(&logs);
     for v in [
         &mut lat_ms,
         &mut solve_us,
@@ -315,6 +339,14 @@ fn main() -> anyhow::Result<()> {
         "drones {n} at 100 Hz ({seconds} s measured after {} s warm-up)",
         warmup.as_secs()
     );
+    if stalls > 0 {
+        // The abandoned participant stays matched until its lease runs out: peers keep
+        // sending to it (reliable writers retransmit), which loads the whole graph.
+        println!(
+            "WARNING: {stalls} start-up stall(s) recovered on a fresh participant (RosNode::build); \
+             the stalled one lingers for its lease: this run's figures are not comparable"
+        );
+    }
     row("pose stamped -> cmd_vel received here", &lat_ms, "ms");
     row("pose stamped -> command sent (status)", &sent_ms, "ms");
     row(

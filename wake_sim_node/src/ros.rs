@@ -98,6 +98,8 @@ pub struct PoseInputs {
     wake_on: Option<String>,
     /// Waiter key of each drone's subscription.
     keys: BTreeMap<String, usize>,
+    /// With `wake_on`: whether that drone's subscription is registered now.
+    waking: bool,
 }
 
 /// One pose as drained from a subscription.
@@ -130,6 +132,7 @@ impl PoseInputs {
             registrar: None,
             wake_on: None,
             keys: BTreeMap::new(),
+            waking: false,
         };
         for id in ids {
             s.add(node, id)?;
@@ -156,7 +159,11 @@ impl PoseInputs {
         let key = POSE_WAIT_KEY + self.keys.len();
         self.keys.insert(id.to_string(), key);
         if let Some(r) = &self.registrar {
-            if self.wake_on.as_deref().is_none_or(|w| w == id) {
+            if self
+                .wake_on
+                .as_deref()
+                .is_none_or(|w| w == id && self.waking)
+            {
                 r.add(&mut sub, key)?;
             }
         }
@@ -179,6 +186,29 @@ impl PoseInputs {
         }
         self.registrar = Some(r);
         self.wake_on = only.map(str::to_string);
+        self.waking = true;
+        Ok(())
+    }
+
+    /// With [`PoseInputs::attach`]`(waiter, Some(id))`: whether `id`'s pose wakes the waiter
+    /// (every change re-registers it; a pose already waiting then wakes it at once). A
+    /// controller turns it off while its wake field streams in: it steps on the field computed
+    /// from that pose, and a wake-up per pose would only take CPU in the middle of the pose
+    /// burst, when the wake node needs it.
+    pub fn set_wake_on_own(&mut self, on: bool) -> Result<(), RosError> {
+        let (Some(r), Some(id)) = (&self.registrar, &self.wake_on) else {
+            return Ok(());
+        };
+        if on == self.waking {
+            return Ok(());
+        }
+        if let (Some(sub), Some(&key)) = (self.subs.get_mut(id), self.keys.get(id)) {
+            match on {
+                true => r.add(sub, key)?,
+                false => r.remove(sub)?,
+            }
+        }
+        self.waking = on;
         Ok(())
     }
 
@@ -236,8 +266,13 @@ impl PoseInputs {
 
     /// Like [`PoseInputs::drain`], with each pose's receive time.
     pub fn drain_timed(&self, now: f64) -> Vec<PoseArrival> {
+        self.drain_where(|_| true, now)
+    }
+
+    /// Like [`PoseInputs::drain_timed`], only the drones `pick` selects (by name).
+    pub fn drain_where(&self, pick: impl Fn(&str) -> bool, now: f64) -> Vec<PoseArrival> {
         let mut out = Vec::new();
-        for (id, sub) in &self.subs {
+        for (id, sub) in self.subs.iter().filter(|(id, _)| pick(id)) {
             Self::drain_one(id, sub, now, &mut out);
         }
         out
@@ -362,6 +397,9 @@ pub(crate) fn run_loop(
     let period = Duration::from_secs_f64(1.0 / rate_hz.max(1e-3));
     let mut schedule = PublishSchedule::new(rate_hz * RATE_HEADROOM, PUBLISH_BURST);
     let mut latency = LatencyWindow::default();
+    // pose received by RustDDS → this thread runs again
+    let mut recv_to_woke = LatencyWindow::default();
+    let mut woke_s = now_s();
     let mut published: u64 = 0;
     let mut last_freshness = Instant::now();
     let mut last_report = Instant::now();
@@ -393,6 +431,7 @@ pub(crate) fn run_loop(
             }
         };
         for a in arrivals {
+            recv_to_woke.push_s(woke_s - a.recv_s);
             if logic.on_pose(&a.id, a.stamp_s, a.pose, now) == PoseVerdict::Accepted {
                 schedule.on_input(&a.id, a.recv_s);
             }
@@ -420,6 +459,7 @@ pub(crate) fn run_loop(
             last_report = Instant::now();
             let s = logic.view().stats();
             let lat = latency.take_summary();
+            let rw = recv_to_woke.take_summary();
             tracing::info!(
                 fresh = ?logic.view().fresh_ids(now),
                 accepted = s.accepted,
@@ -431,6 +471,8 @@ pub(crate) fn run_loop(
                 pose_to_wake_p50_us = lat.map(|l| l.p50_us.round()),
                 pose_to_wake_p99_us = lat.map(|l| l.p99_us.round()),
                 pose_to_wake_max_us = lat.map(|l| l.max_us.round()),
+                recv_to_woke_p50_us = rw.map(|l| l.p50_us.round()),
+                recv_to_woke_p99_us = rw.map(|l| l.p99_us.round()),
                 "wake_sim_node stats"
             );
         }
@@ -439,6 +481,7 @@ pub(crate) fn run_loop(
             .next_due()
             .map_or(inst + MAX_SLEEP, |t| instant_at(t, wall, inst));
         let keys = waiter.wait_until(deadline).context("waiting for poses")?;
+        woke_s = now_s();
         woken = (!keys.is_empty()).then_some(keys);
     }
     tracing::info!("wake_sim_node stopping");

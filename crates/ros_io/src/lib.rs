@@ -720,6 +720,18 @@ impl Registrar {
         )
         .map_err(|e| create_err(format!("waiter registration of {}", sub.topic))(e.to_string()))
     }
+
+    /// Stops `sub` waking the waiter (`take` still reads it); [`Registrar::add`] resumes. A
+    /// sample already waiting when it is added again wakes the waiter at once (epoll reports a
+    /// readable source on registration).
+    pub fn remove<T: RosMessage>(&self, sub: &mut Subscription<T>) -> Result<(), RosError> {
+        mio1::event::Source::deregister(&mut sub.inner, &self.registry).map_err(|e| {
+            RosError::Read {
+                topic: sub.topic.clone(),
+                reason: format!("waiter deregistration: {e}"),
+            }
+        })
+    }
 }
 
 impl Waiter {

@@ -17,8 +17,10 @@
 //! Topic QoS used by anseroids (keep this in sync with the node docs):
 //! `/<cf>/pose` PoseStamped, `/<cf>/cmd_vel` Twist, `/<cf>/cmd_velocity_world` VelocityWorld,
 //! `/<cf>/wake` WakeField, `/<cf>/controller_status` ControllerStatus, `/<cf>/health`
-//! DroneHealth: all `reliable(10)`. `/clock`: rclpy/rosbag2 publish it best effort
-//! (KEEP_LAST 1), so subscribe with `sensor_data(1)`.
+//! DroneHealth: all `reliable(10)`, except that `/<cf>/pose` and `/<cf>/wake` are subscribed
+//! `sensor_data(10)` (newest-value streams; a best-effort reader sends no ACKNACK per sample).
+//! `/clock`: rclpy/rosbag2 publish it best effort (KEEP_LAST 1), so subscribe with
+//! `sensor_data(1)`.
 
 use ros2_client::qos::{Durability, History, WhenFull};
 use ros2_client::QosProfile;

@@ -5,7 +5,7 @@
 use std::time::{Duration, Instant};
 
 use anseroids_msgs::geometry_msgs::msg::Twist;
-use anseroids_ros::{qos, RosNode, Waiter};
+use anseroids_ros::{qos, Publisher, RosNode, Subscription, Waiter};
 
 /// Own domain per run (ANSEROIDS_TEST_DOMAIN_ID, else from the pid) so parallel runs and
 /// other tests do not cross-talk.
@@ -16,29 +16,60 @@ fn domain() -> u16 {
         .unwrap_or(200 + (std::process::id() % 30) as u16)
 }
 
-#[test]
-fn waiter_sleeps_to_the_deadline_without_data_and_wakes_on_a_sample() {
-    let d = domain();
-    let mut tx_node = RosNode::with_domain(d, "/", "waiter_tx").expect("tx node");
-    let mut rx_node = RosNode::with_domain(d, "/", "waiter_rx").expect("rx node");
+/// Two nodes on domain `d` (kept alive with the endpoints), a reliable publisher on `topic` and
+/// a subscription with `sub_qos` registered under `key`, matched both ways.
+struct Pair {
+    _nodes: (RosNode, RosNode),
+    publisher: Publisher<Twist>,
+    sub: Subscription<Twist>,
+    waiter: Waiter,
+}
+
+fn matched_pair(
+    d: u16,
+    tag: &str,
+    topic: &str,
+    sub_qos: &anseroids_ros::ros2_client::QosProfile,
+    key: usize,
+) -> Pair {
+    let mut tx_node = RosNode::with_domain(d, "/", &format!("{tag}_tx")).expect("tx node");
+    let mut rx_node = RosNode::with_domain(d, "/", &format!("{tag}_rx")).expect("rx node");
     let publisher = tx_node
-        .publisher::<Twist>("/waiter_test/cmd", &qos::reliable(10))
+        .publisher::<Twist>(topic, &qos::reliable(10))
         .expect("publisher");
     let mut sub = rx_node
-        .subscription::<Twist>("/waiter_test/cmd", &qos::reliable(10))
+        .subscription::<Twist>(topic, sub_qos)
         .expect("subscription");
-    let mut waiter = Waiter::new().expect("waiter");
-    waiter.add(&mut sub, 7).expect("register");
+    let waiter = Waiter::new().expect("waiter");
+    waiter.add(&mut sub, key).expect("register");
     rx_node
         .wait_for_publisher(&sub, Duration::from_secs(20))
         .expect("matched publisher");
     tx_node
         .wait_for_subscriber(&publisher, Duration::from_secs(20))
         .expect("matched subscriber");
+    Pair {
+        _nodes: (tx_node, rx_node),
+        publisher,
+        sub,
+        waiter,
+    }
+}
+
+#[test]
+fn waiter_sleeps_to_the_deadline_without_data_and_wakes_on_a_sample() {
+    let mut p = matched_pair(
+        domain(),
+        "waiter",
+        "/waiter_test/cmd",
+        &qos::reliable(10),
+        7,
+    );
 
     // nothing published: the wait runs to its deadline and reports no key
     let t0 = Instant::now();
-    let keys = waiter
+    let keys = p
+        .waiter
         .wait_until(t0 + Duration::from_millis(150))
         .expect("wait");
     assert!(keys.is_empty(), "woken by {keys:?} with nothing sent");
@@ -54,12 +85,13 @@ fn waiter_sleeps_to_the_deadline_without_data_and_wakes_on_a_sample() {
     while got.is_empty() && Instant::now() < give_up {
         let mut tw = Twist::default();
         tw.linear.x = 0.25;
-        publisher.publish(tw).expect("publish");
-        let keys = waiter
+        p.publisher.publish(tw).expect("publish");
+        let keys = p
+            .waiter
             .wait_until(Instant::now() + Duration::from_secs(2))
             .expect("wait");
         woken |= keys == vec![7];
-        got = sub.try_recv_all().expect("take");
+        got = p.sub.try_recv_all().expect("take");
     }
     assert!(woken, "the waiter never reported key 7");
     assert_eq!(got.first().map(|r| r.message.linear.x), Some(0.25));
@@ -69,11 +101,52 @@ fn waiter_sleeps_to_the_deadline_without_data_and_wakes_on_a_sample() {
     );
 
     // drained: the next wait is quiet again (edge-triggered, no stale readiness)
-    let keys = waiter
+    let keys = p
+        .waiter
         .wait_until(Instant::now() + Duration::from_millis(100))
         .expect("wait");
     assert!(
-        keys.is_empty() || sub.try_recv_all().map(|v| v.is_empty()).unwrap_or(false),
+        keys.is_empty() || p.sub.try_recv_all().map(|v| v.is_empty()).unwrap_or(false),
         "woken by {keys:?} with data left after a full drain"
     );
+}
+
+#[test]
+fn a_removed_subscription_stays_readable_and_wakes_the_waiter_again_once_re_added() {
+    let mut p = matched_pair(
+        domain() + 1,
+        "waiter_rm",
+        "/waiter_test/rm",
+        &qos::sensor_data(10),
+        3,
+    );
+
+    // removed: samples arrive and can be taken, but wake nothing
+    p.waiter.registrar().remove(&mut p.sub).expect("remove");
+    let mut got = Vec::new();
+    let give_up = Instant::now() + Duration::from_secs(20);
+    while got.is_empty() && Instant::now() < give_up {
+        p.publisher.publish(Twist::default()).expect("publish");
+        let keys = p
+            .waiter
+            .wait_until(Instant::now() + Duration::from_millis(200))
+            .expect("wait");
+        assert!(
+            keys.is_empty(),
+            "a removed subscription woke the waiter: {keys:?}"
+        );
+        got = p.sub.try_recv_all().expect("take");
+    }
+    assert!(!got.is_empty(), "nothing received while removed");
+
+    // a sample that came while removed wakes the waiter as soon as it is added again
+    p.publisher.publish(Twist::default()).expect("publish");
+    std::thread::sleep(Duration::from_millis(300));
+    p.waiter.add(&mut p.sub, 3).expect("register again");
+    let keys = p
+        .waiter
+        .wait_until(Instant::now() + Duration::from_secs(5))
+        .expect("wait");
+    assert_eq!(keys, vec![3], "not woken after re-adding");
+    assert!(!p.sub.try_recv_all().expect("take").is_empty());
 }
