@@ -1,8 +1,11 @@
 # Five Crazyflies 0.5 m apart, as in the paper's experiment, flown by the ROS 2 node graph.
 # Swap `backend: mock` for `crazyswarm2` (a running crazyswarm2 server) or `crazyflie`
 # (direct radio) to fly real drones; nothing else changes.
-# The controller keeps the paper's rho = 0 here (an edge-led zigzag, no V): the settings under
-# which the V emerges are in fleet_testbed5_v.yaml, which forms it in some runs, not all.
+# The controller flies the settings under which the V emerges offline (config/testbed5.yaml;
+# README, "How the V emerges"): rho = -4, measured neighbour speeds, a 0.5 s turn horizon, a
+# speed-change bound of 1.5 m/s^2 (with it each controller slews from its own last command) and
+# a seat target of 0.85. The edges fall back first and a V behind the centre drone cf3 forms in
+# about 12 s in most runs (README: how many, measured).
 fleet:
   name: testbed5
   backend: mock
@@ -22,12 +25,15 @@ params:
   v_min: 0.01
   v_max: 2.0
   omega_max: 1.0
+  accel_max: 1.5
 controller:
   epsilon: 0.2
   theta_g: 0.0
-  rho: 0.0
+  rho: -4.0
   solver: clarabel
-  neighbour_speed: isolated_optimum
+  neighbour_speed: measured
+  horizon_s: 0.5
+  seat_target: 0.85
 lab:
   flight_height_m: 0.5
   takeoff_s: 2.0

@@ -6,8 +6,12 @@
 #   neighbour_speed = measured: the constant-speed assumption, at each neighbour's last speed;
 #   horizon_s = 0.5: the turn-rate term over 0.5 s, so agents can slide into the seats;
 #   accel_max = 1.5 m/s^2: a speed-change bound (without it seated agents flip between v_min
-#     and v_max).
-# A V behind the centre agent in 8 of seeds 1-12 (seeds 1, 4, 7 and 9 end with a second leader).
+#     and v_max);
+#   seat_target = 0.85: the demand to gain upwash fades out at 85 % of a seat's upwash and E may
+#     rise beyond it, so a seated follower rests on the rear slope of its leader's wake at the
+#     leader's speed instead of probing for more (without it the outermost followers lose energy).
+# A V behind the centre agent in 11 of seeds 1-12, every follower saving 12-13 % of its drag
+# (seed 7 keeps a second leader at the edge).
 name: flock11
 duration_s: 60.0
 dt: 0.01
@@ -34,6 +38,7 @@ controller:
   solver: clarabel
   neighbour_speed: measured
   horizon_s: 0.5
+  seat_target: 0.85
 line_abreast:
   count: 11
   spacing_m: 0.5

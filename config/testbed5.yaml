@@ -1,6 +1,7 @@
 # The paper's Crazyflie experiment (Section V-C): 5 drones in a line 0.5 m apart.
-# Same parameters and controller as flock11 (Table II; rho, horizon and accel_max explained
-# there). The edges fall back first and a V forms behind the centre drone: 12 of seeds 1-12.
+# Same parameters and controller as flock11 (Table II; rho, horizon, accel_max and seat_target
+# explained there). The edges fall back first and a V forms: 12 of seeds 1-12, every follower
+# saving 12-17 % of its drag. Seed 7's apex is a3, one off centre.
 name: testbed5
 duration_s: 20.0
 dt: 0.01
@@ -27,6 +28,7 @@ controller:
   solver: clarabel
   neighbour_speed: measured
   horizon_s: 0.5
+  seat_target: 0.85
 line_abreast:
   count: 5
   spacing_m: 0.5

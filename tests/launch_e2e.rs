@@ -18,8 +18,10 @@ const SUITE: [&str; 6] = [
     "health",
 ];
 const DRONES: [&str; 5] = ["cf1", "cf2", "cf3", "cf4", "cf5"];
-/// Formation flight time, s.
-const FORMATION_S: f64 = 25.0;
+/// Formation flight time, s (the V forms in ~12 s and must hold to the end).
+const FORMATION_S: f64 = 30.0;
+/// Flights allowed for the V: one, and two more if the first ends otherwise.
+const V_FLIGHTS: usize = 3;
 
 /// One flight at a time: two 9-process graphs on a 2-core machine starve each other's
 /// 100 Hz loops and discovery.
@@ -116,7 +118,7 @@ fn wait_bounded(mut child: Child, timeout: Duration) -> (std::process::ExitStatu
 }
 
 #[test]
-fn launch_testbed5_records_every_topic_and_writes_the_summary() {
+fn launch_testbed5_records_every_topic_writes_the_summary_and_flies_a_v() {
     let _flight = one_flight();
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("run");
@@ -227,9 +229,42 @@ fn launch_testbed5_records_every_topic_and_writes_the_summary() {
         "no headline printed:\n{stdout}"
     );
 
-    // No shape assertion: fleet_testbed5.yaml keeps ρ = 0, under which the graph, like the
-    // offline simulator, flies an edge-led zigzag (README, "How the V emerges").
-    eprintln!("final shape: {}", summary["final_shape"]);
+    // The paper's result through the graph: a V or echelon from the line. The graph is not
+    // deterministic (DDS timing decides, e.g., which of two nearly level drones leads), so a
+    // flight that ends otherwise is flown again; the README gives the measured rate.
+    let mut shapes = vec![summary["final_shape"].as_str().unwrap_or("?").to_string()];
+    let formed = |s: &[String]| s.iter().any(|s| s == "V" || s == "echelon");
+    while !formed(&shapes) && shapes.len() < V_FLIGHTS {
+        let again = tmp.path().join(format!("again{}", shapes.len()));
+        let child = launch_child(
+            &repo().join("config/fleet_testbed5.yaml"),
+            &[
+                "--duration",
+                &duration,
+                "--no-plots",
+                "--domain-id",
+                &domain,
+            ],
+            &again,
+            &[],
+        );
+        let (status, _, _) = wait_bounded(child, Duration::from_secs(150));
+        assert!(
+            status.success(),
+            "flight {} exited {status}",
+            shapes.len() + 1
+        );
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(again.join("summary.json")).unwrap())
+                .unwrap();
+        assert!(s["min_separation_m"].as_f64().unwrap() > 0.1, "{s}");
+        shapes.push(s["final_shape"].as_str().unwrap_or("?").to_string());
+    }
+    eprintln!("final shapes: {shapes:?}");
+    assert!(
+        formed(&shapes),
+        "no V or echelon in {V_FLIGHTS} flights: {shapes:?}"
+    );
 
     // Independent reader: every topic present, counts = metadata, every message decodes.
     if std::env::var_os("ANSEROIDS_SKIP_ROSBAGS").is_some() {

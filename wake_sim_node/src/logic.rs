@@ -116,25 +116,10 @@ mod tests {
     use fleet_bridge::mapping::LabFrame;
 
     fn model() -> AgentModel {
-        // config/fleet_testbed5.yaml's params
+        // the Crazyswarm scale without the rolling term
         ParamsConfig {
-            b: 0.2,
-            gamma: 124.0,
-            omega_core: 6768.0,
-            mu: 0.4,
-            sigma: 0.4,
             kappa: 0.0,
-            c1: 160000.0,
-            c2: 5000.0,
-            lift: 1870.0,
-            upwash_gain: 0.01,
-            v_min: 0.01,
-            v_max: 2.0,
-            omega_max: 1.0,
-            accel_max: None,
-            sigma_cutoff: 6.0,
-            span_cutoff_b: 20.0,
-            taper_b: 5.0,
+            ..ParamsConfig::crazyswarm()
         }
         .to_model()
         .expect("valid params")

@@ -3,9 +3,19 @@ use anseroids_model::{step, Source, Vector2};
 use std::path::Path;
 use wake_sim_node::logic::WakeLogic;
 
+/// The testbed's fleet with the paper's controller (ρ = 0, neighbours at v*₀, no speed-change
+/// bound or seat target): these tests compare the node's path with the model's, which needs
+/// the neighbours' speeds fixed. fleet_testbed5.yaml's own settings fly in tests/launch_e2e.rs.
 fn fleet() -> FleetFile {
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../config/fleet_testbed5.yaml");
-    FleetFile::load(&p).expect("testbed fleet file loads")
+    let mut f = FleetFile::load(&p).expect("testbed fleet file loads");
+    f.controller_config.neighbour_speed = NeighbourSpeed::IsolatedOptimum;
+    f.controller_config.rho = 0.0;
+    f.controller_config.seat_target = None;
+    f.controller_config.horizon_s = None;
+    f.controller = f.controller_config.into();
+    f.model.params.limits.accel_max = None;
+    f
 }
 
 fn lab(x: f64, y: f64, yaw: f64) -> LabPose {

@@ -17,18 +17,16 @@ fn the_testbed_fleet_file_loads_with_five_drones() {
 
 #[test]
 fn every_fleet_file_in_config_loads() {
-    for name in [
-        "fleet_testbed5.yaml",
-        "fleet_testbed5_v.yaml",
-        "fleet_v5_approx.yaml",
-    ] {
+    for name in ["fleet_testbed5.yaml", "fleet_v5_approx.yaml"] {
         let f = FleetFile::load(&repo(&format!("config/{name}")))
             .unwrap_or_else(|e| panic!("{name}: {e:#}"));
         assert_eq!(f.drones().len(), 5, "{name}");
     }
-    // The V variant carries the speed-change bound down to the model.
-    let v = FleetFile::load(&repo("config/fleet_testbed5_v.yaml")).expect("valid");
+    // The testbed file carries the V settings down to the model and the controller.
+    let v = FleetFile::load(&repo("config/fleet_testbed5.yaml")).expect("valid");
     assert_eq!(v.model.params.limits.accel_max, Some(1.5));
+    assert_eq!(v.controller.seat_target, Some(0.85));
+    assert_eq!(v.controller.rho, -4.0);
 }
 
 #[test]

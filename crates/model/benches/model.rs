@@ -1,70 +1,40 @@
 //! Field evaluation and one controller step, at the Crazyswarm scale of the paper (Table II).
 //! Run: cargo bench -p anseroids_model
 
-use anseroids_model::config::ParamsConfig;
-use anseroids_model::{fields_at, step, AgentState, ControllerParams, QpSolver, Source, Vector2};
-use criterion::{black_box, criterion_group, criterion_main, Criterion};
+mod common;
 
-fn params() -> ParamsConfig {
-    ParamsConfig {
-        b: 0.2,
-        gamma: 124.0,
-        omega_core: 6768.0,
-        mu: 0.4,
-        sigma: 0.4,
-        kappa: 0.25,
-        c1: 160000.0,
-        c2: 5000.0,
-        lift: 1870.0,
-        upwash_gain: 0.01,
-        v_min: 0.01,
-        v_max: 2.0,
-        omega_max: 1.0,
-        accel_max: None,
-        sigma_cutoff: 6.0,
-        span_cutoff_b: 20.0,
-        taper_b: 5.0,
-    }
-}
-
-/// Ten neighbours in a V ahead of and around the agent, all within range.
-fn neighbours(model: &anseroids_model::AgentModel) -> Vec<Source> {
-    (0..10)
-        .map(|k| {
-            let side = if k % 2 == 0 { 1.0 } else { -1.0 };
-            let rank = (k / 2 + 1) as f64;
-            Source::new(
-                Vector2::new(0.4 * rank, side * 0.45 * rank),
-                0.01 * k as f64,
-                0.42,
-                model.wake,
-            )
-        })
-        .collect()
-}
+use anseroids_model::{fields_at, step, QpSolver};
+use common::{ctrl, is_nominal, neighbours, params, path};
+use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
 
 fn bench(c: &mut Criterion) {
     let model = params().to_model().expect("valid");
     let srcs = neighbours(&model);
+    let path = path();
     // An agent among them whose flock-cost constraint binds: the QP's hardest case.
-    let probe = ControllerParams {
-        epsilon: 0.2,
-        theta_g: 0.0,
-        rho: 0.0,
-        solver: QpSolver::ActiveSet,
-        horizon_s: None,
-    };
-    let me = (0..400)
-        .map(|k| AgentState {
-            pos: Vector2::new(-0.6 + 0.005 * k as f64, 0.2 + 0.001 * k as f64),
-            theta: 0.02,
-            v: 0.4,
-        })
-        .find(|s| {
-            step(&model, &probe, s, &srcs, 0.01)
-                .is_ok_and(|o| o.mode == anseroids_model::Mode::Nominal && o.active.flock_cost)
-        })
+    let me = *path
+        .iter()
+        .find(|s| is_nominal(&model, &srcs, s, true))
         .expect("a binding case exists");
+    // The Clarabel path skips the solver when the flock-cost row is inactive, so that case is
+    // timed separately, and so is the whole path (a mix of both and of relaxed steps).
+    let me_inactive = *path
+        .iter()
+        .find(|s| is_nominal(&model, &srcs, s, false))
+        .expect("an inactive case exists");
+    let binding = path
+        .iter()
+        .filter(|s| is_nominal(&model, &srcs, s, true))
+        .count();
+    let inactive = path
+        .iter()
+        .filter(|s| is_nominal(&model, &srcs, s, false))
+        .count();
+    eprintln!(
+        "path of {}: {binding} nominal with the flock-cost row binding, {inactive} with it inactive, {} relaxed",
+        path.len(),
+        path.len() - binding - inactive
+    );
     c.bench_function("wake_effect_one_neighbour", |b| {
         b.iter(|| {
             model
@@ -82,19 +52,37 @@ fn bench(c: &mut Criterion) {
             QpSolver::ActiveSet,
         ),
     ] {
-        let ctrl = ControllerParams {
-            epsilon: 0.2,
-            theta_g: 0.0,
-            rho: 0.0,
-            solver,
-            horizon_s: None,
-        };
+        let ctrl = ctrl(solver);
         // Make sure the benchmarked case is a nominal step that really solves the QP.
         let out = step(&model, &ctrl, &me, &srcs, 0.01).expect("finite");
-        assert!(out.mode == anseroids_model::Mode::Nominal && out.active.flock_cost);
+        assert!(out.mode == anseroids_model::Mode::Nominal);
+        assert!(solver == QpSolver::ActiveSet || out.qp_iterations > 0);
         c.bench_function(name, |b| {
             b.iter(|| step(&model, &ctrl, black_box(&me), black_box(&srcs), 0.01))
         });
+        let out = step(&model, &ctrl, &me_inactive, &srcs, 0.01).expect("finite");
+        assert!(out.mode == anseroids_model::Mode::Nominal && out.qp_iterations == 0);
+        c.bench_function(&format!("{name}_flock_row_inactive"), |b| {
+            b.iter(|| {
+                step(
+                    &model,
+                    &ctrl,
+                    black_box(&me_inactive),
+                    black_box(&srcs),
+                    0.01,
+                )
+            })
+        });
+        let mut g = c.benchmark_group(format!("{name}_path"));
+        g.throughput(Throughput::Elements(path.len() as u64));
+        g.bench_function("400_steps", |b| {
+            b.iter(|| {
+                for s in &path {
+                    let _ = black_box(step(&model, &ctrl, black_box(s), black_box(&srcs), 0.01));
+                }
+            })
+        });
+        g.finish();
     }
 }
 

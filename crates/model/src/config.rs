@@ -83,6 +83,30 @@ pub struct ParamsOverride {
 }
 
 impl ParamsConfig {
+    /// The paper's Crazyswarm scale (Table II), with this suite's μ = 0.4 m, σ = 0.4 m and
+    /// κ = 0.25 1/m, and the default cut-offs: the scene benchmarks and node tests start from.
+    pub fn crazyswarm() -> Self {
+        ParamsConfig {
+            b: 0.2,
+            gamma: 124.0,
+            omega_core: 6768.0,
+            mu: 0.4,
+            sigma: 0.4,
+            kappa: 0.25,
+            c1: 160000.0,
+            c2: 5000.0,
+            lift: 1870.0,
+            upwash_gain: 0.01,
+            v_min: 0.01,
+            v_max: 2.0,
+            omega_max: 1.0,
+            accel_max: None,
+            sigma_cutoff: six(),
+            span_cutoff_b: twenty(),
+            taper_b: five(),
+        }
+    }
+
     /// These parameters with the given fields replaced (heterogeneous fleets).
     pub fn with_overrides(mut self, o: &ParamsOverride) -> Self {
         macro_rules! take {
@@ -148,6 +172,10 @@ pub struct ControllerConfig {
     pub theta_g: f64,
     /// Allowed rise rate of E, ρ ≤ 0 (m²/s², E being in m²/s).
     pub rho: f64,
+    /// Upwash target as a fraction of a seat's, in (0, 1): ρ's demand fades to 0 there and
+    /// E may rise beyond it (default: none, ρ throughout).
+    #[serde(default)]
+    pub seat_target: Option<f64>,
     #[serde(default)]
     pub solver: QpSolver,
     /// Look-ahead of the turn-rate term, s (default: one step).
@@ -175,6 +203,7 @@ impl From<ControllerConfig> for ControllerParams {
             epsilon: c.epsilon,
             theta_g: c.theta_g,
             rho: c.rho,
+            seat_target: c.seat_target,
             solver: c.solver,
             horizon_s: c.horizon_s,
         }

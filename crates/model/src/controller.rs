@@ -22,6 +22,13 @@
 //! objective ((v − v*)/(v_max − v_min))² + (ω/ω_max)² is separable, so the QP
 //! is tiny and convex; Theorem 3 decides feasibility exactly, before any solver
 //! runs, by minimising the constraint's left side over the box.
+//!
+//! # Seat target (ours)
+//! With ρ < 0 the constraint demands ever more upwash, which a follower at the peak of its
+//! leader's wake cannot gain; it probes back and forth at large speed swings. With
+//! `seat_target` f the demand is ρ·min(1, (f·W_seat − W)/((1 − f)·W_seat)): full ρ far from
+//! any seat, 0 at f·W_seat and an allowance for E to rise beyond, so the follower settles on
+//! the rear slope of the wake (∂E/∂x ≠ 0, the constraint well conditioned) at the leader's speed.
 
 use crate::drag::DragParams;
 use crate::wake::{fields_at, Fields, Source, Wake, WakeParams};
@@ -77,6 +84,9 @@ pub struct AgentModel {
     pub wake: Wake,
     /// Isolated optimal speed v*₀, m/s.
     pub v_iso: f64,
+    /// Span-integrated upwash of a seat behind one leader of this agent's own kind, m²/s:
+    /// max over y of w(−μ, y), the most one wake can give (scale of [`ControllerParams::seat_target`]).
+    pub w_seat: f64,
 }
 
 impl AgentModel {
@@ -123,6 +133,7 @@ impl AgentModel {
             params,
             wake,
             v_iso: params.drag.isolated_optimal_speed(),
+            w_seat: seat_upwash(&wake, params.wake.b),
         })
     }
 
@@ -130,6 +141,30 @@ impl AgentModel {
     pub fn b(&self) -> f64 {
         self.params.wake.b
     }
+}
+
+/// max over y of w(−μ, y) for a receiver of half span `b`: a coarse scan of the upwash
+/// side (b … 4b, where the single maximum lies, Lemma 3) refined by golden-section search.
+fn seat_upwash(wake: &Wake, b: f64) -> f64 {
+    let x = -wake.params.mu;
+    let w = |y: f64| wake.effect(b, x, y).w;
+    let (lo, hi) = (b, 4.0 * b);
+    let n = 120;
+    let h = (hi - lo) / n as f64;
+    let best = (0..=n)
+        .map(|i| lo + h * i as f64)
+        .fold(lo, |a, y| if w(y) > w(a) { y } else { a });
+    let (mut a, mut c) = ((best - h).max(lo), (best + h).min(hi));
+    let r = 0.5 * (5f64.sqrt() - 1.0);
+    for _ in 0..40 {
+        let (y1, y2) = (c - r * (c - a), a + r * (c - a));
+        if w(y1) > w(y2) {
+            c = y2;
+        } else {
+            a = y1;
+        }
+    }
+    w(0.5 * (a + c)).max(w(best))
 }
 
 /// Which QP solver handles Problem 1.
@@ -153,6 +188,13 @@ pub struct ControllerParams {
     pub theta_g: f64,
     /// Allowed rate of rise of E, ρ ≤ 0 (m²/s²).
     pub rho: f64,
+    /// Upwash target f, as a fraction of a seat's W_seat, in (0, 1). The step demands
+    /// ρ·min(1, (f·W_seat − W)/((1 − f)·W_seat)): the full ρ up to (2f − 1)·W_seat, fading to
+    /// 0 at f·W_seat and allowing E to rise beyond it. A follower then rests on the rear slope
+    /// of its leader's wake, where the constraint is well conditioned, instead of probing the
+    /// peak (∂E/∂x = 0) for ever more upwash. None: ρ throughout.
+    #[serde(default)]
+    pub seat_target: Option<f64>,
     #[serde(default)]
     pub solver: QpSolver,
     /// Look-ahead τ over which the turn-rate term of the constraint is linearised, s; the
@@ -183,6 +225,12 @@ impl ControllerParams {
                 self.horizon_s.unwrap_or(f64::NAN),
                 "must be finite and > 0",
             ));
+        }
+        if let Some(f) = self
+            .seat_target
+            .filter(|f| !(f.is_finite() && *f > 0.0 && *f < 1.0))
+        {
+            return Err(ModelError::invalid("seat_target", f, "must be in (0, 1)"));
         }
         if !(self.rho.is_finite() && self.rho <= 0.0) {
             return Err(ModelError::invalid(
@@ -276,7 +324,8 @@ pub struct StepOutput {
     /// Drag-minimising speed v* at w̄ (Lemma 1), m/s.
     pub v_star: f64,
     pub active: ActiveConstraints,
-    /// Clarabel's iteration count (0 for the active-set solver or relaxed mode).
+    /// Clarabel's iteration count; 0 when Clarabel was not called: the active-set solver,
+    /// relaxed mode, or a flock-cost row the box optimum already satisfies (solved exactly).
     pub qp_iterations: u32,
     /// False when Clarabel did not report success and the exact solver's answer was used.
     pub qp_ok: bool,
@@ -380,7 +429,14 @@ pub fn step_with_fields(
     let a_v = grad.dot(&fwd);
     let tau = ctrl.horizon_s.unwrap_or(dt).max(dt);
     let a_w = v_bar * 0.5 * tau * grad.dot(&left);
-    let c = ctrl.rho - e_t;
+    let rho = match ctrl.seat_target {
+        Some(f) => {
+            let w_goal = f * agent.w_seat;
+            ctrl.rho * ((w_goal - fields.w) / ((1.0 - f) * agent.w_seat)).min(1.0)
+        }
+        None => ctrl.rho,
+    };
+    let c = rho - e_t;
 
     let band = omega_band(own.theta, ctrl, lim.omega_max, dt);
     let (v_lo, v_hi) = lim.speed_range(own.v, dt);
@@ -426,7 +482,11 @@ pub fn step_with_fields(
         active.heading_band |= !band.hi_is_rate;
     }
     let lhs = a_v * cmd.v + a_w * cmd.omega;
-    active.flock_cost = mode == Mode::Nominal && lhs >= c - 1e-9 * (1.0 + c.abs());
+    // Clarabel stops inside a row it presses against, by up to a few 1e-2 when it is weakly
+    // active, so the row also counts as active when the box optimum violates it: then the
+    // (convex) QP's optimum lies on it.
+    active.flock_cost = mode == Mode::Nominal
+        && (lhs >= c - 1e-9 * (1.0 + c.abs()) || qp.optimum_if_flock_row_inactive().is_none());
 
     Ok(StepOutput {
         command: cmd,
@@ -486,6 +546,7 @@ fn omega_band(theta: f64, ctrl: &ControllerParams, omega_max: f64, dt: f64) -> O
 }
 
 /// min α(v − v*)² + β ω²  s.t.  a_v v + a_w ω ≤ c,  v ∈ [v_lo, v_hi],  ω ∈ [w_lo, w_hi].
+#[derive(Debug, Clone, Copy)]
 struct Qp {
     v_star: f64,
     inv_dv2: f64,
@@ -523,6 +584,13 @@ impl Qp {
         }
     }
 
+    /// The box optimum when it already satisfies the flock-cost row: then it is Problem 1's
+    /// solution exactly (the KKT conditions hold with a zero multiplier on that row).
+    fn optimum_if_flock_row_inactive(&self) -> Option<Command> {
+        let x0 = self.box_optimum();
+        (self.lhs(x0) <= self.c).then_some(x0)
+    }
+
     fn at(&self, lambda: f64) -> Command {
         // Stationarity of the Lagrangian, then projection on the box (the objective is separable).
         Command {
@@ -538,8 +606,7 @@ impl Qp {
     /// Exact KKT solution; the constraint's left side is piecewise linear and non-increasing in
     /// the multiplier λ, so the root lies between two breakpoints and is found by interpolation.
     fn solve_exact(&self) -> Command {
-        let x0 = self.box_optimum();
-        if self.lhs(x0) <= self.c {
+        if let Some(x0) = self.optimum_if_flock_row_inactive() {
             return x0;
         }
         let mut bps: [f64; 5] = [0.0; 5];
@@ -581,14 +648,24 @@ impl Qp {
         self.at(f64::MAX / 4.0)
     }
 
-    /// Problem 1 with Clarabel. Falls back to the exact solution if Clarabel does not succeed
-    /// (feasibility was established beforehand, so that can only be numerical trouble).
+    /// Problem 1 with Clarabel. When the flock-cost row is inactive the answer is known in
+    /// closed form and Clarabel is not called (0 iterations); Clarabel would only approximate it.
+    fn solve_clarabel(&self) -> (Command, u32, bool) {
+        match self.optimum_if_flock_row_inactive() {
+            Some(x0) => (x0, 0, true),
+            None => self.solve_clarabel_ipm(),
+        }
+    }
+
+    /// Problem 1 by Clarabel's interior-point method. Falls back to the exact solution if
+    /// Clarabel does not succeed (feasibility was established beforehand, so that can only be
+    /// numerical trouble).
     ///
     /// Every QP of this controller has the same sparsity, so one solver per thread is set up
     /// once and then given each step's data with Clarabel's data updates: the KKT structure
     /// and its symbolic factorisation are reused, the interior-point method still starts cold,
     /// so the answer depends only on this step's data (runs stay deterministic).
-    fn solve_clarabel(&self) -> (Command, u32, bool) {
+    fn solve_clarabel_ipm(&self) -> (Command, u32, bool) {
         use clarabel::solver::{DefaultSolver, IPSolver, SolverStatus};
         use std::cell::RefCell;
         thread_local! {

@@ -65,6 +65,8 @@ pub struct ParamsSummary {
     pub epsilon: f64,
     pub theta_g: f64,
     pub rho: f64,
+    /// Upwash target as a fraction of a seat's W_seat; null for none (ρ throughout).
+    pub seat_target: Option<f64>,
     /// Turn-rate look-ahead, s; null for one step.
     pub horizon_s: Option<f64>,
     pub sigma_cutoff: f64,
@@ -73,6 +75,9 @@ pub struct ParamsSummary {
     pub solver: QpSolver,
     /// Isolated drag-minimising speed (C2/C1)^¼, m/s.
     pub v_star_isolated: f64,
+    /// Upwash of a seat behind one leader of this kind, max over y of w(−μ, y), m²/s (the
+    /// scale of `seat_target`; null only if the parameters are invalid).
+    pub w_seat: Option<f64>,
 }
 
 impl ParamsSummary {
@@ -95,12 +100,14 @@ impl ParamsSummary {
             epsilon: ctrl.epsilon,
             theta_g: ctrl.theta_g,
             rho: ctrl.rho,
+            seat_target: ctrl.seat_target,
             horizon_s: ctrl.horizon_s,
             sigma_cutoff: p.sigma_cutoff,
             span_cutoff_b: p.span_cutoff_b,
             taper_b: p.taper_b,
             solver: ctrl.solver,
             v_star_isolated: (p.c2 / p.c1).powf(0.25),
+            w_seat: p.to_model().ok().map(|m| m.w_seat),
         }
     }
 }

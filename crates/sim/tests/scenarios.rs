@@ -197,6 +197,17 @@ fn a_negative_speed_change_bound_names_accel_max() {
 }
 
 #[test]
+fn a_seat_target_above_one_names_controller_seat_target() {
+    let e = error_of("seat_target_above_one.yaml");
+    assert!(
+        e.contains("seat_target_above_one.yaml")
+            && e.contains("controller.seat_target")
+            && e.contains("(0, 1)"),
+        "{e}"
+    );
+}
+
+#[test]
 fn a_missing_file_says_it_cannot_be_read() {
     let e = error_of("does_not_exist.yaml");
     assert!(
@@ -257,7 +268,9 @@ fn assert_edges_fall_back_first(r: &RunResult, t: f64) {
     }
 }
 
-/// The final V: one leader near its isolated v*, every other agent in a wake seat.
+/// The final V: one leader near its isolated v*, every other agent in a wake seat and saving
+/// about what real followers save (5–15 %, model note; the idealised wake gives up to ~15 %,
+/// so the bound is 20 % as for v5_approx), the leader nothing.
 fn assert_v_with_every_follower_seated(r: &RunResult, leader: Option<&str>) {
     let s = &r.summary;
     assert_eq!(s.final_shape, Shape::V);
@@ -276,8 +289,15 @@ fn assert_v_with_every_follower_seated(r: &RunResult, leader: Option<&str>) {
         "leader at {} m/s",
         leaders[0].final_speed
     );
+    assert!(leaders[0].energy_saving_pct.abs() < 1.0);
     for a in s.agents_detail.iter().filter(|a| a.leader.is_some()) {
         assert_seated(a, -1.6..=-0.6, 1.42..=2.6);
+        assert!(
+            (5.0..=20.0).contains(&a.energy_saving_pct),
+            "{} saves {} %",
+            a.id,
+            a.energy_saving_pct
+        );
     }
     assert!(s.min_separation_m > 0.3, "{}", s.min_separation_m);
 }
@@ -300,7 +320,7 @@ fn flock11_edges_fall_back_first_then_a_v_forms_behind_the_centre() {
     assert!(t < 30.0, "V only from {t} s");
 }
 
-/// How many of seeds 1–12 end in a V with a single leader.
+/// How many of seeds 1–12 end in a V with a single leader and every follower saving energy.
 fn v_seeds(name: &str) -> usize {
     (1..=12)
         .filter(|&seed| {
@@ -312,6 +332,9 @@ fn v_seeds(name: &str) -> usize {
                     .filter(|a| a.leader.is_none())
                     .count()
                     == 1
+                && s.agents_detail
+                    .iter()
+                    .all(|a| a.leader.is_none() || a.energy_saving_pct > 0.0)
         })
         .count()
 }
@@ -319,9 +342,9 @@ fn v_seeds(name: &str) -> usize {
 #[test]
 fn the_v_forms_from_most_perturbed_lines() {
     // The dynamics switch between nominal and relaxed mode and are chaotic: one seed is a
-    // sample, the rate is the claim (12 and 8 of 12 at the time of writing).
+    // sample, the rate is the claim (12 and 11 of 12 at the time of writing).
     let t5 = v_seeds("testbed5.yaml");
-    assert!(t5 >= 10, "testbed5: {t5} of 12 seeds");
+    assert!(t5 >= 11, "testbed5: {t5} of 12 seeds");
     let f11 = v_seeds("flock11.yaml");
-    assert!(f11 >= 6, "flock11: {f11} of 12 seeds");
+    assert!(f11 >= 10, "flock11: {f11} of 12 seeds");
 }

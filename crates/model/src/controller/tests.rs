@@ -39,6 +39,7 @@ fn ctrl(solver: QpSolver) -> ControllerParams {
         rho: 0.0,
         solver,
         horizon_s: None,
+        seat_target: None,
     }
 }
 
@@ -104,39 +105,55 @@ fn theorem_three_switches_to_relaxed_when_no_speed_keeps_e_from_rising() {
     assert!(!relaxed.active.flock_cost);
 }
 
+/// Case `i` of a sweep of a follower around a leader whose heading and speed vary, with a
+/// third agent further back.
+fn sweep_case(m: &AgentModel, i: usize) -> (AgentState, [Source; 2]) {
+    let t = i as f64;
+    let leader = src(
+        m,
+        0.0,
+        0.0,
+        0.02 * (t * 0.7).sin(),
+        0.3 + 0.2 * (t * 0.3).cos(),
+    );
+    let other = src(m, -0.6, -0.45, 0.0, 0.35);
+    let me = state(
+        -0.1 - 0.8 * (t * 0.13).sin().abs(),
+        0.3 + 0.3 * (t * 0.71).cos(),
+        0.2 * (t * 0.37).sin(),
+        0.3,
+    );
+    (me, [leader, other])
+}
+
 #[test]
 fn clarabel_and_the_exact_solver_agree() {
     let m = crazyswarm();
     let mut worst: f64 = 0.0;
     let mut nominal = 0;
+    // Steps whose flock-cost row is inactive never reach Clarabel; count the ones that did.
+    let mut clarabel_ran = 0;
     for i in 0..400 {
-        let t = i as f64;
-        let leader = src(
-            &m,
-            0.0,
-            0.0,
-            0.02 * (t * 0.7).sin(),
-            0.3 + 0.2 * (t * 0.3).cos(),
-        );
-        let other = src(&m, -0.6, -0.45, 0.0, 0.35);
-        let me = state(
-            -0.1 - 0.8 * (t * 0.13).sin().abs(),
-            0.3 + 0.3 * (t * 0.71).cos(),
-            0.2 * (t * 0.37).sin(),
-            0.3,
-        );
-        let a = step(&m, &ctrl(QpSolver::ActiveSet), &me, &[leader, other], 0.05).unwrap();
-        let b = step(&m, &ctrl(QpSolver::Clarabel), &me, &[leader, other], 0.05).unwrap();
+        let (me, sources) = sweep_case(&m, i);
+        let a = step(&m, &ctrl(QpSolver::ActiveSet), &me, &sources, 0.05).unwrap();
+        let b = step(&m, &ctrl(QpSolver::Clarabel), &me, &sources, 0.05).unwrap();
         assert_eq!(a.mode, b.mode);
         assert!(b.qp_ok);
         if a.mode == Mode::Nominal {
             nominal += 1;
+        }
+        if b.qp_iterations > 0 {
+            clarabel_ran += 1;
         }
         worst = worst
             .max((a.command.v - b.command.v).abs() / 2.0)
             .max((a.command.omega - b.command.omega).abs());
     }
     assert!(nominal > 100, "too few nominal cases: {nominal}");
+    assert!(
+        clarabel_ran > 100,
+        "too few cases solved by Clarabel: {clarabel_ran}"
+    );
     assert!(worst < 1e-5, "solvers differ by {worst}");
 }
 
@@ -273,6 +290,10 @@ fn reused_clarabel_solver_answers_from_this_steps_data_only() {
     }
     let again = step(&m, &c, &me, &[leader], 0.05).unwrap();
     assert_eq!(first.mode, Mode::Nominal);
+    assert!(
+        first.qp_iterations > 0,
+        "the flock-cost row must bind, or Clarabel never runs"
+    );
     assert_eq!(first.command.v.to_bits(), again.command.v.to_bits());
     assert_eq!(first.command.omega.to_bits(), again.command.omega.to_bits());
     assert_eq!(first.qp_iterations, again.qp_iterations);
@@ -338,4 +359,235 @@ fn a_speed_change_bound_must_be_positive_and_finite() {
         let e = AgentModel::new(p).expect_err("rejected").to_string();
         assert!(e.contains("accel_max"), "{e}");
     }
+}
+
+/// Problem 1 around the bench's geometry (10 neighbours, a follower near its seat), with the
+/// flock-cost bound c placed at `delta` from the box optimum's left side: delta ≥ 0 leaves the
+/// row inactive, delta < 0 makes it bind.
+fn qp_with_row_at(base: &Qp, delta: f64) -> Qp {
+    let mut q = Qp { c: 0.0, ..*base };
+    q.c = q.lhs(q.box_optimum()) + delta;
+    q
+}
+
+fn qp_bases() -> Vec<Qp> {
+    let q = |v_lo: f64, v_hi: f64, w_lo: f64, w_hi: f64, a_v: f64, a_w: f64| Qp {
+        v_star: 0.4155,
+        inv_dv2: 1.0 / (1.99f64 * 1.99),
+        inv_w2: 1.0,
+        v_lo,
+        v_hi,
+        w_lo,
+        w_hi,
+        a_v,
+        a_w,
+        c: 0.0,
+    };
+    vec![
+        q(0.01, 2.0, -1.0, 1.0, 45.6, 0.167),
+        q(0.01, 2.0, -1.0, 1.0, -68.9, -0.603),
+        q(0.01, 2.0, -0.4, 0.9, 0.8, 2.5),
+        // a speed-change bound narrows v; the heading band narrows ω
+        q(0.35, 0.45, -0.2, 0.3, 3.0, -1.2),
+        // v* above the reachable speeds, so the box optimum sits on v_hi
+        q(0.2, 0.3, -1.0, 1.0, -5.0, 0.5),
+    ]
+}
+
+fn differ(a: Command, b: Command) -> f64 {
+    ((a.v - b.v).abs() / 2.0).max((a.omega - b.omega).abs())
+}
+
+#[test]
+fn with_an_inactive_flock_row_the_clarabel_path_returns_the_box_optimum_without_solving() {
+    for base in qp_bases() {
+        // A row that (nearly) touches the box optimum is weakly active: Clarabel stops with a
+        // slack of ~4e-3 on it, so its answer is only ~1e-4 accurate there (the presolve's is exact).
+        for (delta, tol) in [(0.0, 1e-4), (1e-3, 1e-4), (0.3, 1e-5), (5.0, 1e-5)] {
+            let q = qp_with_row_at(&base, delta);
+            let (x, it, ok) = q.solve_clarabel();
+            assert_eq!((it, ok), (0, true), "{q:?}");
+            assert_eq!(x, q.box_optimum());
+            assert_eq!(x, q.solve_exact());
+            // Clarabel itself finds the same point.
+            let (y, it_ipm, ok_ipm) = q.solve_clarabel_ipm();
+            assert!(ok_ipm && it_ipm > 0);
+            assert!(
+                differ(x, y) < tol,
+                "presolve {x:?} Clarabel {y:?} for {q:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn with_a_binding_flock_row_clarabel_runs_and_meets_the_row() {
+    for base in qp_bases() {
+        let span = base.lhs(base.box_optimum()) - base.min_lhs();
+        // The barely binding row (1e-3 of the span) is nearly weakly active: ~1e-4 accurate.
+        for (frac, tol) in [(1e-3, 1e-4), (0.1, 1e-5), (0.5, 1e-5), (0.9, 1e-5)] {
+            let q = qp_with_row_at(&base, -frac * span);
+            let (x, it, ok) = q.solve_clarabel();
+            assert!(ok && it > 0, "{q:?}: it {it} ok {ok}");
+            let scale = 1.0 + q.c.abs();
+            assert!(q.lhs(x) <= q.c + 1e-7 * scale, "{x:?} violates {q:?}");
+            assert!(
+                q.lhs(x) >= q.c - tol * scale,
+                "{x:?} leaves the row slack in {q:?}"
+            );
+            assert!(differ(x, q.solve_exact()) < tol, "{x:?} for {q:?}");
+        }
+    }
+}
+
+#[test]
+fn clarabel_runs_only_on_steps_whose_flock_row_binds() {
+    let m = crazyswarm();
+    let c = ctrl(QpSolver::Clarabel);
+    // No neighbours: E is flat, the row reads 0 <= rho, inactive.
+    let alone = step(&m, &c, &state(0.0, 0.0, 0.0, 0.3), &[], 0.01).unwrap();
+    let exact = step(
+        &m,
+        &ctrl(QpSolver::ActiveSet),
+        &state(0.0, 0.0, 0.0, 0.3),
+        &[],
+        0.01,
+    )
+    .unwrap();
+    assert_eq!(
+        (alone.mode, alone.qp_iterations, alone.qp_ok),
+        (Mode::Nominal, 0, true)
+    );
+    assert_eq!(alone.command, exact.command);
+    // Beside the leader's wake peak: the row caps the speed.
+    let leader = src(&m, 0.0, 0.0, 0.0, 0.2);
+    let me = state(-0.1, 0.45, 0.0, 0.2);
+    let bound = step(&m, &c, &me, &[leader], 0.01).unwrap();
+    let exact = step(&m, &ctrl(QpSolver::ActiveSet), &me, &[leader], 0.01).unwrap();
+    assert!(exact.active.flock_cost);
+    assert_eq!(bound.mode, Mode::Nominal);
+    assert!(bound.qp_ok && bound.qp_iterations > 0, "{bound:?}");
+    assert!(differ(bound.command, exact.command) < 1e-5);
+}
+
+#[test]
+fn seat_upwash_is_the_most_one_wake_gives_and_lies_outside_root_two_b() {
+    let m = crazyswarm();
+    let (b, mu) = (m.b(), m.wake.params.mu);
+    let mut best = (f64::MIN, 0.0);
+    for i in 0..=400 {
+        for j in 0..=200 {
+            let (x, y) = (
+                -3.0 * mu + 4.0 * mu * i as f64 / 400.0,
+                5.0 * b * j as f64 / 200.0,
+            );
+            let w = m.wake.effect(b, x, y).w;
+            assert!(
+                w <= m.w_seat * (1.0 + 1e-9),
+                "w({x}, {y}) = {w} > {}",
+                m.w_seat
+            );
+            if w > best.0 {
+                best = (w, y);
+            }
+        }
+    }
+    assert!(best.0 > m.w_seat * (1.0 - 1e-4), "{best:?} vs {}", m.w_seat);
+    assert!(best.1 > 2f64.sqrt() * b && best.1 < 3.0 * b, "{best:?}");
+}
+
+/// A follower exactly at its seat behind a leader at its own speed: no move gains upwash.
+fn seated_follower(m: &AgentModel) -> (AgentState, Source) {
+    let (b, mu) = (m.b(), m.wake.params.mu);
+    let y = (0..=3000)
+        .map(|j| b + 2.0 * b * j as f64 / 3000.0)
+        .fold(b, |a, y| {
+            if m.wake.effect(b, -mu, y).w > m.wake.effect(b, -mu, a).w {
+                y
+            } else {
+                a
+            }
+        });
+    (state(-mu, y, 0.0, 0.4), src(m, 0.0, 0.0, 0.0, 0.4))
+}
+
+#[test]
+fn a_seated_follower_must_probe_under_rho_but_rests_under_a_seat_target() {
+    let m = crazyswarm();
+    let (me, leader) = seated_follower(&m);
+    for s in [QpSolver::Clarabel, QpSolver::ActiveSet] {
+        let mut c = ctrl(s);
+        c.rho = -4.0;
+        let probing = step(&m, &c, &me, &[leader], 0.01).unwrap();
+        assert_eq!(
+            probing.mode,
+            Mode::Relaxed,
+            "{s:?}: no step gains W at the peak"
+        );
+        c.seat_target = Some(0.85);
+        let rests = step(&m, &c, &me, &[leader], 0.01).unwrap();
+        assert!(rests.w > 0.99 * m.w_seat);
+        assert_eq!(rests.mode, Mode::Nominal, "{s:?}");
+        // Above the target E may rise, so Problem 1's own optimum is allowed: v*, straight on.
+        assert!(!rests.active.flock_cost, "{s:?}");
+        assert!(
+            (rests.command.v - rests.v_star).abs() < 1e-6,
+            "{s:?} {:?}",
+            rests.command
+        );
+        let allowed = -4.0 * ((0.85 * m.w_seat - rests.w) / (0.15 * m.w_seat)).min(1.0);
+        assert!(
+            allowed > 0.0 && rests.e_dot_predicted <= allowed + 1e-9,
+            "{allowed}"
+        );
+    }
+}
+
+#[test]
+fn below_the_seat_target_the_full_rho_is_demanded() {
+    let m = crazyswarm();
+    let (b, mu) = (m.b(), m.wake.params.mu);
+    // Far behind and outside: a little upwash, well under (2f - 1)·W_seat.
+    let me = state(-2.5 * mu, 2.2 * b, 0.0, 0.4);
+    let leader = src(&m, 0.0, 0.0, 0.0, 0.4);
+    let mut c = ctrl(QpSolver::ActiveSet);
+    c.rho = -0.5;
+    let plain = step(&m, &c, &me, &[leader], 0.01).unwrap();
+    c.seat_target = Some(0.85);
+    let targeted = step(&m, &c, &me, &[leader], 0.01).unwrap();
+    assert!(plain.w > 0.0 && plain.w < 0.7 * m.w_seat, "W = {}", plain.w);
+    assert_eq!(plain.mode, targeted.mode);
+    assert_eq!(plain.command, targeted.command);
+}
+
+#[test]
+fn a_seat_target_must_lie_strictly_between_zero_and_one() {
+    for bad in [0.0, 1.0, 1.5, -0.2, f64::NAN] {
+        let mut c = ctrl(QpSolver::ActiveSet);
+        c.seat_target = Some(bad);
+        let e = c.validate().expect_err("rejected").to_string();
+        assert!(e.contains("seat_target") && e.contains("(0, 1)"), "{e}");
+    }
+    let mut c = ctrl(QpSolver::ActiveSet);
+    c.seat_target = Some(0.85);
+    assert!(c.validate().is_ok());
+}
+
+#[test]
+fn with_clarabel_a_binding_flock_row_is_reported_active() {
+    // Clarabel stops strictly inside the row it presses against, by more than any fixed
+    // tolerance when the row is weakly active; the flag must agree with the exact solver's.
+    let m = crazyswarm();
+    let mut binding = 0;
+    for i in 0..400 {
+        let (me, sources) = sweep_case(&m, i);
+        let a = step(&m, &ctrl(QpSolver::ActiveSet), &me, &sources, 0.05).unwrap();
+        let b = step(&m, &ctrl(QpSolver::Clarabel), &me, &sources, 0.05).unwrap();
+        assert_eq!(
+            a.active.flock_cost, b.active.flock_cost,
+            "case {i}: {a:?} {b:?}"
+        );
+        binding += usize::from(b.qp_iterations > 0);
+    }
+    assert!(binding > 100, "too few binding cases: {binding}");
 }
