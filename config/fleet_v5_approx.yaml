@@ -30,6 +30,7 @@ controller:
 lab:
   flight_height_m: 0.5
   takeoff_s: 2.0
+  separation_m: 0.3   # the bridge keeps drones this far apart (centre to centre; 0 = off)
   geofence:
     min: [-2.0, -2.0, 0.0]
     max: [40.0, 2.0, 1.5]

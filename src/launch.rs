@@ -18,6 +18,7 @@ pub mod procs;
 #[path = "launch/replay.rs"]
 pub mod replay;
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -550,6 +551,16 @@ pub fn summarise(fleet: &FleetFile, out: &Path, bag_dir: &Path, plots: bool) -> 
     if !flight.t0_from_health {
         say("no FLYING health in the bag: t = 0 at the first controller status");
     }
+    for (id, (held, of)) in &flight.separation_guard {
+        say(&format!(
+            "separation guard held {id} back in {held} of its {of} health reports in flight"
+        ));
+    }
+    let separation_guard: BTreeMap<&String, u64> = flight
+        .separation_guard
+        .iter()
+        .map(|(id, (held, _))| (id, *held))
+        .collect();
     let duration_s = flight
         .agents
         .iter()
@@ -586,6 +597,7 @@ pub fn summarise(fleet: &FleetFile, out: &Path, bag_dir: &Path, plots: bool) -> 
             "final_shape": s.final_shape, "emergence_time_s": s.emergence_time_s,
             "followers_in_upwash": s.followers_in_upwash, "relaxed_fraction": s.relaxed_fraction,
             "min_separation_m": s.min_separation_m, "flock_speed_final": s.flock_speed_final,
+            "separation_guard_reports": separation_guard,
             "out": out.display().to_string(),
         }))?
     );

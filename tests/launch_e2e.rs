@@ -211,9 +211,10 @@ fn launch_testbed5_records_every_topic_writes_the_summary_and_flies_a_v() {
         dur > 0.8 * FORMATION_S && dur < FORMATION_S + 5.0,
         "formation window {dur} s"
     );
-    // Drones 0.5 m apart must not have collided.
+    // Whatever shape the flight takes, the bridge's separation guard (lab.separation_m 0.3 m)
+    // keeps the drones apart: without it a fragmented flight came within 6.6 cm.
     assert!(
-        summary["min_separation_m"].as_f64().unwrap() > 0.1,
+        summary["min_separation_m"].as_f64().unwrap() > 0.2,
         "{summary}"
     );
     assert!(out.join("trajectory.csv").is_file());
@@ -257,7 +258,7 @@ fn launch_testbed5_records_every_topic_writes_the_summary_and_flies_a_v() {
         let s: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(again.join("summary.json")).unwrap())
                 .unwrap();
-        assert!(s["min_separation_m"].as_f64().unwrap() > 0.1, "{s}");
+        assert!(s["min_separation_m"].as_f64().unwrap() > 0.2, "{s}");
         shapes.push(s["final_shape"].as_str().unwrap_or("?").to_string());
     }
     eprintln!("final shapes: {shapes:?}");

@@ -2,10 +2,12 @@
 
 use crate::backend::{BackendError, FleetBackend, LinkState};
 use crate::command::{DroneId, DronePose, UnicycleCommand};
-use crate::mapping::{unicycle_to_velocity_world, AltitudeHold, HoverSetpoint, LabFrame};
+use crate::mapping::{
+    unicycle_to_velocity_world, AltitudeHold, HoverSetpoint, LabFrame, VelocityWorldSetpoint,
+};
 use crate::safety::{
-    BatteryConfig, BatteryMonitor, DroneHealth, Geofence, SafetyReason, SentKind, WatchdogConfig,
-    WatchdogVerdict,
+    BatteryConfig, BatteryMonitor, DroneHealth, Geofence, Neighbour, SafetyReason, SentKind,
+    SeparationGuard, WatchdogConfig, WatchdogVerdict,
 };
 use crate::sequencer::{FlightPhase, Sequencer, SequencerTiming};
 use serde::{Deserialize, Serialize};
@@ -54,6 +56,9 @@ pub struct BridgeConfig {
     /// Geofence box.
     #[serde(default)]
     pub geofence: Geofence,
+    /// Keep-out radius around every other airborne drone.
+    #[serde(default)]
+    pub separation: SeparationGuard,
     /// Battery rule.
     #[serde(default)]
     pub battery: BatteryConfig,
@@ -112,6 +117,7 @@ impl BridgeConfig {
             settle_s: default_settle_s(),
             watchdog: WatchdogConfig::default(),
             geofence: Geofence::default(),
+            separation: SeparationGuard::default(),
             battery: BatteryConfig::default(),
             link_timeout_s: default_link_timeout_s(),
             notify_stop_remain_valid_ms: 0,
@@ -199,6 +205,9 @@ impl BridgeConfig {
         }
         if !(g.margin_m.is_finite() && g.margin_m >= 0.0) {
             return bad("geofence.margin_m", "must be finite and >= 0");
+        }
+        if !non_negative(self.separation.radius_m) {
+            return bad("separation.radius_m", "must be finite and >= 0");
         }
         for d in &self.drones {
             if d.flight_height_m > g.max_m[2] || d.flight_height_m < g.min_m[2] {
@@ -518,6 +527,37 @@ impl<B: FleetBackend> Bridge<B> {
     }
 
     fn fly(&mut self, id: &DroneId, since: f64, height: f64, now: f64) -> SentKind {
+        let others: Vec<Neighbour> = self
+            .drones
+            .iter()
+            .filter(|(o, _)| *o != id)
+            .filter_map(|(o, st)| {
+                let phase = self.seq.phase(o)?;
+                let pose = st.pose.filter(|_| phase.is_airborne())?;
+                // What it is sent this cycle before its own guard: its command if it flies one.
+                let flying = match (phase, st.last_cmd) {
+                    (FlightPhase::Formation { .. }, Some((cmd, stamp)))
+                        if self.cfg.watchdog.verdict((now - stamp).max(0.0))
+                            == WatchdogVerdict::Fresh =>
+                    {
+                        let sp = unicycle_to_velocity_world(
+                            &cmd,
+                            &pose,
+                            &self.cfg.frame,
+                            st.flight_height_m,
+                            &self.cfg.altitude,
+                        );
+                        Some([sp.vx_mps, sp.vy_mps, sp.vz_mps])
+                    }
+                    _ => None,
+                };
+                Some(Neighbour {
+                    pose,
+                    velocity_mps: flying.unwrap_or([0.0; 3]),
+                    cooperates: flying.is_some(),
+                })
+            })
+            .collect();
         let Some(s) = self.drones.get_mut(id) else {
             return SentKind::None;
         };
@@ -543,7 +583,22 @@ impl<B: FleetBackend> Bridge<B> {
                     &self.cfg.altitude,
                 );
                 let (sp, clipped) = self.cfg.geofence.clip(&p, &sp);
-                s.reason = clipped.then_some(SafetyReason::GeofenceClip);
+                let (mut sp, kept_apart) = self.cfg.separation.clip(&p, &sp, &others);
+                // The projection may turn motion toward a wall; then neither rule can be met
+                // by moving, and holding still meets both.
+                if kept_apart && self.cfg.geofence.clip(&p, &sp).1 {
+                    sp = VelocityWorldSetpoint {
+                        vx_mps: 0.0,
+                        vy_mps: 0.0,
+                        vz_mps: 0.0,
+                        ..sp
+                    };
+                }
+                s.reason = if kept_apart {
+                    Some(SafetyReason::SeparationClip)
+                } else {
+                    clipped.then_some(SafetyReason::GeofenceClip)
+                };
                 (
                     SentKind::VelocityWorld,
                     self.backend.send_velocity_world(id, &sp, now),

@@ -14,8 +14,8 @@ use anseroids_msgs::geometry_msgs::msg::{PoseStamped, Twist};
 use std::collections::BTreeMap;
 
 /// Bridge configuration from a fleet file: every enabled drone at `lab.flight_height_m`,
-/// take-off over `lab.takeoff_s`, the lab frame, the geofence (library default box if the file
-/// has none) and each drone's `voltage_critical`.
+/// take-off over `lab.takeoff_s`, the lab frame, the separation guard (`lab.separation_m`), the
+/// geofence (library default box if the file has none) and each drone's `voltage_critical`.
 pub fn bridge_config_from_fleet(f: &FleetFile) -> Result<BridgeConfig, ConfigError> {
     let drones = f
         .drones()
@@ -34,6 +34,7 @@ pub fn bridge_config_from_fleet(f: &FleetFile) -> Result<BridgeConfig, ConfigErr
         scale: f.lab.scale,
     };
     cfg.takeoff_duration_s = f.lab.takeoff_s;
+    cfg.separation.radius_m = f.lab.separation_m;
     match f.lab.geofence {
         Some(g) => {
             cfg.geofence = Geofence {
@@ -314,15 +315,17 @@ mod tests {
         t
     }
 
-    /// Fly both drones with commands and poses at 100 Hz from `from` to `to`.
+    /// Fly both drones, 1 m apart on y, with commands and poses at 100 Hz from `from` to `to`.
     fn fly(n: &mut BridgeNode<FakeBackend>, from: f64, to: f64) -> Vec<BridgeOutputs> {
         let mut out = Vec::new();
         let mut t = from;
         while t < to - 1e-9 {
             t += 0.01;
-            for id in ["cf1", "cf2"].map(DroneId::from) {
-                n.on_pose(&id, &pose(0.3), t);
-                n.on_twist(&id, &twist(0.4, 0.5), t);
+            for (k, id) in ["cf1", "cf2"].map(DroneId::from).iter().enumerate() {
+                let mut p = pose(0.3);
+                p.pose.position.y = k as f64;
+                n.on_pose(id, &p, t);
+                n.on_twist(id, &twist(0.4, 0.5), t);
             }
             out.push(n.tick(t));
         }

@@ -188,6 +188,7 @@ fn reason_name(r: crate::safety::SafetyReason) -> &'static str {
         R::WatchdogHover => "watchdog_hover",
         R::WatchdogLand => "watchdog_land",
         R::GeofenceClip => "geofence_clip",
+        R::SeparationClip => "separation_clip",
         R::GeofenceLand => "geofence_land",
         R::LowBattery => "low_battery",
         R::LinkLost => "link_lost",

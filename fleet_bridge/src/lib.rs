@@ -1,6 +1,6 @@
 //! `fleet_bridge`: turns each drone's unicycle command (v m/s, ω rad/s CCW+, model plane) into
 //! Crazyflie setpoints, sequences the flight (take-off → hover → formation → land) and keeps a
-//! lab safe (watchdog, geofence, emergency stop, battery). The library is pure and
+//! lab safe (watchdog, geofence, separation, emergency stop, battery). The library is pure and
 //! clock-injected: every call takes `now` (s); nothing sleeps. The ROS nodes built on it are
 //! `fleet_bridge` ([`run_bridge`]) and `mock_fleet` ([`run_mock_fleet`]); only the private
 //! `ros` module touches `anseroids_ros`, their logic lives in [`bridge_node`], [`mock_node`],

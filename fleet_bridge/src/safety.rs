@@ -116,6 +116,121 @@ impl Geofence {
     }
 }
 
+/// Keep-out sphere around every other drone (lab frame, m, centre to centre). The paper's
+/// controller has no collision avoidance (only the downwash inside √2 b makes a seat too close
+/// costly), so the bridge, the last step before the hardware, keeps drones apart whatever their
+/// controllers command. Two drones may close on each other (relative speed along the line
+/// between them) only as fast as would take the gap to the sphere over the lookahead, and
+/// inside the sphere they are pushed apart at the same rate. Drones flying in formation under
+/// this bridge share the correction, half each (reciprocal, as in ORCA); toward any other drone
+/// (hovering, landing, taking off) the mover takes it all. Flying abreast or in a V at one
+/// speed costs nothing: their relative speed is zero. The lookahead covers the velocity loop's
+/// response time and the command's latency.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SeparationGuard {
+    /// Radius, m; 0 turns the guard off.
+    pub radius_m: f64,
+    /// Time over which the gap to the sphere may be closed, s.
+    pub lookahead_s: f64,
+}
+
+impl Default for SeparationGuard {
+    fn default() -> Self {
+        Self {
+            radius_m: 0.3,
+            lookahead_s: 0.5,
+        }
+    }
+}
+
+/// Another drone as the separation guard sees it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Neighbour {
+    /// Lab pose.
+    pub pose: DronePose,
+    /// The velocity it is being sent this cycle before the guard (0 if hovering), lab m/s.
+    pub velocity_mps: [f64; 3],
+    /// It applies the guard too (flying formation under this bridge): the correction is shared.
+    pub cooperates: bool,
+}
+
+impl SeparationGuard {
+    /// `sp` corrected so that it closes on none of `others` faster than allowed (above): the
+    /// nearest such velocity found by projecting in turn onto each neighbour's half-space, or
+    /// hover in place if that does not settle or another drone sits exactly on this one. The
+    /// yaw rate is kept. Non-finite poses are skipped. Returns the setpoint and whether it
+    /// changed.
+    pub fn clip(
+        &self,
+        p: &DronePose,
+        sp: &VelocityWorldSetpoint,
+        others: &[Neighbour],
+    ) -> (VelocityWorldSetpoint, bool) {
+        const PASSES: usize = 8;
+        let hover = VelocityWorldSetpoint {
+            vx_mps: 0.0,
+            vy_mps: 0.0,
+            vz_mps: 0.0,
+            yaw_rate_radps: sp.yaw_rate_radps,
+        };
+        if !(self.radius_m > 0.0) || !p.is_finite() {
+            return (*sp, false);
+        }
+        let la = self.lookahead_s.max(1e-3);
+        let v0 = [sp.vx_mps, sp.vy_mps, sp.vz_mps];
+        let dot = |a: &[f64; 3], b: &[f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+        // (unit vector toward the neighbour, largest own speed along it)
+        let mut limits = Vec::new();
+        for o in others
+            .iter()
+            .filter(|o| o.pose.is_finite() && o.velocity_mps.iter().all(|c| c.is_finite()))
+        {
+            let q = &o.pose;
+            let d = [q.x - p.x, q.y - p.y, q.z - p.z];
+            let dist = dot(&d, &d).sqrt();
+            if dist < 1e-6 {
+                return (hover, true);
+            }
+            let n = d.map(|c| c / dist);
+            let allowed = (dist - self.radius_m) / la;
+            let closing = dot(&v0, &n) - dot(&o.velocity_mps, &n);
+            let share = if o.cooperates { 0.5 } else { 1.0 };
+            limits.push((n, dot(&v0, &n) + share * (allowed - closing)));
+        }
+        let excess = |v: &[f64; 3], (n, bound): &([f64; 3], f64)| dot(v, n) - bound;
+        let mut v = v0;
+        for _ in 0..PASSES {
+            let mut settled = true;
+            for l in &limits {
+                let e = excess(&v, l);
+                if e > 0.0 {
+                    settled = false;
+                    for k in 0..3 {
+                        v[k] -= e * l.0[k];
+                    }
+                }
+            }
+            if settled {
+                break;
+            }
+        }
+        if limits.iter().any(|l| excess(&v, l) > 1e-9) {
+            return (hover, true);
+        }
+        let changed = v.iter().zip(v0).any(|(a, b)| (a - b).abs() > 1e-12);
+        (
+            VelocityWorldSetpoint {
+                vx_mps: v[0],
+                vy_mps: v[1],
+                vz_mps: v[2],
+                yaw_rate_radps: sp.yaw_rate_radps,
+            },
+            changed,
+        )
+    }
+}
+
 /// Low-battery rule (thresholds may be overridden per drone from `crazyflies.yaml`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -178,6 +293,8 @@ pub enum SafetyReason {
     WatchdogLand,
     /// Setpoint clipped at the geofence boundary.
     GeofenceClip,
+    /// Setpoint stripped of its motion toward a drone inside the separation guard's radius.
+    SeparationClip,
     /// Outside the geofence by more than the margin: landing.
     GeofenceLand,
     /// Battery below critical: landing, dropped out.
@@ -286,6 +403,133 @@ mod tests {
         assert!(!clipped && c.vx_mps == -0.3);
         assert!(!g.breached(&p), "0.05 m out is within the margin");
         assert!(g.breached(&DronePose { x: 1.25, ..p }));
+    }
+
+    fn at(x: f64, y: f64) -> DronePose {
+        DronePose {
+            x,
+            y,
+            z: 0.5,
+            yaw: 0.0,
+        }
+    }
+
+    fn vel(vx: f64, vy: f64) -> VelocityWorldSetpoint {
+        VelocityWorldSetpoint {
+            vx_mps: vx,
+            vy_mps: vy,
+            vz_mps: 0.0,
+            yaw_rate_radps: 0.1,
+        }
+    }
+
+    /// A neighbour at (x, y) sent (vx, vy).
+    fn nb(x: f64, y: f64, vx: f64, vy: f64, cooperates: bool) -> Neighbour {
+        Neighbour {
+            pose: at(x, y),
+            velocity_mps: [vx, vy, 0.0],
+            cooperates,
+        }
+    }
+
+    /// The default guard's answer for a drone at the origin.
+    fn clip0(sp: VelocityWorldSetpoint, others: &[Neighbour]) -> (VelocityWorldSetpoint, bool) {
+        SeparationGuard::default().clip(&at(0.0, 0.0), &sp, others)
+    }
+
+    #[test]
+    fn separation_guard_leaves_drones_flying_together_alone_outside_the_radius() {
+        // a V seat 0.57 m away and an abreast neighbour 0.35 m away, both at one velocity
+        for o in [
+            nb(0.4, 0.4, 0.42, 0.0, true),
+            nb(0.0, 0.35, 0.42, 0.0, true),
+        ] {
+            let (c, clipped) = clip0(vel(0.42, 0.0), &[o]);
+            assert!(!clipped && c == vel(0.42, 0.0), "{o:?}: {c:?}");
+        }
+        // 0.2 m abreast, inside the radius: pushed apart at half of (0.3 − 0.2) / 0.5 s each
+        let (c, clipped) = clip0(vel(0.42, 0.0), &[nb(0.0, 0.2, 0.42, 0.0, true)]);
+        assert!(
+            clipped && (c.vy_mps + 0.1).abs() < 1e-12 && c.vx_mps == 0.42,
+            "{c:?}"
+        );
+    }
+
+    #[test]
+    fn separation_guard_stops_the_approach_to_a_hovering_drone_at_the_radius() {
+        // 0.6 m from a hovering drone: closing at up to (0.6 − 0.3) / 0.5 s = 0.6 m/s
+        let hovering = [nb(0.6, 0.0, 0.0, 0.0, false)];
+        let (c, clipped) = clip0(vel(0.5, 0.1), &hovering);
+        assert!(!clipped && c == vel(0.5, 0.1));
+        let (c, clipped) = clip0(vel(1.0, 0.1), &hovering);
+        assert!(clipped && (c.vx_mps - 0.6).abs() < 1e-12, "{c:?}");
+        assert_eq!(
+            (c.vy_mps, c.yaw_rate_radps),
+            (0.1, 0.1),
+            "sideways and yaw kept"
+        );
+        // at the radius: no closing at all; inside it: pushed back out
+        let (c, _) = clip0(vel(0.5, 0.0), &[nb(0.3, 0.0, 0.0, 0.0, false)]);
+        assert!(c.vx_mps.abs() < 1e-12, "{c:?}");
+        let (c, _) = clip0(vel(0.5, 0.0), &[nb(0.2, 0.0, 0.0, 0.0, false)]);
+        assert!((c.vx_mps + 0.2).abs() < 1e-12, "(0.2 − 0.3) / 0.5 s: {c:?}");
+        // moving away is never limited
+        let (c, clipped) = clip0(vel(-0.5, 0.0), &[nb(0.2, 0.0, 0.0, 0.0, false)]);
+        assert!(!clipped && c == vel(-0.5, 0.0));
+    }
+
+    #[test]
+    fn separation_guard_shares_a_head_on_correction_so_the_pair_closes_at_the_allowed_rate() {
+        let g = SeparationGuard::default();
+        // 0.5 m apart, each sent 0.4 m/s toward the other: relative 0.8, allowed 0.4 m/s
+        let (a, _) = clip0(vel(0.4, 0.0), &[nb(0.5, 0.0, -0.4, 0.0, true)]);
+        let (b, _) = g.clip(
+            &at(0.5, 0.0),
+            &vel(-0.4, 0.0),
+            &[nb(0.0, 0.0, 0.4, 0.0, true)],
+        );
+        assert!((a.vx_mps - 0.2).abs() < 1e-12 && (b.vx_mps + 0.2).abs() < 1e-12);
+        assert!((a.vx_mps - b.vx_mps - 0.4).abs() < 1e-12);
+    }
+
+    #[test]
+    fn separation_guard_between_two_near_drones_meets_both_limits() {
+        let others = [
+            nb(0.25, 0.1, 0.0, 0.0, false),
+            nb(0.25, -0.1, 0.0, 0.0, false),
+        ];
+        let (c, clipped) = clip0(vel(0.5, 0.3), &others);
+        assert!(clipped);
+        for o in &others {
+            let (dx, dy) = (o.pose.x, o.pose.y);
+            let dist = dx.hypot(dy);
+            let closing = (c.vx_mps * dx + c.vy_mps * dy) / dist;
+            assert!(closing <= (dist - 0.3) / 0.5 + 1e-9, "{o:?}: {c:?}");
+        }
+    }
+
+    #[test]
+    fn separation_guard_hovers_on_a_coincident_drone_skips_bad_poses_and_can_be_off() {
+        let (c, clipped) = clip0(vel(0.4, 0.0), &[nb(0.0, 0.0, 0.0, 0.0, true)]);
+        assert!(clipped);
+        assert_eq!(
+            (c.vx_mps, c.vy_mps, c.vz_mps, c.yaw_rate_radps),
+            (0.0, 0.0, 0.0, 0.1)
+        );
+        let mut nan = nb(0.1, 0.0, 0.0, 0.0, false);
+        nan.pose.x = f64::NAN;
+        let (c, clipped) = clip0(vel(0.4, 0.0), &[nan]);
+        assert!(!clipped && c == vel(0.4, 0.0));
+        let off = SeparationGuard {
+            radius_m: 0.0,
+            ..SeparationGuard::default()
+        };
+        let (c, clipped) = off.clip(
+            &at(0.0, 0.0),
+            &vel(0.4, 0.0),
+            &[nb(0.1, 0.0, 0.0, 0.0, false)],
+        );
+        assert!(!clipped && c == vel(0.4, 0.0));
     }
 
     #[test]

@@ -219,6 +219,55 @@ fn geofence_clips_at_boundary_and_lands_a_drone_far_outside() {
 }
 
 #[test]
+fn two_drones_inside_the_separation_radius_are_pushed_apart_sharing_the_correction() {
+    // a and b 0.15 m apart on x (radius 0.3 m, lookahead 0.5 s), c far ahead; a is sent +x at
+    // 0.2 m/s into b, which is sent nothing (0 m/s), c +x at 0.2 m/s
+    let mut p = poses();
+    p[0].1 = pose_at(0.0);
+    p[1].1 = pose_at(0.15);
+    p[2].1 = pose_at(1.5);
+    let into_b = |t: f64| {
+        let mut c = cmds(t);
+        c[1].1.v_mps = 0.0;
+        c
+    };
+    let mut b = Bridge::new(config(), FakeBackend::new()).expect("config ok");
+    let t = to_formation(&mut b);
+    let r = b.tick(t + DT, &into_b(t + DT), &p);
+    let last_vx = |b: &Bridge<FakeBackend>, id: &str| match ops_for(b, id, t + DT).last() {
+        Some(BackendOp::VelocityWorld(sp)) => sp.vx_mps,
+        other => panic!("{id}: {other:?}"),
+    };
+    // the pair must separate at (0.15 − 0.3) / 0.5 = 0.3 m/s; closing at 0.2, so each takes
+    // half of the 0.5 m/s correction
+    assert_eq!(health(&r, "a").reason, Some(SafetyReason::SeparationClip));
+    assert_eq!(health(&r, "b").reason, Some(SafetyReason::SeparationClip));
+    assert!(
+        (last_vx(&b, "a") + 0.05).abs() < 1e-9,
+        "{}",
+        last_vx(&b, "a")
+    );
+    assert!(
+        (last_vx(&b, "b") - 0.25).abs() < 1e-9,
+        "{}",
+        last_vx(&b, "b")
+    );
+    assert_eq!(health(&r, "c").reason, None);
+    assert!((last_vx(&b, "c") - 0.2).abs() < 1e-9);
+    // with the guard off, a flies on into b
+    let mut cfg = config();
+    cfg.separation.radius_m = 0.0;
+    let mut b = Bridge::new(cfg, FakeBackend::new()).expect("config ok");
+    let t = to_formation(&mut b);
+    let r = b.tick(t + DT, &into_b(t + DT), &p);
+    assert_eq!(health(&r, "a").reason, None);
+    match ops_for(&b, "a", t + DT).last() {
+        Some(BackendOp::VelocityWorld(sp)) => assert!((sp.vx_mps - 0.2).abs() < 1e-9),
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
 fn emergency_stop_cuts_every_drone_within_one_tick_and_repeats() {
     let mut b = Bridge::new(config(), FakeBackend::new()).expect("config ok");
     let t = to_formation(&mut b);
@@ -429,4 +478,85 @@ fn closed_loop_with_mock_fleet_takes_off_flies_and_lands_everyone() {
             d.mode()
         );
     }
+}
+
+/// Closest approach of a and b, commanded head-on at 0.4 m/s from 1 m apart (c far away),
+/// through the mock fleet's velocity response, over 6 s of formation flight.
+fn head_on_closest_approach_m(separation_radius_m: f64) -> f64 {
+    let start = [
+        (DroneId::from("a"), 0.0, 0.0),
+        (DroneId::from("b"), 1.0, std::f64::consts::PI),
+        (DroneId::from("c"), 0.0, 0.0),
+    ];
+    let fleet = MockFleet::new(
+        MockConfig::default(),
+        start.iter().map(|(id, x, yaw)| {
+            let y = if id.as_str() == "c" { 1.5 } else { 0.0 };
+            (
+                id.clone(),
+                DronePose {
+                    x: *x,
+                    y,
+                    z: 0.0,
+                    yaw: *yaw,
+                },
+            )
+        }),
+    );
+    let mut cfg = config();
+    cfg.separation.radius_m = separation_radius_m;
+    let mut b = Bridge::new(cfg, fleet).expect("config ok");
+    for (_, r) in b.connect_all(0.0) {
+        r.expect("mock connects");
+    }
+    b.start(0.0);
+    let head_on = |t: f64| {
+        ids()
+            .into_iter()
+            .map(|id| {
+                (
+                    id,
+                    UnicycleCommand {
+                        v_mps: 0.4,
+                        omega_radps: 0.0,
+                    },
+                    t,
+                )
+            })
+            .collect::<Vec<_>>()
+    };
+    let (mut t, mut since) = (0.0, None);
+    let mut closest = f64::INFINITY;
+    while t < 20.0 {
+        b.backend_mut().step_to(t);
+        let p = b.backend_mut().poses();
+        let r = b.tick(t, &head_on(t), &p);
+        if r.all_up && since.is_none() {
+            since = Some(t);
+        }
+        if since.is_some() {
+            let (pa, pb) = (&p[0].1, &p[1].1);
+            closest = closest.min(((pa.x - pb.x).powi(2) + (pa.y - pb.y).powi(2)).sqrt());
+        }
+        if since.is_some_and(|s| t > s + 6.0) {
+            break;
+        }
+        t += DT;
+    }
+    assert!(since.is_some(), "formation reached");
+    closest
+}
+
+#[test]
+fn drones_commanded_head_on_are_held_apart_by_the_separation_guard() {
+    let guarded = head_on_closest_approach_m(0.3);
+    assert!(
+        guarded > 0.25,
+        "radius 0.3 m, overshoot of the velocity response only: {guarded:.3} m"
+    );
+    let unguarded = head_on_closest_approach_m(0.0);
+    assert!(
+        unguarded < 0.05,
+        "without the guard they meet: {unguarded:.3} m"
+    );
 }

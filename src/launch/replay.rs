@@ -46,6 +46,9 @@ struct Streams {
     /// First FLYING / first LANDING health, log ns.
     flying_ns: Option<u64>,
     landing_ns: Option<u64>,
+    /// FLYING health reports, and those whose reason is the separation guard's.
+    flying_reports: u64,
+    separation_reports: u64,
 }
 
 /// Yaw (rad, CCW+ about +z) of a unit quaternion.
@@ -64,6 +67,9 @@ pub struct Flight {
     pub topic_counts: BTreeMap<String, u64>,
     /// Messages that failed to decode (skipped).
     pub undecodable: u64,
+    /// Per drone that the bridge's separation guard held back: (its FLYING health reports
+    /// with reason `separation_clip`, all its FLYING health reports).
+    pub separation_guard: BTreeMap<String, (u64, u64)>,
 }
 
 fn split_topic(topic: &str) -> Option<(&str, &str)> {
@@ -117,8 +123,12 @@ pub fn read_flight(dir: &std::path::Path, fleet: &FleetFile) -> Result<Flight, R
             "health" => match anseroids_msgs::cdr::from_slice::<DroneHealth>(&m.data) {
                 Ok(h) => {
                     let s = streams.entry(id.to_owned()).or_default();
-                    if h.state == DroneHealth::STATE_FLYING && s.flying_ns.is_none() {
-                        s.flying_ns = Some(t);
+                    if h.state == DroneHealth::STATE_FLYING {
+                        s.flying_ns.get_or_insert(t);
+                        s.flying_reports += 1;
+                        if h.reason.starts_with("separation_clip") {
+                            s.separation_reports += 1;
+                        }
                     }
                     if h.state == DroneHealth::STATE_LANDING && s.landing_ns.is_none() {
                         s.landing_ns = Some(t);
@@ -151,6 +161,11 @@ pub fn read_flight(dir: &std::path::Path, fleet: &FleetFile) -> Result<Flight, R
         scale: fleet.lab.scale,
     };
     let timeout_ns = (fleet.fleet.pose_timeout_s * 1e9) as u64;
+    let separation_guard = streams
+        .iter()
+        .filter(|(_, s)| s.separation_reports > 0)
+        .map(|(id, s)| (id.clone(), (s.separation_reports, s.flying_reports)))
+        .collect();
     let mut agents = Vec::new();
     for (id, mut s) in streams {
         s.poses.sort_by_key(|p| p.0);
@@ -200,6 +215,7 @@ pub fn read_flight(dir: &std::path::Path, fleet: &FleetFile) -> Result<Flight, R
         t0_from_health,
         topic_counts,
         undecodable,
+        separation_guard,
     })
 }
 
@@ -237,6 +253,12 @@ mod tests {
             None,
         )
         .unwrap();
+        let held = DroneHealth {
+            reason: "separation_clip".into(),
+            ..health(DroneHealth::STATE_FLYING)
+        };
+        rec.record("/cf1/health", &held, T0 + 2000 * MS, None)
+            .unwrap();
         rec.record(
             "/cf1/health",
             &health(DroneHealth::STATE_LANDING),
@@ -265,6 +287,11 @@ mod tests {
         let f = read_flight(&dir, &fleet).unwrap();
         assert!(f.t0_from_health);
         assert_eq!(f.agents.len(), 1);
+        assert_eq!(
+            f.separation_guard,
+            BTreeMap::from([("cf1".to_string(), (1, 2))]),
+            "one of two FLYING reports held back by the separation guard"
+        );
         let s = &f.agents[0].samples;
         // statuses at 1.001 .. 2.901 s → 20 samples, t from 0.001 s
         assert_eq!(s.len(), 20);

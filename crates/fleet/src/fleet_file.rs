@@ -4,7 +4,7 @@
 //! fleet: {name: testbed5, backend: mock, rate_hz: 100, pose_timeout_s: 0.5}
 //! params: {...}          # the model's parameters (same keys as a simulator scenario)
 //! controller: {...}
-//! lab: {flight_height_m: 0.5, geofence: {min: [-3, -3, 0], max: [6, 3, 1.5]}}
+//! lab: {flight_height_m: 0.5, separation_m: 0.3, geofence: {min: [-3, -3, 0], max: [6, 3, 1.5]}}
 //! mock: {tau_s: 0.2, noise_m: 0.0, latency_s: 0.0, drop_rate: 0.0, seed: 1,
 //!        battery: {start_v: 4.1, drain_v_per_s: 0.0, fail: {cf3: 40.0}}}   # battery optional
 //! crazyflies: crazyflies.yaml   # a crazyswarm2 file, relative to this one; or inline:
@@ -107,6 +107,10 @@ pub struct LabConfig {
     /// Take-off duration, s.
     #[serde(default = "default_takeoff")]
     pub takeoff_s: f64,
+    /// The bridge's keep-out radius around every other airborne drone, m (centre to centre;
+    /// 0 turns it off): inside it a setpoint may not close on that drone.
+    #[serde(default = "default_separation")]
+    pub separation_m: f64,
 }
 
 fn one() -> f64 {
@@ -118,6 +122,9 @@ fn default_height() -> f64 {
 fn default_takeoff() -> f64 {
     2.0
 }
+fn default_separation() -> f64 {
+    0.3
+}
 
 impl Default for LabConfig {
     fn default() -> Self {
@@ -128,6 +135,7 @@ impl Default for LabConfig {
             flight_height_m: default_height(),
             geofence: None,
             takeoff_s: default_takeoff(),
+            separation_m: default_separation(),
         }
     }
 }
@@ -336,6 +344,12 @@ impl FleetFile {
         }
         if !(lab.origin.iter().all(|v| v.is_finite()) && lab.heading_rad.is_finite()) {
             return Err(invalid("lab.origin", "must be finite".into()));
+        }
+        if !(lab.separation_m.is_finite() && lab.separation_m >= 0.0) {
+            return Err(invalid(
+                "lab.separation_m",
+                "must be finite and >= 0 (0 turns the guard off)".into(),
+            ));
         }
         if let Some(g) = lab.geofence {
             if !(0..3).all(|k| g.min[k].is_finite() && g.max[k].is_finite() && g.min[k] < g.max[k])

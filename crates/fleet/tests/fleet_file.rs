@@ -55,6 +55,27 @@ fn v_min_above_v_max_names_the_field() {
     assert!(err.contains("params.v_max"), "{err}");
 }
 
+#[test]
+fn the_separation_guard_defaults_to_30_cm_and_a_negative_radius_names_the_field() {
+    let text = std::fs::read_to_string(repo("config/fleet_testbed5.yaml")).unwrap();
+    let without: String = text
+        .lines()
+        .filter(|l| !l.trim_start().starts_with("separation_m:"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    assert_ne!(without, text, "the testbed file states its radius");
+    let f = FleetFile::from_yaml(&without, std::path::Path::new("f.yaml")).expect("valid");
+    assert_eq!(f.lab.separation_m, 0.3);
+    let bad = text.replace("separation_m: 0.3", "separation_m: -0.1");
+    let err = FleetFile::from_yaml(&bad, std::path::Path::new("f.yaml"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("f.yaml") && err.contains("lab.separation_m"),
+        "{err}"
+    );
+}
+
 fn testbed_with_mock_battery(battery: &str) -> Result<FleetFile, String> {
     let text = std::fs::read_to_string(repo("config/fleet_testbed5.yaml")).unwrap();
     let (head, tail) = text
