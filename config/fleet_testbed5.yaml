@@ -5,7 +5,7 @@
 # README, "How the V emerges"): rho = -4, measured neighbour speeds, a 0.5 s turn horizon, a
 # speed-change bound of 1.5 m/s^2 (with it each controller slews from its own last command) and
 # a seat target of 0.85. The edges fall back first and a V behind the centre drone cf3 forms in
-# about 12 s in most runs (README: how many, measured).
+# about 11 s in most runs (README: how many, measured). The bridge keeps drones lab.separation_m apart.
 fleet:
   name: testbed5
   backend: mock
