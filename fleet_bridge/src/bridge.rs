@@ -471,16 +471,57 @@ impl<B: FleetBackend> Bridge<B> {
         self.seq.advance(now);
 
         // Per-drone action for its phase.
+        let fleet = self.guard_view(now);
         for id in &ids {
             let phase = self.seq.phase(id).unwrap_or(FlightPhase::Lost);
-            let kind = self.act(id, phase, now);
+            let kind = self.act(id, phase, now, &fleet);
             sent.insert(id.clone(), kind);
         }
         self.seq.advance(now);
         self.report(now, sent)
     }
 
-    fn act(&mut self, id: &DroneId, phase: FlightPhase, now: f64) -> SentKind {
+    /// Every airborne drone as the separation guard sees it this cycle.
+    fn guard_view(&self, now: f64) -> Vec<(DroneId, Neighbour)> {
+        self.drones
+            .iter()
+            .filter_map(|(id, st)| {
+                let phase = self.seq.phase(id)?;
+                let pose = st.pose.filter(|_| phase.is_airborne())?;
+                // What it is sent this cycle before its own guard: its command if it flies one.
+                let flying = match (phase, st.last_cmd) {
+                    (FlightPhase::Formation { .. }, Some((cmd, stamp)))
+                        if self.cfg.watchdog.verdict((now - stamp).max(0.0))
+                            == WatchdogVerdict::Fresh =>
+                    {
+                        let sp = unicycle_to_velocity_world(
+                            &cmd,
+                            &pose,
+                            &self.cfg.frame,
+                            st.flight_height_m,
+                            &self.cfg.altitude,
+                        );
+                        Some([sp.vx_mps, sp.vy_mps, sp.vz_mps])
+                    }
+                    _ => None,
+                };
+                let n = Neighbour {
+                    pose,
+                    velocity_mps: flying.unwrap_or([0.0; 3]),
+                    cooperates: flying.is_some(),
+                };
+                Some((id.clone(), n))
+            })
+            .collect()
+    }
+
+    fn act(
+        &mut self,
+        id: &DroneId,
+        phase: FlightPhase,
+        now: f64,
+        fleet: &[(DroneId, Neighbour)],
+    ) -> SentKind {
         let Some(s) = self.drones.get(id) else {
             return SentKind::None;
         };
@@ -519,45 +560,21 @@ impl<B: FleetBackend> Bridge<B> {
                 }
                 (SentKind::Land, r)
             }
-            FlightPhase::Formation { since } => return self.fly(id, since, height, now),
+            FlightPhase::Formation { since } => return self.fly(id, since, height, now, fleet),
             _ => return SentKind::None,
         };
         self.note_result(id, result, now);
         kind
     }
 
-    fn fly(&mut self, id: &DroneId, since: f64, height: f64, now: f64) -> SentKind {
-        let others: Vec<Neighbour> = self
-            .drones
-            .iter()
-            .filter(|(o, _)| *o != id)
-            .filter_map(|(o, st)| {
-                let phase = self.seq.phase(o)?;
-                let pose = st.pose.filter(|_| phase.is_airborne())?;
-                // What it is sent this cycle before its own guard: its command if it flies one.
-                let flying = match (phase, st.last_cmd) {
-                    (FlightPhase::Formation { .. }, Some((cmd, stamp)))
-                        if self.cfg.watchdog.verdict((now - stamp).max(0.0))
-                            == WatchdogVerdict::Fresh =>
-                    {
-                        let sp = unicycle_to_velocity_world(
-                            &cmd,
-                            &pose,
-                            &self.cfg.frame,
-                            st.flight_height_m,
-                            &self.cfg.altitude,
-                        );
-                        Some([sp.vx_mps, sp.vy_mps, sp.vz_mps])
-                    }
-                    _ => None,
-                };
-                Some(Neighbour {
-                    pose,
-                    velocity_mps: flying.unwrap_or([0.0; 3]),
-                    cooperates: flying.is_some(),
-                })
-            })
-            .collect();
+    fn fly(
+        &mut self,
+        id: &DroneId,
+        since: f64,
+        height: f64,
+        now: f64,
+        fleet: &[(DroneId, Neighbour)],
+    ) -> SentKind {
         let Some(s) = self.drones.get_mut(id) else {
             return SentKind::None;
         };
@@ -572,7 +589,7 @@ impl<B: FleetBackend> Bridge<B> {
                 tracing::warn!(drone = %id, age, "no command for {age:.2} s: landing");
                 s.reason = Some(SafetyReason::WatchdogLand);
                 self.seq.land(id);
-                return self.act(id, FlightPhase::Landing { accepted_at: None }, now);
+                return self.act(id, FlightPhase::Landing { accepted_at: None }, now, fleet);
             }
             (WatchdogVerdict::Fresh, Some((cmd, _)), Some(p)) => {
                 let sp = unicycle_to_velocity_world(
@@ -583,7 +600,8 @@ impl<B: FleetBackend> Bridge<B> {
                     &self.cfg.altitude,
                 );
                 let (sp, clipped) = self.cfg.geofence.clip(&p, &sp);
-                let (mut sp, kept_apart) = self.cfg.separation.clip(&p, &sp, &others);
+                let others = fleet.iter().filter(|(o, _)| o != id).map(|(_, n)| n);
+                let (mut sp, kept_apart) = self.cfg.separation.clip(&p, &sp, others);
                 // The projection may turn motion toward a wall; then neither rule can be met
                 // by moving, and holding still meets both.
                 if kept_apart && self.cfg.geofence.clip(&p, &sp).1 {

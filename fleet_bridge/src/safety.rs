@@ -161,11 +161,11 @@ impl SeparationGuard {
     /// hover in place if that does not settle or another drone sits exactly on this one. The
     /// yaw rate is kept. Non-finite poses are skipped. Returns the setpoint and whether it
     /// changed.
-    pub fn clip(
+    pub fn clip<'a>(
         &self,
         p: &DronePose,
         sp: &VelocityWorldSetpoint,
-        others: &[Neighbour],
+        others: impl IntoIterator<Item = &'a Neighbour>,
     ) -> (VelocityWorldSetpoint, bool) {
         const PASSES: usize = 8;
         let hover = VelocityWorldSetpoint {
@@ -183,7 +183,7 @@ impl SeparationGuard {
         // (unit vector toward the neighbour, largest own speed along it)
         let mut limits = Vec::new();
         for o in others
-            .iter()
+            .into_iter()
             .filter(|o| o.pose.is_finite() && o.velocity_mps.iter().all(|c| c.is_finite()))
         {
             let q = &o.pose;
