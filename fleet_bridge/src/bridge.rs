@@ -602,8 +602,8 @@ impl<B: FleetBackend> Bridge<B> {
                 let (sp, clipped) = self.cfg.geofence.clip(&p, &sp);
                 let others = fleet.iter().filter(|(o, _)| o != id).map(|(_, n)| n);
                 let (mut sp, kept_apart) = self.cfg.separation.clip(&p, &sp, others);
-                // The projection may turn motion toward a wall; then neither rule can be met
-                // by moving, and holding still meets both.
+                // The projection may turn motion toward a wall: then hold still, which leaves the
+                // fence alone and closes on no one (the others' guards keep away from us).
                 if kept_apart && self.cfg.geofence.clip(&p, &sp).1 {
                     sp = VelocityWorldSetpoint {
                         vx_mps: 0.0,
