@@ -2,10 +2,10 @@
 #[path = "launch.rs"]
 pub mod launch;
 
-use anseroids_sim::run::{write_summary, write_trajectory};
-use anseroids_sim::Scenario;
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
+use sim::run::{write_summary, write_trajectory};
+use sim::Scenario;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -159,13 +159,13 @@ fn sim(config: &Path, out: &Path, seed: Option<u64>, plots: bool) -> Result<()> 
         }
     };
     let t0 = std::time::Instant::now();
-    let result = anseroids_sim::run(&scenario, &mut progress)
+    let result = sim::run(&scenario, &mut progress)
         .with_context(|| format!("simulating {}", config.display()))?;
     let wall = t0.elapsed().as_secs_f64();
     write_summary(&out.join("summary.json"), &result.summary).context("writing summary.json")?;
     write_trajectory(&out.join("trajectory.csv"), &result).context("writing trajectory.csv")?;
     if plots {
-        anseroids_sim::figures::write_all(
+        sim::figures::write_all(
             out,
             &scenario.file.name,
             &scenario.file.params,
@@ -199,7 +199,7 @@ fn field(config: &Path, out: &Path, resolution: usize) -> Result<()> {
     if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
-    anseroids_sim::figures::write_field(out, &scenario, resolution)
+    sim::figures::write_field(out, &scenario, resolution)
         .with_context(|| format!("writing {}", out.display()))?;
     println!("{}", out.display());
     Ok(())
@@ -232,9 +232,7 @@ fn node(name: &str, args: Vec<String>) -> ExitCode {
                 Err(e) => Err(e),
             }
         }
-        "recorder" => {
-            anseroids_recorder::RecorderArgs::try_parse_from(argv).map(anseroids_recorder::run)
-        }
+        "recorder" => recorder::RecorderArgs::try_parse_from(argv).map(recorder::run),
         other => {
             eprintln!(
                 "error: unknown node {other:?}; one of: anseroid, wake-sim, mock-fleet, fleet-bridge, recorder"

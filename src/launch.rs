@@ -24,9 +24,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use anseroids_fleet::fleet_file::BackendKind;
-use anseroids_fleet::FleetFile;
 use anyhow::Context as _;
+use fleet::fleet_file::BackendKind;
+use fleet::FleetFile;
 
 use procs::{describe, spawn, stop_group, NodeProc};
 
@@ -69,7 +69,7 @@ fn domain(flag: Option<u16>) -> anyhow::Result<u16> {
     match flag {
         Some(d) if d <= 232 => Ok(d),
         Some(d) => anyhow::bail!("--domain-id {d} out of range 0..=232"),
-        None => Ok(anseroids_ros::domain_id_from_env()?),
+        None => Ok(ros_io::domain_id_from_env()?),
     }
 }
 
@@ -91,8 +91,8 @@ fn stop_flag() -> anyhow::Result<Arc<AtomicBool>> {
 /// drone within one cycle. The publisher exists from the start so discovery is done by the
 /// time the key is pressed.
 struct EstopKey {
-    node: anseroids_ros::RosNode,
-    publisher: anseroids_ros::Publisher<anseroids_msgs::std_msgs::msg::Empty>,
+    node: ros_io::RosNode,
+    publisher: ros_io::Publisher<msg::std_msgs::msg::Empty>,
     pressed: Arc<AtomicBool>,
 }
 
@@ -102,14 +102,14 @@ impl EstopKey {
         if !std::io::stdin().is_terminal() {
             return None;
         }
-        let mut node = match anseroids_ros::RosNode::with_domain(domain_id, "/", "launcher") {
+        let mut node = match ros_io::RosNode::with_domain(domain_id, "/", "launcher") {
             Ok(n) => n,
             Err(e) => {
                 say(&format!("no emergency-stop key: {e}"));
                 return None;
             }
         };
-        let publisher = match node.publisher("/emergency_stop", &anseroids_ros::qos::reliable(10)) {
+        let publisher = match node.publisher("/emergency_stop", &ros_io::qos::reliable(10)) {
             Ok(p) => p,
             Err(e) => {
                 say(&format!("no emergency-stop key: {e}"));
@@ -137,10 +137,7 @@ impl EstopKey {
         if self.pressed.swap(false, Ordering::SeqCst) {
             // Reliable, and repeated: one lost sample must not leave a drone flying.
             for _ in 0..5 {
-                if let Err(e) = self
-                    .publisher
-                    .publish(anseroids_msgs::std_msgs::msg::Empty::default())
-                {
+                if let Err(e) = self.publisher.publish(msg::std_msgs::msg::Empty::default()) {
                     say(&format!("emergency stop: publish failed: {e}"));
                 }
             }
@@ -167,7 +164,7 @@ struct Restart {
 }
 
 /// Nodes (by display name) that [`launch`] starts again, at most [`STARTUP_RESTARTS`] times
-/// each, when they exit with [`anseroids_ros::EXIT_STARTUP_STALLED`] before READY: the bridge
+/// each, when they exit with [`ros_io::EXIT_STARTUP_STALLED`] before READY: the bridge
 /// and every other node of the graph (recorder, mock fleet, wake, controllers), all of which
 /// create their endpoints through `RosNode::build`.
 struct Restarts {
@@ -258,7 +255,7 @@ fn stalled_at_startup(p: &mut NodeProc, logs: &Path, attempt: u32) -> bool {
     let stalled = !p.ready.load(Ordering::SeqCst)
         && p.poll()
             .and_then(|s| s.code())
-            .is_some_and(|c| c == anseroids_ros::EXIT_STARTUP_STALLED);
+            .is_some_and(|c| c == ros_io::EXIT_STARTUP_STALLED);
     if stalled {
         let from = procs::log_path(logs, &p.name);
         let _ = std::fs::rename(&from, from.with_extension(format!("stalled-{attempt}.log")));
@@ -566,7 +563,7 @@ pub fn summarise(fleet: &FleetFile, out: &Path, bag_dir: &Path, plots: bool) -> 
         .iter()
         .filter_map(|a| a.samples.last().map(|s| s.t))
         .fold(0.0, f64::max);
-    let rec = anseroids_sim::recorded::Recording {
+    let rec = sim::recorded::Recording {
         name: &fleet.fleet.name,
         params: &fleet.params,
         controller: &fleet.controller,
@@ -574,13 +571,13 @@ pub fn summarise(fleet: &FleetFile, out: &Path, bag_dir: &Path, plots: bool) -> 
         dt: fleet.dt(),
         agents: flight.agents,
     };
-    let result = anseroids_sim::recorded::summarise(&rec).context("summarising the flight")?;
-    anseroids_sim::run::write_summary(&out.join("summary.json"), &result.summary)
+    let result = sim::recorded::summarise(&rec).context("summarising the flight")?;
+    sim::run::write_summary(&out.join("summary.json"), &result.summary)
         .context("writing summary.json")?;
-    anseroids_sim::run::write_trajectory(&out.join("trajectory.csv"), &result)
+    sim::run::write_trajectory(&out.join("trajectory.csv"), &result)
         .context("writing trajectory.csv")?;
     if plots {
-        anseroids_sim::figures::write_all(
+        sim::figures::write_all(
             out,
             &fleet.fleet.name,
             &fleet.params,

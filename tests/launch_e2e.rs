@@ -166,7 +166,7 @@ fn launch_testbed5_records_every_topic_writes_the_summary_and_flies_a_v() {
     // The bag: metadata.yaml and every topic of every drone with messages.
     let bag_dir = out.join("bag");
     assert!(bag_dir.join("metadata.yaml").is_file(), "no metadata.yaml");
-    let bag = anseroids_bag::BagReader::open(&bag_dir).unwrap();
+    let bag = bag::BagReader::open(&bag_dir).unwrap();
     let mut topics = Vec::new();
     for d in DRONES {
         for s in SUITE {
@@ -368,7 +368,7 @@ fn the_crazyswarm2_backend_flies_the_same_graph_against_a_crazyswarm2_server() {
         !out.join("logs").join("mock_fleet.log").exists(),
         "the launcher started its own mock"
     );
-    let bag = anseroids_bag::BagReader::open(&out.join("bag")).unwrap();
+    let bag = bag::BagReader::open(&out.join("bag")).unwrap();
     for d in DRONES {
         for s in ["pose", "cmd_vel", "cmd_velocity_world", "health"] {
             let t = format!("/{d}/{s}");

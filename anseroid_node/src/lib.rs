@@ -1,9 +1,9 @@
 //! `anseroid_node`: one drone's constraint-driven flocking controller (Beaver et al.).
 //!
 //! Per step: the drone's own state from its `/<id>/pose` stream (heading = yaw, speed
-//! estimated by `wake_sim_node::fleet_view`), the fields from the latest fresh `/<id>/wake`
+//! estimated by `node_kit::fleet_view`), the fields from the latest fresh `/<id>/wake`
 //! (or, if that is missing/stale, computed here from the neighbours' poses with
-//! [`anseroids_model::fields_at`]), one [`anseroids_model::step_with_fields`], then
+//! [`model::fields_at`]), one [`model::step_with_fields`], then
 //! `/<id>/cmd_vel` (Twist: linear.x = v m/s, angular.z = ω rad/s CCW+, model plane) and
 //! `/<id>/controller_status` (ControllerStatus, with the command's latency). With its own pose
 //! stale it publishes nothing (a fixed-wing unicycle cannot be told to stop); the bridge's
@@ -21,9 +21,8 @@ pub mod ros;
 
 use std::path::PathBuf;
 
-use anseroids_fleet::FleetFile;
 use clap::Parser;
-use wake_sim_node::runtime;
+use fleet::FleetFile;
 
 /// Command line of `anseroid_node` (also `anseroids node anseroid ...`).
 #[derive(Debug, Clone, Parser)]
@@ -69,8 +68,7 @@ pub fn run(args: NodeArgs) -> anyhow::Result<()> {
     let prefix = args.log_prefix.clone().unwrap_or_else(|| args.id.clone());
     let span = tracing::info_span!("node", tag = %prefix);
     let _g = span.enter();
-    if wake_sim_node::ros::pose_topic_id(&format!("rt/{}/pose", args.id)) != Some(args.id.as_str())
-    {
+    if ros_io::pose_topic_id(&format!("rt/{}/pose", args.id)) != Some(args.id.as_str()) {
         anyhow::bail!("--id {:?} is not a valid ROS name segment", args.id);
     }
     let fleet = FleetFile::load(&args.fleet)?;
@@ -83,7 +81,7 @@ pub fn run(args: NodeArgs) -> anyhow::Result<()> {
             ids.push(e.clone());
         }
     }
-    let stop = runtime::stop_flag()?;
+    let stop = node_kit::stop_flag()?;
     let logic = logic::AnseroidLogic::from_fleet(&fleet, &args.id);
     tracing::info!(
         fleet = %fleet.fleet.name,

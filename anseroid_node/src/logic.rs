@@ -4,14 +4,15 @@
 
 use std::time::Instant;
 
-use anseroids_fleet::FleetFile;
-use anseroids_model::config::NeighbourSpeed;
-use anseroids_model::{
+use fleet::FleetFile;
+use fleet::{Pose, PoseError};
+use model::config::NeighbourSpeed;
+use model::{
     fields_at, leader_of, step_with_fields, AgentModel, AgentState, ControlError, ControllerParams,
     Fields, StepOutput,
 };
-use wake_sim_node::fleet_view::{FleetView, LabPose, PoseVerdict, RateLimiter};
-use wake_sim_node::pacing::{RateCap, RATE_HEADROOM};
+use node_kit::fleet_view::{FleetView, PoseVerdict};
+use node_kit::pacing::{RateCap, RATE_HEADROOM};
 
 /// Where the fields of a step came from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -84,7 +85,7 @@ pub struct AnseroidLogic {
     wake_timeout_s: f64,
     last_source: Option<FieldSource>,
     silent: bool,
-    warn: RateLimiter,
+    warn: RateCap,
     wake_rejected: u64,
     /// The last commanded speed (m/s) and when (s): the speed `accel_max` slews from.
     last_cmd: Option<(f64, f64)>,
@@ -113,7 +114,7 @@ impl AnseroidLogic {
             wake_timeout_s,
             last_source: None,
             silent: false,
-            warn: RateLimiter::new(1.0),
+            warn: RateCap::new(1.0, 1),
             wake_rejected: 0,
             last_cmd: None,
         }
@@ -146,8 +147,22 @@ impl AnseroidLogic {
         self.wake_rejected
     }
 
+    /// One pose message of drone `id` received at `now` (s): the pose, or why it held none.
+    pub fn on_pose_msg(
+        &mut self,
+        id: &str,
+        stamp_s: f64,
+        pose: Result<Pose, PoseError>,
+        now: f64,
+    ) -> PoseVerdict {
+        match pose {
+            Ok(p) => self.view.on_pose(id, stamp_s, p, now),
+            Err(e) => self.view.reject(id, e, now),
+        }
+    }
+
     /// One pose of any drone (own or neighbour); see [`FleetView::on_pose`].
-    pub fn on_pose(&mut self, id: &str, stamp_s: f64, pose: LabPose, now: f64) -> PoseVerdict {
+    pub fn on_pose(&mut self, id: &str, stamp_s: f64, pose: Pose, now: f64) -> PoseVerdict {
         self.view.on_pose(id, stamp_s, pose, now)
     }
 
@@ -161,7 +176,7 @@ impl AnseroidLogic {
         .all(|v| v.is_finite());
         if !all_finite {
             self.wake_rejected += 1;
-            if self.warn.allow("wake", now) {
+            if self.warn.try_acquire("wake", now) {
                 tracing::warn!(
                     drone = %self.id,
                     rejected_so_far = self.wake_rejected,
@@ -209,7 +224,7 @@ impl AnseroidLogic {
                 None => SilentReason::NoOwnPose,
             };
             // evaluate both: the limiter must register the first warning too
-            let allowed = self.warn.allow("own_pose", now);
+            let allowed = self.warn.try_acquire("own_pose", now);
             if !self.silent || allowed {
                 tracing::warn!(
                     drone = %self.id,
@@ -266,7 +281,7 @@ impl AnseroidLogic {
                 solve_time_us,
             })),
             Err(e) => {
-                if self.warn.allow("control", now) {
+                if self.warn.try_acquire("control", now) {
                     tracing::warn!(drone = %self.id, error = %e, "controller refused the input");
                 }
                 TickOutput::Silent(SilentReason::Control(e))

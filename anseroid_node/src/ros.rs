@@ -3,20 +3,22 @@
 
 use std::time::{Duration, Instant};
 
-use anseroids_model::{Fields, Mode, Vector2};
-use anseroids_msgs::anseroids_msgs::msg::{ControllerStatus, WakeField};
-use anseroids_msgs::geometry_msgs::msg::{Twist, Vector3};
-use anseroids_msgs::std_msgs::msg::Header;
-use anseroids_ros::{build_node, qos, Waiter};
-use wake_sim_node::fleet_view::PoseVerdict;
-use wake_sim_node::pacing::LatencyWindow;
-use wake_sim_node::ros::{instant_at, stamp, PoseInputs, MAX_SLEEP, WAKE_FRAME_ID};
-use wake_sim_node::runtime::now_s;
+use fleet::geometry::MODEL_FRAME_ID;
+use model::{Fields, Mode, Vector2};
+use msg::anseroids_msgs::msg::{ControllerStatus, WakeField};
+use msg::geometry_msgs::msg::{Twist, Vector3};
+use msg::std_msgs::msg::Header;
+use node_kit::fleet_view::PoseVerdict;
+use node_kit::latency::LatencyWindow;
+use node_kit::{wait_deadline, Clock, SystemClock, WallTime};
+use ros_io::convert::stamp;
+use ros_io::PoseInputs;
+use ros_io::{build_node, qos, Waiter};
 
 use crate::logic::{AnseroidLogic, ControlOutput, StepSchedule, TickOutput, Trigger, WakeInput};
 
 /// [`Waiter`] key of the `/<id>/wake` subscription (poses use keys from
-/// [`wake_sim_node::ros::POSE_WAIT_KEY`] on).
+/// [`ros_io::POSE_WAIT_KEY`] on).
 const WAKE_WAIT_KEY: usize = 0;
 
 /// The logic's view of a WakeField (model plane; z components ignored).
@@ -73,7 +75,7 @@ pub fn status(id: &str, o: &ControlOutput, now: f64) -> ControllerStatus {
     ControllerStatus {
         header: Header {
             stamp: stamp(now),
-            frame_id: WAKE_FRAME_ID.into(),
+            frame_id: MODEL_FRAME_ID.into(),
         },
         agent_id: id.to_string(),
         mode: match s.mode {
@@ -205,6 +207,8 @@ pub(crate) fn run_loop(
     let mut trigger_to_cmd = LatencyWindow::default();
     let mut stages = Stages::default();
     // wall clock right after the last wake-up (the thread ran again)
+    let clock = SystemClock::new();
+    let now_s = || clock.wall().secs();
     let mut woke_s = now_s();
     // header stamp (wake node clock = this host's) of the newest accepted own field
     let mut wake_stamp_s = f64::NAN;
@@ -220,7 +224,7 @@ pub(crate) fn run_loop(
         poses.discover(&mut node)?;
         let now = now_s();
         for a in poses.drain_where(|d| d == id, now) {
-            if logic.on_pose(&a.id, a.stamp_s, a.pose, now) == PoseVerdict::Accepted {
+            if logic.on_pose_msg(&a.id, a.stamp_s, a.pose, now) == PoseVerdict::Accepted {
                 own_pose = Some((a.stamp_s, a.recv_s));
                 schedule.on_own_pose(a.recv_s);
             }
@@ -247,7 +251,7 @@ pub(crate) fn run_loop(
         // the command is out. Any other step uses them, so they are taken first.
         let neighbours = |logic: &mut AnseroidLogic| {
             for a in poses.drain_where(|d| d != id, now) {
-                logic.on_pose(&a.id, a.stamp_s, a.pose, now);
+                logic.on_pose_msg(&a.id, a.stamp_s, a.pose, now);
             }
         };
         let mut neighbours_due = matches!(step, Some((Trigger::Wake, _)));
@@ -321,8 +325,7 @@ pub(crate) fn run_loop(
         }
         // The own pose wakes the thread only while no field streams in (it then triggers steps).
         poses.set_wake_on_own(!schedule.wake_live(now))?;
-        let (wall, inst) = (now_s(), Instant::now());
-        let deadline = instant_at(schedule.next_event_s(), wall, inst).min(inst + MAX_SLEEP);
+        let deadline = wait_deadline(&clock, WallTime(schedule.next_event_s()));
         waiter
             .wait_until(deadline)
             .context("waiting for poses and the wake field")?;
@@ -335,8 +338,8 @@ pub(crate) fn run_loop(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use anseroids_fleet::FleetFile;
-    use wake_sim_node::fleet_view::LabPose;
+    use fleet::FleetFile;
+    use fleet::Pose;
 
     #[test]
     fn status_carries_the_commands_latency_and_is_stamped_when_it_was_sent() {
@@ -346,7 +349,7 @@ mod tests {
         let mut l = AnseroidLogic::from_fleet(&f, "cf1");
         for k in 0..10 {
             let t = 100.0 + k as f64 * 0.01;
-            let pose = LabPose {
+            let pose = Pose {
                 x: 0.003 * k as f64,
                 y: 0.0,
                 z: 0.5,
@@ -395,7 +398,7 @@ mod tests {
             .step_by(2)
             .map(|i| u8::from_str_radix(&hex[i..i + 2], 16).expect("hex"))
             .collect();
-        let s: ControllerStatus = anseroids_msgs::cdr::from_slice(&bytes).expect("decodes");
+        let s: ControllerStatus = msg::cdr::from_slice(&bytes).expect("decodes");
         assert_eq!(
             (s.agent_id.as_str(), s.leader.as_str(), s.neighbours),
             ("cf1", "cf2", 3)

@@ -125,7 +125,7 @@ impl BridgeConfig {
     }
     /// Parse from YAML and validate.
     pub fn from_yaml_str(text: &str) -> Result<Self, ConfigError> {
-        let de = serde_yaml::Deserializer::from_str(text);
+        let de = serde_yaml_ng::Deserializer::from_str(text);
         let cfg: Self = serde_path_to_error::deserialize(de).map_err(|e| ConfigError::Parse {
             path: e.path().to_string(),
             reason: e.inner().to_string(),

@@ -12,7 +12,7 @@ use crate::backend::FleetBackend;
 use crate::bridge_node::{BridgeNode, Exit};
 use crate::command::DroneId;
 use crate::safety::DroneHealth;
-use anseroids_msgs::geometry_msgs::msg::{PoseStamped, Twist};
+use msg::geometry_msgs::msg::{PoseStamped, Twist};
 use std::collections::BTreeMap;
 use std::time::Instant;
 

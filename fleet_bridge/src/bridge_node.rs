@@ -9,8 +9,8 @@ use crate::convert;
 use crate::mapping::LabFrame;
 use crate::mock_node::WarnLimiter;
 use crate::safety::{DroneHealth, Geofence};
-use anseroids_fleet::FleetFile;
-use anseroids_msgs::geometry_msgs::msg::{PoseStamped, Twist};
+use fleet::FleetFile;
+use msg::geometry_msgs::msg::{PoseStamped, Twist};
 use std::collections::BTreeMap;
 
 /// Bridge configuration from a fleet file: every enabled drone at `lab.flight_height_m`,
@@ -269,7 +269,7 @@ mod tests {
     use super::*;
     use crate::backend::{BackendOp, FakeBackend};
     use crate::sequencer::FlightPhase;
-    use anseroids_msgs::builtin_interfaces::msg::Time;
+    use msg::builtin_interfaces::msg::Time;
 
     fn node(duration_s: Option<f64>) -> BridgeNode<FakeBackend> {
         let drones = ["cf1", "cf2"]

@@ -9,20 +9,18 @@ use crate::mapping::{
 };
 use crate::safety::DroneHealth;
 use crate::sequencer::FlightPhase;
-use anseroids_msgs::anseroids_msgs::msg::DroneHealth as DroneHealthMsg;
-use anseroids_msgs::builtin_interfaces::msg::{Duration as RosDuration, Time};
-use anseroids_msgs::crazyflie_interfaces::msg::{Hover, Status, VelocityWorld};
-use anseroids_msgs::crazyflie_interfaces::srv::{
-    LandRequest, NotifySetpointsStopRequest, TakeoffRequest,
-};
-use anseroids_msgs::geometry_msgs::msg::{Point, Pose, PoseStamped, Quaternion, Twist, Vector3};
-use anseroids_msgs::std_msgs::msg::Header;
+use msg::anseroids_msgs::msg::DroneHealth as DroneHealthMsg;
+use msg::builtin_interfaces::msg::{Duration as RosDuration, Time};
+use msg::crazyflie_interfaces::msg::{Hover, Status, VelocityWorld};
+use msg::crazyflie_interfaces::srv::{LandRequest, NotifySetpointsStopRequest, TakeoffRequest};
+use msg::geometry_msgs::msg::{Point, Pose, PoseStamped, Quaternion, Twist, Vector3};
+use msg::std_msgs::msg::Header;
 
 /// Frame id of every pose the suite publishes (crazyswarm2's lab frame, ENU).
 pub const WORLD_FRAME: &str = "world";
 
 /// Type of the `/emergency_stop` topic (any message = stop): the generated `std_msgs/msg/Empty`.
-pub use anseroids_msgs::std_msgs::msg::Empty as StdEmpty;
+pub use msg::std_msgs::msg::Empty as StdEmpty;
 
 /// Lowest battery voltage taken as a real reading, V. A 1S LiPo (Crazyflie) browns out near
 /// 3.0 V; anything far below is a wrong-type message on the topic or a sensor glitch (see

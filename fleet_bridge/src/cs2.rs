@@ -21,7 +21,7 @@ use crate::backend::{BackendError, FleetBackend, LinkState, Telemetry};
 use crate::command::DroneId;
 use crate::convert;
 use crate::mapping::{Crazyswarm2Server, HoverSetpoint, VelocityWorldSetpoint};
-use anseroids_msgs::crazyflie_interfaces::msg::{Hover, Status, VelocityWorld};
+use msg::crazyflie_interfaces::msg::{Hover, Status, VelocityWorld};
 use std::collections::{BTreeMap, VecDeque};
 
 /// A crazyswarm2 service request, in SI units.

@@ -3,7 +3,7 @@
 //! lab safe (watchdog, geofence, separation, emergency stop, battery). The library is pure and
 //! clock-injected: every call takes `now` (s); nothing sleeps. The ROS nodes built on it are
 //! `fleet_bridge` ([`run_bridge`]) and `mock_fleet` ([`run_mock_fleet`]); only the private
-//! `ros` module touches `anseroids_ros`, their logic lives in [`bridge_node`], [`mock_node`],
+//! `ros` module touches `ros_io`, their logic lives in [`bridge_node`], [`mock_node`],
 //! [`cs2`] and [`convert`], and the bridge node's loop and startup discovery in [`bridge_loop`].
 //!
 //! Units: SI and REP-103 inside (m, s, rad, CCW positive, lab world frame ENU); conversions to
@@ -21,7 +21,7 @@ pub mod mock_node;
 mod ros;
 pub mod run_bridge;
 pub mod run_mock_fleet;
-pub use anseroids_fleet::registry;
+pub use fleet::registry;
 pub mod safety;
 pub mod sequencer;
 

@@ -1,7 +1,7 @@
 //! The ONE place that owns every unit and sign convention of the bridge.
 //!
 //! Frames:
-//! * **model plane** — where the controller (`anseroids_model`) lives: x, y in model metres,
+//! * **model plane** — where the controller (`model`) lives: x, y in model metres,
 //!   heading θ in rad CCW from model +x.
 //! * **lab frame** — crazyswarm2's `world`, ENU, metres: `p_lab = origin + scale · R(θ_g) · p_model`,
 //!   heading `θ_lab = θ_model + θ_g`, height `z = flight_height` per drone.

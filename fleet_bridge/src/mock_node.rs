@@ -6,11 +6,9 @@ use crate::backend::{MockConfig, MockDynamics};
 use crate::command::{DroneId, DronePose};
 use crate::convert;
 use crate::mapping::Crazyswarm2Server;
-use anseroids_fleet::fleet_file::MockBatteryConfig;
-use anseroids_msgs::crazyflie_interfaces::msg::{Hover, VelocityWorld};
-use anseroids_msgs::crazyflie_interfaces::srv::{
-    LandRequest, NotifySetpointsStopRequest, TakeoffRequest,
-};
+use fleet::fleet_file::MockBatteryConfig;
+use msg::crazyflie_interfaces::msg::{Hover, VelocityWorld};
+use msg::crazyflie_interfaces::srv::{LandRequest, NotifySetpointsStopRequest, TakeoffRequest};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::collections::{BTreeMap, VecDeque};
@@ -50,7 +48,7 @@ pub struct BatterySample {
 
 impl MockNodeConfig {
     /// From the fleet file's `mock` section (setpoint timeouts at firmware values 0.5 s / 2 s).
-    pub fn from_fleet(m: &anseroids_fleet::fleet_file::MockConfig) -> Self {
+    pub fn from_fleet(m: &fleet::fleet_file::MockConfig) -> Self {
         Self {
             dynamics: MockConfig {
                 tau_s: m.tau_s,
@@ -287,7 +285,7 @@ impl MockFleetNode {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use anseroids_msgs::builtin_interfaces::msg::Duration as RosDuration;
+    use msg::builtin_interfaces::msg::Duration as RosDuration;
 
     fn cfg() -> MockNodeConfig {
         MockNodeConfig {

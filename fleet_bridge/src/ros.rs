@@ -1,4 +1,4 @@
-//! The only module of `fleet_bridge` that touches `anseroids_ros`: topics, services and the
+//! The only module of `fleet_bridge` that touches `ros_io`: topics, services and the
 //! fixed-rate loops of the `fleet_bridge` and `mock_fleet` nodes. Everything decided here is
 //! decided by [`crate::bridge_node`], [`crate::mock_node`] and [`crate::cs2`]; this module moves
 //! messages and sleeps.
@@ -12,18 +12,18 @@ use crate::convert::{self, StdEmpty};
 use crate::cs2::{Crazyswarm2Backend, Cs2Options, Cs2Request, Cs2Transport, Ticket};
 use crate::mock_node::{MockFleetNode, MockNodeConfig};
 use crate::safety::DroneHealth;
-use anseroids_fleet::fleet_file::BackendKind;
-use anseroids_fleet::FleetFile;
-use anseroids_msgs::anseroids_msgs::msg::DroneHealth as DroneHealthMsg;
-use anseroids_msgs::crazyflie_interfaces::msg::{Hover, Status, VelocityWorld};
-use anseroids_msgs::crazyflie_interfaces::srv::{Land, NotifySetpointsStop, Takeoff};
-use anseroids_msgs::geometry_msgs::msg::{PoseStamped, Twist};
-use anseroids_msgs::std_srvs::srv::{Empty, EmptyResponse};
-use anseroids_ros::{
+use anyhow::Context as _;
+use fleet::fleet_file::BackendKind;
+use fleet::FleetFile;
+use msg::anseroids_msgs::msg::DroneHealth as DroneHealthMsg;
+use msg::crazyflie_interfaces::msg::{Hover, Status, VelocityWorld};
+use msg::crazyflie_interfaces::srv::{Land, NotifySetpointsStop, Takeoff};
+use msg::geometry_msgs::msg::{PoseStamped, Twist};
+use msg::std_srvs::srv::{Empty, EmptyResponse};
+use ros_io::{
     build_node, qos, Publisher, RequestId, RosError, RosNode, ServiceClient, ServiceServer,
     Subscription,
 };
-use anyhow::Context as _;
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::Arc;
@@ -93,7 +93,7 @@ struct Cs2Io {
     ready: bool,
 }
 
-/// [`Cs2Transport`] over `anseroids_ros`.
+/// [`Cs2Transport`] over `ros_io`.
 pub struct RosCs2Transport {
     drones: BTreeMap<DroneId, Cs2Io>,
     next_ticket: u64,
@@ -165,7 +165,7 @@ impl RosCs2Transport {
     }
 }
 
-fn collect<S: anseroids_msgs::RosService>(
+fn collect<S: msg::RosService>(
     c: &ServiceClient<S>,
     pending: &mut Vec<(RequestId, Ticket)>,
     id: &DroneId,
@@ -278,7 +278,7 @@ struct BridgeIo {
     estop_topic: Subscription<StdEmpty>,
 }
 
-pub use anseroids_ros::EXIT_STARTUP_STALLED;
+pub use ros_io::EXIT_STARTUP_STALLED;
 
 /// Ends the process if start-up (creating the DDS endpoints, then finding the services) makes
 /// no progress for [`StartupWatchdog::STALL_S`]: RustDDS has been seen to block for good while
@@ -538,7 +538,7 @@ struct MockIo {
     emergency: ServiceServer<Empty>,
 }
 
-fn serve<S: anseroids_msgs::RosService>(
+fn serve<S: msg::RosService>(
     srv: &ServiceServer<S>,
     id: &DroneId,
     mut handle: impl FnMut(&S::Request),

@@ -15,9 +15,9 @@ use crate::bridge_node::{Exit, RunOptions};
 use crate::cs2::Cs2Options;
 use crate::mapping::Crazyswarm2Server;
 use crate::ros::{run_bridge, BridgeRosOptions};
-use anseroids_fleet::FleetFile;
 use anyhow::Context as _;
 use clap::Parser;
+use fleet::FleetFile;
 use std::path::PathBuf;
 
 /// Command line of the `fleet_bridge` node.
@@ -76,10 +76,8 @@ fn positive(name: &str, v: f64) -> anyhow::Result<()> {
 
 /// Fails with a message naming the cargo feature when `kind` is `crazyflie` and this build
 /// lacks the `crazyflie` feature (checked before any ROS or radio setup).
-pub fn check_backend_available(
-    kind: anseroids_fleet::fleet_file::BackendKind,
-) -> anyhow::Result<()> {
-    if kind == anseroids_fleet::fleet_file::BackendKind::Crazyflie && !cfg!(feature = "crazyflie") {
+pub fn check_backend_available(kind: fleet::fleet_file::BackendKind) -> anyhow::Result<()> {
+    if kind == fleet::fleet_file::BackendKind::Crazyflie && !cfg!(feature = "crazyflie") {
         anyhow::bail!(
             "fleet.backend `crazyflie` needs fleet_bridge built with the cargo feature `crazyflie` \
              (cargo build -p fleet_bridge --features crazyflie); or use backend `crazyswarm2`/`mock`"
@@ -144,7 +142,7 @@ mod tests {
 
     #[test]
     fn crazyflie_backend_without_feature_names_the_feature() {
-        use anseroids_fleet::fleet_file::BackendKind;
+        use fleet::fleet_file::BackendKind;
         assert!(check_backend_available(BackendKind::Mock).is_ok());
         assert!(check_backend_available(BackendKind::Crazyswarm2).is_ok());
         let r = check_backend_available(BackendKind::Crazyflie);

@@ -14,9 +14,9 @@
 use crate::mapping::Crazyswarm2Server;
 use crate::mock_node::MockNodeConfig;
 use crate::ros::run_mock_fleet;
-use anseroids_fleet::FleetFile;
 use anyhow::Context as _;
 use clap::Parser;
+use fleet::FleetFile;
 use std::path::PathBuf;
 
 /// Command line of the `mock_fleet` node.

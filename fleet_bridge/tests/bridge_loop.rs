@@ -11,9 +11,6 @@
 //! Startup with missing services: a drone whose crazyswarm2 services were not found is reported
 //! and stays on the ground, never commanded; the others fly.
 
-use anseroids_msgs::builtin_interfaces::msg::Time;
-use anseroids_msgs::crazyflie_interfaces::msg::{Hover, Status, VelocityWorld};
-use anseroids_msgs::geometry_msgs::msg::Twist;
 use fleet_bridge::bridge_loop::{run_loop, Clock, Inputs, LoopIo, LoopStats};
 use fleet_bridge::bridge_node::{BridgeNode, Exit, RunOptions};
 use fleet_bridge::convert;
@@ -23,6 +20,9 @@ use fleet_bridge::{
     Bridge, BridgeConfig, Crazyswarm2Backend, Cs2Options, Cs2Transport, DroneConfig, DroneId,
     DronePose, FlightPhase,
 };
+use msg::builtin_interfaces::msg::Time;
+use msg::crazyflie_interfaces::msg::{Hover, Status, VelocityWorld};
+use msg::geometry_msgs::msg::Twist;
 use std::cell::Cell;
 use std::rc::Rc;
 

@@ -1,7 +1,7 @@
 //! Guards that the generated types follow the `.msg`/`.srv` text (field names and order,
 //! type names, rosbag2 schema text) and that CDR bytes match what rclpy/Fast DDS produce.
 
-use anseroids_msgs::{
+use msg::{
     anseroids_msgs::msg::{ControllerStatus, DroneHealth, WakeField},
     builtin_interfaces::msg::{Duration, Time},
     cdr,
@@ -109,7 +109,7 @@ macro_rules! check_one {
 
 #[test]
 fn every_generated_struct_matches_its_interface_file() {
-    anseroids_msgs::for_each_message!(check_one);
+    msg::for_each_message!(check_one);
 }
 
 #[test]
@@ -120,7 +120,7 @@ fn generated_set_covers_the_required_types() {
             names.push($name);
         };
     }
-    anseroids_msgs::for_each_message!(collect);
+    msg::for_each_message!(collect);
     for want in [
         "builtin_interfaces/msg/Time",
         "builtin_interfaces/msg/Duration",

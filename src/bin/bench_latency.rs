@@ -26,10 +26,10 @@ use std::collections::HashMap;
 use std::path::PathBuf;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
-use anseroids_msgs::anseroids_msgs::msg::ControllerStatus;
-use anseroids_msgs::geometry_msgs::msg::{PoseStamped, Twist};
-use anseroids_ros::{qos, Waiter};
 use anyhow::Context as _;
+use msg::anseroids_msgs::msg::ControllerStatus;
+use msg::geometry_msgs::msg::{PoseStamped, Twist};
+use ros_io::{qos, Waiter};
 
 fn arg<T: std::str::FromStr>(args: &[String], name: &str, default: T) -> T {
     args.iter()
@@ -93,7 +93,7 @@ fn fleet_file(n: usize, out: &std::path::Path) -> anyhow::Result<PathBuf> {
     s.push_str(tail);
     let p = out.join(format!("fleet_bench{n}.yaml"));
     std::fs::write(&p, s)?;
-    anseroids_fleet::FleetFile::load(&p).map_err(|e| anyhow::anyhow!("{e}"))?;
+    fleet::FleetFile::load(&p).map_err(|e| anyhow::anyhow!("{e}"))?;
     Ok(p)
 }
 
@@ -143,7 +143,7 @@ fn main() -> anyhow::Result<()> {
     // Best effort throughout: a reliable reader answers every sample with an ACKNACK (to each
     // of the writer's locators), load the graph would not carry without this observer.
     let (_node, (mut poses, mut cmds, mut stats)) =
-        anseroids_ros::build_node("/", "bench_latency", move |node| {
+        ros_io::build_node("/", "bench_latency", move |node| {
             let (mut poses, mut cmds, mut stats) = (Vec::new(), Vec::new(), Vec::new());
             for id in &setup_ids {
                 poses.push(
@@ -240,9 +240,8 @@ fn main() -> anyhow::Result<()> {
     let mut cpu0: Option<(Instant, Vec<Option<f64>>, f64)> = None;
     let warmup = Duration::from_secs(8);
     let end = warmup + Duration::from_secs_f64(seconds);
-    let recv_ns = |t: Option<anseroids_msgs::builtin_interfaces::msg::Time>| {
-        t.map_or_else(now_ns, |t| t.to_nanos())
-    };
+    let recv_ns =
+        |t: Option<msg::builtin_interfaces::msg::Time>| t.map_or_else(now_ns, |t| t.to_nanos());
     // None: drain everything (first pass, after a timeout); else what the wake-up names.
     let mut woken: Option<Vec<usize>> = None;
     while start.elapsed() < end {

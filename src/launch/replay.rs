@@ -5,19 +5,19 @@
 //! FLYING of any drone (else the first `/<id>/controller_status`); samples end at the first health
 //! LANDING (the formation is over). Each status (fleet rate) becomes one sample, placed at the
 //! drone's latest pose received before it (lab ENU → model plane via
-//! [`fleet_bridge::mapping::LabFrame`]); a status without a pose fresher than the fleet's
+//! [`fleet::LabFrame`]); a status without a pose fresher than the fleet's
 //! `pose_timeout_s` is skipped.
 
 use std::collections::BTreeMap;
 #[cfg(test)]
 use std::path::Path;
 
-use anseroids_bag::BagReader;
-use anseroids_fleet::FleetFile;
-use anseroids_msgs::anseroids_msgs::msg::{ControllerStatus, DroneHealth};
-use anseroids_msgs::geometry_msgs::msg::PoseStamped;
-use anseroids_sim::recorded::{RecordedAgent, Sample};
-use fleet_bridge::mapping::LabFrame;
+use bag::BagReader;
+use fleet::FleetFile;
+use fleet::LabFrame;
+use msg::anseroids_msgs::msg::{ControllerStatus, DroneHealth};
+use msg::geometry_msgs::msg::PoseStamped;
+use sim::recorded::{RecordedAgent, Sample};
 
 /// Errors reading a flight back from its bag.
 #[derive(Debug, thiserror::Error)]
@@ -28,7 +28,7 @@ pub enum ReplayError {
         /// Bag folder.
         dir: String,
         /// Reader error.
-        source: anseroids_bag::BagError,
+        source: bag::BagError,
     },
     /// No drone has both poses and controller statuses in the formation window.
     #[error(
@@ -52,7 +52,7 @@ struct Streams {
 }
 
 /// Yaw (rad, CCW+ about +z) of a unit quaternion.
-pub fn yaw_of(q: &anseroids_msgs::geometry_msgs::msg::Quaternion) -> f64 {
+pub fn yaw_of(q: &msg::geometry_msgs::msg::Quaternion) -> f64 {
     (2.0 * (q.w * q.z + q.x * q.y)).atan2(1.0 - 2.0 * (q.y * q.y + q.z * q.z))
 }
 
@@ -99,7 +99,7 @@ pub fn read_flight(dir: &std::path::Path, fleet: &FleetFile) -> Result<Flight, R
         };
         let t = m.log_time_ns;
         match suffix {
-            "pose" => match anseroids_msgs::cdr::from_slice::<PoseStamped>(&m.data) {
+            "pose" => match msg::cdr::from_slice::<PoseStamped>(&m.data) {
                 Ok(p) => {
                     let pos = &p.pose.position;
                     let yaw = yaw_of(&p.pose.orientation);
@@ -110,17 +110,15 @@ pub fn read_flight(dir: &std::path::Path, fleet: &FleetFile) -> Result<Flight, R
                 }
                 Err(_) => undecodable += 1,
             },
-            "controller_status" => {
-                match anseroids_msgs::cdr::from_slice::<ControllerStatus>(&m.data) {
-                    Ok(st) => streams
-                        .entry(id.to_owned())
-                        .or_default()
-                        .statuses
-                        .push((t, st)),
-                    Err(_) => undecodable += 1,
-                }
-            }
-            "health" => match anseroids_msgs::cdr::from_slice::<DroneHealth>(&m.data) {
+            "controller_status" => match msg::cdr::from_slice::<ControllerStatus>(&m.data) {
+                Ok(st) => streams
+                    .entry(id.to_owned())
+                    .or_default()
+                    .statuses
+                    .push((t, st)),
+                Err(_) => undecodable += 1,
+            },
+            "health" => match msg::cdr::from_slice::<DroneHealth>(&m.data) {
                 Ok(h) => {
                     let s = streams.entry(id.to_owned()).or_default();
                     if h.state == DroneHealth::STATE_FLYING {
@@ -197,9 +195,9 @@ pub fn read_flight(dir: &std::path::Path, fleet: &FleetFile) -> Result<Flight, R
                 m: st.m,
                 e: st.e,
                 mode: if st.mode == ControllerStatus::MODE_RELAXED {
-                    anseroids_model::Mode::Relaxed
+                    model::Mode::Relaxed
                 } else {
-                    anseroids_model::Mode::Nominal
+                    model::Mode::Nominal
                 },
             });
         }
@@ -222,8 +220,8 @@ pub fn read_flight(dir: &std::path::Path, fleet: &FleetFile) -> Result<Flight, R
 #[cfg(test)]
 mod tests {
     use super::*;
-    use anseroids_msgs::builtin_interfaces::msg::Time;
-    use anseroids_recorder::{Recorder, RecorderOptions};
+    use msg::builtin_interfaces::msg::Time;
+    use recorder::{Recorder, RecorderOptions};
 
     const T0: u64 = 1_700_000_000_000_000_000;
     const MS: u64 = 1_000_000;
@@ -303,9 +301,7 @@ mod tests {
         );
         assert!((s[0].theta - std::f64::consts::FRAC_PI_2).abs() < 1e-9);
         assert_eq!(
-            s.iter()
-                .filter(|x| x.mode == anseroids_model::Mode::Relaxed)
-                .count(),
+            s.iter().filter(|x| x.mode == model::Mode::Relaxed).count(),
             1
         );
         assert!(s.iter().all(|x| x.v == 0.4));

@@ -1,27 +1,20 @@
 //! `wake_sim_node`: hears every drone's `/<id>/pose`, estimates its speed and heading, and
 //! publishes for each fresh drone the wake field `/<id>/wake` (anseroids_msgs/WakeField: W, M,
 //! E, gradients and ∂/∂t in the model plane, contributors, upwash speed) computed with
-//! [`anseroids_model::fields_at`] from the newest poses of all other fresh drones, as soon as
+//! [`model::fields_at`] from the newest poses of all other fresh drones, as soon as
 //! a new pose of that drone arrives, at most at the fleet rate per drone ([`pacing`]).
 //!
-//! - [`fleet_view`]: pose tracking shared with `anseroid_node` (speed estimate, freshness,
-//!   NaN rejection, lab → model conversion, wake sources);
-//! - [`logic`]: [`logic::WakeLogic`], pure and clock-injected;
-//! - [`ros`]: the only module touching ROS (also hosts [`ros::PoseInputs`], the pose
-//!   subscriptions with topic discovery that `anseroid_node` reuses);
-//! - [`pacing`]: when an event-driven node may publish (per-drone rate cap, publish schedule);
-//! - [`runtime`]: logging, stop flag, fixed-rate ticker.
+//! - [`logic`]: [`logic::WakeLogic`], pure and clock-injected (pose tracking is
+//!   `node_kit::fleet_view`, shared with `anseroid_node`);
+//! - [`ros`]: the only module touching ROS.
 
-pub mod fleet_view;
 pub mod logic;
-pub mod pacing;
 pub mod ros;
-pub mod runtime;
 
 use std::path::PathBuf;
 
-use anseroids_fleet::FleetFile;
 use clap::Parser;
+use fleet::FleetFile;
 
 /// Command line of `wake_sim_node` (also `anseroids node wake_sim ...`).
 #[derive(Debug, Clone, Parser)]
@@ -71,7 +64,7 @@ pub fn run(args: NodeArgs) -> anyhow::Result<()> {
             ids.push(e.clone());
         }
     }
-    let stop = runtime::stop_flag()?;
+    let stop = node_kit::stop_flag()?;
     let logic = logic::WakeLogic::from_fleet(&fleet);
     tracing::info!(
         fleet = %fleet.fleet.name,

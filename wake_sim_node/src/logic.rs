@@ -1,11 +1,12 @@
 //! The wake simulation, without middleware: poses in ([`WakeLogic::on_pose`]), one wake field
 //! per fresh drone out ([`WakeLogic::tick`]). Model plane throughout (see [`crate::fleet_view`]).
 
-use anseroids_fleet::FleetFile;
-use anseroids_model::config::NeighbourSpeed;
-use anseroids_model::{fields_at, AgentModel, Fields, Vector2};
+use fleet::FleetFile;
+use model::config::NeighbourSpeed;
+use model::{fields_at, AgentModel, Fields, Vector2};
 
-use crate::fleet_view::{FleetView, LabPose, PoseVerdict};
+use fleet::{Pose, PoseError};
+use node_kit::fleet_view::{FleetView, PoseVerdict};
 
 /// The wake field one drone feels at one tick, model plane.
 #[derive(Debug, Clone, PartialEq)]
@@ -50,8 +51,22 @@ impl WakeLogic {
         )
     }
 
+    /// One pose message of drone `id` received at `now` (s): the pose, or why it held none.
+    pub fn on_pose_msg(
+        &mut self,
+        id: &str,
+        stamp_s: f64,
+        pose: Result<Pose, PoseError>,
+        now: f64,
+    ) -> PoseVerdict {
+        match pose {
+            Ok(p) => self.view.on_pose(id, stamp_s, p, now),
+            Err(e) => self.view.reject(id, e, now),
+        }
+    }
+
     /// One pose of drone `id`; see [`FleetView::on_pose`].
-    pub fn on_pose(&mut self, id: &str, stamp_s: f64, pose: LabPose, now: f64) -> PoseVerdict {
+    pub fn on_pose(&mut self, id: &str, stamp_s: f64, pose: Pose, now: f64) -> PoseVerdict {
         self.view.on_pose(id, stamp_s, pose, now)
     }
 
@@ -110,10 +125,10 @@ impl WakeLogic {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::fleet_view::TrackerConfig;
-    use anseroids_model::config::ParamsConfig;
-    use anseroids_model::{Source, Wake};
-    use fleet_bridge::mapping::LabFrame;
+    use fleet::LabFrame;
+    use model::config::ParamsConfig;
+    use model::{Source, Wake};
+    use node_kit::fleet_view::TrackerConfig;
 
     fn model() -> AgentModel {
         // the Crazyswarm scale without the rolling term
@@ -146,7 +161,7 @@ mod tests {
                 l.on_pose(
                     id,
                     t,
-                    LabPose {
+                    Pose {
                         x: x + v * t,
                         y: *y,
                         z: 0.5,
@@ -269,7 +284,7 @@ mod tests {
         l.on_pose(
             "cf99",
             0.1,
-            LabPose {
+            Pose {
                 x: 0.0,
                 y: 0.0,
                 z: 0.5,
@@ -280,7 +295,7 @@ mod tests {
         l.on_pose(
             "follow",
             0.1,
-            LabPose {
+            Pose {
                 x: -mu,
                 y: 2.0 * b,
                 z: 0.5,
@@ -298,7 +313,7 @@ mod tests {
             l.on_pose(
                 "follow",
                 t,
-                LabPose {
+                Pose {
                     x: -mu,
                     y: 2.0 * b,
                     z: 0.5,
@@ -355,7 +370,7 @@ mod tests {
         let v = l.on_pose(
             "lead",
             now + 0.005,
-            LabPose {
+            Pose {
                 x: f64::NAN,
                 y: 0.0,
                 z: 0.5,

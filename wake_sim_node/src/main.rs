@@ -3,7 +3,7 @@
 use clap::Parser;
 
 fn main() -> std::process::ExitCode {
-    wake_sim_node::runtime::init_logging();
+    node_kit::init_logging();
     let args = wake_sim_node::NodeArgs::parse();
     match wake_sim_node::run(args) {
         Ok(()) => std::process::ExitCode::SUCCESS,

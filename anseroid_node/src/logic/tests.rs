@@ -1,5 +1,6 @@
 use super::*;
-use anseroids_model::{step, Source, Vector2};
+use fleet::Pose;
+use model::{step, Source, Vector2};
 use std::path::Path;
 use wake_sim_node::logic::WakeLogic;
 
@@ -18,8 +19,8 @@ fn fleet() -> FleetFile {
     f
 }
 
-fn lab(x: f64, y: f64, yaw: f64) -> LabPose {
-    LabPose { x, y, z: 0.5, yaw }
+fn lab(x: f64, y: f64, yaw: f64) -> Pose {
+    Pose { x, y, z: 0.5, yaw }
 }
 
 /// Drones (id, x0, y0, yaw) flying along their yaw at `v` for `n` poses at 100 Hz into both

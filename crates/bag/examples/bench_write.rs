@@ -1,8 +1,8 @@
-//! Measures per-message write cost: `cargo run --release -p anseroids_bag --example bench_write`.
+//! Measures per-message write cost: `cargo run --release -p bag --example bench_write`.
 
 use std::time::Instant;
 
-use anseroids_bag::{BagWriter, ChunkCompression, TopicQos, WriterOptions};
+use bag::{BagWriter, ChunkCompression, TopicQos, WriterOptions};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let n: u64 = 1_000_000;

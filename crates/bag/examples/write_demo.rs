@@ -3,14 +3,14 @@
 //! variable arrays), then reads it back.
 //!
 //! ```sh
-//! cargo run -p anseroids_bag --example write_demo -- /tmp/demo_bag
+//! cargo run -p bag --example write_demo -- /tmp/demo_bag
 //! python3 crates/bag/tests/interop/check_bag.py /tmp/demo_bag \
 //!     --expect-topic /cf1/cmd_vel --expect-topic /flock/state
 //! ```
 
 use std::path::PathBuf;
 
-use anseroids_bag::{encode, ros2msg_full_text, BagReader, BagWriter, TopicQos, WriterOptions};
+use bag::{encode, ros2msg_full_text, BagReader, BagWriter, TopicQos, WriterOptions};
 use serde::Serialize;
 
 const VECTOR3_MSG: &str =

@@ -15,8 +15,8 @@
 //! Times are `u64` nanoseconds since the Unix epoch (ROS time); durations in ns.
 //!
 //! ```no_run
-//! use anseroids_bag::{BagWriter, TopicQos, WriterOptions};
-//! # fn main() -> Result<(), anseroids_bag::BagError> {
+//! use bag::{BagWriter, TopicQos, WriterOptions};
+//! # fn main() -> Result<(), bag::BagError> {
 //! let mut bag = BagWriter::create("flight_01".as_ref(), WriterOptions::default())?;
 //! let t = bag.add_topic("/cf1/cmd_vel", "geometry_msgs/msg/Twist", "...", TopicQos::default())?;
 //! bag.write(t, 1_700_000_000_000_000_000, 1_700_000_000_000_000_000, &[0, 1, 0, 0])?;
@@ -110,7 +110,7 @@ pub enum BagError {
     MissingSummary(String),
     /// metadata.yaml does not parse as rosbag2 metadata.
     #[error("metadata.yaml: {0}")]
-    MetadataYaml(serde_yaml::Error),
+    MetadataYaml(serde_yaml_ng::Error),
     /// Metadata version newer than 9.
     #[error("unsupported rosbag2 metadata version {0}")]
     UnsupportedVersion(u32),

@@ -175,7 +175,7 @@ impl BagMetadata {
 
     /// Parses `metadata.yaml` text (versions 4..=9).
     pub fn from_yaml(text: &str) -> Result<BagMetadata, BagError> {
-        let file: RawFile = serde_yaml::from_str(text).map_err(BagError::MetadataYaml)?;
+        let file: RawFile = serde_yaml_ng::from_str(text).map_err(BagError::MetadataYaml)?;
         let raw = file.rosbag2_bagfile_information;
         if raw.version > METADATA_VERSION {
             return Err(BagError::UnsupportedVersion(raw.version));
@@ -242,7 +242,7 @@ struct RawTopicMetadata {
     type_name: String,
     serialization_format: String,
     #[serde(default)]
-    offered_qos_profiles: serde_yaml::Value,
+    offered_qos_profiles: serde_yaml_ng::Value,
     #[serde(default)]
     type_description_hash: String,
 }

@@ -46,7 +46,7 @@ macro_rules! policy_enum {
             }
             /// Inverse of [`Self::as_str`]; also accepts the v8 integer encoding.
             /// Anything else maps to `Unknown`, as rosbag2 and `rosbags` do.
-            pub fn parse(value: &serde_yaml::Value) -> Self {
+            pub fn parse(value: &serde_yaml_ng::Value) -> Self {
                 if let Some(s) = value.as_str() {
                     let lower = s.to_ascii_lowercase();
                     $(if lower == $s { return $name::$var; })*
@@ -258,7 +258,7 @@ impl TopicQos {
     }
 
     /// Parses one profile map; missing or malformed fields fall back to the default's.
-    fn from_value(v: &serde_yaml::Value) -> TopicQos {
+    fn from_value(v: &serde_yaml_ng::Value) -> TopicQos {
         let d = TopicQos::default();
         let dur = |key: &str, fallback: QosDuration| -> QosDuration {
             let node = &v[key];
@@ -303,18 +303,18 @@ pub fn serialize_qos_profiles(profiles: &[TopicQos]) -> String {
 
 /// Parses `offered_qos_profiles` in any form rosbag2 has written: a YAML sequence (v9
 /// metadata.yaml), a string holding YAML (v4..v8 and MCAP channel metadata), or empty.
-pub fn parse_qos_profiles(value: &serde_yaml::Value) -> Vec<TopicQos> {
+pub fn parse_qos_profiles(value: &serde_yaml_ng::Value) -> Vec<TopicQos> {
     match value {
-        serde_yaml::Value::String(s) => {
+        serde_yaml_ng::Value::String(s) => {
             if s.trim().is_empty() {
                 return Vec::new();
             }
-            match serde_yaml::from_str::<serde_yaml::Value>(s) {
-                Ok(inner @ serde_yaml::Value::Sequence(_)) => parse_qos_profiles(&inner),
+            match serde_yaml_ng::from_str::<serde_yaml_ng::Value>(s) {
+                Ok(inner @ serde_yaml_ng::Value::Sequence(_)) => parse_qos_profiles(&inner),
                 _ => Vec::new(),
             }
         }
-        serde_yaml::Value::Sequence(items) => items.iter().map(TopicQos::from_value).collect(),
+        serde_yaml_ng::Value::Sequence(items) => items.iter().map(TopicQos::from_value).collect(),
         _ => Vec::new(),
     }
 }

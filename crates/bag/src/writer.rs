@@ -145,7 +145,7 @@ impl BagWriter {
         };
         let mcap = mcap::WriteOptions::new()
             .profile("ros2")
-            .library(concat!("anseroids_bag ", env!("CARGO_PKG_VERSION")))
+            .library(concat!("bag ", env!("CARGO_PKG_VERSION")))
             .compression(compression)
             .chunk_size(Some(options.chunk_size_bytes.max(1)))
             // Compress on the caller's thread: no worker pool per bag, predictable CPU.

@@ -1,7 +1,7 @@
 //! A tiny block-style YAML emitter laid out the way yaml-cpp (`YAML::Dump`, used by
 //! rosbag2) lays out `metadata.yaml`: two-space indents, block sequences indented under
 //! their key, `[]` for an empty sequence, `~` for null, `""` for an empty string.
-//! Reading goes through `serde_yaml`; this only writes.
+//! Reading goes through `serde_yaml_ng`; this only writes.
 
 use std::fmt::Write as _;
 
@@ -193,7 +193,7 @@ mod tests {
                 .collect(),
         );
         let text = node.dump_document();
-        let parsed: serde_yaml::Value = serde_yaml::from_str(&text).expect("valid yaml");
+        let parsed: serde_yaml_ng::Value = serde_yaml_ng::from_str(&text).expect("valid yaml");
         for (i, s) in tricky.iter().enumerate() {
             assert_eq!(
                 parsed[format!("k{i}").as_str()].as_str(),

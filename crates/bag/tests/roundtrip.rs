@@ -3,7 +3,7 @@ mod common;
 use std::collections::HashMap;
 use std::fs;
 
-use anseroids_bag::{
+use bag::{
     decode, encode, BagError, BagReader, BagWriter, ChunkCompression, QosDuration, QosReliability,
     TopicQos, WriterOptions,
 };
@@ -36,7 +36,7 @@ fn header(i: u32) -> Header {
     }
 }
 
-fn write_sample(dir: &std::path::Path, compression: ChunkCompression) -> anseroids_bag::BagSummary {
+fn write_sample(dir: &std::path::Path, compression: ChunkCompression) -> bag::BagSummary {
     let opts = WriterOptions {
         compression,
         // Small chunks so the test crosses several chunk boundaries.
@@ -292,7 +292,7 @@ fn channel_metadata_carries_qos_string_like_rosbag2() {
     );
     assert!(s.ends_with("avoid_ros_namespace_conventions: false"), "{s}");
     assert_eq!(
-        anseroids_bag::parse_qos_profiles(&serde_yaml::Value::String(s.clone())),
+        bag::parse_qos_profiles(&serde_yaml_ng::Value::String(s.clone())),
         vec![qos]
     );
     assert_eq!(ch.metadata["topic_type_hash"], "");
@@ -303,8 +303,8 @@ fn channel_metadata_carries_qos_string_like_rosbag2() {
         .find(|m| m.name == "rosbag2")
         .unwrap();
     let rec = mcap::read::metadata(&bytes, idx).unwrap();
-    let inner: serde_yaml::Value =
-        serde_yaml::from_str(&rec.metadata["serialized_metadata"]).unwrap();
+    let inner: serde_yaml_ng::Value =
+        serde_yaml_ng::from_str(&rec.metadata["serialized_metadata"]).unwrap();
     assert_eq!(inner["version"].as_u64(), Some(9));
     assert_eq!(
         inner["relative_file_paths"][0].as_str(),

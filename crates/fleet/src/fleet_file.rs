@@ -16,8 +16,8 @@
 //! many keys crazyswarm2 has and validates the ones the suite uses.
 
 use crate::registry::{Registry, RegistryError, RobotEntry};
-use anseroids_model::config::{ControllerConfig, ParamsConfig};
-use anseroids_model::{AgentModel, ControllerParams};
+use model::config::{ControllerConfig, ParamsConfig};
+use model::{AgentModel, ControllerParams};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -263,13 +263,13 @@ struct Raw {
     #[serde(default)]
     crazyflies: Option<PathBuf>,
     #[serde(default)]
-    fileversion: Option<serde_yaml::Value>,
+    fileversion: Option<serde_yaml_ng::Value>,
     #[serde(default)]
-    robots: Option<serde_yaml::Value>,
+    robots: Option<serde_yaml_ng::Value>,
     #[serde(default)]
-    robot_types: Option<serde_yaml::Value>,
+    robot_types: Option<serde_yaml_ng::Value>,
     #[serde(default)]
-    all: Option<serde_yaml::Value>,
+    all: Option<serde_yaml_ng::Value>,
 }
 
 /// A validated fleet file.
@@ -301,7 +301,7 @@ impl FleetFile {
             field: field.to_string(),
             reason,
         };
-        let de = serde_yaml::Deserializer::from_str(text);
+        let de = serde_yaml_ng::Deserializer::from_str(text);
         let raw: Raw = serde_path_to_error::deserialize(de).map_err(|e| {
             let p = e.path().to_string();
             invalid(
@@ -390,7 +390,7 @@ impl FleetFile {
             }
             (None, Some(_)) => {
                 // Re-serialise just the crazyswarm2 sections so the registry sees its own layout.
-                let mut map = serde_yaml::Mapping::new();
+                let mut map = serde_yaml_ng::Mapping::new();
                 for (k, v) in [
                     ("fileversion", &raw.fileversion),
                     ("robots", &raw.robots),
@@ -402,7 +402,7 @@ impl FleetFile {
                     }
                 }
                 let text =
-                    serde_yaml::to_string(&map).map_err(|e| invalid("robots", e.to_string()))?;
+                    serde_yaml_ng::to_string(&map).map_err(|e| invalid("robots", e.to_string()))?;
                 Registry::from_yaml_str(&text, &path.display().to_string())?
             }
             (None, None) => {

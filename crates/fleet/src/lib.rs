@@ -6,3 +6,6 @@ pub mod fleet_file;
 pub mod registry;
 
 pub use fleet_file::{FleetError, FleetFile};
+pub mod geometry;
+
+pub use geometry::{LabFrame, Pose, PoseError};

@@ -220,7 +220,7 @@ impl Registry {
     }
     /// Parse YAML text; `file` is only used in error messages.
     pub fn from_yaml_str(text: &str, file: &str) -> Result<Self, RegistryError> {
-        let de = serde_yaml::Deserializer::from_str(text);
+        let de = serde_yaml_ng::Deserializer::from_str(text);
         let raw: RawFile =
             serde_path_to_error::deserialize(de).map_err(|e| RegistryError::Parse {
                 file: file.to_owned(),

@@ -1,4 +1,4 @@
-use anseroids_fleet::FleetFile;
+use fleet::FleetFile;
 use std::path::PathBuf;
 
 fn repo(p: &str) -> PathBuf {

@@ -1,7 +1,7 @@
 //! crazyflies.yaml parsing: a lab file parses as it is; what we use is validated with the file,
 //! the field path and the reason in the error.
 
-use anseroids_fleet::registry::{CrazyflieUri, Datarate, Registry};
+use fleet::registry::{CrazyflieUri, Datarate, Registry};
 use std::path::PathBuf;
 
 fn data(name: &str) -> PathBuf {

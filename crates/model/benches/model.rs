@@ -1,11 +1,11 @@
 //! Field evaluation and one controller step, at the Crazyswarm scale of the paper (Table II).
-//! Run: cargo bench -p anseroids_model
+//! Run: cargo bench -p model
 
 mod common;
 
-use anseroids_model::{fields_at, step, QpSolver};
 use common::{ctrl, is_nominal, neighbours, params, path};
 use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
+use model::{fields_at, step, QpSolver};
 
 fn bench(c: &mut Criterion) {
     let model = params().to_model().expect("valid");
@@ -55,13 +55,13 @@ fn bench(c: &mut Criterion) {
         let ctrl = ctrl(solver);
         // Make sure the benchmarked case is a nominal step that really solves the QP.
         let out = step(&model, &ctrl, &me, &srcs, 0.01).expect("finite");
-        assert!(out.mode == anseroids_model::Mode::Nominal);
+        assert!(out.mode == model::Mode::Nominal);
         assert!(solver == QpSolver::ActiveSet || out.qp_iterations > 0);
         c.bench_function(name, |b| {
             b.iter(|| step(&model, &ctrl, black_box(&me), black_box(&srcs), 0.01))
         });
         let out = step(&model, &ctrl, &me_inactive, &srcs, 0.01).expect("finite");
-        assert!(out.mode == anseroids_model::Mode::Nominal && out.qp_iterations == 0);
+        assert!(out.mode == model::Mode::Nominal && out.qp_iterations == 0);
         c.bench_function(&format!("{name}_flock_row_inactive"), |b| {
             b.iter(|| {
                 step(

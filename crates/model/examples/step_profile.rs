@@ -1,6 +1,6 @@
 //! The benchmark's controller steps, N times, for instruction counts under callgrind (which,
 //! unlike wall-clock benches, the shared machine's load does not disturb):
-//!   cargo build --release -p anseroids_model --example step_profile
+//!   cargo build --release -p model --example step_profile
 //!   valgrind --tool=callgrind target/release/examples/step_profile clarabel binding 1000
 //! Solver: clarabel | active_set. Case: binding (the flock-cost row binds), inactive, or path
 //! (the bench's 400 positions, N times each). Per-step cost: the difference of two N, over ΔN.
@@ -9,8 +9,8 @@
 #[path = "../benches/common/mod.rs"]
 mod common;
 
-use anseroids_model::{step, QpSolver};
 use common::{ctrl, is_nominal, neighbours, params, path};
+use model::{step, QpSolver};
 use std::hint::black_box;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {

@@ -343,9 +343,10 @@ pub enum ControlError {
 /// Wraps an angle to (−π, π].
 #[inline]
 pub fn wrap_angle(a: f64) -> f64 {
-    let r = (a + PI).rem_euclid(2.0 * PI) - PI;
-    if r == -PI {
-        PI
+    // Angles already in range come back unchanged to the bit (no `+ π − π` rounding).
+    let r = a.rem_euclid(2.0 * PI);
+    if r > PI {
+        r - 2.0 * PI
     } else {
         r
     }

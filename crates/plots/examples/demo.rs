@@ -1,7 +1,7 @@
 //! Renders every figure from synthetic data into /tmp/plots-demo/ (or the
 //! directory given as the first argument):
 //!
-//!     cargo run -p anseroids_plots --example demo [-- OUT_DIR]
+//!     cargo run -p plots --example demo [-- OUT_DIR]
 //!
 //! The wake numbers follow the paper's vortex model (notes/model.md) with
 //! illustrative constants; the tracks/costs/speeds are made up shapes.
@@ -9,7 +9,7 @@
 use std::f64::consts::{PI, SQRT_2};
 use std::path::PathBuf;
 
-use anseroids_plots::{
+use plots::{
     plot_costs, plot_field_map, plot_span_profile, plot_speeds, plot_tracks, AgentTrack,
     CostSeries, FieldGrid, Marker, PlotError, PlotStyle, SpanProfile, SpeedSeries, Tracks,
 };

@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use anseroids_plots::*;
+use plots::*;
 
 fn small() -> PlotStyle {
     PlotStyle {

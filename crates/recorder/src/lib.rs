@@ -1,4 +1,4 @@
-//! `anseroids_recorder`: a ROS 2 node that records every suite topic of every fleet drone
+//! `recorder`: a ROS 2 node that records every suite topic of every fleet drone
 //! into a rosbag2 folder with MCAP storage (readable by `ros2 bag`, Foxglove, `rosbags`).
 //!
 //! Topics per drone `<id>`: `/<id>/pose`, `/<id>/wake`, `/<id>/cmd_vel`, `/<id>/controller_status`,
@@ -20,8 +20,8 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, OnceLock};
 
-use anseroids_fleet::FleetFile;
 use clap::Parser;
+use fleet::FleetFile;
 
 pub use logic::{Recorder, RecorderError, RecorderOptions, Stamped, SuiteTopic};
 pub use ros::EXIT_STARTUP_STALLED;

@@ -8,12 +8,12 @@
 use std::collections::HashMap;
 use std::path::Path;
 
-use anseroids_bag::{BagError, BagSummary, BagWriter, TopicId, TopicQos, WriterOptions};
-use anseroids_msgs::anseroids_msgs::msg::{ControllerStatus, DroneHealth, WakeField};
-use anseroids_msgs::crazyflie_interfaces::msg::VelocityWorld;
-use anseroids_msgs::geometry_msgs::msg::{PoseStamped, Twist};
-use anseroids_msgs::std_msgs::msg::Header;
-use anseroids_msgs::RosMessage;
+use bag::{BagError, BagSummary, BagWriter, TopicId, TopicQos, WriterOptions};
+use msg::anseroids_msgs::msg::{ControllerStatus, DroneHealth, WakeField};
+use msg::crazyflie_interfaces::msg::VelocityWorld;
+use msg::geometry_msgs::msg::{PoseStamped, Twist};
+use msg::std_msgs::msg::Header;
+use msg::RosMessage;
 
 /// Errors of the recorder logic.
 #[derive(Debug, thiserror::Error)]
@@ -235,7 +235,7 @@ impl Recorder {
         source_ns: Option<u64>,
     ) -> Result<(), RecorderError> {
         let id = self.topic_id(topic, T::TYPE_NAME, T::definition(), TopicQos::default())?;
-        let cdr = anseroids_msgs::cdr::to_vec(msg).map_err(|e| RecorderError::Serialise {
+        let cdr = msg::cdr::to_vec(msg).map_err(|e| RecorderError::Serialise {
             topic: topic.to_owned(),
             reason: e.to_string(),
         })?;

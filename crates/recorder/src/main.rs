@@ -1,10 +1,10 @@
-//! `recorder` binary: see [`anseroids_recorder::run`].
+//! `recorder` binary: see [`recorder::run`].
 
 use clap::Parser;
 
 fn main() -> std::process::ExitCode {
-    anseroids_recorder::init_logging();
-    match anseroids_recorder::run(anseroids_recorder::RecorderArgs::parse()) {
+    recorder::init_logging();
+    match recorder::run(recorder::RecorderArgs::parse()) {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("recorder: {e:#}");

@@ -4,12 +4,12 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
-use anseroids_bag::BagSummary;
-use anseroids_msgs::anseroids_msgs::msg::{ControllerStatus, DroneHealth, WakeField};
-use anseroids_msgs::crazyflie_interfaces::msg::VelocityWorld;
-use anseroids_msgs::geometry_msgs::msg::{PoseStamped, Twist};
-use anseroids_msgs::RosMessage;
-use anseroids_ros::{qos, RosError, RosNode, Subscription};
+use bag::BagSummary;
+use msg::anseroids_msgs::msg::{ControllerStatus, DroneHealth, WakeField};
+use msg::crazyflie_interfaces::msg::VelocityWorld;
+use msg::geometry_msgs::msg::{PoseStamped, Twist};
+use msg::RosMessage;
+use ros_io::{qos, RosError, RosNode, Subscription};
 
 use crate::logic::{Recorder, Stamped, SuiteTopic};
 
@@ -55,7 +55,7 @@ impl<T: RosMessage + Stamped> Subs<T> {
     }
 }
 
-pub use anseroids_ros::EXIT_STARTUP_STALLED;
+pub use ros_io::EXIT_STARTUP_STALLED;
 
 /// The recorder's node and its subscriptions to every suite topic of the fleet.
 pub struct RecorderIo {
@@ -80,7 +80,7 @@ struct SuiteSubs {
 pub fn subscribe(ids: &[String]) -> anyhow::Result<RecorderIo> {
     use anyhow::Context as _;
     let ids = ids.to_vec();
-    let (node, subs) = anseroids_ros::build_node("/", "anseroids_recorder", move |node| {
+    let (node, subs) = ros_io::build_node("/", "recorder", move |node| {
         Ok(SuiteSubs {
             poses: Subs::new(node, &ids, SuiteTopic::Pose)?,
             wakes: Subs::new(node, &ids, SuiteTopic::Wake)?,

@@ -21,13 +21,13 @@
 
 use std::time::{Duration, Instant};
 
-use anseroids_msgs::anseroids_msgs::msg::WakeField;
-use anseroids_msgs::builtin_interfaces::msg::Duration as RosDuration;
-use anseroids_msgs::crazyflie_interfaces::srv::{Land, LandResponse, Takeoff, TakeoffRequest};
-use anseroids_msgs::geometry_msgs::msg::{PoseStamped, Twist, Vector3};
-use anseroids_msgs::std_msgs::msg::Header;
-use anseroids_msgs::RosMessage;
-use anseroids_ros::{qos, RosError, RosNode};
+use msg::anseroids_msgs::msg::WakeField;
+use msg::builtin_interfaces::msg::Duration as RosDuration;
+use msg::crazyflie_interfaces::srv::{Land, LandResponse, Takeoff, TakeoffRequest};
+use msg::geometry_msgs::msg::{PoseStamped, Twist, Vector3};
+use msg::std_msgs::msg::Header;
+use msg::RosMessage;
+use ros_io::{qos, RosError, RosNode};
 
 fn main() {
     tracing_subscriber::fmt()

@@ -14,9 +14,9 @@
 //!   (documented there) by starting over on a fresh participant.
 //!
 //! ```no_run
-//! use anseroids_msgs::geometry_msgs::msg::{PoseStamped, Twist};
-//! use anseroids_ros::{qos, RosNode};
-//! # fn main() -> Result<(), anseroids_ros::RosError> {
+//! use msg::geometry_msgs::msg::{PoseStamped, Twist};
+//! use ros_io::{qos, RosNode};
+//! # fn main() -> Result<(), ros_io::RosError> {
 //! let mut node = RosNode::new("/cf1", "anseroid")?; // domain from ROS_DOMAIN_ID
 //! let poses = node.subscription::<PoseStamped>("pose", &qos::reliable(10))?; // /cf1/pose
 //! let cmd = node.publisher::<Twist>("/cf1/cmd_vel", &qos::reliable(10))?;
@@ -33,16 +33,18 @@ use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use anseroids_msgs::builtin_interfaces::msg::Time;
-use anseroids_msgs::{RosMessage, RosService};
 use futures::FutureExt as _;
+use msg::builtin_interfaces::msg::Time;
+use msg::{RosMessage, RosService};
 use ros2_client::dds::rustdds::mio1;
 use ros2_client::{MessageTypeName, Name, NodeName, NodeOptions, ServiceMapping, ServiceTypeName};
 use serde::{Deserialize, Serialize};
 
+pub mod convert;
+pub mod pose_inputs;
 pub mod qos;
 
-pub use ros2_client;
+pub use pose_inputs::{pose_topic_id, PoseArrival, PoseInputs, POSE_WAIT_KEY};
 
 /// Highest `ROS_DOMAIN_ID` that maps to valid UDP ports under the default RTPS port mapping
 /// (same limit rcl enforces on Linux).

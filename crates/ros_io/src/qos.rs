@@ -23,7 +23,7 @@
 //! `sensor_data(1)`.
 
 use ros2_client::qos::{Durability, History, WhenFull};
-use ros2_client::QosProfile;
+pub use ros2_client::QosProfile;
 
 /// RELIABLE / VOLATILE / KEEP_LAST `depth`: rclpy's default for `create_publisher` and
 /// `create_subscription` with an integer depth.

@@ -6,8 +6,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 
-use anseroids_msgs::geometry_msgs::msg::Twist;
-use anseroids_ros::{qos, RosError, RosNode, StallGuard};
+use msg::geometry_msgs::msg::Twist;
+use ros_io::{qos, RosError, RosNode, StallGuard};
 
 /// Own domain per run (ANSEROIDS_TEST_DOMAIN_ID, else from the pid), apart from waiter.rs's.
 fn domain() -> u16 {

@@ -4,8 +4,8 @@
 
 use std::time::{Duration, Instant};
 
-use anseroids_msgs::geometry_msgs::msg::Twist;
-use anseroids_ros::{qos, Publisher, RosNode, Subscription, Waiter};
+use msg::geometry_msgs::msg::Twist;
+use ros_io::{qos, Publisher, RosNode, Subscription, Waiter};
 
 /// Own domain per run (ANSEROIDS_TEST_DOMAIN_ID, else from the pid) so parallel runs and
 /// other tests do not cross-talk.
@@ -29,7 +29,7 @@ fn matched_pair(
     d: u16,
     tag: &str,
     topic: &str,
-    sub_qos: &anseroids_ros::ros2_client::QosProfile,
+    sub_qos: &ros_io::qos::QosProfile,
     key: usize,
 ) -> Pair {
     let mut tx_node = RosNode::with_domain(d, "/", &format!("{tag}_tx")).expect("tx node");

@@ -1,11 +1,11 @@
 //! Simulator throughput in agent-steps per second at N = 11, 100, 1000 agents (line abreast,
-//! 0.5 m apart, Crazyswarm parameters). Run: cargo bench -p anseroids_sim
+//! 0.5 m apart, Crazyswarm parameters). Run: cargo bench -p sim
 //!
 //! The headline step is the run loop's: `step_control_only`, which skips the rolling moment
 //! where κ = 0 (the Crazyswarm case) on the steps the run does not record. `full/1000` is the
 //! step that evaluates M as well (every recorded step, and every step when κ > 0).
-use anseroids_sim::{Scenario, Simulator};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use sim::{Scenario, Simulator};
 use std::path::Path;
 
 fn scenario(n: usize, solver: &str) -> Scenario {

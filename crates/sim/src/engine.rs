@@ -2,7 +2,7 @@
 //! then all move. Same scenario and seed, same trajectory, bit for bit.
 
 use crate::scenario::{NeighbourSpeed, Scenario};
-use anseroids_model::{
+use model::{
     fields_at, integrate, step_with_fields, upwash_fields_at, AgentState, ControlError,
     ControllerParams, Mode, Source, StepOutput, Vector2,
 };
@@ -248,7 +248,7 @@ impl<'s> Simulator<'s> {
     }
 }
 
-pub use anseroids_model::leader_of;
+pub use model::leader_of;
 
 /// Uniform grid with cells the size of the largest wake reach: every source that can affect
 /// a point lies in the 3×3 cells around it. Stored as (cell, index) pairs sorted by cell, so

@@ -3,9 +3,9 @@
 
 use crate::run::{RunResult, TrajRow};
 use crate::scenario::Scenario;
-use anseroids_model::config::ParamsConfig;
-use anseroids_model::{AgentModel, Source, Vector2};
-use anseroids_plots::{
+use model::config::ParamsConfig;
+use model::{AgentModel, Source, Vector2};
+use plots::{
     plot_costs, plot_field_map, plot_span_profile, plot_speeds, plot_tracks, AgentTrack,
     CostSeries, FieldGrid, Marker, PlotError, PlotStyle, SpanProfile, SpeedSeries, Tracks,
 };

@@ -5,9 +5,9 @@ use crate::analysis::{classify, emergence_time, Placed, Shape};
 use crate::engine::{leader_of, SAVING_WINDOW_S};
 pub use crate::run::Sample;
 use crate::run::{AgentDetail, ParamsSummary, RunResult, Summary, TrajRow, SHAPE_SAMPLE_S};
-use anseroids_model::config::ParamsConfig;
-use anseroids_model::Mode;
-use anseroids_model::{fields_at, AgentModel, ControllerParams, ModelError, Source, Vector2};
+use model::config::ParamsConfig;
+use model::Mode;
+use model::{fields_at, AgentModel, ControllerParams, ModelError, Source, Vector2};
 
 /// All samples of one agent, in time order.
 #[derive(Debug, Clone, PartialEq)]

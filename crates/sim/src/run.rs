@@ -4,7 +4,7 @@
 use crate::analysis::{classify, emergence_time, Placed, Shape};
 use crate::engine::{leader_of, SimError, Simulator};
 use crate::scenario::{ParamsConfig, Scenario};
-use anseroids_model::{fields_at, Mode, QpSolver, Source};
+use model::{fields_at, Mode, QpSolver, Source};
 use serde::Serialize;
 use std::io::Write;
 use std::path::Path;
@@ -81,7 +81,7 @@ pub struct ParamsSummary {
 }
 
 impl ParamsSummary {
-    pub fn new(p: &ParamsConfig, ctrl: &anseroids_model::ControllerParams) -> Self {
+    pub fn new(p: &ParamsConfig, ctrl: &model::ControllerParams) -> Self {
         Self {
             b: p.b,
             gamma: p.gamma,
@@ -172,7 +172,7 @@ pub fn run(scenario: &Scenario, progress: &mut dyn FnMut(u64, u64)) -> Result<Ru
     let shape_every = ((SHAPE_SAMPLE_S / dt).round() as u64).max(1);
     let mut rows = Vec::new();
     let mut shapes = Vec::new();
-    let mut pre: Vec<(usize, anseroids_model::AgentState)> = Vec::new();
+    let mut pre: Vec<(usize, model::AgentState)> = Vec::new();
     for k in 0..total {
         let record = k % record_every == 0;
         if record {

@@ -1,8 +1,8 @@
 //! Scenario files: YAML, strict (unknown keys are errors), every error naming the file, the
 //! field and the reason.
 
-pub use anseroids_model::config::{ControllerConfig, NeighbourSpeed, ParamsConfig, ParamsOverride};
-use anseroids_model::{AgentModel, ControllerParams, ModelError};
+pub use model::config::{ControllerConfig, NeighbourSpeed, ParamsConfig, ParamsOverride};
+use model::{AgentModel, ControllerParams, ModelError};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -147,7 +147,7 @@ impl Scenario {
             field,
             reason,
         };
-        let de = serde_yaml::Deserializer::from_str(text);
+        let de = serde_yaml_ng::Deserializer::from_str(text);
         let mut file: ScenarioFile = serde_path_to_error::deserialize(de).map_err(|e| {
             let path = e.path().to_string();
             invalid(

@@ -1,8 +1,8 @@
 //! The paper's results as the offline simulator reproduces them, and the simulator's own
 //! guarantees (determinism, open system, clear errors).
 
-use anseroids_sim::run::RunResult;
-use anseroids_sim::{run, Scenario, Shape};
+use sim::run::RunResult;
+use sim::{run, Scenario, Shape};
 use std::path::{Path, PathBuf};
 
 fn config(name: &str) -> PathBuf {
@@ -24,7 +24,7 @@ fn simulate(path: &Path) -> RunResult {
 
 /// In its leader's upwash, at x/μ and |y|/b within the given ranges of that leader.
 fn assert_seated(
-    a: &anseroids_sim::run::AgentDetail,
+    a: &sim::run::AgentDetail,
     x_over_mu: std::ops::RangeInclusive<f64>,
     y_over_b: std::ops::RangeInclusive<f64>,
 ) {

@@ -18,11 +18,11 @@ builtin_interfaces/Time stamp\n\n\
 # Transform frame with which this data is associated.\nstring frame_id\n";
 
 pub fn twist_definition() -> String {
-    anseroids_bag::ros2msg_full_text(TWIST_MSG, &[("geometry_msgs/Vector3", VECTOR3_MSG)])
+    bag::ros2msg_full_text(TWIST_MSG, &[("geometry_msgs/Vector3", VECTOR3_MSG)])
 }
 
 pub fn header_definition() -> String {
-    anseroids_bag::ros2msg_full_text(HEADER_MSG, &[("builtin_interfaces/Time", TIME_MSG)])
+    bag::ros2msg_full_text(HEADER_MSG, &[("builtin_interfaces/Time", TIME_MSG)])
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]

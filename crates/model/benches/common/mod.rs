@@ -1,10 +1,8 @@
 //! The benchmark's scene, shared with `examples/step_profile.rs` so callgrind counts the same
 //! steps criterion times: the Crazyswarm scale of the paper (Table II), ten neighbours.
 
-use anseroids_model::config::ParamsConfig;
-use anseroids_model::{
-    step, AgentModel, AgentState, ControllerParams, Mode, QpSolver, Source, Vector2,
-};
+use model::config::ParamsConfig;
+use model::{step, AgentModel, AgentState, ControllerParams, Mode, QpSolver, Source, Vector2};
 
 pub fn params() -> ParamsConfig {
     ParamsConfig::crazyswarm()

@@ -1,6 +1,6 @@
 use super::*;
-use anseroids_bag::BagReader;
-use anseroids_msgs::builtin_interfaces::msg::Time;
+use bag::BagReader;
+use msg::builtin_interfaces::msg::Time;
 
 fn pose(x: f64, stamp_ns: i64) -> PoseStamped {
     let mut p = PoseStamped::default();
@@ -65,7 +65,7 @@ fn messages_in_bag_out_read_back_with_times_and_values() {
     assert_eq!(msgs.len(), 12);
     let poses: Vec<_> = msgs.iter().filter(|m| &*m.topic == "/cf1/pose").collect();
     for (k, m) in poses.iter().enumerate() {
-        let p: PoseStamped = anseroids_msgs::cdr::from_slice(&m.data).unwrap();
+        let p: PoseStamped = msg::cdr::from_slice(&m.data).unwrap();
         assert_eq!(p.pose.position.x, k as f64);
         assert_eq!(m.publish_time_ns, T0 + k as u64 * 10_000_000);
         assert_eq!(m.log_time_ns, m.publish_time_ns + 1_000);
@@ -73,14 +73,14 @@ fn messages_in_bag_out_read_back_with_times_and_values() {
     }
     let c = msgs.iter().find(|m| &*m.topic == "/cf2/cmd_vel").unwrap();
     assert_eq!(c.publish_time_ns, T0 + 4_000);
-    let t: Twist = anseroids_msgs::cdr::from_slice(&c.data).unwrap();
+    let t: Twist = msg::cdr::from_slice(&c.data).unwrap();
     assert_eq!((t.linear.x, t.angular.z), (0.7, -0.2));
     let s = msgs
         .iter()
         .find(|m| &*m.topic == "/cf2/controller_status")
         .unwrap();
     assert_eq!(s.publish_time_ns, T0 + 6_000);
-    let st2: ControllerStatus = anseroids_msgs::cdr::from_slice(&s.data).unwrap();
+    let st2: ControllerStatus = msg::cdr::from_slice(&s.data).unwrap();
     assert_eq!(st2.mode, ControllerStatus::MODE_RELAXED);
     assert_eq!(st2.agent_id, "cf2");
 }
@@ -121,7 +121,7 @@ fn flushed_messages_survive_a_crash_without_finish() {
     // Uncompressed chunks, so the bytes on disk can be searched.
     let opts = RecorderOptions {
         writer: WriterOptions {
-            compression: anseroids_bag::ChunkCompression::None,
+            compression: bag::ChunkCompression::None,
             ..WriterOptions::default()
         },
         ..RecorderOptions::default()

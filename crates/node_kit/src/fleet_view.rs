@@ -3,37 +3,20 @@
 //!
 //! Shared by `wake_sim_node` and `anseroid_node` so both estimate speeds, drop stale drones and
 //! convert lab poses to the model plane the same way (the lab → model conversion happens here
-//! and nowhere else in either node, through [`fleet_bridge::mapping::LabFrame`]).
+//! and nowhere else in either node, through [`fleet::LabFrame`]).
 //!
 //! Times: `stamp_s` is the pose's header stamp (s, publisher clock) and only orders samples and
 //! feeds the speed estimate; `now` is the receiving node's clock (s) and decides freshness, so a
 //! clock offset between machines cannot make a live drone look stale.
 
-use std::collections::{BTreeMap, HashMap, VecDeque};
+use std::collections::{BTreeMap, VecDeque};
 
-use anseroids_fleet::FleetFile;
-use anseroids_model::config::NeighbourSpeed;
-use anseroids_model::{AgentModel, Source, Vector2};
-use fleet_bridge::mapping::LabFrame;
+use fleet::FleetFile;
+use fleet::{LabFrame, Pose, PoseError};
+use model::config::NeighbourSpeed;
+use model::{AgentModel, Source, Vector2};
 
-/// A pose as it arrives on `/<id>/pose`: lab frame (ENU), m and rad (yaw CCW from lab +x).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct LabPose {
-    /// Lab x (east), m.
-    pub x: f64,
-    /// Lab y (north), m.
-    pub y: f64,
-    /// Height, m (not used by the planar model; checked for finiteness only).
-    pub z: f64,
-    /// Yaw about +z, rad, CCW positive from lab +x.
-    pub yaw: f64,
-}
-
-impl LabPose {
-    fn is_finite(&self) -> bool {
-        self.x.is_finite() && self.y.is_finite() && self.z.is_finite() && self.yaw.is_finite()
-    }
-}
+use crate::pacing::RateCap;
 
 /// One accepted pose in the model plane.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -188,54 +171,12 @@ pub struct DroneState {
     pub speed: Option<f64>,
 }
 
-/// Allows one message per key per `interval_s` (rate-limited warnings).
-#[derive(Debug, Clone, Default)]
-pub struct RateLimiter {
-    last: HashMap<String, f64>,
-    interval_s: f64,
-}
-
-impl RateLimiter {
-    /// At most one `allow` per key per `interval_s` (s).
-    pub fn new(interval_s: f64) -> Self {
-        Self {
-            last: HashMap::new(),
-            interval_s,
-        }
-    }
-
-    /// True if a message for `key` may be emitted at `now` (s).
-    pub fn allow(&mut self, key: &str, now: f64) -> bool {
-        match self.last.get_mut(key) {
-            Some(t) if now - *t < self.interval_s => false,
-            Some(t) => {
-                *t = now;
-                true
-            }
-            None => {
-                self.last.insert(key.to_string(), now);
-                true
-            }
-        }
-    }
-}
-
 /// Speed a neighbour's wake is assumed to move at for ∂W/∂t, ∂M/∂t (paper: constant speed),
 /// model m/s, per `controller.neighbour_speed`. An unknown measured speed falls back to v_iso.
 pub fn assumed_speed(measured: Option<f64>, rule: NeighbourSpeed, model: &AgentModel) -> f64 {
     match rule {
         NeighbourSpeed::Measured => measured.unwrap_or(model.v_iso),
         NeighbourSpeed::IsolatedOptimum => model.v_iso,
-    }
-}
-
-/// The lab ↔ model transform of a fleet file (`lab.origin`, `lab.heading_rad`, `lab.scale`).
-pub fn lab_frame(fleet: &FleetFile) -> LabFrame {
-    LabFrame {
-        origin_x_m: fleet.lab.origin[0],
-        origin_y_m: fleet.lab.origin[1],
-        heading_rad: fleet.lab.heading_rad,
-        scale: fleet.lab.scale,
     }
 }
 
@@ -247,7 +188,8 @@ pub struct FleetView {
     drones: BTreeMap<String, PoseTracker>,
     fresh: BTreeMap<String, bool>,
     stats: PoseStats,
-    warn: RateLimiter,
+    /// One non-finite-pose warning per drone per second.
+    warn: RateCap,
 }
 
 impl FleetView {
@@ -258,13 +200,13 @@ impl FleetView {
             drones: BTreeMap::new(),
             fresh: BTreeMap::new(),
             stats: PoseStats::default(),
-            warn: RateLimiter::new(1.0),
+            warn: RateCap::new(1.0, 1),
         }
     }
 
     /// The view a node of `fleet` starts with (its lab frame and pose timeout).
     pub fn for_fleet(fleet: &FleetFile) -> Self {
-        Self::new(lab_frame(fleet), TrackerConfig::for_fleet(fleet))
+        Self::new(LabFrame::of_fleet(fleet), TrackerConfig::for_fleet(fleet))
     }
 
     pub fn config(&self) -> &TrackerConfig {
@@ -273,10 +215,10 @@ impl FleetView {
 
     /// Takes one pose of drone `id` (header stamp `stamp_s`, lab pose) received at `now` (s).
     /// A drone not seen before is taken in, whether or not the fleet file lists it.
-    pub fn on_pose(&mut self, id: &str, stamp_s: f64, pose: LabPose, now: f64) -> PoseVerdict {
+    pub fn on_pose(&mut self, id: &str, stamp_s: f64, pose: Pose, now: f64) -> PoseVerdict {
         if !(pose.is_finite() && stamp_s.is_finite()) {
             self.stats.non_finite += 1;
-            if self.warn.allow(id, now) {
+            if self.warn.try_acquire(id, now) {
                 tracing::warn!(
                     drone = id,
                     x = pose.x,
@@ -309,6 +251,20 @@ impl FleetView {
             PoseVerdict::NonFinite => {}
         }
         verdict
+    }
+
+    /// Counts a pose message of drone `id` that held no pose (NaN/inf, no orientation), with a
+    /// warning at most once a second per drone.
+    pub fn reject(&mut self, id: &str, why: PoseError, now: f64) -> PoseVerdict {
+        self.stats.non_finite += 1;
+        if self.warn.try_acquire(id, now) {
+            let what = match why {
+                PoseError::NonFinite => "non-finite pose dropped",
+                PoseError::ZeroQuaternion => "pose without orientation (zero quaternion) dropped",
+            };
+            tracing::warn!(drone = id, dropped_so_far = self.stats.non_finite, "{what}");
+        }
+        PoseVerdict::NonFinite
     }
 
     /// Logs drones going stale or coming back since the last call; call once per tick.
@@ -409,8 +365,8 @@ mod tests {
         }
     }
 
-    fn pose(x: f64, y: f64, yaw: f64) -> LabPose {
-        LabPose { x, y, z: 0.5, yaw }
+    fn pose(x: f64, y: f64, yaw: f64) -> Pose {
+        Pose { x, y, z: 0.5, yaw }
     }
 
     #[test]
@@ -524,14 +480,5 @@ mod tests {
         );
         assert!(s.theta.abs() < 1e-12);
         assert!((s.speed.expect("speed") - 0.2).abs() < 1e-9);
-    }
-
-    #[test]
-    fn rate_limiter_allows_one_per_interval_per_key() {
-        let mut r = RateLimiter::new(1.0);
-        assert!(r.allow("a", 0.0));
-        assert!(!r.allow("a", 0.5));
-        assert!(r.allow("b", 0.5));
-        assert!(r.allow("a", 1.0));
     }
 }

@@ -1,0 +1,20 @@
+//! What every node of the suite needs, free of middleware: the fleet as seen through its pose
+//! topics, pacing and rate caps, latency windows, the stop flag, the logging set-up and the
+//! typed node clock. Node crates depend on this and on `ros_io`, never on each other.
+//!
+//! - [`fleet_view`]: pose tracking (speed estimate, freshness, NaN rejection, lab → model);
+//! - [`pacing`]: per-key rate caps and the publish schedule of event-driven nodes;
+//! - [`latency`]: latency percentiles for the periodic stats lines;
+//! - [`clock`]: [`clock::WallTime`], [`clock::MonoTime`], [`clock::Clock`] with a mock;
+//! - [`stop`], [`logging`]: process-wide signal handling and `tracing` set-up.
+
+pub mod clock;
+pub mod fleet_view;
+pub mod latency;
+pub mod logging;
+pub mod pacing;
+pub mod stop;
+
+pub use clock::{wait_deadline, Clock, MockClock, MonoTime, SystemClock, WallTime, MAX_SLEEP};
+pub use logging::init_logging;
+pub use stop::stop_flag;

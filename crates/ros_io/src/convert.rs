@@ -1,0 +1,88 @@
+//! Message ↔ domain conversions every node shares: poses (lab frame) and stamps.
+
+use fleet::geometry::{pose_from_parts, quaternion_from_yaw, WORLD_FRAME_ID};
+use fleet::{Pose, PoseError};
+use msg::builtin_interfaces::msg::Time;
+use msg::geometry_msgs::msg::{Point, PoseStamped, Quaternion};
+use msg::std_msgs::msg::Header;
+
+/// A message stamp for `t` (s since the Unix epoch, the ROS clock).
+pub fn stamp(t: f64) -> Time {
+    Time::from_nanos((t * 1e9) as i64)
+}
+
+/// A header stamp in s since the Unix epoch; an unset (zero) stamp is replaced by `now`
+/// (the publisher did not set it, so the receive time is the best estimate).
+pub fn stamp_or(st: &Time, now: f64) -> f64 {
+    if st.sec == 0 && st.nanosec == 0 {
+        now
+    } else {
+        st.to_nanos() as f64 * 1e-9
+    }
+}
+
+/// PoseStamped (lab frame, m) → [`Pose`]; NaN/inf and zero quaternions are errors.
+pub fn pose_from_msg(m: &PoseStamped) -> Result<Pose, PoseError> {
+    let p = &m.pose.position;
+    let q = &m.pose.orientation;
+    pose_from_parts([p.x, p.y, p.z], [q.x, q.y, q.z, q.w])
+}
+
+/// Level attitude with heading `yaw` (rad, CCW about +z).
+pub fn quaternion_msg(yaw: f64) -> Quaternion {
+    let [x, y, z, w] = quaternion_from_yaw(yaw);
+    Quaternion { x, y, z, w }
+}
+
+/// [`Pose`] (lab ENU, m, yaw rad) → PoseStamped in frame `world` stamped `stamp`.
+pub fn pose_to_msg(p: &Pose, stamp: Time) -> PoseStamped {
+    PoseStamped {
+        header: Header {
+            stamp,
+            frame_id: WORLD_FRAME_ID.to_owned(),
+        },
+        pose: msg::geometry_msgs::msg::Pose {
+            position: Point {
+                x: p.x,
+                y: p.y,
+                z: p.z,
+            },
+            orientation: quaternion_msg(p.yaw),
+        },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unset_stamp_is_replaced_by_receive_time() {
+        assert_eq!(stamp_or(&Time::default(), 12.5), 12.5);
+        let t = Time {
+            sec: 3,
+            nanosec: 500_000_000,
+        };
+        assert_eq!(stamp_or(&t, 12.5), 3.5);
+    }
+
+    #[test]
+    fn a_pose_survives_a_round_trip_through_its_message() {
+        let p = Pose {
+            x: 1.0,
+            y: -2.0,
+            z: 0.5,
+            yaw: 2.0,
+        };
+        let back = pose_from_msg(&pose_to_msg(&p, stamp(1.0))).expect("valid");
+        assert!((back.yaw - p.yaw).abs() < 1e-12 && back.x == p.x && back.z == p.z);
+    }
+
+    #[test]
+    fn a_nan_pose_message_is_an_error() {
+        let mut m = PoseStamped::default();
+        m.pose.orientation.w = 1.0;
+        m.pose.position.x = f64::NAN;
+        assert_eq!(pose_from_msg(&m), Err(PoseError::NonFinite));
+    }
+}
