@@ -1,7 +1,6 @@
-// `launch` lives beside this file; declared here so main.rs stays as it is.
-#[path = "launch.rs"]
-pub mod launch;
+//! The `anseroids` command line: raw arguments parsed by clap, then dispatched.
 
+use crate::launch;
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use sim::run::{write_summary, write_trajectory};
@@ -65,25 +64,35 @@ enum Cmd {
         #[arg(long)]
         no_plots: bool,
     },
-    /// Run one node of the suite: anseroid, wake-sim, mock-fleet, fleet-bridge, recorder.
-    /// Arguments after the name go to the node (see `anseroids node <name> --help`).
+    /// Run one node of the suite in this process (see `anseroids node <name> --help`).
     Node {
-        /// Node name.
-        name: String,
-        /// The node's own arguments.
-        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
-        args: Vec<String>,
+        #[command(subcommand)]
+        node: NodeCmd,
     },
 }
 
+/// The nodes `anseroids node` runs; each takes the same arguments as its own binary.
+#[derive(Subcommand)]
+enum NodeCmd {
+    /// One drone's flocking controller (binary `anseroid_node`).
+    #[command(name = "anseroid", alias = "anseroid_node")]
+    Anseroid(anseroid_node::NodeArgs),
+    /// The wake field of every drone (binary `wake_sim_node`).
+    #[command(name = "wake-sim", aliases = ["wake_sim", "wake_sim_node"])]
+    WakeSim(wake_sim_node::NodeArgs),
+    /// Simulated Crazyflies behind crazyswarm2's interface (binary `mock_fleet`).
+    #[command(name = "mock-fleet", alias = "mock_fleet")]
+    MockFleet(fleet_bridge::run_mock_fleet::NodeArgs),
+    /// Unicycle commands → Crazyflie setpoints, sequencing and lab safety (binary `fleet_bridge`).
+    #[command(name = "fleet-bridge", alias = "fleet_bridge")]
+    FleetBridge(fleet_bridge::run_bridge::NodeArgs),
+    /// Records every suite topic into a rosbag2 folder (binary `recorder`).
+    #[command(name = "recorder")]
+    Recorder(recorder::RecorderArgs),
+}
+
 pub fn main() -> ExitCode {
-    tracing_subscriber::fmt()
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env()
-                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
-        )
-        .with_writer(std::io::stderr)
-        .init();
+    node_kit::init_logging();
     let cli = Cli::parse();
     let res = match cli.cmd {
         Cmd::Sim {
@@ -125,7 +134,7 @@ pub fn main() -> ExitCode {
                 }
             };
         }
-        Cmd::Node { name, args } => return node(&name, args),
+        Cmd::Node { node: n } => return node(n),
     };
     match res {
         Ok(()) => ExitCode::SUCCESS,
@@ -206,49 +215,27 @@ fn field(config: &Path, out: &Path, resolution: usize) -> Result<()> {
 }
 
 /// `anseroids node <name> [args]`: runs one node in this process. Exit code: the node's
-/// (the bridge's documented codes), 2 for bad arguments or an unknown name.
-fn node(name: &str, args: Vec<String>) -> ExitCode {
-    use clap::Parser as _;
-    let argv = std::iter::once(name.to_string()).chain(args);
-    let res: std::result::Result<anyhow::Result<()>, clap::Error> = match name {
-        "anseroid" | "anseroid_node" => {
-            anseroid_node::NodeArgs::try_parse_from(argv).map(anseroid_node::run)
-        }
-        "wake-sim" | "wake_sim" | "wake_sim_node" => {
-            wake_sim_node::NodeArgs::try_parse_from(argv).map(wake_sim_node::run)
-        }
-        "mock-fleet" | "mock_fleet" => fleet_bridge::run_mock_fleet::NodeArgs::try_parse_from(argv)
-            .map(fleet_bridge::run_mock_fleet::run),
-        "fleet-bridge" | "fleet_bridge" => {
-            match fleet_bridge::run_bridge::NodeArgs::try_parse_from(argv) {
-                Ok(a) => {
-                    let r = fleet_bridge::run_bridge::run(a);
-                    let code = fleet_bridge::run_bridge::exit_code(&r);
-                    if let Err(e) = &r {
-                        eprintln!("fleet_bridge: {e:#}");
-                    }
-                    return ExitCode::from(u8::try_from(code).unwrap_or(1));
-                }
-                Err(e) => Err(e),
+/// (the bridge's documented codes), 1 for any other node error.
+fn node(n: NodeCmd) -> ExitCode {
+    let (name, res) = match n {
+        NodeCmd::Anseroid(a) => ("anseroid", anseroid_node::run(a)),
+        NodeCmd::WakeSim(a) => ("wake_sim", wake_sim_node::run(a)),
+        NodeCmd::MockFleet(a) => ("mock_fleet", fleet_bridge::run_mock_fleet::run(a)),
+        NodeCmd::FleetBridge(a) => {
+            let r = fleet_bridge::run_bridge::run(a);
+            let code = fleet_bridge::run_bridge::exit_code(&r);
+            if let Err(e) = &r {
+                eprintln!("fleet_bridge: {e:#}");
             }
+            return ExitCode::from(u8::try_from(code).unwrap_or(1));
         }
-        "recorder" => recorder::RecorderArgs::try_parse_from(argv).map(recorder::run),
-        other => {
-            eprintln!(
-                "error: unknown node {other:?}; one of: anseroid, wake-sim, mock-fleet, fleet-bridge, recorder"
-            );
-            return ExitCode::from(2);
-        }
+        NodeCmd::Recorder(a) => ("recorder", recorder::run(a)),
     };
     match res {
-        Ok(Ok(())) => ExitCode::SUCCESS,
-        Ok(Err(e)) => {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
             eprintln!("{name}: {e:#}");
             ExitCode::FAILURE
-        }
-        Err(e) => {
-            let _ = e.print();
-            ExitCode::from(if e.use_stderr() { 2 } else { 0 })
         }
     }
 }

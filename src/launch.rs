@@ -13,9 +13,7 @@
 //! mock fleet, and last the recorder (so the landing is in the bag); SIGKILL after timeouts.
 //! Then `DIR/bag` is read back into `DIR/summary.json`, `DIR/trajectory.csv` and the plots.
 
-#[path = "launch/procs.rs"]
 pub mod procs;
-#[path = "launch/replay.rs"]
 pub mod replay;
 
 use std::collections::BTreeMap;
@@ -71,19 +69,6 @@ fn domain(flag: Option<u16>) -> anyhow::Result<u16> {
         Some(d) => anyhow::bail!("--domain-id {d} out of range 0..=232"),
         None => Ok(ros_io::domain_id_from_env()?),
     }
-}
-
-static STOP: std::sync::OnceLock<Arc<AtomicBool>> = std::sync::OnceLock::new();
-
-fn stop_flag() -> anyhow::Result<Arc<AtomicBool>> {
-    if let Some(f) = STOP.get() {
-        return Ok(f.clone());
-    }
-    let flag = Arc::new(AtomicBool::new(false));
-    let f2 = flag.clone();
-    ctrlc::set_handler(move || f2.store(true, Ordering::SeqCst))
-        .map_err(|e| anyhow::anyhow!("cannot install the SIGINT/SIGTERM handler: {e}"))?;
-    Ok(STOP.get_or_init(|| flag).clone())
 }
 
 /// The launcher's emergency-stop key: on a terminal, a line `e` (e + Enter) publishes
@@ -306,7 +291,7 @@ pub fn launch(o: &LaunchOptions) -> anyhow::Result<LaunchReport> {
     }
     let logs = o.out.join("logs");
     std::fs::create_dir_all(&logs).with_context(|| format!("creating {}", logs.display()))?;
-    let stop = stop_flag()?;
+    let stop = node_kit::stop_flag()?;
     let fleet_arg = o.fleet.display().to_string();
     let ids: Vec<String> = fleet.drones().iter().map(|d| d.name.clone()).collect();
     say(&format!(

@@ -1,10 +1,5 @@
-//! `anseroids`: the suite's command line.
-//!
-//! - `sim CONFIG --out DIR`: offline simulation of a scenario (summary.json, trajectory.csv, plots);
-//! - `field CONFIG --out FILE.csv`: the wake of one leader on a grid, with a PNG map.
-
-mod cli;
+//! `anseroids`: see the library's [`anseroids::cli`].
 
 fn main() -> std::process::ExitCode {
-    cli::main()
+    anseroids::cli::main()
 }

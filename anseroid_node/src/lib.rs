@@ -51,16 +51,6 @@ pub struct NodeArgs {
     pub no_discovery: bool,
 }
 
-impl NodeArgs {
-    /// Parses from an argument list whose first item is the program name.
-    pub fn parse_from_iter<I, T>(args: I) -> Result<Self, clap::Error>
-    where
-        I: IntoIterator<Item = T>,
-        T: Into<std::ffi::OsString> + Clone,
-    {
-        Self::try_parse_from(args)
-    }
-}
 
 /// Runs drone `args.id`'s controller until SIGINT/SIGTERM (or `--duration`). Errors: unreadable
 /// fleet file, invalid id (not a ROS name), ROS node creation failures.

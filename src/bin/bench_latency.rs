@@ -18,25 +18,33 @@
 //! - the controller's solve time (`solve_time_us`) and what triggered its steps;
 //! - CPU (user + system, /proc/<pid>/stat) of every child and of this listener over the run.
 
-#[allow(dead_code)]
-#[path = "../launch/procs.rs"]
-mod procs;
-
 use std::collections::HashMap;
 use std::path::PathBuf;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
+use anseroids::launch::procs;
 use anyhow::Context as _;
+use clap::Parser;
 use msg::anseroids_msgs::msg::ControllerStatus;
 use msg::geometry_msgs::msg::{PoseStamped, Twist};
 use ros_io::{qos, Waiter};
 
-fn arg<T: std::str::FromStr>(args: &[String], name: &str, default: T) -> T {
-    args.iter()
-        .position(|a| a == name)
-        .and_then(|i| args.get(i + 1))
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(default)
+/// Command line of `bench_latency`.
+#[derive(Debug, Parser)]
+#[command(
+    name = "bench_latency",
+    about = "Latency and CPU of the ROS 2 node graph: pose → command, per stage, per process"
+)]
+struct Args {
+    /// Drones in the generated fleet file (0.5 m apart in y).
+    #[arg(long, default_value_t = 11, value_parser = clap::value_parser!(u16).range(1..=200))]
+    drones: u16,
+    /// Formation flight measured, s.
+    #[arg(long, default_value_t = 20.0)]
+    seconds: f64,
+    /// ROS domain of the run (default: 150 + pid mod 50, so parallel runs do not cross-talk).
+    #[arg(long, value_parser = clap::value_parser!(u16).range(0..=232))]
+    domain_id: Option<u16>,
 }
 
 /// Waiter keys: pose subscription k is k, cmd_vel k is CMD_KEY + k, status k STATUS_KEY + k.
@@ -119,10 +127,16 @@ fn stall_recoveries(dir: &std::path::Path) -> usize {
 }
 
 fn main() -> anyhow::Result<()> {
-    let args: Vec<String> = std::env::args().collect();
-    let n: usize = arg(&args, "--drones", 11);
-    let seconds: f64 = arg(&args, "--seconds", 20.0);
-    let domain: u16 = arg(&args, "--domain-id", 150 + (std::process::id() % 50) as u16);
+    let args = Args::parse();
+    let n = usize::from(args.drones);
+    let seconds = args.seconds;
+    anyhow::ensure!(
+        seconds.is_finite() && seconds > 0.0,
+        "--seconds must be a positive number of seconds, got {seconds}"
+    );
+    let domain = args
+        .domain_id
+        .unwrap_or(150 + (std::process::id() % 50) as u16);
     let me = std::env::current_exe()?;
     let exe = me.with_file_name("anseroids");
     anyhow::ensure!(

@@ -12,8 +12,6 @@ use std::time::{Duration, Instant};
 
 use anyhow::Context as _;
 
-/// `RUST_LOG` of the nodes unless the launcher's environment sets one.
-pub const CHILD_LOG_FILTER: &str = "info,rustdds=warn,ros2_client=error";
 
 /// One running node.
 pub struct NodeProc {
@@ -110,10 +108,6 @@ pub fn spawn(
                 Ok(())
             });
         }
-    }
-    if std::env::var_os("RUST_LOG").is_none() {
-        // rustdds logs every discovery event at info: thousands of lines per second.
-        cmd.env("RUST_LOG", CHILD_LOG_FILTER);
     }
     let mut child = cmd
         .spawn()

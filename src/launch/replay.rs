@@ -51,11 +51,6 @@ struct Streams {
     separation_reports: u64,
 }
 
-/// Yaw (rad, CCW+ about +z) of a unit quaternion.
-pub fn yaw_of(q: &msg::geometry_msgs::msg::Quaternion) -> f64 {
-    (2.0 * (q.w * q.z + q.x * q.y)).atan2(1.0 - 2.0 * (q.y * q.y + q.z * q.z))
-}
-
 /// What [`read_flight`] extracted.
 #[derive(Debug)]
 pub struct Flight {
@@ -101,11 +96,10 @@ pub fn read_flight(dir: &std::path::Path, fleet: &FleetFile) -> Result<Flight, R
         match suffix {
             "pose" => match msg::cdr::from_slice::<PoseStamped>(&m.data) {
                 Ok(p) => {
-                    let pos = &p.pose.position;
-                    let yaw = yaw_of(&p.pose.orientation);
-                    if pos.x.is_finite() && pos.y.is_finite() && yaw.is_finite() {
+                    // a pose the nodes dropped (NaN, no orientation) is dropped here too
+                    if let Ok(pose) = ros_io::convert::pose_from_msg(&p) {
                         let s = streams.entry(id.to_owned()).or_default();
-                        s.poses.push((t, pos.x, pos.y, yaw));
+                        s.poses.push((t, pose.x, pose.y, pose.yaw));
                     }
                 }
                 Err(_) => undecodable += 1,

@@ -1,8 +1,8 @@
 //! One logging set-up for every binary of the suite.
 
-/// Default filter when `RUST_LOG` is unset: `info`, with the DDS crates (which log every
-/// discovery event at info, thousands of lines a second) at `warn`.
-pub const DEFAULT_FILTER: &str = "info,rustdds=warn,ros2_client=warn";
+/// Default filter when `RUST_LOG` is unset: `info`; RustDDS logs every discovery event at
+/// info (thousands of lines a second), so it is held to `warn`, and ros2-client to `error`.
+pub const DEFAULT_FILTER: &str = "info,rustdds=warn,ros2_client=error";
 
 /// Installs a stderr `tracing` subscriber (`RUST_LOG`, else [`DEFAULT_FILTER`]) unless one is
 /// already installed (a process hosting several nodes calls it once per node).

@@ -17,8 +17,6 @@ pub mod logic;
 pub mod ros;
 
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, OnceLock};
 
 use clap::Parser;
 use fleet::FleetFile;
@@ -53,40 +51,6 @@ pub struct RecorderArgs {
     pub flush_period: f64,
 }
 
-impl RecorderArgs {
-    /// Parses from an argument list whose first item is the program name.
-    pub fn parse_from_iter<I, T>(args: I) -> Result<Self, clap::Error>
-    where
-        I: IntoIterator<Item = T>,
-        T: Into<std::ffi::OsString> + Clone,
-    {
-        Self::try_parse_from(args)
-    }
-}
-
-/// Installs a stderr `tracing` subscriber (`RUST_LOG`, default `info`) unless one is set.
-pub fn init_logging() {
-    let _ = tracing_subscriber::fmt()
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env()
-                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
-        )
-        .with_writer(std::io::stderr)
-        .try_init();
-}
-
-static STOP: OnceLock<Arc<AtomicBool>> = OnceLock::new();
-
-fn stop_flag() -> anyhow::Result<Arc<AtomicBool>> {
-    if let Some(f) = STOP.get() {
-        return Ok(f.clone());
-    }
-    let flag = Arc::new(AtomicBool::new(false));
-    let f2 = flag.clone();
-    ctrlc::set_handler(move || f2.store(true, Ordering::SeqCst))
-        .map_err(|e| anyhow::anyhow!("cannot install the SIGINT/SIGTERM handler: {e}"))?;
-    Ok(STOP.get_or_init(|| flag).clone())
-}
 
 /// Records until SIGINT/SIGTERM (or `--duration`), then finishes the bag. Errors: unreadable
 /// fleet file, bag folder not empty, ROS node creation, disk errors.
@@ -104,7 +68,7 @@ pub fn run(args: RecorderArgs) -> anyhow::Result<()> {
             ids.push(e.clone());
         }
     }
-    let stop = stop_flag()?;
+    let stop = node_kit::stop_flag()?;
     // Endpoints first: a node that stalls creating them exits without leaving a bag behind,
     // so the launcher's restart finds `--out` empty.
     let io = ros::subscribe(&ids)?;

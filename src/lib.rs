@@ -1,0 +1,6 @@
+//! The `anseroids` command: the offline simulator's commands (`sim`, `field`), `launch` (a
+//! fleet's whole ROS 2 node graph as child processes, recorded and judged) and `node` (one node
+//! of the suite in this process). `main.rs` only calls [`cli::main`].
+
+pub mod cli;
+pub mod launch;
