@@ -2,7 +2,6 @@ use super::*;
 use fleet::Pose;
 use model::{step, Source, Vector2};
 use std::path::Path;
-use wake_sim_node::logic::WakeLogic;
 
 /// The testbed's fleet with the paper's controller (ρ = 0, neighbours at v*₀, no speed-change
 /// bound or seat target): these tests compare the node's path with the model's, which needs
@@ -23,15 +22,9 @@ fn lab(x: f64, y: f64, yaw: f64) -> Pose {
     Pose { x, y, z: 0.5, yaw }
 }
 
-/// Drones (id, x0, y0, yaw) flying along their yaw at `v` for `n` poses at 100 Hz into both
-/// logics; returns the last time.
-fn fly(
-    a: &mut AnseroidLogic,
-    mut w: Option<&mut WakeLogic>,
-    drones: &[(&str, f64, f64, f64)],
-    v: f64,
-    n: usize,
-) -> f64 {
+/// Drones (id, x0, y0, yaw) flying along their yaw at `v` for `n` poses at 100 Hz into the
+/// logic; returns the last time.
+fn fly(a: &mut AnseroidLogic, drones: &[(&str, f64, f64, f64)], v: f64, n: usize) -> f64 {
     let mut t = 0.0;
     for k in 0..n {
         t = 100.0 + k as f64 * 0.01;
@@ -39,9 +32,6 @@ fn fly(
         for (id, x, y, yaw) in drones {
             let p = lab(x + d * yaw.cos(), y + d * yaw.sin(), *yaw);
             a.on_pose(id, t, p, t);
-            if let Some(w) = w.as_deref_mut() {
-                w.on_pose(id, t, p, t);
-            }
         }
     }
     t
@@ -70,7 +60,7 @@ const LINE: [(&str, f64, f64, f64); 3] = [
 ];
 
 /// The neighbours' model-plane states as the view holds them (the lab → model conversion is
-/// tested in wake_sim_node::fleet_view; here only the controller path is compared).
+/// tested in node_kit::fleet_view; here only the controller path is compared).
 fn neighbours(a: &AnseroidLogic, now: f64) -> Vec<(f64, f64, f64)> {
     LINE[1..]
         .iter()
@@ -89,7 +79,7 @@ fn local_fallback_output_equals_model_step_bit_for_bit() {
         NeighbourSpeed::IsolatedOptimum
     );
     let mut a = AnseroidLogic::from_fleet(&f, "cf1");
-    let now = fly(&mut a, None, &LINE, 0.3, 30);
+    let now = fly(&mut a, &LINE, 0.3, 30);
     let own = a.own_state(now).expect("own state");
     let out = a.tick(now);
     let c = command(&out);
@@ -99,41 +89,10 @@ fn local_fallback_output_equals_model_step_bit_for_bit() {
 }
 
 #[test]
-fn wake_topic_output_equals_model_step_bit_for_bit() {
-    let f = fleet();
-    let mut a = AnseroidLogic::from_fleet(&f, "cf1");
-    let mut w = WakeLogic::from_fleet(&f);
-    let now = fly(&mut a, Some(&mut w), &LINE, 0.3, 30);
-    let wake = w
-        .tick(now)
-        .into_iter()
-        .find(|o| o.id == "cf1")
-        .expect("cf1 wake");
-    a.on_wake(
-        WakeInput {
-            fields: wake.fields,
-        },
-        now,
-    )
-    .expect("finite wake");
-    let own = a.own_state(now).expect("own state");
-    let out = a.tick(now);
-    let c = command(&out);
-    assert_eq!(c.field_source, FieldSource::WakeTopic);
-    let r = reference(&f, &own, &neighbours(&a, now));
-    assert_eq!(c.step.command, r.command);
-    assert_eq!((c.step.e, c.step.w, c.step.m), (r.e, r.w, r.m));
-    assert_eq!(
-        (c.step.v_star, c.step.mode, c.step.active),
-        (r.v_star, r.mode, r.active)
-    );
-}
-
-#[test]
 fn own_speed_comes_from_the_pose_stream() {
     let f = fleet();
     let mut a = AnseroidLogic::from_fleet(&f, "cf1");
-    let now = fly(&mut a, None, &LINE, 0.37, 30);
+    let now = fly(&mut a, &LINE, 0.37, 30);
     let s = a.own_state(now).expect("own state");
     assert!((s.v - 0.37).abs() < 1e-9, "{}", s.v);
     assert_eq!(s.theta, 0.1);
@@ -146,7 +105,7 @@ fn with_a_speed_change_bound_the_own_speed_is_the_last_command() {
     let mut f = fleet();
     f.model.params.limits.accel_max = Some(1.5);
     let mut a = AnseroidLogic::from_fleet(&f, "cf1");
-    let now = fly(&mut a, None, &LINE, 0.37, 30);
+    let now = fly(&mut a, &LINE, 0.37, 30);
     assert!(
         (a.own_state(now).expect("own").v - 0.37).abs() < 1e-9,
         "no command yet"
@@ -157,7 +116,7 @@ fn with_a_speed_change_bound_the_own_speed_is_the_last_command() {
     assert_eq!(a.own_state(now).expect("own").v, v_cmd);
     // Without the bound the pose estimate stays the speed.
     let mut b = AnseroidLogic::from_fleet(&fleet(), "cf1");
-    let now = fly(&mut b, None, &LINE, 0.37, 30);
+    let now = fly(&mut b, &LINE, 0.37, 30);
     let _ = b.tick(now);
     assert!((b.own_state(now).expect("own").v - 0.37).abs() < 1e-9);
 }
@@ -170,7 +129,6 @@ fn leader_is_the_neighbour_whose_upwash_helps_most() {
     let mut a = AnseroidLogic::from_fleet(&f, "follow");
     let now = fly(
         &mut a,
-        None,
         &[
             ("lead", 0.0, 0.0, 0.0),
             ("follow", -mu, 2.0 * b, 0.0),
@@ -187,7 +145,6 @@ fn leader_is_the_neighbour_whose_upwash_helps_most() {
     let mut a = AnseroidLogic::from_fleet(&f, "follow");
     let now = fly(
         &mut a,
-        None,
         &[("lead", 0.0, 0.0, 0.0), ("follow", -mu, 0.0, 0.0)],
         0.3,
         20,
@@ -203,7 +160,7 @@ fn stale_or_missing_own_pose_publishes_nothing() {
     let f = fleet();
     let mut a = AnseroidLogic::from_fleet(&f, "cf1");
     assert_eq!(a.tick(0.0), TickOutput::Silent(SilentReason::NoOwnPose));
-    let now = fly(&mut a, None, &LINE, 0.3, 10);
+    let now = fly(&mut a, &LINE, 0.3, 10);
     assert!(matches!(a.tick(now), TickOutput::Command(_)));
     let late = now + f.fleet.pose_timeout_s + 0.01;
     assert!(matches!(
@@ -216,7 +173,7 @@ fn stale_or_missing_own_pose_publishes_nothing() {
 fn stale_wake_falls_back_to_local_fields_and_stale_neighbours_drop() {
     let f = fleet();
     let mut a = AnseroidLogic::from_fleet(&f, "cf1");
-    let now = fly(&mut a, None, &LINE, 0.3, 10);
+    let now = fly(&mut a, &LINE, 0.3, 10);
     a.on_wake(
         WakeInput {
             fields: Fields::default(),
@@ -242,7 +199,7 @@ fn stale_wake_falls_back_to_local_fields_and_stale_neighbours_drop() {
 fn nan_pose_and_nan_wake_never_reach_the_controller() {
     let f = fleet();
     let mut a = AnseroidLogic::from_fleet(&f, "cf1");
-    let now = fly(&mut a, None, &LINE, 0.3, 20);
+    let now = fly(&mut a, &LINE, 0.3, 20);
     let before = command(&a.tick(now)).step;
     assert_eq!(
         a.on_pose("cf1", now + 0.001, lab(f64::NAN, 0.0, 0.0), now),
@@ -272,7 +229,7 @@ fn drone_missing_from_the_fleet_file_is_taken_in() {
     let b = f.model.b();
     let mu = f.model.wake.params.mu;
     let mut a = AnseroidLogic::from_fleet(&f, "cf1");
-    let now = fly(&mut a, None, &[("cf1", -mu, 2.0 * b, 0.0)], 0.3, 10);
+    let now = fly(&mut a, &[("cf1", -mu, 2.0 * b, 0.0)], 0.3, 10);
     assert_eq!(command(&a.tick(now)).neighbours, 0);
     a.on_pose("cf6", now, lab(0.0, 0.0, 0.0), now);
     let out = a.tick(now);
