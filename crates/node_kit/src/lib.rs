@@ -5,10 +5,12 @@
 //! - [`fleet_view`]: pose tracking (speed estimate, freshness, NaN rejection, lab → model);
 //! - [`pacing`]: per-key rate caps and the publish schedule of event-driven nodes;
 //! - [`latency`]: latency percentiles for the periodic stats lines;
+//! - [`event_loop`]: the one loop every node runs ([`event_loop::NodeLoop`] callbacks);
 //! - [`clock`]: [`clock::WallTime`], [`clock::MonoTime`], [`clock::Clock`] with a mock;
 //! - [`stop`], [`logging`]: process-wide signal handling and `tracing` set-up.
 
 pub mod clock;
+pub mod event_loop;
 pub mod fleet_view;
 pub mod latency;
 pub mod logging;
