@@ -36,6 +36,9 @@ pub struct WakeInput {
 pub enum WakeRejected {
     #[error("wake field has a non-finite value")]
     NonFinite,
+    /// Addressed to another drone (a field published on the wrong topic); ignored silently.
+    #[error("wake field for another drone")]
+    OtherDrone,
 }
 
 /// One step's decision, ready for `/<id>/cmd_vel` and `/<id>/controller_status`.
@@ -164,6 +167,20 @@ impl AnseroidLogic {
     /// One pose of any drone (own or neighbour); see [`FleetView::on_pose`].
     pub fn on_pose(&mut self, id: &str, stamp_s: f64, pose: Pose, now: f64) -> PoseVerdict {
         self.view.on_pose(id, stamp_s, pose, now)
+    }
+
+    /// A wake field as it arrives on `/<id>/wake`: `agent_id` names the drone it was computed
+    /// for (empty: unnamed, taken as this drone's).
+    pub fn on_wake_msg(
+        &mut self,
+        agent_id: &str,
+        w: WakeInput,
+        now: f64,
+    ) -> Result<(), WakeRejected> {
+        if !agent_id.is_empty() && agent_id != self.id {
+            return Err(WakeRejected::OtherDrone);
+        }
+        self.on_wake(w, now)
     }
 
     /// The latest wake field of this drone, received at `now` (s).
@@ -302,6 +319,12 @@ pub enum Trigger {
     Deadline,
 }
 
+/// Whether the neighbours' poses are read after the command of this step is out (a step on a
+/// fresh wake field needs only the own pose and the field) rather than before it.
+pub fn neighbours_after_command(step: Option<(Trigger, f64)>) -> bool {
+    matches!(step, Some((Trigger::Wake, _)))
+}
+
 /// How many control periods after the last wake field the next one is waited for before the
 /// fallback deadline steps without it (a late field then still triggers its own step).
 pub const WAKE_WAIT_PERIODS: f64 = 2.0;
@@ -318,6 +341,10 @@ pub const STEP_BURST: u32 = 2;
 /// - Triggered steps are capped at the control rate × [`RATE_HEADROOM`] per [`RateCap`]
 ///   (bursts of [`STEP_BURST`]); a capped trigger is held until the cap allows it, never
 ///   dropped.
+/// - Read order: on a fresh field the command depends on the own pose and the field alone, so
+///   the neighbours' poses (leader, neighbour count, the fallback fields) are read after the
+///   command is out ([`neighbours_after_command`]); any other step uses them, so they come
+///   first.
 /// - Fallback: with no step for one period (and no field expected: `WAKE_WAIT_PERIODS` after
 ///   the last one), the deadline steps anyway, so a missing wake or pose still gives commands
 ///   from the local fields, or the silence and timeouts of [`AnseroidLogic::tick`], at the

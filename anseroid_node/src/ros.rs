@@ -1,7 +1,6 @@
 //! The only module of this crate that touches ROS: `/<id>/wake` and the fleet's poses in,
 //! `/<id>/cmd_vel` and `/<id>/controller_status` out.
 
-use std::time::{Duration, Instant};
 
 use fleet::geometry::MODEL_FRAME_ID;
 use model::{Fields, Mode, Vector2};
@@ -10,12 +9,16 @@ use msg::geometry_msgs::msg::{Twist, Vector3};
 use msg::std_msgs::msg::Header;
 use node_kit::fleet_view::PoseVerdict;
 use node_kit::latency::LatencyWindow;
-use node_kit::{wait_deadline, Clock, SystemClock, WallTime};
+use node_kit::event_loop::{self, LoopConfig, NodeLoop, Woken};
+use node_kit::{Clock, MonoTime, SystemClock, WallTime};
 use ros_io::convert::stamp;
-use ros_io::PoseInputs;
+use ros_io::{PoseInputs, Publisher, RosNode, Subscription};
 use ros_io::{build_node, qos, Waiter};
 
-use crate::logic::{AnseroidLogic, ControlOutput, StepSchedule, TickOutput, Trigger, WakeInput};
+use crate::logic::{
+    neighbours_after_command, AnseroidLogic, ControlOutput, StepSchedule, TickOutput, Trigger,
+    WakeInput,
+};
 
 /// [`Waiter`] key of the `/<id>/wake` subscription (poses use keys from
 /// [`ros_io::POSE_WAIT_KEY`] on).
@@ -149,6 +152,155 @@ impl Stages {
     }
 }
 
+/// The controller node in the event loop: its endpoints, logic and counters.
+struct Controller {
+    id: String,
+    node: RosNode,
+    poses: PoseInputs,
+    wake: Subscription<WakeField>,
+    cmd: Publisher<Twist>,
+    stat: Publisher<ControllerStatus>,
+    logic: AnseroidLogic,
+    schedule: StepSchedule,
+    clock: SystemClock,
+    /// (stamp s, arrival s) of the newest accepted own pose
+    own_pose: Option<(f64, f64)>,
+    /// header stamp (wake node clock = this host's) of the newest accepted own field
+    wake_stamp_s: f64,
+    pose_to_cmd: LatencyWindow,
+    trigger_to_cmd: LatencyWindow,
+    stages: Stages,
+    triggers: [u64; 3],
+    published: u64,
+}
+
+impl Controller {
+    fn read_neighbours(&mut self, now: f64) {
+        let id = &self.id;
+        for a in self.poses.drain_where(|d| d != id, now) {
+            self.logic.on_pose_msg(&a.id, a.stamp_s, a.pose, now);
+        }
+    }
+}
+
+impl NodeLoop for Controller {
+    type Error = anyhow::Error;
+
+    fn discover(&mut self, _now: WallTime) -> anyhow::Result<bool> {
+        self.poses.discover(&mut self.node)?;
+        Ok(false)
+    }
+
+    fn cycle(&mut self, _woken: &Woken, now: WallTime) -> anyhow::Result<()> {
+        // the loop reads the clock right after waking: the thread runs again
+        let woke_s = now.secs();
+        let now = now.secs();
+        let id = self.id.clone();
+        for a in self.poses.drain_where(|d| d == id, now) {
+            if self.logic.on_pose_msg(&a.id, a.stamp_s, a.pose, now) == PoseVerdict::Accepted {
+                self.own_pose = Some((a.stamp_s, a.recv_s));
+                self.schedule.on_own_pose(a.recv_s);
+            }
+        }
+        match self.wake.try_recv_all() {
+            Ok(msgs) => {
+                for rx in msgs {
+                    // other drones' fields are ignored; bad ones counted and logged by the logic
+                    let m = &rx.message;
+                    if self
+                        .logic
+                        .on_wake_msg(&m.agent_id, wake_from_msg(m), now)
+                        .is_ok()
+                    {
+                        let recv = rx.received_time.map_or(now, |t| t.to_nanos() as f64 * 1e-9);
+                        self.wake_stamp_s = m.header.stamp.to_nanos() as f64 * 1e-9;
+                        self.schedule.on_wake(recv);
+                    }
+                }
+            }
+            Err(e) => tracing::warn!(error = %e, "wake read failed"),
+        }
+        let step = self.schedule.poll(now);
+        let mut neighbours_due = neighbours_after_command(step);
+        if !neighbours_due {
+            self.read_neighbours(now);
+        }
+        if let Some((trigger, trigger_s)) = step {
+            self.triggers[trigger as usize] += 1;
+            let tick_start_s = self.clock.wall().secs();
+            if let TickOutput::Command(o) = self.logic.tick(now) {
+                let tick_end_s = self.clock.wall().secs();
+                if let Err(e) = self.cmd.publish(twist(&o)) {
+                    tracing::warn!(error = %e, "cmd_vel publish failed");
+                }
+                let sent_s = self.clock.wall().secs();
+                if trigger == Trigger::Wake {
+                    let st = &mut self.stages;
+                    st.pose_to_field
+                        .push_s(self.wake_stamp_s - self.own_pose.map_or(f64::NAN, |p| p.1));
+                    st.field_hop.push_s(trigger_s - self.wake_stamp_s);
+                    st.recv_to_woke.push_s(woke_s - trigger_s);
+                    st.woke_to_tick.push_s(tick_start_s - woke_s);
+                    st.tick.push_s(tick_end_s - tick_start_s);
+                    st.publish.push_s(sent_s - tick_end_s);
+                }
+                if neighbours_due {
+                    self.read_neighbours(now);
+                    neighbours_due = false;
+                }
+                let (pose_stamp_s, pose_recv_s) = self.own_pose.unwrap_or((f64::NAN, f64::NAN));
+                let timing = CmdTiming {
+                    trigger,
+                    trigger_s,
+                    pose_stamp_s,
+                    pose_recv_s,
+                    sent_s,
+                };
+                self.pose_to_cmd.push_s(sent_s - pose_recv_s);
+                self.trigger_to_cmd.push_s(sent_s - trigger_s);
+                if let Err(e) = self.stat.publish(status_timed(&id, &o, &timing)) {
+                    tracing::warn!(error = %e, "status publish failed");
+                }
+                self.published += 1;
+            }
+        }
+        if neighbours_due {
+            self.read_neighbours(now);
+        }
+        // The own pose wakes the thread only while no field streams in (it then triggers steps).
+        self.poses.set_wake_on_own(!self.schedule.wake_live(now))?;
+        Ok(())
+    }
+
+    fn next_due(&self, _now: MonoTime) -> Option<MonoTime> {
+        Some(self.clock.mono_at(WallTime(self.schedule.next_event_s())))
+    }
+
+    fn report(&mut self, now: WallTime) {
+        let now = now.secs();
+        let s = self.logic.view().stats();
+        let p = self.pose_to_cmd.take_summary();
+        let t = self.trigger_to_cmd.take_summary();
+        tracing::info!(
+            drone = %self.id,
+            published = self.published,
+            fresh = ?self.logic.view().fresh_ids(now),
+            poses_accepted = s.accepted,
+            poses_non_finite = s.non_finite,
+            wake_rejected = self.logic.wake_rejected(),
+            steps_on_wake = self.triggers[Trigger::Wake as usize],
+            steps_on_own_pose = self.triggers[Trigger::OwnPose as usize],
+            steps_on_deadline = self.triggers[Trigger::Deadline as usize],
+            pose_to_cmd_p50_us = p.map(|l| l.p50_us.round()),
+            pose_to_cmd_p99_us = p.map(|l| l.p99_us.round()),
+            trigger_to_cmd_p50_us = t.map(|l| l.p50_us.round()),
+            trigger_to_cmd_p99_us = t.map(|l| l.p99_us.round()),
+            "anseroid_node stats"
+        );
+        self.stages.log(&self.id);
+    }
+}
+
 /// Runs drone `logic.id()`'s controller until `stop` or `duration_s`.
 ///
 /// Event-driven: the thread sleeps until its wake field arrives, or its own pose while no field
@@ -157,7 +309,7 @@ impl Stages {
 /// at once on a new own wake field, on a new own pose while no field arrives, and on the
 /// fallback deadline (one period) when inputs stop.
 pub(crate) fn run_loop(
-    mut logic: AnseroidLogic,
+    logic: AnseroidLogic,
     fleet_ids: Vec<String>,
     rate_hz: f64,
     discover: bool,
@@ -165,11 +317,10 @@ pub(crate) fn run_loop(
     stop: &std::sync::atomic::AtomicBool,
 ) -> anyhow::Result<()> {
     use anyhow::Context as _;
-    use std::sync::atomic::Ordering;
 
     let id = logic.id().to_string();
     let setup_id = id.clone();
-    let (mut node, (mut poses, mut wake, cmd, stat)) =
+    let (node, (mut poses, mut wake, cmd, stat)) =
         build_node(&format!("/{id}"), "anseroid", move |node| {
             let id = &setup_id;
             let q = qos::reliable(10);
@@ -197,140 +348,38 @@ pub(crate) fn run_loop(
         subscribed = ?poses.ids().collect::<Vec<_>>(),
         "anseroid_node running (event-driven: steps on each new wake field)"
     );
+    let mut c = Controller {
+        id: id.clone(),
+        node,
+        poses,
+        wake,
+        cmd,
+        stat,
+        logic,
+        schedule: StepSchedule::new(rate_hz),
+        clock: SystemClock::new(),
+        own_pose: None,
+        wake_stamp_s: f64::NAN,
+        pose_to_cmd: LatencyWindow::default(),
+        trigger_to_cmd: LatencyWindow::default(),
+        stages: Stages::default(),
+        triggers: [0; 3],
+        published: 0,
+    };
     // Endpoints exist: a later exit is not a start-up stall (see `anseroids launch`).
-    println!("READY anseroid drone={id}");
-    let start = Instant::now();
-    let mut schedule = StepSchedule::new(rate_hz);
-    // (stamp s, arrival s) of the newest accepted own pose
-    let mut own_pose: Option<(f64, f64)> = None;
-    let mut pose_to_cmd = LatencyWindow::default();
-    let mut trigger_to_cmd = LatencyWindow::default();
-    let mut stages = Stages::default();
-    // wall clock right after the last wake-up (the thread ran again)
-    let clock = SystemClock::new();
-    let now_s = || clock.wall().secs();
-    let mut woke_s = now_s();
-    // header stamp (wake node clock = this host's) of the newest accepted own field
-    let mut wake_stamp_s = f64::NAN;
-    let mut triggers = [0u64; 3];
-    let mut last_report = Instant::now();
-    let mut published: u64 = 0;
-    loop {
-        if stop.load(Ordering::SeqCst)
-            || duration_s.is_some_and(|d| start.elapsed().as_secs_f64() >= d)
-        {
-            break;
-        }
-        poses.discover(&mut node)?;
-        let now = now_s();
-        for a in poses.drain_where(|d| d == id, now) {
-            if logic.on_pose_msg(&a.id, a.stamp_s, a.pose, now) == PoseVerdict::Accepted {
-                own_pose = Some((a.stamp_s, a.recv_s));
-                schedule.on_own_pose(a.recv_s);
-            }
-        }
-        match wake.try_recv_all() {
-            Ok(msgs) => {
-                for rx in msgs {
-                    if !rx.message.agent_id.is_empty() && rx.message.agent_id != id {
-                        continue;
-                    }
-                    // rejections are counted and logged (rate-limited) by the logic
-                    if logic.on_wake(wake_from_msg(&rx.message), now).is_ok() {
-                        let recv = rx.received_time.map_or(now, |t| t.to_nanos() as f64 * 1e-9);
-                        wake_stamp_s = rx.message.header.stamp.to_nanos() as f64 * 1e-9;
-                        schedule.on_wake(recv);
-                    }
-                }
-            }
-            Err(e) => tracing::warn!(error = %e, "wake read failed"),
-        }
-        let step = schedule.poll(now);
-        // On a fresh field the command depends on the own pose and the field alone; the
-        // neighbours' poses (leader, neighbour count, the fallback fields) are taken after
-        // the command is out. Any other step uses them, so they are taken first.
-        let neighbours = |logic: &mut AnseroidLogic| {
-            for a in poses.drain_where(|d| d != id, now) {
-                logic.on_pose_msg(&a.id, a.stamp_s, a.pose, now);
-            }
-        };
-        let mut neighbours_due = matches!(step, Some((Trigger::Wake, _)));
-        if !neighbours_due {
-            neighbours(&mut logic);
-        }
-        if let Some((trigger, trigger_s)) = step {
-            triggers[trigger as usize] += 1;
-            let tick_start_s = now_s();
-            if let TickOutput::Command(o) = logic.tick(now) {
-                let tick_end_s = now_s();
-                if let Err(e) = cmd.publish(twist(&o)) {
-                    tracing::warn!(error = %e, "cmd_vel publish failed");
-                }
-                let sent_s = now_s();
-                if trigger == Trigger::Wake {
-                    stages
-                        .pose_to_field
-                        .push_s(wake_stamp_s - own_pose.map_or(f64::NAN, |p| p.1));
-                    stages.field_hop.push_s(trigger_s - wake_stamp_s);
-                    stages.recv_to_woke.push_s(woke_s - trigger_s);
-                    stages.woke_to_tick.push_s(tick_start_s - woke_s);
-                    stages.tick.push_s(tick_end_s - tick_start_s);
-                    stages.publish.push_s(sent_s - tick_end_s);
-                }
-                if neighbours_due {
-                    neighbours(&mut logic);
-                    neighbours_due = false;
-                }
-                let (pose_stamp_s, pose_recv_s) = own_pose.unwrap_or((f64::NAN, f64::NAN));
-                let timing = CmdTiming {
-                    trigger,
-                    trigger_s,
-                    pose_stamp_s,
-                    pose_recv_s,
-                    sent_s,
-                };
-                pose_to_cmd.push_s(sent_s - pose_recv_s);
-                trigger_to_cmd.push_s(sent_s - trigger_s);
-                if let Err(e) = stat.publish(status_timed(&id, &o, &timing)) {
-                    tracing::warn!(error = %e, "status publish failed");
-                }
-                published += 1;
-            }
-        }
-        if neighbours_due {
-            neighbours(&mut logic);
-        }
-        if last_report.elapsed() >= Duration::from_secs(10) {
-            last_report = Instant::now();
-            let s = logic.view().stats();
-            let p = pose_to_cmd.take_summary();
-            let t = trigger_to_cmd.take_summary();
-            tracing::info!(
-                drone = %id,
-                published,
-                fresh = ?logic.view().fresh_ids(now),
-                poses_accepted = s.accepted,
-                poses_non_finite = s.non_finite,
-                wake_rejected = logic.wake_rejected(),
-                steps_on_wake = triggers[Trigger::Wake as usize],
-                steps_on_own_pose = triggers[Trigger::OwnPose as usize],
-                steps_on_deadline = triggers[Trigger::Deadline as usize],
-                pose_to_cmd_p50_us = p.map(|l| l.p50_us.round()),
-                pose_to_cmd_p99_us = p.map(|l| l.p99_us.round()),
-                trigger_to_cmd_p50_us = t.map(|l| l.p50_us.round()),
-                trigger_to_cmd_p99_us = t.map(|l| l.p99_us.round()),
-                "anseroid_node stats"
-            );
-            stages.log(&id);
-        }
-        // The own pose wakes the thread only while no field streams in (it then triggers steps).
-        poses.set_wake_on_own(!schedule.wake_live(now))?;
-        let deadline = wait_deadline(&clock, WallTime(schedule.next_event_s()));
-        waiter
-            .wait_until(deadline)
-            .context("waiting for poses and the wake field")?;
-        woke_s = now_s();
-    }
+    let cfg = LoopConfig::new(format!("READY anseroid drone={id}"), duration_s, discover);
+    let clock = c.clock;
+    event_loop::run(
+        &mut c,
+        &clock,
+        |deadline| {
+            waiter
+                .wait_until(deadline)
+                .context("waiting for poses and the wake field")
+        },
+        &cfg,
+        stop,
+    )?;
     tracing::info!(drone = %id, "anseroid_node stopping");
     Ok(())
 }

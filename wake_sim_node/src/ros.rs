@@ -2,7 +2,7 @@
 //! event-driven loop.
 
 use std::collections::BTreeMap;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use fleet::geometry::MODEL_FRAME_ID;
 use msg::anseroids_msgs::msg::WakeField;
@@ -11,9 +11,10 @@ use msg::std_msgs::msg::Header;
 use node_kit::fleet_view::PoseVerdict;
 use node_kit::latency::LatencyWindow;
 use node_kit::pacing::{PublishSchedule, RATE_HEADROOM};
-use node_kit::{wait_deadline, Clock, SystemClock, WallTime, MAX_SLEEP};
+use node_kit::event_loop::{self, LoopConfig, NodeLoop, Woken};
+use node_kit::{Clock, MonoTime, SystemClock, WallTime};
 use ros_io::convert::stamp;
-use ros_io::{build_node, qos, PoseInputs, Publisher, Waiter};
+use ros_io::{build_node, qos, PoseInputs, Publisher, RosNode, Waiter};
 
 use crate::logic::{WakeLogic, WakeOutput};
 
@@ -52,6 +53,100 @@ pub fn wake_msg(o: &WakeOutput, now: f64) -> WakeField {
     }
 }
 
+/// The wake node in the event loop: its endpoints, logic and counters.
+struct WakeNode {
+    node: RosNode,
+    inputs: PoseInputs,
+    pubs: BTreeMap<String, Publisher<WakeField>>,
+    logic: WakeLogic,
+    schedule: PublishSchedule,
+    clock: SystemClock,
+    /// Freshness is logged once per control period.
+    period: Duration,
+    last_freshness: MonoTime,
+    latency: LatencyWindow,
+    /// pose received by RustDDS → this thread runs again
+    recv_to_woke: LatencyWindow,
+    published: u64,
+}
+
+impl NodeLoop for WakeNode {
+    type Error = anyhow::Error;
+
+    fn discover(&mut self, _now: WallTime) -> anyhow::Result<bool> {
+        let known = self.inputs.len();
+        self.inputs.discover(&mut self.node)?;
+        Ok(self.inputs.len() != known)
+    }
+
+    fn cycle(&mut self, woken: &Woken, now: WallTime) -> anyhow::Result<()> {
+        // the loop reads the clock right after waking: the thread runs again
+        let (woke_s, now) = (now.secs(), now.secs());
+        let mono = self.clock.mono();
+        if mono.since(self.last_freshness) >= self.period {
+            self.last_freshness = mono;
+            self.logic.update_freshness(now);
+        }
+        let arrivals = match woken {
+            Woken::Keys(keys) => self.inputs.drain_keys(keys, now),
+            Woken::All => self.inputs.drain_timed(now),
+        };
+        for a in arrivals {
+            self.recv_to_woke.push_s(woke_s - a.recv_s);
+            if self.logic.on_pose_msg(&a.id, a.stamp_s, a.pose, now) == PoseVerdict::Accepted {
+                self.schedule.on_input(&a.id, a.recv_s);
+            }
+        }
+        for (id, arrival_s) in self.schedule.due(now) {
+            let Some(o) = self.logic.field_for(&id, now) else {
+                continue;
+            };
+            if !self.pubs.contains_key(&o.id) {
+                let topic = format!("/{}/wake", o.id);
+                let p = self.node.publisher::<WakeField>(&topic, &qos::reliable(10))?;
+                self.pubs.insert(o.id.clone(), p);
+            }
+            if let Some(p) = self.pubs.get(&o.id) {
+                match p.publish(wake_msg(&o, now)) {
+                    Ok(()) => {
+                        self.published += 1;
+                        self.latency.push_s(self.clock.wall().secs() - arrival_s);
+                    }
+                    Err(e) => tracing::warn!(drone = %o.id, error = %e, "wake publish failed"),
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn next_due(&self, _now: MonoTime) -> Option<MonoTime> {
+        self.schedule
+            .next_due()
+            .map(|t| self.clock.mono_at(WallTime(t)))
+    }
+
+    fn report(&mut self, now: WallTime) {
+        let s = self.logic.view().stats();
+        let lat = self.latency.take_summary();
+        let rw = self.recv_to_woke.take_summary();
+        tracing::info!(
+            fresh = ?self.logic.view().fresh_ids(now.secs()),
+            accepted = s.accepted,
+            non_finite = s.non_finite,
+            duplicate = s.duplicate,
+            out_of_order = s.out_of_order,
+            published = self.published,
+            held_by_rate_cap = self.schedule.held(),
+            pose_to_wake_p50_us = lat.map(|l| l.p50_us.round()),
+            pose_to_wake_p99_us = lat.map(|l| l.p99_us.round()),
+            pose_to_wake_max_us = lat.map(|l| l.max_us.round()),
+            recv_to_woke_p50_us = rw.map(|l| l.p50_us.round()),
+            recv_to_woke_p99_us = rw.map(|l| l.p99_us.round()),
+            "wake_sim_node stats"
+        );
+    }
+}
+
 /// Runs the wake node until `stop` or `duration_s`.
 ///
 /// Event-driven: the thread sleeps until a pose arrives; a drone's field is computed (from the
@@ -61,7 +156,7 @@ pub fn wake_msg(o: &WakeOutput, now: f64) -> WakeField {
 /// field, and a faster stream is held to the cap, each held drone published when its cap
 /// allows.
 pub(crate) fn run_loop(
-    mut logic: WakeLogic,
+    logic: WakeLogic,
     fleet_ids: Vec<String>,
     rate_hz: f64,
     discover: bool,
@@ -69,10 +164,9 @@ pub(crate) fn run_loop(
     stop: &std::sync::atomic::AtomicBool,
 ) -> anyhow::Result<()> {
     use anyhow::Context as _;
-    use std::sync::atomic::Ordering;
 
     let ids = fleet_ids.clone();
-    let (mut node, (mut inputs, mut pubs)) = build_node("/", "wake_sim", move |node| {
+    let (node, (mut inputs, pubs)) = build_node("/", "wake_sim", move |node| {
         let inputs = PoseInputs::new(node, ids.iter().map(String::as_str), discover)?;
         let mut pubs: BTreeMap<String, Publisher<WakeField>> = BTreeMap::new();
         for id in &ids {
@@ -92,98 +186,33 @@ pub(crate) fn run_loop(
         discovery = discover && inputs.discovers(),
         "wake_sim_node running (event-driven: a field per new pose of each drone, capped near rate_hz)"
     );
-    // Endpoints exist: a later exit is not a start-up stall (see `anseroids launch`).
-    println!("READY wake_sim drones={}", fleet_ids.len());
-    let start = Instant::now();
-    let period = Duration::from_secs_f64(1.0 / rate_hz.max(1e-3));
-    let mut schedule = PublishSchedule::new(rate_hz * RATE_HEADROOM, PUBLISH_BURST);
-    let mut latency = LatencyWindow::default();
-    // pose received by RustDDS → this thread runs again
-    let mut recv_to_woke = LatencyWindow::default();
     let clock = SystemClock::new();
-    let now_s = || clock.wall().secs();
-    let mut woke_s = now_s();
-    let mut published: u64 = 0;
-    let mut last_freshness = Instant::now();
-    let mut last_report = Instant::now();
-    // Everything is drained first, after a timeout and after discovery; otherwise only the
-    // subscriptions the wake-up names.
-    let mut woken: Option<Vec<usize>> = None;
-    let mut last_full_drain = Instant::now();
-    loop {
-        if stop.load(Ordering::SeqCst)
-            || duration_s.is_some_and(|d| start.elapsed().as_secs_f64() >= d)
-        {
-            break;
-        }
-        let known = inputs.len();
-        inputs.discover(&mut node)?;
-        if inputs.len() != known || last_full_drain.elapsed() >= MAX_SLEEP {
-            woken = None;
-        }
-        let now = now_s();
-        if last_freshness.elapsed() >= period {
-            last_freshness = Instant::now();
-            logic.update_freshness(now);
-        }
-        let arrivals = match woken.take() {
-            Some(keys) => inputs.drain_keys(&keys, now),
-            None => {
-                last_full_drain = Instant::now();
-                inputs.drain_timed(now)
-            }
-        };
-        for a in arrivals {
-            recv_to_woke.push_s(woke_s - a.recv_s);
-            if logic.on_pose_msg(&a.id, a.stamp_s, a.pose, now) == PoseVerdict::Accepted {
-                schedule.on_input(&a.id, a.recv_s);
-            }
-        }
-        for (id, arrival_s) in schedule.due(now) {
-            let Some(o) = logic.field_for(&id, now) else {
-                continue;
-            };
-            if !pubs.contains_key(&o.id) {
-                let p =
-                    node.publisher::<WakeField>(&format!("/{}/wake", o.id), &qos::reliable(10))?;
-                pubs.insert(o.id.clone(), p);
-            }
-            if let Some(p) = pubs.get(&o.id) {
-                match p.publish(wake_msg(&o, now)) {
-                    Ok(()) => {
-                        published += 1;
-                        latency.push_s(now_s() - arrival_s);
-                    }
-                    Err(e) => tracing::warn!(drone = %o.id, error = %e, "wake publish failed"),
-                }
-            }
-        }
-        if last_report.elapsed() >= Duration::from_secs(10) {
-            last_report = Instant::now();
-            let s = logic.view().stats();
-            let lat = latency.take_summary();
-            let rw = recv_to_woke.take_summary();
-            tracing::info!(
-                fresh = ?logic.view().fresh_ids(now),
-                accepted = s.accepted,
-                non_finite = s.non_finite,
-                duplicate = s.duplicate,
-                out_of_order = s.out_of_order,
-                published,
-                held_by_rate_cap = schedule.held(),
-                pose_to_wake_p50_us = lat.map(|l| l.p50_us.round()),
-                pose_to_wake_p99_us = lat.map(|l| l.p99_us.round()),
-                pose_to_wake_max_us = lat.map(|l| l.max_us.round()),
-                recv_to_woke_p50_us = rw.map(|l| l.p50_us.round()),
-                recv_to_woke_p99_us = rw.map(|l| l.p99_us.round()),
-                "wake_sim_node stats"
-            );
-        }
-        let deadline = wait_deadline(&clock, WallTime(schedule.next_due().unwrap_or(f64::NAN)));
-        let keys = waiter.wait_until(deadline).context("waiting for poses")?;
-        woke_s = now_s();
-        woken = (!keys.is_empty()).then_some(keys);
-    }
+    let mut w = WakeNode {
+        node,
+        inputs,
+        pubs,
+        logic,
+        schedule: PublishSchedule::new(rate_hz * RATE_HEADROOM, PUBLISH_BURST),
+        clock,
+        period: Duration::from_secs_f64(1.0 / rate_hz.max(1e-3)),
+        last_freshness: clock.mono(),
+        latency: LatencyWindow::default(),
+        recv_to_woke: LatencyWindow::default(),
+        published: 0,
+    };
+    // Endpoints exist: a later exit is not a start-up stall (see `anseroids launch`).
+    let cfg = LoopConfig::new(
+        format!("READY wake_sim drones={}", fleet_ids.len()),
+        duration_s,
+        discover,
+    );
+    event_loop::run(
+        &mut w,
+        &clock,
+        |deadline| waiter.wait_until(deadline).context("waiting for poses"),
+        &cfg,
+        stop,
+    )?;
     tracing::info!("wake_sim_node stopping");
     Ok(())
 }

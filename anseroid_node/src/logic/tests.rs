@@ -339,3 +339,27 @@ fn a_burst_of_wake_fields_is_capped_at_the_control_rate_and_the_last_is_held() {
     assert!(due > 1.001 && due <= 1.0 + 0.02, "held until {due}");
     assert_eq!(s.poll(due), Some((Trigger::Wake, 1.0009)));
 }
+
+#[test]
+fn a_wake_field_for_another_drone_is_ignored_and_an_unnamed_one_taken() {
+    let f = fleet();
+    let mut a = AnseroidLogic::from_fleet(&f, "cf1");
+    let w = WakeInput {
+        fields: model::Fields::default(),
+    };
+    assert_eq!(
+        a.on_wake_msg("cf2", w, 1.0),
+        Err(WakeRejected::OtherDrone)
+    );
+    assert_eq!(a.wake_rejected(), 0, "not counted as a bad field");
+    assert_eq!(a.on_wake_msg("cf1", w, 1.0), Ok(()));
+    assert_eq!(a.on_wake_msg("", w, 1.0), Ok(()));
+}
+
+#[test]
+fn neighbours_are_read_after_the_command_only_on_a_wake_step() {
+    assert!(neighbours_after_command(Some((Trigger::Wake, 1.0))));
+    assert!(!neighbours_after_command(Some((Trigger::OwnPose, 1.0))));
+    assert!(!neighbours_after_command(Some((Trigger::Deadline, 1.0))));
+    assert!(!neighbours_after_command(None));
+}

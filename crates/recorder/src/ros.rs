@@ -1,14 +1,16 @@
 //! The only recorder module touching ROS: one typed subscription per suite topic per drone,
 //! drained every few milliseconds into [`Recorder`].
 
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+use std::sync::atomic::AtomicBool;
+use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
 use bag::BagSummary;
 use msg::anseroids_msgs::msg::{ControllerStatus, DroneHealth, WakeField};
 use msg::crazyflie_interfaces::msg::VelocityWorld;
 use msg::geometry_msgs::msg::{PoseStamped, Twist};
 use msg::RosMessage;
+use node_kit::event_loop::{self, LoopConfig, NodeLoop, Woken};
+use node_kit::{Clock, MonoTime, SystemClock, WallTime};
 use ros_io::{qos, RosError, RosNode, Subscription};
 
 use crate::logic::{Recorder, Stamped, SuiteTopic};
@@ -94,6 +96,46 @@ pub fn subscribe(ids: &[String]) -> anyhow::Result<RecorderIo> {
     Ok(RecorderIo { node, subs })
 }
 
+/// The recorder in the event loop.
+struct Recording<'a> {
+    rec: &'a mut Recorder,
+    subs: &'a SuiteSubs,
+    clock: SystemClock,
+    start: MonoTime,
+    last_cycle: MonoTime,
+}
+
+impl SuiteSubs {
+    fn drain_all(&self, rec: &mut Recorder) -> anyhow::Result<usize> {
+        Ok(self.poses.drain(rec)?
+            + self.wakes.drain(rec)?
+            + self.cmds.drain(rec)?
+            + self.status.drain(rec)?
+            + self.vw.drain(rec)?
+            + self.health.drain(rec)?)
+    }
+}
+
+impl NodeLoop for Recording<'_> {
+    type Error = anyhow::Error;
+
+    fn cycle(&mut self, _woken: &Woken, _now: WallTime) -> anyhow::Result<()> {
+        self.last_cycle = self.clock.mono();
+        self.subs.drain_all(self.rec)?;
+        self.rec
+            .tick(self.clock.mono().since(self.start).as_secs_f64())?;
+        Ok(())
+    }
+
+    fn next_due(&self, _now: MonoTime) -> Option<MonoTime> {
+        Some(self.last_cycle.after(DRAIN_PERIOD))
+    }
+
+    fn report(&mut self, _now: WallTime) {
+        tracing::info!(messages = self.rec.message_count(), "recording");
+    }
+}
+
 /// Records what `io` receives into `rec` until `stop` is set or `duration_s` has passed,
 /// then finishes the bag (metadata.yaml, MCAP summary).
 pub fn run_loop(
@@ -103,54 +145,41 @@ pub fn run_loop(
     stop: &AtomicBool,
 ) -> anyhow::Result<BagSummary> {
     let RecorderIo { node, subs } = io;
-    let SuiteSubs {
-        poses,
-        wakes,
-        cmds,
-        status,
-        vw,
-        health,
-    } = subs;
-    let drones = poses.0.len();
+    let drones = subs.poses.0.len();
     tracing::info!(
         domain = node.domain_id(),
         drones,
         topics = drones * SuiteTopic::ALL.len(),
         "recorder subscribed"
     );
-    // Launchers wait for this line before starting the publishers.
-    println!("READY recorder topics={}", drones * SuiteTopic::ALL.len());
-    let start = Instant::now();
-    let mut last_report = Instant::now();
-    let drain_all = |rec: &mut Recorder| -> anyhow::Result<usize> {
-        Ok(poses.drain(rec)?
-            + wakes.drain(rec)?
-            + cmds.drain(rec)?
-            + status.drain(rec)?
-            + vw.drain(rec)?
-            + health.drain(rec)?)
+    let clock = SystemClock::new();
+    let mut r = Recording {
+        rec: &mut rec,
+        subs: &subs,
+        clock,
+        start: clock.mono(),
+        last_cycle: clock.mono(),
     };
-    loop {
-        if stop.load(Ordering::SeqCst) {
-            break;
-        }
-        if duration_s.is_some_and(|d| start.elapsed().as_secs_f64() >= d) {
-            break;
-        }
-        let t0 = Instant::now();
-        drain_all(&mut rec)?;
-        rec.tick(start.elapsed().as_secs_f64())?;
-        if last_report.elapsed() >= Duration::from_secs(5) {
-            last_report = Instant::now();
-            tracing::info!(messages = rec.message_count(), "recording");
-        }
-        let spent = t0.elapsed();
-        if spent < DRAIN_PERIOD {
-            std::thread::sleep(DRAIN_PERIOD - spent);
-        }
-    }
+    // Launchers wait for the READY line before starting the publishers.
+    let mut cfg = LoopConfig::new(
+        format!("READY recorder topics={}", drones * SuiteTopic::ALL.len()),
+        duration_s,
+        false,
+    );
+    cfg.stats_period = Duration::from_secs(5);
+    // No waiter: the recorder drains every DRAIN_PERIOD, sleeping in between.
+    event_loop::run(
+        &mut r,
+        &clock,
+        |deadline| {
+            std::thread::sleep(deadline.saturating_duration_since(std::time::Instant::now()));
+            Ok(Vec::new())
+        },
+        &cfg,
+        stop,
+    )?;
     // What arrived between the last drain and the stop request.
-    drain_all(&mut rec)?;
+    subs.drain_all(&mut rec)?;
     let summary = rec.finish()?;
     tracing::info!(
         messages = summary.metadata.message_count,
