@@ -266,7 +266,7 @@ fn wait_ready(p: &mut NodeProc, timeout: Duration, stop: &AtomicBool) -> bool {
 /// Runs the fleet's node graph; see the module doc. Errors: a malformed fleet file, an output
 /// folder whose `bag/` is not empty, a node that cannot be started.
 pub fn launch(o: &LaunchOptions) -> anyhow::Result<LaunchReport> {
-    // One clear message naming file, field and reason (FleetError's Display).
+    // One clear message naming file, field and reason (ConfigError's Display).
     let fleet = FleetFile::load(&o.fleet).map_err(|e| anyhow::anyhow!("{e}"))?;
     anyhow::ensure!(
         o.duration_s.is_finite() && o.duration_s >= 0.0,

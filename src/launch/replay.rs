@@ -146,12 +146,7 @@ pub fn read_flight(dir: &std::path::Path, fleet: &FleetFile) -> Result<Flight, R
         .filter_map(|s| s.landing_ns)
         .min()
         .unwrap_or(u64::MAX);
-    let frame = LabFrame {
-        origin_x_m: fleet.lab.origin[0],
-        origin_y_m: fleet.lab.origin[1],
-        heading_rad: fleet.lab.heading_rad,
-        scale: fleet.lab.scale,
-    };
+    let frame = LabFrame::of_fleet(fleet);
     let timeout_ns = (fleet.fleet.pose_timeout_s * 1e9) as u64;
     let separation_guard = streams
         .iter()

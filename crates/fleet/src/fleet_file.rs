@@ -15,29 +15,12 @@
 //! `robot_types`, `all`, `fileversion`) are handed to [`crate::registry`], which accepts the
 //! many keys crazyswarm2 has and validates the ones the suite uses.
 
-use crate::registry::{Registry, RegistryError, RobotEntry};
-use model::config::{ControllerConfig, ParamsConfig};
+use crate::registry::{Registry, RobotEntry};
+use model::config::{ConfigError, ControllerConfig, ParamsConfig};
 use model::{AgentModel, ControllerParams};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
-#[derive(Debug, thiserror::Error)]
-pub enum FleetError {
-    #[error("{file}: cannot read: {source}")]
-    Io {
-        file: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
-    #[error("{file}: field `{field}`: {reason}")]
-    Invalid {
-        file: PathBuf,
-        field: String,
-        reason: String,
-    },
-    #[error(transparent)]
-    Registry(#[from] RegistryError),
-}
 
 /// How the bridge reaches the drones.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -287,16 +270,16 @@ pub struct FleetFile {
 }
 
 impl FleetFile {
-    pub fn load(path: &Path) -> Result<Self, FleetError> {
-        let text = std::fs::read_to_string(path).map_err(|source| FleetError::Io {
+    pub fn load(path: &Path) -> Result<Self, ConfigError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
             file: path.to_path_buf(),
             source,
         })?;
         Self::from_yaml(&text, path)
     }
 
-    pub fn from_yaml(text: &str, path: &Path) -> Result<Self, FleetError> {
-        let invalid = |field: &str, reason: String| FleetError::Invalid {
+    pub fn from_yaml(text: &str, path: &Path) -> Result<Self, ConfigError> {
+        let invalid = |field: &str, reason: String| ConfigError::Invalid {
             file: path.to_path_buf(),
             field: field.to_string(),
             reason,
@@ -403,7 +386,7 @@ impl FleetFile {
                 }
                 let text =
                     serde_yaml_ng::to_string(&map).map_err(|e| invalid("robots", e.to_string()))?;
-                Registry::from_yaml_str(&text, &path.display().to_string())?
+                Registry::from_yaml_str(&text, path)?
             }
             (None, None) => {
                 return Err(invalid(

@@ -5,7 +5,8 @@
 pub mod fleet_file;
 pub mod registry;
 
-pub use fleet_file::{FleetError, FleetFile};
+pub use fleet_file::FleetFile;
+pub use model::config::ConfigError;
 pub mod geometry;
 
 pub use geometry::{LabFrame, Pose, PoseError};

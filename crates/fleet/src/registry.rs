@@ -10,38 +10,7 @@ use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::Path;
 
-/// Registry errors name the file, the field path and the reason.
-#[derive(Debug, thiserror::Error)]
-pub enum RegistryError {
-    /// The file could not be read.
-    #[error("{file}: cannot read: {source}")]
-    Io {
-        /// File name.
-        file: String,
-        /// OS error.
-        source: std::io::Error,
-    },
-    /// YAML syntax or type error.
-    #[error("{file}: {path}: {reason}")]
-    Parse {
-        /// File name.
-        file: String,
-        /// Field path (`robots.cf231.initial_position[1]`).
-        path: String,
-        /// Parser message.
-        reason: String,
-    },
-    /// A value the bridge uses is invalid.
-    #[error("{file}: {path}: {reason}")]
-    Invalid {
-        /// File name.
-        file: String,
-        /// Field path.
-        path: String,
-        /// Why.
-        reason: String,
-    },
-}
+pub use model::config::ConfigError;
 
 #[derive(Debug, Deserialize, Default)]
 struct RawBattery {
@@ -210,31 +179,30 @@ pub struct Registry {
 
 impl Registry {
     /// Read and parse a file.
-    pub fn load(path: &Path) -> Result<Self, RegistryError> {
-        let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| RegistryError::Io {
-            file: file.clone(),
+    pub fn load(path: &Path) -> Result<Self, ConfigError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+            file: path.to_path_buf(),
             source,
         })?;
-        Self::from_yaml_str(&text, &file)
+        Self::from_yaml_str(&text, path)
     }
     /// Parse YAML text; `file` is only used in error messages.
-    pub fn from_yaml_str(text: &str, file: &str) -> Result<Self, RegistryError> {
+    pub fn from_yaml_str(text: &str, file: &Path) -> Result<Self, ConfigError> {
         let de = serde_yaml_ng::Deserializer::from_str(text);
         let raw: RawFile =
-            serde_path_to_error::deserialize(de).map_err(|e| RegistryError::Parse {
-                file: file.to_owned(),
-                path: e.path().to_string(),
+            serde_path_to_error::deserialize(de).map_err(|e| ConfigError::Invalid {
+                file: file.to_path_buf(),
+                field: e.path().to_string(),
                 reason: e.inner().to_string(),
             })?;
-        let invalid = |path: String, reason: String| RegistryError::Invalid {
-            file: file.to_owned(),
-            path,
+        let invalid = |field: String, reason: String| ConfigError::Invalid {
+            file: file.to_path_buf(),
+            field,
             reason,
         };
         match raw.fileversion {
             Some(3) => {}
-            None => tracing::warn!(file, "no fileversion; reading as fileversion 3"),
+            None => tracing::warn!(file = %file.display(), "no fileversion; reading as fileversion 3"),
             Some(v) => {
                 return Err(invalid(
                     "fileversion".into(),

@@ -100,7 +100,8 @@ fn uri_forms() {
     }
     let missing = Registry::from_yaml_str(
         "robots: {cf1: {type: t, initial_position: [0,0,0]}}\nrobot_types: {t: {}}\n",
-        "x.yaml",
+        std::path::Path::new("x.yaml"),
     );
-    assert!(missing.is_err_and(|e| e.to_string().contains("x.yaml: robots.cf1.uri: missing")));
+    assert!(missing
+        .is_err_and(|e| e.to_string().contains("x.yaml: field `robots.cf1.uri`: missing")));
 }

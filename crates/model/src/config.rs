@@ -5,6 +5,28 @@ use crate::{
     AgentModel, AgentParams, ControllerParams, DragParams, Limits, ModelError, QpSolver, WakeParams,
 };
 use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
+
+/// A configuration file (scenario, fleet file, crazyswarm2 registry) that cannot be used:
+/// every message names the file, the field path and the reason.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    /// The file could not be read.
+    #[error("{file}: cannot read: {source}")]
+    Io {
+        file: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// A YAML syntax or type error, or a value out of its domain.
+    #[error("{file}: field `{field}`: {reason}")]
+    Invalid {
+        file: PathBuf,
+        /// Field path, e.g. `robots.cf1.initial_position[1]` or `params.b`.
+        field: String,
+        reason: String,
+    },
+}
 
 /// Every per-agent parameter, flat, under the names the summary reports.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

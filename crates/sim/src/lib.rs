@@ -11,4 +11,5 @@ pub mod scenario;
 pub use analysis::Shape;
 pub use engine::{SimError, Simulator};
 pub use run::{run, RunResult, Summary};
-pub use scenario::{ConfigError, Scenario};
+pub use model::config::ConfigError;
+pub use scenario::Scenario;

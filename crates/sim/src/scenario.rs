@@ -2,26 +2,11 @@
 //! field and the reason.
 
 pub use model::config::{ControllerConfig, NeighbourSpeed, ParamsConfig, ParamsOverride};
+use model::config::ConfigError;
 use model::{AgentModel, ControllerParams, ModelError};
 use serde::{Deserialize, Serialize};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-/// A configuration problem: which file, which field, why.
-#[derive(Debug, thiserror::Error)]
-pub enum ConfigError {
-    #[error("{file}: cannot read: {source}")]
-    Io {
-        file: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
-    #[error("{file}: field `{field}`: {reason}")]
-    Invalid {
-        file: PathBuf,
-        field: String,
-        reason: String,
-    },
-}
 
 /// A line of agents side by side across θ_g.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
