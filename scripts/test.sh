@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Every test of the suite, on a fresh machine: Rust unit/integration tests (including the
-# end-to-end launch of 5 mock drones), the crazyflie-lib backend behind its feature, and the
+# Every test of the suite, on a fresh machine: formatting and lints, Rust unit/integration
+# tests (including the layout guard tests/layout.rs and the end-to-end launch of 5 mock
+# drones), the crazyflie-lib backend behind its feature, and the
 # interop tests against real ROS 2 Jazzy (rclpy from PyPI, our interface packages built with
 # plain cmake, rosbags as the independent bag reader).
 #
@@ -18,6 +19,12 @@ if [[ "${SKIP_ROS:-0}" != 1 ]]; then
   # shellcheck disable=SC1091
   . scripts/ros-env.sh
 fi
+
+step "cargo fmt --check and cargo clippy (warnings are errors)"
+rustup component add rustfmt clippy >/dev/null 2>&1 || true
+cargo fmt --all --check
+cargo clippy --workspace --all-targets --quiet -- -D warnings
+cargo clippy -p fleet_bridge --features crazyflie --all-targets --quiet -- -D warnings
 
 step "cargo test --workspace"
 cargo test --workspace --quiet
