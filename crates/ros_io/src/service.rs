@@ -1,0 +1,157 @@
+//! Typed services: [`ServiceClient`] and [`ServiceServer`] (Fast DDS "Enhanced" mapping).
+
+use std::marker::PhantomData;
+use std::time::{Duration, Instant};
+
+use msg::RosService;
+use ros2_client::{ServiceMapping, ServiceTypeName};
+
+use crate::error::create_err;
+use crate::node::{block_on_timeout, parse_name, retry_until};
+use crate::pubsub::Wire;
+use crate::{qos, RosError, RosNode};
+
+impl RosNode {
+    /// Client of service `S` at `service` (e.g. `/cf1/takeoff`), with the Fast DDS
+    /// ("Enhanced") request/reply mapping that rclpy/rclcpp on Fast DDS use.
+    pub fn client<S: RosService>(&mut self, service: &str) -> Result<ServiceClient<S>, RosError> {
+        let name = parse_name(service)?;
+        let q = qos::services();
+        let inner = self
+            .node
+            .create_client::<Wire<S::Request>, Wire<S::Response>>(
+                ServiceMapping::Enhanced,
+                &name,
+                &ServiceTypeName::new(S::PACKAGE, S::NAME),
+                q.clone(),
+                q,
+            )
+            .map_err(|e| create_err(format!("service client {service}"))(e.to_string()))?;
+        self.step();
+        Ok(ServiceClient {
+            inner,
+            service: service.to_string(),
+            _s: PhantomData,
+        })
+    }
+
+    /// Server of service `S` at `service`; see [`RosNode::client`].
+    pub fn server<S: RosService>(&mut self, service: &str) -> Result<ServiceServer<S>, RosError> {
+        let name = parse_name(service)?;
+        let q = qos::services();
+        let inner = self
+            .node
+            .create_server::<Wire<S::Request>, Wire<S::Response>>(
+                ServiceMapping::Enhanced,
+                &name,
+                &ServiceTypeName::new(S::PACKAGE, S::NAME),
+                q.clone(),
+                q,
+            )
+            .map_err(|e| create_err(format!("service server {service}"))(e.to_string()))?;
+        self.step();
+        Ok(ServiceServer {
+            inner,
+            service: service.to_string(),
+            _s: PhantomData,
+        })
+    }
+
+    /// Waits until a server for `client`'s service is matched, at most `timeout`.
+    pub fn wait_for_service<S: RosService>(
+        &self,
+        client: &ServiceClient<S>,
+        timeout: Duration,
+    ) -> Result<(), RosError> {
+        retry_until(timeout, |slice| {
+            block_on_timeout(client.inner.wait_for_service(&self.node), slice)
+        })
+        .ok_or_else(|| RosError::Timeout(timeout, format!("service {}", client.service)))
+    }
+}
+
+/// Request id of a received service request, needed to answer it.
+pub type RequestId = ros2_client::RmwRequestId;
+
+/// Typed service client.
+pub struct ServiceClient<S: RosService> {
+    inner: ros2_client::Client<Wire<S::Request>, Wire<S::Response>>,
+    service: String,
+    _s: PhantomData<S>,
+}
+
+impl<S: RosService> ServiceClient<S> {
+    /// Sends `request` and waits at most `timeout` for its response, polling every 5 ms.
+    /// Call [`RosNode::wait_for_service`] first: requests sent before the server is
+    /// matched are lost.
+    pub fn call(&self, request: S::Request, timeout: Duration) -> Result<S::Response, RosError> {
+        let id = self.send(request)?;
+        let deadline = Instant::now() + timeout;
+        loop {
+            while let Some((rid, resp)) = self.try_response()? {
+                if rid == id {
+                    return Ok(resp);
+                }
+                tracing::debug!(service = %self.service, "discarding response to an older request");
+            }
+            if Instant::now() >= deadline {
+                return Err(RosError::Timeout(
+                    timeout,
+                    format!("response from {}", self.service),
+                ));
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+    }
+
+    /// Sends `request` without waiting; match the answer from [`Self::try_response`].
+    pub fn send(&self, request: S::Request) -> Result<RequestId, RosError> {
+        self.inner
+            .send_request(Wire(request))
+            .map_err(|e| RosError::Write {
+                topic: self.service.clone(),
+                reason: e.to_string(),
+            })
+    }
+
+    /// Takes one received response if any (non-blocking).
+    pub fn try_response(&self) -> Result<Option<(RequestId, S::Response)>, RosError> {
+        match self.inner.receive_response() {
+            Ok(r) => Ok(r.map(|(id, Wire(resp))| (id, resp))),
+            Err(e) => Err(RosError::Read {
+                topic: self.service.clone(),
+                reason: e.to_string(),
+            }),
+        }
+    }
+}
+
+/// Typed service server.
+pub struct ServiceServer<S: RosService> {
+    inner: ros2_client::Server<Wire<S::Request>, Wire<S::Response>>,
+    service: String,
+    _s: PhantomData<S>,
+}
+
+impl<S: RosService> ServiceServer<S> {
+    /// Takes one pending request if any (non-blocking).
+    pub fn try_request(&self) -> Result<Option<(RequestId, S::Request)>, RosError> {
+        match self.inner.receive_request() {
+            Ok(r) => Ok(r.map(|(id, Wire(req))| (id, req))),
+            Err(e) => Err(RosError::Read {
+                topic: self.service.clone(),
+                reason: e.to_string(),
+            }),
+        }
+    }
+
+    /// Answers request `id`.
+    pub fn respond(&self, id: RequestId, response: S::Response) -> Result<(), RosError> {
+        self.inner
+            .send_response(id, Wire(response))
+            .map_err(|e| RosError::Write {
+                topic: self.service.clone(),
+                reason: e.to_string(),
+            })
+    }
+}
