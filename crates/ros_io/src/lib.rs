@@ -1,6 +1,7 @@
 //! Thin typed layer over `ros2-client` 0.12 (RustDDS) for the anseroids nodes.
 //!
-//! This is the only crate that touches `ros2-client` (it is not re-exported).
+//! This is the only crate that touches `ros2-client` (it is not re-exported), and each
+//! process's [`RosNode`] owns its only DDS participant.
 //! It adds what ros2-client leaves to the caller:
 //! - `ROS_DOMAIN_ID` handling ([`domain_id_from_env`]; ros2-client itself always uses 0),
 //! - a background thread running the node's discovery spinner (without it rclpy never sees
@@ -11,10 +12,12 @@
 //! - a [`Waiter`] that blocks until any of several subscriptions has data or a deadline
 //!   passes, so a node acts on an input as soon as it arrives instead of on a fixed tick,
 //! - [`RosNode::build`]: endpoint creation that survives the RustDDS discovery deadlock
-//!   (documented there) by starting over on a fresh participant.
+//!   (documented there) by starting over on a fresh participant,
+//! - graph discovery from that same participant ([`RosNode::discovered_writers`]), which
+//!   [`PoseInputs`] uses to subscribe drones that appear later.
 //!
 //! Modules by endpoint kind: [`node`] (node, start-up stall guard), [`pubsub`], [`service`],
-//! [`waiter`]; plus [`qos`], [`convert`] (messages ↔ `fleet` types) and
+//! [`waiter`], [`graph`]; plus [`qos`], [`convert`] (messages ↔ `fleet` types) and
 //! [`pose_inputs`].
 //!
 //! ```no_run
@@ -34,6 +37,7 @@
 pub mod convert;
 pub mod domain;
 pub mod error;
+pub mod graph;
 pub mod node;
 pub mod pose_inputs;
 pub mod pubsub;
@@ -43,6 +47,7 @@ pub mod waiter;
 
 pub use domain::{domain_id_from_env, parse_domain_id, MAX_DOMAIN_ID};
 pub use error::{RosError, EXIT_STARTUP_STALLED};
+pub use graph::DiscoveredWriter;
 pub use node::{build_node, RosNode, StallGuard};
 pub use pose_inputs::{pose_topic_id, PoseArrival, PoseInputs, POSE_WAIT_KEY};
 pub use pubsub::{Publisher, Received, Subscription, Wire, MAX_DRAIN};

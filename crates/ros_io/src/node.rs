@@ -35,12 +35,13 @@ where
 
 /// A ROS 2 node with its discovery spinner running on a background thread.
 pub struct RosNode {
-    // Declared before `_context` so the node is dropped first: its drop signals the spinner
+    // Declared before `context` so the node is dropped first: its drop signals the spinner
     // to stop (signalling it a second time would log an error), and the spinner thread then
     // ends by itself; its handle is only kept to show the thread belongs to this node.
     pub(crate) node: ros2_client::Node,
     _spinner: JoinHandle<()>,
-    _context: ros2_client::Context,
+    /// The process's one DDS participant; graph discovery reads it ([`RosNode::discovered_writers`]).
+    pub(crate) context: ros2_client::Context,
     domain_id: u16,
     /// Steps of start-up completed (participant, node, spinner, every endpoint), for
     /// [`RosNode::build`] to tell a stalled creation from a slow one.
@@ -152,7 +153,7 @@ impl RosNode {
         Ok(Self {
             node,
             _spinner: handle,
-            _context: context,
+            context,
             domain_id,
             progress,
         })

@@ -32,14 +32,12 @@ pub fn pose_topic_id(dds_topic: &str) -> Option<&str> {
 
 /// Subscriptions to every drone's `/<id>/pose` (QoS `sensor_data(10)`).
 ///
-/// New drones: when `discover` is set, a second DDS participant on the node's domain reads the
-/// discovery database every second and a subscription is created for each new
-/// `/<id>/pose` publisher of type PoseStamped. (ros_io' `RosNode` does not expose its
-/// participant, and ros2-client's `Node` only counts publishers of a known topic, so listing
-/// topics needs a participant of our own; moving this into `RosNode` would save it.)
+/// New drones: when `discover` is set, [`PoseInputs::discover`] reads the node's own discovery
+/// database ([`RosNode::discovered_writers`]) every second and a subscription is created for
+/// each new `/<id>/pose` publisher of type PoseStamped.
 pub struct PoseInputs {
     subs: BTreeMap<String, Subscription<PoseStamped>>,
-    discovery: Option<ros2_client::Context>,
+    discover: bool,
     last_scan: Instant,
     registrar: Option<Registrar>,
     /// With a registrar: only this drone's pose wakes the waiter (`None`: every drone's).
@@ -65,9 +63,7 @@ pub struct PoseArrival {
 }
 
 impl PoseInputs {
-    /// Subscribes `/<id>/pose` for each of `ids`; `discover` enables topic discovery (its
-    /// participant is created here too, so inside a [`RosNode::build`] setup a stall while
-    /// creating it, which also creates a writer, is guarded like the subscriptions).
+    /// Subscribes `/<id>/pose` for each of `ids`; `discover` enables topic discovery.
     pub fn new<'a>(
         node: &mut RosNode,
         ids: impl IntoIterator<Item = &'a str>,
@@ -75,7 +71,7 @@ impl PoseInputs {
     ) -> Result<Self, RosError> {
         let mut s = Self {
             subs: BTreeMap::new(),
-            discovery: None,
+            discover,
             last_scan: Instant::now() - DISCOVERY_PERIOD,
             registrar: None,
             wake_on: None,
@@ -84,16 +80,6 @@ impl PoseInputs {
         };
         for id in ids {
             s.add(node, id)?;
-        }
-        if discover {
-            use ros2_client::{Context, ContextOptions};
-            match Context::with_options(ContextOptions::new().domain_id(node.domain_id())) {
-                Ok(c) => s.discovery = Some(c),
-                Err(e) => tracing::warn!(
-                    error = %e,
-                    "pose-topic discovery unavailable; only the fleet's and --extra-ids drones are heard"
-                ),
-            }
         }
         Ok(s)
     }
@@ -160,9 +146,9 @@ impl PoseInputs {
         Ok(())
     }
 
-    /// Whether new pose topics are discovered (the discovery participant could be created).
+    /// Whether new pose topics are discovered.
     pub fn discovers(&self) -> bool {
-        self.discovery.is_some()
+        self.discover
     }
 
     /// Number of subscriptions (grows as topics are discovered).
@@ -180,22 +166,19 @@ impl PoseInputs {
         self.subs.keys().map(String::as_str)
     }
 
-    /// Subscribes newly discovered pose topics (at most once a second).
+    /// Subscribes newly discovered pose topics (at most once a second); `node` is the one
+    /// the subscriptions were made on.
     pub fn discover(&mut self, node: &mut RosNode) -> Result<(), RosError> {
-        let Some(ctx) = &self.discovery else {
-            return Ok(());
-        };
-        if self.last_scan.elapsed() < DISCOVERY_PERIOD {
+        if !self.discover || self.last_scan.elapsed() < DISCOVERY_PERIOD {
             return Ok(());
         }
         self.last_scan = Instant::now();
         let mut new = Vec::new();
-        for w in ctx.domain_participant().discovered_writers() {
-            let t = &w.publication_topic_data;
-            if t.type_name != POSE_DDS_TYPE {
+        for w in node.discovered_writers() {
+            if w.type_name != POSE_DDS_TYPE {
                 continue;
             }
-            if let Some(id) = pose_topic_id(&t.topic_name) {
+            if let Some(id) = pose_topic_id(&w.topic_name) {
                 if !self.subs.contains_key(id) {
                     new.push(id.to_string());
                 }

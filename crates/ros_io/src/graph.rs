@@ -1,0 +1,31 @@
+//! Graph discovery: the writers other participants announced, read from the node's own DDS
+//! participant. A second participant per process, just to list topics, would double the
+//! discovery traffic and threads and add one more way into the RustDDS start-up deadlock.
+
+use crate::RosNode;
+
+/// A publisher (DDS writer) of another participant, named the way DDS names it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct DiscoveredWriter {
+    /// DDS topic name, e.g. `rt/cf6/pose` for the ROS topic `/cf6/pose`.
+    pub topic_name: String,
+    /// DDS type name, e.g. `geometry_msgs::msg::dds_::PoseStamped_`.
+    pub type_name: String,
+}
+
+impl RosNode {
+    /// Every writer discovered so far on other participants (a snapshot of the discovery
+    /// database; this participant's own writers are not in it). Reads the participant of the
+    /// node [`RosNode::build`] finally returned, so a restarted start-up is no concern.
+    pub fn discovered_writers(&self) -> Vec<DiscoveredWriter> {
+        self.context
+            .domain_participant()
+            .discovered_writers()
+            .into_iter()
+            .map(|w| DiscoveredWriter {
+                topic_name: w.publication_topic_data.topic_name,
+                type_name: w.publication_topic_data.type_name,
+            })
+            .collect()
+    }
+}
