@@ -183,7 +183,7 @@ pub(crate) fn run_loop(
         domain_id = node.domain_id(),
         rate_hz,
         drones = ?fleet_ids,
-        discovery = discover && inputs.discovers(),
+        discovery = inputs.discovers(),
         "wake_sim_node running (event-driven: a field per new pose of each drone, capped near rate_hz)"
     );
     let clock = SystemClock::new();
