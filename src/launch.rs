@@ -345,11 +345,26 @@ pub fn launch(o: &LaunchOptions) -> anyhow::Result<LaunchReport> {
         a.extend(["--duration".into(), o.duration_s.to_string()]);
         a
     };
+    // Direct radio links need crazyflie-lib (and tokio), which only the bridge's own binary links
+    // (`cargo build --release -p fleet_bridge --features crazyflie`): every other node, the
+    // controllers above all, stays free of them.
+    let (bridge_exe, bridge_kind) = if fleet.fleet.backend == BackendKind::Crazyflie {
+        let b = exe.with_file_name("fleet_bridge");
+        anyhow::ensure!(
+            b.is_file(),
+            "backend crazyflie needs the bridge built with its radio backend beside {}: \
+             cargo build --release -p fleet_bridge --features crazyflie",
+            exe.display()
+        );
+        (b, "")
+    } else {
+        (exe.clone(), "fleet-bridge")
+    };
     let spawn_bridge = || {
         spawn(
-            &exe,
+            &bridge_exe,
             "fleet_bridge",
-            "fleet-bridge",
+            bridge_kind,
             &bridge_args,
             domain_id,
             &logs,

@@ -68,7 +68,8 @@ pub fn log_path(logs: &Path, name: &str) -> PathBuf {
     logs.join(format!("{name}.log"))
 }
 
-/// Starts `exe node <kind> <args...>` on ROS domain `domain_id`, in its own process group
+/// Starts `exe node <kind> <args...>` (with an empty `kind`: `exe <args...>`, a node's own
+/// binary) on ROS domain `domain_id`, in its own process group
 /// (so a terminal Ctrl-C reaches only the launcher, which then stops the nodes in order) and
 /// with SIGTERM as parent-death signal (so the nodes do not outlive a killed launcher).
 pub fn spawn(
@@ -87,9 +88,10 @@ pub fn spawn(
         File::create(&path).with_context(|| format!("creating {}", path.display()))?,
     ));
     let mut cmd = Command::new(exe);
-    cmd.arg("node")
-        .arg(kind)
-        .args(args)
+    if !kind.is_empty() {
+        cmd.arg("node").arg(kind);
+    }
+    cmd.args(args)
         .env("ROS_DOMAIN_ID", domain_id.to_string())
         // Plain text in DIR/logs (tracing colours by default even into a pipe).
         .env("NO_COLOR", "1")

@@ -1,6 +1,6 @@
 """Interop of the Rust ROS layer (crates/ros_io, ros2-client/RustDDS) with real rclpy.
 
-Needs: `cargo build -p anseroids_ros --examples` (the `ros_echo` peer) and the env from
+Needs: `cargo build -p ros_io --examples` (the `ros_echo` peer) and the env from
 `. scripts/ros-env.sh` (rclpy + the built anseroids_msgs/crazyflie_interfaces packages).
 Each run picks its own ROS_DOMAIN_ID (ANSEROIDS_TEST_DOMAIN_ID, else random in 100..200)
 so parallel runs do not cross-talk. Every wait is bounded; the peer is always killed.
@@ -37,7 +37,7 @@ def domain_id() -> int:
 def echo(domain_id):
     binary = _echo_binary()
     if not binary.exists():
-        pytest.fail(f"{binary} missing: run `cargo build -p anseroids_ros --examples` first")
+        pytest.fail(f"{binary} missing: run `cargo build -p ros_io --examples` first")
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), RUST_LOG="info")
     proc = subprocess.Popen(
         [str(binary), "--seconds", "120"],
