@@ -217,21 +217,20 @@ fn node(name: &str, args: Vec<String>) -> ExitCode {
         "wake-sim" | "wake_sim" | "wake_sim_node" => {
             wake_sim_node::NodeArgs::try_parse_from(argv).map(wake_sim_node::run)
         }
-        "mock-fleet" | "mock_fleet" => fleet_bridge::run_mock_fleet::NodeArgs::try_parse_from(argv)
-            .map(fleet_bridge::run_mock_fleet::run),
-        "fleet-bridge" | "fleet_bridge" => {
-            match fleet_bridge::run_bridge::NodeArgs::try_parse_from(argv) {
-                Ok(a) => {
-                    let r = fleet_bridge::run_bridge::run(a);
-                    let code = fleet_bridge::run_bridge::exit_code(&r);
-                    if let Err(e) = &r {
-                        eprintln!("fleet_bridge: {e:#}");
-                    }
-                    return ExitCode::from(u8::try_from(code).unwrap_or(1));
-                }
-                Err(e) => Err(e),
-            }
+        "mock-fleet" | "mock_fleet" => {
+            mock_fleet::NodeArgs::try_parse_from(argv).map(mock_fleet::run)
         }
+        "fleet-bridge" | "fleet_bridge" => match fleet_bridge::NodeArgs::try_parse_from(argv) {
+            Ok(a) => {
+                let r = fleet_bridge::run(a);
+                let code = fleet_bridge::exit_code(&r);
+                if let Err(e) = &r {
+                    eprintln!("fleet_bridge: {e:#}");
+                }
+                return ExitCode::from(u8::try_from(code).unwrap_or(1));
+            }
+            Err(e) => Err(e),
+        },
         "recorder" => recorder::RecorderArgs::try_parse_from(argv).map(recorder::run),
         other => {
             eprintln!(

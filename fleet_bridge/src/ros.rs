@@ -1,18 +1,19 @@
 //! The only module of `fleet_bridge` that touches `ros_io`: topics, services and the
-//! fixed-rate loops of the `fleet_bridge` and `mock_fleet` nodes. Everything decided here is
-//! decided by [`crate::bridge_node`], [`crate::mock_node`] and [`crate::cs2`]; this module moves
+//! fixed-rate loop of the `fleet_bridge` node. Everything decided here is decided by
+//! [`crate::node`], [`crate::main_loop`] and [`crate::backend::crazyswarm2`]; this module moves
 //! messages and sleeps.
 
+use crate::backend::crazyswarm2::{Crazyswarm2Backend, Cs2Options, Cs2Transport, Ticket};
 use crate::backend::FleetBackend;
-use crate::bridge::Bridge;
-use crate::bridge_loop::{discover, run_loop, DiscoveryPolicy, Inputs, LoopIo, WallClock};
-use crate::bridge_node::{bridge_config_from_fleet, BridgeNode, Exit, RunOptions};
-use crate::command::DroneId;
-use crate::convert::{self, StdEmpty};
-use crate::cs2::{Crazyswarm2Backend, Cs2Options, Cs2Request, Cs2Transport, Ticket};
-use crate::mock_node::{MockFleetNode, MockNodeConfig};
+use crate::config::{bridge_config_from_fleet, BridgeConfig};
+use crate::main_loop::{discover, run_loop, DiscoveryPolicy, Inputs, LoopIo, WallClock};
+use crate::messages::{self, StdEmpty};
+use crate::node::{BridgeNode, Exit, RunOptions};
 use crate::safety::DroneHealth;
+use crate::supervisor::Bridge;
 use anyhow::Context as _;
+use crazyswarm2::wire;
+use crazyswarm2::{DroneId, DroneOp};
 use fleet::fleet_file::BackendKind;
 use fleet::FleetFile;
 use msg::anseroids_msgs::msg::DroneHealth as DroneHealthMsg;
@@ -20,52 +21,20 @@ use msg::crazyflie_interfaces::msg::{Hover, Status, VelocityWorld};
 use msg::crazyflie_interfaces::srv::{Land, NotifySetpointsStop, Takeoff};
 use msg::geometry_msgs::msg::{PoseStamped, Twist};
 use msg::std_srvs::srv::{Empty, EmptyResponse};
+use node_kit::startup::StartupWatchdog;
+use node_kit::stop::signal_count;
 use ros_io::{
     build_node, qos, Publisher, RequestId, RosError, RosNode, ServiceClient, ServiceServer,
-    Subscription,
+    Subscription, EXIT_STARTUP_STALLED,
 };
 use std::collections::BTreeMap;
-use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
-use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
-/// Signals (SIGINT/SIGTERM) received by this process.
-static SIGNALS: AtomicUsize = AtomicUsize::new(0);
-static HANDLER: std::sync::Once = std::sync::Once::new();
-
+/// Installs the process's SIGINT/SIGTERM handler (shared with every node of the process); the
+/// loop counts signals with [`signal_count`] (first: land, second: give up at once).
 fn install_signal_handler() {
-    HANDLER.call_once(|| {
-        if let Err(e) = ctrlc::set_handler(|| {
-            SIGNALS.fetch_add(1, Ordering::SeqCst);
-        }) {
-            tracing::warn!("cannot install the SIGINT/SIGTERM handler: {e}");
-        }
-    });
-}
-
-/// Fixed-rate sleeper: sleeps until the next multiple of the period, never busy-spins, and
-/// re-bases after an overrun instead of bursting to catch up.
-struct Rate {
-    period: Duration,
-    next: Instant,
-}
-
-impl Rate {
-    fn new(hz: f64) -> Self {
-        let period = Duration::from_secs_f64(1.0 / hz.clamp(0.1, 1000.0));
-        Self {
-            period,
-            next: Instant::now() + period,
-        }
-    }
-    fn sleep(&mut self) {
-        let now = Instant::now();
-        if self.next > now {
-            std::thread::sleep(self.next - now);
-            self.next += self.period;
-        } else {
-            self.next = now + self.period;
-        }
+    if let Err(e) = node_kit::stop_flag() {
+        tracing::warn!("{e}");
     }
 }
 
@@ -75,9 +44,6 @@ fn drone_ids(f: &FleetFile) -> Vec<DroneId> {
         .map(|r| DroneId::new(r.name.clone()))
         .collect()
 }
-
-// ------------------------------------------------------------------------------------------
-// fleet_bridge
 
 /// ROS side of the crazyswarm2 protocol for one drone.
 struct Cs2Io {
@@ -94,7 +60,7 @@ struct Cs2Io {
 }
 
 /// [`Cs2Transport`] over `ros_io`.
-pub struct RosCs2Transport {
+struct RosCs2Transport {
     drones: BTreeMap<DroneId, Cs2Io>,
     next_ticket: u64,
 }
@@ -154,7 +120,7 @@ impl RosCs2Transport {
                     "emergency",
                 )
             },
-            || SIGNALS.load(Ordering::SeqCst) > 0,
+            || signal_count() > 0,
         );
         for id in found.found.keys() {
             if let Some(io) = self.drones.get_mut(id) {
@@ -200,31 +166,32 @@ impl Cs2Transport for RosCs2Transport {
         mut msg: VelocityWorld,
     ) -> Result<(), String> {
         let io = self.drones.get(id).ok_or("unknown drone")?;
-        msg.header.stamp = convert::wall_stamp();
+        msg.header.stamp = wire::wall_stamp();
         io.vel.publish(msg).map_err(|e| e.to_string())
     }
     fn publish_hover(&mut self, id: &DroneId, mut msg: Hover) -> Result<(), String> {
         let io = self.drones.get(id).ok_or("unknown drone")?;
-        msg.header.stamp = convert::wall_stamp();
+        msg.header.stamp = wire::wall_stamp();
         io.hover.publish(msg).map_err(|e| e.to_string())
     }
-    fn send_request(&mut self, id: &DroneId, req: &Cs2Request) -> Result<Ticket, String> {
+    fn send_request(&mut self, id: &DroneId, req: &DroneOp) -> Result<Ticket, String> {
         let io = self.drones.get_mut(id).ok_or("unknown drone")?;
         let rid = match *req {
-            Cs2Request::Takeoff {
+            DroneOp::Takeoff {
                 height_m,
                 duration_s,
-            } => io
-                .takeoff
-                .send(convert::takeoff_request(height_m, duration_s)),
-            Cs2Request::Land {
+            } => io.takeoff.send(wire::takeoff_request(height_m, duration_s)),
+            DroneOp::Land {
                 height_m,
                 duration_s,
-            } => io.land.send(convert::land_request(height_m, duration_s)),
-            Cs2Request::NotifySetpointsStop { remain_valid_ms } => {
-                io.notify.send(convert::notify_request(remain_valid_ms))
+            } => io.land.send(wire::land_request(height_m, duration_s)),
+            DroneOp::NotifySetpointsStop { remain_valid_ms } => {
+                io.notify.send(wire::notify_request(remain_valid_ms))
             }
-            Cs2Request::Emergency => io.emergency.send(Default::default()),
+            DroneOp::EmergencyStop => io.emergency.send(Default::default()),
+            DroneOp::VelocityWorld(_) | DroneOp::Hover(_) => {
+                return Err(format!("{} is a topic, not a service", req.endpoint()))
+            }
         }
         .map_err(|e| e.to_string())?;
         self.next_ticket += 1;
@@ -260,7 +227,7 @@ impl Cs2Transport for RosCs2Transport {
 
 /// Settings of the bridge node that are not in the fleet file.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct BridgeRosOptions {
+pub(crate) struct BridgeRosOptions {
     /// crazyswarm2 backend options.
     pub cs2: Cs2Options,
     /// Bound on waiting for the crazyswarm2 services at startup, s.
@@ -278,63 +245,10 @@ struct BridgeIo {
     estop_topic: Subscription<StdEmpty>,
 }
 
-pub use ros_io::EXIT_STARTUP_STALLED;
-
-/// Ends the process if start-up (creating the DDS endpoints, then finding the services) makes
-/// no progress for [`StartupWatchdog::STALL_S`]: RustDDS has been seen to block for good while
-/// creating endpoints during a discovery burst, with no CPU used and signals ignored. Nothing
-/// has been commanded (or served) yet at that point, so exiting (code [`EXIT_STARTUP_STALLED`])
-/// is safe and lets the launcher start a fresh process. [`RosNode::build`] already starts the
-/// endpoints over on a fresh participant when that happens (the RustDDS discovery deadlock it
-/// documents), so this is the second guard.
-#[derive(Clone)]
-struct StartupWatchdog {
-    t0: Instant,
-    last_ms: Arc<AtomicU64>,
-    done: Arc<AtomicBool>,
-}
-
-impl StartupWatchdog {
-    const STALL_S: f64 = 15.0;
-
-    fn start() -> Self {
-        let t0 = Instant::now();
-        let last_ms = Arc::new(AtomicU64::new(0));
-        let done = Arc::new(AtomicBool::new(false));
-        let (l, d) = (Arc::clone(&last_ms), Arc::clone(&done));
-        std::thread::spawn(move || {
-            while !d.load(Ordering::SeqCst) {
-                std::thread::sleep(Duration::from_millis(250));
-                let idle = t0.elapsed().as_secs_f64() - l.load(Ordering::SeqCst) as f64 / 1e3;
-                if !d.load(Ordering::SeqCst) && idle > Self::STALL_S {
-                    tracing::error!(
-                        idle_s = idle,
-                        "start-up made no progress for {:.0} s (the middleware is stuck creating \
-                         endpoints); exiting with code {EXIT_STARTUP_STALLED} before anything \
-                         was commanded",
-                        Self::STALL_S
-                    );
-                    std::process::exit(EXIT_STARTUP_STALLED);
-                }
-            }
-        });
-        Self { t0, last_ms, done }
-    }
-
-    fn progress(&self) {
-        let ms = self.t0.elapsed().as_millis().min(u128::from(u64::MAX)) as u64;
-        self.last_ms.store(ms, Ordering::SeqCst);
-    }
-
-    fn finish(&self) {
-        self.done.store(true, Ordering::SeqCst);
-    }
-}
-
 /// Run the bridge node on `fleet` until it ends; returns how.
-pub fn run_bridge(fleet: &FleetFile, opts: BridgeRosOptions) -> anyhow::Result<Exit> {
+pub(crate) fn run_bridge(fleet: &FleetFile, opts: BridgeRosOptions) -> anyhow::Result<Exit> {
     install_signal_handler();
-    let watchdog = StartupWatchdog::start();
+    let watchdog = StartupWatchdog::start(EXIT_STARTUP_STALLED);
     // Fault injection for the launcher's restart test: the first start (the one that creates
     // the flag file) hangs like the middleware stall the watchdog exists for.
     if let Some(flag) = std::env::var_os("ANSEROIDS_FAULT_STALL_STARTUP_ONCE") {
@@ -415,7 +329,7 @@ pub fn run_bridge(fleet: &FleetFile, opts: BridgeRosOptions) -> anyhow::Result<E
 #[cfg(feature = "crazyflie")]
 fn run_crazyflie(
     fleet: &FleetFile,
-    cfg: crate::bridge::BridgeConfig,
+    cfg: BridgeConfig,
     io: &mut BridgeIo,
     opts: BridgeRosOptions,
     rate: f64,
@@ -438,7 +352,7 @@ fn run_crazyflie(
 #[cfg(not(feature = "crazyflie"))]
 fn run_crazyflie(
     _fleet: &FleetFile,
-    _cfg: crate::bridge::BridgeConfig,
+    _cfg: BridgeConfig,
     _io: &mut BridgeIo,
     _opts: BridgeRosOptions,
     _rate: f64,
@@ -451,7 +365,7 @@ fn run_crazyflie(
 
 impl LoopIo for BridgeIo {
     fn signals(&self) -> usize {
-        SIGNALS.load(Ordering::SeqCst)
+        signal_count()
     }
 
     fn receive(&mut self) -> Inputs {
@@ -498,10 +412,10 @@ impl LoopIo for BridgeIo {
     }
 
     fn publish_health(&mut self, health: &[DroneHealth]) {
-        let stamp = convert::wall_stamp();
+        let stamp = wire::wall_stamp();
         for h in health {
             if let Some(k) = self.ids.iter().position(|i| *i == h.id) {
-                if let Err(e) = self.health[k].publish(convert::health_to_msg(h, stamp.clone())) {
+                if let Err(e) = self.health[k].publish(messages::health_to_msg(h, stamp.clone())) {
                     tracing::debug!(drone = %h.id, "health publish: {e}");
                 }
             }
@@ -520,158 +434,4 @@ fn bridge_loop<B: FleetBackend>(
 ) -> anyhow::Result<Exit> {
     let (exit, _stats) = run_loop(io, &mut logic, rate_hz, &mut WallClock::new());
     Ok(exit)
-}
-
-// ------------------------------------------------------------------------------------------
-// mock_fleet
-
-struct MockIo {
-    id: DroneId,
-    pose: Publisher<PoseStamped>,
-    /// crazyswarm2's `/<id>/status`; only with `mock.battery`.
-    status: Option<Publisher<Status>>,
-    vel: Subscription<VelocityWorld>,
-    hover: Subscription<Hover>,
-    takeoff: ServiceServer<Takeoff>,
-    land: ServiceServer<Land>,
-    notify: ServiceServer<NotifySetpointsStop>,
-    emergency: ServiceServer<Empty>,
-}
-
-fn serve<S: msg::RosService>(
-    srv: &ServiceServer<S>,
-    id: &DroneId,
-    mut handle: impl FnMut(&S::Request),
-) {
-    loop {
-        match srv.try_request() {
-            Ok(Some((rid, req))) => {
-                handle(&req);
-                if let Err(e) = srv.respond(rid, S::Response::default()) {
-                    tracing::warn!(drone = %id, "service response: {e}");
-                }
-            }
-            Ok(None) => return,
-            Err(e) => {
-                tracing::warn!(drone = %id, "service request: {e}");
-                return;
-            }
-        }
-    }
-}
-
-/// Run the mock fleet node for `duration_s` s (`None` = until SIGINT/SIGTERM).
-pub fn run_mock_fleet(
-    fleet: &FleetFile,
-    cfg: MockNodeConfig,
-    duration_s: Option<f64>,
-) -> anyhow::Result<()> {
-    install_signal_handler();
-    // The same RustDDS endpoint-creation stall can hit the mock fleet (seen at 11 drones).
-    let watchdog = StartupWatchdog::start();
-    let drones: Vec<(DroneId, [f64; 3])> = fleet
-        .drones()
-        .into_iter()
-        .map(|r| (DroneId::new(r.name.clone()), r.initial_position))
-        .collect();
-    let cfg_battery = cfg.battery.is_some();
-    let mut logic = MockFleetNode::new(cfg, drones.iter().cloned());
-    let (ids, wd) = (
-        drones.iter().map(|(id, _)| id.clone()).collect::<Vec<_>>(),
-        watchdog.clone(),
-    );
-    let (_node, io) = build_node("/", "mock_fleet", move |node| {
-        let q = qos::reliable(10);
-        let mut io = Vec::new();
-        for id in &ids {
-            io.push(MockIo {
-                id: id.clone(),
-                pose: node.publisher(&format!("/{id}/pose"), &q)?,
-                status: match cfg_battery {
-                    true => Some(node.publisher(&format!("/{id}/status"), &q)?),
-                    false => None,
-                },
-                vel: node.subscription(&format!("/{id}/cmd_velocity_world"), &q)?,
-                hover: node.subscription(&format!("/{id}/cmd_hover"), &q)?,
-                takeoff: node.server(&format!("/{id}/takeoff"))?,
-                land: node.server(&format!("/{id}/land"))?,
-                notify: node.server(&format!("/{id}/notify_setpoints_stop"))?,
-                emergency: node.server(&format!("/{id}/emergency"))?,
-            });
-            wd.progress();
-        }
-        Ok(io)
-    })?;
-    watchdog.finish();
-    let t0 = Instant::now();
-    let clock = || t0.elapsed().as_secs_f64();
-    println!("READY mock_fleet drones={}", io.len());
-    tracing::info!(drones = io.len(), "mock fleet serving");
-    let mut rate = Rate::new(fleet.mock.pose_rate_hz);
-    loop {
-        let now = clock();
-        if SIGNALS.load(Ordering::SeqCst) > 0 || duration_s.is_some_and(|d| now >= d) {
-            tracing::info!("mock fleet stopping");
-            return Ok(());
-        }
-        for d in &io {
-            let id = &d.id;
-            match d.vel.try_recv_all() {
-                Ok(v) => v
-                    .iter()
-                    .for_each(|r| logic.on_velocity_world(id, &r.message, now)),
-                Err(e) => tracing::debug!(drone = %id, "cmd_velocity_world read: {e}"),
-            }
-            match d.hover.try_recv_all() {
-                Ok(v) => v.iter().for_each(|r| logic.on_hover(id, &r.message, now)),
-                Err(e) => tracing::debug!(drone = %id, "cmd_hover read: {e}"),
-            }
-            serve(&d.takeoff, id, |r| {
-                let ok = logic.on_takeoff(id, r, now);
-                tracing::info!(drone = %id, height = r.height, accepted = ok, "takeoff");
-            });
-            serve(&d.notify, id, |r| {
-                logic.on_notify_setpoints_stop(id, r, now);
-                tracing::info!(drone = %id, "notify_setpoints_stop");
-            });
-            serve(&d.land, id, |r| {
-                let ok = logic.on_land(id, r, now);
-                tracing::info!(drone = %id, height = r.height, accepted = ok, "land");
-            });
-            serve(&d.emergency, id, |_| logic.on_emergency(id, now));
-        }
-        let statuses = logic.battery_status(now);
-        if !statuses.is_empty() {
-            let stamp = convert::wall_stamp();
-            for b in statuses {
-                let Some(p) = io
-                    .iter()
-                    .find(|d| d.id == b.id)
-                    .and_then(|d| d.status.as_ref())
-                else {
-                    continue;
-                };
-                let msg = convert::status_msg(b.volts, b.flying, stamp.clone());
-                if let Err(e) = p.publish(msg) {
-                    tracing::debug!(drone = %b.id, "status publish: {e}");
-                }
-            }
-        }
-        let samples = logic.tick(now);
-        if !samples.is_empty() {
-            let stamp = convert::wall_stamp();
-            for s in samples {
-                let msg = convert::pose_to_msg(
-                    &s.pose,
-                    convert::stamp_minus(stamp.clone(), (now - s.measured_at).max(0.0)),
-                );
-                if let Some(d) = io.iter().find(|d| d.id == s.id) {
-                    if let Err(e) = d.pose.publish(msg) {
-                        tracing::debug!(drone = %s.id, "pose publish: {e}");
-                    }
-                }
-            }
-        }
-        rate.sleep();
-    }
 }

@@ -1,8 +1,9 @@
 //! Lab safety rules, as pure functions and small state machines the bridge applies every tick.
 
-use crate::command::{DroneId, DronePose};
-use crate::mapping::VelocityWorldSetpoint;
 use crate::sequencer::FlightPhase;
+use crazyswarm2::DroneId;
+use crazyswarm2::VelocityWorldSetpoint;
+use fleet::Pose;
 use serde::{Deserialize, Serialize};
 
 /// Command watchdog thresholds.
@@ -76,20 +77,20 @@ impl Default for Geofence {
 
 impl Geofence {
     /// Distance (m) by which `p` is outside the box on its worst axis; 0 inside.
-    pub fn outside_by(&self, p: &DronePose) -> f64 {
+    pub fn outside_by(&self, p: &Pose) -> f64 {
         let q = [p.x, p.y, p.z];
         (0..3)
             .map(|i| (self.min_m[i] - q[i]).max(q[i] - self.max_m[i]).max(0.0))
             .fold(0.0, f64::max)
     }
     /// True when the drone is outside by more than the margin (→ land).
-    pub fn breached(&self, p: &DronePose) -> bool {
+    pub fn breached(&self, p: &Pose) -> bool {
         !p.is_finite() || self.outside_by(p) > self.margin_m
     }
     /// Clip a setpoint so the drone, extrapolated over `lookahead_s`, stays inside: per axis, a
     /// velocity pointing out of the box is reduced to what reaches the boundary (0 at or beyond
     /// it), velocities pointing back in are kept. Returns the setpoint and whether it changed.
-    pub fn clip(&self, p: &DronePose, sp: &VelocityWorldSetpoint) -> (VelocityWorldSetpoint, bool) {
+    pub fn clip(&self, p: &Pose, sp: &VelocityWorldSetpoint) -> (VelocityWorldSetpoint, bool) {
         let la = self.lookahead_s.max(1e-3);
         let q = [p.x, p.y, p.z];
         let mut v = [sp.vx_mps, sp.vy_mps, sp.vz_mps];
@@ -148,7 +149,7 @@ impl Default for SeparationGuard {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Neighbour {
     /// Lab pose.
-    pub pose: DronePose,
+    pub pose: Pose,
     /// The velocity it is being sent this cycle before the guard (0 if hovering), lab m/s.
     pub velocity_mps: [f64; 3],
     /// It applies the guard too (flying formation under this bridge): the correction is shared.
@@ -163,7 +164,7 @@ impl SeparationGuard {
     /// changed.
     pub fn clip<'a>(
         &self,
-        p: &DronePose,
+        p: &Pose,
         sp: &VelocityWorldSetpoint,
         others: impl IntoIterator<Item = &'a Neighbour>,
     ) -> (VelocityWorldSetpoint, bool) {
@@ -375,7 +376,7 @@ mod tests {
             margin_m: 0.2,
             lookahead_s: 0.5,
         };
-        let p = DronePose {
+        let p = Pose {
             x: 0.9,
             y: 0.0,
             z: 1.0,
@@ -396,17 +397,17 @@ mod tests {
         assert_eq!(c.vy_mps, -0.5, "inward/parallel motion kept");
         assert_eq!(c.yaw_rate_radps, 0.1);
         // at the wall: outward 0, inward kept
-        let p = DronePose { x: 1.05, ..p };
+        let p = Pose { x: 1.05, ..p };
         let (c, _) = g.clip(&p, &sp);
         assert_eq!(c.vx_mps, 0.0);
         let (c, clipped) = g.clip(&p, &VelocityWorldSetpoint { vx_mps: -0.3, ..sp });
         assert!(!clipped && c.vx_mps == -0.3);
         assert!(!g.breached(&p), "0.05 m out is within the margin");
-        assert!(g.breached(&DronePose { x: 1.25, ..p }));
+        assert!(g.breached(&Pose { x: 1.25, ..p }));
     }
 
-    fn at(x: f64, y: f64) -> DronePose {
-        DronePose {
+    fn at(x: f64, y: f64) -> Pose {
+        Pose {
             x,
             y,
             z: 0.5,

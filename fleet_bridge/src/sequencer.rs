@@ -5,7 +5,7 @@
 //! `EmergencyStopped`; a drone whose link is gone becomes `Lost`. The sequencer is pure: it
 //! decides transitions; the [`crate::bridge::Bridge`] performs the backend calls they imply.
 
-use crate::command::DroneId;
+use crazyswarm2::DroneId;
 use std::collections::BTreeMap;
 
 /// Flight phase of one drone. Times are bridge time, s.

@@ -6,13 +6,15 @@
 //! - [`pacing`]: per-key rate caps and the publish schedule of event-driven nodes;
 //! - [`latency`]: latency percentiles for the periodic stats lines;
 //! - [`clock`]: [`clock::WallTime`], [`clock::MonoTime`], [`clock::Clock`] with a mock;
-//! - [`stop`], [`logging`]: process-wide signal handling and `tracing` set-up.
+//! - [`stop`], [`logging`]: process-wide signal handling and `tracing` set-up;
+//! - [`startup`]: the start-up watchdog (a stalled middleware start-up ends the process).
 
 pub mod clock;
 pub mod fleet_view;
 pub mod latency;
 pub mod logging;
 pub mod pacing;
+pub mod startup;
 pub mod stop;
 
 pub use clock::{wait_deadline, Clock, MockClock, MonoTime, SystemClock, WallTime, MAX_SLEEP};

@@ -19,27 +19,17 @@
 //! link shows up on the next command as before.
 
 use super::{BackendError, FleetBackend, LinkState, Telemetry};
-use crate::command::DroneId;
-use crate::mapping::{cflib_rs_yaw_rate_degps, HoverSetpoint, VelocityWorldSetpoint};
 use crazyflie_lib::subsystems::log::{LogPeriod, LogStream};
 use crazyflie_lib::{Crazyflie, NoTocCache, Value};
 use crazyflie_link::LinkContext;
+use crazyswarm2::firmware_units::cflib_rs_yaw_rate_degps;
+use crazyswarm2::wire::{battery_voltage_checked, BatteryError};
+use crazyswarm2::{DroneId, DroneOp, HoverSetpoint, VelocityWorldSetpoint};
 use std::collections::{BTreeMap, HashMap};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 use tokio::runtime::Handle;
 use tokio::sync::mpsc;
-
-/// Commands queued to a link task.
-#[derive(Debug, Clone, Copy)]
-enum LinkCmd {
-    Velocity(VelocityWorldSetpoint),
-    Hover(HoverSetpoint),
-    Takeoff(f64, f64),
-    Land(f64, f64),
-    Notify(u32),
-    EmergencyStop,
-}
 
 #[derive(Debug, Default)]
 struct Status {
@@ -62,13 +52,13 @@ pub enum VbatError {
     Missing,
     /// NaN/inf or outside the plausible range of a 1S LiPo.
     #[error(transparent)]
-    Implausible(#[from] crate::convert::BatteryError),
+    Implausible(#[from] BatteryError),
 }
 
 /// Battery voltage (V) of one log sample (`LogData::data`). Pure, so tested without a radio.
 pub fn vbat_from_log(data: &HashMap<String, Value>) -> Result<f64, VbatError> {
     let v = data.get(VBAT_VARIABLE).ok_or(VbatError::Missing)?;
-    Ok(crate::convert::battery_voltage_checked(v.to_f64_lossy())?)
+    Ok(battery_voltage_checked(v.to_f64_lossy())?)
 }
 
 /// What the link task does with one battery stream result. Returns false when the stream is
@@ -119,7 +109,7 @@ async fn start_vbat_log(
 }
 
 struct Link {
-    tx: mpsc::Sender<LinkCmd>,
+    tx: mpsc::Sender<DroneOp>,
     status: Arc<Mutex<Status>>,
 }
 
@@ -198,7 +188,7 @@ impl CrazyflieBackend {
         }
     }
 
-    fn queue(&mut self, id: &DroneId, cmd: LinkCmd) -> Result<(), BackendError> {
+    fn queue(&mut self, id: &DroneId, cmd: DroneOp) -> Result<(), BackendError> {
         let link = self
             .links
             .get(id)
@@ -224,9 +214,9 @@ impl CrazyflieBackend {
     }
 }
 
-async fn send(cf: &Crazyflie, cmd: LinkCmd) -> Result<(), crazyflie_lib::Error> {
+async fn send(cf: &Crazyflie, cmd: DroneOp) -> Result<(), crazyflie_lib::Error> {
     match cmd {
-        LinkCmd::Velocity(sp) => {
+        DroneOp::VelocityWorld(sp) => {
             cf.commander
                 .setpoint_velocity_world(
                     sp.vx_mps as f32,
@@ -236,7 +226,7 @@ async fn send(cf: &Crazyflie, cmd: LinkCmd) -> Result<(), crazyflie_lib::Error> 
                 )
                 .await
         }
-        LinkCmd::Hover(sp) => {
+        DroneOp::Hover(sp) => {
             cf.commander
                 .setpoint_hover(
                     sp.vx_body_mps as f32,
@@ -246,25 +236,33 @@ async fn send(cf: &Crazyflie, cmd: LinkCmd) -> Result<(), crazyflie_lib::Error> 
                 )
                 .await
         }
-        LinkCmd::Takeoff(h, d) => {
+        DroneOp::Takeoff {
+            height_m: h,
+            duration_s: d,
+        } => {
             cf.high_level_commander
                 .take_off(h as f32, None, d as f32, None)
                 .await
         }
-        LinkCmd::Land(h, d) => {
+        DroneOp::Land {
+            height_m: h,
+            duration_s: d,
+        } => {
             cf.high_level_commander
                 .land(h as f32, None, d as f32, None)
                 .await
         }
-        LinkCmd::Notify(ms) => cf.commander.notify_setpoint_stop(ms).await,
-        LinkCmd::EmergencyStop => cf.supervisor.send_emergency_stop().await,
+        DroneOp::NotifySetpointsStop {
+            remain_valid_ms: ms,
+        } => cf.commander.notify_setpoint_stop(ms).await,
+        DroneOp::EmergencyStop => cf.supervisor.send_emergency_stop().await,
     }
 }
 
 async fn run_link(
     ctx: Arc<LinkContext>,
     uri: String,
-    mut rx: mpsc::Receiver<LinkCmd>,
+    mut rx: mpsc::Receiver<DroneOp>,
     status: Arc<Mutex<Status>>,
     opts: CrazyflieOptions,
 ) -> Result<(), String> {
@@ -292,7 +290,7 @@ async fn run_link(
         }
     }
     enum Event {
-        Cmd(Option<LinkCmd>),
+        Cmd(Option<DroneOp>),
         Vbat(Result<HashMap<String, Value>, crazyflie_lib::Error>),
     }
     loop {
@@ -374,7 +372,7 @@ impl FleetBackend for CrazyflieBackend {
         sp: &VelocityWorldSetpoint,
         _now: f64,
     ) -> Result<(), BackendError> {
-        self.queue(id, LinkCmd::Velocity(*sp))
+        self.queue(id, DroneOp::VelocityWorld(*sp))
     }
     fn send_hover(
         &mut self,
@@ -382,7 +380,7 @@ impl FleetBackend for CrazyflieBackend {
         sp: &HoverSetpoint,
         _now: f64,
     ) -> Result<(), BackendError> {
-        self.queue(id, LinkCmd::Hover(*sp))
+        self.queue(id, DroneOp::Hover(*sp))
     }
     fn takeoff(
         &mut self,
@@ -391,7 +389,13 @@ impl FleetBackend for CrazyflieBackend {
         duration_s: f64,
         _now: f64,
     ) -> Result<(), BackendError> {
-        self.queue(id, LinkCmd::Takeoff(height_m, duration_s))
+        self.queue(
+            id,
+            DroneOp::Takeoff {
+                height_m,
+                duration_s,
+            },
+        )
     }
     fn land(
         &mut self,
@@ -400,7 +404,13 @@ impl FleetBackend for CrazyflieBackend {
         duration_s: f64,
         _now: f64,
     ) -> Result<(), BackendError> {
-        self.queue(id, LinkCmd::Land(height_m, duration_s))
+        self.queue(
+            id,
+            DroneOp::Land {
+                height_m,
+                duration_s,
+            },
+        )
     }
     fn notify_setpoints_stop(
         &mut self,
@@ -408,10 +418,10 @@ impl FleetBackend for CrazyflieBackend {
         remain_valid_ms: u32,
         _now: f64,
     ) -> Result<(), BackendError> {
-        self.queue(id, LinkCmd::Notify(remain_valid_ms))
+        self.queue(id, DroneOp::NotifySetpointsStop { remain_valid_ms })
     }
     fn emergency_stop(&mut self, id: &DroneId, _now: f64) -> Result<(), BackendError> {
-        self.queue(id, LinkCmd::EmergencyStop)
+        self.queue(id, DroneOp::EmergencyStop)
     }
     fn poll_telemetry(&mut self, id: &DroneId, _now: f64) -> Result<Telemetry, BackendError> {
         let Some(link) = self.links.get(id) else {

@@ -1,39 +1,9 @@
-//! A recording backend for tests: every call is logged with its time, and faults can be injected
-//! per drone.
+//! A recording backend for tests (feature `test-util`): every operation is logged with its time
+//! (connects apart, in [`FakeBackend::connects`]), and faults can be injected per drone.
 
 use super::{BackendError, FleetBackend, LinkState, Telemetry};
-use crate::command::DroneId;
-use crate::mapping::{HoverSetpoint, VelocityWorldSetpoint};
+use crazyswarm2::{DroneId, DroneOp, HoverSetpoint, VelocityWorldSetpoint};
 use std::collections::BTreeMap;
-
-/// One operation as the fake saw it.
-#[derive(Debug, Clone, PartialEq)]
-pub enum BackendOp {
-    /// `connect`.
-    Connect,
-    /// `send_velocity_world`.
-    VelocityWorld(VelocityWorldSetpoint),
-    /// `send_hover`.
-    Hover(HoverSetpoint),
-    /// `takeoff(height m, duration s)`.
-    Takeoff {
-        /// m.
-        height_m: f64,
-        /// s.
-        duration_s: f64,
-    },
-    /// `land(height m, duration s)`.
-    Land {
-        /// m.
-        height_m: f64,
-        /// s.
-        duration_s: f64,
-    },
-    /// `notify_setpoints_stop(ms)`.
-    NotifySetpointsStop(u32),
-    /// `emergency_stop`.
-    EmergencyStop,
-}
 
 /// A recorded call.
 #[derive(Debug, Clone, PartialEq)]
@@ -45,7 +15,7 @@ pub struct FakeCall {
     /// Drone.
     pub id: DroneId,
     /// What.
-    pub op: BackendOp,
+    pub op: DroneOp,
     /// Whether the call returned `Ok`.
     pub ok: bool,
 }
@@ -67,6 +37,7 @@ pub struct FakeFaults {
 #[derive(Debug, Default)]
 pub struct FakeBackend {
     calls: Vec<FakeCall>,
+    connects: Vec<(f64, DroneId, bool)>,
     faults: BTreeMap<DroneId, FakeFaults>,
     battery_v: BTreeMap<DroneId, f64>,
     connected: BTreeMap<DroneId, bool>,
@@ -85,7 +56,11 @@ impl FakeBackend {
     pub fn set_battery(&mut self, id: &DroneId, volts: f64) {
         self.battery_v.insert(id.clone(), volts);
     }
-    /// Every call so far, in order.
+    /// Every `connect` so far, in order: (bridge time s, drone, returned `Ok`).
+    pub fn connects(&self) -> &[(f64, DroneId, bool)] {
+        &self.connects
+    }
+    /// Every operation so far, in order.
     pub fn calls(&self) -> &[FakeCall] {
         &self.calls
     }
@@ -98,9 +73,9 @@ impl FakeBackend {
         self.calls.clear();
     }
 
-    fn record(&mut self, id: &DroneId, op: BackendOp, now: f64) -> Result<(), BackendError> {
+    fn fault_result(&self, id: &DroneId) -> Result<(), BackendError> {
         let f = self.faults.get(id).copied().unwrap_or_default();
-        let result = if f.link_down {
+        if f.link_down {
             Err(BackendError::LinkLost {
                 id: id.clone(),
                 reason: "injected link drop".into(),
@@ -112,7 +87,12 @@ impl FakeBackend {
             })
         } else {
             Ok(())
-        };
+        }
+    }
+
+    fn record(&mut self, id: &DroneId, op: DroneOp, now: f64) -> Result<(), BackendError> {
+        let f = self.faults.get(id).copied().unwrap_or_default();
+        let result = self.fault_result(id);
         let delivered_at = match (&result, f.lose_commands) {
             (Ok(()), false) => Some(now + f.delay_s),
             _ => None,
@@ -130,7 +110,8 @@ impl FakeBackend {
 
 impl FleetBackend for FakeBackend {
     fn connect(&mut self, id: &DroneId, now: f64) -> Result<(), BackendError> {
-        let r = self.record(id, BackendOp::Connect, now);
+        let r = self.fault_result(id);
+        self.connects.push((now, id.clone(), r.is_ok()));
         if r.is_ok() {
             self.connected.insert(id.clone(), true);
         }
@@ -142,7 +123,7 @@ impl FleetBackend for FakeBackend {
         sp: &VelocityWorldSetpoint,
         now: f64,
     ) -> Result<(), BackendError> {
-        self.record(id, BackendOp::VelocityWorld(*sp), now)
+        self.record(id, DroneOp::VelocityWorld(*sp), now)
     }
     fn send_hover(
         &mut self,
@@ -150,7 +131,7 @@ impl FleetBackend for FakeBackend {
         sp: &HoverSetpoint,
         now: f64,
     ) -> Result<(), BackendError> {
-        self.record(id, BackendOp::Hover(*sp), now)
+        self.record(id, DroneOp::Hover(*sp), now)
     }
     fn takeoff(
         &mut self,
@@ -161,7 +142,7 @@ impl FleetBackend for FakeBackend {
     ) -> Result<(), BackendError> {
         self.record(
             id,
-            BackendOp::Takeoff {
+            DroneOp::Takeoff {
                 height_m,
                 duration_s,
             },
@@ -177,7 +158,7 @@ impl FleetBackend for FakeBackend {
     ) -> Result<(), BackendError> {
         self.record(
             id,
-            BackendOp::Land {
+            DroneOp::Land {
                 height_m,
                 duration_s,
             },
@@ -190,10 +171,10 @@ impl FleetBackend for FakeBackend {
         remain_valid_ms: u32,
         now: f64,
     ) -> Result<(), BackendError> {
-        self.record(id, BackendOp::NotifySetpointsStop(remain_valid_ms), now)
+        self.record(id, DroneOp::NotifySetpointsStop { remain_valid_ms }, now)
     }
     fn emergency_stop(&mut self, id: &DroneId, now: f64) -> Result<(), BackendError> {
-        self.record(id, BackendOp::EmergencyStop, now)
+        self.record(id, DroneOp::EmergencyStop, now)
     }
     fn poll_telemetry(&mut self, id: &DroneId, _now: f64) -> Result<Telemetry, BackendError> {
         let f = self.faults.get(id).copied().unwrap_or_default();

@@ -4,16 +4,29 @@
 //! drone never stalls the others: a backend queues work per drone and reports failures later
 //! through [`FleetBackend::poll_telemetry`] if it cannot tell at once.
 
-use crate::command::DroneId;
-use crate::mapping::{HoverSetpoint, VelocityWorldSetpoint};
+//!
+//! - [`crazyswarm2`]: crazyswarm2's per-drone topics and services (fleet backends `mock` and
+//!   `crazyswarm2`), over an injected transport;
+//! - `crazyflie` (feature `crazyflie`): real Crazyflies through crazyflie-lib;
+//! - `fake`, `mock` (feature `test-util`): a recording fake with fault injection and
+//!   in-process simulated Crazyflies, for tests.
+//!
+//! Every backend is asked for the same requests, [`crazyswarm2::DroneOp`] (setpoints in SI).
+
+use ::crazyswarm2::{DroneId, HoverSetpoint, VelocityWorldSetpoint};
 
 #[cfg(feature = "crazyflie")]
 pub mod crazyflie;
+pub mod crazyswarm2;
+#[cfg(any(test, feature = "test-util"))]
 mod fake;
+#[cfg(any(test, feature = "test-util"))]
 mod mock;
 
-pub use fake::{BackendOp, FakeBackend, FakeCall, FakeFaults};
-pub use mock::{MockConfig, MockDynamics, MockFleet, MockMode};
+#[cfg(any(test, feature = "test-util"))]
+pub use fake::{FakeBackend, FakeCall, FakeFaults};
+#[cfg(any(test, feature = "test-util"))]
+pub use mock::MockFleet;
 
 /// Errors from a backend, always naming the drone.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -18,49 +18,10 @@
 //! works the same for crazyswarm2 and the mock fleet.
 
 use crate::backend::{BackendError, FleetBackend, LinkState, Telemetry};
-use crate::command::DroneId;
-use crate::convert;
-use crate::mapping::{Crazyswarm2Server, HoverSetpoint, VelocityWorldSetpoint};
+use crazyswarm2::wire as convert;
+use crazyswarm2::{Crazyswarm2Server, DroneId, DroneOp, HoverSetpoint, VelocityWorldSetpoint};
 use msg::crazyflie_interfaces::msg::{Hover, Status, VelocityWorld};
 use std::collections::{BTreeMap, VecDeque};
-
-/// A crazyswarm2 service request, in SI units.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Cs2Request {
-    /// `/<id>/takeoff`: absolute height (m) over `duration_s` (s).
-    Takeoff {
-        /// m, absolute.
-        height_m: f64,
-        /// s.
-        duration_s: f64,
-    },
-    /// `/<id>/land`: to `height_m` (m) over `duration_s` (s).
-    Land {
-        /// m.
-        height_m: f64,
-        /// s.
-        duration_s: f64,
-    },
-    /// `/<id>/notify_setpoints_stop`: last streamed setpoint stays valid `remain_valid_ms` ms.
-    NotifySetpointsStop {
-        /// ms.
-        remain_valid_ms: u32,
-    },
-    /// `/<id>/emergency` (std_srvs/Empty): motors off, drone locked until reboot.
-    Emergency,
-}
-
-impl Cs2Request {
-    /// Service name below the drone namespace.
-    pub fn service(&self) -> &'static str {
-        match self {
-            Cs2Request::Takeoff { .. } => "takeoff",
-            Cs2Request::Land { .. } => "land",
-            Cs2Request::NotifySetpointsStop { .. } => "notify_setpoints_stop",
-            Cs2Request::Emergency => "emergency",
-        }
-    }
-}
 
 /// Handle of one sent request, unique per transport.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -76,8 +37,9 @@ pub trait Cs2Transport {
     fn publish_velocity_world(&mut self, id: &DroneId, msg: VelocityWorld) -> Result<(), String>;
     /// Publish on `/<id>/cmd_hover` (the transport fills the header stamp).
     fn publish_hover(&mut self, id: &DroneId, msg: Hover) -> Result<(), String>;
-    /// Send a request without waiting. `Err` = refused at once (the drone is marked failed).
-    fn send_request(&mut self, id: &DroneId, req: &Cs2Request) -> Result<Ticket, String>;
+    /// Send a service request (takeoff, land, notify_setpoints_stop, emergency) without waiting.
+    /// `Err` = refused at once (the drone is marked failed); streamed ops are refused.
+    fn send_request(&mut self, id: &DroneId, req: &DroneOp) -> Result<Ticket, String>;
     /// Responses received since the last call.
     fn poll_responses(&mut self) -> Vec<(DroneId, Ticket)>;
     /// `/<id>/status` messages received since the last call, oldest first (none by default:
@@ -110,7 +72,7 @@ impl Default for Cs2Options {
 
 #[derive(Debug, Clone, Copy)]
 struct InFlight {
-    req: Cs2Request,
+    req: DroneOp,
     ticket: Ticket,
     sent_at: f64,
 }
@@ -118,11 +80,11 @@ struct InFlight {
 #[derive(Debug, Default)]
 struct DroneBook {
     connected: bool,
-    queue: VecDeque<Cs2Request>,
+    queue: VecDeque<DroneOp>,
     in_flight: Option<InFlight>,
     failed: Option<String>,
     last_estop_at: Option<f64>,
-    answered: Vec<Cs2Request>,
+    answered: Vec<DroneOp>,
     /// Latest plausible `/<id>/status` battery voltage, V.
     battery_v: Option<f64>,
     /// Bridge time of the last implausible-voltage warning, s (rate limit 1/s).
@@ -164,7 +126,7 @@ impl<T: Cs2Transport> Crazyswarm2Backend<T> {
         self.drones.get(id).and_then(|d| d.failed.as_deref())
     }
     /// Requests of a drone that got a response, oldest first.
-    pub fn answered(&self, id: &DroneId) -> &[Cs2Request] {
+    pub fn answered(&self, id: &DroneId) -> &[DroneOp] {
         self.drones.get(id).map_or(&[], |d| d.answered.as_slice())
     }
     /// True when no request is in flight or queued for any drone.
@@ -184,7 +146,7 @@ impl<T: Cs2Transport> Crazyswarm2Backend<T> {
             };
             match d.in_flight {
                 Some(f) if f.ticket == ticket => {
-                    tracing::debug!(drone = %id, service = f.req.service(), "response");
+                    tracing::debug!(drone = %id, service = f.req.endpoint(), "response");
                     d.in_flight = None;
                     d.failed = None;
                     d.answered.push(f.req);
@@ -217,8 +179,8 @@ impl<T: Cs2Transport> Crazyswarm2Backend<T> {
                             id: id.clone(),
                             after_s: timeout,
                         };
-                        tracing::warn!(drone = %id, service = f.req.service(), "{e}");
-                        d.failed = Some(format!("/{id}/{}: {e}", f.req.service()));
+                        tracing::warn!(drone = %id, service = f.req.endpoint(), "{e}");
+                        d.failed = Some(format!("/{id}/{}: {e}", f.req.endpoint()));
                         d.in_flight = None;
                     }
                 }
@@ -252,7 +214,7 @@ impl<T: Cs2Transport> Crazyswarm2Backend<T> {
                 Err(reason) => {
                     let e = BackendError::Refused {
                         id: id.clone(),
-                        reason: format!("/{id}/{}: {reason}", req.service()),
+                        reason: format!("/{id}/{}: {reason}", req.endpoint()),
                     };
                     tracing::warn!(drone = %id, "{e}");
                     d.failed = Some(e.to_string());
@@ -273,7 +235,7 @@ impl<T: Cs2Transport> Crazyswarm2Backend<T> {
         Ok(d)
     }
 
-    fn enqueue(&mut self, id: &DroneId, req: Cs2Request, now: f64) -> Result<(), BackendError> {
+    fn enqueue(&mut self, id: &DroneId, req: DroneOp, now: f64) -> Result<(), BackendError> {
         self.book(id)?.queue.push_back(req);
         match self.send_next(id, now) {
             Some(e) => Err(e),
@@ -345,7 +307,7 @@ impl<T: Cs2Transport> FleetBackend for Crazyswarm2Backend<T> {
     ) -> Result<(), BackendError> {
         self.enqueue(
             id,
-            Cs2Request::Takeoff {
+            DroneOp::Takeoff {
                 height_m,
                 duration_s,
             },
@@ -362,7 +324,7 @@ impl<T: Cs2Transport> FleetBackend for Crazyswarm2Backend<T> {
     ) -> Result<(), BackendError> {
         self.enqueue(
             id,
-            Cs2Request::Land {
+            DroneOp::Land {
                 height_m,
                 duration_s,
             },
@@ -376,7 +338,7 @@ impl<T: Cs2Transport> FleetBackend for Crazyswarm2Backend<T> {
         remain_valid_ms: u32,
         now: f64,
     ) -> Result<(), BackendError> {
-        self.enqueue(id, Cs2Request::NotifySetpointsStop { remain_valid_ms }, now)
+        self.enqueue(id, DroneOp::NotifySetpointsStop { remain_valid_ms }, now)
     }
 
     fn emergency_stop(&mut self, id: &DroneId, now: f64) -> Result<(), BackendError> {
@@ -391,17 +353,17 @@ impl<T: Cs2Transport> FleetBackend for Crazyswarm2Backend<T> {
             .ok_or_else(|| BackendError::UnknownDrone { id: id.clone() })?;
         // Whatever was waiting (take-off, land) must not go out after the stop.
         d.queue.clear();
-        let confirmed = d.answered.last() == Some(&Cs2Request::Emergency);
+        let confirmed = d.answered.last() == Some(&DroneOp::EmergencyStop);
         let recent = d.last_estop_at.is_some_and(|t| now - t < resend);
         if confirmed || recent {
             return Ok(());
         }
         d.last_estop_at = Some(now);
         // Even a drone that never connected gets it: stopping motors is always safe.
-        match self.transport.send_request(id, &Cs2Request::Emergency) {
+        match self.transport.send_request(id, &DroneOp::EmergencyStop) {
             Ok(ticket) => {
                 d.in_flight = Some(InFlight {
-                    req: Cs2Request::Emergency,
+                    req: DroneOp::EmergencyStop,
                     ticket,
                     sent_at: now,
                 });
@@ -445,7 +407,7 @@ mod tests {
     /// Records everything; refuses or swallows requests per drone on demand.
     #[derive(Debug, Default)]
     struct FakeTransport {
-        sent: Vec<(DroneId, Cs2Request, Ticket)>,
+        sent: Vec<(DroneId, DroneOp, Ticket)>,
         vel: Vec<(DroneId, VelocityWorld)>,
         refuse: Vec<DroneId>,
         unready: Vec<DroneId>,
@@ -464,7 +426,7 @@ mod tests {
                 .collect();
             self.inbox.extend(answers);
         }
-        fn sent_for(&self, id: &DroneId) -> Vec<Cs2Request> {
+        fn sent_for(&self, id: &DroneId) -> Vec<DroneOp> {
             self.sent
                 .iter()
                 .filter(|(i, _, _)| i == id)
@@ -491,7 +453,7 @@ mod tests {
         fn publish_hover(&mut self, _id: &DroneId, _msg: Hover) -> Result<(), String> {
             Ok(())
         }
-        fn send_request(&mut self, id: &DroneId, req: &Cs2Request) -> Result<Ticket, String> {
+        fn send_request(&mut self, id: &DroneId, req: &DroneOp) -> Result<Ticket, String> {
             if self.refuse.contains(id) {
                 return Err("injected refusal".into());
             }
@@ -538,7 +500,7 @@ mod tests {
         assert!(b.land(&a, 0.0, 3.0, 1.0).is_ok());
         assert_eq!(
             b.transport().sent_for(&a),
-            vec![Cs2Request::NotifySetpointsStop { remain_valid_ms: 0 }],
+            vec![DroneOp::NotifySetpointsStop { remain_valid_ms: 0 }],
             "land must not be on the wire before notify is answered"
         );
         b.transport_mut().answer_all(&DroneId::from("none"));
@@ -546,8 +508,8 @@ mod tests {
         assert_eq!(
             b.transport().sent_for(&a),
             vec![
-                Cs2Request::NotifySetpointsStop { remain_valid_ms: 0 },
-                Cs2Request::Land {
+                DroneOp::NotifySetpointsStop { remain_valid_ms: 0 },
+                DroneOp::Land {
                     height_m: 0.0,
                     duration_s: 3.0
                 }
@@ -620,8 +582,8 @@ mod tests {
         assert_eq!(
             sent,
             vec![
-                Cs2Request::NotifySetpointsStop { remain_valid_ms: 0 },
-                Cs2Request::Emergency
+                DroneOp::NotifySetpointsStop { remain_valid_ms: 0 },
+                DroneOp::EmergencyStop
             ],
             "sent at once, once; the queued land is dropped"
         );
@@ -705,9 +667,11 @@ mod tests {
     /// bridge low-battery rule → notify-stop, land, drop-out; the other drone flies on.
     #[test]
     fn low_battery_on_status_lands_that_drone_and_the_other_keeps_flying() {
-        use crate::bridge::{Bridge, BridgeConfig, DroneConfig};
-        use crate::command::{DronePose, UnicycleCommand};
+        use crate::command::UnicycleCommand;
+        use crate::config::{BridgeConfig, DroneConfig};
         use crate::sequencer::FlightPhase;
+        use crate::supervisor::Bridge;
+        use fleet::Pose;
         let (a, bb) = (DroneId::from("a"), DroneId::from("b"));
         let cfg = BridgeConfig::with_drones(
             [&a, &bb]
@@ -730,7 +694,7 @@ mod tests {
             v_mps: 0.3,
             omega_radps: 0.0,
         };
-        let pose = |y: f64| DronePose {
+        let pose = |y: f64| Pose {
             x: 0.0,
             y,
             z: 0.5,
@@ -761,7 +725,7 @@ mod tests {
             tr.answer_all(&DroneId::from("none"));
         }
         let sent_b = bridge.backend().transport().sent_for(&bb);
-        let services: Vec<&str> = sent_b.iter().map(|r| r.service()).collect();
+        let services: Vec<&str> = sent_b.iter().map(|r| r.endpoint()).collect();
         assert_eq!(
             services,
             vec!["takeoff", "notify_setpoints_stop", "land"],

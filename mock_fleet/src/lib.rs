@@ -1,4 +1,4 @@
-//! `mock_fleet` node entry point: [`NodeArgs`] and [`run`].
+//! `mock_fleet`: the node that plays crazyswarm2 for simulated Crazyflies; [`NodeArgs`], [`run`].
 //!
 //! Plays a crazyswarm2 server for every enabled drone of the fleet file: serves `/<id>/takeoff`,
 //! `/<id>/land`, `/<id>/notify_setpoints_stop`, `/<id>/emergency`; subscribes
@@ -10,12 +10,18 @@
 //! at 2 Hz, so the bridge's low-battery landing runs on the same telemetry path as with
 //! crazyswarm2. Prints `READY mock_fleet drones=N` on stdout once its
 //! services exist. Exit code 0 on SIGINT/SIGTERM or after `--duration`, 1 on error.
+//!
+//! - [`logic`]: [`logic::MockFleetNode`], pure and clock-injected;
+//! - `ros`: the only module touching `ros_io`.
 
-use crate::mapping::Crazyswarm2Server;
-use crate::mock_node::MockNodeConfig;
+pub mod logic;
+mod ros;
+
+use crate::logic::MockNodeConfig;
 use crate::ros::run_mock_fleet;
 use anyhow::Context as _;
 use clap::Parser;
+use crazyswarm2::Crazyswarm2Server;
 use fleet::FleetFile;
 use std::path::PathBuf;
 

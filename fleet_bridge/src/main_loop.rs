@@ -9,9 +9,9 @@
 //! figures when it ends, so a run shows whether the bridge itself ever stalled.
 
 use crate::backend::FleetBackend;
-use crate::bridge_node::{BridgeNode, Exit};
-use crate::command::DroneId;
+use crate::node::{BridgeNode, Exit};
 use crate::safety::DroneHealth;
+use crazyswarm2::DroneId;
 use msg::geometry_msgs::msg::{PoseStamped, Twist};
 use std::collections::BTreeMap;
 use std::time::Instant;

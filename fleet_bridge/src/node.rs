@@ -3,56 +3,16 @@
 //! clock-injected (`now` in s on the node's monotonic clock); `crate::ros` does the I/O.
 
 use crate::backend::FleetBackend;
-use crate::bridge::{Bridge, BridgeConfig, ConfigError, DroneConfig, TickReport};
-use crate::command::{DroneId, DronePose, UnicycleCommand};
-use crate::convert;
-use crate::mapping::LabFrame;
-use crate::mock_node::WarnLimiter;
-use crate::safety::{DroneHealth, Geofence};
-use fleet::FleetFile;
+use crate::command::UnicycleCommand;
+use crate::messages;
+use crate::safety::DroneHealth;
+use crate::supervisor::{Bridge, TickReport};
+use crazyswarm2::DroneId;
+use fleet::Pose;
 use msg::geometry_msgs::msg::{PoseStamped, Twist};
+use node_kit::pacing::RateCap;
+use ros_io::convert;
 use std::collections::BTreeMap;
-
-/// Bridge configuration from a fleet file: every enabled drone at `lab.flight_height_m`,
-/// take-off over `lab.takeoff_s`, the lab frame, the separation guard (`lab.separation_m`), the
-/// geofence (library default box if the file has none) and each drone's `voltage_critical`.
-pub fn bridge_config_from_fleet(f: &FleetFile) -> Result<BridgeConfig, ConfigError> {
-    let drones = f
-        .drones()
-        .into_iter()
-        .map(|r| DroneConfig {
-            id: DroneId::new(r.name.clone()),
-            flight_height_m: f.lab.flight_height_m,
-            battery_critical_v: r.battery_critical_v,
-        })
-        .collect();
-    let mut cfg = BridgeConfig::with_drones(drones);
-    cfg.frame = LabFrame {
-        origin_x_m: f.lab.origin[0],
-        origin_y_m: f.lab.origin[1],
-        heading_rad: f.lab.heading_rad,
-        scale: f.lab.scale,
-    };
-    cfg.takeoff_duration_s = f.lab.takeoff_s;
-    cfg.separation.radius_m = f.lab.separation_m;
-    match f.lab.geofence {
-        Some(g) => {
-            cfg.geofence = Geofence {
-                min_m: g.min,
-                max_m: g.max,
-                margin_m: g.margin_m,
-                ..Geofence::default()
-            }
-        }
-        None => tracing::warn!(
-            "fleet file has no lab.geofence: using the default box {:?}..{:?} m",
-            cfg.geofence.min_m,
-            cfg.geofence.max_m
-        ),
-    }
-    cfg.validate()?;
-    Ok(cfg)
-}
 
 /// How a run ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -120,8 +80,9 @@ pub struct BridgeNode<B: FleetBackend> {
     bridge: Bridge<B>,
     opts: RunOptions,
     cmds: Vec<(DroneId, UnicycleCommand, f64)>,
-    poses: BTreeMap<DroneId, DronePose>,
-    warn: WarnLimiter,
+    poses: BTreeMap<DroneId, Pose>,
+    /// At most one warning per second per drone and kind.
+    warn: RateCap,
     last_health: Option<f64>,
     formation_since: Option<f64>,
     landing_since: Option<f64>,
@@ -137,7 +98,7 @@ impl<B: FleetBackend> BridgeNode<B> {
             opts,
             cmds: Vec::new(),
             poses: BTreeMap::new(),
-            warn: WarnLimiter::default(),
+            warn: RateCap::new(1.0, 1),
             last_health: None,
             formation_since: None,
             landing_since: None,
@@ -166,10 +127,10 @@ impl<B: FleetBackend> BridgeNode<B> {
     }
     /// `/<id>/cmd_vel` received at `now` (the stamp: Twist has no header).
     pub fn on_twist(&mut self, id: &DroneId, t: &Twist, now: f64) {
-        match convert::twist_to_command(t) {
+        match messages::twist_to_command(t) {
             Some(c) => self.cmds.push((id.clone(), c, now)),
             None => {
-                if self.warn.allow(&format!("cmd/{id}"), now) {
+                if self.warn.try_acquire(&format!("cmd/{id}"), now) {
                     tracing::warn!(drone = %id, "non-finite cmd_vel dropped");
                 }
             }
@@ -183,7 +144,7 @@ impl<B: FleetBackend> BridgeNode<B> {
                 self.poses.insert(id.clone(), p);
             }
             Err(e) => {
-                if self.warn.allow(&format!("pose/{id}"), now) {
+                if self.warn.try_acquire(&format!("pose/{id}"), now) {
                     tracing::warn!(drone = %id, "pose dropped: {e}");
                 }
             }
@@ -202,7 +163,7 @@ impl<B: FleetBackend> BridgeNode<B> {
         }
     }
     /// Latest pose of a drone (lab frame).
-    pub fn pose(&self, id: &DroneId) -> Option<DronePose> {
+    pub fn pose(&self, id: &DroneId) -> Option<Pose> {
         self.poses.get(id).copied()
     }
 
@@ -212,8 +173,7 @@ impl<B: FleetBackend> BridgeNode<B> {
             self.bridge.emergency_stop(now);
             self.estop_at = Some(now);
         }
-        let poses: Vec<(DroneId, DronePose)> =
-            self.poses.iter().map(|(k, v)| (k.clone(), *v)).collect();
+        let poses: Vec<(DroneId, Pose)> = self.poses.iter().map(|(k, v)| (k.clone(), *v)).collect();
         let cmds = std::mem::take(&mut self.cmds);
         let report = self.bridge.tick(now, &cmds, &poses);
 
@@ -267,8 +227,10 @@ impl<B: FleetBackend> BridgeNode<B> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::backend::{BackendOp, FakeBackend};
+    use crate::backend::FakeBackend;
+    use crate::config::{BridgeConfig, DroneConfig};
     use crate::sequencer::FlightPhase;
+    use crazyswarm2::DroneOp;
     use msg::builtin_interfaces::msg::Time;
 
     fn node(duration_s: Option<f64>) -> BridgeNode<FakeBackend> {
@@ -298,7 +260,7 @@ mod tests {
 
     fn pose(yaw: f64) -> PoseStamped {
         convert::pose_to_msg(
-            &DronePose {
+            &Pose {
                 x: 0.0,
                 y: 0.0,
                 z: 0.5,
@@ -347,7 +309,7 @@ mod tests {
             .backend()
             .calls_for(&id)
             .filter_map(|c| match c.op {
-                BackendOp::VelocityWorld(sp) => Some(sp),
+                DroneOp::VelocityWorld(sp) => Some(sp),
                 _ => None,
             })
             .last();
@@ -393,14 +355,14 @@ mod tests {
             .filter(|o| {
                 matches!(
                     o,
-                    BackendOp::NotifySetpointsStop(_) | BackendOp::Land { .. }
+                    DroneOp::NotifySetpointsStop { .. } | DroneOp::Land { .. }
                 )
             })
             .collect();
         assert!(
             matches!(
                 ops.as_slice(),
-                [BackendOp::NotifySetpointsStop(_), BackendOp::Land { .. }]
+                [DroneOp::NotifySetpointsStop { .. }, DroneOp::Land { .. }]
             ),
             "{ops:?}"
         );
@@ -431,7 +393,7 @@ mod tests {
                 n.bridge()
                     .backend()
                     .calls_for(&id)
-                    .any(|c| c.op == BackendOp::EmergencyStop && c.t == 1.51),
+                    .any(|c| c.op == DroneOp::EmergencyStop && c.t == 1.51),
                 "{id} not stopped within one cycle"
             );
             assert_eq!(n.bridge().phase(&id), Some(FlightPhase::EmergencyStopped));

@@ -1,4 +1,4 @@
-//! The node's own loop (`bridge_loop::run_loop`, the function `fleet_bridge` runs) with the
+//! The node's own loop (`main_loop::run_loop`, the function `fleet_bridge` runs) with the
 //! crazyswarm2 backend over a scripted transport and a simulated clock: while cf2 lands for low
 //! battery and its `notify_setpoints_stop`/`land` are answered late or never, every other drone's
 //! `cmd_velocity_world` keeps its 100 Hz cadence. A Crazyflie levels off after 500 ms without a
@@ -11,18 +11,17 @@
 //! Startup with missing services: a drone whose crazyswarm2 services were not found is reported
 //! and stays on the ground, never commanded; the others fly.
 
-use fleet_bridge::bridge_loop::{run_loop, Clock, Inputs, LoopIo, LoopStats};
-use fleet_bridge::bridge_node::{BridgeNode, Exit, RunOptions};
-use fleet_bridge::convert;
-use fleet_bridge::cs2::{Cs2Request, Ticket};
+use crazyswarm2::DroneOp;
+use fleet::Pose;
+use fleet_bridge::backend::crazyswarm2::{Crazyswarm2Backend, Cs2Options, Cs2Transport, Ticket};
+use fleet_bridge::main_loop::{run_loop, Clock, Inputs, LoopIo, LoopStats};
+use fleet_bridge::node::{BridgeNode, Exit, RunOptions};
 use fleet_bridge::safety::DroneHealth;
-use fleet_bridge::{
-    Bridge, BridgeConfig, Crazyswarm2Backend, Cs2Options, Cs2Transport, DroneConfig, DroneId,
-    DronePose, FlightPhase,
-};
+use fleet_bridge::{Bridge, BridgeConfig, DroneConfig, DroneId, FlightPhase};
 use msg::builtin_interfaces::msg::Time;
 use msg::crazyflie_interfaces::msg::{Hover, Status, VelocityWorld};
 use msg::geometry_msgs::msg::Twist;
+use ros_io::convert;
 use std::cell::Cell;
 use std::rc::Rc;
 
@@ -80,7 +79,7 @@ struct ScriptedServer {
     /// (time, drone) of every `cmd_hover`.
     hover: Vec<(f64, DroneId)>,
     /// (time, drone, request) of every request sent.
-    requests: Vec<(f64, DroneId, Cs2Request)>,
+    requests: Vec<(f64, DroneId, DroneOp)>,
     last_status: f64,
     /// Drones whose services were not found at startup.
     missing: Vec<DroneId>,
@@ -117,10 +116,10 @@ impl Cs2Transport for ScriptedServer {
         self.hover.push((self.clock.t(), id.clone()));
         Ok(())
     }
-    fn send_request(&mut self, id: &DroneId, req: &Cs2Request) -> Result<Ticket, String> {
+    fn send_request(&mut self, id: &DroneId, req: &DroneOp) -> Result<Ticket, String> {
         let landing = matches!(
             req,
-            Cs2Request::Land { .. } | Cs2Request::NotifySetpointsStop { .. }
+            DroneOp::Land { .. } | DroneOp::NotifySetpointsStop { .. }
         );
         let delay = match (id.as_str() == "cf2" && landing, self.cf2) {
             (false, _) => Some(0.0),
@@ -185,7 +184,7 @@ impl LoopIo for ScriptedIo {
         twist.linear.x = 0.3;
         let mut inputs = Inputs::default();
         for (i, d) in DRONES.iter().enumerate() {
-            let pose = DronePose {
+            let pose = Pose {
                 x: 0.0,
                 y: -1.0 + 0.5 * i as f64,
                 z: 0.5,
@@ -287,7 +286,7 @@ fn cf2_services(server: &ScriptedServer) -> Vec<(f64, &'static str)> {
         .requests
         .iter()
         .filter(|(_, d, _)| d.as_str() == "cf2")
-        .map(|(t, _, r)| (*t, r.service()))
+        .map(|(t, _, r)| (*t, r.endpoint()))
         .collect()
 }
 

@@ -1,9 +1,12 @@
 //! Bridge behaviours through FakeBackend (and a closed loop through MockFleet).
 
-use fleet_bridge::backend::{BackendOp, FakeBackend, FakeFaults, MockConfig, MockFleet};
+use crazyswarm2::sim::MockConfig;
+use crazyswarm2::DroneOp;
+use fleet::Pose;
+use fleet_bridge::backend::{FakeBackend, FakeFaults, MockFleet};
 use fleet_bridge::safety::{SafetyReason, SentKind};
 use fleet_bridge::{
-    Bridge, BridgeConfig, DroneConfig, DroneId, DronePose, FlightPhase, TickReport, UnicycleCommand,
+    Bridge, BridgeConfig, DroneConfig, DroneId, FlightPhase, TickReport, UnicycleCommand,
 };
 
 const DT: f64 = 0.02; // 50 Hz bridge cycle
@@ -25,8 +28,8 @@ fn config() -> BridgeConfig {
     )
 }
 
-fn pose_at(x: f64) -> DronePose {
-    DronePose {
+fn pose_at(x: f64) -> Pose {
+    Pose {
         x,
         y: 0.0,
         z: 1.0,
@@ -34,7 +37,7 @@ fn pose_at(x: f64) -> DronePose {
     }
 }
 
-fn poses() -> Vec<(DroneId, DronePose)> {
+fn poses() -> Vec<(DroneId, Pose)> {
     ids()
         .into_iter()
         .enumerate()
@@ -86,7 +89,7 @@ fn to_formation(b: &mut Bridge<FakeBackend>) -> f64 {
     panic!("no formation within 10 s");
 }
 
-fn ops_for(b: &Bridge<FakeBackend>, id: &str, after: f64) -> Vec<BackendOp> {
+fn ops_for(b: &Bridge<FakeBackend>, id: &str, after: f64) -> Vec<DroneOp> {
     let id = DroneId::from(id);
     b.backend()
         .calls_for(&id)
@@ -103,10 +106,17 @@ fn takeoff_to_each_height_then_formation_streams_velocity_world() {
         (t - 3.0).abs() < 2.0 * DT,
         "formation after takeoff 2.5 s + settle 0.5 s, at {t}"
     );
+    let connects = b.backend().connects();
+    assert!(
+        connects
+            .iter()
+            .any(|(t, id, ok)| id.as_str() == "a" && *ok && *t == 0.0),
+        "a connected first: {connects:?}"
+    );
     let first = ops_for(&b, "a", 0.0);
     assert_eq!(
-        first[1],
-        BackendOp::Takeoff {
+        first[0],
+        DroneOp::Takeoff {
             height_m: 1.0,
             duration_s: 2.5
         }
@@ -116,7 +126,7 @@ fn takeoff_to_each_height_then_formation_streams_velocity_world() {
         assert_eq!(h.sent, SentKind::VelocityWorld, "{h:?}");
     }
     match ops_for(&b, "a", t + DT).last() {
-        Some(BackendOp::VelocityWorld(sp)) => {
+        Some(DroneOp::VelocityWorld(sp)) => {
             assert!(
                 (sp.vx_mps - 0.2).abs() < 1e-9
                     && sp.vy_mps.abs() < 1e-9
@@ -177,8 +187,8 @@ fn landing_sends_notify_setpoints_stop_before_land_for_every_drone() {
         assert_eq!(
             ops,
             vec![
-                BackendOp::NotifySetpointsStop(0),
-                BackendOp::Land {
+                DroneOp::NotifySetpointsStop { remain_valid_ms: 0 },
+                DroneOp::Land {
                     height_m: 0.0,
                     duration_s: 3.0
                 }
@@ -207,7 +217,7 @@ fn geofence_clips_at_boundary_and_lands_a_drone_far_outside() {
     let r = b.tick(t + DT, &cmds(t + DT), &p);
     assert_eq!(health(&r, "a").reason, Some(SafetyReason::GeofenceClip));
     match ops_for(&b, "a", t + DT).last() {
-        Some(BackendOp::VelocityWorld(sp)) => {
+        Some(DroneOp::VelocityWorld(sp)) => {
             assert!((sp.vx_mps - 0.01 / 0.3).abs() < 1e-9, "{sp:?}")
         }
         other => panic!("{other:?}"),
@@ -235,7 +245,7 @@ fn two_drones_inside_the_separation_radius_are_pushed_apart_sharing_the_correcti
     let t = to_formation(&mut b);
     let r = b.tick(t + DT, &into_b(t + DT), &p);
     let last_vx = |b: &Bridge<FakeBackend>, id: &str| match ops_for(b, id, t + DT).last() {
-        Some(BackendOp::VelocityWorld(sp)) => sp.vx_mps,
+        Some(DroneOp::VelocityWorld(sp)) => sp.vx_mps,
         other => panic!("{id}: {other:?}"),
     };
     // the pair must separate at (0.15 − 0.3) / 0.5 = 0.3 m/s; closing at 0.2, so each takes
@@ -262,7 +272,7 @@ fn two_drones_inside_the_separation_radius_are_pushed_apart_sharing_the_correcti
     let r = b.tick(t + DT, &into_b(t + DT), &p);
     assert_eq!(health(&r, "a").reason, None);
     match ops_for(&b, "a", t + DT).last() {
-        Some(BackendOp::VelocityWorld(sp)) => assert!((sp.vx_mps - 0.2).abs() < 1e-9),
+        Some(DroneOp::VelocityWorld(sp)) => assert!((sp.vx_mps - 0.2).abs() < 1e-9),
         other => panic!("{other:?}"),
     }
 }
@@ -284,7 +294,7 @@ fn emergency_stop_cuts_every_drone_within_one_tick_and_repeats() {
     for id in ["a", "b", "c"] {
         assert_eq!(
             ops_for(&b, id, t).last(),
-            Some(&BackendOp::EmergencyStop),
+            Some(&DroneOp::EmergencyStop),
             "{id} stopped at once"
         );
     }
@@ -297,7 +307,7 @@ fn emergency_stop_cuts_every_drone_within_one_tick_and_repeats() {
     // nothing but e-stops after the stop
     assert!(b.backend().calls()[before..]
         .iter()
-        .all(|c| c.op == BackendOp::EmergencyStop));
+        .all(|c| c.op == DroneOp::EmergencyStop));
 }
 
 #[test]
@@ -417,13 +427,13 @@ fn lost_commands_are_invisible_but_delayed_ones_are_recorded_with_delivery_time(
 
 #[test]
 fn closed_loop_with_mock_fleet_takes_off_flies_and_lands_everyone() {
-    let start: Vec<(DroneId, DronePose)> = ids()
+    let start: Vec<(DroneId, Pose)> = ids()
         .into_iter()
         .enumerate()
         .map(|(i, id)| {
             (
                 id,
-                DronePose {
+                Pose {
                     x: i as f64 * 0.5 - 0.5,
                     ..Default::default()
                 },
@@ -494,7 +504,7 @@ fn head_on_closest_approach_m(separation_radius_m: f64) -> f64 {
             let y = if id.as_str() == "c" { 1.5 } else { 0.0 };
             (
                 id.clone(),
-                DronePose {
+                Pose {
                     x: *x,
                     y,
                     z: 0.0,

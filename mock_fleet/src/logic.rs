@@ -2,13 +2,14 @@
 //! clock-injected (`now` in s on the node's monotonic clock); `crate::ros` feeds it messages and
 //! publishes what [`MockFleetNode::tick`] returns.
 
-use crate::backend::{MockConfig, MockDynamics};
-use crate::command::{DroneId, DronePose};
-use crate::convert;
-use crate::mapping::Crazyswarm2Server;
+use crazyswarm2::sim::{MockConfig, MockDynamics};
+use crazyswarm2::wire as convert;
+use crazyswarm2::{Crazyswarm2Server, DroneId};
 use fleet::fleet_file::MockBatteryConfig;
+use fleet::Pose;
 use msg::crazyflie_interfaces::msg::{Hover, VelocityWorld};
 use msg::crazyflie_interfaces::srv::{LandRequest, NotifySetpointsStopRequest, TakeoffRequest};
+use node_kit::pacing::RateCap;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::collections::{BTreeMap, VecDeque};
@@ -70,28 +71,9 @@ pub struct PoseSample {
     /// Drone.
     pub id: DroneId,
     /// Measured pose (lab ENU, m, rad), noise included.
-    pub pose: DronePose,
+    pub pose: Pose,
     /// Measurement time on the node clock, s (earlier than now by the latency).
     pub measured_at: f64,
-}
-
-/// Rate limit for warnings: at most one per `period_s` per key.
-#[derive(Debug, Clone, Default)]
-pub struct WarnLimiter {
-    last: BTreeMap<String, f64>,
-}
-
-impl WarnLimiter {
-    /// True (and remembered) when a warning for `key` may be logged at `now` s (1 s period).
-    pub fn allow(&mut self, key: &str, now: f64) -> bool {
-        match self.last.get(key) {
-            Some(&t) if now - t < 1.0 => false,
-            _ => {
-                self.last.insert(key.to_owned(), now);
-                true
-            }
-        }
-    }
 }
 
 /// The mock fleet.
@@ -102,7 +84,8 @@ pub struct MockFleetNode {
     rng: ChaCha8Rng,
     pipeline: VecDeque<PoseSample>,
     last_step: Option<f64>,
-    warn: WarnLimiter,
+    /// At most one warning per second per drone and kind.
+    warn: RateCap,
     next_status: f64,
 }
 
@@ -112,7 +95,7 @@ impl MockFleetNode {
         let drones = drones
             .into_iter()
             .map(|(id, p)| {
-                let pose = DronePose {
+                let pose = Pose {
                     x: p[0],
                     y: p[1],
                     z: p[2].max(0.0),
@@ -128,7 +111,7 @@ impl MockFleetNode {
             rng,
             pipeline: VecDeque::new(),
             last_step: None,
-            warn: WarnLimiter::default(),
+            warn: RateCap::new(1.0, 1),
             next_status: 0.0,
         }
     }
@@ -169,7 +152,7 @@ impl MockFleetNode {
                 }
             }
             None => {
-                if self.warn.allow(&format!("vw/{id}"), now) {
+                if self.warn.try_acquire(&format!("vw/{id}"), now) {
                     tracing::warn!(drone = %id, "non-finite VelocityWorld dropped");
                 }
             }
@@ -184,7 +167,7 @@ impl MockFleetNode {
                 }
             }
             None => {
-                if self.warn.allow(&format!("hover/{id}"), now) {
+                if self.warn.try_acquire(&format!("hover/{id}"), now) {
                     tracing::warn!(drone = %id, "non-finite Hover dropped");
                 }
             }
@@ -351,7 +334,7 @@ mod tests {
         last
     }
 
-    fn pose_of(s: &[PoseSample], id: &str) -> DronePose {
+    fn pose_of(s: &[PoseSample], id: &str) -> Pose {
         s.iter()
             .find(|p| p.id.as_str() == id)
             .map(|p| p.pose)
@@ -364,7 +347,7 @@ mod tests {
         let s = n.tick(0.0);
         assert_eq!(
             pose_of(&s, "cf1"),
-            DronePose {
+            Pose {
                 x: 0.0,
                 y: -1.0,
                 z: 0.0,
@@ -458,7 +441,7 @@ mod tests {
         n.on_velocity_world(&id, &m, 0.0);
         assert_eq!(
             n.drone(&id).map(|d| d.mode()),
-            Some(crate::backend::MockMode::Idle)
+            Some(crazyswarm2::sim::MockMode::Idle)
         );
         n.on_emergency(&id, 0.1);
         assert!(n.drone(&id).is_some_and(|d| d.is_locked()));

@@ -1,0 +1,234 @@
+//! The bridge's configuration ([`BridgeConfig`]): drones, lab frame, timing and every safety
+//! limit, validated once; [`bridge_config_from_fleet`] builds it from a fleet file.
+
+use crate::mapping::AltitudeHold;
+use crate::safety::{BatteryConfig, Geofence, SeparationGuard, WatchdogConfig};
+use crazyswarm2::DroneId;
+use fleet::{FleetFile, LabFrame};
+use serde::{Deserialize, Serialize};
+
+/// One drone in the bridge configuration.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DroneConfig {
+    /// Name (crazyflies.yaml key).
+    pub id: DroneId,
+    /// Flight height, m above the lab floor.
+    pub flight_height_m: f64,
+    /// Per-drone critical battery voltage, V (overrides `battery.critical_v`).
+    #[serde(default)]
+    pub battery_critical_v: Option<f64>,
+}
+
+/// Bridge configuration.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BridgeConfig {
+    /// Drones to fly.
+    pub drones: Vec<DroneConfig>,
+    /// Model plane placement in the lab.
+    #[serde(default)]
+    pub frame: LabFrame,
+    /// Altitude hold used while streaming.
+    #[serde(default)]
+    pub altitude: AltitudeHold,
+    /// High-level take-off duration, s.
+    #[serde(default = "default_takeoff_s")]
+    pub takeoff_duration_s: f64,
+    /// High-level land duration, s.
+    #[serde(default = "default_land_s")]
+    pub land_duration_s: f64,
+    /// Height the land segment ends at, m.
+    #[serde(default)]
+    pub land_height_m: f64,
+    /// Extra wait after a high-level segment, s.
+    #[serde(default = "default_settle_s")]
+    pub settle_s: f64,
+    /// Command watchdog.
+    #[serde(default)]
+    pub watchdog: WatchdogConfig,
+    /// Geofence box.
+    #[serde(default)]
+    pub geofence: Geofence,
+    /// Keep-out radius around every other airborne drone.
+    #[serde(default)]
+    pub separation: SeparationGuard,
+    /// Battery rule.
+    #[serde(default)]
+    pub battery: BatteryConfig,
+    /// A drone whose backend calls keep failing this long is dropped as lost, s.
+    #[serde(default = "default_link_timeout_s")]
+    pub link_timeout_s: f64,
+    /// `remain_valid_ms` passed with notify-setpoints-stop before landing, ms.
+    #[serde(default)]
+    pub notify_stop_remain_valid_ms: u32,
+}
+
+fn default_takeoff_s() -> f64 {
+    2.5
+}
+fn default_land_s() -> f64 {
+    3.0
+}
+fn default_settle_s() -> f64 {
+    0.5
+}
+fn default_link_timeout_s() -> f64 {
+    1.0
+}
+
+/// Invalid bridge configuration.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ConfigError {
+    /// A field is out of range.
+    #[error("bridge config: {field}: {reason}")]
+    Invalid {
+        /// Field path.
+        field: String,
+        /// Why.
+        reason: String,
+    },
+}
+
+impl BridgeConfig {
+    /// Config with defaults for the given drones.
+    pub fn with_drones(drones: Vec<DroneConfig>) -> Self {
+        Self {
+            drones,
+            frame: LabFrame::default(),
+            altitude: AltitudeHold::default(),
+            takeoff_duration_s: default_takeoff_s(),
+            land_duration_s: default_land_s(),
+            land_height_m: 0.0,
+            settle_s: default_settle_s(),
+            watchdog: WatchdogConfig::default(),
+            geofence: Geofence::default(),
+            separation: SeparationGuard::default(),
+            battery: BatteryConfig::default(),
+            link_timeout_s: default_link_timeout_s(),
+            notify_stop_remain_valid_ms: 0,
+        }
+    }
+    /// Check ranges (finite, positive durations, non-empty box, unique drones).
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let bad = |field: &str, reason: &str| {
+            Err(ConfigError::Invalid {
+                field: field.into(),
+                reason: reason.into(),
+            })
+        };
+        let pos = |x: f64| x.is_finite() && x > 0.0;
+        if self.drones.is_empty() {
+            return bad("drones", "no drones");
+        }
+        let mut seen = std::collections::BTreeSet::new();
+        for (i, d) in self.drones.iter().enumerate() {
+            if !seen.insert(&d.id) {
+                return bad(&format!("drones[{i}].id"), "duplicate drone");
+            }
+            if !pos(d.flight_height_m) {
+                return bad(
+                    &format!("drones[{i}].flight_height_m"),
+                    "must be finite and > 0",
+                );
+            }
+            if d.battery_critical_v.is_some_and(|v| !pos(v)) {
+                return bad(
+                    &format!("drones[{i}].battery_critical_v"),
+                    "must be finite and > 0",
+                );
+            }
+        }
+        let f = &self.frame;
+        if !(pos(f.scale)
+            && f.origin_x_m.is_finite()
+            && f.origin_y_m.is_finite()
+            && f.heading_rad.is_finite())
+        {
+            return bad("frame", "origin/heading must be finite and scale > 0");
+        }
+        if !(pos(self.altitude.kp_per_s) && pos(self.altitude.vz_max_mps)) {
+            return bad("altitude", "kp_per_s and vz_max_mps must be > 0");
+        }
+        for (name, v) in [
+            ("takeoff_duration_s", self.takeoff_duration_s),
+            ("land_duration_s", self.land_duration_s),
+            ("link_timeout_s", self.link_timeout_s),
+            ("watchdog.hover_after_s", self.watchdog.hover_after_s),
+            ("watchdog.land_after_s", self.watchdog.land_after_s),
+            ("geofence.lookahead_s", self.geofence.lookahead_s),
+            ("battery.critical_v", self.battery.critical_v),
+        ] {
+            if !pos(v) {
+                return bad(name, "must be finite and > 0");
+            }
+        }
+        let non_negative = |x: f64| x.is_finite() && x >= 0.0;
+        if !non_negative(self.settle_s) || !non_negative(self.battery.debounce_s) {
+            return bad("settle_s/battery.debounce_s", "must be finite and >= 0");
+        }
+        if !(self.land_height_m.is_finite() && self.land_height_m >= 0.0) {
+            return bad("land_height_m", "must be finite and >= 0");
+        }
+        if self.watchdog.land_after_s <= self.watchdog.hover_after_s {
+            return bad("watchdog", "land_after_s must exceed hover_after_s");
+        }
+        let g = &self.geofence;
+        for i in 0..3 {
+            if !(g.min_m[i].is_finite() && g.max_m[i].is_finite() && g.min_m[i] < g.max_m[i]) {
+                return bad("geofence", "min_m < max_m on every axis, finite");
+            }
+        }
+        if !(g.margin_m.is_finite() && g.margin_m >= 0.0) {
+            return bad("geofence.margin_m", "must be finite and >= 0");
+        }
+        if !non_negative(self.separation.radius_m) {
+            return bad("separation.radius_m", "must be finite and >= 0");
+        }
+        for d in &self.drones {
+            if d.flight_height_m > g.max_m[2] || d.flight_height_m < g.min_m[2] {
+                return bad(
+                    &format!("drones.{}.flight_height_m", d.id),
+                    "outside the geofence height range",
+                );
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Bridge configuration from a fleet file: every enabled drone at `lab.flight_height_m`,
+/// take-off over `lab.takeoff_s`, the lab frame, the separation guard (`lab.separation_m`), the
+/// geofence (library default box if the file has none) and each drone's `voltage_critical`.
+pub fn bridge_config_from_fleet(f: &FleetFile) -> Result<BridgeConfig, ConfigError> {
+    let drones = f
+        .drones()
+        .into_iter()
+        .map(|r| DroneConfig {
+            id: DroneId::new(r.name.clone()),
+            flight_height_m: f.lab.flight_height_m,
+            battery_critical_v: r.battery_critical_v,
+        })
+        .collect();
+    let mut cfg = BridgeConfig::with_drones(drones);
+    cfg.frame = LabFrame::of_fleet(f);
+    cfg.takeoff_duration_s = f.lab.takeoff_s;
+    cfg.separation.radius_m = f.lab.separation_m;
+    match f.lab.geofence {
+        Some(g) => {
+            cfg.geofence = Geofence {
+                min_m: g.min,
+                max_m: g.max,
+                margin_m: g.margin_m,
+                ..Geofence::default()
+            }
+        }
+        None => tracing::warn!(
+            "fleet file has no lab.geofence: using the default box {:?}..{:?} m",
+            cfg.geofence.min_m,
+            cfg.geofence.max_m
+        ),
+    }
+    cfg.validate()?;
+    Ok(cfg)
+}
