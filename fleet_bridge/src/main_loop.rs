@@ -5,7 +5,7 @@
 //! One thread ticks every drone in turn and never waits on a drone: a backend only queues work
 //! ([`FleetBackend`]'s contract; the crazyswarm2 backend sends a request and polls its answer
 //! later), so a drone whose services are slow or silent cannot delay the others' setpoints
-//! (guarded by `tests/bridge_loop.rs`). The loop measures itself ([`LoopStats`]) and logs the
+//! (guarded by `tests/main_loop.rs`). The loop measures itself ([`LoopStats`]) and logs the
 //! figures when it ends, so a run shows whether the bridge itself ever stalled.
 
 use crate::backend::FleetBackend;

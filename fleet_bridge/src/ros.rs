@@ -314,7 +314,7 @@ pub(crate) fn run_bridge(fleet: &FleetFile, opts: BridgeRosOptions) -> anyhow::R
             }
             let backend = Crazyswarm2Backend::new(transport, ids.iter().cloned(), opts.cs2);
             let bridge = Bridge::new(cfg, backend).context("bridge configuration")?;
-            bridge_loop(&mut io, BridgeNode::new(bridge, opts.run), rate)
+            run_node_loop(&mut io, BridgeNode::new(bridge, opts.run), rate)
         }
         (BackendKind::Crazyflie, _) => {
             watchdog.finish();
@@ -346,7 +346,7 @@ fn run_crazyflie(
         .map(|r| (DroneId::new(r.name.clone()), r.uri.as_str().to_owned()));
     let backend = CrazyflieBackend::new(rt.handle().clone(), drones, CrazyflieOptions::default());
     let bridge = Bridge::new(cfg, backend).context("bridge configuration")?;
-    bridge_loop(io, BridgeNode::new(bridge, opts.run), rate)
+    run_node_loop(io, BridgeNode::new(bridge, opts.run), rate)
 }
 
 #[cfg(not(feature = "crazyflie"))]
@@ -427,7 +427,7 @@ impl LoopIo for BridgeIo {
     }
 }
 
-fn bridge_loop<B: FleetBackend>(
+fn run_node_loop<B: FleetBackend>(
     io: &mut BridgeIo,
     mut logic: BridgeNode<B>,
     rate_hz: f64,

@@ -3,7 +3,7 @@
 //! publishes what [`MockFleetNode::tick`] returns.
 
 use crazyswarm2::sim::{MockConfig, MockDynamics};
-use crazyswarm2::wire as convert;
+use crazyswarm2::wire;
 use crazyswarm2::{Crazyswarm2Server, DroneId};
 use fleet::fleet_file::MockBatteryConfig;
 use fleet::Pose;
@@ -145,7 +145,7 @@ impl MockFleetNode {
     /// `/<id>/cmd_velocity_world` received at `now`. NaN/inf messages are dropped (warned at most
     /// once per second per drone).
     pub fn on_velocity_world(&mut self, id: &DroneId, m: &VelocityWorld, now: f64) {
-        match convert::velocity_world_from_msg(m, self.cfg.server) {
+        match wire::velocity_world_from_msg(m, self.cfg.server) {
             Some(sp) => {
                 if let Some(d) = self.get(id, now) {
                     d.set_velocity_world(sp, now);
@@ -160,7 +160,7 @@ impl MockFleetNode {
     }
     /// `/<id>/cmd_hover` received at `now`.
     pub fn on_hover(&mut self, id: &DroneId, m: &Hover, now: f64) {
-        match convert::hover_from_msg(m) {
+        match wire::hover_from_msg(m) {
             Some(sp) => {
                 if let Some(d) = self.get(id, now) {
                     d.set_hover(sp, now);
@@ -176,7 +176,7 @@ impl MockFleetNode {
     /// `/<id>/takeoff`; returns whether the simulated high-level commander accepted it (a
     /// crazyswarm2 server answers either way).
     pub fn on_takeoff(&mut self, id: &DroneId, r: &TakeoffRequest, now: f64) -> bool {
-        let (h, dur) = (f64::from(r.height), convert::duration_secs(&r.duration));
+        let (h, dur) = (f64::from(r.height), wire::duration_secs(&r.duration));
         if !(h.is_finite() && h >= 0.0) {
             return false;
         }
@@ -184,7 +184,7 @@ impl MockFleetNode {
     }
     /// `/<id>/land`; see [`Self::on_takeoff`].
     pub fn on_land(&mut self, id: &DroneId, r: &LandRequest, now: f64) -> bool {
-        let (h, dur) = (f64::from(r.height), convert::duration_secs(&r.duration));
+        let (h, dur) = (f64::from(r.height), wire::duration_secs(&r.duration));
         if !(h.is_finite() && h >= 0.0) {
             return false;
         }

@@ -18,7 +18,7 @@
 //! works the same for crazyswarm2 and the mock fleet.
 
 use crate::backend::{BackendError, FleetBackend, LinkState, Telemetry};
-use crazyswarm2::wire as convert;
+use crazyswarm2::wire;
 use crazyswarm2::{Crazyswarm2Server, DroneId, DroneOp, HoverSetpoint, VelocityWorldSetpoint};
 use msg::crazyflie_interfaces::msg::{Hover, Status, VelocityWorld};
 use std::collections::{BTreeMap, VecDeque};
@@ -159,7 +159,7 @@ impl<T: Cs2Transport> Crazyswarm2Backend<T> {
             let Some(d) = self.drones.get_mut(&id) else {
                 continue;
             };
-            match convert::battery_from_status(&status) {
+            match wire::battery_from_status(&status) {
                 Ok(v) => d.battery_v = Some(v),
                 Err(e) => {
                     if d.warned_at.is_none_or(|t| now - t >= 1.0) {
@@ -282,7 +282,7 @@ impl<T: Cs2Transport> FleetBackend for Crazyswarm2Backend<T> {
         _now: f64,
     ) -> Result<(), BackendError> {
         self.book(id)?;
-        let msg = convert::velocity_world_to_msg(sp, self.opts.server);
+        let msg = wire::velocity_world_to_msg(sp, self.opts.server);
         let r = self.transport.publish_velocity_world(id, msg);
         self.stream_result(id, r)
     }
@@ -294,7 +294,7 @@ impl<T: Cs2Transport> FleetBackend for Crazyswarm2Backend<T> {
         _now: f64,
     ) -> Result<(), BackendError> {
         self.book(id)?;
-        let r = self.transport.publish_hover(id, convert::hover_to_msg(sp));
+        let r = self.transport.publish_hover(id, wire::hover_to_msg(sp));
         self.stream_result(id, r)
     }
 
