@@ -82,10 +82,10 @@ enum NodeCmd {
     WakeSim(wake_sim_node::NodeArgs),
     /// Simulated Crazyflies behind crazyswarm2's interface (binary `mock_fleet`).
     #[command(name = "mock-fleet", alias = "mock_fleet")]
-    MockFleet(fleet_bridge::run_mock_fleet::NodeArgs),
+    MockFleet(mock_fleet::NodeArgs),
     /// Unicycle commands → Crazyflie setpoints, sequencing and lab safety (binary `fleet_bridge`).
     #[command(name = "fleet-bridge", alias = "fleet_bridge")]
-    FleetBridge(fleet_bridge::run_bridge::NodeArgs),
+    FleetBridge(fleet_bridge::NodeArgs),
     /// Records every suite topic into a rosbag2 folder (binary `recorder`).
     #[command(name = "recorder")]
     Recorder(recorder::RecorderArgs),
@@ -220,10 +220,10 @@ fn node(n: NodeCmd) -> ExitCode {
     let (name, res) = match n {
         NodeCmd::Anseroid(a) => ("anseroid", anseroid_node::run(a)),
         NodeCmd::WakeSim(a) => ("wake_sim", wake_sim_node::run(a)),
-        NodeCmd::MockFleet(a) => ("mock_fleet", fleet_bridge::run_mock_fleet::run(a)),
+        NodeCmd::MockFleet(a) => ("mock_fleet", mock_fleet::run(a)),
         NodeCmd::FleetBridge(a) => {
-            let r = fleet_bridge::run_bridge::run(a);
-            let code = fleet_bridge::run_bridge::exit_code(&r);
+            let r = fleet_bridge::run(a);
+            let code = fleet_bridge::exit_code(&r);
             if let Err(e) = &r {
                 eprintln!("fleet_bridge: {e:#}");
             }

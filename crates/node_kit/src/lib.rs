@@ -7,7 +7,8 @@
 //! - [`latency`]: latency percentiles for the periodic stats lines;
 //! - [`event_loop`]: the one loop every node runs ([`event_loop::NodeLoop`] callbacks);
 //! - [`clock`]: [`clock::WallTime`], [`clock::MonoTime`], [`clock::Clock`] with a mock;
-//! - [`stop`], [`logging`]: process-wide signal handling and `tracing` set-up.
+//! - [`stop`], [`logging`]: process-wide signal handling and `tracing` set-up;
+//! - [`startup`]: the start-up watchdog (a stalled middleware start-up ends the process).
 
 pub mod clock;
 pub mod event_loop;
@@ -15,6 +16,7 @@ pub mod fleet_view;
 pub mod latency;
 pub mod logging;
 pub mod pacing;
+pub mod startup;
 pub mod stop;
 
 pub use clock::{wait_deadline, Clock, MockClock, MonoTime, SystemClock, WallTime, MAX_SLEEP};

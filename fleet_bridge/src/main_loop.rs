@@ -5,13 +5,13 @@
 //! One thread ticks every drone in turn and never waits on a drone: a backend only queues work
 //! ([`FleetBackend`]'s contract; the crazyswarm2 backend sends a request and polls its answer
 //! later), so a drone whose services are slow or silent cannot delay the others' setpoints
-//! (guarded by `tests/bridge_loop.rs`). The loop measures itself ([`LoopStats`]) and logs the
+//! (guarded by `tests/main_loop.rs`). The loop measures itself ([`LoopStats`]) and logs the
 //! figures when it ends, so a run shows whether the bridge itself ever stalled.
 
 use crate::backend::FleetBackend;
-use crate::bridge_node::{BridgeNode, Exit};
-use crate::command::DroneId;
+use crate::node::{BridgeNode, Exit};
 use crate::safety::DroneHealth;
+use crazyswarm2::DroneId;
 use msg::geometry_msgs::msg::{PoseStamped, Twist};
 use std::collections::BTreeMap;
 use std::time::Instant;
