@@ -55,11 +55,11 @@ fn packages() -> BTreeMap<String, Package> {
             .iter()
             .filter_map(|d| d["name"].as_str().map(str::to_string))
             .collect();
-        let has_bin = p["targets"]
-            .as_array()
-            .expect("targets")
-            .iter()
-            .any(|t| t["kind"].as_array().is_some_and(|k| k.iter().any(|k| k == "bin")));
+        let has_bin = p["targets"].as_array().expect("targets").iter().any(|t| {
+            t["kind"]
+                .as_array()
+                .is_some_and(|k| k.iter().any(|k| k == "bin"))
+        });
         out.insert(name, Package { dir, deps, has_bin });
     }
     out
@@ -77,7 +77,10 @@ fn no_node_crate_depends_on_another_node_crate() {
     let pkgs = packages();
     let nodes = node_crates(&pkgs);
     for expected in ["anseroid_node", "wake_sim_node", "fleet_bridge", "recorder"] {
-        assert!(nodes.iter().any(|n| n == expected), "{expected} is a node crate: {nodes:?}");
+        assert!(
+            nodes.iter().any(|n| n == expected),
+            "{expected} is a node crate: {nodes:?}"
+        );
     }
     let mut offences = Vec::new();
     for n in &nodes {
@@ -87,7 +90,10 @@ fn no_node_crate_depends_on_another_node_crate() {
             }
         }
     }
-    assert!(offences.is_empty(), "node crates depend on node crates: {offences:?}");
+    assert!(
+        offences.is_empty(),
+        "node crates depend on node crates: {offences:?}"
+    );
 }
 
 #[test]
@@ -135,17 +141,32 @@ fn a_controller_links_neither_tokio_nor_crazyflie_lib_even_with_the_crazyflie_fe
         out
     } else {
         Command::new(cargo())
-            .args(["tree", "-p", "anseroid_node", "-e", "normal,build", "--prefix", "none"])
+            .args([
+                "tree",
+                "-p",
+                "anseroid_node",
+                "-e",
+                "normal,build",
+                "--prefix",
+                "none",
+            ])
             .current_dir(env!("CARGO_MANIFEST_DIR"))
             .output()
             .expect("cargo tree runs")
     };
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let tree = String::from_utf8_lossy(&out.stdout);
     let bad: Vec<&str> = tree
         .lines()
         .filter(|l| l.starts_with("tokio ") || l.starts_with("crazyflie"))
         .collect();
     assert!(bad.is_empty(), "anseroid_node pulls in {bad:?}");
-    assert!(tree.lines().any(|l| l.starts_with("model ")), "the tree was read: {tree}");
+    assert!(
+        tree.lines().any(|l| l.starts_with("model ")),
+        "the tree was read: {tree}"
+    );
 }

@@ -29,7 +29,11 @@ fn the_wake_nodes_field_gives_the_controller_the_models_step_bit_for_bit() {
     let f = paper_fleet();
     let mut a = AnseroidLogic::from_fleet(&f, "cf1");
     let mut w = WakeLogic::from_fleet(&f);
-    let line = [("cf1", 0.0, -0.5, 0.1), ("cf2", 0.3, 0.0, 0.0), ("cf3", 0.62, 0.45, -0.05)];
+    let line = [
+        ("cf1", 0.0, -0.5, 0.1),
+        ("cf2", 0.3, 0.0, 0.0),
+        ("cf3", 0.62, 0.45, -0.05),
+    ];
     let mut now = 0.0;
     for k in 0..30 {
         now = 100.0 + k as f64 * 0.01;
@@ -50,8 +54,13 @@ fn the_wake_nodes_field_gives_the_controller_the_models_step_bit_for_bit() {
         .into_iter()
         .find(|o| o.id == "cf1")
         .expect("cf1 wake");
-    a.on_wake(WakeInput { fields: wake.fields }, now)
-        .expect("finite wake");
+    a.on_wake(
+        WakeInput {
+            fields: wake.fields,
+        },
+        now,
+    )
+    .expect("finite wake");
     let own = a.own_state(now).expect("own state");
     let out = a.tick(now);
     let TickOutput::Command(c) = &out else {
@@ -62,11 +71,19 @@ fn the_wake_nodes_field_gives_the_controller_the_models_step_bit_for_bit() {
         .iter()
         .map(|id| {
             let s = a.view().state(id, now).expect("fresh neighbour");
-            Source::new(Vector2::new(s.pos.x, s.pos.y), s.theta, f.model.v_iso, f.model.wake)
+            Source::new(
+                Vector2::new(s.pos.x, s.pos.y),
+                s.theta,
+                f.model.v_iso,
+                f.model.wake,
+            )
         })
         .collect();
     let r = step(&f.model, &f.controller, &own, &sources, f.dt()).expect("model step");
     assert_eq!(c.step.command, r.command);
     assert_eq!((c.step.e, c.step.w, c.step.m), (r.e, r.w, r.m));
-    assert_eq!((c.step.v_star, c.step.mode, c.step.active), (r.v_star, r.mode, r.active));
+    assert_eq!(
+        (c.step.v_star, c.step.mode, c.step.active),
+        (r.v_star, r.mode, r.active)
+    );
 }

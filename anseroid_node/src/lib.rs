@@ -51,7 +51,6 @@ pub struct NodeArgs {
     pub no_discovery: bool,
 }
 
-
 /// Runs drone `args.id`'s controller until SIGINT/SIGTERM (or `--duration`). Errors: unreadable
 /// fleet file, invalid id (not a ROS name), ROS node creation failures.
 pub fn run(args: NodeArgs) -> anyhow::Result<()> {

@@ -1,19 +1,18 @@
 //! The only module of this crate that touches ROS: `/<id>/wake` and the fleet's poses in,
 //! `/<id>/cmd_vel` and `/<id>/controller_status` out.
 
-
 use fleet::geometry::MODEL_FRAME_ID;
 use model::{Fields, Mode, Vector2};
 use msg::anseroids_msgs::msg::{ControllerStatus, WakeField};
 use msg::geometry_msgs::msg::{Twist, Vector3};
 use msg::std_msgs::msg::Header;
+use node_kit::event_loop::{self, LoopConfig, NodeLoop, Woken};
 use node_kit::fleet_view::PoseVerdict;
 use node_kit::latency::LatencyWindow;
-use node_kit::event_loop::{self, LoopConfig, NodeLoop, Woken};
 use node_kit::{Clock, MonoTime, SystemClock, WallTime};
 use ros_io::convert::stamp;
-use ros_io::{PoseInputs, Publisher, RosNode, Subscription};
 use ros_io::{build_node, qos, Waiter};
+use ros_io::{PoseInputs, Publisher, RosNode, Subscription};
 
 use crate::logic::{
     neighbours_after_command, AnseroidLogic, ControlOutput, StepSchedule, TickOutput, Trigger,

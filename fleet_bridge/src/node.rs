@@ -351,7 +351,7 @@ mod tests {
             .bridge()
             .backend()
             .calls_for(&id)
-            .map(|c| c.op.clone())
+            .map(|c| c.op)
             .filter(|o| {
                 matches!(
                     o,

@@ -175,7 +175,8 @@ impl SeparationGuard {
             vz_mps: 0.0,
             yaw_rate_radps: sp.yaw_rate_radps,
         };
-        if !(self.radius_m > 0.0) || !p.is_finite() {
+        // a NaN radius turns the guard off, like 0
+        if self.radius_m.is_nan() || self.radius_m <= 0.0 || !p.is_finite() {
             return (*sp, false);
         }
         let la = self.lookahead_s.max(1e-3);
@@ -207,8 +208,8 @@ impl SeparationGuard {
                 let e = excess(&v, l);
                 if e > 0.0 {
                     settled = false;
-                    for k in 0..3 {
-                        v[k] -= e * l.0[k];
+                    for (vk, nk) in v.iter_mut().zip(&l.0) {
+                        *vk -= e * nk;
                     }
                 }
             }

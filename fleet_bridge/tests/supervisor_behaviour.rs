@@ -94,7 +94,7 @@ fn ops_for(b: &Bridge<FakeBackend>, id: &str, after: f64) -> Vec<DroneOp> {
     b.backend()
         .calls_for(&id)
         .filter(|c| c.t >= after)
-        .map(|c| c.op.clone())
+        .map(|c| c.op)
         .collect()
 }
 

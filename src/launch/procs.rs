@@ -12,7 +12,6 @@ use std::time::{Duration, Instant};
 
 use anyhow::Context as _;
 
-
 /// One running node.
 pub struct NodeProc {
     /// Display name, e.g. `cf1/anseroid`.

@@ -40,7 +40,6 @@ pub struct NodeArgs {
     pub no_discovery: bool,
 }
 
-
 /// Runs the wake node until SIGINT/SIGTERM (or `--duration`). Errors: unreadable fleet file,
 /// ROS node creation failures.
 pub fn run(args: NodeArgs) -> anyhow::Result<()> {

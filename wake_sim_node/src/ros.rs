@@ -8,10 +8,10 @@ use fleet::geometry::MODEL_FRAME_ID;
 use msg::anseroids_msgs::msg::WakeField;
 use msg::geometry_msgs::msg::Vector3;
 use msg::std_msgs::msg::Header;
+use node_kit::event_loop::{self, LoopConfig, NodeLoop, Woken};
 use node_kit::fleet_view::PoseVerdict;
 use node_kit::latency::LatencyWindow;
 use node_kit::pacing::{PublishSchedule, RATE_HEADROOM};
-use node_kit::event_loop::{self, LoopConfig, NodeLoop, Woken};
 use node_kit::{Clock, MonoTime, SystemClock, WallTime};
 use ros_io::convert::stamp;
 use ros_io::{build_node, qos, PoseInputs, Publisher, RosNode, Waiter};
@@ -103,7 +103,9 @@ impl NodeLoop for WakeNode {
             };
             if !self.pubs.contains_key(&o.id) {
                 let topic = format!("/{}/wake", o.id);
-                let p = self.node.publisher::<WakeField>(&topic, &qos::reliable(10))?;
+                let p = self
+                    .node
+                    .publisher::<WakeField>(&topic, &qos::reliable(10))?;
                 self.pubs.insert(o.id.clone(), p);
             }
             if let Some(p) = self.pubs.get(&o.id) {

@@ -347,10 +347,7 @@ fn a_wake_field_for_another_drone_is_ignored_and_an_unnamed_one_taken() {
     let w = WakeInput {
         fields: model::Fields::default(),
     };
-    assert_eq!(
-        a.on_wake_msg("cf2", w, 1.0),
-        Err(WakeRejected::OtherDrone)
-    );
+    assert_eq!(a.on_wake_msg("cf2", w, 1.0), Err(WakeRejected::OtherDrone));
     assert_eq!(a.wake_rejected(), 0, "not counted as a bad field");
     assert_eq!(a.on_wake_msg("cf1", w, 1.0), Ok(()));
     assert_eq!(a.on_wake_msg("", w, 1.0), Ok(()));

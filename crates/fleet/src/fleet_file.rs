@@ -21,7 +21,6 @@ use model::{AgentModel, ControllerParams};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
-
 /// How the bridge reaches the drones.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]

@@ -202,7 +202,9 @@ impl Registry {
         };
         match raw.fileversion {
             Some(3) => {}
-            None => tracing::warn!(file = %file.display(), "no fileversion; reading as fileversion 3"),
+            None => {
+                tracing::warn!(file = %file.display(), "no fileversion; reading as fileversion 3")
+            }
             Some(v) => {
                 return Err(invalid(
                     "fileversion".into(),

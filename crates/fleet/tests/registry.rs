@@ -102,6 +102,7 @@ fn uri_forms() {
         "robots: {cf1: {type: t, initial_position: [0,0,0]}}\nrobot_types: {t: {}}\n",
         std::path::Path::new("x.yaml"),
     );
-    assert!(missing
-        .is_err_and(|e| e.to_string().contains("x.yaml: field `robots.cf1.uri`: missing")));
+    assert!(missing.is_err_and(|e| e
+        .to_string()
+        .contains("x.yaml: field `robots.cf1.uri`: missing")));
 }

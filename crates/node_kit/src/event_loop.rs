@@ -229,7 +229,10 @@ mod tests {
         let end = run(&mut n, &clock, idle(&clock), &cfg(1.0), &stop);
         assert_eq!(end, Ok(LoopEnd::DurationElapsed));
         assert_eq!(n.cycles.len(), 100, "one cycle per 10 ms for 1 s");
-        assert!((n.cycles[0].1 - 1_000.0).abs() < 1e-9, "cycles get wall time");
+        assert!(
+            (n.cycles[0].1 - 1_000.0).abs() < 1e-9,
+            "cycles get wall time"
+        );
         assert!((clock.mono().secs() - 1.0).abs() < 1e-6);
     }
 
@@ -255,7 +258,12 @@ mod tests {
             Ok(vec![3])
         };
         run(&mut n, &clock, wait, &cfg(2.5), &stop).expect("runs");
-        assert_eq!(n.discoveries.len(), 3, "at 0, 1 and 2 s: {:?}", n.discoveries);
+        assert_eq!(
+            n.discoveries.len(),
+            3,
+            "at 0, 1 and 2 s: {:?}",
+            n.discoveries
+        );
         assert_eq!(n.cycles[1].0, Woken::Keys(vec![3]));
         // the cycle after the discovery that found something reads everything
         let at_1s = n
@@ -292,7 +300,13 @@ mod tests {
             }
             Ok(Vec::new())
         };
-        let end = run(&mut n, &clock, wait, &LoopConfig::new("READY", None, false), &stop);
+        let end = run(
+            &mut n,
+            &clock,
+            wait,
+            &LoopConfig::new("READY", None, false),
+            &stop,
+        );
         assert_eq!(end, Ok(LoopEnd::Stopped));
         assert_eq!(n.cycles.len(), 5);
         assert!(n.discoveries.is_empty(), "discovery off");

@@ -51,7 +51,6 @@ pub struct RecorderArgs {
     pub flush_period: f64,
 }
 
-
 /// Records until SIGINT/SIGTERM (or `--duration`), then finishes the bag. Errors: unreadable
 /// fleet file, bag folder not empty, ROS node creation, disk errors.
 pub fn run(args: RecorderArgs) -> anyhow::Result<()> {

@@ -10,6 +10,6 @@ pub mod scenario;
 
 pub use analysis::Shape;
 pub use engine::{SimError, Simulator};
-pub use run::{run, RunResult, Summary};
 pub use model::config::ConfigError;
+pub use run::{run, RunResult, Summary};
 pub use scenario::Scenario;

@@ -1,12 +1,11 @@
 //! Scenario files: YAML, strict (unknown keys are errors), every error naming the file, the
 //! field and the reason.
 
-pub use model::config::{ControllerConfig, NeighbourSpeed, ParamsConfig, ParamsOverride};
 use model::config::ConfigError;
+pub use model::config::{ControllerConfig, NeighbourSpeed, ParamsConfig, ParamsOverride};
 use model::{AgentModel, ControllerParams, ModelError};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
-
 
 /// A line of agents side by side across θ_g.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
