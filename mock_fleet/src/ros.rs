@@ -1,6 +1,7 @@
 //! The only module of `mock_fleet` that touches `ros_io`: per drone, the crazyswarm2 server's
-//! topics and services, the pose and status publications, and the fixed-rate loop. What is
-//! decided is decided by [`crate::logic`]; this module moves messages and sleeps.
+//! topics and services, the pose and status publications, driven at the pose rate by
+//! `node_kit`'s event loop. What is decided is decided by [`crate::logic`]; this module moves
+//! messages.
 
 use crate::logic::{MockFleetNode, MockNodeConfig};
 use crazyswarm2::wire;
@@ -10,36 +11,11 @@ use msg::crazyflie_interfaces::msg::{Hover, Status, VelocityWorld};
 use msg::crazyflie_interfaces::srv::{Land, NotifySetpointsStop, Takeoff};
 use msg::geometry_msgs::msg::PoseStamped;
 use msg::std_srvs::srv::Empty;
+use node_kit::event_loop::{self, LoopConfig, NodeLoop, Woken};
 use node_kit::startup::StartupWatchdog;
+use node_kit::{Clock, MonoTime, SystemClock, WallTime};
 use ros_io::{build_node, qos, Publisher, ServiceServer, Subscription};
-use std::sync::atomic::Ordering;
-use std::time::{Duration, Instant};
-
-/// Fixed-rate sleeper: sleeps until the next multiple of the period, never busy-spins, and
-/// re-bases after an overrun instead of bursting to catch up.
-struct Rate {
-    period: Duration,
-    next: Instant,
-}
-
-impl Rate {
-    fn new(hz: f64) -> Self {
-        let period = Duration::from_secs_f64(1.0 / hz.clamp(0.1, 1000.0));
-        Self {
-            period,
-            next: Instant::now() + period,
-        }
-    }
-    fn sleep(&mut self) {
-        let now = Instant::now();
-        if self.next > now {
-            std::thread::sleep(self.next - now);
-            self.next += self.period;
-        } else {
-            self.next = now + self.period;
-        }
-    }
-}
+use std::time::Duration;
 
 struct MockIo {
     id: DroneId,
@@ -95,7 +71,7 @@ pub fn run_mock_fleet(
         .map(|r| (DroneId::new(r.name.clone()), r.initial_position))
         .collect();
     let cfg_battery = cfg.battery.is_some();
-    let mut logic = MockFleetNode::new(cfg, drones.iter().cloned());
+    let logic = MockFleetNode::new(cfg, drones.iter().cloned());
     let (ids, wd) = (
         drones.iter().map(|(id, _)| id.clone()).collect::<Vec<_>>(),
         watchdog.clone(),
@@ -123,18 +99,63 @@ pub fn run_mock_fleet(
         Ok(io)
     })?;
     watchdog.finish();
-    let t0 = Instant::now();
-    let clock = || t0.elapsed().as_secs_f64();
-    println!("READY mock_fleet drones={}", io.len());
     tracing::info!(drones = io.len(), "mock fleet serving");
-    let mut rate = Rate::new(fleet.mock.pose_rate_hz);
-    loop {
-        let now = clock();
-        if stop.load(Ordering::SeqCst) || duration_s.is_some_and(|d| now >= d) {
-            tracing::info!("mock fleet stopping");
+    let clock = SystemClock::new();
+    let period = Duration::from_secs_f64(1.0 / fleet.mock.pose_rate_hz.clamp(0.1, 1000.0));
+    let mut m = MockLoop {
+        io,
+        logic,
+        clock,
+        period,
+        next: clock.mono().after(period),
+    };
+    let cfg = LoopConfig::new(
+        format!("READY mock_fleet drones={}", m.io.len()),
+        duration_s,
+        false,
+    );
+    // No waiter: the fleet runs at its pose rate, sleeping in between.
+    event_loop::run(
+        &mut m,
+        &clock,
+        |deadline| {
+            std::thread::sleep(deadline.saturating_duration_since(std::time::Instant::now()));
+            Ok(Vec::new())
+        },
+        &cfg,
+        &stop,
+    )?;
+    tracing::info!("mock fleet stopping");
+    Ok(())
+}
+
+/// The mock fleet in the event loop: a fixed-rate node (a cycle before its slot does nothing).
+struct MockLoop {
+    io: Vec<MockIo>,
+    logic: MockFleetNode,
+    clock: SystemClock,
+    period: Duration,
+    /// Start of the next cycle's slot; after an overrun it re-bases instead of bursting.
+    next: MonoTime,
+}
+
+impl NodeLoop for MockLoop {
+    type Error = anyhow::Error;
+
+    fn cycle(&mut self, _woken: &Woken, _wall: WallTime) -> anyhow::Result<()> {
+        let mono = self.clock.mono();
+        if mono < self.next {
             return Ok(());
         }
-        for d in &io {
+        let after = self.next.after(self.period);
+        self.next = if after > mono {
+            after
+        } else {
+            mono.after(self.period)
+        };
+        let now = mono.secs();
+        let (io, logic) = (&self.io, &mut self.logic);
+        for d in io {
             let id = &d.id;
             match d.vel.try_recv_all() {
                 Ok(v) => v
@@ -192,6 +213,12 @@ pub fn run_mock_fleet(
                 }
             }
         }
-        rate.sleep();
+        Ok(())
     }
+
+    fn next_due(&self, _now: MonoTime) -> Option<MonoTime> {
+        Some(self.next)
+    }
+
+    fn report(&mut self, _now: WallTime) {}
 }

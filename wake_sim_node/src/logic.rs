@@ -59,10 +59,7 @@ impl WakeLogic {
         pose: Result<Pose, PoseError>,
         now: f64,
     ) -> PoseVerdict {
-        match pose {
-            Ok(p) => self.view.on_pose(id, stamp_s, p, now),
-            Err(e) => self.view.reject(id, e, now),
-        }
+        self.view.on_pose_msg(id, stamp_s, pose, now)
     }
 
     /// One pose of drone `id`; see [`FleetView::on_pose`].

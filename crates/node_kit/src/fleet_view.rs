@@ -253,6 +253,21 @@ impl FleetView {
         verdict
     }
 
+    /// One pose message of drone `id` received at `now` (s): the pose, or why it held none
+    /// (counted and warned about, see [`FleetView::reject`]).
+    pub fn on_pose_msg(
+        &mut self,
+        id: &str,
+        stamp_s: f64,
+        pose: Result<Pose, PoseError>,
+        now: f64,
+    ) -> PoseVerdict {
+        match pose {
+            Ok(p) => self.on_pose(id, stamp_s, p, now),
+            Err(e) => self.reject(id, e, now),
+        }
+    }
+
     /// Counts a pose message of drone `id` that held no pose (NaN/inf, no orientation), with a
     /// warning at most once a second per drone.
     pub fn reject(&mut self, id: &str, why: PoseError, now: f64) -> PoseVerdict {
