@@ -120,26 +120,7 @@ fn every_crate_is_named_after_its_folder() {
 
 #[test]
 fn a_controller_links_neither_tokio_nor_crazyflie_lib_even_with_the_crazyflie_feature() {
-    let out = Command::new(cargo())
-        .args([
-            "tree",
-            "-p",
-            "anseroid_node",
-            "-e",
-            "normal,build",
-            "--prefix",
-            "none",
-            "--features",
-            "fleet_bridge/crazyflie",
-        ])
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("cargo tree runs");
-    // `--features fleet_bridge/crazyflie` is refused when fleet_bridge is not in anseroid_node's
-    // tree at all; then the tree without it is the answer.
-    let out = if out.status.success() {
-        out
-    } else {
+    let tree = |extra: &[&str]| {
         Command::new(cargo())
             .args([
                 "tree",
@@ -150,10 +131,15 @@ fn a_controller_links_neither_tokio_nor_crazyflie_lib_even_with_the_crazyflie_fe
                 "--prefix",
                 "none",
             ])
+            .args(extra)
             .current_dir(env!("CARGO_MANIFEST_DIR"))
             .output()
             .expect("cargo tree runs")
     };
+    // `--features fleet_bridge/crazyflie` is refused when fleet_bridge is not in anseroid_node's
+    // tree at all; then the tree without it is the answer.
+    let out = tree(&["--features", "fleet_bridge/crazyflie"]);
+    let out = if out.status.success() { out } else { tree(&[]) };
     assert!(
         out.status.success(),
         "{}",

@@ -194,8 +194,7 @@ impl NodeLoop for Controller {
         // the loop reads the clock right after waking: the thread runs again
         let woke_s = now.secs();
         let now = now.secs();
-        let id = self.id.clone();
-        for a in self.poses.drain_where(|d| d == id, now) {
+        for a in self.poses.drain_where(|d| d == self.id, now) {
             if self.logic.on_pose_msg(&a.id, a.stamp_s, a.pose, now) == PoseVerdict::Accepted {
                 self.own_pose = Some((a.stamp_s, a.recv_s));
                 self.schedule.on_own_pose(a.recv_s);
@@ -257,7 +256,7 @@ impl NodeLoop for Controller {
                 };
                 self.pose_to_cmd.push_s(sent_s - pose_recv_s);
                 self.trigger_to_cmd.push_s(sent_s - trigger_s);
-                if let Err(e) = self.stat.publish(status_timed(&id, &o, &timing)) {
+                if let Err(e) = self.stat.publish(status_timed(&self.id, &o, &timing)) {
                     tracing::warn!(error = %e, "status publish failed");
                 }
                 self.published += 1;
