@@ -156,9 +156,10 @@ impl AnseroidLogic {
         id: &str,
         stamp_s: f64,
         pose: Result<Pose, PoseError>,
+        publisher: Option<&str>,
         now: f64,
     ) -> PoseVerdict {
-        self.view.on_pose_msg(id, stamp_s, pose, now)
+        self.view.on_pose_msg(id, stamp_s, pose, publisher, now)
     }
 
     /// One pose of any drone (own or neighbour); see [`FleetView::on_pose`].

@@ -177,7 +177,8 @@ impl Controller {
     fn read_neighbours(&mut self, now: f64) {
         let id = &self.id;
         for a in self.poses.drain_where(|d| d != id, now) {
-            self.logic.on_pose_msg(&a.id, a.stamp_s, a.pose, now);
+            self.logic
+                .on_pose_msg(&a.id, a.stamp_s, a.pose, Some(&a.publisher), now);
         }
     }
 }
@@ -195,7 +196,11 @@ impl NodeLoop for Controller {
         let woke_s = now.secs();
         let now = now.secs();
         for a in self.poses.drain_where(|d| d == self.id, now) {
-            if self.logic.on_pose_msg(&a.id, a.stamp_s, a.pose, now) == PoseVerdict::Accepted {
+            if self
+                .logic
+                .on_pose_msg(&a.id, a.stamp_s, a.pose, Some(&a.publisher), now)
+                == PoseVerdict::Accepted
+            {
                 self.own_pose = Some((a.stamp_s, a.recv_s));
                 self.schedule.on_own_pose(a.recv_s);
             }

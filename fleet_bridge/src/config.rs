@@ -2,7 +2,7 @@
 //! limit, validated once; [`bridge_config_from_fleet`] builds it from a fleet file.
 
 use crate::mapping::AltitudeHold;
-use crate::safety::{BatteryConfig, Geofence, SeparationGuard, WatchdogConfig};
+use crate::safety::{BatteryConfig, CommandLimits, Geofence, SeparationGuard, WatchdogConfig};
 use crazyswarm2::DroneId;
 use fleet::{FleetFile, LabFrame};
 use serde::{Deserialize, Serialize};
@@ -53,6 +53,9 @@ pub struct BridgeConfig {
     /// Keep-out radius around every other airborne drone.
     #[serde(default)]
     pub separation: SeparationGuard,
+    /// The drones' own speed and turn-rate limits, enforced on every command.
+    #[serde(default)]
+    pub limits: CommandLimits,
     /// Battery rule.
     #[serde(default)]
     pub battery: BatteryConfig,
@@ -104,6 +107,7 @@ impl BridgeConfig {
             watchdog: WatchdogConfig::default(),
             geofence: Geofence::default(),
             separation: SeparationGuard::default(),
+            limits: CommandLimits::default(),
             battery: BatteryConfig::default(),
             link_timeout_s: default_link_timeout_s(),
             notify_stop_remain_valid_ms: 0,
@@ -182,6 +186,16 @@ impl BridgeConfig {
         if !(g.margin_m.is_finite() && g.margin_m >= 0.0) {
             return bad("geofence.margin_m", "must be finite and >= 0");
         }
+        let l = &self.limits;
+        if !(pos(l.v_max_mps) && pos(l.omega_max_radps) && pos(l.lab_speed_max_mps)) {
+            return bad(
+                "limits",
+                "v_max_mps, omega_max_radps and lab_speed_max_mps must be finite and > 0",
+            );
+        }
+        if l.accel_max_mps2.is_some_and(|a| !pos(a)) {
+            return bad("limits.accel_max_mps2", "must be finite and > 0");
+        }
         if !non_negative(self.separation.radius_m) {
             return bad("separation.radius_m", "must be finite and >= 0");
         }
@@ -214,6 +228,13 @@ pub fn bridge_config_from_fleet(f: &FleetFile) -> Result<BridgeConfig, ConfigErr
     cfg.frame = LabFrame::of_fleet(f);
     cfg.takeoff_duration_s = f.lab.takeoff_s;
     cfg.separation.radius_m = f.lab.separation_m;
+    let lim = &f.model.params.limits;
+    cfg.limits = CommandLimits {
+        v_max_mps: lim.v_max,
+        omega_max_radps: lim.omega_max,
+        accel_max_mps2: lim.accel_max,
+        lab_speed_max_mps: f.lab.max_speed_mps,
+    };
     match f.lab.geofence {
         Some(g) => {
             cfg.geofence = Geofence {

@@ -58,10 +58,10 @@ impl Clock for WallClock {
 /// Everything received since the previous cycle.
 #[derive(Debug, Clone, Default)]
 pub struct Inputs {
-    /// `/<id>/pose` messages, oldest first.
-    pub poses: Vec<(DroneId, PoseStamped)>,
-    /// `/<id>/cmd_vel` messages, oldest first.
-    pub twists: Vec<(DroneId, Twist)>,
+    /// `/<id>/pose` messages with their publisher's GID (`None` if unknown), oldest first.
+    pub poses: Vec<(DroneId, PoseStamped, Option<String>)>,
+    /// `/<id>/cmd_vel` messages with their writer's GID (`None` if unknown), oldest first.
+    pub twists: Vec<(DroneId, Twist, Option<String>)>,
     /// `/emergency_stop` was called or published on.
     pub emergency_stop: bool,
 }
@@ -171,11 +171,11 @@ pub fn run_loop<B: FleetBackend>(
         if inputs.emergency_stop {
             logic.on_emergency_stop();
         }
-        for (id, m) in &inputs.poses {
-            logic.on_pose(id, m, now);
+        for (id, m, from) in &inputs.poses {
+            logic.on_pose(id, m, from.as_deref(), now);
         }
-        for (id, m) in &inputs.twists {
-            logic.on_twist(id, m, now);
+        for (id, m, from) in &inputs.twists {
+            logic.on_twist(id, m, from.as_deref(), now);
         }
         let out = logic.tick(now);
         if !out.health.is_empty() {

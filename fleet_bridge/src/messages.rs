@@ -50,6 +50,7 @@ fn reason_name(r: SafetyReason) -> &'static str {
         R::Abort => "abort",
         R::Finished => "finished",
         R::NoPose => "no_pose",
+        R::CommandLimited => "command_limited",
     }
 }
 
@@ -74,7 +75,15 @@ pub fn health_to_msg(h: &DroneHealth, stamp: Time) -> DroneHealthMsg {
         link_ok: h.link_ok,
         last_command_age_s: h.last_command_age_s.unwrap_or(f64::NAN),
         reason,
+        limited_commands: clamp_u32(h.faults.limited_commands),
+        intruder_commands: clamp_u32(h.faults.intruder_commands),
+        outlier_poses: clamp_u32(h.faults.outlier_poses),
+        impostor_poses: clamp_u32(h.faults.impostor_poses),
     }
+}
+
+fn clamp_u32(n: u64) -> u32 {
+    u32::try_from(n).unwrap_or(u32::MAX)
 }
 
 #[cfg(test)]
@@ -112,6 +121,12 @@ mod tests {
             last_error: None,
             sent: SentKind::VelocityWorld,
             active: true,
+            faults: crate::safety::FaultCounts {
+                limited_commands: 2,
+                intruder_commands: 3,
+                outlier_poses: 4,
+                impostor_poses: 5,
+            },
         };
         let m = health_to_msg(&h, Time::from_nanos(7));
         assert_eq!(m.drone_id, "cf3");
@@ -121,6 +136,15 @@ mod tests {
         assert_eq!(m.last_command_age_s, 0.02);
         assert_eq!(m.reason, "geofence_clip");
         assert_eq!(m.header.stamp.nanosec, 7);
+        assert_eq!(
+            (
+                m.limited_commands,
+                m.intruder_commands,
+                m.outlier_poses,
+                m.impostor_poses
+            ),
+            (2, 3, 4, 5)
+        );
 
         let lost = DroneHealth {
             phase: FlightPhase::Lost,

@@ -8,7 +8,7 @@ use crate::messages;
 use crate::safety::DroneHealth;
 use crate::supervisor::{Bridge, TickReport};
 use crazyswarm2::DroneId;
-use fleet::Pose;
+use fleet::{Pose, PoseGate, PoseGateConfig, PoseRejection};
 use msg::geometry_msgs::msg::{PoseStamped, Twist};
 use node_kit::pacing::RateCap;
 use ros_io::convert;
@@ -81,6 +81,10 @@ pub struct BridgeNode<B: FleetBackend> {
     opts: RunOptions,
     cmds: Vec<(DroneId, UnicycleCommand, f64)>,
     poses: BTreeMap<DroneId, Pose>,
+    gate: PoseGate,
+    /// The one writer each drone's `cmd_vel` is accepted from: the first heard. Never
+    /// replaced: a drone whose controller changes identity hovers, then lands (watchdog).
+    cmd_writer: BTreeMap<DroneId, String>,
     /// At most one warning per second per drone and kind.
     warn: RateCap,
     last_health: Option<f64>,
@@ -93,11 +97,19 @@ pub struct BridgeNode<B: FleetBackend> {
 impl<B: FleetBackend> BridgeNode<B> {
     /// Wrap a bridge.
     pub fn new(bridge: Bridge<B>, opts: RunOptions) -> Self {
+        let cfg = bridge.config();
+        let gate = PoseGate::new(PoseGateConfig {
+            arena_m: Some((cfg.geofence.min_m, cfg.geofence.max_m)),
+            max_speed_mps: (2.0 * cfg.limits.lab_speed_max_mps).max(1.0),
+            ..PoseGateConfig::default()
+        });
         Self {
             bridge,
             opts,
             cmds: Vec::new(),
             poses: BTreeMap::new(),
+            gate,
+            cmd_writer: BTreeMap::new(),
             warn: RateCap::new(1.0, 1),
             last_health: None,
             formation_since: None,
@@ -125,8 +137,22 @@ impl<B: FleetBackend> BridgeNode<B> {
         self.bridge.start(now);
         ok
     }
-    /// `/<id>/cmd_vel` received at `now` (the stamp: Twist has no header).
-    pub fn on_twist(&mut self, id: &DroneId, t: &Twist, now: f64) {
+    /// `/<id>/cmd_vel` from `writer` (its GID; `None` = unknown, accepted) received at `now`
+    /// (the stamp: Twist has no header). Only the first writer heard per drone is obeyed.
+    pub fn on_twist(&mut self, id: &DroneId, t: &Twist, writer: Option<&str>, now: f64) {
+        if let Some(w) = writer {
+            let pinned = self
+                .cmd_writer
+                .entry(id.clone())
+                .or_insert_with(|| w.to_string());
+            if pinned != w {
+                self.bridge.note_intruder_command(id);
+                if self.warn.try_acquire(&format!("intruder/{id}"), now) {
+                    tracing::error!(drone = %id, intruder = w, pinned = %pinned, "INTRUDER: a second writer on cmd_vel; its commands are dropped");
+                }
+                return;
+            }
+        }
         match messages::twist_to_command(t) {
             Some(c) => self.cmds.push((id.clone(), c, now)),
             None => {
@@ -136,13 +162,32 @@ impl<B: FleetBackend> BridgeNode<B> {
             }
         }
     }
-    /// `/<id>/pose` received at `now`; NaN/inf or zero-quaternion poses are dropped with a
-    /// warning at most once per second per drone.
-    pub fn on_pose(&mut self, id: &DroneId, m: &PoseStamped, now: f64) {
+    /// `/<id>/pose` from `publisher` (GID; `None` = unknown) received at `now`; NaN/inf,
+    /// zero-quaternion and implausible poses ([`fleet::pose_gate`]: outliers, impostors) are
+    /// dropped with a warning at most once per second per drone and kind.
+    pub fn on_pose(&mut self, id: &DroneId, m: &PoseStamped, publisher: Option<&str>, now: f64) {
         match convert::pose_from_msg(m) {
-            Ok(p) => {
-                self.poses.insert(id.clone(), p);
-            }
+            Ok(p) => match self.gate.check(id.as_str(), &p, publisher, now) {
+                Ok(()) => {
+                    self.poses.insert(id.clone(), p);
+                }
+                Err(why) => {
+                    let impostor = matches!(why, PoseRejection::Impostor { .. });
+                    self.bridge.note_rejected_pose(id, impostor);
+                    let first = matches!(
+                        why,
+                        PoseRejection::Impostor {
+                            first_seen: true,
+                            ..
+                        }
+                    );
+                    if first {
+                        tracing::error!(drone = %id, "IMPOSTOR pose publisher: {why}");
+                    } else if self.warn.try_acquire(&format!("gate/{id}"), now) {
+                        tracing::warn!(drone = %id, "pose dropped: {why}");
+                    }
+                }
+            },
             Err(e) => {
                 if self.warn.try_acquire(&format!("pose/{id}"), now) {
                     tracing::warn!(drone = %id, "pose dropped: {e}");
@@ -229,8 +274,9 @@ mod tests {
     use super::*;
     use crate::backend::FakeBackend;
     use crate::config::{BridgeConfig, DroneConfig};
+    use crate::safety::SafetyReason;
     use crate::sequencer::FlightPhase;
-    use crazyswarm2::DroneOp;
+    use crazyswarm2::{DroneOp, VelocityWorldSetpoint};
     use msg::builtin_interfaces::msg::Time;
 
     fn node(duration_s: Option<f64>) -> BridgeNode<FakeBackend> {
@@ -279,6 +325,16 @@ mod tests {
 
     /// Fly both drones, 1 m apart on y, with commands and poses at 100 Hz from `from` to `to`.
     fn fly(n: &mut BridgeNode<FakeBackend>, from: f64, to: f64) -> Vec<BridgeOutputs> {
+        fly_with(n, from, to, |_, _| {})
+    }
+
+    /// [`fly`] from named writers ("ctrl-cf1", "mocap"), with `extra` called before every tick.
+    fn fly_with(
+        n: &mut BridgeNode<FakeBackend>,
+        from: f64,
+        to: f64,
+        mut extra: impl FnMut(&mut BridgeNode<FakeBackend>, f64),
+    ) -> Vec<BridgeOutputs> {
         let mut out = Vec::new();
         let mut t = from;
         while t < to - 1e-9 {
@@ -286,12 +342,125 @@ mod tests {
             for (k, id) in ["cf1", "cf2"].map(DroneId::from).iter().enumerate() {
                 let mut p = pose(0.3);
                 p.pose.position.y = k as f64;
-                n.on_pose(id, &p, t);
-                n.on_twist(id, &twist(0.4, 0.5), t);
+                n.on_pose(id, &p, Some("mocap"), t);
+                n.on_twist(id, &twist(0.4, 0.5), Some(&format!("ctrl-{id}")), t);
             }
+            extra(n, t);
             out.push(n.tick(t));
         }
         out
+    }
+
+    fn velocity_setpoints(n: &BridgeNode<FakeBackend>, id: &str) -> Vec<VelocityWorldSetpoint> {
+        n.bridge()
+            .backend()
+            .calls_for(&DroneId::from(id))
+            .filter_map(|c| match c.op {
+                DroneOp::VelocityWorld(sp) => Some(sp),
+                _ => None,
+            })
+            .collect()
+    }
+
+    fn health_of(out: &[BridgeOutputs], id: &str) -> Option<DroneHealth> {
+        out.last()?
+            .report
+            .drones
+            .iter()
+            .find(|h| h.id.as_str() == id)
+            .cloned()
+    }
+
+    #[test]
+    fn a_second_cmd_vel_writer_never_reaches_the_drone() {
+        let mut n = node(None);
+        n.start(0.0);
+        let id = DroneId::from("cf1");
+        let out = fly_with(&mut n, 0.0, 2.0, |n, t| {
+            n.on_twist(&id, &twist(50.0, 100.0), Some("rogue"), t)
+        });
+        let sps = velocity_setpoints(&n, "cf1");
+        assert!(!sps.is_empty());
+        for sp in &sps {
+            assert!(
+                (sp.yaw_rate_radps - 0.5).abs() < 1e-12,
+                "rogue got through: {sp:?}"
+            );
+            assert!((sp.vx_mps.hypot(sp.vy_mps) - 0.4).abs() < 1e-9, "{sp:?}");
+        }
+        let h = health_of(&out, "cf1").map(|h| h.faults);
+        assert!(h.is_some_and(|f| f.intruder_commands >= 100), "{h:?}");
+    }
+
+    #[test]
+    fn a_command_beyond_the_drones_limits_is_cut_to_them_and_counted() {
+        let mut n = node(None);
+        n.start(0.0);
+        let lim = n.bridge().config().limits;
+        let id = DroneId::from("cf2");
+        // the controller itself goes rogue after 1.5 s: 50 m/s, 100 rad/s
+        let out = fly_with(&mut n, 0.0, 3.0, |n, t| {
+            if t > 1.5 {
+                n.on_twist(&id, &twist(50.0, -100.0), Some("ctrl-cf2"), t)
+            }
+        });
+        let sps = velocity_setpoints(&n, "cf2");
+        let fastest = sps
+            .iter()
+            .map(|sp| (sp.vx_mps.powi(2) + sp.vy_mps.powi(2) + sp.vz_mps.powi(2)).sqrt())
+            .fold(0.0, f64::max);
+        assert!(
+            fastest <= lim.lab_speed_max_mps + 1e-9,
+            "{fastest} m/s sent"
+        );
+        assert!(sps
+            .iter()
+            .all(|sp| sp.yaw_rate_radps.abs() <= lim.omega_max_radps + 1e-12));
+        assert!(sps
+            .iter()
+            .any(|sp| sp.yaw_rate_radps == -lim.omega_max_radps));
+        let h = health_of(&out, "cf2");
+        assert!(
+            h.as_ref().is_some_and(|h| h.faults.limited_commands > 50),
+            "{h:?}"
+        );
+        assert_eq!(h.and_then(|h| h.reason), Some(SafetyReason::CommandLimited));
+    }
+
+    #[test]
+    fn one_spoofed_pose_neither_moves_nor_lands_a_drone() {
+        let mut n = node(None);
+        n.start(0.0);
+        let id = DroneId::from("cf2");
+        let out = fly_with(&mut n, 0.0, 2.0, |n, t| {
+            if (t - 1.5).abs() < 0.005 {
+                let mut p = pose(0.3);
+                p.pose.position.x = 1e30;
+                n.on_pose(&id, &p, Some("mocap"), t);
+            }
+        });
+        assert!(matches!(
+            n.bridge().phase(&id),
+            Some(FlightPhase::Formation { .. })
+        ));
+        let h = health_of(&out, "cf2").map(|h| h.faults);
+        assert!(h.is_some_and(|f| f.outlier_poses == 1), "{h:?}");
+        assert!(n.pose(&id).is_some_and(|p| p.x == 0.0));
+    }
+
+    #[test]
+    fn an_impostor_pose_publisher_is_dropped_and_counted() {
+        let mut n = node(None);
+        n.start(0.0);
+        let id = DroneId::from("cf1");
+        let out = fly_with(&mut n, 0.0, 2.0, |n, t| {
+            let mut p = pose(0.3);
+            p.pose.position.x = 0.05;
+            n.on_pose(&id, &p, Some("impostor"), t);
+        });
+        let h = health_of(&out, "cf1").map(|h| h.faults);
+        assert!(h.is_some_and(|f| f.impostor_poses >= 190), "{h:?}");
+        assert!(n.pose(&id).is_some_and(|p| p.x == 0.0));
     }
 
     #[test]
@@ -327,9 +496,9 @@ mod tests {
         let id = DroneId::from("cf1");
         let mut p = pose(0.0);
         p.pose.position.x = f64::NAN;
-        n.on_pose(&id, &p, 0.0);
+        n.on_pose(&id, &p, None, 0.0);
         assert!(n.pose(&id).is_none());
-        n.on_twist(&id, &twist(f64::INFINITY, 0.0), 0.0);
+        n.on_twist(&id, &twist(f64::INFINITY, 0.0), None, 0.0);
         assert!(n.cmds.is_empty());
     }
 

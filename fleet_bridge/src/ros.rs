@@ -396,15 +396,17 @@ impl LoopIo for BridgeIo {
         }
         for (k, id) in self.ids.iter().enumerate() {
             match self.poses[k].try_recv_all() {
-                Ok(v) => inputs
-                    .poses
-                    .extend(v.into_iter().map(|r| (id.clone(), r.message))),
+                Ok(v) => inputs.poses.extend(
+                    v.into_iter()
+                        .map(|r| (id.clone(), r.message, Some(r.publisher))),
+                ),
                 Err(e) => tracing::debug!(drone = %id, "pose read: {e}"),
             }
             match self.cmds[k].try_recv_all() {
-                Ok(v) => inputs
-                    .twists
-                    .extend(v.into_iter().map(|r| (id.clone(), r.message))),
+                Ok(v) => inputs.twists.extend(
+                    v.into_iter()
+                        .map(|r| (id.clone(), r.message, Some(r.publisher))),
+                ),
                 Err(e) => tracing::debug!(drone = %id, "cmd_vel read: {e}"),
             }
         }

@@ -1,5 +1,6 @@
 //! Lab safety rules, as pure functions and small state machines the bridge applies every tick.
 
+use crate::command::UnicycleCommand;
 use crate::sequencer::FlightPhase;
 use crazyswarm2::DroneId;
 use crazyswarm2::VelocityWorldSetpoint;
@@ -47,6 +48,95 @@ impl WatchdogConfig {
             WatchdogVerdict::Fresh
         }
     }
+}
+
+/// The drone's own limits, which the bridge enforces on every command whoever sent it: the
+/// controller's bounds are a promise of one publisher, these are the last line before the
+/// hardware. Model-plane limits come from the fleet file's `params`; the lab cap is absolute.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CommandLimits {
+    /// Forward speed bound, model m/s: commands are clamped to [0, v_max] (`params.v_max`).
+    pub v_max_mps: f64,
+    /// Turn-rate bound, rad/s: |ω| ≤ ω_max (`params.omega_max`).
+    pub omega_max_radps: f64,
+    /// Speed-change bound, model m/s² (`params.accel_max`); `None` = unbounded. Measured
+    /// against the last speed sent, over the time since it was sent plus
+    /// [`ACCEL_SLACK_S`] (controller and bridge ticks do not line up).
+    #[serde(default)]
+    pub accel_max_mps2: Option<f64>,
+    /// 3-D lab speed no velocity setpoint exceeds, m/s (after every other rule).
+    pub lab_speed_max_mps: f64,
+}
+
+/// Timing allowance of the speed-change bound, s: two controller periods at 100 Hz plus jitter.
+pub const ACCEL_SLACK_S: f64 = 0.03;
+
+impl Default for CommandLimits {
+    fn default() -> Self {
+        Self {
+            v_max_mps: 2.0,
+            omega_max_radps: 1.0,
+            accel_max_mps2: None,
+            lab_speed_max_mps: 2.0,
+        }
+    }
+}
+
+impl CommandLimits {
+    /// `cmd` within the model-plane limits, given the last speed sent (`(v, at_s)`, `None`
+    /// before the first). Returns the command and whether any limit changed it.
+    pub fn limit(
+        &self,
+        cmd: &UnicycleCommand,
+        last_sent: Option<(f64, f64)>,
+        now: f64,
+    ) -> (UnicycleCommand, bool) {
+        let mut v = cmd.v_mps.clamp(0.0, self.v_max_mps);
+        if let (Some(a), Some((v0, at))) = (self.accel_max_mps2, last_sent) {
+            let dv = a * ((now - at).max(0.0) + ACCEL_SLACK_S);
+            v = v.clamp(v0 - dv, v0 + dv);
+        }
+        let w = self.omega_max_radps;
+        let omega = cmd.omega_radps.clamp(-w, w);
+        let out = UnicycleCommand {
+            v_mps: v,
+            omega_radps: omega,
+        };
+        (out, out != *cmd)
+    }
+
+    /// `sp` with its 3-D speed scaled down to `lab_speed_max_mps` and its yaw rate clamped to
+    /// ±ω_max; returns it and whether it changed.
+    pub fn cap_lab(&self, sp: &VelocityWorldSetpoint) -> (VelocityWorldSetpoint, bool) {
+        let speed = (sp.vx_mps.powi(2) + sp.vy_mps.powi(2) + sp.vz_mps.powi(2)).sqrt();
+        let k = if speed > self.lab_speed_max_mps {
+            self.lab_speed_max_mps / speed
+        } else {
+            1.0
+        };
+        let w = self.omega_max_radps;
+        let out = VelocityWorldSetpoint {
+            vx_mps: sp.vx_mps * k,
+            vy_mps: sp.vy_mps * k,
+            vz_mps: sp.vz_mps * k,
+            yaw_rate_radps: sp.yaw_rate_radps.clamp(-w, w),
+        };
+        (out, out != *sp)
+    }
+}
+
+/// What the bridge refused or cut, per drone, over the run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct FaultCounts {
+    /// Commands a limit of [`CommandLimits`] changed.
+    pub limited_commands: u64,
+    /// Commands from a second writer on the drone's command topic (dropped).
+    pub intruder_commands: u64,
+    /// Implausible poses (outside the arena, impossible jumps; dropped).
+    pub outlier_poses: u64,
+    /// Poses from a second publisher on the drone's pose topic (dropped).
+    pub impostor_poses: u64,
 }
 
 /// Axis-aligned geofence box in the lab frame (ENU, m).
@@ -311,6 +401,8 @@ pub enum SafetyReason {
     Finished,
     /// No pose known yet: hovering.
     NoPose,
+    /// The command exceeded the drone's limits and was cut to them.
+    CommandLimited,
 }
 
 /// What the bridge sent a drone on a tick.
@@ -353,11 +445,48 @@ pub struct DroneHealth {
     pub sent: SentKind,
     /// Whether this drone is still part of the formation (false after a drop-out).
     pub active: bool,
+    /// What was refused or cut so far.
+    pub faults: FaultCounts,
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn limits_clamp_speed_turn_rate_and_speed_change() {
+        let l = CommandLimits {
+            v_max_mps: 2.0,
+            omega_max_radps: 1.0,
+            accel_max_mps2: Some(1.5),
+            lab_speed_max_mps: 1.5,
+        };
+        let c = |v, w| UnicycleCommand {
+            v_mps: v,
+            omega_radps: w,
+        };
+        assert_eq!(l.limit(&c(0.4, 0.2), None, 0.0), (c(0.4, 0.2), false));
+        assert_eq!(l.limit(&c(-1.0, 5.0), None, 0.0), (c(0.0, 1.0), true));
+        assert_eq!(l.limit(&c(50.0, -9.0), None, 0.0), (c(2.0, -1.0), true));
+        // 10 ms after sending 0.40 m/s: at most 1.5 × (0.01 + slack) more
+        let (out, cut) = l.limit(&c(2.0, 0.0), Some((0.4, 1.0)), 1.01);
+        assert!(cut && (out.v_mps - (0.4 + 1.5 * (0.01 + ACCEL_SLACK_S))).abs() < 1e-12);
+        let (_, cut) = l.limit(&c(0.415, 0.0), Some((0.4, 1.0)), 1.01);
+        assert!(!cut, "a controller slewing at accel_max is not cut");
+        let sp = VelocityWorldSetpoint {
+            vx_mps: 3.0,
+            vy_mps: 4.0,
+            vz_mps: 0.0,
+            yaw_rate_radps: 2.0,
+        };
+        let (out, cut) = l.cap_lab(&sp);
+        assert!(cut && (out.vx_mps.hypot(out.vy_mps) - 1.5).abs() < 1e-12);
+        assert!(
+            (out.vx_mps / out.vy_mps - 0.75).abs() < 1e-12,
+            "direction kept"
+        );
+        assert_eq!(out.yaw_rate_radps, 1.0);
+    }
 
     #[test]
     fn watchdog_thresholds_are_250ms_and_2s() {

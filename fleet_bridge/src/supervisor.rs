@@ -6,7 +6,7 @@ use crate::command::UnicycleCommand;
 use crate::config::{BridgeConfig, ConfigError};
 use crate::mapping::unicycle_to_velocity_world;
 use crate::safety::{
-    BatteryMonitor, DroneHealth, Neighbour, SafetyReason, SentKind, WatchdogVerdict,
+    BatteryMonitor, DroneHealth, FaultCounts, Neighbour, SafetyReason, SentKind, WatchdogVerdict,
 };
 use crate::sequencer::{FlightPhase, Sequencer, SequencerTiming};
 use crazyswarm2::{DroneId, HoverSetpoint, VelocityWorldSetpoint};
@@ -31,6 +31,9 @@ struct DroneState {
     flight_height_m: f64,
     critical_v: f64,
     last_cmd: Option<(UnicycleCommand, f64)>,
+    /// Last forward speed streamed (model m/s) and when, s: the speed-change bound's origin.
+    last_sent_v: Option<(f64, f64)>,
+    faults: FaultCounts,
     pose: Option<Pose>,
     battery: BatteryMonitor,
     battery_v: Option<f64>,
@@ -97,6 +100,22 @@ impl<B: FleetBackend> Bridge<B> {
     /// Phase of one drone.
     pub fn phase(&self, id: &DroneId) -> Option<FlightPhase> {
         self.seq.phase(id)
+    }
+    /// Counts a command from a second writer on `id`'s command topic (the node drops it).
+    pub fn note_intruder_command(&mut self, id: &DroneId) {
+        if let Some(s) = self.drones.get_mut(id) {
+            s.faults.intruder_commands += 1;
+        }
+    }
+    /// Counts a pose of `id` the plausibility check refused (`impostor`: from a second
+    /// publisher; otherwise an outlier).
+    pub fn note_rejected_pose(&mut self, id: &DroneId, impostor: bool) {
+        if let Some(s) = self.drones.get_mut(id) {
+            match impostor {
+                true => s.faults.impostor_poses += 1,
+                false => s.faults.outlier_poses += 1,
+            }
+        }
     }
     /// True when every drone is in a terminal phase.
     pub fn is_finished(&self) -> bool {
@@ -286,6 +305,7 @@ impl<B: FleetBackend> Bridge<B> {
                         if self.cfg.watchdog.verdict((now - stamp).max(0.0))
                             == WatchdogVerdict::Fresh =>
                     {
+                        let (cmd, _) = self.cfg.limits.limit(&cmd, st.last_sent_v, now);
                         let sp = unicycle_to_velocity_world(
                             &cmd,
                             &pose,
@@ -384,6 +404,7 @@ impl<B: FleetBackend> Bridge<B> {
                 return self.act(id, FlightPhase::Landing { accepted_at: None }, now, fleet);
             }
             (WatchdogVerdict::Fresh, Some((cmd, _)), Some(p)) => {
+                let (cmd, limited) = self.cfg.limits.limit(&cmd, s.last_sent_v, now);
                 let sp = unicycle_to_velocity_world(
                     &cmd,
                     &p,
@@ -404,17 +425,26 @@ impl<B: FleetBackend> Bridge<B> {
                         ..sp
                     };
                 }
+                let (sp, capped) = self.cfg.limits.cap_lab(&sp);
+                if limited || capped {
+                    s.faults.limited_commands += 1;
+                }
                 s.reason = if kept_apart {
                     Some(SafetyReason::SeparationClip)
+                } else if clipped {
+                    Some(SafetyReason::GeofenceClip)
                 } else {
-                    clipped.then_some(SafetyReason::GeofenceClip)
+                    (limited || capped).then_some(SafetyReason::CommandLimited)
                 };
+                s.last_sent_v = Some((cmd.v_mps, now));
                 (
                     SentKind::VelocityWorld,
                     self.backend.send_velocity_world(id, &sp, now),
                 )
             }
             (v, _, p) => {
+                // hovering brings the drone to rest: the next command ramps up from 0
+                s.last_sent_v = Some((0.0, now));
                 s.reason = Some(if p.is_none() && v == WatchdogVerdict::Fresh {
                     SafetyReason::NoPose
                 } else {
@@ -463,6 +493,7 @@ impl<B: FleetBackend> Bridge<B> {
                 last_error: s.last_error.clone(),
                 sent: sent.get(id).copied().unwrap_or_default(),
                 active: self.seq.is_active(id),
+                faults: s.faults,
             })
             .collect();
         TickReport {

@@ -191,10 +191,12 @@ impl LoopIo for ScriptedIo {
                 yaw: 0.0,
             };
             let id = DroneId::from(*d);
-            inputs
-                .poses
-                .push((id.clone(), convert::pose_to_msg(&pose, Time::default())));
-            inputs.twists.push((id, twist.clone()));
+            inputs.poses.push((
+                id.clone(),
+                convert::pose_to_msg(&pose, Time::default()),
+                None,
+            ));
+            inputs.twists.push((id, twist.clone(), None));
         }
         inputs
     }

@@ -57,9 +57,10 @@ impl WakeLogic {
         id: &str,
         stamp_s: f64,
         pose: Result<Pose, PoseError>,
+        publisher: Option<&str>,
         now: f64,
     ) -> PoseVerdict {
-        self.view.on_pose_msg(id, stamp_s, pose, now)
+        self.view.on_pose_msg(id, stamp_s, pose, publisher, now)
     }
 
     /// One pose of drone `id`; see [`FleetView::on_pose`].

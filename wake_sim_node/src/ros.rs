@@ -93,7 +93,11 @@ impl NodeLoop for WakeNode {
         };
         for a in arrivals {
             self.recv_to_woke.push_s(woke_s - a.recv_s);
-            if self.logic.on_pose_msg(&a.id, a.stamp_s, a.pose, now) == PoseVerdict::Accepted {
+            if self
+                .logic
+                .on_pose_msg(&a.id, a.stamp_s, a.pose, Some(&a.publisher), now)
+                == PoseVerdict::Accepted
+            {
                 self.schedule.on_input(&a.id, a.recv_s);
             }
         }

@@ -93,6 +93,10 @@ pub struct LabConfig {
     /// 0 turns it off): inside it a setpoint may not close on that drone.
     #[serde(default = "default_separation")]
     pub separation_m: f64,
+    /// The bridge never streams a setpoint faster than this, lab m/s (3-D): a cap on top of
+    /// the model's `v_max`, whatever a command asks for.
+    #[serde(default = "default_max_speed")]
+    pub max_speed_mps: f64,
 }
 
 fn one() -> f64 {
@@ -107,6 +111,13 @@ fn default_takeoff() -> f64 {
 fn default_separation() -> f64 {
     0.3
 }
+/// Fast enough for a follower closing on its seat (the flock flies ~0.4 m/s), slow enough for
+/// a net.
+fn default_max_speed() -> f64 {
+    1.5
+}
+/// No Crazyflie lab flies faster (the Crazyflie 2.1 tops out near 3 m/s in a net).
+pub const MAX_LAB_SPEED_MPS: f64 = 5.0;
 
 impl Default for LabConfig {
     fn default() -> Self {
@@ -118,6 +129,7 @@ impl Default for LabConfig {
             geofence: None,
             takeoff_s: default_takeoff(),
             separation_m: default_separation(),
+            max_speed_mps: default_max_speed(),
         }
     }
 }
@@ -331,6 +343,18 @@ impl FleetFile {
             return Err(invalid(
                 "lab.separation_m",
                 "must be finite and >= 0 (0 turns the guard off)".into(),
+            ));
+        }
+        if !(lab.max_speed_mps.is_finite()
+            && lab.max_speed_mps > 0.0
+            && lab.max_speed_mps <= MAX_LAB_SPEED_MPS)
+        {
+            return Err(invalid(
+                "lab.max_speed_mps",
+                format!(
+                    "must be in (0, {MAX_LAB_SPEED_MPS}] m/s (got {})",
+                    lab.max_speed_mps
+                ),
             ));
         }
         if let Some(g) = lab.geofence {

@@ -8,5 +8,7 @@ pub mod registry;
 pub use fleet_file::FleetFile;
 pub use model::config::ConfigError;
 pub mod geometry;
+pub mod pose_gate;
 
 pub use geometry::{LabFrame, Pose, PoseError};
+pub use pose_gate::{PoseGate, PoseGateConfig, PoseRejection};

@@ -12,7 +12,7 @@
 use std::collections::{BTreeMap, VecDeque};
 
 use fleet::FleetFile;
-use fleet::{LabFrame, Pose, PoseError};
+use fleet::{LabFrame, Pose, PoseError, PoseGate, PoseGateConfig, PoseRejection};
 use model::config::NeighbourSpeed;
 use model::{AgentModel, Source, Vector2};
 
@@ -40,6 +40,11 @@ pub enum PoseVerdict {
     Duplicate,
     /// Older than the newest sample already held; ignored.
     OutOfOrder,
+    /// Implausible (outside the arena, or a jump no drone could fly): dropped, see
+    /// [`fleet::pose_gate`].
+    Outlier,
+    /// From a second publisher on the drone's pose topic: dropped, see [`fleet::pose_gate`].
+    Impostor,
 }
 
 /// Counts of incoming poses by verdict, over the node's life.
@@ -49,6 +54,8 @@ pub struct PoseStats {
     pub non_finite: u64,
     pub duplicate: u64,
     pub out_of_order: u64,
+    pub outlier: u64,
+    pub impostor: u64,
 }
 
 /// Tuning of the speed estimator and of freshness.
@@ -188,7 +195,8 @@ pub struct FleetView {
     drones: BTreeMap<String, PoseTracker>,
     fresh: BTreeMap<String, bool>,
     stats: PoseStats,
-    /// One non-finite-pose warning per drone per second.
+    gate: PoseGate,
+    /// One warning per drone and kind per second.
     warn: RateCap,
 }
 
@@ -200,22 +208,44 @@ impl FleetView {
             drones: BTreeMap::new(),
             fresh: BTreeMap::new(),
             stats: PoseStats::default(),
+            gate: PoseGate::new(PoseGateConfig::default()),
             warn: RateCap::new(1.0, 1),
         }
     }
 
-    /// The view a node of `fleet` starts with (its lab frame and pose timeout).
+    /// The view a node of `fleet` starts with (its lab frame, pose timeout and arena).
     pub fn for_fleet(fleet: &FleetFile) -> Self {
         Self::new(LabFrame::of_fleet(fleet), TrackerConfig::for_fleet(fleet))
+            .with_gate(PoseGateConfig::for_fleet(fleet))
+    }
+
+    /// The same view with other plausibility thresholds.
+    pub fn with_gate(mut self, cfg: PoseGateConfig) -> Self {
+        self.gate = PoseGate::new(cfg);
+        self
     }
 
     pub fn config(&self) -> &TrackerConfig {
         &self.cfg
     }
 
-    /// Takes one pose of drone `id` (header stamp `stamp_s`, lab pose) received at `now` (s).
-    /// A drone not seen before is taken in, whether or not the fleet file lists it.
+    /// Takes one pose of drone `id` (header stamp `stamp_s`, lab pose) received at `now` (s),
+    /// publisher unknown. A drone not seen before is taken in, whether or not the fleet file
+    /// lists it.
     pub fn on_pose(&mut self, id: &str, stamp_s: f64, pose: Pose, now: f64) -> PoseVerdict {
+        self.on_pose_from(id, stamp_s, pose, None, now)
+    }
+
+    /// [`FleetView::on_pose`] for a pose sent by `publisher` (its GID), which the drone's
+    /// stream is pinned to (a second publisher is an impostor, see [`fleet::pose_gate`]).
+    pub fn on_pose_from(
+        &mut self,
+        id: &str,
+        stamp_s: f64,
+        pose: Pose,
+        publisher: Option<&str>,
+        now: f64,
+    ) -> PoseVerdict {
         if !(pose.is_finite() && stamp_s.is_finite()) {
             self.stats.non_finite += 1;
             if self.warn.try_acquire(id, now) {
@@ -231,6 +261,21 @@ impl FleetView {
                 );
             }
             return PoseVerdict::NonFinite;
+        }
+        // Stamp order first: a late or repeated sample must not become the gate's reference.
+        match self.drones.get(id).and_then(|t| t.latest()) {
+            Some(l) if stamp_s == l.stamp_s => {
+                self.stats.duplicate += 1;
+                return PoseVerdict::Duplicate;
+            }
+            Some(l) if stamp_s < l.stamp_s => {
+                self.stats.out_of_order += 1;
+                return PoseVerdict::OutOfOrder;
+            }
+            _ => {}
+        }
+        if let Err(why) = self.gate.check(id, &pose, publisher, now) {
+            return self.implausible(id, why, now);
         }
         let (x, y) = self.frame.lab_to_model_xy(pose.x, pose.y);
         let sample = PoseSample {
@@ -248,9 +293,38 @@ impl FleetView {
             PoseVerdict::Accepted => self.stats.accepted += 1,
             PoseVerdict::Duplicate => self.stats.duplicate += 1,
             PoseVerdict::OutOfOrder => self.stats.out_of_order += 1,
-            PoseVerdict::NonFinite => {}
+            PoseVerdict::NonFinite | PoseVerdict::Outlier | PoseVerdict::Impostor => {}
         }
         verdict
+    }
+
+    fn implausible(&mut self, id: &str, why: PoseRejection, now: f64) -> PoseVerdict {
+        match &why {
+            PoseRejection::Impostor {
+                publisher,
+                first_seen,
+            } => {
+                self.stats.impostor += 1;
+                let pinned = self.gate.pinned(id).unwrap_or("?");
+                if *first_seen {
+                    tracing::error!(drone = id, intruder = %publisher, pinned, "IMPOSTOR: a second publisher on the pose topic; its poses are dropped");
+                } else if self.warn.try_acquire(&format!("impostor/{id}"), now) {
+                    tracing::warn!(drone = id, intruder = %publisher, dropped_so_far = self.stats.impostor, "impostor poses dropped");
+                }
+                PoseVerdict::Impostor
+            }
+            _ => {
+                self.stats.outlier += 1;
+                if self.warn.try_acquire(&format!("outlier/{id}"), now) {
+                    tracing::warn!(
+                        drone = id,
+                        dropped_so_far = self.stats.outlier,
+                        "pose dropped: {why}"
+                    );
+                }
+                PoseVerdict::Outlier
+            }
+        }
     }
 
     /// One pose message of drone `id` received at `now` (s): the pose, or why it held none
@@ -260,10 +334,11 @@ impl FleetView {
         id: &str,
         stamp_s: f64,
         pose: Result<Pose, PoseError>,
+        publisher: Option<&str>,
         now: f64,
     ) -> PoseVerdict {
         match pose {
-            Ok(p) => self.on_pose(id, stamp_s, p, now),
+            Ok(p) => self.on_pose_from(id, stamp_s, p, publisher, now),
             Err(e) => self.reject(id, e, now),
         }
     }
@@ -468,6 +543,23 @@ mod tests {
             "past the timeout: dropped"
         );
         assert!(v.fresh_ids(0.6).is_empty());
+    }
+
+    #[test]
+    fn spoofed_and_impostor_poses_never_reach_the_fleet() {
+        let mut v = FleetView::new(LabFrame::default(), cfg());
+        for k in 0..10 {
+            let t = k as f64 * 0.01;
+            v.on_pose_from("cf2", t, pose(0.4 * t, 0.0, 0.0), Some("mocap"), t);
+        }
+        let far = v.on_pose_from("cf2", 0.1, pose(1e30, 0.0, 0.0), Some("mocap"), 0.1);
+        assert_eq!(far, PoseVerdict::Outlier);
+        let fake = v.on_pose_from("cf2", 0.11, pose(0.05, 0.2, 0.0), Some("impostor"), 0.11);
+        assert_eq!(fake, PoseVerdict::Impostor);
+        let s = v.state("cf2", 0.11).expect("fresh");
+        assert!((s.pos.x - 0.036).abs() < 1e-12 && s.pos.y == 0.0, "{s:?}");
+        let st = v.stats();
+        assert_eq!((st.accepted, st.outlier, st.impostor), (10, 1, 1));
     }
 
     #[test]

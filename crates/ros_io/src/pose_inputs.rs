@@ -60,6 +60,8 @@ pub struct PoseArrival {
     /// When RustDDS received it in this process (wall clock, s since the Unix epoch); the drain
     /// time if the middleware gave none.
     pub recv_s: f64,
+    /// The publisher's GID as ROS prints it (tells a second publisher on the topic apart).
+    pub publisher: String,
 }
 
 impl PoseInputs {
@@ -230,6 +232,7 @@ impl PoseInputs {
                         stamp_s,
                         pose,
                         recv_s,
+                        publisher: rx.publisher,
                     });
                 }
             }

@@ -22,3 +22,13 @@ bool link_ok
 float64 last_command_age_s
 # Human-readable reason for the current state ("" if nominal).
 string reason
+
+# Counts over the run of what the bridge refused or cut:
+# commands a limit (speed, turn rate, speed change, lab speed) changed,
+uint32 limited_commands
+# commands from a second writer on the drone's cmd_vel topic (dropped),
+uint32 intruder_commands
+# implausible poses (outside the arena, impossible jumps; dropped),
+uint32 outlier_poses
+# poses from a second publisher on the drone's pose topic (dropped).
+uint32 impostor_poses
