@@ -57,7 +57,8 @@ enum Cmd {
         /// Output folder: bag/, logs/, summary.json, trajectory.csv, plots.
         #[arg(long, default_value = "runs/launch")]
         out: PathBuf,
-        /// ROS domain for every node (default: $ROS_DOMAIN_ID, else 0).
+        /// ROS domain for every node (default: $ROS_DOMAIN_ID, else 0; a mock fleet gets a free
+        /// domain of its own, so a demo never reaches a lab's real drones).
         #[arg(long)]
         domain_id: Option<u16>,
         /// Skip the PNG plots.

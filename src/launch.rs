@@ -37,7 +37,7 @@ pub struct LaunchOptions {
     pub duration_s: f64,
     /// Output folder: `bag/`, `logs/`, `summary.json`, `trajectory.csv`, plots.
     pub out: PathBuf,
-    /// ROS domain (flag, else `ROS_DOMAIN_ID`, else 0).
+    /// ROS domain (flag, else `ROS_DOMAIN_ID`, else 0; with a mock fleet, flag else a free one).
     pub domain_id: Option<u16>,
     /// Skip the PNG plots.
     pub plots: bool,
@@ -63,12 +63,59 @@ impl LaunchReport {
     }
 }
 
-fn domain(flag: Option<u16>) -> anyhow::Result<u16> {
+/// The domain to fly on, and the probe nodes that picked it (see [`free_domain`]).
+fn domain(flag: Option<u16>, backend: BackendKind) -> anyhow::Result<(u16, Vec<ros_io::RosNode>)> {
     match flag {
-        Some(d) if d <= 232 => Ok(d),
+        Some(d) if d <= 232 => Ok((d, Vec::new())),
         Some(d) => anyhow::bail!("--domain-id {d} out of range 0..=232"),
-        None => Ok(ros_io::domain_id_from_env()?),
+        // A mock flight publishes crazyswarm2's own topics and calls its take-off services: on
+        // a lab computer's domain it would command the real drones. It gets a domain of its own.
+        None if backend == BackendKind::Mock => {
+            let env = ros_io::domain_id_from_env().ok();
+            let (d, probes) = free_domain()?;
+            say(&format!(
+                "mock flight on its own ROS_DOMAIN_ID={d} (no participant heard there){}; \
+                 --domain-id N flies it on N",
+                match std::env::var_os("ROS_DOMAIN_ID").and(env) {
+                    Some(e) => format!(", not the environment's {e}"),
+                    None => String::new(),
+                }
+            ));
+            Ok((d, probes))
+        }
+        None => Ok((ros_io::domain_id_from_env()?, Vec::new())),
     }
+}
+
+/// How long a candidate domain is listened to before it counts as free: discovery answers a
+/// new participant within a few hundred ms.
+const DOMAIN_PROBE: Duration = Duration::from_millis(1500);
+
+/// A domain in 100..=199 on which no other participant announced a writer within
+/// [`DOMAIN_PROBE`], starting from one derived from the process id so that two launches
+/// started together try different ones first. The probe nodes are handed back to be kept
+/// until the process ends: dropping a ros2-client context makes RustDDS log an error for every
+/// endpoint it removes.
+fn free_domain() -> anyhow::Result<(u16, Vec<ros_io::RosNode>)> {
+    let first = (std::process::id() % 100) as u16;
+    let mut probes = Vec::new();
+    for k in 0..8u16 {
+        let d = 100 + (first + 37 * k) % 100;
+        let node = ros_io::RosNode::with_domain(d, "/", "anseroids_domain_probe")
+            .with_context(|| format!("probing ROS domain {d}"))?;
+        std::thread::sleep(DOMAIN_PROBE);
+        let heard = node.discovered_writers();
+        probes.push(node);
+        if heard.is_empty() {
+            return Ok((d, probes));
+        }
+        say(&format!(
+            "ROS domain {d} is in use ({} writers, e.g. {}): trying another",
+            heard.len(),
+            heard[0].topic_name
+        ));
+    }
+    anyhow::bail!("no free ROS domain found in 8 tries in 100..=199: pass --domain-id")
 }
 
 /// The launcher's emergency-stop key: on a terminal, a line `e` (e + Enter) publishes
@@ -273,7 +320,9 @@ pub fn launch(o: &LaunchOptions) -> anyhow::Result<LaunchReport> {
         "--duration must be finite and >= 0 (got {})",
         o.duration_s
     );
-    let domain_id = domain(o.domain_id)?;
+    let (domain_id, probes) = domain(o.domain_id, fleet.fleet.backend)?;
+    // kept until the process exits (see free_domain)
+    std::mem::forget(probes);
     let exe = match &o.exe {
         Some(e) => e.clone(),
         None => std::env::current_exe().context("locating the anseroids executable")?,
@@ -512,7 +561,8 @@ pub fn launch(o: &LaunchOptions) -> anyhow::Result<LaunchReport> {
     if !killed.is_empty() {
         say(&format!("SIGKILLed: {}", killed.join(", ")));
     }
-    let summary_written = match summarise(&fleet, &o.out, &bag_dir, o.plots) {
+    let died: Vec<String> = unexpected.iter().map(|(n, _)| n.clone()).collect();
+    let summary_written = match summarise(&fleet, &o.out, &bag_dir, o.plots, &died) {
         Ok(()) => true,
         Err(e) => {
             say(&format!("no summary: {e:#}"));
@@ -527,9 +577,31 @@ pub fn launch(o: &LaunchOptions) -> anyhow::Result<LaunchReport> {
 }
 
 /// Reads `bag_dir` back and writes summary.json, trajectory.csv and (optionally) the plots to
-/// `out`, as `anseroids sim` does; prints the headline.
-pub fn summarise(fleet: &FleetFile, out: &Path, bag_dir: &Path, plots: bool) -> anyhow::Result<()> {
-    let flight = replay::read_flight(bag_dir, fleet)?;
+/// `out`, as `anseroids sim` does; prints the headline. `died` names the nodes that exited
+/// unexpectedly (a drone whose controller died and then left is reported as
+/// `controller_died`).
+///
+/// The verdict: `emergency_stop` (then also the `final_shape`: an e-stopped flight is never a
+/// V), `faults` when a drone left early, a node died or the bridge refused or cut anything, else
+/// `ok`.
+pub fn summarise(
+    fleet: &FleetFile,
+    out: &Path,
+    bag_dir: &Path,
+    plots: bool,
+    died: &[String],
+) -> anyhow::Result<()> {
+    let mut flight = replay::read_flight(bag_dir, fleet)?;
+    for (id, (_, why)) in flight.left.iter_mut() {
+        if why.starts_with("watchdog") && died.iter().any(|n| *n == format!("{id}/anseroid")) {
+            *why = "controller_died".into();
+        }
+    }
+    for a in flight.agents.iter_mut() {
+        if let Some((_, why)) = flight.left.get(&a.id) {
+            a.left_reason = Some(why.clone());
+        }
+    }
     let total: u64 = flight.topic_counts.values().sum();
     say(&format!(
         "bag {}: {} messages on {} topics{}",
@@ -572,8 +644,48 @@ pub fn summarise(fleet: &FleetFile, out: &Path, bag_dir: &Path, plots: bool) -> 
         agents: flight.agents,
     };
     let result = sim::recorded::summarise(&rec).context("summarising the flight")?;
-    sim::run::write_summary(&out.join("summary.json"), &result.summary)
-        .context("writing summary.json")?;
+    for (id, (t, why)) in &flight.left {
+        say(&format!(
+            "{id} left the formation at {t:.1} s ({why}); judged without it from then on"
+        ));
+    }
+    if !flight.never_flew.is_empty() {
+        say(&format!(
+            "never reached formation flight: {}",
+            flight.never_flew.join(", ")
+        ));
+    }
+    let verdict = if flight.emergency_stop_s.is_some() {
+        "emergency_stop"
+    } else if !(flight.left.is_empty()
+        && flight.never_flew.is_empty()
+        && died.is_empty()
+        && flight.faults.is_empty())
+    {
+        "faults"
+    } else {
+        "ok"
+    };
+    let final_shape = match flight.emergency_stop_s {
+        Some(_) => serde_json::json!("emergency_stop"),
+        None => serde_json::to_value(result.summary.final_shape)?,
+    };
+    let faults = serde_json::json!({
+        "node_deaths": died,
+        "left": flight.left.iter().map(|(id, (t, why))| (id.clone(), serde_json::json!({"left_s": t, "reason": why}))).collect::<BTreeMap<_, _>>(),
+        "never_flew": flight.never_flew,
+        "emergency_stop_s": flight.emergency_stop_s,
+        "bridge": flight.faults,
+    });
+    let mut summary = serde_json::to_value(&result.summary)?;
+    if let Some(m) = summary.as_object_mut() {
+        m.insert("verdict".into(), verdict.into());
+        m.insert("final_shape".into(), final_shape.clone());
+        m.insert("faults".into(), faults.clone());
+    }
+    let file = out.join("summary.json");
+    std::fs::write(&file, serde_json::to_string_pretty(&summary)? + "\n")
+        .with_context(|| format!("writing {}", file.display()))?;
     sim::run::write_trajectory(&out.join("trajectory.csv"), &result)
         .context("writing trajectory.csv")?;
     if plots {
@@ -591,10 +703,11 @@ pub fn summarise(fleet: &FleetFile, out: &Path, bag_dir: &Path, plots: bool) -> 
         "{}",
         serde_json::to_string_pretty(&serde_json::json!({
             "fleet": s.scenario, "agents": s.agents, "formation_s": s.duration_s,
-            "final_shape": s.final_shape, "emergence_time_s": s.emergence_time_s,
+            "verdict": verdict, "final_shape": final_shape, "emergence_time_s": s.emergence_time_s,
             "followers_in_upwash": s.followers_in_upwash, "relaxed_fraction": s.relaxed_fraction,
             "min_separation_m": s.min_separation_m, "flock_speed_final": s.flock_speed_final,
             "separation_guard_reports": separation_guard,
+            "faults": faults,
             "out": out.display().to_string(),
         }))?
     );

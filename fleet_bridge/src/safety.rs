@@ -405,6 +405,21 @@ pub enum SafetyReason {
     CommandLimited,
 }
 
+impl SafetyReason {
+    /// A reason that holds for one tick (a clip, a hover), not one that took the drone out of
+    /// the formation: a landing for the whole fleet replaces it, so the landing reads as such.
+    pub fn is_transient(self) -> bool {
+        matches!(
+            self,
+            Self::WatchdogHover
+                | Self::GeofenceClip
+                | Self::SeparationClip
+                | Self::NoPose
+                | Self::CommandLimited
+        )
+    }
+}
+
 /// What the bridge sent a drone on a tick.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]

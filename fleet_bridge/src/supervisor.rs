@@ -150,7 +150,7 @@ impl<B: FleetBackend> Bridge<B> {
         tracing::info!("abort: landing every drone");
         self.seq.abort();
         for s in self.drones.values_mut() {
-            if s.reason.is_none() {
+            if s.reason.is_none_or(SafetyReason::is_transient) {
                 s.reason = Some(SafetyReason::Abort);
             }
         }
@@ -158,7 +158,9 @@ impl<B: FleetBackend> Bridge<B> {
     /// Finish normally: same as abort but with reason `Finished`.
     pub fn finish(&mut self, now: f64) {
         for s in self.drones.values_mut() {
-            s.reason.get_or_insert(SafetyReason::Finished);
+            if s.reason.is_none_or(SafetyReason::is_transient) {
+                s.reason = Some(SafetyReason::Finished);
+            }
         }
         self.abort(now);
     }

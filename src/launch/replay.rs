@@ -2,8 +2,11 @@
 //! into the per-agent samples the offline simulator's summary and figures take.
 //!
 //! Time: t = 0 at the start of formation flight, i.e. the first `/<id>/health` with state
-//! FLYING of any drone (else the first `/<id>/controller_status`); samples end at the first health
-//! LANDING (the formation is over). Each status (fleet rate) becomes one sample, placed at the
+//! FLYING of any drone (else the first `/<id>/controller_status`). The formation ends at the
+//! first health LANDING that the whole fleet shares (reason `finished` or `abort`) or at an
+//! emergency stop; a drone that leaves before (its health leaves FLYING: watchdog, battery,
+//! geofence, link) has its samples end there and its leave time and reason recorded, and the
+//! others are judged on to the end. Each status (fleet rate) becomes one sample, placed at the
 //! drone's latest pose received before it (lab ENU → model plane via
 //! [`fleet::LabFrame`]); a status without a pose fresher than the fleet's
 //! `pose_timeout_s` is skipped.
@@ -43,9 +46,13 @@ struct Streams {
     /// (log ns, lab x m, lab y m, lab yaw rad).
     poses: Vec<(u64, f64, f64, f64)>,
     statuses: Vec<(u64, ControllerStatus)>,
-    /// First FLYING / first LANDING health, log ns.
+    /// First FLYING health, log ns.
     flying_ns: Option<u64>,
-    landing_ns: Option<u64>,
+    /// First health after FLYING that is no longer FLYING: (log ns, reason name).
+    left: Option<(u64, String)>,
+    /// Largest fault counts reported.
+    faults: FaultCounts,
+    health_seen: bool,
     /// FLYING health reports, and those whose reason is the separation guard's.
     flying_reports: u64,
     separation_reports: u64,
@@ -65,6 +72,44 @@ pub struct Flight {
     /// Per drone that the bridge's separation guard held back: (its FLYING health reports
     /// with reason `separation_clip`, all its FLYING health reports).
     pub separation_guard: BTreeMap<String, (u64, u64)>,
+    /// Drones that left the formation before its end: (t s, reason).
+    pub left: BTreeMap<String, (f64, String)>,
+    /// Emergency stop, t s, if any health reported one.
+    pub emergency_stop_s: Option<f64>,
+    /// Drones with a health stream that never reached FLYING.
+    pub never_flew: Vec<String>,
+    /// Per drone, what the bridge refused or cut (only drones with a count above 0).
+    pub faults: BTreeMap<String, FaultCounts>,
+}
+
+/// What the bridge refused or cut for one drone over the flight (`DroneHealth` counters).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+pub struct FaultCounts {
+    pub limited_commands: u64,
+    pub intruder_commands: u64,
+    pub outlier_poses: u64,
+    pub impostor_poses: u64,
+}
+
+impl FaultCounts {
+    fn any(&self) -> bool {
+        *self != Self::default()
+    }
+}
+
+/// The reason name a health report carries (`"watchdog_land: backend …"` → `watchdog_land`).
+fn reason_name(reason: &str) -> String {
+    let r = reason.split(':').next().unwrap_or("").trim();
+    if r.is_empty() {
+        "unknown".into()
+    } else {
+        r.into()
+    }
+}
+
+/// Reasons that end the formation for the whole fleet rather than for one drone.
+fn ends_the_formation(reason: &str) -> bool {
+    matches!(reason, "finished" | "abort" | "emergency_stop")
 }
 
 fn split_topic(topic: &str) -> Option<(&str, &str)> {
@@ -115,15 +160,22 @@ pub fn read_flight(dir: &std::path::Path, fleet: &FleetFile) -> Result<Flight, R
             "health" => match msg::cdr::from_slice::<DroneHealth>(&m.data) {
                 Ok(h) => {
                     let s = streams.entry(id.to_owned()).or_default();
+                    s.health_seen = true;
+                    let f = &mut s.faults;
+                    f.limited_commands = f.limited_commands.max(h.limited_commands.into());
+                    f.intruder_commands = f.intruder_commands.max(h.intruder_commands.into());
+                    f.outlier_poses = f.outlier_poses.max(h.outlier_poses.into());
+                    f.impostor_poses = f.impostor_poses.max(h.impostor_poses.into());
                     if h.state == DroneHealth::STATE_FLYING {
                         s.flying_ns.get_or_insert(t);
                         s.flying_reports += 1;
                         if h.reason.starts_with("separation_clip") {
                             s.separation_reports += 1;
                         }
-                    }
-                    if h.state == DroneHealth::STATE_LANDING && s.landing_ns.is_none() {
-                        s.landing_ns = Some(t);
+                    } else if h.state == DroneHealth::STATE_EMERGENCY {
+                        s.left.get_or_insert((t, "emergency_stop".into()));
+                    } else if s.flying_ns.is_some() && s.left.is_none() {
+                        s.left = Some((t, reason_name(&h.reason)));
                     }
                 }
                 Err(_) => undecodable += 1,
@@ -143,9 +195,35 @@ pub fn read_flight(dir: &std::path::Path, fleet: &FleetFile) -> Result<Flight, R
     };
     let t_stop = streams
         .values()
-        .filter_map(|s| s.landing_ns)
+        .filter_map(|s| s.left.as_ref())
+        .filter(|(_, why)| ends_the_formation(why))
+        .map(|(t, _)| *t)
         .min()
         .unwrap_or(u64::MAX);
+    let secs = |t: u64| t.saturating_sub(t0_ns) as f64 * 1e-9;
+    let emergency_stop_s = streams
+        .values()
+        .filter_map(|s| s.left.as_ref())
+        .filter(|(_, why)| why == "emergency_stop")
+        .map(|(t, _)| secs(*t))
+        .reduce(f64::min);
+    let left = streams
+        .iter()
+        .filter_map(|(id, s)| {
+            let (t, why) = s.left.as_ref()?;
+            (*t < t_stop).then(|| (id.clone(), (secs(*t), why.clone())))
+        })
+        .collect();
+    let never_flew = streams
+        .iter()
+        .filter(|(_, s)| s.health_seen && s.flying_ns.is_none())
+        .map(|(id, _)| id.clone())
+        .collect();
+    let faults = streams
+        .iter()
+        .filter(|(_, s)| s.faults.any())
+        .map(|(id, s)| (id.clone(), s.faults))
+        .collect();
     let frame = LabFrame::of_fleet(fleet);
     let timeout_ns = (fleet.fleet.pose_timeout_s * 1e9) as u64;
     let separation_guard = streams
@@ -159,8 +237,9 @@ pub fn read_flight(dir: &std::path::Path, fleet: &FleetFile) -> Result<Flight, R
         s.statuses.sort_by_key(|p| p.0);
         let mut samples = Vec::new();
         let mut k = 0usize;
+        let own_stop = s.left.as_ref().map_or(t_stop, |(t, _)| t_stop.min(*t));
         for (t, st) in &s.statuses {
-            if *t < t0_ns || *t >= t_stop {
+            if *t < t0_ns || *t >= own_stop {
                 continue;
             }
             while k + 1 < s.poses.len() && s.poses[k + 1].0 <= *t {
@@ -191,7 +270,16 @@ pub fn read_flight(dir: &std::path::Path, fleet: &FleetFile) -> Result<Flight, R
             });
         }
         if !samples.is_empty() {
-            agents.push(RecordedAgent { id, samples });
+            let left_reason = s
+                .left
+                .as_ref()
+                .filter(|(t, _)| *t < t_stop)
+                .map(|(_, why)| why.clone());
+            agents.push(RecordedAgent {
+                id,
+                samples,
+                left_reason,
+            });
         }
     }
     if agents.is_empty() {
@@ -203,6 +291,10 @@ pub fn read_flight(dir: &std::path::Path, fleet: &FleetFile) -> Result<Flight, R
         topic_counts,
         undecodable,
         separation_guard,
+        left,
+        emergency_stop_s,
+        never_flew,
+        faults,
     })
 }
 
@@ -294,6 +386,135 @@ mod tests {
             1
         );
         assert!(s.iter().all(|x| x.v == 0.4));
+    }
+
+    /// Two drones, statuses and poses every 100 ms for 4 s, FLYING at 1 s; `events` are
+    /// (drone, log ms, state, reason) health reports on top.
+    fn two_drone_bag(events: &[(&str, u64, u8, &str)]) -> Flight {
+        let fleet = FleetFile::load(Path::new("config/fleet_testbed5.yaml")).unwrap();
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().join("bag");
+        let ids = ["cf1".to_string(), "cf2".to_string()];
+        let mut rec = Recorder::create(&dir, &ids, RecorderOptions::default()).unwrap();
+        for id in &ids {
+            let h = DroneHealth {
+                state: DroneHealth::STATE_FLYING,
+                ..Default::default()
+            };
+            rec.record(&format!("/{id}/health"), &h, T0 + 1000 * MS, None)
+                .unwrap();
+        }
+        for (id, ms, state, reason) in events {
+            let h = DroneHealth {
+                state: *state,
+                reason: reason.to_string(),
+                limited_commands: 3,
+                ..Default::default()
+            };
+            rec.record(&format!("/{id}/health"), &h, T0 + ms * MS, None)
+                .unwrap();
+        }
+        for k in 0..40u64 {
+            let t = T0 + k * 100 * MS;
+            for (j, id) in ids.iter().enumerate() {
+                let mut p = PoseStamped::default();
+                p.header.stamp = Time::from_nanos(t as i64);
+                p.pose.position.x = 0.04 * k as f64;
+                p.pose.position.y = j as f64;
+                p.pose.orientation.w = 1.0;
+                rec.record(&format!("/{id}/pose"), &p, t, None).unwrap();
+                let st = ControllerStatus {
+                    v_cmd: 0.4,
+                    ..Default::default()
+                };
+                rec.record(&format!("/{id}/controller_status"), &st, t + MS, None)
+                    .unwrap();
+            }
+        }
+        rec.finish().unwrap();
+        read_flight(&dir, &fleet).unwrap()
+    }
+
+    fn last_t(f: &Flight, id: &str) -> f64 {
+        let a = f.agents.iter().find(|a| a.id == id);
+        a.and_then(|a| a.samples.last()).map_or(-1.0, |s| s.t)
+    }
+
+    #[test]
+    fn a_drone_that_lands_early_leaves_the_judging_and_the_others_fly_on() {
+        let f = two_drone_bag(&[
+            ("cf2", 2000, DroneHealth::STATE_LANDING, "watchdog_land"),
+            ("cf1", 3500, DroneHealth::STATE_LANDING, "finished"),
+            ("cf2", 3500, DroneHealth::STATE_LANDED, "watchdog_land"),
+        ]);
+        assert!(
+            (last_t(&f, "cf1") - 2.401).abs() < 1e-6,
+            "{}",
+            last_t(&f, "cf1")
+        );
+        assert!(
+            (last_t(&f, "cf2") - 0.901).abs() < 1e-6,
+            "{}",
+            last_t(&f, "cf2")
+        );
+        assert_eq!(f.left.len(), 1);
+        let (t, why) = &f.left["cf2"];
+        assert!((t - 1.0).abs() < 1e-9 && why == "watchdog_land");
+        assert_eq!(f.agents[1].left_reason.as_deref(), Some("watchdog_land"));
+        assert_eq!(f.emergency_stop_s, None);
+        assert_eq!(f.faults["cf1"].limited_commands, 3);
+    }
+
+    #[test]
+    fn an_emergency_stop_ends_the_formation_and_is_reported() {
+        let f = two_drone_bag(&[
+            ("cf1", 2500, DroneHealth::STATE_EMERGENCY, "emergency_stop"),
+            ("cf2", 2500, DroneHealth::STATE_EMERGENCY, "emergency_stop"),
+        ]);
+        assert_eq!(f.emergency_stop_s, Some(1.5));
+        assert!(f.left.is_empty(), "{:?}", f.left);
+        assert!(last_t(&f, "cf1") < 1.5 && last_t(&f, "cf2") < 1.5);
+    }
+
+    #[test]
+    fn a_drone_grounded_at_start_still_gives_a_summary_of_the_others() {
+        let fleet = FleetFile::load(Path::new("config/fleet_testbed5.yaml")).unwrap();
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().join("bag");
+        let ids = ["cf1".to_string(), "cf2".to_string()];
+        let mut rec = Recorder::create(&dir, &ids, RecorderOptions::default()).unwrap();
+        let h = |state| DroneHealth {
+            state,
+            reason: "link_lost".into(),
+            ..Default::default()
+        };
+        rec.record("/cf2/health", &h(DroneHealth::STATE_FAILED), T0, None)
+            .unwrap();
+        rec.record(
+            "/cf1/health",
+            &h(DroneHealth::STATE_FLYING),
+            T0 + 500 * MS,
+            None,
+        )
+        .unwrap();
+        for k in 0..20u64 {
+            let t = T0 + k * 100 * MS;
+            let mut p = PoseStamped::default();
+            p.pose.orientation.w = 1.0;
+            rec.record("/cf1/pose", &p, t, None).unwrap();
+            rec.record(
+                "/cf1/controller_status",
+                &ControllerStatus::default(),
+                t + MS,
+                None,
+            )
+            .unwrap();
+        }
+        rec.finish().unwrap();
+        let f = read_flight(&dir, &fleet).unwrap();
+        assert_eq!(f.never_flew, vec!["cf2".to_string()]);
+        assert_eq!(f.agents.len(), 1);
+        assert!(last_t(&f, "cf1") > 1.3);
     }
 
     #[test]

@@ -11,6 +11,9 @@ pub struct DiscoveredWriter {
     pub topic_name: String,
     /// DDS type name, e.g. `geometry_msgs::msg::dds_::PoseStamped_`.
     pub type_name: String,
+    /// The writer's GUID (participant prefix and entity), as RustDDS prints it: names the
+    /// participant in a warning about a second publisher.
+    pub writer: String,
 }
 
 impl RosNode {
@@ -18,11 +21,16 @@ impl RosNode {
     /// database; this participant's own writers are not in it). Reads the participant of the
     /// node [`RosNode::build`] finally returned, so a restarted start-up is no concern.
     pub fn discovered_writers(&self) -> Vec<DiscoveredWriter> {
-        self.context
-            .domain_participant()
-            .discovered_writers()
+        use ros2_client::dds::rustdds::RTPSEntity as _;
+        let dp = self.context.domain_participant();
+        // RustDDS's "external" writers include this participant's own when multicast loops
+        // its announcements back: keep only other participants'.
+        let own = dp.guid().prefix;
+        dp.discovered_writers()
             .into_iter()
+            .filter(|w| w.writer_proxy.remote_writer_guid.prefix != own)
             .map(|w| DiscoveredWriter {
+                writer: format!("{:?}", w.writer_proxy.remote_writer_guid),
                 topic_name: w.publication_topic_data.topic_name,
                 type_name: w.publication_topic_data.type_name,
             })

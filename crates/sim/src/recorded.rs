@@ -14,6 +14,8 @@ use model::{fields_at, AgentModel, ControllerParams, ModelError, Source, Vector2
 pub struct RecordedAgent {
     pub id: String,
     pub samples: Vec<Sample>,
+    /// Why its samples end before the flight's (it left the formation), if they do.
+    pub left_reason: Option<String>,
 }
 
 /// The flight in one struct: what the summary needs besides the samples.
@@ -169,7 +171,17 @@ pub fn summarise(rec: &Recording) -> Result<RunResult, ModelError> {
             total_cost: total,
             max_cost: if n > 0 { max } else { 0.0 },
             min_cost: if n > 0 { min } else { 0.0 },
-            energy_saving_pct: 100.0 * window_saving(&a.samples, t_end, &model, rec.params.v_min),
+            // a drone that left is judged on its last window before it did
+            energy_saving_pct: 100.0
+                * window_saving(
+                    &a.samples,
+                    match fin {
+                        Some(_) => t_end,
+                        None => last.map_or(t_end, |s| s.t),
+                    },
+                    &model,
+                    rec.params.v_min,
+                ),
             final_speed: speed,
             v_star_final: model.params.drag.optimal_speed(upwash),
             relaxed_fraction: if n > 0 {
@@ -179,6 +191,7 @@ pub fn summarise(rec: &Recording) -> Result<RunResult, ModelError> {
             },
             joined_s: a.samples.first().map_or(0.0, |s| s.t),
             left_s: last.filter(|_| fin.is_none()).map(|s| s.t),
+            left_reason: a.left_reason.clone().filter(|_| fin.is_none()),
             params: None,
         });
     }

@@ -131,6 +131,10 @@ pub struct AgentDetail {
     pub relaxed_fraction: f64,
     pub joined_s: f64,
     pub left_s: Option<f64>,
+    /// Why it left (a recorded flight: `watchdog_land`, `low_battery`, `geofence_land`,
+    /// `link_lost`, `emergency_stop`, `controller_died`, …); absent in simulation.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub left_reason: Option<String>,
     /// Present only where this agent's parameters differ from the scenario's defaults.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub params: Option<ParamsConfig>,
@@ -369,6 +373,7 @@ fn summarise(sim: &Simulator, shapes: &[(f64, Shape)]) -> Summary {
             },
             joined_s: spec.join_s,
             left_s: spec.leave_s,
+            left_reason: None,
             params: (spec.params != *p).then_some(spec.params),
         });
     }
