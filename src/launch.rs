@@ -320,6 +320,8 @@ pub fn launch(o: &LaunchOptions) -> anyhow::Result<LaunchReport> {
         "--duration must be finite and >= 0 (got {})",
         o.duration_s
     );
+    // before any thread exists (the domain probe's DDS threads must inherit the signal block)
+    let stop = node_kit::stop_flag()?;
     let (domain_id, probes) = domain(o.domain_id, fleet.fleet.backend)?;
     // kept until the process exits (see free_domain)
     std::mem::forget(probes);
@@ -340,7 +342,6 @@ pub fn launch(o: &LaunchOptions) -> anyhow::Result<LaunchReport> {
     }
     let logs = o.out.join("logs");
     std::fs::create_dir_all(&logs).with_context(|| format!("creating {}", logs.display()))?;
-    let stop = node_kit::stop_flag()?;
     let fleet_arg = o.fleet.display().to_string();
     let ids: Vec<String> = fleet.drones().iter().map(|d| d.name.clone()).collect();
     say(&format!(

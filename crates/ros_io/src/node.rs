@@ -46,6 +46,24 @@ pub struct RosNode {
     /// Steps of start-up completed (participant, node, spinner, every endpoint), for
     /// [`RosNode::build`] to tell a stalled creation from a slow one.
     progress: Arc<AtomicU64>,
+    /// Kernel thread ids of the participant's RustDDS threads (see [`RosNode::transport_alive`]).
+    dds_tids: Vec<u32>,
+}
+
+/// Thread ids of this process's RustDDS threads (named `RustDDS …`; the kernel keeps 15 bytes
+/// of a thread name).
+fn dds_threads() -> std::collections::BTreeSet<u32> {
+    let Ok(tasks) = std::fs::read_dir("/proc/self/task") else {
+        return Default::default();
+    };
+    tasks
+        .filter_map(Result::ok)
+        .filter_map(|t| {
+            let tid = t.file_name().to_str()?.parse::<u32>().ok()?;
+            let comm = std::fs::read_to_string(t.path().join("comm")).ok()?;
+            comm.starts_with("RustDDS").then_some(tid)
+        })
+        .collect()
 }
 
 /// How [`RosNode::build`] guards the creation of a node's endpoints.
@@ -103,11 +121,13 @@ impl RosNode {
         }
         let step = || progress.fetch_add(1, Ordering::SeqCst);
         let fq = node_name.fully_qualified_name();
+        let before = dds_threads();
         let context = ros2_client::Context::with_options(
             ros2_client::ContextOptions::new().domain_id(domain_id),
         )
         .map_err(|e| create_err(format!("DDS participant on domain {domain_id}"))(e.to_string()))?;
         step();
+        let dds_tids: Vec<u32> = dds_threads().difference(&before).copied().collect();
         let mut node = context
             .new_node(node_name, NodeOptions::new())
             .map_err(|e| create_err(format!("node {fq}"))(e.to_string()))?;
@@ -156,7 +176,25 @@ impl RosNode {
             context,
             domain_id,
             progress,
+            dds_tids,
         })
+    }
+
+    /// False once a thread of this node's DDS participant (RustDDS's event loop or discovery
+    /// thread) has ended: the process then runs on with dead messaging, publishing and hearing
+    /// nothing. RustDDS 0.15.1 ends both threads on any `poll` error, and `epoll_wait` returns
+    /// `EINTR` to every thread of a process resumed after SIGSTOP (signal(7)); see the README,
+    /// "Faults". Linux only (reads `/proc/self/task`); elsewhere always true. Costs one `stat`
+    /// per thread.
+    pub fn transport_alive(&self) -> bool {
+        self.dds_tids
+            .iter()
+            .all(|tid| std::path::Path::new(&format!("/proc/self/task/{tid}")).exists())
+    }
+
+    /// How many DDS threads [`RosNode::transport_alive`] watches (0: unknown on this system).
+    pub fn transport_threads(&self) -> usize {
+        self.dds_tids.len()
     }
 
     /// Creates node `name` in `namespace` on `domain_id` and runs `setup` on it (create the
