@@ -14,6 +14,17 @@
 //! The suite's sections reject unknown keys. The crazyswarm2 sections (`robots`,
 //! `robot_types`, `all`, `fileversion`) are handed to [`crate::registry`], which accepts the
 //! many keys crazyswarm2 has and validates the ones the suite uses.
+//!
+//! Besides each value's own domain, a file is refused at load (a
+//! [`ConfigError::Invalid`] naming the file, the field and the reason) when:
+//! - a robot's name is not a ROS name token (`^[A-Za-z][A-Za-z0-9_]*$`, no `__`, no trailing
+//!   `_`, at most [`crate::registry::MAX_ROBOT_NAME_LEN`] characters): it is a ROS namespace
+//!   and a folder name, so `../../x` or `cf/1` must not get through
+//!   ([`crate::registry::check_robot_name`]);
+//! - two enabled drones start closer than `lab.separation_m` to each other, measured
+//!   horizontally (x/y: they take off vertically), or at the same spot (< [`SAME_SPOT_M`])
+//!   whatever the separation;
+//! - a geofence is given and `lab.flight_height_m` is not strictly inside its z range.
 
 use crate::registry::{Registry, RobotEntry};
 use model::config::{ConfigError, ControllerConfig, ParamsConfig};
@@ -121,6 +132,10 @@ impl Default for LabConfig {
         }
     }
 }
+
+/// Two enabled drones whose initial positions are horizontally closer than this, m, start at
+/// the same spot: refused even when `lab.separation_m` is 0 (the guard off).
+pub const SAME_SPOT_M: f64 = 1e-6;
 
 /// The simulated hardware of the mock fleet.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -268,6 +283,33 @@ pub struct FleetFile {
     pub registry: Registry,
 }
 
+/// Refuses two enabled drones that start closer than `separation_m` (when > 0) or at the same
+/// spot. Horizontal (x/y) distance: the drones take off vertically, so that is how close they
+/// fly. `Err` is (field, reason) for the later drone of the pair, in the registry's (name)
+/// order.
+fn check_start_separation(registry: &Registry, separation_m: f64) -> Result<(), (String, String)> {
+    let drones: Vec<&RobotEntry> = registry.flyable().collect();
+    for (j, b) in drones.iter().enumerate() {
+        for a in &drones[..j] {
+            let [ax, ay, _] = a.initial_position;
+            let [bx, by, _] = b.initial_position;
+            let d = (bx - ax).hypot(by - ay);
+            let same_spot = d < SAME_SPOT_M;
+            if !(same_spot || d < separation_m) {
+                continue;
+            }
+            let apart = format!("{d:.3} m from {} (horizontal x/y distance)", a.name);
+            let reason = if same_spot {
+                format!("{apart}: two drones cannot start at the same spot")
+            } else {
+                format!("{apart}, closer than lab.separation_m = {separation_m} m")
+            };
+            return Err((format!("robots.{}.initial_position", b.name), reason));
+        }
+    }
+    Ok(())
+}
+
 impl FleetFile {
     pub fn load(path: &Path) -> Result<Self, ConfigError> {
         let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
@@ -342,6 +384,19 @@ impl FleetFile {
                 ));
             }
         }
+        if let Some(g) = lab.geofence {
+            // The formation flies at this height: outside the fence every drone would land.
+            let h = lab.flight_height_m;
+            if !(g.min[2] < h && h < g.max[2]) {
+                return Err(invalid(
+                    "lab.flight_height_m",
+                    format!(
+                        "{h} m is not inside the geofence's z range ({}, {}) m",
+                        g.min[2], g.max[2]
+                    ),
+                ));
+            }
+        }
         let m = &raw.mock;
         if !(m.tau_s.is_finite() && m.tau_s > 0.0) {
             return Err(invalid("mock.tau_s", "must be finite and > 0".into()));
@@ -397,6 +452,7 @@ impl FleetFile {
         if registry.flyable().next().is_none() {
             return Err(invalid("robots", "no enabled drone".into()));
         }
+        check_start_separation(&registry, lab.separation_m).map_err(|(f, r)| invalid(&f, r))?;
         if let Some(b) = &raw.mock.battery {
             let (lo, hi) = BATTERY_RANGE_V;
             let in_range = |v: f64| v.is_finite() && (lo..=hi).contains(&v);

@@ -5,6 +5,10 @@
 //! validated: `robots.<name>.uri` (`radio://<n>/<channel>/<250K|1M|2M>/<10 hex digits>` or
 //! `usb://<n>`), `initial_position` (three finite numbers, m, lab ENU), `type` (must name a
 //! `robot_types` entry), and battery thresholds (V). Precedence is robot > type > all.
+//!
+//! Every robot's name (enabled or not) must be a ROS name token, see [`check_robot_name`]: it
+//! becomes the drone's ROS namespace (`/<name>/pose`) and the name of its folder in a run's
+//! output, so a name such as `../../x` or `cf/1` is refused at load.
 
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -49,6 +53,43 @@ struct RawFile {
     robot_types: BTreeMap<String, RawSection>,
     #[serde(default)]
     all: Option<RawSection>,
+}
+
+/// Longest robot name accepted, characters (a ROS name token; also a file-name component).
+pub const MAX_ROBOT_NAME_LEN: usize = 63;
+
+/// Checks that `name` is usable as a drone id: a ROS name token (`^[A-Za-z][A-Za-z0-9_]*$`, no
+/// `__`, not ending in `_`) of at most [`MAX_ROBOT_NAME_LEN`] characters. `Err` carries the reason.
+///
+/// The id is a ROS namespace and a folder name under a run's output, so anything else (`/`,
+/// `.`, `-`, a leading digit, an empty name) would either fail in ROS or escape that folder.
+pub fn check_robot_name(name: &str) -> Result<(), String> {
+    let rule = "a drone id must match ^[A-Za-z][A-Za-z0-9_]*$ (a ROS name token)";
+    let Some(first) = name.chars().next() else {
+        return Err(format!("empty name: {rule}"));
+    };
+    if name.chars().count() > MAX_ROBOT_NAME_LEN {
+        return Err(format!(
+            "{} characters, more than {MAX_ROBOT_NAME_LEN}",
+            name.chars().count()
+        ));
+    }
+    if !first.is_ascii_alphabetic() {
+        return Err(format!("{name:?} does not start with a letter: {rule}"));
+    }
+    if let Some(c) = name
+        .chars()
+        .find(|c| !(c.is_ascii_alphanumeric() || *c == '_'))
+    {
+        return Err(format!("{name:?} contains {c:?}: {rule}"));
+    }
+    if name.contains("__") {
+        return Err(format!("{name:?} contains `__` (reserved in ROS names)"));
+    }
+    if name.ends_with('_') {
+        return Err(format!("{name:?} ends with `_` (not a ROS name token)"));
+    }
+    Ok(())
 }
 
 /// Radio data rate.
@@ -215,6 +256,8 @@ impl Registry {
         let all = raw.all.unwrap_or_default();
         let mut robots = Vec::with_capacity(raw.robots.len());
         for (name, r) in raw.robots {
+            // Before anything else: the name goes into field paths, topics and folder names.
+            check_robot_name(&name).map_err(|e| invalid(format!("robots.{name}"), e))?;
             let at = |f: &str| format!("robots.{name}.{f}");
             let uri_text = r
                 .uri

@@ -1,4 +1,4 @@
-use fleet::FleetFile;
+use fleet::{ConfigError, FleetFile};
 use std::path::PathBuf;
 
 fn repo(p: &str) -> PathBuf {
@@ -116,4 +116,95 @@ fn mock_battery_rejects_unknown_drones_keys_and_bad_voltages() {
     assert!(err.contains("drain_v_per_s"), "{err}");
     let err = testbed_with_mock_battery("{fail: {cf2: .nan}}").unwrap_err();
     assert!(err.contains("mock.battery.fail.cf2"), "{err}");
+}
+
+/// Each checked-in invalid fleet file under tests/data/invalid/, the field its error must name
+/// and a fragment of the reason.
+const INVALID: &[(&str, &str, &str)] = &[
+    (
+        "id_escapes_folder.yaml",
+        "robots.../../esc_test",
+        "a ROS name token",
+    ),
+    ("id_not_ros_name.yaml", "robots.cf-1", "contains '-'"),
+    (
+        "id_starts_with_digit.yaml",
+        "robots.1cf",
+        "does not start with a letter",
+    ),
+    ("id_has_slash.yaml", "robots.cf/1", "contains '/'"),
+    ("id_empty.yaml", "robots.", "empty name"),
+    ("id_double_underscore.yaml", "robots.cf__1", "`__`"),
+    ("id_too_long.yaml", "robots.cccc", "more than 63"),
+    (
+        "same_initial_position.yaml",
+        "robots.cf2.initial_position",
+        "0.000 m from cf1 (horizontal x/y distance): two drones cannot start at the same spot",
+    ),
+    (
+        "same_initial_position_guard_off.yaml",
+        "robots.cf2.initial_position",
+        "cannot start at the same spot",
+    ),
+    (
+        "too_close.yaml",
+        "robots.cf3.initial_position",
+        "0.200 m from cf2 (horizontal x/y distance), closer than lab.separation_m = 0.3 m",
+    ),
+    (
+        "height_above_geofence.yaml",
+        "lab.flight_height_m",
+        "2 m is not inside the geofence's z range (0, 1.5) m",
+    ),
+    (
+        "height_on_geofence_floor.yaml",
+        "lab.flight_height_m",
+        "not inside the geofence's z range (0.5, 1.5) m",
+    ),
+];
+
+#[test]
+fn bad_fleet_files_are_refused_at_load_naming_file_field_and_reason() {
+    for (name, field, reason) in INVALID {
+        let path = repo(&format!("crates/fleet/tests/data/invalid/{name}"));
+        match FleetFile::load(&path) {
+            Ok(_) => panic!("{name}: loaded, must be refused"),
+            Err(ConfigError::Invalid {
+                file,
+                field: f,
+                reason: r,
+            }) => {
+                assert_eq!(file, path, "{name}");
+                assert!(
+                    f.starts_with(field),
+                    "{name}: field `{f}`, expected `{field}`"
+                );
+                assert!(r.contains(reason), "{name}: reason {r:?} lacks {reason:?}");
+            }
+            Err(e) => panic!("{name}: {e}, expected ConfigError::Invalid"),
+        }
+    }
+}
+
+#[test]
+fn valid_ros_names_and_drones_just_outside_the_separation_load() {
+    let text = std::fs::read_to_string(repo("crates/fleet/tests/data/invalid/too_close.yaml"))
+        .unwrap()
+        .replace("cf3:", "Cf_3a:")
+        .replace("[0.0, 0.2, 0.0]", "[0.3, 0.0, 0.0]");
+    let f = FleetFile::from_yaml(&text, std::path::Path::new("f.yaml")).expect("valid");
+    assert_eq!(f.drones().len(), 3);
+}
+
+#[test]
+fn only_enabled_drones_must_keep_apart() {
+    // A disabled drone parked on another's spot is not flown, so it does not count.
+    let text = std::fs::read_to_string(repo(
+        "crates/fleet/tests/data/invalid/same_initial_position.yaml",
+    ))
+    .unwrap();
+    let (head, tail) = text.split_once("  cf2: {enabled: true").expect("cf2");
+    let ok = format!("{head}  cf2: {{enabled: false{tail}");
+    let f = FleetFile::from_yaml(&ok, std::path::Path::new("f.yaml")).expect("valid");
+    assert_eq!(f.drones().len(), 1);
 }

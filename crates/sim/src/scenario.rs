@@ -1,11 +1,26 @@
 //! Scenario files: YAML, strict (unknown keys are errors), every error naming the file, the
 //! field and the reason.
+//!
+//! A run's size is bounded at load, so that no file can ask for an endless or memory-exhausting
+//! run: [`MAX_DURATION_S`], [`MIN_DT_S`], [`MAX_STEPS`], [`MAX_AGENTS`] and
+//! [`MAX_AGENT_STEPS`].
 
 use model::config::ConfigError;
 pub use model::config::{ControllerConfig, NeighbourSpeed, ParamsConfig, ParamsOverride};
 use model::{AgentModel, ControllerParams, ModelError};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
+
+/// Longest scenario, s (`duration_s`): an hour of flight is far beyond any experiment here.
+pub const MAX_DURATION_S: f64 = 3600.0;
+/// Smallest step, s (`dt`): 10 kHz, well above any controller or integration rate used.
+pub const MIN_DT_S: f64 = 1e-4;
+/// Most steps in a run (`duration_s / dt`, rounded as the simulator counts them).
+pub const MAX_STEPS: u64 = 10_000_000;
+/// Most agents in a scenario (`line_abreast.count` plus the `agents` list).
+pub const MAX_AGENTS: usize = 10_000;
+/// Most agent-steps in a run (agents × steps): bounds its time and its recorded rows.
+pub const MAX_AGENT_STEPS: u64 = 2_000_000_000;
 
 /// A line of agents side by side across θ_g.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -159,16 +174,28 @@ impl Scenario {
                 format!("{} (got {})", e.reason, e.value),
             )
         };
-        if !(file.duration_s.is_finite() && file.duration_s > 0.0) {
+        let (duration, dt) = (file.duration_s, file.dt);
+        if !(duration.is_finite() && duration > 0.0 && duration <= MAX_DURATION_S) {
             return Err(invalid(
                 "duration_s".into(),
-                "must be finite and > 0".into(),
+                format!("must be finite, > 0 and <= {MAX_DURATION_S} s (got {duration} s)"),
             ));
         }
-        if !(file.dt.is_finite() && file.dt > 0.0 && file.dt <= file.duration_s) {
+        if !(dt.is_finite() && dt >= MIN_DT_S && dt <= duration) {
             return Err(invalid(
                 "dt".into(),
-                "must be finite, > 0 and <= duration_s".into(),
+                format!("must be finite, >= {MIN_DT_S} s and <= duration_s (got {dt} s)"),
+            ));
+        }
+        // Both are bounded above, so the quotient is finite and the cast exact enough.
+        let steps = (duration / dt).round() as u64;
+        if steps > MAX_STEPS {
+            return Err(invalid(
+                "dt".into(),
+                format!(
+                    "duration_s / dt = {steps} steps, more than {MAX_STEPS} \
+                     (got duration_s = {duration} s, dt = {dt} s)"
+                ),
             ));
         }
         let record_every_s = file.record_every_s.unwrap_or(0.05).max(file.dt);
@@ -184,14 +211,37 @@ impl Scenario {
             .validate()
             .map_err(|e| model_err("controller.", e))?;
 
-        let mut agents = Vec::new();
+        // Counted before any agent is built, so a huge count allocates nothing.
         if let Some(line) = &file.line_abreast {
-            if line.count == 0 || line.count > 100_000 {
+            if line.count == 0 || line.count > MAX_AGENTS {
                 return Err(invalid(
                     "line_abreast.count".into(),
-                    "must be in 1..=100000".into(),
+                    format!("must be in 1..={MAX_AGENTS} (got {})", line.count),
                 ));
             }
+        }
+        let n_agents = file
+            .line_abreast
+            .map_or(0, |l| l.count)
+            .saturating_add(file.agents.len());
+        if n_agents > MAX_AGENTS {
+            return Err(invalid(
+                "agents".into(),
+                format!("{n_agents} agents (line_abreast.count + agents), more than {MAX_AGENTS}"),
+            ));
+        }
+        let agent_steps = n_agents as u64 * steps;
+        if agent_steps > MAX_AGENT_STEPS {
+            return Err(invalid(
+                "agents".into(),
+                format!(
+                    "{n_agents} agents × {steps} steps = {agent_steps} agent-steps, more than \
+                     {MAX_AGENT_STEPS}: shorten duration_s, raise dt or use fewer agents"
+                ),
+            ));
+        }
+        let mut agents = Vec::new();
+        if let Some(line) = &file.line_abreast {
             for (name, v) in [
                 ("spacing_m", line.spacing_m),
                 ("jitter_x_m", line.jitter_x_m),

@@ -207,6 +207,69 @@ fn a_seat_target_above_one_names_controller_seat_target() {
     );
 }
 
+/// Each checked-in scenario under tests/data/invalid/ that asks for an unbounded run, the field
+/// its error must name and fragments of the reason (the bound and the value got).
+const TOO_BIG: &[(&str, &str, &[&str])] = &[
+    (
+        "duration_too_long.yaml",
+        "duration_s",
+        &["<= 3600 s", "got 7200 s"],
+    ),
+    ("dt_too_small.yaml", "dt", &[">= 0.0001 s", "got 0.00001 s"]),
+    (
+        "too_many_steps.yaml",
+        "dt",
+        &["36000000 steps, more than 10000000"],
+    ),
+    (
+        "too_many_agents.yaml",
+        "line_abreast.count",
+        &["1..=10000", "got 20000"],
+    ),
+    (
+        "too_many_agent_steps.yaml",
+        "agents",
+        &["10000 agents × 360000 steps", "more than 2000000000"],
+    ),
+];
+
+#[test]
+fn scenarios_asking_for_an_unbounded_run_are_refused_naming_the_bound() {
+    for (name, field, fragments) in TOO_BIG {
+        let path = data(&format!("invalid/{name}"));
+        match Scenario::load(&path) {
+            Ok(_) => panic!("{name}: loaded, must be refused"),
+            Err(sim::ConfigError::Invalid {
+                file,
+                field: f,
+                reason,
+            }) => {
+                assert_eq!(file, path, "{name}");
+                assert_eq!(f, *field, "{name}: {reason}");
+                for frag in *fragments {
+                    assert!(reason.contains(frag), "{name}: {reason:?} lacks {frag:?}");
+                }
+            }
+            Err(e) => panic!("{name}: {e}, expected ConfigError::Invalid"),
+        }
+    }
+}
+
+#[test]
+fn the_bounds_themselves_are_allowed() {
+    let text = std::fs::read_to_string(data("valid_minimal.yaml")).unwrap();
+    // An hour at 1 kHz is 3.6 M steps: inside both bounds.
+    let at_bounds = text
+        .replace(
+            "duration_s: 1.0",
+            &format!("duration_s: {}", sim::scenario::MAX_DURATION_S),
+        )
+        .replace("dt: 0.01", "dt: 0.001");
+    Scenario::from_yaml(&at_bounds, Path::new("x.yaml")).expect("an hour at 1 kHz is allowed");
+    let smallest_dt = text.replace("dt: 0.01", "dt: 0.0001");
+    Scenario::from_yaml(&smallest_dt, Path::new("x.yaml")).expect("MIN_DT_S is allowed");
+}
+
 #[test]
 fn a_missing_file_says_it_cannot_be_read() {
     let e = error_of("does_not_exist.yaml");

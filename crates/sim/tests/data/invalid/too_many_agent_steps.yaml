@@ -1,0 +1,7 @@
+# Expected: field `agents`: 10000 agents x 360000 steps, more than MAX_AGENT_STEPS = 2e9.
+name: bad
+duration_s: 3600.0
+dt: 0.01
+params: {b: 0.2, gamma: 124.0, omega_core: 6768.0, mu: 0.4, sigma: 0.4, kappa: 0.0, c1: 160000.0, c2: 5000.0, lift: 1870.0, v_min: 0.01, v_max: 2.0, omega_max: 1.0}
+controller: {epsilon: 0.2, theta_g: 0.0, rho: 0.0}
+line_abreast: {count: 10000, spacing_m: 0.5}
