@@ -562,8 +562,21 @@ pub fn launch(o: &LaunchOptions) -> anyhow::Result<LaunchReport> {
     if !killed.is_empty() {
         say(&format!("SIGKILLed: {}", killed.join(", ")));
     }
-    let died: Vec<String> = unexpected.iter().map(|(n, _)| n.clone()).collect();
-    let summary_written = match summarise(&fleet, &o.out, &bag_dir, o.plots, &died) {
+    let restarted: BTreeMap<String, usize> = std::iter::once(&recorder)
+        .chain(mock.iter())
+        .chain([&wake, &bridge])
+        .chain(controllers.iter())
+        .map(|p| (p.name.clone(), p.transport_restarts.load(Ordering::SeqCst)))
+        .filter(|(_, n)| *n > 0)
+        .collect();
+    for (name, n) in &restarted {
+        say(&format!("{name} restarted its DDS transport {n} time(s) in flight"));
+    }
+    let seen = RunFaults {
+        died: unexpected.clone(),
+        transport_restarts: restarted,
+    };
+    let summary_written = match summarise(&fleet, &o.out, &bag_dir, o.plots, &seen) {
         Ok(()) => true,
         Err(e) => {
             say(&format!("no summary: {e:#}"));
@@ -577,10 +590,18 @@ pub fn launch(o: &LaunchOptions) -> anyhow::Result<LaunchReport> {
     })
 }
 
+/// What the launcher itself saw go wrong with the nodes.
+#[derive(Debug, Clone, Default)]
+pub struct RunFaults {
+    /// Nodes that exited before shutdown: (name, status in words).
+    pub died: Vec<(String, String)>,
+    /// Nodes that restarted their DDS transport in-process, and how often.
+    pub transport_restarts: BTreeMap<String, usize>,
+}
+
 /// Reads `bag_dir` back and writes summary.json, trajectory.csv and (optionally) the plots to
-/// `out`, as `anseroids sim` does; prints the headline. `died` names the nodes that exited
-/// unexpectedly (a drone whose controller died and then left is reported as
-/// `controller_died`).
+/// `out`, as `anseroids sim` does; prints the headline. A drone whose controller is among
+/// `seen.died` and that then left is reported as `controller_died`.
 ///
 /// The verdict: `emergency_stop` (then also the `final_shape`: an e-stopped flight is never a
 /// V), `faults` when a drone left early, a node died or the bridge refused or cut anything, else
@@ -590,8 +611,9 @@ pub fn summarise(
     out: &Path,
     bag_dir: &Path,
     plots: bool,
-    died: &[String],
+    seen: &RunFaults,
 ) -> anyhow::Result<()> {
+    let died: Vec<String> = seen.died.iter().map(|(n, _)| n.clone()).collect();
     let mut flight = replay::read_flight(bag_dir, fleet)?;
     for (id, (_, why)) in flight.left.iter_mut() {
         if why.starts_with("watchdog") && died.iter().any(|n| *n == format!("{id}/anseroid")) {
@@ -661,6 +683,7 @@ pub fn summarise(
     } else if !(flight.left.is_empty()
         && flight.never_flew.is_empty()
         && died.is_empty()
+        && seen.transport_restarts.is_empty()
         && flight.faults.is_empty())
     {
         "faults"
@@ -672,7 +695,8 @@ pub fn summarise(
         None => serde_json::to_value(result.summary.final_shape)?,
     };
     let faults = serde_json::json!({
-        "node_deaths": died,
+        "node_deaths": seen.died.iter().map(|(n, why)| (n.clone(), why.clone())).collect::<BTreeMap<_, _>>(),
+        "transport_restarts": seen.transport_restarts,
         "left": flight.left.iter().map(|(id, (t, why))| (id.clone(), serde_json::json!({"left_s": t, "reason": why}))).collect::<BTreeMap<_, _>>(),
         "never_flew": flight.never_flew,
         "emergency_stop_s": flight.emergency_stop_s,

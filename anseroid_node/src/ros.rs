@@ -6,7 +6,7 @@ use model::{Fields, Mode, Vector2};
 use msg::anseroids_msgs::msg::{ControllerStatus, WakeField};
 use msg::geometry_msgs::msg::{Twist, Vector3};
 use msg::std_msgs::msg::Header;
-use node_kit::event_loop::{self, LoopConfig, NodeLoop, Woken};
+use node_kit::event_loop::{self, LoopConfig, LoopEnd, NodeLoop, Woken};
 use node_kit::fleet_view::PoseVerdict;
 use node_kit::latency::LatencyWindow;
 use node_kit::{Clock, MonoTime, SystemClock, WallTime};
@@ -279,6 +279,10 @@ impl NodeLoop for Controller {
         Some(self.clock.mono_at(WallTime(self.schedule.next_event_s())))
     }
 
+    fn transport_alive(&self) -> bool {
+        self.node.transport_alive()
+    }
+
     fn report(&mut self, now: WallTime) {
         let now = now.secs();
         let s = self.logic.view().stats();
@@ -372,7 +376,7 @@ pub(crate) fn run_loop(
     // Endpoints exist: a later exit is not a start-up stall (see `anseroids launch`).
     let cfg = LoopConfig::new(format!("READY anseroid drone={id}"), duration_s, discover);
     let clock = c.clock;
-    event_loop::run(
+    let end = event_loop::run(
         &mut c,
         &clock,
         |deadline| {
@@ -383,6 +387,9 @@ pub(crate) fn run_loop(
         &cfg,
         stop,
     )?;
+    if end == LoopEnd::TransportDead {
+        ros_io::exit_transport_dead("anseroid_node");
+    }
     tracing::info!(drone = %id, "anseroid_node stopping");
     Ok(())
 }

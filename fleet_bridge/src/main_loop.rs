@@ -76,7 +76,24 @@ pub trait LoopIo {
     fn publish_health(&mut self, health: &[DroneHealth]);
     /// Take-off ordered: `connected` of `drones` drones fly.
     fn ready(&mut self, _drones: usize, _connected: usize) {}
+    /// The middleware still moves messages (false once its DDS threads ended).
+    fn transport_alive(&self) -> bool {
+        true
+    }
+    /// A fresh middleware (participant and every endpoint) in place of a dead one, the drones'
+    /// state untouched; `Err` if it could not be made (the loop tries again, then gives up).
+    fn restart_transport(&mut self) -> Result<(), String> {
+        Err("this I/O cannot restart its transport".into())
+    }
+    /// The `n`-th restart succeeded (the ROS I/O tells `anseroids launch` on stdout).
+    fn transport_restarted(&mut self, _n: u64) {}
 }
+
+/// After a failed transport restart, the next attempt comes this much later, s.
+const RESTART_RETRY_S: f64 = 0.5;
+/// Failed restarts in a row after which the bridge exits ([`Exit::TransportDead`]): with no
+/// middleware it can neither command nor hear anything.
+const MAX_FAILED_RESTARTS: u32 = 5;
 
 /// Timing of the loop over a run (s on the loop clock).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -89,6 +106,8 @@ pub struct LoopStats {
     pub longest_interval_s: f64,
     /// Cycles that started more than two periods after the previous one.
     pub late_cycles: u64,
+    /// Times the transport was found dead and restarted in-process.
+    pub transport_restarts: u64,
 }
 
 /// Fixed-rate schedule: the next cycle starts at the next multiple of the period; after an
@@ -139,6 +158,8 @@ pub fn run_loop<B: FleetBackend>(
     let mut rate = Rate::new(rate_hz, clock.now());
     let mut prev_start: Option<f64> = None;
     let mut last_late_warning: Option<f64> = None;
+    let mut last_restart_try: Option<f64> = None;
+    let mut failed_restarts = 0u32;
     loop {
         let now = clock.now();
         stats.ticks += 1;
@@ -158,6 +179,29 @@ pub fn run_loop<B: FleetBackend>(
             }
         }
         prev_start = Some(now);
+        if !io.transport_alive() && last_restart_try.is_none_or(|t| now - t >= RESTART_RETRY_S) {
+            last_restart_try = Some(now);
+            tracing::error!("DDS transport dead (RustDDS threads ended): restarting it in-process");
+            match io.restart_transport() {
+                Ok(()) => {
+                    failed_restarts = 0;
+                    stats.transport_restarts += 1;
+                    io.transport_restarted(stats.transport_restarts);
+                    tracing::warn!(
+                        "transport restarted in {:.0} ms ({} so far)",
+                        (clock.now() - now) * 1e3,
+                        stats.transport_restarts
+                    );
+                }
+                Err(e) => {
+                    failed_restarts += 1;
+                    tracing::error!("transport restart failed ({failed_restarts}): {e}");
+                    if failed_restarts >= MAX_FAILED_RESTARTS {
+                        return (Exit::TransportDead, stats);
+                    }
+                }
+            }
+        }
         let signals = io.signals();
         if signals > signals_seen {
             signals_seen = signals;
@@ -187,10 +231,11 @@ pub fn run_loop<B: FleetBackend>(
                 ?e,
                 ticks = stats.ticks,
                 "bridge run ended; loop timing: longest cycle {:.1} ms, longest interval {:.1} ms, \
-                 late cycles {}",
+                 late cycles {}, transport restarts {}",
                 stats.longest_cycle_s * 1e3,
                 stats.longest_interval_s * 1e3,
-                stats.late_cycles
+                stats.late_cycles,
+                stats.transport_restarts
             );
             return (e, stats);
         }

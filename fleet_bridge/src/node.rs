@@ -25,6 +25,8 @@ pub enum Exit {
     LandTimeout,
     /// Every drone was dropped (link lost, no server) before the run ended (exit code 5).
     AllLost,
+    /// The middleware died and could not be restarted (exit code 7, `ros_io::EXIT_TRANSPORT_DEAD`).
+    TransportDead,
 }
 
 impl Exit {
@@ -35,6 +37,7 @@ impl Exit {
             Exit::EmergencyStopped => 3,
             Exit::LandTimeout => 4,
             Exit::AllLost => 5,
+            Exit::TransportDead => 7,
         }
     }
 }

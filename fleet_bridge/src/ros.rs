@@ -25,9 +25,10 @@ use node_kit::startup::StartupWatchdog;
 use node_kit::stop::signal_count;
 use ros_io::{
     build_node, qos, Publisher, RequestId, RosError, RosNode, ServiceClient, ServiceServer,
-    Subscription, EXIT_STARTUP_STALLED,
+    StallGuard, Subscription, EXIT_STARTUP_STALLED,
 };
 use std::collections::BTreeMap;
+use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 /// Installs the process's SIGINT/SIGTERM handler (shared with every node of the process); the
@@ -59,14 +60,36 @@ struct Cs2Io {
     ready: bool,
 }
 
+/// The crazyswarm2 endpoints of every drone, shared by the backend's transport and
+/// [`BridgeIo`], which swaps them for new ones when it restarts the participant.
+type Cs2Endpoints = Arc<Mutex<BTreeMap<DroneId, Cs2Io>>>;
+
+fn lock(e: &Cs2Endpoints) -> std::sync::MutexGuard<'_, BTreeMap<DroneId, Cs2Io>> {
+    // one thread uses it; a panic elsewhere cannot leave the map half-written
+    e.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
 /// [`Cs2Transport`] over `ros_io`.
 struct RosCs2Transport {
-    drones: BTreeMap<DroneId, Cs2Io>,
+    drones: Cs2Endpoints,
     next_ticket: u64,
 }
 
 impl RosCs2Transport {
-    fn new(node: &mut RosNode, ids: &[DroneId], progress: &dyn Fn()) -> Result<Self, RosError> {
+    fn new(drones: Cs2Endpoints) -> Self {
+        Self {
+            drones,
+            next_ticket: 0,
+        }
+    }
+}
+
+/// Every drone's crazyswarm2 endpoints on `node`, none ready yet.
+fn cs2_endpoints(
+    node: &mut RosNode,
+    ids: &[DroneId],
+    progress: &dyn Fn(),
+) -> Result<BTreeMap<DroneId, Cs2Io>, RosError> {
         let q = qos::reliable(10);
         let mut drones = BTreeMap::new();
         for id in ids {
@@ -84,27 +107,26 @@ impl RosCs2Transport {
             drones.insert(id.clone(), io);
             progress();
         }
-        Ok(Self {
-            drones,
-            next_ticket: 0,
-        })
-    }
+        Ok(drones)
+}
 
+impl RosCs2Transport {
     /// Find every drone's four services ([`discover`]: round-robin, backoff, a report per
     /// missing drone); a drone not found by the deadline stays not ready, so it never connects
     /// and is never commanded. Returns how many were found.
     fn discover(&mut self, node: &RosNode, policy: &DiscoveryPolicy, progress: &dyn Fn()) -> usize {
-        let ids: Vec<DroneId> = self.drones.keys().cloned().collect();
+        let mut drones = lock(&self.drones);
+        let ids: Vec<DroneId> = drones.keys().cloned().collect();
         // A found service stays found; only the missing ones are waited on, briefly.
         let slice = Duration::from_millis(20);
-        let drones = &self.drones;
+        let view = &*drones;
         let found = discover(
             &ids,
             policy,
             &mut WallClock::new(),
             |id| {
                 progress();
-                let io = drones.get(id).ok_or_else(|| "unknown drone".to_owned())?;
+                let io = view.get(id).ok_or_else(|| "unknown drone".to_owned())?;
                 let check = |ok: bool, service: &str| match ok {
                     true => Ok(()),
                     false => Err(format!("/{id}/{service} not matched")),
@@ -123,7 +145,7 @@ impl RosCs2Transport {
             || signal_count() > 0,
         );
         for id in found.found.keys() {
-            if let Some(io) = self.drones.get_mut(id) {
+            if let Some(io) = drones.get_mut(id) {
                 io.ready = true;
             }
         }
@@ -155,27 +177,30 @@ fn collect<S: msg::RosService>(
 
 impl Cs2Transport for RosCs2Transport {
     fn has_drone(&self, id: &DroneId) -> bool {
-        self.drones.contains_key(id)
+        lock(&self.drones).contains_key(id)
     }
     fn is_ready(&self, id: &DroneId) -> bool {
-        self.drones.get(id).is_some_and(|d| d.ready)
+        lock(&self.drones).get(id).is_some_and(|d| d.ready)
     }
     fn publish_velocity_world(
         &mut self,
         id: &DroneId,
         mut msg: VelocityWorld,
     ) -> Result<(), String> {
-        let io = self.drones.get(id).ok_or("unknown drone")?;
+        let drones = lock(&self.drones);
+        let io = drones.get(id).ok_or("unknown drone")?;
         msg.header.stamp = wire::wall_stamp();
         io.vel.publish(msg).map_err(|e| e.to_string())
     }
     fn publish_hover(&mut self, id: &DroneId, mut msg: Hover) -> Result<(), String> {
-        let io = self.drones.get(id).ok_or("unknown drone")?;
+        let drones = lock(&self.drones);
+        let io = drones.get(id).ok_or("unknown drone")?;
         msg.header.stamp = wire::wall_stamp();
         io.hover.publish(msg).map_err(|e| e.to_string())
     }
     fn send_request(&mut self, id: &DroneId, req: &DroneOp) -> Result<Ticket, String> {
-        let io = self.drones.get_mut(id).ok_or("unknown drone")?;
+        let mut drones = lock(&self.drones);
+        let io = drones.get_mut(id).ok_or("unknown drone")?;
         let rid = match *req {
             DroneOp::Takeoff {
                 height_m,
@@ -205,7 +230,7 @@ impl Cs2Transport for RosCs2Transport {
     }
     fn poll_responses(&mut self) -> Vec<(DroneId, Ticket)> {
         let mut out = Vec::new();
-        for (id, io) in self.drones.iter_mut() {
+        for (id, io) in lock(&self.drones).iter_mut() {
             collect(&io.takeoff, &mut io.pending, id, &mut out);
             collect(&io.land, &mut io.pending, id, &mut out);
             collect(&io.notify, &mut io.pending, id, &mut out);
@@ -215,7 +240,7 @@ impl Cs2Transport for RosCs2Transport {
     }
     fn poll_status(&mut self) -> Vec<(DroneId, Status)> {
         let mut out = Vec::new();
-        for (id, io) in &self.drones {
+        for (id, io) in lock(&self.drones).iter() {
             match io.status.try_recv_all() {
                 Ok(v) => out.extend(v.into_iter().map(|r| (id.clone(), r.message))),
                 Err(e) => tracing::debug!(drone = %id, "/{id}/status read: {e}"),
@@ -236,13 +261,87 @@ pub(crate) struct BridgeRosOptions {
     pub run: RunOptions,
 }
 
-struct BridgeIo {
-    ids: Vec<DroneId>,
+/// The bridge's own topics and service (those of the drones are in [`Cs2Io`]).
+struct BridgeTopics {
     poses: Vec<Subscription<PoseStamped>>,
     cmds: Vec<Subscription<Twist>>,
     health: Vec<Publisher<DroneHealthMsg>>,
     estop_srv: ServiceServer<Empty>,
     estop_topic: Subscription<StdEmpty>,
+}
+
+/// Every endpoint of the bridge on `node`: its own topics, and the drones' crazyswarm2 ones
+/// when `cs2`. Run by [`RosNode::build`] (it may run more than once).
+fn endpoints(
+    node: &mut RosNode,
+    ids: &[DroneId],
+    cs2: bool,
+    progress: &dyn Fn(),
+) -> Result<(BridgeTopics, Option<BTreeMap<DroneId, Cs2Io>>), RosError> {
+    let (q, sensor) = (qos::reliable(10), qos::sensor_data(10));
+    let mut t = BridgeTopics {
+        poses: Vec::new(),
+        cmds: Vec::new(),
+        health: Vec::new(),
+        estop_srv: node.server::<Empty>("/emergency_stop")?,
+        estop_topic: node.subscription::<StdEmpty>("/emergency_stop", &q)?,
+    };
+    for id in ids {
+        t.poses.push(node.subscription(&format!("/{id}/pose"), &sensor)?);
+        t.cmds.push(node.subscription(&format!("/{id}/cmd_vel"), &q)?);
+        t.health.push(node.publisher(&format!("/{id}/health"), &q)?);
+        progress();
+    }
+    let cs2 = match cs2 {
+        true => Some(cs2_endpoints(node, ids, progress)?),
+        false => None,
+    };
+    Ok((t, cs2))
+}
+
+/// Transport restarts after which the bridge gives up on its middleware.
+const MAX_TRANSPORT_RESTARTS: u32 = 5;
+
+struct BridgeIo {
+    node: RosNode,
+    ids: Vec<DroneId>,
+    topics: BridgeTopics,
+    /// Shared with the crazyswarm2 backend's transport (`None`: direct radio).
+    cs2: Option<Cs2Endpoints>,
+    restarts: u32,
+}
+
+impl BridgeIo {
+    /// A fresh participant and every endpoint, swapped in for the dead ones; the drones that
+    /// were ready stay ready (their servers did not change). The dead participant and its
+    /// endpoints are leaked, not dropped: their threads are gone, and dropping them makes
+    /// RustDDS log an error per endpoint.
+    fn restart(&mut self) -> Result<(), String> {
+        if self.restarts >= MAX_TRANSPORT_RESTARTS {
+            return Err(format!("{MAX_TRANSPORT_RESTARTS} restarts already"));
+        }
+        self.restarts += 1;
+        let (ids, cs2) = (self.ids.clone(), self.cs2.is_some());
+        let domain = self.node.domain_id();
+        let (node, (topics, eps)) = RosNode::build(
+            domain,
+            "/",
+            "fleet_bridge",
+            StallGuard::default(),
+            move |node| endpoints(node, &ids, cs2, &|| {}),
+        )
+        .map_err(|e| e.to_string())?;
+        std::mem::forget(std::mem::replace(&mut self.node, node));
+        std::mem::forget(std::mem::replace(&mut self.topics, topics));
+        if let (Some(shared), Some(mut fresh)) = (&self.cs2, eps) {
+            let mut old = lock(shared);
+            for (id, io) in fresh.iter_mut() {
+                io.ready = old.get(id).is_some_and(|o| o.ready);
+            }
+            std::mem::forget(std::mem::replace(&mut *old, fresh));
+        }
+        Ok(())
+    }
 }
 
 /// Run the bridge node on `fleet` until it ends; returns how.
@@ -269,40 +368,27 @@ pub(crate) fn run_bridge(fleet: &FleetFile, opts: BridgeRosOptions) -> anyhow::R
     let backend = fleet.fleet.backend;
     let cs2 = matches!(backend, BackendKind::Mock | BackendKind::Crazyswarm2);
     let (setup_ids, wd) = (ids.clone(), watchdog.clone());
-    let (node, (mut io, transport)) = build_node("/", "fleet_bridge", move |node| {
-        let (q, sensor) = (qos::reliable(10), qos::sensor_data(10));
-        let mut io = BridgeIo {
-            ids: setup_ids.clone(),
-            poses: Vec::new(),
-            cmds: Vec::new(),
-            health: Vec::new(),
-            estop_srv: node.server::<Empty>("/emergency_stop")?,
-            estop_topic: node.subscription::<StdEmpty>("/emergency_stop", &q)?,
-        };
-        for id in &setup_ids {
-            io.poses
-                .push(node.subscription(&format!("/{id}/pose"), &sensor)?);
-            io.cmds
-                .push(node.subscription(&format!("/{id}/cmd_vel"), &q)?);
-            io.health
-                .push(node.publisher(&format!("/{id}/health"), &q)?);
-            wd.progress();
-        }
-        let transport = match cs2 {
-            true => Some(RosCs2Transport::new(node, &setup_ids, &|| wd.progress())?),
-            false => None,
-        };
-        Ok((io, transport))
+    let (node, (topics, eps)) = build_node("/", "fleet_bridge", move |node| {
+        endpoints(node, &setup_ids, cs2, &|| wd.progress())
     })
     .context("starting the ROS node")?;
+    let shared = eps.map(|e| Arc::new(Mutex::new(e)));
+    let mut io = BridgeIo {
+        node,
+        ids: ids.clone(),
+        topics,
+        cs2: shared.clone(),
+        restarts: 0,
+    };
     let rate = fleet.fleet.rate_hz;
-    match (backend, transport) {
-        (BackendKind::Mock | BackendKind::Crazyswarm2, Some(mut transport)) => {
+    match (backend, shared) {
+        (BackendKind::Mock | BackendKind::Crazyswarm2, Some(shared)) => {
+            let mut transport = RosCs2Transport::new(shared);
             let policy = DiscoveryPolicy {
                 deadline_s: opts.wait_services_s,
                 ..DiscoveryPolicy::default()
             };
-            let found = transport.discover(&node, &policy, &|| watchdog.progress());
+            let found = transport.discover(&io.node, &policy, &|| watchdog.progress());
             watchdog.finish();
             if found < ids.len() {
                 tracing::warn!(
@@ -371,11 +457,11 @@ impl LoopIo for BridgeIo {
     fn receive(&mut self) -> Inputs {
         let mut inputs = Inputs::default();
         loop {
-            match self.estop_srv.try_request() {
+            match self.topics.estop_srv.try_request() {
                 Ok(Some((rid, _))) => {
                     tracing::error!("/emergency_stop service called");
                     inputs.emergency_stop = true;
-                    if let Err(e) = self.estop_srv.respond(rid, EmptyResponse::default()) {
+                    if let Err(e) = self.topics.estop_srv.respond(rid, EmptyResponse::default()) {
                         tracing::warn!("answering /emergency_stop: {e}");
                     }
                 }
@@ -386,7 +472,7 @@ impl LoopIo for BridgeIo {
                 }
             }
         }
-        match self.estop_topic.try_recv_all() {
+        match self.topics.estop_topic.try_recv_all() {
             Ok(v) if !v.is_empty() => {
                 tracing::error!("/emergency_stop topic message");
                 inputs.emergency_stop = true;
@@ -395,14 +481,14 @@ impl LoopIo for BridgeIo {
             Err(e) => tracing::warn!("/emergency_stop topic: {e}"),
         }
         for (k, id) in self.ids.iter().enumerate() {
-            match self.poses[k].try_recv_all() {
+            match self.topics.poses[k].try_recv_all() {
                 Ok(v) => inputs.poses.extend(
                     v.into_iter()
                         .map(|r| (id.clone(), r.message, Some(r.publisher))),
                 ),
                 Err(e) => tracing::debug!(drone = %id, "pose read: {e}"),
             }
-            match self.cmds[k].try_recv_all() {
+            match self.topics.cmds[k].try_recv_all() {
                 Ok(v) => inputs.twists.extend(
                     v.into_iter()
                         .map(|r| (id.clone(), r.message, Some(r.publisher))),
@@ -417,7 +503,7 @@ impl LoopIo for BridgeIo {
         let stamp = wire::wall_stamp();
         for h in health {
             if let Some(k) = self.ids.iter().position(|i| *i == h.id) {
-                if let Err(e) = self.health[k].publish(messages::health_to_msg(h, stamp.clone())) {
+                if let Err(e) = self.topics.health[k].publish(messages::health_to_msg(h, stamp.clone())) {
                     tracing::debug!(drone = %h.id, "health publish: {e}");
                 }
             }
@@ -426,6 +512,18 @@ impl LoopIo for BridgeIo {
 
     fn ready(&mut self, drones: usize, connected: usize) {
         println!("READY fleet_bridge drones={drones} connected={connected}");
+    }
+
+    fn transport_alive(&self) -> bool {
+        self.node.transport_alive()
+    }
+
+    fn restart_transport(&mut self) -> Result<(), String> {
+        self.restart()
+    }
+
+    fn transport_restarted(&mut self, n: u64) {
+        println!("TRANSPORT_RESTARTED fleet_bridge n={n}");
     }
 }
 

@@ -173,6 +173,9 @@ struct ScriptedIo {
     health: Vec<(f64, Vec<DroneHealth>)>,
     /// `connected` as passed to [`LoopIo::ready`].
     connected: Option<usize>,
+    /// The middleware dies at this time (s) until restarted; a restart takes 0.3 s.
+    transport_dies_at: Option<f64>,
+    restarts: usize,
 }
 
 impl LoopIo for ScriptedIo {
@@ -206,6 +209,14 @@ impl LoopIo for ScriptedIo {
     fn ready(&mut self, _drones: usize, connected: usize) {
         self.connected = Some(connected);
     }
+    fn transport_alive(&self) -> bool {
+        self.restarts > 0 || self.transport_dies_at.is_none_or(|t| self.clock.t() < t)
+    }
+    fn restart_transport(&mut self) -> Result<(), String> {
+        self.clock.advance(0.3);
+        self.restarts += 1;
+        Ok(())
+    }
 }
 
 struct Run {
@@ -217,11 +228,12 @@ struct Run {
 }
 
 fn run(cf2: Cf2Services) -> Run {
-    run_with(cf2, &[])
+    run_with(cf2, &[], None)
 }
 
-/// Run the loop until it exits; `missing` drones' services were not found at startup.
-fn run_with(cf2: Cf2Services, missing: &[&str]) -> Run {
+/// Run the loop until it exits; `missing` drones' services were not found at startup; the
+/// transport dies at `dies_at` s.
+fn run_with(cf2: Cf2Services, missing: &[&str], dies_at: Option<f64>) -> Run {
     let clock = SimClock::default();
     let drones = DRONES
         .iter()
@@ -251,6 +263,8 @@ fn run_with(cf2: Cf2Services, missing: &[&str]) -> Run {
         clock: clock.clone(),
         health: Vec::new(),
         connected: None,
+        transport_dies_at: dies_at,
+        restarts: 0,
     };
     let (exit, stats) = run_loop(&mut io, &mut node, RATE_HZ, &mut clock.clone());
     let cf2_phase = node.bridge().phase(&DroneId::from("cf2"));
@@ -363,7 +377,7 @@ fn a_transport_that_blocks_stalls_every_drone_and_the_loop_reports_it() {
 
 #[test]
 fn a_drone_whose_services_were_not_found_stays_on_the_ground_and_the_others_fly() {
-    let r = run_with(Cf2Services::Late(0.0), &["cf3"]);
+    let r = run_with(Cf2Services::Late(0.0), &["cf3"], None);
     assert_eq!(r.io.connected, Some(4), "four of five fly");
     let cf3 = DroneId::from("cf3");
     assert!(
@@ -402,9 +416,27 @@ fn a_drone_whose_services_were_not_found_stays_on_the_ground_and_the_others_fly(
 
 #[test]
 fn with_no_services_found_at_all_nothing_is_commanded_and_the_run_ends_all_lost() {
-    let r = run_with(Cf2Services::Late(0.0), &DRONES);
+    let r = run_with(Cf2Services::Late(0.0), &DRONES, None);
     assert_eq!(r.io.connected, Some(0));
     assert!(r.server.requests.is_empty() && r.server.vel.is_empty() && r.server.hover.is_empty());
     assert_eq!(r.exit, Exit::AllLost);
     assert_eq!(Exit::AllLost.code(), 5);
+}
+
+#[test]
+fn a_dead_transport_is_restarted_in_process_and_the_formation_flies_on() {
+    let r = run_with(Cf2Services::Late(0.0), &[], Some(5.0));
+    assert_eq!(r.stats.transport_restarts, 1);
+    assert_eq!(r.io.restarts, 1);
+    assert_eq!(r.exit, Exit::Done);
+    // cf1 streams before and after; the gap is the restart (0.3 s), under the firmware's 0.5 s
+    let gap = largest_gap(&r.server, "cf1", 2.0, 8.0);
+    assert!((0.29..0.5).contains(&gap), "gap {gap} s");
+    let flying_after = r
+        .io
+        .health
+        .iter()
+        .filter(|(t, _)| *t > 6.0 && *t < T_SIGINT)
+        .all(|(_, h)| h.iter().filter(|d| d.id.as_str() != "cf2").all(|d| d.phase.is_airborne()));
+    assert!(flying_after, "every drone but cf2 (low battery) still airborne");
 }

@@ -11,10 +11,10 @@ use msg::crazyflie_interfaces::msg::{Hover, Status, VelocityWorld};
 use msg::crazyflie_interfaces::srv::{Land, NotifySetpointsStop, Takeoff};
 use msg::geometry_msgs::msg::PoseStamped;
 use msg::std_srvs::srv::Empty;
-use node_kit::event_loop::{self, LoopConfig, NodeLoop, Woken};
+use node_kit::event_loop::{self, LoopConfig, LoopEnd, NodeLoop, Woken};
 use node_kit::startup::StartupWatchdog;
 use node_kit::{Clock, MonoTime, SystemClock, WallTime};
-use ros_io::{build_node, qos, Publisher, ServiceServer, Subscription};
+use ros_io::{build_node, qos, Publisher, RosNode, ServiceServer, Subscription};
 use std::time::Duration;
 
 struct MockIo {
@@ -76,7 +76,7 @@ pub fn run_mock_fleet(
         drones.iter().map(|(id, _)| id.clone()).collect::<Vec<_>>(),
         watchdog.clone(),
     );
-    let (_node, io) = build_node("/", "mock_fleet", move |node| {
+    let (node, io) = build_node("/", "mock_fleet", move |node| {
         let q = qos::reliable(10);
         let mut io = Vec::new();
         for id in &ids {
@@ -103,6 +103,7 @@ pub fn run_mock_fleet(
     let clock = SystemClock::new();
     let period = Duration::from_secs_f64(1.0 / fleet.mock.pose_rate_hz.clamp(0.1, 1000.0));
     let mut m = MockLoop {
+        node,
         io,
         logic,
         clock,
@@ -115,7 +116,7 @@ pub fn run_mock_fleet(
         false,
     );
     // No waiter: the fleet runs at its pose rate, sleeping in between.
-    event_loop::run(
+    let end = event_loop::run(
         &mut m,
         &clock,
         |deadline| {
@@ -125,12 +126,16 @@ pub fn run_mock_fleet(
         &cfg,
         &stop,
     )?;
+    if end == LoopEnd::TransportDead {
+        ros_io::exit_transport_dead("mock_fleet");
+    }
     tracing::info!("mock fleet stopping");
     Ok(())
 }
 
 /// The mock fleet in the event loop: a fixed-rate node (a cycle before its slot does nothing).
 struct MockLoop {
+    node: RosNode,
     io: Vec<MockIo>,
     logic: MockFleetNode,
     clock: SystemClock,
@@ -218,6 +223,10 @@ impl NodeLoop for MockLoop {
 
     fn next_due(&self, _now: MonoTime) -> Option<MonoTime> {
         Some(self.next)
+    }
+
+    fn transport_alive(&self) -> bool {
+        self.node.transport_alive()
     }
 
     fn report(&mut self, _now: WallTime) {}

@@ -5,7 +5,7 @@ use std::fs::File;
 use std::io::{BufRead, BufReader, Read, Write};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
@@ -19,6 +19,9 @@ pub struct NodeProc {
     child: Child,
     /// Set once the node printed a line starting with `READY`.
     pub ready: Arc<AtomicBool>,
+    /// Lines starting with `TRANSPORT_RESTARTED` the node printed (its middleware died and it
+    /// made a fresh one in-process).
+    pub transport_restarts: Arc<AtomicUsize>,
     /// Exit status once reaped.
     pub status: Option<ExitStatus>,
     /// The exit was reported (unexpected death) or expected (shutdown).
@@ -27,13 +30,13 @@ pub struct NodeProc {
 }
 
 /// Copies `src` line by line to our stdout/stderr as `[name] line` and to `log`; flags `ready`
-/// on a `READY` line.
+/// on a `READY` line and counts `TRANSPORT_RESTARTED` lines.
 fn pump(
     name: String,
     src: impl Read + Send + 'static,
     to_stderr: bool,
     log: Arc<Mutex<File>>,
-    ready: Arc<AtomicBool>,
+    (ready, restarts): (Arc<AtomicBool>, Arc<AtomicUsize>),
 ) -> JoinHandle<()> {
     std::thread::spawn(move || {
         let mut r = BufReader::new(src);
@@ -48,6 +51,9 @@ fn pump(
             let line = line.trim_end_matches(['\n', '\r']);
             if line.starts_with("READY") {
                 ready.store(true, Ordering::SeqCst);
+            }
+            if line.starts_with("TRANSPORT_RESTARTED") {
+                restarts.fetch_add(1, Ordering::SeqCst);
             }
             if to_stderr {
                 eprintln!("[{name}] {line}");
@@ -114,17 +120,20 @@ pub fn spawn(
         .spawn()
         .with_context(|| format!("starting {name} ({} node {kind})", exe.display()))?;
     let ready = Arc::new(AtomicBool::new(false));
+    let transport_restarts = Arc::new(AtomicUsize::new(0));
+    let flags = || (ready.clone(), transport_restarts.clone());
     let mut pumps = Vec::new();
     if let Some(out) = child.stdout.take() {
-        pumps.push(pump(name.into(), out, false, log.clone(), ready.clone()));
+        pumps.push(pump(name.into(), out, false, log.clone(), flags()));
     }
     if let Some(err) = child.stderr.take() {
-        pumps.push(pump(name.into(), err, true, log, ready.clone()));
+        pumps.push(pump(name.into(), err, true, log, flags()));
     }
     Ok(NodeProc {
         name: name.into(),
         child,
         ready,
+        transport_restarts,
         status: None,
         reported: false,
         pumps,
@@ -216,6 +225,8 @@ pub fn stop_group(procs: &mut [&mut NodeProc], timeout: Duration) -> Vec<String>
 pub fn describe(s: &ExitStatus) -> String {
     use std::os::unix::process::ExitStatusExt;
     match (s.code(), s.signal()) {
+        (Some(6), _) => "exit code 6 (start-up stalled in the middleware)".into(),
+        (Some(7), _) => "exit code 7 (DDS transport dead)".into(),
         (Some(c), _) => format!("exit code {c}"),
         (None, Some(sig)) => {
             let n = match sig {

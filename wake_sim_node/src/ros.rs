@@ -8,7 +8,7 @@ use fleet::geometry::MODEL_FRAME_ID;
 use msg::anseroids_msgs::msg::WakeField;
 use msg::geometry_msgs::msg::Vector3;
 use msg::std_msgs::msg::Header;
-use node_kit::event_loop::{self, LoopConfig, NodeLoop, Woken};
+use node_kit::event_loop::{self, LoopConfig, LoopEnd, NodeLoop, Woken};
 use node_kit::fleet_view::PoseVerdict;
 use node_kit::latency::LatencyWindow;
 use node_kit::pacing::{PublishSchedule, RATE_HEADROOM};
@@ -131,6 +131,10 @@ impl NodeLoop for WakeNode {
             .map(|t| self.clock.mono_at(WallTime(t)))
     }
 
+    fn transport_alive(&self) -> bool {
+        self.node.transport_alive()
+    }
+
     fn report(&mut self, now: WallTime) {
         let s = self.logic.view().stats();
         let lat = self.latency.take_summary();
@@ -212,13 +216,16 @@ pub(crate) fn run_loop(
         duration_s,
         discover,
     );
-    event_loop::run(
+    let end = event_loop::run(
         &mut w,
         &clock,
         |deadline| waiter.wait_until(deadline).context("waiting for poses"),
         &cfg,
         stop,
     )?;
+    if end == LoopEnd::TransportDead {
+        ros_io::exit_transport_dead("wake_sim_node");
+    }
     tracing::info!("wake_sim_node stopping");
     Ok(())
 }

@@ -49,6 +49,12 @@ pub trait NodeLoop {
 
     /// Logs the node's periodic stats line (every [`LoopConfig::stats_period`]).
     fn report(&mut self, now: WallTime);
+    /// False once the node's middleware can no longer move messages (its DDS threads ended:
+    /// `ros_io::RosNode::transport_alive`). Checked on every full cycle (at least every
+    /// [`MAX_SLEEP`]); the loop then ends with [`LoopEnd::TransportDead`].
+    fn transport_alive(&self) -> bool {
+        true
+    }
 }
 
 /// When the loop does what.
@@ -86,6 +92,8 @@ pub enum LoopEnd {
     Stopped,
     /// `duration` elapsed.
     DurationElapsed,
+    /// [`NodeLoop::transport_alive`] said no: the node publishes and hears nothing any more.
+    TransportDead,
 }
 
 /// Runs `node` until `stop` or the configured duration. `wait` blocks until an input
@@ -130,6 +138,9 @@ where
         }
         if woken == Woken::All {
             last_full = mono;
+            if !node.transport_alive() {
+                return Ok(LoopEnd::TransportDead);
+            }
         }
         node.cycle(&woken, clock.wall())?;
         let mono = clock.mono();
@@ -310,6 +321,33 @@ mod tests {
         assert_eq!(end, Ok(LoopEnd::Stopped));
         assert_eq!(n.cycles.len(), 5);
         assert!(n.discoveries.is_empty(), "discovery off");
+    }
+
+    #[test]
+    fn a_dead_transport_ends_the_loop_within_one_full_cycle() {
+        struct Dies {
+            cycles: usize,
+        }
+        impl NodeLoop for Dies {
+            type Error = String;
+            fn cycle(&mut self, _: &Woken, _: WallTime) -> Result<(), String> {
+                self.cycles += 1;
+                Ok(())
+            }
+            fn next_due(&self, now: MonoTime) -> Option<MonoTime> {
+                Some(now.after(Duration::from_millis(10)))
+            }
+            fn report(&mut self, _: WallTime) {}
+            fn transport_alive(&self) -> bool {
+                self.cycles < 3
+            }
+        }
+        let clock = MockClock::new(0.0);
+        let mut node = Dies { cycles: 0 };
+        let stop = AtomicBool::new(false);
+        let end = run(&mut node, &clock, idle(&clock), &cfg(10.0), &stop);
+        assert_eq!(end, Ok(LoopEnd::TransportDead));
+        assert_eq!(node.cycles, 3);
     }
 
     #[test]

@@ -9,7 +9,7 @@ use msg::anseroids_msgs::msg::{ControllerStatus, DroneHealth, WakeField};
 use msg::crazyflie_interfaces::msg::VelocityWorld;
 use msg::geometry_msgs::msg::{PoseStamped, Twist};
 use msg::RosMessage;
-use node_kit::event_loop::{self, LoopConfig, NodeLoop, Woken};
+use node_kit::event_loop::{self, LoopConfig, LoopEnd, NodeLoop, Woken};
 use node_kit::{Clock, MonoTime, SystemClock, WallTime};
 use ros_io::{qos, RosError, RosNode, Subscription};
 
@@ -100,6 +100,7 @@ pub fn subscribe(ids: &[String]) -> anyhow::Result<RecorderIo> {
 struct Recording<'a> {
     rec: &'a mut Recorder,
     subs: &'a SuiteSubs,
+    node: &'a RosNode,
     clock: SystemClock,
     start: MonoTime,
     last_cycle: MonoTime,
@@ -134,6 +135,10 @@ impl NodeLoop for Recording<'_> {
     fn report(&mut self, _now: WallTime) {
         tracing::info!(messages = self.rec.message_count(), "recording");
     }
+
+    fn transport_alive(&self) -> bool {
+        self.node.transport_alive()
+    }
 }
 
 /// Records what `io` receives into `rec` until `stop` is set or `duration_s` has passed,
@@ -156,6 +161,7 @@ pub fn run_loop(
     let mut r = Recording {
         rec: &mut rec,
         subs: &subs,
+        node: &node,
         clock,
         start: clock.mono(),
         last_cycle: clock.mono(),
@@ -168,7 +174,7 @@ pub fn run_loop(
     );
     cfg.stats_period = Duration::from_secs(5);
     // No waiter: the recorder drains every DRAIN_PERIOD, sleeping in between.
-    event_loop::run(
+    let end = event_loop::run(
         &mut r,
         &clock,
         |deadline| {
@@ -186,5 +192,9 @@ pub fn run_loop(
         bag = %summary.dir.display(),
         "bag finished"
     );
+    // the bag keeps what was heard; then the launcher hears that nothing more was
+    if end == LoopEnd::TransportDead {
+        ros_io::exit_transport_dead("recorder");
+    }
     Ok(summary)
 }

@@ -69,6 +69,21 @@ pub enum RosError {
 /// commanded anything; `anseroids launch` answers it by starting the node again.
 pub const EXIT_STARTUP_STALLED: i32 = 6;
 
+/// Exit code of a node whose DDS participant stopped moving messages mid-run
+/// ([`RosNode::transport_alive`](crate::RosNode::transport_alive) false): `anseroids launch`
+/// reports it as a dead transport. Its drone's bridge hovers, then lands it (command watchdog).
+pub const EXIT_TRANSPORT_DEAD: i32 = 7;
+
+/// Logs that `node`'s messaging is dead and exits with [`EXIT_TRANSPORT_DEAD`].
+pub fn exit_transport_dead(node: &str) -> ! {
+    tracing::error!(
+        node,
+        "DDS transport dead (RustDDS threads ended, e.g. after SIGSTOP/SIGCONT): exiting with \
+         code {EXIT_TRANSPORT_DEAD}"
+    );
+    std::process::exit(EXIT_TRANSPORT_DEAD)
+}
+
 /// Maps a middleware error text to [`RosError::Create`] of `what`.
 pub(crate) fn create_err(what: impl Into<String>) -> impl FnOnce(String) -> RosError {
     let what = what.into();

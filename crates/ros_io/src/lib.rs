@@ -46,7 +46,7 @@ pub mod service;
 pub mod waiter;
 
 pub use domain::{domain_id_from_env, parse_domain_id, MAX_DOMAIN_ID};
-pub use error::{RosError, EXIT_STARTUP_STALLED};
+pub use error::{exit_transport_dead, RosError, EXIT_STARTUP_STALLED, EXIT_TRANSPORT_DEAD};
 pub use graph::DiscoveredWriter;
 pub use node::{build_node, RosNode, StallGuard};
 pub use pose_inputs::{pose_topic_id, PoseArrival, PoseInputs, POSE_WAIT_KEY};
