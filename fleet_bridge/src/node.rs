@@ -264,6 +264,11 @@ impl<B: FleetBackend> BridgeNode<B> {
                 .filter(|s| now - s > self.opts.land_deadline_s)
                 .map(|_| Exit::LandTimeout)
         };
+        // the last word of a run is always published: a bag ends with every drone's final state
+        let health = match (exit, health.is_empty()) {
+            (Some(_), true) => report.drones.clone(),
+            _ => health,
+        };
         BridgeOutputs {
             report,
             health,

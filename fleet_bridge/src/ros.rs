@@ -533,5 +533,8 @@ fn run_node_loop<B: FleetBackend>(
     rate_hz: f64,
 ) -> anyhow::Result<Exit> {
     let (exit, _stats) = run_loop(io, &mut logic, rate_hz, &mut WallClock::new());
+    // RustDDS sends from its own thread: give the final health (every drone's last state) time
+    // to leave before the process exits
+    std::thread::sleep(Duration::from_millis(200));
     Ok(exit)
 }

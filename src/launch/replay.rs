@@ -132,6 +132,8 @@ pub fn read_flight(dir: &std::path::Path, fleet: &FleetFile) -> Result<Flight, R
         .collect();
     let mut streams: BTreeMap<String, Streams> = BTreeMap::new();
     let mut undecodable = 0u64;
+    // the nodes' own plausibility check: a spoofed pose the nodes dropped is not judged either
+    let mut gate = fleet::PoseGate::new(fleet::PoseGateConfig::for_fleet(fleet));
     for m in bag.messages() {
         let m = m.map_err(bag_err)?;
         let Some((id, suffix)) = split_topic(&m.topic) else {
@@ -141,10 +143,12 @@ pub fn read_flight(dir: &std::path::Path, fleet: &FleetFile) -> Result<Flight, R
         match suffix {
             "pose" => match msg::cdr::from_slice::<PoseStamped>(&m.data) {
                 Ok(p) => {
-                    // a pose the nodes dropped (NaN, no orientation) is dropped here too
+                    // a pose the nodes dropped (NaN, no orientation, outlier) is dropped here too
                     if let Ok(pose) = ros_io::convert::pose_from_msg(&p) {
-                        let s = streams.entry(id.to_owned()).or_default();
-                        s.poses.push((t, pose.x, pose.y, pose.yaw));
+                        if gate.check(id, &pose, None, t as f64 * 1e-9).is_ok() {
+                            let s = streams.entry(id.to_owned()).or_default();
+                            s.poses.push((t, pose.x, pose.y, pose.yaw));
+                        }
                     }
                 }
                 Err(_) => undecodable += 1,

@@ -11,9 +11,10 @@ pub struct DiscoveredWriter {
     pub topic_name: String,
     /// DDS type name, e.g. `geometry_msgs::msg::dds_::PoseStamped_`.
     pub type_name: String,
-    /// The writer's GUID (participant prefix and entity), as RustDDS prints it: names the
-    /// participant in a warning about a second publisher.
+    /// The writer's GUID (participant prefix and entity), as RustDDS prints it.
     pub writer: String,
+    /// Its participant's GUID prefix, as RustDDS prints it: one per process.
+    pub participant: String,
 }
 
 impl RosNode {
@@ -31,6 +32,7 @@ impl RosNode {
             .filter(|w| w.writer_proxy.remote_writer_guid.prefix != own)
             .map(|w| DiscoveredWriter {
                 writer: format!("{:?}", w.writer_proxy.remote_writer_guid),
+                participant: format!("{:?}", w.writer_proxy.remote_writer_guid.prefix),
                 topic_name: w.publication_topic_data.topic_name,
                 type_name: w.publication_topic_data.type_name,
             })
