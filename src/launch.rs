@@ -570,7 +570,9 @@ pub fn launch(o: &LaunchOptions) -> anyhow::Result<LaunchReport> {
         .filter(|(_, n)| *n > 0)
         .collect();
     for (name, n) in &restarted {
-        say(&format!("{name} restarted its DDS transport {n} time(s) in flight"));
+        say(&format!(
+            "{name} restarted its DDS transport {n} time(s) in flight"
+        ));
     }
     let seen = RunFaults {
         died: unexpected.clone(),

@@ -32,6 +32,7 @@
 pub mod backend;
 pub mod command;
 pub mod config;
+pub mod domain_check;
 pub mod main_loop;
 pub mod mapping;
 pub mod messages;

@@ -90,24 +90,24 @@ fn cs2_endpoints(
     ids: &[DroneId],
     progress: &dyn Fn(),
 ) -> Result<BTreeMap<DroneId, Cs2Io>, RosError> {
-        let q = qos::reliable(10);
-        let mut drones = BTreeMap::new();
-        for id in ids {
-            let io = Cs2Io {
-                vel: node.publisher(&format!("/{id}/cmd_velocity_world"), &q)?,
-                hover: node.publisher(&format!("/{id}/cmd_hover"), &q)?,
-                takeoff: node.client(&format!("/{id}/takeoff"))?,
-                land: node.client(&format!("/{id}/land"))?,
-                notify: node.client(&format!("/{id}/notify_setpoints_stop"))?,
-                emergency: node.client(&format!("/{id}/emergency"))?,
-                status: node.subscription(&format!("/{id}/status"), &qos::sensor_data(10))?,
-                pending: Vec::new(),
-                ready: false,
-            };
-            drones.insert(id.clone(), io);
-            progress();
-        }
-        Ok(drones)
+    let q = qos::reliable(10);
+    let mut drones = BTreeMap::new();
+    for id in ids {
+        let io = Cs2Io {
+            vel: node.publisher(&format!("/{id}/cmd_velocity_world"), &q)?,
+            hover: node.publisher(&format!("/{id}/cmd_hover"), &q)?,
+            takeoff: node.client(&format!("/{id}/takeoff"))?,
+            land: node.client(&format!("/{id}/land"))?,
+            notify: node.client(&format!("/{id}/notify_setpoints_stop"))?,
+            emergency: node.client(&format!("/{id}/emergency"))?,
+            status: node.subscription(&format!("/{id}/status"), &qos::sensor_data(10))?,
+            pending: Vec::new(),
+            ready: false,
+        };
+        drones.insert(id.clone(), io);
+        progress();
+    }
+    Ok(drones)
 }
 
 impl RosCs2Transport {
@@ -287,8 +287,10 @@ fn endpoints(
         estop_topic: node.subscription::<StdEmpty>("/emergency_stop", &q)?,
     };
     for id in ids {
-        t.poses.push(node.subscription(&format!("/{id}/pose"), &sensor)?);
-        t.cmds.push(node.subscription(&format!("/{id}/cmd_vel"), &q)?);
+        t.poses
+            .push(node.subscription(&format!("/{id}/pose"), &sensor)?);
+        t.cmds
+            .push(node.subscription(&format!("/{id}/cmd_vel"), &q)?);
         t.health.push(node.publisher(&format!("/{id}/health"), &q)?);
         progress();
     }
@@ -390,6 +392,7 @@ pub(crate) fn run_bridge(fleet: &FleetFile, opts: BridgeRosOptions) -> anyhow::R
             };
             let found = transport.discover(&io.node, &policy, &|| watchdog.progress());
             watchdog.finish();
+            refuse_a_crowded_domain(&io.node, &ids)?;
             if found < ids.len() {
                 tracing::warn!(
                     found,
@@ -404,11 +407,35 @@ pub(crate) fn run_bridge(fleet: &FleetFile, opts: BridgeRosOptions) -> anyhow::R
         }
         (BackendKind::Crazyflie, _) => {
             watchdog.finish();
+            refuse_a_crowded_domain(&io.node, &ids)?;
             run_crazyflie(fleet, cfg, &mut io, opts, rate)
         }
         (BackendKind::Mock | BackendKind::Crazyswarm2, None) => {
             anyhow::bail!("the crazyswarm2 transport was not created")
         }
+    }
+}
+
+/// Take-off is refused while another participant on the domain commands or impersonates
+/// these drones ([`crate::domain_check`]).
+fn refuse_a_crowded_domain(node: &RosNode, ids: &[DroneId]) -> anyhow::Result<()> {
+    let writers = node.discovered_writers();
+    let found = crate::domain_check::conflicts(
+        ids,
+        writers
+            .iter()
+            .map(|w| (w.topic_name.as_str(), w.participant.as_str())),
+    );
+    for c in &found {
+        tracing::error!("{c}");
+    }
+    match found.first() {
+        None => Ok(()),
+        Some(first) => anyhow::bail!(
+            "refusing to take off: {} conflict(s) on ROS domain {}, first: {first}",
+            found.len(),
+            node.domain_id()
+        ),
     }
 }
 
@@ -503,7 +530,9 @@ impl LoopIo for BridgeIo {
         let stamp = wire::wall_stamp();
         for h in health {
             if let Some(k) = self.ids.iter().position(|i| *i == h.id) {
-                if let Err(e) = self.topics.health[k].publish(messages::health_to_msg(h, stamp.clone())) {
+                if let Err(e) =
+                    self.topics.health[k].publish(messages::health_to_msg(h, stamp.clone()))
+                {
                     tracing::debug!(drone = %h.id, "health publish: {e}");
                 }
             }

@@ -432,11 +432,17 @@ fn a_dead_transport_is_restarted_in_process_and_the_formation_flies_on() {
     // cf1 streams before and after; the gap is the restart (0.3 s), under the firmware's 0.5 s
     let gap = largest_gap(&r.server, "cf1", 2.0, 8.0);
     assert!((0.29..0.5).contains(&gap), "gap {gap} s");
-    let flying_after = r
-        .io
-        .health
-        .iter()
-        .filter(|(t, _)| *t > 6.0 && *t < T_SIGINT)
-        .all(|(_, h)| h.iter().filter(|d| d.id.as_str() != "cf2").all(|d| d.phase.is_airborne()));
-    assert!(flying_after, "every drone but cf2 (low battery) still airborne");
+    let flying_after =
+        r.io.health
+            .iter()
+            .filter(|(t, _)| *t > 6.0 && *t < T_SIGINT)
+            .all(|(_, h)| {
+                h.iter()
+                    .filter(|d| d.id.as_str() != "cf2")
+                    .all(|d| d.phase.is_airborne())
+            });
+    assert!(
+        flying_after,
+        "every drone but cf2 (low battery) still airborne"
+    );
 }

@@ -247,3 +247,56 @@ def test_chaos_flight_every_drone_lands_and_the_rest_reform(tmp_path):
     else:
         print(f"final shape {shape}, re-formed at {emerged} s ({emerged and emerged - LAST_FAULT_S:.1f} s after the last fault)")
     assert shape in ("V", "echelon"), f"{shape}\n{log[-3000:]}"
+
+
+def _launch(domain: int, out: Path, duration: int) -> subprocess.Popen:
+    cmd = [_binary("anseroids"), "launch", FLEET, "--duration", str(duration), "--out", out]
+    cmd += ["--no-plots", "--domain-id", str(domain)]
+    return subprocess.Popen(
+        [str(c) for c in cmd],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        env=dict(os.environ, RUST_LOG="info"),
+    )
+
+
+def test_a_second_launch_on_the_same_domain_refuses_to_take_off(tmp_path):
+    """Two launches forced onto one domain: the second bridge names the first's participants
+    and refuses to take off; the first flies on, its nodes dropping the second's poses and
+    commands (pinned publishers) and counting them."""
+    domain = _domain() + 1
+    first = _launch(domain, tmp_path / "first", 20)
+    first_out = []
+    up = threading.Event()
+
+    def pump():
+        for line in first.stdout:
+            first_out.append(line)
+            if "every drone up: formation flight" in line:
+                up.set()
+
+    threading.Thread(target=pump, daemon=True).start()
+    try:
+        assert up.wait(90), "first launch never flew:\n" + "".join(first_out[-40:])
+        second = _launch(domain, tmp_path / "second", 5)
+        out, _ = second.communicate(timeout=120)
+        first.wait(timeout=90)
+    finally:
+        for p in (first,):
+            if p.poll() is None:
+                p.send_signal(signal.SIGINT)
+                p.wait(timeout=30)
+    assert second.returncode == 1, out[-3000:]
+    assert "refusing to take off" in out, out[-3000:]
+    assert "/cf1/cmd_velocity_world is already written by" in out
+    takeoffs = [l for l in out.splitlines() if "takeoff" in l and "mock_fleet" in l and "accepted" in l]
+    assert not takeoffs, f"the second launch took off: {takeoffs[:3]}"
+    import json
+
+    summary = json.loads((tmp_path / "first" / "summary.json").read_text())
+    assert first.returncode == 0, "".join(first_out[-40:])
+    bridge = summary["faults"]["bridge"]
+    dropped = sum(c["impostor_poses"] + c["intruder_commands"] for c in bridge.values())
+    print(f"first launch: {summary['final_shape']}, dropped {dropped} samples of the second")
+    assert summary["final_shape"] in ("V", "echelon"), summary["final_shape"]

@@ -127,7 +127,10 @@ mod tests {
         })
         .join()
         .expect("thread");
-        assert!(blocked, "a thread created after stop_flag inherits the block");
+        assert!(
+            blocked,
+            "a thread created after stop_flag inherits the block"
+        );
         let before = signal_count();
         // SAFETY: signals this process.
         unsafe {

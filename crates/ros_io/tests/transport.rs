@@ -30,7 +30,11 @@ fn dds_tids() -> Vec<i32> {
 #[test]
 fn an_interrupted_participant_thread_is_seen_as_a_dead_transport() {
     let node = RosNode::with_domain(domain(), "/", "transport_probe").expect("node");
-    assert_eq!(node.transport_threads(), 2, "event loop and discovery threads");
+    assert_eq!(
+        node.transport_threads(),
+        2,
+        "event loop and discovery threads"
+    );
     assert!(node.transport_alive());
     // SAFETY: a handler that does nothing, without SA_RESTART (epoll_wait never restarts
     // anyway); then signals to each RustDDS thread of this process, repeated because one that
