@@ -294,6 +294,8 @@ impl NodeLoop for Controller {
             fresh = ?self.logic.view().fresh_ids(now),
             poses_accepted = s.accepted,
             poses_non_finite = s.non_finite,
+            poses_outlier = s.outlier,
+            poses_impostor = s.impostor,
             wake_rejected = self.logic.wake_rejected(),
             steps_on_wake = self.triggers[Trigger::Wake as usize],
             steps_on_own_pose = self.triggers[Trigger::OwnPose as usize],

@@ -137,38 +137,38 @@ def _read_bag(bag: Path):
     return poses, setpoints, health
 
 
-def test_chaos_flight_every_drone_lands_and_the_rest_reform(tmp_path):
-    domain = _domain()
-    out = tmp_path / "chaos"
-    cmd = [
-        _binary("anseroids"),
-        "launch",
-        FLEET,
-        "--duration",
-        str(FORMATION_S),
-        "--out",
-        out,
-        "--no-plots",
-        "--domain-id",
-        str(domain),
-    ]
-    launch = subprocess.Popen(
+def _launch(domain: int, out: Path, duration: int) -> subprocess.Popen:
+    cmd = [_binary("anseroids"), "launch", FLEET, "--duration", str(duration), "--out", out]
+    cmd += ["--no-plots", "--domain-id", str(domain)]
+    return subprocess.Popen(
         [str(c) for c in cmd],
         stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT,
         text=True,
         env=dict(os.environ, RUST_LOG="info"),
     )
-    lines = []
+
+
+def _follow(proc: subprocess.Popen, lines: list) -> threading.Event:
+    """Collects `proc`'s output into `lines`; the event is set once formation flight starts."""
     formation = threading.Event()
 
     def pump():
-        for line in launch.stdout:
+        for line in proc.stdout:
             lines.append(line)
             if "every drone up: formation flight" in line:
                 formation.set()
 
     threading.Thread(target=pump, daemon=True).start()
+    return formation
+
+
+def test_chaos_flight_every_drone_lands_and_the_rest_reform(tmp_path):
+    domain = _domain()
+    out = tmp_path / "chaos"
+    launch = _launch(domain, out, FORMATION_S)
+    lines = []
+    formation = _follow(launch, lines)
     rogue = None
     timeline = []
     try:
@@ -249,18 +249,6 @@ def test_chaos_flight_every_drone_lands_and_the_rest_reform(tmp_path):
     assert shape in ("V", "echelon"), f"{shape}\n{log[-3000:]}"
 
 
-def _launch(domain: int, out: Path, duration: int) -> subprocess.Popen:
-    cmd = [_binary("anseroids"), "launch", FLEET, "--duration", str(duration), "--out", out]
-    cmd += ["--no-plots", "--domain-id", str(domain)]
-    return subprocess.Popen(
-        [str(c) for c in cmd],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-        env=dict(os.environ, RUST_LOG="info"),
-    )
-
-
 def test_a_second_launch_on_the_same_domain_refuses_to_take_off(tmp_path):
     """Two launches forced onto one domain: the second bridge names the first's participants
     and refuses to take off; the first flies on, its nodes dropping the second's poses and
@@ -268,25 +256,16 @@ def test_a_second_launch_on_the_same_domain_refuses_to_take_off(tmp_path):
     domain = _domain() + 1
     first = _launch(domain, tmp_path / "first", 20)
     first_out = []
-    up = threading.Event()
-
-    def pump():
-        for line in first.stdout:
-            first_out.append(line)
-            if "every drone up: formation flight" in line:
-                up.set()
-
-    threading.Thread(target=pump, daemon=True).start()
+    up = _follow(first, first_out)
     try:
         assert up.wait(90), "first launch never flew:\n" + "".join(first_out[-40:])
         second = _launch(domain, tmp_path / "second", 5)
         out, _ = second.communicate(timeout=120)
         first.wait(timeout=90)
     finally:
-        for p in (first,):
-            if p.poll() is None:
-                p.send_signal(signal.SIGINT)
-                p.wait(timeout=30)
+        if first.poll() is None:
+            first.send_signal(signal.SIGINT)
+            first.wait(timeout=30)
     assert second.returncode == 1, out[-3000:]
     assert "refusing to take off" in out, out[-3000:]
     assert "/cf1/cmd_velocity_world is already written by" in out
