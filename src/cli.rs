@@ -36,6 +36,25 @@ enum Cmd {
         #[arg(long)]
         no_plots: bool,
     },
+    /// Simulate a scenario over seeds and settings on every core; print a table (shape, time
+    /// to V, follower savings, closest approach) and write it as CSV.
+    Sweep {
+        /// Scenario file (YAML), e.g. config/testbed5.yaml.
+        config: PathBuf,
+        /// Seeds: N, A..B (inclusive) or a comma list.
+        #[arg(long, default_value = "1..12")]
+        seeds: String,
+        /// Override a key of the file, e.g. `controller.rho=-2,-4` (one setting per value;
+        /// several `--set` give every combination).
+        #[arg(long = "set", value_name = "KEY=VALUE[,VALUE...]")]
+        set: Vec<String>,
+        /// CSV output (its folder is created).
+        #[arg(long, default_value = "runs/sweep.csv")]
+        out: PathBuf,
+        /// Worker threads (default: every core).
+        #[arg(long)]
+        jobs: Option<usize>,
+    },
     /// Tabulate the wake of one leader at the origin heading +x (scenario's parameters).
     Field {
         config: PathBuf,
@@ -107,6 +126,13 @@ pub fn main() -> ExitCode {
             out,
             resolution,
         } => field(&config, &out, resolution),
+        Cmd::Sweep {
+            config,
+            seeds,
+            set,
+            out,
+            jobs,
+        } => sweep(&config, &seeds, &set, &out, jobs),
         Cmd::Launch {
             fleet,
             duration,
@@ -144,6 +170,55 @@ pub fn main() -> ExitCode {
             ExitCode::from(2)
         }
     }
+}
+
+fn sweep(
+    config: &Path,
+    seeds: &str,
+    set: &[String],
+    out: &Path,
+    jobs: Option<usize>,
+) -> Result<()> {
+    use sim::sweep;
+    let seeds = sweep::parse_seeds(seeds)?;
+    let sets = set
+        .iter()
+        .map(|a| sweep::parse_set(a))
+        .collect::<Result<Vec<_>, _>>()?;
+    let text =
+        std::fs::read_to_string(config).with_context(|| format!("reading {}", config.display()))?;
+    let mut work = Vec::new();
+    for setting in sweep::settings(&sets) {
+        for &seed in &seeds {
+            work.push(sweep::Job {
+                setting: sweep::label(&setting),
+                seed,
+                scenario: sweep::scenario_with(&text, config, &setting, seed)?,
+            });
+        }
+    }
+    let threads = jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .max(1);
+    let runs = work.len();
+    eprintln!("{runs} runs of {} on {threads} threads", config.display());
+    let t0 = std::time::Instant::now();
+    let mut rows = Vec::new();
+    for r in sweep::run_all(work, threads) {
+        rows.push(r.map_err(|e| anyhow::anyhow!("a run failed: {e}"))?);
+    }
+    print!("{}", sweep::to_table(&rows));
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    std::fs::write(out, sweep::to_csv(&rows))
+        .with_context(|| format!("writing {}", out.display()))?;
+    eprintln!(
+        "{runs} runs in {:.1} s; table written to {}",
+        t0.elapsed().as_secs_f64(),
+        out.display()
+    );
+    Ok(())
 }
 
 fn load(config: &Path) -> Result<Scenario> {

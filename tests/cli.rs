@@ -156,3 +156,55 @@ fn tempdir(tag: &str) -> std::path::PathBuf {
     std::fs::create_dir_all(&d).unwrap();
     d
 }
+
+#[test]
+fn sweep_runs_every_seed_and_setting_and_writes_one_csv_row_each() {
+    let out = tempdir("sweep").join("sweep.csv");
+    let st = bin()
+        .args([
+            "sweep",
+            repo("config/pair.yaml").to_str().unwrap(),
+            "--seeds",
+            "1..3",
+            "--set",
+            "duration_s=3",
+            "--set",
+            "controller.rho=0,-1",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .expect("runs");
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+    let csv = std::fs::read_to_string(&out).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 6, "{csv}");
+    assert!(csv
+        .lines()
+        .nth(1)
+        .is_some_and(|l| l.starts_with("\"duration_s=3 controller.rho=0\",1,")));
+    let table = String::from_utf8_lossy(&st.stdout);
+    assert!(
+        table.contains("duration_s=3 controller.rho=-1: formed"),
+        "{table}"
+    );
+}
+
+#[test]
+fn sweep_with_an_invalid_override_names_the_key_and_fails() {
+    let st = bin()
+        .args([
+            "sweep",
+            repo("config/pair.yaml").to_str().unwrap(),
+            "--set",
+            "dt=0",
+        ])
+        .output()
+        .expect("runs");
+    assert_eq!(st.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&st.stderr);
+    assert!(err.contains("pair.yaml") && err.contains("dt"), "{err}");
+}

@@ -7,6 +7,7 @@ pub mod figures;
 pub mod recorded;
 pub mod run;
 pub mod scenario;
+pub mod sweep;
 
 pub use analysis::Shape;
 pub use engine::{SimError, Simulator};

@@ -136,7 +136,8 @@ impl Scenario {
         Self::from_yaml_with_seed(text, origin, None)
     }
 
-    fn from_yaml_with_seed(
+    /// [`Scenario::from_yaml`] with the seed replaced when one is given.
+    pub fn from_yaml_with_seed(
         text: &str,
         origin: &Path,
         seed: Option<u64>,
