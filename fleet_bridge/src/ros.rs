@@ -25,7 +25,7 @@ use node_kit::startup::StartupWatchdog;
 use node_kit::stop::signal_count;
 use ros_io::{
     build_node, qos, Publisher, RequestId, RosError, RosNode, ServiceClient, ServiceServer,
-    StallGuard, Subscription, EXIT_STARTUP_STALLED,
+    ServiceStyle, StallGuard, Subscription, EXIT_STARTUP_STALLED,
 };
 use std::collections::BTreeMap;
 use std::sync::{Arc, Mutex};
@@ -271,13 +271,15 @@ struct BridgeTopics {
 }
 
 /// Every endpoint of the bridge on `node`: its own topics, and the drones' crazyswarm2 ones
-/// when `cs2`. Run by [`RosNode::build`] (it may run more than once).
+/// when `cs2`, services in `style`. Run by [`RosNode::build`] (it may run more than once).
 fn endpoints(
     node: &mut RosNode,
     ids: &[DroneId],
     cs2: bool,
+    style: ServiceStyle,
     progress: &dyn Fn(),
 ) -> Result<(BridgeTopics, Option<BTreeMap<DroneId, Cs2Io>>), RosError> {
+    node.set_service_style(style);
     let (q, sensor) = (qos::reliable(10), qos::sensor_data(10));
     let mut t = BridgeTopics {
         poses: Vec::new(),
@@ -307,6 +309,7 @@ const MAX_TRANSPORT_RESTARTS: u32 = 5;
 struct BridgeIo {
     node: RosNode,
     ids: Vec<DroneId>,
+    style: ServiceStyle,
     topics: BridgeTopics,
     /// Shared with the crazyswarm2 backend's transport (`None`: direct radio).
     cs2: Option<Cs2Endpoints>,
@@ -323,14 +326,14 @@ impl BridgeIo {
             return Err(format!("{MAX_TRANSPORT_RESTARTS} restarts already"));
         }
         self.restarts += 1;
-        let (ids, cs2) = (self.ids.clone(), self.cs2.is_some());
+        let (ids, cs2, style) = (self.ids.clone(), self.cs2.is_some(), self.style);
         let domain = self.node.domain_id();
         let (node, (topics, eps)) = RosNode::build(
             domain,
             "/",
             "fleet_bridge",
             StallGuard::default(),
-            move |node| endpoints(node, &ids, cs2, &|| {}),
+            move |node| endpoints(node, &ids, cs2, style, &|| {}),
         )
         .map_err(|e| e.to_string())?;
         std::mem::forget(std::mem::replace(&mut self.node, node));
@@ -370,14 +373,19 @@ pub(crate) fn run_bridge(fleet: &FleetFile, opts: BridgeRosOptions) -> anyhow::R
     let backend = fleet.fleet.backend;
     let cs2 = matches!(backend, BackendKind::Mock | BackendKind::Crazyswarm2);
     let (setup_ids, wd) = (ids.clone(), watchdog.clone());
+    let style = ServiceStyle::from(fleet.fleet.service_mapping);
+    if cs2 {
+        tracing::info!(?style, "crazyswarm2 services in this request/reply mapping");
+    }
     let (node, (topics, eps)) = build_node("/", "fleet_bridge", move |node| {
-        endpoints(node, &setup_ids, cs2, &|| wd.progress())
+        endpoints(node, &setup_ids, cs2, style, &|| wd.progress())
     })
     .context("starting the ROS node")?;
     let shared = eps.map(|e| Arc::new(Mutex::new(e)));
     let mut io = BridgeIo {
         node,
         ids: ids.clone(),
+        style,
         topics,
         cs2: shared.clone(),
         restarts: 0,

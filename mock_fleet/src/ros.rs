@@ -14,7 +14,7 @@ use msg::std_srvs::srv::Empty;
 use node_kit::event_loop::{self, LoopConfig, LoopEnd, NodeLoop, Woken};
 use node_kit::startup::StartupWatchdog;
 use node_kit::{Clock, MonoTime, SystemClock, WallTime};
-use ros_io::{build_node, qos, Publisher, RosNode, ServiceServer, Subscription};
+use ros_io::{build_node, qos, Publisher, RosNode, ServiceServer, ServiceStyle, Subscription};
 use std::time::Duration;
 
 struct MockIo {
@@ -76,7 +76,9 @@ pub fn run_mock_fleet(
         drones.iter().map(|(id, _)| id.clone()).collect::<Vec<_>>(),
         watchdog.clone(),
     );
+    let style = ServiceStyle::from(fleet.fleet.service_mapping);
     let (node, io) = build_node("/", "mock_fleet", move |node| {
+        node.set_service_style(style);
         let q = qos::reliable(10);
         let mut io = Vec::new();
         for id in &ids {

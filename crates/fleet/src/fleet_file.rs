@@ -44,6 +44,19 @@ pub enum BackendKind {
     Crazyflie,
 }
 
+/// The request/reply mapping of the RMW the lab's ROS 2 runs (crazyswarm2's services).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ServiceMapping {
+    /// `rmw_fastrtps_cpp`, ROS 2's default.
+    #[default]
+    FastDds,
+    /// `rmw_cyclonedds_cpp` (`RMW_IMPLEMENTATION=rmw_cyclonedds_cpp`).
+    Cyclone,
+    /// DDS-RPC basic (RTI Connext with `RMW_CONNEXT_REQUEST_REPLY_MAPPING=basic`).
+    Basic,
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FleetSection {
@@ -55,6 +68,10 @@ pub struct FleetSection {
     /// A drone whose pose is older than this is dropped from the others' fields, s.
     #[serde(default = "default_pose_timeout")]
     pub pose_timeout_s: f64,
+    /// How service calls travel: must match the RMW the crazyswarm2 server runs on (`ros2
+    /// doctor --report | grep middleware`, or `echo $RMW_IMPLEMENTATION`; unset = Fast DDS).
+    #[serde(default)]
+    pub service_mapping: ServiceMapping,
 }
 
 fn default_rate() -> f64 {

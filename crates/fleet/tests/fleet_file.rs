@@ -208,3 +208,26 @@ fn only_enabled_drones_must_keep_apart() {
     let f = FleetFile::from_yaml(&ok, std::path::Path::new("f.yaml")).expect("valid");
     assert_eq!(f.drones().len(), 1);
 }
+
+#[test]
+fn the_service_mapping_defaults_to_fast_dds_and_names_a_bad_value() {
+    use fleet::fleet_file::ServiceMapping;
+    let text = std::fs::read_to_string(repo("config/fleet_testbed5.yaml")).unwrap();
+    let f = FleetFile::from_yaml(&text, std::path::Path::new("f.yaml")).expect("valid");
+    assert_eq!(f.fleet.service_mapping, ServiceMapping::FastDds);
+    let with = |v: &str| {
+        text.replace(
+            "  pose_timeout_s: 0.5",
+            &format!("  pose_timeout_s: 0.5\n  service_mapping: {v}"),
+        )
+    };
+    let f = FleetFile::from_yaml(&with("cyclone"), std::path::Path::new("f.yaml")).expect("valid");
+    assert_eq!(f.fleet.service_mapping, ServiceMapping::Cyclone);
+    let err = FleetFile::from_yaml(&with("zenoh"), std::path::Path::new("f.yaml"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("fleet.service_mapping") && err.contains("zenoh"),
+        "{err}"
+    );
+}

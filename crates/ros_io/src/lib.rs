@@ -51,5 +51,5 @@ pub use graph::DiscoveredWriter;
 pub use node::{build_node, RosNode, StallGuard};
 pub use pose_inputs::{pose_topic_id, PoseArrival, PoseInputs, POSE_WAIT_KEY};
 pub use pubsub::{Publisher, Received, Subscription, Wire, MAX_DRAIN};
-pub use service::{RequestId, ServiceClient, ServiceServer};
+pub use service::{RequestId, ServiceClient, ServiceServer, ServiceStyle};
 pub use waiter::{Registrar, Waiter};

@@ -48,6 +48,8 @@ pub struct RosNode {
     progress: Arc<AtomicU64>,
     /// Kernel thread ids of the participant's RustDDS threads (see [`RosNode::transport_alive`]).
     dds_tids: Vec<u32>,
+    /// Request/reply mapping of the clients and servers it creates.
+    pub(crate) service_style: crate::ServiceStyle,
 }
 
 /// Thread ids of this process's RustDDS threads (named `RustDDS …`; the kernel keeps 15 bytes
@@ -177,6 +179,7 @@ impl RosNode {
             domain_id,
             progress,
             dds_tids,
+            service_style: crate::ServiceStyle::default(),
         })
     }
 

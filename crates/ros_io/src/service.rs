@@ -1,4 +1,5 @@
-//! Typed services: [`ServiceClient`] and [`ServiceServer`] (Fast DDS "Enhanced" mapping).
+//! Typed services: [`ServiceClient`] and [`ServiceServer`], in the request/reply mapping the
+//! peer's RMW uses ([`ServiceStyle`]; Fast DDS's by default).
 
 use std::marker::PhantomData;
 use std::time::{Duration, Instant};
@@ -11,16 +12,63 @@ use crate::node::{block_on_timeout, parse_name, retry_until};
 use crate::pubsub::Wire;
 use crate::{qos, RosError, RosNode};
 
+/// How service requests and replies travel over DDS. The RMWs do it in incompatible ways: a
+/// client and a server of different styles never match (take-off, land, notify and emergency
+/// calls then go unanswered).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ServiceStyle {
+    /// `rmw_fastrtps_cpp`, ROS 2's default (the DDS-RPC "Enhanced" mapping).
+    #[default]
+    FastDds,
+    /// `rmw_cyclonedds_cpp` (its own mapping; ros2-client notes it is reverse-engineered and
+    /// tested on one host).
+    Cyclone,
+    /// The DDS-RPC "Basic" mapping (RTI Connext with `RMW_CONNEXT_REQUEST_REPLY_MAPPING=basic`).
+    Basic,
+}
+
+impl From<fleet::fleet_file::ServiceMapping> for ServiceStyle {
+    /// A fleet file's `fleet.service_mapping`.
+    fn from(m: fleet::fleet_file::ServiceMapping) -> Self {
+        use fleet::fleet_file::ServiceMapping as M;
+        match m {
+            M::FastDds => Self::FastDds,
+            M::Cyclone => Self::Cyclone,
+            M::Basic => Self::Basic,
+        }
+    }
+}
+
+impl ServiceStyle {
+    fn mapping(self) -> ServiceMapping {
+        match self {
+            Self::FastDds => ServiceMapping::Enhanced,
+            Self::Cyclone => ServiceMapping::Cyclone,
+            Self::Basic => ServiceMapping::Basic,
+        }
+    }
+}
+
 impl RosNode {
-    /// Client of service `S` at `service` (e.g. `/cf1/takeoff`), with the Fast DDS
-    /// ("Enhanced") request/reply mapping that rclpy/rclcpp on Fast DDS use.
+    /// The style of every client and server this node creates from now on.
+    pub fn set_service_style(&mut self, style: ServiceStyle) {
+        self.service_style = style;
+    }
+
+    /// The style clients and servers are created with.
+    pub fn service_style(&self) -> ServiceStyle {
+        self.service_style
+    }
+
+    /// Client of service `S` at `service` (e.g. `/cf1/takeoff`), in this node's
+    /// [`ServiceStyle`] (Fast DDS's unless set).
     pub fn client<S: RosService>(&mut self, service: &str) -> Result<ServiceClient<S>, RosError> {
         let name = parse_name(service)?;
         let q = qos::services();
         let inner = self
             .node
             .create_client::<Wire<S::Request>, Wire<S::Response>>(
-                ServiceMapping::Enhanced,
+                self.service_style.mapping(),
                 &name,
                 &ServiceTypeName::new(S::PACKAGE, S::NAME),
                 q.clone(),
@@ -42,7 +90,7 @@ impl RosNode {
         let inner = self
             .node
             .create_server::<Wire<S::Request>, Wire<S::Response>>(
-                ServiceMapping::Enhanced,
+                self.service_style.mapping(),
                 &name,
                 &ServiceTypeName::new(S::PACKAGE, S::NAME),
                 q.clone(),
