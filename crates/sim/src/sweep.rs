@@ -311,6 +311,12 @@ pub fn to_table(rows: &[SweepRow]) -> String {
 mod tests {
     use super::*;
 
+    fn pair() -> (std::path::PathBuf, String) {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config/pair.yaml");
+        let text = std::fs::read_to_string(&path).expect("pair.yaml");
+        (path, text)
+    }
+
     #[test]
     fn set_arguments_and_seed_ranges_parse_and_bad_ones_are_named() {
         let s = parse_set("controller.rho=-2, -4").expect("valid");
@@ -342,11 +348,8 @@ mod tests {
 
     #[test]
     fn an_override_reaches_the_scenario_and_an_invalid_one_names_its_key() {
-        let path = Path::new(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../config/pair.yaml"
-        ));
-        let text = std::fs::read_to_string(path).expect("pair.yaml");
+        let (path, text) = pair();
+        let path = path.as_path();
         let s = scenario_with(&text, path, &[("controller.rho".into(), "-3.5".into())], 4)
             .expect("valid override");
         assert_eq!(s.controller.rho, -3.5);
@@ -360,11 +363,8 @@ mod tests {
 
     #[test]
     fn a_sweep_runs_every_job_once_in_order_on_several_threads() {
-        let path = Path::new(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../config/pair.yaml"
-        ));
-        let text = std::fs::read_to_string(path).expect("pair.yaml");
+        let (path, text) = pair();
+        let path = path.as_path();
         let setting = vec![("duration_s".to_string(), "2".to_string())];
         let jobs: Vec<Job> = (1..=3)
             .map(|seed| Job {
