@@ -424,9 +424,15 @@ pub(crate) fn run_bridge(fleet: &FleetFile, opts: BridgeRosOptions) -> anyhow::R
     }
 }
 
+/// How long discovery runs before the domain check (every participant's writers known).
+const DOMAIN_SETTLE: Duration = Duration::from_millis(1500);
+
 /// Take-off is refused while another participant on the domain commands or impersonates
 /// these drones ([`crate::domain_check`]).
 fn refuse_a_crowded_domain(node: &RosNode, ids: &[DroneId]) -> anyhow::Result<()> {
+    // Participants that started long before this one answer its announcement at their own
+    // pace: give discovery a moment before judging the domain clear.
+    std::thread::sleep(DOMAIN_SETTLE);
     let writers = node.discovered_writers();
     let found = crate::domain_check::conflicts(
         ids,
