@@ -4,7 +4,7 @@
 use crate::mapping::AltitudeHold;
 use crate::safety::{BatteryConfig, CommandLimits, Geofence, SeparationGuard, WatchdogConfig};
 use crazyswarm2::DroneId;
-use fleet::{FleetFile, LabFrame};
+use fleet::{FleetFile, LabFrame, PoseGateConfig};
 use serde::{Deserialize, Serialize};
 
 /// One drone in the bridge configuration.
@@ -56,6 +56,9 @@ pub struct BridgeConfig {
     /// The drones' own speed and turn-rate limits, enforced on every command.
     #[serde(default)]
     pub limits: CommandLimits,
+    /// Plausibility of incoming poses (`fleet::pose_gate`), the geofence as its arena.
+    #[serde(default)]
+    pub pose_gate: PoseGateConfig,
     /// Battery rule.
     #[serde(default)]
     pub battery: BatteryConfig,
@@ -108,6 +111,10 @@ impl BridgeConfig {
             geofence: Geofence::default(),
             separation: SeparationGuard::default(),
             limits: CommandLimits::default(),
+            pose_gate: PoseGateConfig {
+                arena_m: Some((Geofence::default().min_m, Geofence::default().max_m)),
+                ..PoseGateConfig::default()
+            },
             battery: BatteryConfig::default(),
             link_timeout_s: default_link_timeout_s(),
             notify_stop_remain_valid_ms: 0,
@@ -196,6 +203,17 @@ impl BridgeConfig {
         if l.accel_max_mps2.is_some_and(|a| !pos(a)) {
             return bad("limits.accel_max_mps2", "must be finite and > 0");
         }
+        let pg = &self.pose_gate;
+        if !(pos(pg.max_speed_mps)
+            && pos(pg.repin_after_s)
+            && non_negative(pg.arena_margin_m)
+            && non_negative(pg.jump_slack_m))
+        {
+            return bad(
+                "pose_gate",
+                "max_speed_mps and repin_after_s must be > 0, the margins finite and >= 0",
+            );
+        }
         if !non_negative(self.separation.radius_m) {
             return bad("separation.radius_m", "must be finite and >= 0");
         }
@@ -250,6 +268,11 @@ pub fn bridge_config_from_fleet(f: &FleetFile) -> Result<BridgeConfig, ConfigErr
             cfg.geofence.max_m
         ),
     }
+    // the controllers' thresholds, and the fence this bridge actually applies as the arena
+    cfg.pose_gate = PoseGateConfig {
+        arena_m: Some((cfg.geofence.min_m, cfg.geofence.max_m)),
+        ..PoseGateConfig::for_fleet(f)
+    };
     cfg.validate()?;
     Ok(cfg)
 }

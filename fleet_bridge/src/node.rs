@@ -8,7 +8,7 @@ use crate::messages;
 use crate::safety::DroneHealth;
 use crate::supervisor::{Bridge, TickReport};
 use crazyswarm2::DroneId;
-use fleet::{Pose, PoseGate, PoseGateConfig, PoseRejection};
+use fleet::{Pose, PoseGate, PoseRejection};
 use msg::geometry_msgs::msg::{PoseStamped, Twist};
 use node_kit::pacing::RateCap;
 use ros_io::convert;
@@ -100,12 +100,7 @@ pub struct BridgeNode<B: FleetBackend> {
 impl<B: FleetBackend> BridgeNode<B> {
     /// Wrap a bridge.
     pub fn new(bridge: Bridge<B>, opts: RunOptions) -> Self {
-        let cfg = bridge.config();
-        let gate = PoseGate::new(PoseGateConfig {
-            arena_m: Some((cfg.geofence.min_m, cfg.geofence.max_m)),
-            max_speed_mps: (2.0 * cfg.limits.lab_speed_max_mps).max(1.0),
-            ..PoseGateConfig::default()
-        });
+        let gate = PoseGate::new(bridge.config().pose_gate);
         Self {
             bridge,
             opts,

@@ -139,6 +139,13 @@ pub struct FaultCounts {
     pub impostor_poses: u64,
 }
 
+impl FaultCounts {
+    /// True when anything was refused or cut.
+    pub fn any(&self) -> bool {
+        *self != Self::default()
+    }
+}
+
 /// Axis-aligned geofence box in the lab frame (ENU, m).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -18,6 +18,7 @@ use std::path::Path;
 use bag::BagReader;
 use fleet::FleetFile;
 use fleet::LabFrame;
+use fleet_bridge::safety::FaultCounts;
 use msg::anseroids_msgs::msg::{ControllerStatus, DroneHealth};
 use msg::geometry_msgs::msg::PoseStamped;
 use sim::recorded::{RecordedAgent, Sample};
@@ -80,21 +81,6 @@ pub struct Flight {
     pub never_flew: Vec<String>,
     /// Per drone, what the bridge refused or cut (only drones with a count above 0).
     pub faults: BTreeMap<String, FaultCounts>,
-}
-
-/// What the bridge refused or cut for one drone over the flight (`DroneHealth` counters).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
-pub struct FaultCounts {
-    pub limited_commands: u64,
-    pub intruder_commands: u64,
-    pub outlier_poses: u64,
-    pub impostor_poses: u64,
-}
-
-impl FaultCounts {
-    fn any(&self) -> bool {
-        *self != Self::default()
-    }
 }
 
 /// The reason name a health report carries (`"watchdog_land: backend …"` → `watchdog_land`).

@@ -24,7 +24,8 @@ use std::collections::{BTreeMap, BTreeSet};
 pub const ABSOLUTE_LIMIT_M: f64 = 1000.0;
 
 /// Thresholds of the plausibility check (lab frame, SI).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct PoseGateConfig {
     /// Lab box poses are expected in, (min, max) corners, m; `None` = no arena test.
     pub arena_m: Option<([f64; 3], [f64; 3])>,

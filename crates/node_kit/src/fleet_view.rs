@@ -95,16 +95,20 @@ impl PoseTracker {
         }
     }
 
-    /// Adds a sample (already checked finite); rejects duplicate and out-of-order stamps.
-    fn push(&mut self, s: PoseSample, now: f64, cfg: &TrackerConfig) -> PoseVerdict {
-        if let Some(last) = self.history.back() {
-            if s.stamp_s == last.stamp_s {
-                return PoseVerdict::Duplicate;
-            }
-            if s.stamp_s < last.stamp_s {
-                return PoseVerdict::OutOfOrder;
-            }
+    /// Why a sample stamped `stamp_s` may not follow the newest one held, if it may not.
+    fn out_of_order(&self, stamp_s: f64) -> Option<PoseVerdict> {
+        let last = self.history.back()?;
+        if stamp_s == last.stamp_s {
+            Some(PoseVerdict::Duplicate)
+        } else if stamp_s < last.stamp_s {
+            Some(PoseVerdict::OutOfOrder)
+        } else {
+            None
         }
+    }
+
+    /// Adds a sample already checked finite, plausible and in stamp order.
+    fn push(&mut self, s: PoseSample, now: f64, cfg: &TrackerConfig) {
         self.history.push_back(s);
         self.last_recv_s = now;
         let oldest_kept = s.stamp_s - cfg.window_s;
@@ -116,7 +120,6 @@ impl PoseTracker {
         {
             self.history.pop_front();
         }
-        PoseVerdict::Accepted
     }
 
     /// Newest accepted sample.
@@ -263,16 +266,16 @@ impl FleetView {
             return PoseVerdict::NonFinite;
         }
         // Stamp order first: a late or repeated sample must not become the gate's reference.
-        match self.drones.get(id).and_then(|t| t.latest()) {
-            Some(l) if stamp_s == l.stamp_s => {
+        match self.drones.get(id).and_then(|t| t.out_of_order(stamp_s)) {
+            Some(v @ PoseVerdict::Duplicate) => {
                 self.stats.duplicate += 1;
-                return PoseVerdict::Duplicate;
+                return v;
             }
-            Some(l) if stamp_s < l.stamp_s => {
+            Some(v) => {
                 self.stats.out_of_order += 1;
-                return PoseVerdict::OutOfOrder;
+                return v;
             }
-            _ => {}
+            None => {}
         }
         if let Err(why) = self.gate.check(id, &pose, publisher, now) {
             return self.implausible(id, why, now);
@@ -288,14 +291,9 @@ impl FleetView {
             tracing::info!(drone = id, "new drone taken in");
             PoseTracker::new()
         });
-        let verdict = tracker.push(sample, now, &cfg);
-        match verdict {
-            PoseVerdict::Accepted => self.stats.accepted += 1,
-            PoseVerdict::Duplicate => self.stats.duplicate += 1,
-            PoseVerdict::OutOfOrder => self.stats.out_of_order += 1,
-            PoseVerdict::NonFinite | PoseVerdict::Outlier | PoseVerdict::Impostor => {}
-        }
-        verdict
+        tracker.push(sample, now, &cfg);
+        self.stats.accepted += 1;
+        PoseVerdict::Accepted
     }
 
     fn implausible(&mut self, id: &str, why: PoseRejection, now: f64) -> PoseVerdict {

@@ -22,14 +22,20 @@ pub struct StopError(String);
 
 static STOP: OnceLock<Arc<AtomicBool>> = OnceLock::new();
 static SIGNALS: AtomicUsize = AtomicUsize::new(0);
-static FLAG: AtomicBool = AtomicBool::new(false);
 
 const STOP_SIGNALS: [libc::c_int; 3] = [libc::SIGINT, libc::SIGTERM, libc::SIGHUP];
 
-extern "C" fn on_signal(_: libc::c_int) {
-    // async-signal-safe: atomics only
+/// Counts a signal and raises the flag (set before any handler or signal thread exists).
+fn take(_sig: libc::c_int) {
     SIGNALS.fetch_add(1, Ordering::SeqCst);
-    FLAG.store(true, Ordering::SeqCst);
+    if let Some(f) = STOP.get() {
+        f.store(true, Ordering::SeqCst);
+    }
+}
+
+extern "C" fn on_signal(sig: libc::c_int) {
+    // async-signal-safe: atomic loads and stores only (OnceLock::get is one acquire load)
+    take(sig);
 }
 
 fn signal_set() -> libc::sigset_t {
@@ -51,6 +57,9 @@ pub fn stop_flag() -> Result<Arc<AtomicBool>, StopError> {
     if let Some(f) = STOP.get() {
         return Ok(f.clone());
     }
+    let flag = STOP
+        .get_or_init(|| Arc::new(AtomicBool::new(false)))
+        .clone();
     let set = signal_set();
     // SAFETY: sigaction with a handler that only touches atomics; pthread_sigmask on the
     // calling thread with a set built above.
@@ -75,30 +84,14 @@ pub fn stop_flag() -> Result<Arc<AtomicBool>, StopError> {
             )));
         }
     }
-    let flag = Arc::new(AtomicBool::new(false));
-    let f2 = flag.clone();
     std::thread::Builder::new()
         .name("signals".into())
         .spawn(move || loop {
             let mut sig: libc::c_int = 0;
             // SAFETY: sigwait on the set the thread inherited blocked.
-            let rc = unsafe { libc::sigwait(&set, &mut sig) };
-            if rc == 0 {
-                SIGNALS.fetch_add(1, Ordering::SeqCst);
+            if unsafe { libc::sigwait(&set, &mut sig) } == 0 {
+                take(sig);
             }
-            f2.store(true, Ordering::SeqCst);
-        })
-        .map_err(|e| StopError(format!("signal thread: {e}")))?;
-    let flag = STOP.get_or_init(|| flag).clone();
-    // a signal the handler took (on an unblocked thread) sets the shared flag too
-    let f3 = flag.clone();
-    std::thread::Builder::new()
-        .name("signal-flag".into())
-        .spawn(move || loop {
-            if FLAG.load(Ordering::SeqCst) {
-                f3.store(true, Ordering::SeqCst);
-            }
-            std::thread::sleep(std::time::Duration::from_millis(20));
         })
         .map_err(|e| StopError(format!("signal thread: {e}")))?;
     Ok(flag)
