@@ -12,6 +12,10 @@ set -euo pipefail
 repo=$(cd "$(dirname "$0")/.." && pwd)
 cd "$repo"
 step() { printf '\n==> %s\n' "$*"; }
+# A one-shot full run gains nothing from incremental caches (they were 17 GB of a 46 GB
+# target); CI and fresh machines skip them. Developers keep theirs unless they set it.
+if [[ "${CI:-}" == true ]]; then export CARGO_INCREMENTAL=0; fi
+disk() { df -h --output=avail "$repo" | tail -1 | tr -d ' '; }
 
 if [[ "${SKIP_ROS:-0}" != 1 ]]; then
   step "ROS 2 Jazzy environment (.venv-ros with rclpy, rosbags, cmake; interface packages)"
@@ -26,7 +30,7 @@ cargo fmt --all --check
 cargo clippy --workspace --all-targets --quiet -- -D warnings
 cargo clippy -p fleet_bridge --features crazyflie --all-targets --quiet -- -D warnings
 
-step "cargo test --workspace"
+step "cargo test --workspace (disk: $(disk) free)"
 cargo test --workspace --quiet
 
 step "fleet_bridge with the crazyflie-lib backend (feature crazyflie; radio tests are ignored without a radio)"
@@ -42,3 +46,4 @@ cargo build --workspace --bins --examples --quiet
 
 step "interop tests against rclpy and rosbags"
 python -m pytest -q tests/interop crates/bag/tests/interop
+step "disk: target/ $(du -sh target 2>/dev/null | cut -f1), $(disk) free"
