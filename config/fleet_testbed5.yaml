@@ -38,9 +38,15 @@ lab:
   flight_height_m: 0.5
   takeoff_s: 2.0
   separation_m: 0.3   # the bridge keeps drones this far apart (centre to centre; 0 = off)
-  geofence:
+  # A common Crazyflie net, 4 m x 4 m x 2 m: the bridge's geofence (drones are held at its
+  # edge, and land if they get more than margin_m outside).
+  arena:
     min: [-2.0, -2.0, 0.0]
-    max: [40.0, 2.0, 1.5]
+    max: [2.0, 2.0, 2.0]
+  # The model plane slides along theta_g at the flock's own speed (the treadmill): the flock
+  # flies its formation for as long as it likes and stays near the arena's centre. `fixed`
+  # flies it straight through the lab instead (it then needs a 15 m long hall for 30 s).
+  frame: moving
 mock:
   tau_s: 0.2
   pose_rate_hz: 100

@@ -704,8 +704,13 @@ pub fn summarise(
         "emergency_stop_s": flight.emergency_stop_s,
         "bridge": flight.faults,
     });
+    let lab = lab_report(fleet, &flight);
+    if let Some(line) = lab_line(&lab) {
+        say(&line);
+    }
     let mut summary = serde_json::to_value(&result.summary)?;
     if let Some(m) = summary.as_object_mut() {
+        m.insert("lab".into(), lab.clone());
         m.insert("verdict".into(), verdict.into());
         m.insert("final_shape".into(), final_shape.clone());
         m.insert("faults".into(), faults.clone());
@@ -724,6 +729,8 @@ pub fn summarise(
             &result,
         )
         .context("drawing plots")?;
+        plot_lab_tracks(&out.join("lab_tracks.png"), fleet, &flight)
+            .context("drawing lab_tracks.png")?;
     }
     let s = &result.summary;
     println!(
@@ -734,10 +741,109 @@ pub fn summarise(
             "followers_in_upwash": s.followers_in_upwash, "relaxed_fraction": s.relaxed_fraction,
             "min_separation_m": s.min_separation_m, "flock_speed_final": s.flock_speed_final,
             "separation_guard_reports": separation_guard,
+            "lab": lab,
             "faults": faults,
             "out": out.display().to_string(),
         }))?
     );
+    Ok(())
+}
+
+/// mm: what a lab tape measures.
+fn mm(v: f64) -> f64 {
+    (v * 1000.0).round() / 1000.0
+}
+
+/// summary.json's `lab`: the frame, the arena, the box the drones' lab poses actually used over
+/// the formation, whether it stayed inside, and how far a moving frame travelled.
+fn lab_report(fleet: &FleetFile, flight: &replay::Flight) -> serde_json::Value {
+    let corners = |(lo, hi): ([f64; 3], [f64; 3])| {
+        serde_json::json!({"min": lo.map(mm), "max": hi.map(mm)})
+    };
+    let arena = fleet.lab.arena.map(|g| (g.min, g.max));
+    let inside = match (arena, flight.lab_extent) {
+        (Some((a_lo, a_hi)), Some((lo, hi))) => {
+            serde_json::json!((0..3).all(|i| lo[i] >= a_lo[i] && hi[i] <= a_hi[i]))
+        }
+        _ => serde_json::Value::Null,
+    };
+    serde_json::json!({
+        "frame": fleet.lab.frame,
+        "arena_m": arena.map(corners),
+        "used_m": flight.lab_extent.map(corners),
+        "inside_arena": inside,
+        "frame_travelled_m": flight.frame_last.map(|f| mm(f.travelled_m)),
+        "v_ref_final_mps": flight.frame_last.map(|f| mm(f.v_ref_mps)),
+    })
+}
+
+/// The headline's line on where in the lab the flight went.
+fn lab_line(lab: &serde_json::Value) -> Option<String> {
+    let used = lab.get("used_m")?;
+    let span = |k: usize| -> Option<String> {
+        let lo = used["min"][k].as_f64()?;
+        let hi = used["max"][k].as_f64()?;
+        Some(format!("{lo:.2}..{hi:.2}"))
+    };
+    let arena = match &lab["arena_m"] {
+        serde_json::Value::Null => "no arena set".to_string(),
+        a => format!(
+            "arena x {:.1}..{:.1}, y {:.1}..{:.1}, z {:.1}..{:.1} m, {}",
+            a["min"][0].as_f64()?,
+            a["max"][0].as_f64()?,
+            a["min"][1].as_f64()?,
+            a["max"][1].as_f64()?,
+            a["min"][2].as_f64()?,
+            a["max"][2].as_f64()?,
+            if lab["inside_arena"] == true { "every pose inside" } else { "LEFT THE ARENA" }
+        ),
+    };
+    let travelled = lab["frame_travelled_m"]
+        .as_f64()
+        .map_or(String::new(), |d| format!("; the model frame travelled {d:.1} m"));
+    Some(format!(
+        "lab ({} frame): drones used x {}, y {}, z {} m; {arena}{travelled}",
+        lab["frame"].as_str().unwrap_or("?"),
+        span(0)?,
+        span(1)?,
+        span(2)?,
+    ))
+}
+
+/// lab_tracks.png: every drone's lab track over the formation, inside the arena's outline.
+fn plot_lab_tracks(path: &Path, fleet: &FleetFile, flight: &replay::Flight) -> anyhow::Result<()> {
+    let agents: Vec<plots::AgentTrack> = flight
+        .lab_tracks
+        .iter()
+        .filter(|(_, v)| !v.is_empty())
+        .map(|(id, v)| plots::AgentTrack {
+            id: id.clone(),
+            t: v.iter().map(|p| p.0).collect(),
+            x: v.iter().map(|p| p.1).collect(),
+            y: v.iter().map(|p| p.2).collect(),
+        })
+        .collect();
+    if agents.is_empty() {
+        return Ok(());
+    }
+    let end = agents
+        .iter()
+        .filter_map(|a| a.t.last().copied())
+        .fold(0.0, f64::max);
+    let tracks = plots::Tracks {
+        agents,
+        snapshot_times: vec![0.0, 0.5 * end, end],
+        outline: fleet
+            .lab
+            .arena
+            .map(|g| ((g.min[0], g.min[1]), (g.max[0], g.max[1]))),
+    };
+    let title = format!(
+        "{}: lab tracks ({} frame) in the arena",
+        fleet.fleet.name,
+        serde_json::to_value(fleet.lab.frame)?.as_str().unwrap_or("?")
+    );
+    plots::plot_tracks(path, &tracks, &plots::PlotStyle::default().with_title(title))?;
     Ok(())
 }
 

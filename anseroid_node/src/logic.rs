@@ -150,6 +150,12 @@ impl AnseroidLogic {
         self.wake_rejected
     }
 
+    /// The bridge's model frame (`/anseroids/model_frame`): the poses after it convert
+    /// through it (see [`FleetView::set_frame_motion`]).
+    pub fn on_frame_motion(&mut self, m: fleet::FrameMotion) {
+        self.view.set_frame_motion(m);
+    }
+
     /// One pose message of drone `id` received at `now` (s): the pose, or why it held none.
     pub fn on_pose_msg(
         &mut self,

@@ -195,6 +195,9 @@ impl NodeLoop for Controller {
         // the loop reads the clock right after waking: the thread runs again
         let woke_s = now.secs();
         let now = now.secs();
+        if let Some(m) = self.poses.drain_frame() {
+            self.logic.on_frame_motion(m);
+        }
         for a in self.poses.drain_where(|d| d == self.id, now) {
             if self
                 .logic

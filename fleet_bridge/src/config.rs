@@ -4,7 +4,7 @@
 use crate::mapping::AltitudeHold;
 use crate::safety::{BatteryConfig, CommandLimits, Geofence, SeparationGuard, WatchdogConfig};
 use crazyswarm2::DroneId;
-use fleet::{FleetFile, LabFrame, PoseGateConfig};
+use fleet::{FleetFile, FrameMode, LabFrame, MovingFrameConfig, PoseGateConfig};
 use serde::{Deserialize, Serialize};
 
 /// One drone in the bridge configuration.
@@ -29,6 +29,17 @@ pub struct BridgeConfig {
     /// Model plane placement in the lab.
     #[serde(default)]
     pub frame: LabFrame,
+    /// `moving`: the model plane slides through the lab along θ_g, and this bridge owns its
+    /// state ([`fleet::Treadmill`]) and publishes it.
+    #[serde(default)]
+    pub frame_mode: FrameMode,
+    /// Tuning of the moving frame.
+    #[serde(default)]
+    pub moving_frame: MovingFrameConfig,
+    /// Flight direction θ_g, rad in the model plane (`controller.theta_g`): where the moving
+    /// frame travels.
+    #[serde(default)]
+    pub theta_g_rad: f64,
     /// Altitude hold used while streaming.
     #[serde(default)]
     pub altitude: AltitudeHold,
@@ -102,6 +113,9 @@ impl BridgeConfig {
         Self {
             drones,
             frame: LabFrame::default(),
+            frame_mode: FrameMode::Fixed,
+            moving_frame: MovingFrameConfig::default(),
+            theta_g_rad: 0.0,
             altitude: AltitudeHold::default(),
             takeoff_duration_s: default_takeoff_s(),
             land_duration_s: default_land_s(),
@@ -131,6 +145,12 @@ impl BridgeConfig {
         let pos = |x: f64| x.is_finite() && x > 0.0;
         if self.drones.is_empty() {
             return bad("drones", "no drones");
+        }
+        if let Err((field, reason)) = self.moving_frame.validate() {
+            return bad(field, &reason);
+        }
+        if !self.theta_g_rad.is_finite() {
+            return bad("theta_g_rad", "must be finite");
         }
         let mut seen = std::collections::BTreeSet::new();
         for (i, d) in self.drones.iter().enumerate() {
@@ -244,6 +264,9 @@ pub fn bridge_config_from_fleet(f: &FleetFile) -> Result<BridgeConfig, ConfigErr
         .collect();
     let mut cfg = BridgeConfig::with_drones(drones);
     cfg.frame = LabFrame::of_fleet(f);
+    cfg.frame_mode = f.lab.frame;
+    cfg.moving_frame = f.lab.moving_frame;
+    cfg.theta_g_rad = f.controller.theta_g;
     cfg.takeoff_duration_s = f.lab.takeoff_s;
     cfg.separation.radius_m = f.lab.separation_m;
     let lim = &f.model.params.limits;
@@ -253,7 +276,7 @@ pub fn bridge_config_from_fleet(f: &FleetFile) -> Result<BridgeConfig, ConfigErr
         accel_max_mps2: lim.accel_max,
         lab_speed_max_mps: f.lab.max_speed_mps,
     };
-    match f.lab.geofence {
+    match f.lab.arena {
         Some(g) => {
             cfg.geofence = Geofence {
                 min_m: g.min,
@@ -263,7 +286,7 @@ pub fn bridge_config_from_fleet(f: &FleetFile) -> Result<BridgeConfig, ConfigErr
             }
         }
         None => tracing::warn!(
-            "fleet file has no lab.geofence: using the default box {:?}..{:?} m",
+            "fleet file has no lab.arena: using the default box {:?}..{:?} m",
             cfg.geofence.min_m,
             cfg.geofence.max_m
         ),

@@ -13,7 +13,7 @@
 //!   over injected I/O and clock;
 //! - [`messages`]: the bridge's own topics ↔ its types (cmd_vel, health);
 //! - [`backend`]: the [`FleetBackend`] trait and its backends (crazyswarm2, crazyflie-lib with
-//!   feature `crazyflie`; the test doubles with feature `test-util`).
+//!   feature `crazyflie`; the in-process backends (a recording fake, simulated Crazyflies) with feature `in-process`).
 //!
 //! Units: SI and REP-103 inside (m, s, rad, CCW positive, lab world frame ENU); firmware units
 //! (deg/s, sign flips) only in `crazyswarm2::firmware_units`, shared with the mock fleet.

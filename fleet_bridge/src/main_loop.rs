@@ -12,6 +12,7 @@ use crate::backend::FleetBackend;
 use crate::node::{BridgeNode, Exit};
 use crate::safety::DroneHealth;
 use crazyswarm2::DroneId;
+use fleet::FrameMotion;
 use msg::geometry_msgs::msg::{PoseStamped, Twist};
 use std::collections::BTreeMap;
 use std::time::Instant;
@@ -74,6 +75,8 @@ pub trait LoopIo {
     fn receive(&mut self) -> Inputs;
     /// Publish health records on `/<id>/health`.
     fn publish_health(&mut self, health: &[DroneHealth]);
+    /// Publishes the model frame (`frame.stamp_s` is on the loop clock: stamp it now).
+    fn publish_frame(&mut self, _frame: &FrameMotion, _moving: bool) {}
     /// Take-off ordered: `connected` of `drones` drones fly.
     fn ready(&mut self, _drones: usize, _connected: usize) {}
     /// The middleware still moves messages (false once its DDS threads ended).
@@ -222,6 +225,9 @@ pub fn run_loop<B: FleetBackend>(
             logic.on_twist(id, m, from.as_deref(), now);
         }
         let out = logic.tick(now);
+        if let Some((frame, moving)) = &out.frame {
+            io.publish_frame(frame, *moving);
+        }
         if !out.health.is_empty() {
             io.publish_health(&out.health);
         }

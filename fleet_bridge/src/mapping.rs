@@ -11,7 +11,7 @@
 
 use crate::command::UnicycleCommand;
 use crazyswarm2::VelocityWorldSetpoint;
-use fleet::{LabFrame, Pose};
+use fleet::{FrameMotion, LabFrame, Pose};
 use serde::{Deserialize, Serialize};
 
 /// P altitude hold toward a drone's flight height.
@@ -43,22 +43,23 @@ impl AltitudeHold {
 
 /// Map a model-plane unicycle command to a lab velocity-world setpoint.
 ///
-/// `vx = s·v·cos(yaw)`, `vy = s·v·sin(yaw)` with `yaw` the drone's measured **lab** heading (the
+/// `(vx, vy) = s·v·û(yaw) − s·v_ref·û(θ_g)` with `yaw` the drone's measured **lab** heading (the
 /// unicycle moves along where the drone points; θ_g is already inside `pose.yaw`), `s` the frame
-/// scale; `vz` from the altitude hold toward `flight_height_m`; yaw rate = ω unchanged (a rotation
-/// and a uniform scale do not change angular rates).
+/// scale and v_ref the moving frame's speed (0 in a fixed frame); `vz` from the altitude hold
+/// toward `flight_height_m`; yaw rate = ω unchanged (a rotation, a uniform scale and a sliding
+/// frame do not change angular rates).
 pub fn unicycle_to_velocity_world(
     cmd: &UnicycleCommand,
     pose: &Pose,
     frame: &LabFrame,
+    motion: &FrameMotion,
     flight_height_m: f64,
     alt: &AltitudeHold,
 ) -> VelocityWorldSetpoint {
-    let v = frame.model_to_lab_speed(cmd.v_mps);
-    let (s, c) = pose.yaw.sin_cos();
+    let (vx_mps, vy_mps) = frame.model_to_lab_velocity(cmd.v_mps, pose.yaw, motion);
     VelocityWorldSetpoint {
-        vx_mps: v * c,
-        vy_mps: v * s,
+        vx_mps,
+        vy_mps,
         vz_mps: alt.vz(flight_height_m, pose.z),
         yaw_rate_radps: cmd.omega_radps,
     }
@@ -96,6 +97,7 @@ mod tests {
             },
             &pose,
             &f,
+            &FrameMotion::STILL,
             1.0,
             &alt,
         );
@@ -106,6 +108,35 @@ mod tests {
         );
         assert!(close(sp.vz_mps, 0.0));
         assert!(close(sp.yaw_rate_radps, 0.3), "turn rate is not scaled");
+    }
+
+    #[test]
+    fn a_moving_frame_takes_its_speed_off_every_setpoint() {
+        let f = LabFrame::default();
+        let motion = FrameMotion {
+            v_ref_mps: 0.4,
+            ..FrameMotion::STILL
+        };
+        let pose = Pose {
+            z: 0.5,
+            ..Pose::default()
+        };
+        let sp = |v| {
+            unicycle_to_velocity_world(
+                &UnicycleCommand {
+                    v_mps: v,
+                    omega_radps: 0.1,
+                },
+                &pose,
+                &f,
+                &motion,
+                0.5,
+                &AltitudeHold::default(),
+            )
+        };
+        assert!(close(sp(0.4).vx_mps, 0.0), "at v_ref the drone holds its lab place");
+        assert!(close(sp(0.3).vx_mps, -0.1), "slower than the frame: backward in the lab");
+        assert!(close(sp(0.3).yaw_rate_radps, 0.1));
     }
 
     #[test]

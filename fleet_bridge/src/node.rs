@@ -8,7 +8,7 @@ use crate::messages;
 use crate::safety::DroneHealth;
 use crate::supervisor::{Bridge, TickReport};
 use crazyswarm2::DroneId;
-use fleet::{Pose, PoseGate, PoseRejection};
+use fleet::{FrameMode, FrameMotion, Pose, PoseGate, PoseRejection};
 use msg::geometry_msgs::msg::{PoseStamped, Twist};
 use node_kit::pacing::RateCap;
 use ros_io::convert;
@@ -73,6 +73,9 @@ pub struct BridgeOutputs {
     pub report: TickReport,
     /// Health records to publish now (empty between the 10 Hz slots).
     pub health: Vec<DroneHealth>,
+    /// The model frame to publish now (stamped on the bridge clock) and whether it moves:
+    /// every tick in a moving frame, with the health in a fixed one.
+    pub frame: Option<(FrameMotion, bool)>,
     /// Set when the node should exit.
     pub exit: Option<Exit>,
 }
@@ -264,9 +267,12 @@ impl<B: FleetBackend> BridgeNode<B> {
             (Some(_), true) => report.drones.clone(),
             _ => health,
         };
+        let moving = self.bridge.config().frame_mode == FrameMode::Moving;
+        let frame = (moving || !health.is_empty()).then_some((report.frame, moving));
         BridgeOutputs {
             report,
             health,
+            frame,
             exit,
         }
     }

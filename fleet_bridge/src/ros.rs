@@ -15,8 +15,8 @@ use anyhow::Context as _;
 use crazyswarm2::wire;
 use crazyswarm2::{DroneId, DroneOp};
 use fleet::fleet_file::BackendKind;
-use fleet::FleetFile;
-use msg::anseroids_msgs::msg::DroneHealth as DroneHealthMsg;
+use fleet::{FleetFile, FrameMotion, MODEL_FRAME_TOPIC};
+use msg::anseroids_msgs::msg::{DroneHealth as DroneHealthMsg, ModelFrame};
 use msg::crazyflie_interfaces::msg::{Hover, Status, VelocityWorld};
 use msg::crazyflie_interfaces::srv::{Land, NotifySetpointsStop, Takeoff};
 use msg::geometry_msgs::msg::{PoseStamped, Twist};
@@ -24,7 +24,7 @@ use msg::std_srvs::srv::{Empty, EmptyResponse};
 use node_kit::startup::StartupWatchdog;
 use node_kit::stop::signal_count;
 use ros_io::{
-    build_node, qos, Publisher, RequestId, RosError, RosNode, ServiceClient, ServiceServer,
+    build_node, convert, qos, Publisher, RequestId, RosError, RosNode, ServiceClient, ServiceServer,
     ServiceStyle, StallGuard, Subscription, EXIT_STARTUP_STALLED,
 };
 use std::collections::BTreeMap;
@@ -266,6 +266,7 @@ struct BridgeTopics {
     poses: Vec<Subscription<PoseStamped>>,
     cmds: Vec<Subscription<Twist>>,
     health: Vec<Publisher<DroneHealthMsg>>,
+    frame: Publisher<ModelFrame>,
     estop_srv: ServiceServer<Empty>,
     estop_topic: Subscription<StdEmpty>,
 }
@@ -285,6 +286,7 @@ fn endpoints(
         poses: Vec::new(),
         cmds: Vec::new(),
         health: Vec::new(),
+        frame: node.publisher(MODEL_FRAME_TOPIC, &qos::latched(1))?,
         estop_srv: node.server::<Empty>("/emergency_stop")?,
         estop_topic: node.subscription::<StdEmpty>("/emergency_stop", &q)?,
     };
@@ -550,6 +552,17 @@ impl LoopIo for BridgeIo {
                     tracing::debug!(drone = %h.id, "health publish: {e}");
                 }
             }
+        }
+    }
+
+    fn publish_frame(&mut self, frame: &FrameMotion, moving: bool) {
+        // the loop runs on a monotonic clock: the frame holds now, on the wall clock poses use
+        let stamped = FrameMotion {
+            stamp_s: wire::wall_stamp().to_nanos() as f64 * 1e-9,
+            ..*frame
+        };
+        if let Err(e) = self.topics.frame.publish(convert::frame_to_msg(&stamped, moving)) {
+            tracing::debug!("model frame publish: {e}");
         }
     }
 

@@ -173,6 +173,11 @@ impl Default for Geofence {
 }
 
 impl Geofence {
+    /// Centre of the box, m (lab x, y, z).
+    pub fn centre_m(&self) -> [f64; 3] {
+        std::array::from_fn(|i| 0.5 * (self.min_m[i] + self.max_m[i]))
+    }
+
     /// Distance (m) by which `p` is outside the box on its worst axis; 0 inside.
     pub fn outside_by(&self, p: &Pose) -> f64 {
         let q = [p.x, p.y, p.z];

@@ -10,7 +10,7 @@ use crate::safety::{
 };
 use crate::sequencer::{FlightPhase, Sequencer, SequencerTiming};
 use crazyswarm2::{DroneId, HoverSetpoint, VelocityWorldSetpoint};
-use fleet::Pose;
+use fleet::{FrameMode, FrameMotion, Pose, Treadmill};
 use std::collections::BTreeMap;
 
 /// Result of one tick.
@@ -24,6 +24,8 @@ pub struct TickReport {
     pub all_up: bool,
     /// True when every drone is landed, stopped or lost: the run is over.
     pub finished: bool,
+    /// The model frame as of this tick (still in a fixed frame), stamped `now`.
+    pub frame: FrameMotion,
 }
 
 #[derive(Debug, Clone, Default)]
@@ -51,6 +53,9 @@ pub struct Bridge<B: FleetBackend> {
     seq: Sequencer,
     drones: BTreeMap<DroneId, DroneState>,
     estop: bool,
+    /// The moving frame's owner (`None` in a fixed frame).
+    treadmill: Option<Treadmill>,
+    frame: FrameMotion,
 }
 
 impl<B: FleetBackend> Bridge<B> {
@@ -77,12 +82,20 @@ impl<B: FleetBackend> Bridge<B> {
                 )
             })
             .collect();
+        let treadmill = (cfg.frame_mode == FrameMode::Moving)
+            .then(|| Treadmill::new(cfg.moving_frame, cfg.theta_g_rad, cfg.limits.v_max_mps));
+        let frame = FrameMotion {
+            theta_g_rad: cfg.theta_g_rad,
+            ..FrameMotion::STILL
+        };
         Ok(Self {
             cfg,
             backend,
             seq,
             drones,
             estop: false,
+            treadmill,
+            frame,
         })
     }
     /// The backend (e.g. to step a [`crate::backend::MockFleet`]).
@@ -282,6 +295,7 @@ impl<B: FleetBackend> Bridge<B> {
         }
 
         self.seq.advance(now);
+        self.step_frame(now);
 
         // Per-drone action for its phase.
         let fleet = self.guard_view(now);
@@ -292,6 +306,36 @@ impl<B: FleetBackend> Bridge<B> {
         }
         self.seq.advance(now);
         self.report(now, sent)
+    }
+
+    /// The model frame at `now`: the treadmill advanced over the drones flying formation on
+    /// fresh commands (their last streamed speeds and lab centroid); still in a fixed frame.
+    fn step_frame(&mut self, now: f64) {
+        let Some(treadmill) = self.treadmill.as_mut() else {
+            self.frame.stamp_s = now;
+            return;
+        };
+        let (mut n, mut speed, mut cx, mut cy) = (0.0, 0.0, 0.0, 0.0);
+        for (id, st) in &self.drones {
+            let flying = matches!(self.seq.phase(id), Some(FlightPhase::Formation { .. }));
+            let fresh = st.last_cmd.is_some_and(|(_, stamp)| {
+                self.cfg.watchdog.verdict((now - stamp).max(0.0)) == WatchdogVerdict::Fresh
+            });
+            if let (true, true, Some(p), Some((v, _))) = (flying, fresh, st.pose, st.last_sent_v) {
+                let theta = self.cfg.frame.lab_to_model_heading(p.yaw);
+                speed += v * (theta - self.cfg.theta_g_rad).cos();
+                cx += p.x;
+                cy += p.y;
+                n += 1.0;
+            }
+        }
+        let flock = (n > 0.0).then(|| {
+            let [mx, my, _] = self.cfg.geofence.centre_m();
+            let (dx, dy) = self.cfg.frame.lab_delta_to_model(cx / n - mx, cy / n - my);
+            let (s, c) = self.cfg.theta_g_rad.sin_cos();
+            (speed / n, c * dx + s * dy)
+        });
+        self.frame = treadmill.step(now, flock);
     }
 
     /// Every airborne drone as the separation guard sees it this cycle.
@@ -312,6 +356,7 @@ impl<B: FleetBackend> Bridge<B> {
                             &cmd,
                             &pose,
                             &self.cfg.frame,
+                            &self.frame,
                             st.flight_height_m,
                             &self.cfg.altitude,
                         );
@@ -411,6 +456,7 @@ impl<B: FleetBackend> Bridge<B> {
                     &cmd,
                     &p,
                     &self.cfg.frame,
+                    &self.frame,
                     height,
                     &self.cfg.altitude,
                 );
@@ -503,6 +549,7 @@ impl<B: FleetBackend> Bridge<B> {
             drones,
             all_up: self.seq.all_active_up(),
             finished: self.seq.is_finished(),
+            frame: self.frame,
         }
     }
 }

@@ -11,6 +11,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/WakeField.msg"
   "msg/ControllerStatus.msg"
   "msg/DroneHealth.msg"
+  "msg/ModelFrame.msg"
   DEPENDENCIES builtin_interfaces std_msgs geometry_msgs
 )
 

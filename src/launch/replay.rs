@@ -8,18 +8,19 @@
 //! geofence, link) has its samples end there and its leave time and reason recorded, and the
 //! others are judged on to the end. Each status (fleet rate) becomes one sample, placed at the
 //! drone's latest pose received before it (lab ENU → model plane via
-//! [`fleet::LabFrame`]); a status without a pose fresher than the fleet's
-//! `pose_timeout_s` is skipped.
+//! [`fleet::LabFrame`] and, in a moving frame, the bridge's `/anseroids/model_frame` at the
+//! pose's stamp, as the nodes convert it); a status without a pose fresher than the fleet's
+//! `pose_timeout_s` is skipped. The lab poses of the formation window are kept too: where in
+//! the arena the flight actually went.
 
 use std::collections::BTreeMap;
 #[cfg(test)]
 use std::path::Path;
 
 use bag::BagReader;
-use fleet::FleetFile;
-use fleet::LabFrame;
+use fleet::{FleetFile, FrameMotion, LabFrame, Pose, MODEL_FRAME_TOPIC};
 use fleet_bridge::safety::FaultCounts;
-use msg::anseroids_msgs::msg::{ControllerStatus, DroneHealth};
+use msg::anseroids_msgs::msg::{ControllerStatus, DroneHealth, ModelFrame};
 use msg::geometry_msgs::msg::PoseStamped;
 use sim::recorded::{RecordedAgent, Sample};
 
@@ -44,8 +45,8 @@ pub enum ReplayError {
 /// Per-drone streams read from a bag (times: log time, ns since the Unix epoch).
 #[derive(Debug, Default)]
 struct Streams {
-    /// (log ns, lab x m, lab y m, lab yaw rad).
-    poses: Vec<(u64, f64, f64, f64)>,
+    /// (log ns, header stamp s, lab pose).
+    poses: Vec<(u64, f64, Pose)>,
     statuses: Vec<(u64, ControllerStatus)>,
     /// First FLYING health, log ns.
     flying_ns: Option<u64>,
@@ -81,6 +82,15 @@ pub struct Flight {
     pub never_flew: Vec<String>,
     /// Per drone, what the bridge refused or cut (only drones with a count above 0).
     pub faults: BTreeMap<String, FaultCounts>,
+    /// Per drone, its lab track over the formation window: (t s, lab x m, lab y m).
+    pub lab_tracks: BTreeMap<String, Vec<(f64, f64, f64)>>,
+    /// The box every drone's lab pose stayed inside over the formation window, m
+    /// (min, max corners); `None` without poses.
+    pub lab_extent: Option<([f64; 3], [f64; 3])>,
+    /// The model frame as last published in the window (`None`: no frame topic in the bag).
+    pub frame_last: Option<FrameMotion>,
+    /// Whether the bridge said its frame moves.
+    pub frame_moving: bool,
 }
 
 /// The reason name a health report carries (`"watchdog_land: backend …"` → `watchdog_land`).
@@ -120,8 +130,20 @@ pub fn read_flight(dir: &std::path::Path, fleet: &FleetFile) -> Result<Flight, R
     let mut undecodable = 0u64;
     // the nodes' own plausibility check: a spoofed pose the nodes dropped is not judged either
     let mut gate = fleet::PoseGate::new(fleet::PoseGateConfig::for_fleet(fleet));
+    let mut frames: Vec<FrameMotion> = Vec::new();
+    let mut frame_moving = false;
     for m in bag.messages() {
         let m = m.map_err(bag_err)?;
+        if m.topic == MODEL_FRAME_TOPIC {
+            match msg::cdr::from_slice::<ModelFrame>(&m.data) {
+                Ok(f) => {
+                    frame_moving |= f.moving;
+                    frames.extend(ros_io::convert::frame_from_msg(&f));
+                }
+                Err(_) => undecodable += 1,
+            }
+            continue;
+        }
         let Some((id, suffix)) = split_topic(&m.topic) else {
             continue;
         };
@@ -131,9 +153,11 @@ pub fn read_flight(dir: &std::path::Path, fleet: &FleetFile) -> Result<Flight, R
                 Ok(p) => {
                     // a pose the nodes dropped (NaN, no orientation, outlier) is dropped here too
                     if let Ok(pose) = ros_io::convert::pose_from_msg(&p) {
-                        if gate.check(id, &pose, None, t as f64 * 1e-9).is_ok() {
+                        let log_s = t as f64 * 1e-9;
+                        if gate.check(id, &pose, None, log_s).is_ok() {
+                            let stamp_s = ros_io::convert::stamp_or(&p.header.stamp, log_s);
                             let s = streams.entry(id.to_owned()).or_default();
-                            s.poses.push((t, pose.x, pose.y, pose.yaw));
+                            s.poses.push((t, stamp_s, pose));
                         }
                     }
                 }
@@ -215,6 +239,22 @@ pub fn read_flight(dir: &std::path::Path, fleet: &FleetFile) -> Result<Flight, R
         .map(|(id, s)| (id.clone(), s.faults))
         .collect();
     let frame = LabFrame::of_fleet(fleet);
+    frames.sort_by(|a, b| a.stamp_s.total_cmp(&b.stamp_s));
+    let still = FrameMotion {
+        theta_g_rad: fleet.controller.theta_g,
+        ..FrameMotion::STILL
+    };
+    // the frame a node held when the pose stamped `t_s` arrived: the newest stamped before it
+    let motion_at = |t_s: f64| -> &FrameMotion {
+        match frames.partition_point(|f| f.stamp_s <= t_s) {
+            0 => &still,
+            k => &frames[k - 1],
+        }
+    };
+    let mut lab_tracks: BTreeMap<String, Vec<(f64, f64, f64)>> = BTreeMap::new();
+    let mut lab_extent: Option<([f64; 3], [f64; 3])> = None;
+    let stop_s = t_stop as f64 * 1e-9;
+    let frame_last = frames.iter().rev().find(|f| f.stamp_s <= stop_s).copied();
     let timeout_ns = (fleet.fleet.pose_timeout_s * 1e9) as u64;
     let separation_guard = streams
         .iter()
@@ -228,6 +268,16 @@ pub fn read_flight(dir: &std::path::Path, fleet: &FleetFile) -> Result<Flight, R
         let mut samples = Vec::new();
         let mut k = 0usize;
         let own_stop = s.left.as_ref().map_or(t_stop, |(t, _)| t_stop.min(*t));
+        let track = lab_tracks.entry(id.clone()).or_default();
+        for &(t, _, p) in s.poses.iter().filter(|p| p.0 >= t0_ns && p.0 < own_stop) {
+            track.push(((t - t0_ns) as f64 * 1e-9, p.x, p.y));
+            let q = [p.x, p.y, p.z];
+            let (lo, hi) = lab_extent.get_or_insert((q, q));
+            for i in 0..3 {
+                lo[i] = lo[i].min(q[i]);
+                hi[i] = hi[i].max(q[i]);
+            }
+        }
         for (t, st) in &s.statuses {
             if *t < t0_ns || *t >= own_stop {
                 continue;
@@ -235,18 +285,18 @@ pub fn read_flight(dir: &std::path::Path, fleet: &FleetFile) -> Result<Flight, R
             while k + 1 < s.poses.len() && s.poses[k + 1].0 <= *t {
                 k += 1;
             }
-            let Some(&(tp, x, y, yaw)) = s.poses.get(k).filter(|p| p.0 <= *t) else {
+            let Some(&(tp, stamp_s, pose)) = s.poses.get(k).filter(|p| p.0 <= *t) else {
                 continue;
             };
             if t - tp > timeout_ns {
                 continue;
             }
-            let (mx, my) = frame.lab_to_model_xy(x, y);
+            let (mx, my, theta) = frame.lab_pose_to_model_at(&pose, motion_at(stamp_s), stamp_s);
             samples.push(Sample {
                 t: (t - t0_ns) as f64 * 1e-9,
                 x: mx,
                 y: my,
-                theta: frame.lab_to_model_heading(yaw),
+                theta,
                 v: st.v_cmd,
                 omega: st.omega_cmd,
                 w: st.w,
@@ -285,6 +335,10 @@ pub fn read_flight(dir: &std::path::Path, fleet: &FleetFile) -> Result<Flight, R
         emergency_stop_s,
         never_flew,
         faults,
+        lab_tracks,
+        lab_extent,
+        frame_last,
+        frame_moving,
     })
 }
 

@@ -87,6 +87,9 @@ impl NodeLoop for WakeNode {
             self.last_freshness = mono;
             self.logic.update_freshness(now);
         }
+        if let Some(m) = self.inputs.drain_frame() {
+            self.logic.on_frame_motion(m);
+        }
         let arrivals = match woken {
             Woken::Keys(keys) => self.inputs.drain_keys(keys, now),
             Woken::All => self.inputs.drain_timed(now),

@@ -4,7 +4,7 @@
 //! fleet: {name: testbed5, backend: mock, rate_hz: 100, pose_timeout_s: 0.5}
 //! params: {...}          # the model's parameters (same keys as a simulator scenario)
 //! controller: {...}
-//! lab: {flight_height_m: 0.5, separation_m: 0.3, geofence: {min: [-3, -3, 0], max: [6, 3, 1.5]}}
+//! lab: {flight_height_m: 0.5, separation_m: 0.3, arena: {min: [-3, -3, 0], max: [6, 3, 1.5]}}
 //! mock: {tau_s: 0.2, noise_m: 0.0, latency_s: 0.0, drop_rate: 0.0, seed: 1,
 //!        battery: {start_v: 4.1, drain_v_per_s: 0.0, fail: {cf3: 40.0}}}   # battery optional
 //! crazyflies: crazyflies.yaml   # a crazyswarm2 file, relative to this one; or inline:
@@ -24,8 +24,9 @@
 //! - two enabled drones start closer than `lab.separation_m` to each other, measured
 //!   horizontally (x/y: they take off vertically), or at the same spot (< [`SAME_SPOT_M`])
 //!   whatever the separation;
-//! - a geofence is given and `lab.flight_height_m` is not strictly inside its z range.
+//! - an arena is given and `lab.flight_height_m` is not strictly inside its z range.
 
+use crate::moving_frame::{FrameMode, MovingFrameConfig};
 use crate::registry::{Registry, RobotEntry};
 use model::config::{ConfigError, ControllerConfig, ParamsConfig};
 use model::{AgentModel, ControllerParams};
@@ -112,8 +113,17 @@ pub struct LabConfig {
     /// Formation flight height, m.
     #[serde(default = "default_height")]
     pub flight_height_m: f64,
+    /// The lab's flight volume (its net), lab m: the bridge's geofence. `geofence` is the
+    /// older name of the same key.
+    #[serde(default, alias = "geofence")]
+    pub arena: Option<GeofenceConfig>,
+    /// `fixed`: the model plane is fixed in the lab. `moving`: it slides along θ_g at the
+    /// flock's own speed so the flock stays near the arena's centre ([`crate::moving_frame`]).
     #[serde(default)]
-    pub geofence: Option<GeofenceConfig>,
+    pub frame: FrameMode,
+    /// Tuning of the moving frame's reference speed (used with `frame: moving`).
+    #[serde(default)]
+    pub moving_frame: MovingFrameConfig,
     /// Take-off duration, s.
     #[serde(default = "default_takeoff")]
     pub takeoff_s: f64,
@@ -154,7 +164,9 @@ impl Default for LabConfig {
             heading_rad: 0.0,
             scale: 1.0,
             flight_height_m: default_height(),
-            geofence: None,
+            arena: None,
+            frame: FrameMode::Fixed,
+            moving_frame: MovingFrameConfig::default(),
             takeoff_s: default_takeoff(),
             separation_m: default_separation(),
             max_speed_mps: default_max_speed(),
@@ -416,23 +428,32 @@ impl FleetFile {
                 ),
             ));
         }
-        if let Some(g) = lab.geofence {
+        if let Some(g) = lab.arena {
             if !(0..3).all(|k| g.min[k].is_finite() && g.max[k].is_finite() && g.min[k] < g.max[k])
             {
                 return Err(invalid(
-                    "lab.geofence",
+                    "lab.arena",
                     "min must be below max on every axis".into(),
                 ));
             }
         }
-        if let Some(g) = lab.geofence {
+        lab.moving_frame
+            .validate()
+            .map_err(|(f, r)| invalid(f, r))?;
+        if lab.frame == FrameMode::Moving && lab.arena.is_none() {
+            return Err(invalid(
+                "lab.frame",
+                "`moving` keeps the flock at the arena's centre: give `lab.arena`".into(),
+            ));
+        }
+        if let Some(g) = lab.arena {
             // The formation flies at this height: outside the fence every drone would land.
             let h = lab.flight_height_m;
             if !(g.min[2] < h && h < g.max[2]) {
                 return Err(invalid(
                     "lab.flight_height_m",
                     format!(
-                        "{h} m is not inside the geofence's z range ({}, {}) m",
+                        "{h} m is not inside the arena's z range ({}, {}) m",
                         g.min[2], g.max[2]
                     ),
                 ));

@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 
 pub use model::wrap_angle;
 
+use crate::moving_frame::FrameMotion;
 use crate::FleetFile;
 
 /// Pose of one drone in the lab world frame (ENU), as it arrives on `/<id>/pose`.
@@ -139,6 +140,37 @@ impl LabFrame {
         let (x, y) = self.lab_to_model_xy(p.x, p.y);
         (x, y, self.lab_to_model_heading(p.yaw))
     }
+
+    /// Lab pose observed at `t_s` → model-plane pose `(x, y, θ)` in a frame that has moved
+    /// as `motion` says (the static transform, then the distance travelled along θ_g).
+    pub fn lab_pose_to_model_at(&self, p: &Pose, motion: &FrameMotion, t_s: f64) -> (f64, f64, f64) {
+        let (x, y, theta) = self.lab_pose_to_model(p);
+        let o = motion.offset_at(t_s);
+        (x + o.x, y + o.y, theta)
+    }
+
+    /// Model-plane point at `t_s` → lab (x, y), m. Inverse of [`Self::lab_pose_to_model_at`].
+    pub fn model_to_lab_xy_at(&self, x: f64, y: f64, motion: &FrameMotion, t_s: f64) -> (f64, f64) {
+        let o = motion.offset_at(t_s);
+        self.model_to_lab_xy(x - o.x, y - o.y)
+    }
+
+    /// A lab displacement (m) → the model-plane displacement (model m) it is.
+    pub fn lab_delta_to_model(&self, dx: f64, dy: f64) -> (f64, f64) {
+        let (s, c) = self.heading_rad.sin_cos();
+        let (dx, dy) = (dx / self.scale, dy / self.scale);
+        (c * dx + s * dy, -s * dx + c * dy)
+    }
+
+    /// Lab velocity (m/s) of a drone flying model speed `v_mps` along lab heading `lab_yaw`
+    /// (rad) while the frame moves as `motion` says: `s·v·û(yaw) − s·v_ref·û(θ_g + heading)`.
+    pub fn model_to_lab_velocity(&self, v_mps: f64, lab_yaw: f64, motion: &FrameMotion) -> (f64, f64) {
+        let v = self.model_to_lab_speed(v_mps);
+        let (s, c) = lab_yaw.sin_cos();
+        let w = self.model_to_lab_speed(motion.v_ref_mps);
+        let (gs, gc) = (motion.theta_g_rad + self.heading_rad).sin_cos();
+        (v * c - w * gc, v * s - w * gs)
+    }
 }
 
 /// Yaw (rad, CCW about +z, in (-π, π]) of the quaternion (x, y, z, w); any norm > 0 gives
@@ -190,6 +222,43 @@ mod tests {
             pose_from_parts([0.0; 3], [0.0; 4]),
             Err(PoseError::ZeroQuaternion)
         );
+    }
+
+    #[test]
+    fn a_moving_frame_round_trips_points_and_maps_velocities() {
+        let f = LabFrame {
+            origin_x_m: 0.5,
+            origin_y_m: -1.0,
+            heading_rad: 0.4,
+            scale: 0.8,
+        };
+        let m = FrameMotion {
+            stamp_s: 10.0,
+            theta_g_rad: 0.2,
+            travelled_m: 3.0,
+            v_ref_mps: 0.4,
+        };
+        let (t, yaw) = (10.25, 0.4 + 0.2);
+        let (lx, ly) = f.model_to_lab_xy_at(5.0, 1.0, &m, t);
+        let p = Pose { x: lx, y: ly, z: 0.5, yaw };
+        let (x, y, th) = f.lab_pose_to_model_at(&p, &m, t);
+        assert!((x - 5.0).abs() < 1e-12 && (y - 1.0).abs() < 1e-12, "({x}, {y})");
+        assert!((th - 0.2).abs() < 1e-12);
+        // a drone flying at v_ref along θ_g stands still in the lab
+        let (vx, vy) = f.model_to_lab_velocity(0.4, yaw, &m);
+        assert!(vx.abs() < 1e-12 && vy.abs() < 1e-12, "({vx}, {vy})");
+        // and the model velocity of a lab velocity is it plus v_ref along θ_g: finite
+        // differences of the pose transform agree with the velocity map
+        let dt = 1e-3;
+        let (v, yaw2) = (0.7, 1.1);
+        let (vx, vy) = f.model_to_lab_velocity(v, yaw2, &m);
+        let p2 = Pose { x: lx + vx * dt, y: ly + vy * dt, ..p };
+        let (x2, y2, _) = f.lab_pose_to_model_at(&p2, &m, t + dt);
+        let th2 = f.lab_to_model_heading(yaw2);
+        assert!(((x2 - x) / dt - v * th2.cos()).abs() < 1e-9);
+        assert!(((y2 - y) / dt - v * th2.sin()).abs() < 1e-9);
+        let (dx, dy) = f.lab_delta_to_model(0.8, 0.0);
+        assert!((dx.hypot(dy) - 1.0).abs() < 1e-12);
     }
 
     #[test]

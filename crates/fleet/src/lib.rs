@@ -8,7 +8,9 @@ pub mod registry;
 pub use fleet_file::FleetFile;
 pub use model::config::ConfigError;
 pub mod geometry;
+pub mod moving_frame;
 pub mod pose_gate;
 
 pub use geometry::{LabFrame, Pose, PoseError};
+pub use moving_frame::{FrameMode, FrameMotion, MovingFrameConfig, Treadmill, MODEL_FRAME_TOPIC};
 pub use pose_gate::{PoseGate, PoseGateConfig, PoseRejection};

@@ -57,7 +57,7 @@ impl PoseGateConfig {
     /// lab m/s (at least 1 m/s) as the fastest plausible motion.
     pub fn for_fleet(fleet: &FleetFile) -> Self {
         Self {
-            arena_m: fleet.lab.geofence.map(|g| (g.min, g.max)),
+            arena_m: fleet.lab.arena.map(|g| (g.min, g.max)),
             max_speed_mps: (2.0 * fleet.model.params.limits.v_max * fleet.lab.scale).max(1.0),
             ..Self::default()
         }

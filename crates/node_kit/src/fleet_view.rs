@@ -12,7 +12,7 @@
 use std::collections::{BTreeMap, VecDeque};
 
 use fleet::FleetFile;
-use fleet::{LabFrame, Pose, PoseError, PoseGate, PoseGateConfig, PoseRejection};
+use fleet::{FrameMotion, LabFrame, Pose, PoseError, PoseGate, PoseGateConfig, PoseRejection};
 use model::config::NeighbourSpeed;
 use model::{AgentModel, Source, Vector2};
 
@@ -194,6 +194,8 @@ pub fn assumed_speed(measured: Option<f64>, rule: NeighbourSpeed, model: &AgentM
 #[derive(Debug, Clone)]
 pub struct FleetView {
     frame: LabFrame,
+    /// Where the moving model frame is (still until the bridge says otherwise).
+    motion: FrameMotion,
     cfg: TrackerConfig,
     drones: BTreeMap<String, PoseTracker>,
     fresh: BTreeMap<String, bool>,
@@ -207,6 +209,7 @@ impl FleetView {
     pub fn new(frame: LabFrame, cfg: TrackerConfig) -> Self {
         Self {
             frame,
+            motion: FrameMotion::STILL,
             cfg,
             drones: BTreeMap::new(),
             fresh: BTreeMap::new(),
@@ -230,6 +233,19 @@ impl FleetView {
 
     pub fn config(&self) -> &TrackerConfig {
         &self.cfg
+    }
+
+    /// Takes the bridge's newest model frame (`/anseroids/model_frame`): poses from now on
+    /// convert through it. An older or non-finite one is ignored.
+    pub fn set_frame_motion(&mut self, m: FrameMotion) {
+        if m.is_finite() && m.stamp_s >= self.motion.stamp_s {
+            self.motion = m;
+        }
+    }
+
+    /// The model frame poses convert through.
+    pub fn frame_motion(&self) -> &FrameMotion {
+        &self.motion
     }
 
     /// Takes one pose of drone `id` (header stamp `stamp_s`, lab pose) received at `now` (s),
@@ -280,11 +296,12 @@ impl FleetView {
         if let Err(why) = self.gate.check(id, &pose, publisher, now) {
             return self.implausible(id, why, now);
         }
-        let (x, y) = self.frame.lab_to_model_xy(pose.x, pose.y);
+        // at the pose's own stamp: the frame moved on while it travelled
+        let (x, y, theta) = self.frame.lab_pose_to_model_at(&pose, &self.motion, stamp_s);
         let sample = PoseSample {
             stamp_s,
             pos: Vector2::new(x, y),
-            theta: self.frame.lab_to_model_heading(pose.yaw),
+            theta,
         };
         let cfg = self.cfg;
         let tracker = self.drones.entry(id.to_string()).or_insert_with(|| {
@@ -585,5 +602,26 @@ mod tests {
         );
         assert!(s.theta.abs() < 1e-12);
         assert!((s.speed.expect("speed") - 0.2).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_drone_held_still_in_a_moving_frame_flies_at_the_frames_speed_in_the_model() {
+        let mut v = FleetView::new(LabFrame::default(), cfg());
+        v.set_frame_motion(FrameMotion {
+            stamp_s: 0.0,
+            theta_g_rad: 0.0,
+            travelled_m: 2.0,
+            v_ref_mps: 0.4,
+        });
+        for k in 0..10 {
+            let t = k as f64 * 0.01;
+            v.on_pose("cf1", t, pose(0.5, 0.0, 0.0), t);
+        }
+        let s = v.state("cf1", 0.09).expect("fresh");
+        assert!((s.pos.x - (2.5 + 0.4 * 0.09)).abs() < 1e-12, "{s:?}");
+        assert!((s.speed.expect("speed") - 0.4).abs() < 1e-9);
+        // an older frame message (a re-delivery) does not move the frame back
+        v.set_frame_motion(FrameMotion::STILL);
+        assert_eq!(v.frame_motion().travelled_m, 2.0);
     }
 }

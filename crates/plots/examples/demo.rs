@@ -144,6 +144,7 @@ fn main() -> Result<(), PlotError> {
     let tracks = Tracks {
         agents,
         snapshot_times: vec![0.0, 15.0, 30.0, 45.0, 60.0],
+        outline: None,
     };
     plot_tracks(
         out.join("tracks.png"),

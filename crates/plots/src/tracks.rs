@@ -34,6 +34,9 @@ pub struct Tracks {
     /// agents sorted along the axis lateral to the flock's travel) is drawn.
     /// Non-finite times and agents without data around a time are skipped.
     pub snapshot_times: Vec<f64>,
+    /// A box drawn dashed behind the tracks and kept in view, `((x_min, y_min), (x_max, y_max))`
+    /// in m: a lab's arena.
+    pub outline: Option<((f64, f64), (f64, f64))>,
 }
 
 impl Tracks {
@@ -150,12 +153,21 @@ fn draw_tracks(area: &Area<'_>, tr: &Tracks, style: &PlotStyle) -> Result<()> {
     let lw = legend_width(style, &entries).min(w / 3);
     let (plot_area, legend_area) = area.split_horizontally(w - lw);
 
-    let xs = tr.agents.iter().flat_map(|a| a.x.iter().zip(&a.y));
+    let corners: Vec<(f64, f64)> = tr
+        .outline
+        .iter()
+        .flat_map(|&(lo, hi)| [lo, hi])
+        .collect();
+    let xs = tr
+        .agents
+        .iter()
+        .flat_map(|a| a.x.iter().copied().zip(a.y.iter().copied()))
+        .chain(corners.iter().copied());
     let finite = || xs.clone().filter(|(x, y)| x.is_finite() && y.is_finite());
-    let xr = finite_range(finite().map(|(x, _)| *x)).ok_or_else(|| PlotError::NoFiniteData {
+    let xr = finite_range(finite().map(|(x, _)| x)).ok_or_else(|| PlotError::NoFiniteData {
         what: "tracks".into(),
     })?;
-    let yr = finite_range(finite().map(|(_, y)| *y)).ok_or_else(|| PlotError::NoFiniteData {
+    let yr = finite_range(finite().map(|(_, y)| y)).ok_or_else(|| PlotError::NoFiniteData {
         what: "tracks".into(),
     })?;
     // Pad by a share of the larger extent so a flat line-abreast flock still
@@ -176,6 +188,17 @@ fn draw_tracks(area: &Area<'_>, tr: &Tracks, style: &PlotStyle) -> Result<()> {
         .draw()
         .map_err(draw_err)?;
 
+    if let Some(((x0, y0), (x1, y1))) = tr.outline {
+        let ring = [(x0, y0), (x1, y0), (x1, y1), (x0, y1), (x0, y0)];
+        chart
+            .draw_series(DashedLineSeries::new(
+                ring,
+                style.px(0.6),
+                style.px(0.4),
+                BLACK.stroke_width(style.thin() * 2),
+            ))
+            .map_err(draw_err)?;
+    }
     for (i, a) in tr.agents.iter().enumerate() {
         let c = agent_colour(i);
         for seg in segments(a.x.iter().copied().zip(a.y.iter().copied())) {
@@ -299,6 +322,7 @@ mod tests {
         let tr = Tracks {
             agents: vec![track(&[0.0, 1.0], &[0.0, 0.0], &[0.0, 5.0])],
             snapshot_times: vec![],
+            outline: None,
         };
         let (dx, dy) = travel_direction(&tr);
         assert!(dx.abs() < 1e-12 && (dy - 1.0).abs() < 1e-12);

@@ -60,6 +60,7 @@ fn tracks() -> Tracks {
     Tracks {
         agents,
         snapshot_times: vec![0.0, 5.0, 9.8, f64::NAN, 100.0],
+        outline: None,
     }
 }
 
@@ -101,6 +102,7 @@ fn tracks_reject_empty_mismatched_and_all_nan() {
             y: vec![0.0],
         }],
         snapshot_times: vec![],
+        outline: None,
     };
     assert!(matches!(
         render_tracks(&nan, &s),
@@ -118,6 +120,7 @@ fn single_point_track_still_renders() {
             y: vec![1.0],
         }],
         snapshot_times: vec![0.0],
+        outline: None,
     };
     render_tracks(&tr, &small()).unwrap();
 }

@@ -9,7 +9,7 @@ use std::collections::HashMap;
 use std::path::Path;
 
 use bag::{BagError, BagSummary, BagWriter, TopicId, TopicQos, WriterOptions};
-use msg::anseroids_msgs::msg::{ControllerStatus, DroneHealth, WakeField};
+use msg::anseroids_msgs::msg::{ControllerStatus, DroneHealth, ModelFrame, WakeField};
 use msg::crazyflie_interfaces::msg::VelocityWorld;
 use msg::geometry_msgs::msg::{PoseStamped, Twist};
 use msg::std_msgs::msg::Header;
@@ -141,7 +141,8 @@ stamped_by_header!(
     WakeField,
     ControllerStatus,
     VelocityWorld,
-    DroneHealth
+    DroneHealth,
+    ModelFrame
 );
 
 impl Stamped for Twist {
@@ -194,6 +195,12 @@ impl Recorder {
             last_flush: None,
             flushes: 0,
         };
+        r.topic_id(
+            fleet::MODEL_FRAME_TOPIC,
+            ModelFrame::TYPE_NAME,
+            ModelFrame::definition(),
+            TopicQos::default(),
+        )?;
         for id in ids {
             r.add_drone(id)?;
         }

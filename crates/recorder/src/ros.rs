@@ -5,7 +5,7 @@ use std::sync::atomic::AtomicBool;
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
 use bag::BagSummary;
-use msg::anseroids_msgs::msg::{ControllerStatus, DroneHealth, WakeField};
+use msg::anseroids_msgs::msg::{ControllerStatus, DroneHealth, ModelFrame, WakeField};
 use msg::crazyflie_interfaces::msg::VelocityWorld;
 use msg::geometry_msgs::msg::{PoseStamped, Twist};
 use msg::RosMessage;
@@ -42,6 +42,11 @@ impl<T: RosMessage + Stamped> Subs<T> {
         Ok(Self(v))
     }
 
+    /// The one fleet-wide `topic` (latched: the newest message on joining too).
+    fn fleet_wide(node: &mut RosNode, topic: &str) -> Result<Self, RosError> {
+        Ok(Self(vec![node.subscription::<T>(topic, &qos::latched(10))?]))
+    }
+
     fn drain(&self, rec: &mut Recorder) -> anyhow::Result<usize> {
         let mut n = 0;
         for s in &self.0 {
@@ -73,6 +78,7 @@ struct SuiteSubs {
     status: Subs<ControllerStatus>,
     vw: Subs<VelocityWorld>,
     health: Subs<DroneHealth>,
+    frame: Subs<ModelFrame>,
 }
 
 /// Creates the recorder node on `ROS_DOMAIN_ID` with a subscription to every suite topic of
@@ -90,6 +96,7 @@ pub fn subscribe(ids: &[String]) -> anyhow::Result<RecorderIo> {
             status: Subs::new(node, &ids, SuiteTopic::Status)?,
             vw: Subs::new(node, &ids, SuiteTopic::CmdVelocityWorld)?,
             health: Subs::new(node, &ids, SuiteTopic::Health)?,
+            frame: Subs::fleet_wide(node, fleet::MODEL_FRAME_TOPIC)?,
         })
     })
     .context("starting the ROS node")?;
@@ -113,7 +120,8 @@ impl SuiteSubs {
             + self.cmds.drain(rec)?
             + self.status.drain(rec)?
             + self.vw.drain(rec)?
-            + self.health.drain(rec)?)
+            + self.health.drain(rec)?
+            + self.frame.drain(rec)?)
     }
 }
 

@@ -1,7 +1,9 @@
-//! Message ↔ domain conversions every node shares: poses (lab frame) and stamps.
+//! Message ↔ domain conversions every node shares: poses (lab frame), the model frame's
+//! motion and stamps.
 
 use fleet::geometry::{pose_from_parts, quaternion_from_yaw, WORLD_FRAME_ID};
-use fleet::{Pose, PoseError};
+use fleet::{FrameMotion, Pose, PoseError};
+use msg::anseroids_msgs::msg::ModelFrame;
 use msg::builtin_interfaces::msg::Time;
 use msg::geometry_msgs::msg::{Point, PoseStamped, Quaternion};
 use msg::std_msgs::msg::Header;
@@ -85,4 +87,34 @@ mod tests {
         m.pose.position.x = f64::NAN;
         assert_eq!(pose_from_msg(&m), Err(PoseError::NonFinite));
     }
+}
+
+/// [`FrameMotion`] → anseroids_msgs/ModelFrame (frame `world`, stamped at `m.stamp_s`).
+pub fn frame_to_msg(m: &FrameMotion, moving: bool) -> ModelFrame {
+    ModelFrame {
+        header: Header {
+            stamp: stamp(m.stamp_s),
+            frame_id: WORLD_FRAME_ID.to_owned(),
+        },
+        moving,
+        theta_g: m.theta_g_rad,
+        travelled: m.travelled_m,
+        v_ref: m.v_ref_mps,
+    }
+}
+
+/// anseroids_msgs/ModelFrame → [`FrameMotion`]; `None` for a non-finite field or an unset
+/// stamp (the frame's position is only known at a time).
+pub fn frame_from_msg(m: &ModelFrame) -> Option<FrameMotion> {
+    let st = &m.header.stamp;
+    if st.sec == 0 && st.nanosec == 0 {
+        return None;
+    }
+    let f = FrameMotion {
+        stamp_s: st.to_nanos() as f64 * 1e-9,
+        theta_g_rad: m.theta_g,
+        travelled_m: m.travelled,
+        v_ref_mps: m.v_ref,
+    };
+    f.is_finite().then_some(f)
 }

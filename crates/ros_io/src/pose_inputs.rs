@@ -1,14 +1,16 @@
 //! Every drone's `/<id>/pose` (geometry_msgs/PoseStamped, lab frame) as one input: the
-//! subscriptions, the discovery of drones that appear later, and which of them wake a
-//! [`Waiter`].
+//! subscriptions, the discovery of drones that appear later, which of them wake a
+//! [`Waiter`], and the model frame's motion ([`fleet::MODEL_FRAME_TOPIC`]) that turns those
+//! lab poses into model poses.
 
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
 
-use fleet::{Pose, PoseError};
+use fleet::{FrameMotion, Pose, PoseError, MODEL_FRAME_TOPIC};
+use msg::anseroids_msgs::msg::ModelFrame;
 use msg::geometry_msgs::msg::PoseStamped;
 
-use crate::convert::{pose_from_msg, stamp_or};
+use crate::convert::{frame_from_msg, pose_from_msg, stamp_or};
 use crate::{qos, Registrar, RosError, RosNode, Subscription, Waiter};
 
 /// DDS type name of `geometry_msgs/msg/PoseStamped` as discovery reports it.
@@ -37,6 +39,8 @@ pub fn pose_topic_id(dds_topic: &str) -> Option<&str> {
 /// each new `/<id>/pose` publisher of type PoseStamped.
 pub struct PoseInputs {
     subs: BTreeMap<String, Subscription<PoseStamped>>,
+    /// The bridge's model frame (latched: a late joiner gets the newest at once).
+    frame: Subscription<ModelFrame>,
     discover: bool,
     last_scan: Instant,
     registrar: Option<Registrar>,
@@ -71,8 +75,10 @@ impl PoseInputs {
         ids: impl IntoIterator<Item = &'a str>,
         discover: bool,
     ) -> Result<Self, RosError> {
+        let frame = node.subscription::<ModelFrame>(MODEL_FRAME_TOPIC, &qos::latched(1))?;
         let mut s = Self {
             subs: BTreeMap::new(),
+            frame,
             discover,
             last_scan: Instant::now() - DISCOVERY_PERIOD,
             registrar: None,
@@ -191,6 +197,27 @@ impl PoseInputs {
             self.add(node, &id)?;
         }
         Ok(())
+    }
+
+    /// The newest valid model frame received since the last call (drain it before the poses
+    /// it converts). A bad message is logged and skipped.
+    pub fn drain_frame(&self) -> Option<FrameMotion> {
+        match self.frame.try_recv_all() {
+            Ok(msgs) => msgs
+                .iter()
+                .filter_map(|rx| {
+                    let f = frame_from_msg(&rx.message);
+                    if f.is_none() {
+                        tracing::warn!(topic = MODEL_FRAME_TOPIC, "model frame without a stamp or with a non-finite field: dropped");
+                    }
+                    f
+                })
+                .max_by(|a, b| a.stamp_s.total_cmp(&b.stamp_s)),
+            Err(e) => {
+                tracing::warn!(topic = MODEL_FRAME_TOPIC, error = %e, "model frame read failed");
+                None
+            }
+        }
     }
 
     /// Drains every subscription, in arrival order per drone. A read error on one topic is

@@ -130,6 +130,7 @@ pub fn write_all(
             })
             .collect(),
         snapshot_times: (0..=4).map(|k| t_end * k as f64 / 4.0).collect(),
+        outline: None,
     };
     // Tall enough for the flock's lateral extent at equal aspect.
     let mut track_style = style(format!("{name}: tracks and flock shape"));
@@ -164,6 +165,7 @@ pub fn write_all(
             })
             .collect(),
         snapshot_times: tracks.snapshot_times.clone(),
+        outline: None,
     };
     let mut rel_style = style(format!(
         "{name}: formation relative to the front agent (m, along / across the flight direction)"

@@ -1,4 +1,4 @@
-//! A recording backend for tests (feature `test-util`): every operation is logged with its time
+//! A recording backend for tests (feature `in-process`): every operation is logged with its time
 //! (connects apart, in [`FakeBackend::connects`]), and faults can be injected per drone.
 
 use super::{BackendError, FleetBackend, LinkState, Telemetry};

@@ -1,5 +1,5 @@
 //! [`MockFleet`]: simulated Crazyflies ([`crazyswarm2::sim::MockDynamics`]) behind the
-//! [`FleetBackend`] trait, in process, for the bridge's closed-loop tests (feature `test-util`).
+//! [`FleetBackend`] trait, in process, for the bridge's closed-loop tests (feature `in-process`).
 
 use super::{BackendError, FleetBackend, LinkState, Telemetry};
 use crazyswarm2::sim::{MockConfig, MockDynamics};

@@ -8,7 +8,7 @@
 //! - [`crazyswarm2`]: crazyswarm2's per-drone topics and services (fleet backends `mock` and
 //!   `crazyswarm2`), over an injected transport;
 //! - `crazyflie` (feature `crazyflie`): real Crazyflies through crazyflie-lib;
-//! - `fake`, `mock` (feature `test-util`): a recording fake with fault injection and
+//! - `fake`, `mock` (feature `in-process`): a recording fake with fault injection and
 //!   in-process simulated Crazyflies, for tests.
 //!
 //! Every backend is asked for the same requests, [`crazyswarm2::DroneOp`] (setpoints in SI).
@@ -18,14 +18,14 @@ use ::crazyswarm2::{DroneId, HoverSetpoint, VelocityWorldSetpoint};
 #[cfg(feature = "crazyflie")]
 pub mod crazyflie;
 pub mod crazyswarm2;
-#[cfg(any(test, feature = "test-util"))]
+#[cfg(any(test, feature = "in-process"))]
 mod fake;
-#[cfg(any(test, feature = "test-util"))]
+#[cfg(any(test, feature = "in-process"))]
 mod mock;
 
-#[cfg(any(test, feature = "test-util"))]
+#[cfg(any(test, feature = "in-process"))]
 pub use fake::{FakeBackend, FakeCall, FakeFaults};
-#[cfg(any(test, feature = "test-util"))]
+#[cfg(any(test, feature = "in-process"))]
 pub use mock::MockFleet;
 
 /// Errors from a backend, always naming the drone.
