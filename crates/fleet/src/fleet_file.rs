@@ -12,8 +12,9 @@
 //! ```
 //!
 //! The suite's sections reject unknown keys. The crazyswarm2 sections (`robots`,
-//! `robot_types`, `all`, `fileversion`) are handed to [`crate::registry`], which accepts the
-//! many keys crazyswarm2 has and validates the ones the suite uses.
+//! `robot_types`, `all`, `fileversion`) are handed to [`crate::registry`], which reads them as
+//! crazyswarm2 does (fileversion 1, 2 or 3, each with its own keys; any other key refused) and
+//! validates the ones the suite uses.
 //!
 //! Besides each value's own domain, a file is refused at load (a
 //! [`ConfigError::Invalid`] naming the file, the field and the reason) when:

@@ -1,4 +1,8 @@
-use fleet::{ConfigError, FleetFile};
+#[path = "support/refused.rs"]
+mod refused;
+
+use fleet::FleetFile;
+use refused::refused;
 use std::path::PathBuf;
 
 fn repo(p: &str) -> PathBuf {
@@ -27,6 +31,32 @@ fn every_fleet_file_in_config_loads() {
     assert_eq!(v.model.params.limits.accel_max, Some(1.5));
     assert_eq!(v.controller.seat_target, Some(0.85));
     assert_eq!(v.controller.rho, -4.0);
+}
+
+#[test]
+fn shipped_fleet_files_hand_crazyswarm2_a_complete_fileversion_3_file() {
+    for name in ["fleet_testbed5.yaml", "fleet_v5_approx.yaml"] {
+        let f = FleetFile::load(&repo(&format!("config/{name}"))).expect(name);
+        assert_eq!(f.registry.fileversion, Some(3), "{name}");
+        assert_eq!(f.registry.crazyswarm2_gaps, [], "{name}");
+    }
+}
+
+#[test]
+fn an_inline_crazyswarm2_key_of_another_fileversion_is_refused() {
+    // The shipped files once said fileversion 3 and used version 1's motion_capture.enabled.
+    let text = std::fs::read_to_string(repo("config/fleet_testbed5.yaml")).unwrap();
+    let old = text.replace("{tracking: librigidbodytracker,", "{enabled: true,");
+    assert_ne!(old, text);
+    let err = FleetFile::from_yaml(&old, std::path::Path::new("f.yaml"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("f.yaml")
+            && err.contains("robot_types.cf21.motion_capture.enabled")
+            && err.contains("fileversion 3 reads motion_capture.tracking"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -167,22 +197,11 @@ const INVALID: &[(&str, &str, &str)] = &[
 fn bad_fleet_files_are_refused_at_load_naming_file_field_and_reason() {
     for (name, field, reason) in INVALID {
         let path = repo(&format!("crates/fleet/tests/data/invalid/{name}"));
-        match FleetFile::load(&path) {
-            Ok(_) => panic!("{name}: loaded, must be refused"),
-            Err(ConfigError::Invalid {
-                file,
-                field: f,
-                reason: r,
-            }) => {
-                assert_eq!(file, path, "{name}");
-                assert!(
-                    f.starts_with(field),
-                    "{name}: field `{f}`, expected `{field}`"
-                );
-                assert!(r.contains(reason), "{name}: reason {r:?} lacks {reason:?}");
-            }
-            Err(e) => panic!("{name}: {e}, expected ConfigError::Invalid"),
-        }
+        let (f, _) = refused(name, &path, FleetFile::load(&path), reason);
+        assert!(
+            f.starts_with(field),
+            "{name}: field `{f}`, expected `{field}`"
+        );
     }
 }
 

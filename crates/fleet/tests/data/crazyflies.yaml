@@ -1,5 +1,6 @@
 # Lab file in the layout of crazyswarm2's crazyflie/config/crazyflies.yaml (fileversion 3),
-# including keys the bridge ignores (firmware_params, firmware_logging, motion_capture, ...).
+# including keys the bridge ignores (firmware_params, firmware_logging, motion_capture, ...);
+# `obstacle` is a virtual object (its type has connection: none): an id, no uri.
 fileversion: 3
 
 robots:
@@ -31,14 +32,14 @@ robots:
     type: cf21
   obstacle:
     enabled: true
-    uri: radio://0/80/2M/E7E7E7E7FF
+    id: 255
     initial_position: [0, 0, 0]
     type: marker
 
 robot_types:
   cf21:
     motion_capture:
-      enabled: true
+      tracking: librigidbodytracker
       marker: default_single_marker
       dynamics: default
     big_quad: false
@@ -47,7 +48,7 @@ robot_types:
       voltage_critical: 3.7 # V
   cf21_mocap_deck:
     motion_capture:
-      enabled: true
+      tracking: librigidbodytracker
       marker: mocap_deck
       dynamics: default
     big_quad: false
@@ -57,7 +58,7 @@ robot_types:
   marker:
     connection: none
     motion_capture:
-      enabled: true
+      tracking: librigidbodytracker
       marker: default_single_marker
       dynamics: default
 

@@ -1,0 +1,10 @@
+# Expected: field `all.firmware_logging.default_topics.pose.frequency`: crazyswarm2's cpp server reads a whole number of Hz.
+fileversion: 3
+robots:
+  cf1: {enabled: true, uri: "radio://0/80/2M/E7E7E7E701", initial_position: [0.0, 0.0, 0.0], type: cf21}
+robot_types:
+  cf21:
+    motion_capture: {tracking: librigidbodytracker, marker: default_single_marker, dynamics: default}
+all:
+  firmware_logging: {enabled: true, default_topics: {pose: {frequency: 12.5}}}
+  firmware_params: {stabilizer: {controller: 1}}
