@@ -60,6 +60,24 @@ fn an_inline_crazyswarm2_key_of_another_fileversion_is_refused() {
 }
 
 #[test]
+fn a_fleet_file_can_point_at_the_example_lab_file() {
+    let text = std::fs::read_to_string(repo("config/fleet_testbed5.yaml")).unwrap();
+    let (head, _) = text
+        .split_once("\nfileversion: 3\n")
+        .expect("inline drones");
+    let with = format!("{head}\ncrazyflies: crazyflies_lab.yaml\n");
+    let f = FleetFile::from_yaml(&with, &repo("config/fleet_lab.yaml")).expect("valid");
+    let inline = FleetFile::load(&repo("config/fleet_testbed5.yaml")).expect("valid");
+    let at = |f: &FleetFile| -> Vec<(String, [f64; 3])> {
+        f.drones()
+            .iter()
+            .map(|d| (d.name.clone(), d.initial_position))
+            .collect()
+    };
+    assert_eq!(at(&f), at(&inline), "the lab file has the testbed's drones");
+}
+
+#[test]
 fn an_unknown_key_in_our_sections_is_rejected_with_its_path() {
     let text = std::fs::read_to_string(repo("config/fleet_testbed5.yaml")).unwrap();
     let bad = text.replace(

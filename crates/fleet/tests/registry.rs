@@ -258,6 +258,20 @@ fn pose_logging_off_and_a_missing_controller_are_gaps() {
     );
 }
 
+#[test]
+fn the_example_lab_file_loads_and_crazyswarm2_needs_nothing_more() {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../config/crazyflies_lab.yaml");
+    let r = Registry::load(&path).expect("config/crazyflies_lab.yaml");
+    assert_eq!(r.version(), 3);
+    assert_eq!(
+        names(r.flyable().map(|d| d.name.as_str())),
+        ["cf1", "cf2", "cf3", "cf4", "cf5"]
+    );
+    assert_eq!(r.virtual_objects.len(), 1);
+    assert_eq!(r.obstacles().count(), 0, "the obstacle ships disabled");
+    assert_eq!(r.crazyswarm2_gaps, []);
+}
+
 /// Each checked-in invalid lab file (crazyflies.yaml) under tests/data/invalid/lab_*.yaml, the
 /// field its error must name and a fragment of the reason.
 const INVALID_LAB_FILES: &[(&str, &str, &str)] = &[
