@@ -123,6 +123,71 @@ pub fn emergence_time(samples: &[(f64, Shape)]) -> Option<f64> {
     t
 }
 
+/// Half width of the speed band of [`speed_steady_shares`], as a fraction of the front
+/// agent's speed: ±25 %.
+pub const STEADY_BAND: f64 = 0.25;
+
+/// One agent at one instant, as the steadiness figure sees it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Paced {
+    /// Index of the agent in the run.
+    pub agent: usize,
+    /// Position along θ_g, m.
+    pub along: f64,
+    /// Speed, m/s.
+    pub v: f64,
+}
+
+/// How steadily the followers keep pace with the front agent once the formation has emerged:
+/// for each of `n` agents, the share of the instants at or after `from_t` at which it flies
+/// behind the front agent (the frontmost along θ_g at that instant) with a speed within
+/// ±`band` of the front agent's. None for an agent that is never a follower from `from_t`
+/// (the leader). `instants` are (t, the agents present at t), evenly spaced in time.
+pub fn speed_steady_shares(
+    instants: &[(f64, Vec<Paced>)],
+    from_t: f64,
+    n: usize,
+    band: f64,
+) -> Vec<Option<f64>> {
+    let mut within = vec![0usize; n];
+    let mut seen = vec![0usize; n];
+    for (_, present) in instants.iter().filter(|(t, _)| *t >= from_t) {
+        let Some(front) = present.iter().max_by(|a, b| a.along.total_cmp(&b.along)) else {
+            continue;
+        };
+        for a in present
+            .iter()
+            .filter(|a| a.agent != front.agent && a.agent < n)
+        {
+            seen[a.agent] += 1;
+            if (a.v - front.v).abs() <= band * front.v {
+                within[a.agent] += 1;
+            }
+        }
+    }
+    seen.iter()
+        .zip(&within)
+        .map(|(&s, &w)| (s > 0).then(|| w as f64 / s as f64))
+        .collect()
+}
+
+/// The smallest of the shares that exist.
+pub fn min_share(shares: &[Option<f64>]) -> Option<f64> {
+    shares.iter().flatten().copied().reduce(f64::min)
+}
+
+/// How far the front agent at `t` (frontmost along θ_g) has flown along θ_g since its first
+/// instant, m: the paper's "the front agent has moved only 0.5 m" when `t` is the emergence
+/// time. None when no instant is at or after `t`.
+pub fn front_travel_at(instants: &[(f64, Vec<Paced>)], t: f64) -> Option<f64> {
+    let (_, present) = instants.iter().find(|(ti, _)| *ti >= t)?;
+    let front = present.iter().max_by(|a, b| a.along.total_cmp(&b.along))?;
+    let start = instants
+        .iter()
+        .find_map(|(_, p)| p.iter().find(|a| a.agent == front.agent))?;
+    Some(front.along - start.along)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -255,5 +320,78 @@ mod tests {
         ];
         assert_eq!(emergence_time(&s), Some(3.0));
         assert_eq!(emergence_time(&[(0.0, Shape::Line)]), None);
+    }
+
+    fn paced(agent: usize, along: f64, v: f64) -> Paced {
+        Paced { agent, along, v }
+    }
+
+    #[test]
+    fn steadiness_counts_followers_within_the_band_of_the_front_speed() {
+        // Agent 0 leads at 0.4 m/s; 1 keeps pace (0.35, 0.45: within ±25 %), 2 swings to 0.1
+        // at one of the three instants from t = 1, and the instant at t = 0 is before the
+        // formation and does not count (2 is far too slow there).
+        let inst = vec![
+            (
+                0.0,
+                vec![paced(0, 0.0, 0.4), paced(1, 0.0, 0.4), paced(2, -0.1, 0.01)],
+            ),
+            (
+                1.0,
+                vec![paced(0, 1.0, 0.4), paced(1, 0.6, 0.35), paced(2, 0.2, 0.4)],
+            ),
+            (
+                2.0,
+                vec![paced(0, 1.4, 0.4), paced(1, 1.0, 0.45), paced(2, 0.6, 0.1)],
+            ),
+            (
+                3.0,
+                vec![paced(0, 1.8, 0.4), paced(1, 1.4, 0.4), paced(2, 1.0, 0.39)],
+            ),
+        ];
+        let s = speed_steady_shares(&inst, 1.0, 3, STEADY_BAND);
+        assert_eq!(s[0], None, "the front agent is never a follower");
+        assert_eq!(s[1], Some(1.0));
+        assert!((s[2].unwrap() - 2.0 / 3.0).abs() < 1e-12, "{:?}", s[2]);
+        assert!((min_share(&s).unwrap() - 2.0 / 3.0).abs() < 1e-12);
+        // The band's edge is 0.3 (0.4 − 25 %): 0.301 is inside, 0.299 outside.
+        let edge = vec![(
+            0.0,
+            vec![
+                paced(0, 1.0, 0.4),
+                paced(1, 0.0, 0.301),
+                paced(2, 0.0, 0.299),
+            ],
+        )];
+        let e = speed_steady_shares(&edge, 0.0, 3, STEADY_BAND);
+        assert_eq!((e[1], e[2]), (Some(1.0), Some(0.0)));
+        assert_eq!(min_share(&[None, None]), None);
+        assert_eq!(
+            speed_steady_shares(&inst, 9.0, 3, STEADY_BAND),
+            vec![None; 3]
+        );
+    }
+
+    #[test]
+    fn the_front_is_whoever_is_frontmost_at_each_instant() {
+        // 1 overtakes 0 between the instants: at t = 1 it is the front, 0 the follower.
+        let inst = vec![
+            (0.0, vec![paced(0, 0.5, 0.4), paced(1, 0.0, 0.8)]),
+            (1.0, vec![paced(0, 0.9, 0.4), paced(1, 1.0, 0.8)]),
+        ];
+        let s = speed_steady_shares(&inst, 0.0, 2, STEADY_BAND);
+        assert_eq!(s, vec![Some(0.0), Some(0.0)]);
+        assert_eq!(
+            front_travel_at(&inst, 1.0),
+            Some(1.0),
+            "1 flew from 0.0 to 1.0"
+        );
+        assert_eq!(front_travel_at(&inst, 0.0), Some(0.0));
+        assert_eq!(
+            front_travel_at(&inst, 0.5),
+            Some(1.0),
+            "the first instant from t"
+        );
+        assert_eq!(front_travel_at(&inst, 2.0), None);
     }
 }

@@ -4,7 +4,10 @@
 use crate::analysis::{classify, emergence_time, Placed, Shape};
 use crate::engine::{leader_of, SAVING_WINDOW_S};
 pub use crate::run::Sample;
-use crate::run::{AgentDetail, ParamsSummary, RunResult, Summary, TrajRow, SHAPE_SAMPLE_S};
+use crate::run::{
+    pace_figures, paced_instants, AgentDetail, ParamsSummary, RunResult, Summary, TrajRow,
+    SHAPE_SAMPLE_S,
+};
 use model::config::ParamsConfig;
 use model::Mode;
 use model::{fields_at, AgentModel, ControllerParams, ModelError, Source, Vector2};
@@ -28,6 +31,9 @@ pub struct Recording<'a> {
     pub dt: f64,
     pub agents: Vec<RecordedAgent>,
 }
+
+/// Interval of the instants the pace figures of a recorded flight are taken at, s.
+const PACE_GRID_S: f64 = 0.05;
 
 fn at(samples: &[Sample], t: f64) -> Option<&Sample> {
     // Latest sample at or before t, if it is recent (within 0.25 s): the agent is present.
@@ -192,6 +198,7 @@ pub fn summarise(rec: &Recording) -> Result<RunResult, ModelError> {
             joined_s: a.samples.first().map_or(0.0, |s| s.t),
             left_s: last.filter(|_| fin.is_none()).map(|s| s.t),
             left_reason: a.left_reason.clone().filter(|_| fin.is_none()),
+            speed_steady_share: None,
             params: None,
         });
     }
@@ -211,6 +218,20 @@ pub fn summarise(rec: &Recording) -> Result<RunResult, ModelError> {
         .filter(|d| d.leader.is_some() && d.final_W > 0.0)
         .count();
     let speeds: Vec<f64> = final_snap.iter().map(|(_, s)| s.v).collect();
+    // The pace figures on a 0.05 s grid of the latest samples (recorded agents are not
+    // sampled at common instants).
+    let emergence = emergence_time(&shapes);
+    let grid_rows: Vec<TrajRow> = (0..=((t_end / PACE_GRID_S).floor() as usize))
+        .flat_map(|k| {
+            let t = k as f64 * PACE_GRID_S;
+            snapshot(t).into_iter().map(move |(i, s)| TrajRow {
+                agent: i,
+                s: Sample { t, ..s },
+            })
+        })
+        .collect();
+    let instants = paced_instants(&grid_rows, theta_g);
+    let (travel, steady_min) = pace_figures(&instants, emergence, &mut details);
     let p = rec.params;
     let summary = Summary {
         scenario: rec.name.to_string(),
@@ -220,7 +241,9 @@ pub fn summarise(rec: &Recording) -> Result<RunResult, ModelError> {
         seed: 0,
         params: ParamsSummary::new(p, rec.controller),
         final_shape: shapes.last().map_or(Shape::Line, |s| s.1),
-        emergence_time_s: emergence_time(&shapes),
+        emergence_time_s: emergence,
+        leader_travel_at_emergence_m: travel,
+        speed_steady_share_min: steady_min,
         relaxed_fraction: if steps > 0 {
             relaxed_steps as f64 / steps as f64
         } else {

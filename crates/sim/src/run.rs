@@ -1,7 +1,10 @@
 //! Running a scenario to the end and what it leaves behind: trajectory rows, shape samples,
 //! the summary of the issue's format, and the files (summary.json, trajectory.csv).
 
-use crate::analysis::{classify, emergence_time, Placed, Shape};
+use crate::analysis::{
+    classify, emergence_time, front_travel_at, min_share, speed_steady_shares, Paced, Placed,
+    Shape, STEADY_BAND,
+};
 use crate::engine::{leader_of, SimError, Simulator};
 use crate::scenario::{ParamsConfig, Scenario};
 use model::{fields_at, Mode, QpSolver, Source};
@@ -135,6 +138,10 @@ pub struct AgentDetail {
     /// `link_lost`, `emergency_stop`, `controller_died`, …); absent in simulation.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub left_reason: Option<String>,
+    /// Share of the time from the emergence on during which it flies behind the front agent
+    /// within ±25 % of that agent's speed ([`speed_steady_shares`]); null for the front agent
+    /// and when no formation emerged.
+    pub speed_steady_share: Option<f64>,
     /// Present only where this agent's parameters differ from the scenario's defaults.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub params: Option<ParamsConfig>,
@@ -150,6 +157,13 @@ pub struct Summary {
     pub params: ParamsSummary,
     pub final_shape: Shape,
     pub emergence_time_s: Option<f64>,
+    /// How far the front agent at the emergence time has flown along θ_g since the start, m
+    /// (the paper: "a V formation can be seen to emerge when the front agent has moved only
+    /// 0.5 m"); null when no formation emerged.
+    pub leader_travel_at_emergence_m: Option<f64>,
+    /// The smallest follower's `speed_steady_share`: how steadily the slowest-settling follower
+    /// keeps the front agent's pace once the formation has emerged; null without one.
+    pub speed_steady_share_min: Option<f64>,
     pub relaxed_fraction: f64,
     pub min_separation_m: f64,
     /// Mean speed of the agents present at the end, m/s.
@@ -221,7 +235,7 @@ pub fn run(scenario: &Scenario, progress: &mut dyn FnMut(u64, u64)) -> Result<Ru
     if shapes.is_empty() {
         shapes.push((sim.t, shape_now(&sim)));
     }
-    let summary = summarise(&sim, &shapes);
+    let summary = summarise(&sim, &shapes, &rows);
     Ok(RunResult {
         summary,
         ids: sim.agents.iter().map(|a| a.id.clone()).collect(),
@@ -271,7 +285,7 @@ fn shape_now(sim: &Simulator) -> Shape {
     classify(&placed, sc.controller.theta_g, sc.file.params.mu)
 }
 
-fn summarise(sim: &Simulator, shapes: &[(f64, Shape)]) -> Summary {
+fn summarise(sim: &Simulator, shapes: &[(f64, Shape)], rows: &[TrajRow]) -> Summary {
     let sc = sim.scenario();
     let f = &sc.file;
     let p = &f.params;
@@ -374,6 +388,7 @@ fn summarise(sim: &Simulator, shapes: &[(f64, Shape)]) -> Summary {
             joined_s: spec.join_s,
             left_s: spec.leave_s,
             left_reason: None,
+            speed_steady_share: None,
             params: (spec.params != *p).then_some(spec.params),
         });
     }
@@ -383,6 +398,9 @@ fn summarise(sim: &Simulator, shapes: &[(f64, Shape)]) -> Summary {
         .filter(|a| a.active)
         .map(|a| a.state.v)
         .collect();
+    let emergence = emergence_time(shapes);
+    let instants = paced_instants(rows, ctrl.theta_g);
+    let (travel, steady_min) = pace_figures(&instants, emergence, &mut details);
     Summary {
         scenario: f.name.clone(),
         agents: sim.agents.len(),
@@ -391,7 +409,9 @@ fn summarise(sim: &Simulator, shapes: &[(f64, Shape)]) -> Summary {
         seed: f.seed,
         params: ParamsSummary::new(p, &ctrl),
         final_shape: shapes.last().map_or(Shape::Line, |s| s.1),
-        emergence_time_s: emergence_time(shapes),
+        emergence_time_s: emergence,
+        leader_travel_at_emergence_m: travel,
+        speed_steady_share_min: steady_min,
         relaxed_fraction: if total_steps > 0 {
             relaxed as f64 / total_steps as f64
         } else {
@@ -410,6 +430,42 @@ fn summarise(sim: &Simulator, shapes: &[(f64, Shape)]) -> Summary {
         followers_in_upwash,
         agents_detail: details,
     }
+}
+
+/// The trajectory rows grouped by instant (rows of one instant are consecutive), each agent's
+/// position along `theta_g` and its speed.
+pub fn paced_instants(rows: &[TrajRow], theta_g: f64) -> Vec<(f64, Vec<Paced>)> {
+    let (sn, cs) = theta_g.sin_cos();
+    let mut out: Vec<(f64, Vec<Paced>)> = Vec::new();
+    for r in rows {
+        let p = Paced {
+            agent: r.agent,
+            along: r.s.x * cs + r.s.y * sn,
+            v: r.s.v,
+        };
+        match out.last_mut() {
+            Some((t, v)) if *t == r.s.t => v.push(p),
+            _ => out.push((r.s.t, vec![p])),
+        }
+    }
+    out
+}
+
+/// The front agent's travel at `emergence` and the smallest follower steadiness share from
+/// then on, with each agent's share written into its detail.
+pub fn pace_figures(
+    instants: &[(f64, Vec<Paced>)],
+    emergence: Option<f64>,
+    details: &mut [AgentDetail],
+) -> (Option<f64>, Option<f64>) {
+    let Some(t0) = emergence else {
+        return (None, None);
+    };
+    let shares = speed_steady_shares(instants, t0, details.len(), STEADY_BAND);
+    for (d, s) in details.iter_mut().zip(&shares) {
+        d.speed_steady_share = *s;
+    }
+    (front_travel_at(instants, t0), min_share(&shares))
 }
 
 /// Writes trajectory.csv (columns `t,agent,x,y,theta,v,omega,W,M,E,mode`).
