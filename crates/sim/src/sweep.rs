@@ -168,6 +168,11 @@ pub struct SweepRow {
     pub followers: usize,
     /// Closest approach of any two agents, m.
     pub min_separation_m: f64,
+    /// The front agent's travel along θ_g at `emergence_s`, m.
+    pub leader_travel_m: Option<f64>,
+    /// Smallest share of the post-emergence time a follower keeps within ±25 % of the front
+    /// agent's speed (`speed_steady_share_min`).
+    pub steady_min: Option<f64>,
 }
 
 impl SweepRow {
@@ -190,6 +195,8 @@ impl SweepRow {
             followers_saving: savings.iter().filter(|x| **x > 0.0).count(),
             followers: savings.len(),
             min_separation_m: s.min_separation_m,
+            leader_travel_m: s.leader_travel_at_emergence_m,
+            steady_min: s.speed_steady_share_min,
         }
     }
 
@@ -200,6 +207,9 @@ impl SweepRow {
             && self.followers_saving == self.followers
     }
 }
+
+/// The time to the V the per-setting line counts against, s (issue 12: within 5 s).
+pub const SOON_S: f64 = 5.0;
 
 /// One run to do.
 pub struct Job {
@@ -245,10 +255,25 @@ fn shape_name(s: Shape) -> String {
         .unwrap_or_else(|| format!("{s:?}"))
 }
 
+fn opt(x: Option<f64>, digits: usize) -> String {
+    x.map_or(String::new(), |x| format!("{x:.digits$}"))
+}
+
+/// Median of a non-empty slice (sorted in place).
+fn median(xs: &mut [f64]) -> f64 {
+    xs.sort_by(f64::total_cmp);
+    let n = xs.len();
+    if n % 2 == 1 {
+        xs[n / 2]
+    } else {
+        0.5 * (xs[n / 2 - 1] + xs[n / 2])
+    }
+}
+
 /// The rows as CSV (header first).
 pub fn to_csv(rows: &[SweepRow]) -> String {
     let mut out = String::from(
-        "setting,seed,final_shape,emergence_time_s,follower_saving_min_pct,follower_saving_max_pct,followers_saving,followers,min_separation_m,formed\n",
+        "setting,seed,final_shape,emergence_time_s,follower_saving_min_pct,follower_saving_max_pct,followers_saving,followers,min_separation_m,formed,leader_travel_at_emergence_m,speed_steady_share_min\n",
     );
     for r in rows {
         let (lo, hi) = r
@@ -257,7 +282,7 @@ pub fn to_csv(rows: &[SweepRow]) -> String {
                 (format!("{a:.2}"), format!("{b:.2}"))
             });
         out += &format!(
-            "\"{}\",{},{},{},{lo},{hi},{},{},{:.3},{}\n",
+            "\"{}\",{},{},{},{lo},{hi},{},{},{:.3},{},{},{}\n",
             r.setting.replace('"', "'"),
             r.seed,
             shape_name(r.shape),
@@ -265,7 +290,9 @@ pub fn to_csv(rows: &[SweepRow]) -> String {
             r.followers_saving,
             r.followers,
             r.min_separation_m,
-            r.formed()
+            r.formed(),
+            opt(r.leader_travel_m, 2),
+            opt(r.steady_min, 3),
         );
     }
     out
@@ -275,19 +302,22 @@ pub fn to_csv(rows: &[SweepRow]) -> String {
 /// echelon with every follower saving).
 pub fn to_table(rows: &[SweepRow]) -> String {
     let mut out = format!(
-        "{:<32} {:>5} {:>10} {:>7} {:>16} {:>8}\n",
-        "setting", "seed", "shape", "V at s", "follower saving", "min sep"
+        "{:<32} {:>5} {:>10} {:>7} {:>7} {:>16} {:>8} {:>7}\n",
+        "setting", "seed", "shape", "V at s", "lead m", "follower saving", "min sep", "steady"
     );
     for r in rows {
         out += &format!(
-            "{:<32} {:>5} {:>10} {:>7} {:>16} {:>8.3}\n",
+            "{:<32} {:>5} {:>10} {:>7} {:>7} {:>16} {:>8.3} {:>7}\n",
             r.setting,
             r.seed,
             shape_name(r.shape),
             r.emergence_s.map_or("-".into(), |t| format!("{t:.1}")),
+            r.leader_travel_m.map_or("-".into(), |d| format!("{d:.2}")),
             r.follower_saving_pct
                 .map_or("-".into(), |(a, b)| format!("{a:.1}…{b:.1} %")),
-            r.min_separation_m
+            r.min_separation_m,
+            r.steady_min
+                .map_or("-".into(), |x| format!("{:.0} %", 100.0 * x)),
         );
     }
     let mut order: Vec<&str> = Vec::new();
@@ -298,11 +328,29 @@ pub fn to_table(rows: &[SweepRow]) -> String {
     }
     for s in order {
         let of: Vec<&SweepRow> = rows.iter().filter(|r| r.setting == s).collect();
-        let formed = of.iter().filter(|r| r.formed()).count();
+        let formed: Vec<&&SweepRow> = of.iter().filter(|r| r.formed()).collect();
         out += &format!(
-            "{s}: formed (V/echelon, every follower saving) in {formed} of {} runs\n",
+            "{s}: formed (V/echelon, every follower saving) in {} of {} runs",
+            formed.len(),
             of.len()
         );
+        let mut at: Vec<f64> = formed.iter().filter_map(|r| r.emergence_s).collect();
+        if !at.is_empty() {
+            let soon = at.iter().filter(|t| **t <= SOON_S).count();
+            let max = at.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let mut travel: Vec<f64> = formed.iter().filter_map(|r| r.leader_travel_m).collect();
+            let steady = formed
+                .iter()
+                .filter_map(|r| r.steady_min)
+                .fold(f64::INFINITY, f64::min);
+            out += &format!(
+                "; of those, V by {SOON_S} s in {soon}, V at median {:.1} s / max {max:.1} s, lead travel median {}, steady min {}",
+                median(&mut at),
+                if travel.is_empty() { "-".into() } else { format!("{:.2} m", median(&mut travel)) },
+                if steady.is_finite() { format!("{:.0} %", 100.0 * steady) } else { "-".into() },
+            );
+        }
+        out.push('\n');
     }
     out
 }
@@ -383,6 +431,13 @@ mod tests {
         );
         let csv = to_csv(&rows);
         assert_eq!(csv.lines().count(), 4, "{csv}");
+        let header: Vec<&str> = csv.lines().next().unwrap_or_default().split(',').collect();
+        let cells: Vec<&str> = csv.lines().nth(1).unwrap_or_default().split(',').collect();
+        assert_eq!(header.len(), cells.len(), "{csv}");
+        assert_eq!(
+            header[header.len() - 2..],
+            ["leader_travel_at_emergence_m", "speed_steady_share_min"]
+        );
         assert!(to_table(&rows).contains("duration_s=2: formed"));
     }
 }
