@@ -383,31 +383,84 @@ fn flock11_edges_fall_back_first_then_a_v_forms_behind_the_centre() {
     assert!(t < 30.0, "V only from {t} s");
 }
 
-/// How many of seeds 1–12 end in a V with a single leader and every follower saving energy.
-fn v_seeds(name: &str) -> usize {
+/// Seeds 1–12 of a scenario, run to the end.
+fn seed_summaries(name: &str) -> Vec<sim::Summary> {
     (1..=12)
-        .filter(|&seed| {
+        .map(|seed| {
             let sc = Scenario::load_with_seed(&config(name), Some(seed)).expect("valid scenario");
-            let s = run(&sc, &mut |_, _| {}).expect("run").summary;
-            s.final_shape == Shape::V
-                && s.agents_detail
-                    .iter()
-                    .filter(|a| a.leader.is_none())
-                    .count()
-                    == 1
-                && s.agents_detail
-                    .iter()
-                    .all(|a| a.leader.is_none() || a.energy_saving_pct > 0.0)
+            run(&sc, &mut |_, _| {}).expect("run").summary
         })
-        .count()
+        .collect()
+}
+
+/// A V with a single leader and every follower saving energy.
+fn is_v_with_one_leader(s: &sim::Summary) -> bool {
+    s.final_shape == Shape::V
+        && s.agents_detail
+            .iter()
+            .filter(|a| a.leader.is_none())
+            .count()
+            == 1
+        && s.agents_detail
+            .iter()
+            .all(|a| a.leader.is_none() || a.energy_saving_pct > 0.0)
 }
 
 #[test]
-fn the_v_forms_from_most_perturbed_lines() {
+fn the_v_forms_from_most_perturbed_lines_and_the_followers_keep_pace() {
     // The dynamics switch between nominal and relaxed mode and are chaotic: one seed is a
     // sample, the rate is the claim (12 and 11 of 12 at the time of writing).
-    let t5 = v_seeds("testbed5.yaml");
-    assert!(t5 >= 11, "testbed5: {t5} of 12 seeds");
-    let f11 = v_seeds("flock11.yaml");
-    assert!(f11 >= 10, "flock11: {f11} of 12 seeds");
+    let t5 = seed_summaries("testbed5.yaml");
+    let n5 = t5.iter().filter(|s| is_v_with_one_leader(s)).count();
+    assert!(n5 >= 11, "testbed5: {n5} of 12 seeds");
+    let f11 = seed_summaries("flock11.yaml");
+    let v11: Vec<&sim::Summary> = f11.iter().filter(|s| is_v_with_one_leader(s)).collect();
+    assert!(v11.len() >= 10, "flock11: {} of 12 seeds", v11.len());
+    // Steadiness (issue 12): once the V has emerged every follower keeps within ±25 % of the
+    // front agent's speed for most of the time; flock11 still reshuffles a side of its V once
+    // (a follower drifts sideways inside the heading band), so the bound is 90 % (measured
+    // 91.6–95.1 % in its V seeds), testbed5's 93 % (measured 94.7–99.4 %).
+    for (name, runs, bound) in [
+        ("testbed5", t5.iter().collect::<Vec<_>>(), 0.93),
+        ("flock11", v11, 0.90),
+    ] {
+        for s in runs.iter().filter(|s| is_v_with_one_leader(s)) {
+            let share = s.speed_steady_share_min.expect("a V emerged");
+            assert!(share >= bound, "{name} seed {}: {share}", s.seed);
+        }
+    }
+}
+
+#[test]
+fn testbed5_v_forms_within_five_seconds_of_the_start() {
+    // Issue 12: the paper's V is "visible when the front agent has moved only 0.5 m" and clear
+    // by 2 m. Measured with ρ = −10, accel_max = 3, horizon 1 s, seat target 0.9: a V in all
+    // 12 seeds at 2.5–4.0 s, the front agent having flown 1.0–1.7 m (it was 5.0–12.5 s and
+    // 2.1–5.2 m with ρ = −4, accel_max = 1.5, horizon 0.5 s, seat target 0.85).
+    let runs = seed_summaries("testbed5.yaml");
+    let soon: Vec<(u64, f64, f64)> = runs
+        .iter()
+        .filter(|s| is_v_with_one_leader(s))
+        .filter_map(|s| {
+            let t = s.emergence_time_s?;
+            (t <= 5.0).then(|| {
+                (
+                    s.seed,
+                    t,
+                    s.leader_travel_at_emergence_m.unwrap_or(f64::NAN),
+                )
+            })
+        })
+        .collect();
+    assert!(
+        soon.len() >= 10,
+        "V by 5 s in {} of 12: {soon:?}",
+        soon.len()
+    );
+    for (seed, _, travel) in &soon {
+        assert!(
+            (0.0..=2.5).contains(travel),
+            "seed {seed}: the front agent flew {travel} m before the V"
+        );
+    }
 }
