@@ -29,7 +29,7 @@ controller:
   rho: -4.0
   solver: clarabel
   neighbour_speed: measured
-  horizon_s: 0.5
+  horizon_s: 0.75
   seat_target: 0.85
 lab:
   # 11 drones 0.5 model m apart span 5 m: at 0.7 lab m per model m the line abreast is 3.5 m
@@ -50,7 +50,8 @@ mock:
   latency_s: 0.0
   drop_rate: 0.0
   seed: 1
-# crazyswarm2's crazyflies.yaml layout (a lab can point `crazyflies:` at its own file instead)
+# crazyswarm2's crazyflies.yaml (fileversion 3, as crazyswarm2 1.0.5 reads it; a lab can point
+# `crazyflies:` at its own file instead, see config/crazyflies_lab.yaml)
 fileversion: 3
 robots:
   cf1: {enabled: true, uri: "radio://0/80/2M/E7E7E7E701", initial_position: [0.004, -1.75, 0.0], type: cf21}
@@ -66,9 +67,21 @@ robots:
   cf11: {enabled: true, uri: "radio://0/90/2M/E7E7E7E70B", initial_position: [0.002, 1.75, 0.0], type: cf21}
 robot_types:
   cf21:
-    motion_capture: {enabled: true, marker: default_single_marker, dynamics: default}
+    motion_capture: {tracking: librigidbodytracker, marker: default_single_marker, dynamics: default}
     big_quad: false
     battery: {voltage_warning: 3.8, voltage_critical: 3.7}
 all:
+  # /<id>/pose is the on-board estimate, logged; the bridge flies by it (fastest log period 10 ms)
+  firmware_logging:
+    enabled: true
+    default_topics:
+      pose: {frequency: 100}  # Hz
+      status: {frequency: 2}  # Hz, battery voltage for the bridge's low-battery rule
   firmware_params:
     commander: {enHighLevel: 1}
+    stabilizer:
+      estimator: 2   # 1: complementary, 2: kalman
+      controller: 1  # 1: PID, the one that tracks velocity setpoints (2: Mellinger does not)
+    locSrv: {extPosStdDev: 1.0e-3, extQuatStdDev: 0.05}
+  reference_frame: world
+  broadcasts: {num_repeats: 15, delay_between_repeats_ms: 1}

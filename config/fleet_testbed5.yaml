@@ -25,15 +25,15 @@ params:
   v_min: 0.01
   v_max: 2.0
   omega_max: 1.0
-  accel_max: 1.5
+  accel_max: 3.0
 controller:
   epsilon: 0.2
   theta_g: 0.0
-  rho: -4.0
+  rho: -10.0
   solver: clarabel
   neighbour_speed: measured
-  horizon_s: 0.5
-  seat_target: 0.85
+  horizon_s: 1.0
+  seat_target: 0.9
 lab:
   flight_height_m: 0.5
   takeoff_s: 2.0

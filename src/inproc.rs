@@ -148,11 +148,12 @@ pub fn fly(fleet: &FleetFile, formation_s: f64) -> Result<InprocFlight, InprocEr
         if out.report.all_up && formation_start.is_none() {
             formation_start = Some(now);
         }
-        let landing = out
-            .report
-            .drones
-            .iter()
-            .any(|d| !matches!(d.phase, fleet_bridge::sequencer::FlightPhase::Formation { .. }));
+        let landing = out.report.drones.iter().any(|d| {
+            !matches!(
+                d.phase,
+                fleet_bridge::sequencer::FlightPhase::Formation { .. }
+            )
+        });
         if out.exit.is_some() || (formation_start.is_some() && landing) {
             break;
         }

@@ -666,7 +666,7 @@ pub fn summarise(
         controller: &fleet.controller,
         duration_s,
         dt: fleet.dt(),
-        agents: flight.agents,
+        agents: std::mem::take(&mut flight.agents),
     };
     let result = sim::recorded::summarise(&rec).context("summarising the flight")?;
     for (id, (t, why)) in &flight.left {
@@ -757,9 +757,8 @@ fn mm(v: f64) -> f64 {
 /// summary.json's `lab`: the frame, the arena, the box the drones' lab poses actually used over
 /// the formation, whether it stayed inside, and how far a moving frame travelled.
 fn lab_report(fleet: &FleetFile, flight: &replay::Flight) -> serde_json::Value {
-    let corners = |(lo, hi): ([f64; 3], [f64; 3])| {
-        serde_json::json!({"min": lo.map(mm), "max": hi.map(mm)})
-    };
+    let corners =
+        |(lo, hi): ([f64; 3], [f64; 3])| serde_json::json!({"min": lo.map(mm), "max": hi.map(mm)});
     let arena = fleet.lab.arena.map(|g| (g.min, g.max));
     let inside = match (arena, flight.lab_extent) {
         (Some((a_lo, a_hi)), Some((lo, hi))) => {
@@ -795,12 +794,18 @@ fn lab_line(lab: &serde_json::Value) -> Option<String> {
             a["max"][1].as_f64()?,
             a["min"][2].as_f64()?,
             a["max"][2].as_f64()?,
-            if lab["inside_arena"] == true { "every pose inside" } else { "LEFT THE ARENA" }
+            if lab["inside_arena"] == true {
+                "every pose inside"
+            } else {
+                "LEFT THE ARENA"
+            }
         ),
     };
     let travelled = lab["frame_travelled_m"]
         .as_f64()
-        .map_or(String::new(), |d| format!("; the model frame travelled {d:.1} m"));
+        .map_or(String::new(), |d| {
+            format!("; the model frame travelled {d:.1} m")
+        });
     Some(format!(
         "lab ({} frame): drones used x {}, y {}, z {} m; {arena}{travelled}",
         lab["frame"].as_str().unwrap_or("?"),
@@ -841,9 +846,15 @@ fn plot_lab_tracks(path: &Path, fleet: &FleetFile, flight: &replay::Flight) -> a
     let title = format!(
         "{}: lab tracks ({} frame) in the arena",
         fleet.fleet.name,
-        serde_json::to_value(fleet.lab.frame)?.as_str().unwrap_or("?")
+        serde_json::to_value(fleet.lab.frame)?
+            .as_str()
+            .unwrap_or("?")
     );
-    plots::plot_tracks(path, &tracks, &plots::PlotStyle::default().with_title(title))?;
+    plots::plot_tracks(
+        path,
+        &tracks,
+        &plots::PlotStyle::default().with_title(title),
+    )?;
     Ok(())
 }
 

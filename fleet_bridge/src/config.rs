@@ -40,6 +40,9 @@ pub struct BridgeConfig {
     /// frame travels.
     #[serde(default)]
     pub theta_g_rad: f64,
+    /// The speed the moving frame starts at, model m/s: the isolated optimum v*₀.
+    #[serde(default)]
+    pub cruise_mps: f64,
     /// Altitude hold used while streaming.
     #[serde(default)]
     pub altitude: AltitudeHold,
@@ -116,6 +119,7 @@ impl BridgeConfig {
             frame_mode: FrameMode::Fixed,
             moving_frame: MovingFrameConfig::default(),
             theta_g_rad: 0.0,
+            cruise_mps: 0.0,
             altitude: AltitudeHold::default(),
             takeoff_duration_s: default_takeoff_s(),
             land_duration_s: default_land_s(),
@@ -267,6 +271,7 @@ pub fn bridge_config_from_fleet(f: &FleetFile) -> Result<BridgeConfig, ConfigErr
     cfg.frame_mode = f.lab.frame;
     cfg.moving_frame = f.lab.moving_frame;
     cfg.theta_g_rad = f.controller.theta_g;
+    cfg.cruise_mps = f.model.v_iso;
     cfg.takeoff_duration_s = f.lab.takeoff_s;
     cfg.separation.radius_m = f.lab.separation_m;
     let lim = &f.model.params.limits;

@@ -134,8 +134,14 @@ mod tests {
                 &AltitudeHold::default(),
             )
         };
-        assert!(close(sp(0.4).vx_mps, 0.0), "at v_ref the drone holds its lab place");
-        assert!(close(sp(0.3).vx_mps, -0.1), "slower than the frame: backward in the lab");
+        assert!(
+            close(sp(0.4).vx_mps, 0.0),
+            "at v_ref the drone holds its lab place"
+        );
+        assert!(
+            close(sp(0.3).vx_mps, -0.1),
+            "slower than the frame: backward in the lab"
+        );
         assert!(close(sp(0.3).yaw_rate_radps, 0.1));
     }
 

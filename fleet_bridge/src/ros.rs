@@ -24,8 +24,8 @@ use msg::std_srvs::srv::{Empty, EmptyResponse};
 use node_kit::startup::StartupWatchdog;
 use node_kit::stop::signal_count;
 use ros_io::{
-    build_node, convert, qos, Publisher, RequestId, RosError, RosNode, ServiceClient, ServiceServer,
-    ServiceStyle, StallGuard, Subscription, EXIT_STARTUP_STALLED,
+    build_node, convert, qos, Publisher, RequestId, RosError, RosNode, ServiceClient,
+    ServiceServer, ServiceStyle, StallGuard, Subscription, EXIT_STARTUP_STALLED,
 };
 use std::collections::BTreeMap;
 use std::sync::{Arc, Mutex};
@@ -561,7 +561,11 @@ impl LoopIo for BridgeIo {
             stamp_s: wire::wall_stamp().to_nanos() as f64 * 1e-9,
             ..*frame
         };
-        if let Err(e) = self.topics.frame.publish(convert::frame_to_msg(&stamped, moving)) {
+        if let Err(e) = self
+            .topics
+            .frame
+            .publish(convert::frame_to_msg(&stamped, moving))
+        {
             tracing::debug!("model frame publish: {e}");
         }
     }

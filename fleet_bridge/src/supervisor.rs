@@ -82,8 +82,14 @@ impl<B: FleetBackend> Bridge<B> {
                 )
             })
             .collect();
-        let treadmill = (cfg.frame_mode == FrameMode::Moving)
-            .then(|| Treadmill::new(cfg.moving_frame, cfg.theta_g_rad, cfg.limits.v_max_mps));
+        let treadmill = (cfg.frame_mode == FrameMode::Moving).then(|| {
+            Treadmill::new(
+                cfg.moving_frame,
+                cfg.theta_g_rad,
+                cfg.limits.v_max_mps,
+                cfg.cruise_mps,
+            )
+        });
         let frame = FrameMotion {
             theta_g_rad: cfg.theta_g_rad,
             ..FrameMotion::STILL

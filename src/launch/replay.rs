@@ -134,7 +134,7 @@ pub fn read_flight(dir: &std::path::Path, fleet: &FleetFile) -> Result<Flight, R
     let mut frame_moving = false;
     for m in bag.messages() {
         let m = m.map_err(bag_err)?;
-        if m.topic == MODEL_FRAME_TOPIC {
+        if &*m.topic == MODEL_FRAME_TOPIC {
             match msg::cdr::from_slice::<ModelFrame>(&m.data) {
                 Ok(f) => {
                     frame_moving |= f.moving;

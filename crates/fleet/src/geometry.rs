@@ -143,7 +143,12 @@ impl LabFrame {
 
     /// Lab pose observed at `t_s` → model-plane pose `(x, y, θ)` in a frame that has moved
     /// as `motion` says (the static transform, then the distance travelled along θ_g).
-    pub fn lab_pose_to_model_at(&self, p: &Pose, motion: &FrameMotion, t_s: f64) -> (f64, f64, f64) {
+    pub fn lab_pose_to_model_at(
+        &self,
+        p: &Pose,
+        motion: &FrameMotion,
+        t_s: f64,
+    ) -> (f64, f64, f64) {
         let (x, y, theta) = self.lab_pose_to_model(p);
         let o = motion.offset_at(t_s);
         (x + o.x, y + o.y, theta)
@@ -164,7 +169,12 @@ impl LabFrame {
 
     /// Lab velocity (m/s) of a drone flying model speed `v_mps` along lab heading `lab_yaw`
     /// (rad) while the frame moves as `motion` says: `s·v·û(yaw) − s·v_ref·û(θ_g + heading)`.
-    pub fn model_to_lab_velocity(&self, v_mps: f64, lab_yaw: f64, motion: &FrameMotion) -> (f64, f64) {
+    pub fn model_to_lab_velocity(
+        &self,
+        v_mps: f64,
+        lab_yaw: f64,
+        motion: &FrameMotion,
+    ) -> (f64, f64) {
         let v = self.model_to_lab_speed(v_mps);
         let (s, c) = lab_yaw.sin_cos();
         let w = self.model_to_lab_speed(motion.v_ref_mps);
@@ -240,9 +250,17 @@ mod tests {
         };
         let (t, yaw) = (10.25, 0.4 + 0.2);
         let (lx, ly) = f.model_to_lab_xy_at(5.0, 1.0, &m, t);
-        let p = Pose { x: lx, y: ly, z: 0.5, yaw };
+        let p = Pose {
+            x: lx,
+            y: ly,
+            z: 0.5,
+            yaw,
+        };
         let (x, y, th) = f.lab_pose_to_model_at(&p, &m, t);
-        assert!((x - 5.0).abs() < 1e-12 && (y - 1.0).abs() < 1e-12, "({x}, {y})");
+        assert!(
+            (x - 5.0).abs() < 1e-12 && (y - 1.0).abs() < 1e-12,
+            "({x}, {y})"
+        );
         assert!((th - 0.2).abs() < 1e-12);
         // a drone flying at v_ref along θ_g stands still in the lab
         let (vx, vy) = f.model_to_lab_velocity(0.4, yaw, &m);
@@ -252,7 +270,11 @@ mod tests {
         let dt = 1e-3;
         let (v, yaw2) = (0.7, 1.1);
         let (vx, vy) = f.model_to_lab_velocity(v, yaw2, &m);
-        let p2 = Pose { x: lx + vx * dt, y: ly + vy * dt, ..p };
+        let p2 = Pose {
+            x: lx + vx * dt,
+            y: ly + vy * dt,
+            ..p
+        };
         let (x2, y2, _) = f.lab_pose_to_model_at(&p2, &m, t + dt);
         let th2 = f.lab_to_model_heading(yaw2);
         assert!(((x2 - x) / dt - v * th2.cos()).abs() < 1e-9);

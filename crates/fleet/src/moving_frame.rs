@@ -37,12 +37,21 @@ pub enum FrameMode {
 /// flock's lab centroid stands ahead of the arena centre along θ_g. The first term makes the
 /// frame move at the flock's own speed, whatever the controllers settle at; the second
 /// brings the centroid back to the centre (with both, c decays without overshoot).
+///
+/// v̄_f starts at the speed the flock is known to cruise at, the isolated optimum v*₀ (Lemma 2:
+/// the leader flies it, the followers keep its pace), and follows slowly. Why slowly: a drone
+/// tracks a velocity setpoint with a lag (≈ 0.2 s for a Crazyflie), so a change of v_ref at
+/// rate a moves every drone's model velocity off its command by ≈ lag·a at once; the
+/// controllers see it, change their speeds together, and a fast v_ref would follow them into
+/// an oscillation (measured in-process: with a 1 s time constant from rest the 5-drone V never
+/// formed; from v*₀ with 5 s it forms as in a fixed frame).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MovingFrameConfig {
     /// Time constant of v_ref following the flock's mean speed, s. Longer smooths out one
-    /// follower's speed swings (every drone's lab velocity shares v_ref) but lets the flock
-    /// surge ahead by about v·τ when it starts.
+    /// follower's speed swings (every drone's lab velocity shares v_ref) and keeps the
+    /// drones' velocity lag out of the loop; shorter follows a flock that settles away from
+    /// v*₀ sooner.
     #[serde(default = "default_speed_tau")]
     pub speed_tau_s: f64,
     /// Time constant of the centring pull, s.
@@ -51,10 +60,10 @@ pub struct MovingFrameConfig {
 }
 
 fn default_speed_tau() -> f64 {
-    1.0
+    5.0
 }
 fn default_centre_tau() -> f64 {
-    4.0
+    8.0
 }
 
 impl Default for MovingFrameConfig {
@@ -140,21 +149,36 @@ pub struct Treadmill {
     /// Upper bound on v_ref, model m/s (the model's v_max: no drone flies faster).
     v_ref_max: f64,
     state: FrameMotion,
-    v_filtered: f64,
+    /// Where the speed filter starts when the flock starts to fly, model m/s.
+    cruise: f64,
+    /// `None` while the flock is not flying.
+    v_filtered: Option<f64>,
     last_s: Option<f64>,
 }
 
 impl Treadmill {
-    /// A still frame travelling along `theta_g_rad` once the flock flies.
-    pub fn new(cfg: MovingFrameConfig, theta_g_rad: f64, v_ref_max_mps: f64) -> Self {
+    /// A still frame travelling along `theta_g_rad` once the flock flies, from
+    /// `cruise_mps` (model m/s, the flock's expected speed: v*₀).
+    pub fn new(
+        cfg: MovingFrameConfig,
+        theta_g_rad: f64,
+        v_ref_max_mps: f64,
+        cruise_mps: f64,
+    ) -> Self {
+        let v_ref_max = v_ref_max_mps.max(0.0);
         Self {
             cfg,
-            v_ref_max: v_ref_max_mps.max(0.0),
+            v_ref_max,
             state: FrameMotion {
                 theta_g_rad,
                 ..FrameMotion::STILL
             },
-            v_filtered: 0.0,
+            cruise: if cruise_mps.is_finite() {
+                cruise_mps.clamp(0.0, v_ref_max)
+            } else {
+                0.0
+            },
+            v_filtered: None,
             last_s: None,
         }
     }
@@ -181,12 +205,13 @@ impl Treadmill {
         match flock {
             Some((mean, ahead)) if mean.is_finite() && ahead.is_finite() => {
                 let a = dt / (self.cfg.speed_tau_s + dt);
-                self.v_filtered += a * (mean - self.v_filtered);
-                let v = self.v_filtered + ahead / self.cfg.centre_tau_s;
+                let f = self.v_filtered.get_or_insert(self.cruise);
+                *f += a * (mean - *f);
+                let v = *f + ahead / self.cfg.centre_tau_s;
                 self.state.v_ref_mps = v.clamp(0.0, self.v_ref_max);
             }
             _ => {
-                self.v_filtered = 0.0;
+                self.v_filtered = None;
                 self.state.v_ref_mps = 0.0;
             }
         }
@@ -206,19 +231,24 @@ mod tests {
 
     #[test]
     fn the_frame_travels_at_the_flocks_speed_and_stops_with_it() {
-        let mut t = Treadmill::new(MovingFrameConfig::default(), 0.0, 2.0);
+        // the flock settles at 0.3 m/s, below the expected 0.42
+        let mut t = Treadmill::new(MovingFrameConfig::default(), 0.0, 2.0, 0.42);
         let mut now = 0.0;
-        t.step(now, Some((0.42, 0.0)));
-        for _ in 0..2000 {
+        let first = t.step(now, Some((0.3, 0.0)));
+        assert_eq!(
+            first.v_ref_mps, 0.42,
+            "the frame starts at the cruise speed"
+        );
+        for _ in 0..6000 {
             now += 0.01;
             // a flock kept at the centre: the frame must carry it at its own speed
-            t.step(now, Some((0.42, 0.0)));
+            t.step(now, Some((0.3, 0.0)));
         }
         let m = t.motion();
-        assert!((m.v_ref_mps - 0.42).abs() < 1e-6, "{m:?}");
-        // 20 s at 0.42 m/s, less the start-up lag of about v·τ
+        assert!((m.v_ref_mps - 0.3).abs() < 1e-4, "{m:?}");
+        // 60 s at 0.3 m/s, plus the start at 0.42 decaying with τ = 5 s: 0.12·5 = 0.6 m
         assert!(
-            (m.travelled_m - (8.4 - 0.42)).abs() < 0.05,
+            (m.travelled_m - (18.0 + 0.6)).abs() < 0.05,
             "travelled {}",
             m.travelled_m
         );
@@ -231,22 +261,22 @@ mod tests {
     #[test]
     fn a_flock_ahead_of_the_centre_is_brought_back_without_overshoot() {
         // lab centroid c: ċ = v̄ − v_ref; start 1 m ahead, flock at 0.4 m/s
-        let mut t = Treadmill::new(MovingFrameConfig::default(), 0.0, 2.0);
+        let mut t = Treadmill::new(MovingFrameConfig::default(), 0.0, 2.0, 0.4);
         let (mut c, mut now, dt) = (1.0_f64, 0.0, 0.01);
         let mut min_c = c;
-        for _ in 0..3000 {
+        for _ in 0..6000 {
             let m = t.step(now, Some((0.4, c)));
             c += (0.4 - m.v_ref_mps) * dt;
             min_c = min_c.min(c);
             now += dt;
         }
-        assert!(c.abs() < 0.01, "centroid still {c} m ahead after 30 s");
+        assert!(c.abs() < 0.01, "centroid still {c} m ahead after 60 s");
         assert!(min_c > -0.05, "overshot the centre by {} m", -min_c);
     }
 
     #[test]
     fn v_ref_never_runs_backward_or_beyond_the_fastest_drone() {
-        let mut t = Treadmill::new(MovingFrameConfig::default(), 0.0, 0.5);
+        let mut t = Treadmill::new(MovingFrameConfig::default(), 0.0, 0.5, 0.42);
         t.step(0.0, Some((0.4, -100.0)));
         assert_eq!(t.step(0.5, Some((0.4, -100.0))).v_ref_mps, 0.0);
         assert_eq!(t.step(1.0, Some((0.4, 100.0))).v_ref_mps, 0.5);
@@ -255,7 +285,7 @@ mod tests {
 
     #[test]
     fn extrapolation_between_stamps_meets_the_next_stamp() {
-        let mut t = Treadmill::new(MovingFrameConfig::default(), 0.3, 2.0);
+        let mut t = Treadmill::new(MovingFrameConfig::default(), 0.3, 2.0, 0.42);
         let mut prev = t.step(0.0, Some((0.4, 0.2)));
         for k in 1..500 {
             let now = k as f64 * 0.05;

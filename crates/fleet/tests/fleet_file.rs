@@ -1,9 +1,9 @@
 #[path = "support/refused.rs"]
 mod refused;
 
-use fleet::FleetFile;
+use fleet::{FleetFile, FrameMode};
 use refused::refused;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 fn repo(p: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -21,16 +21,46 @@ fn the_testbed_fleet_file_loads_with_five_drones() {
 
 #[test]
 fn every_fleet_file_in_config_loads() {
-    for name in ["fleet_testbed5.yaml", "fleet_v5_approx.yaml"] {
+    for (name, drones) in [
+        ("fleet_testbed5.yaml", 5),
+        ("fleet_v5_approx.yaml", 5),
+        ("fleet_flock11.yaml", 11),
+    ] {
         let f = FleetFile::load(&repo(&format!("config/{name}")))
             .unwrap_or_else(|e| panic!("{name}: {e:#}"));
-        assert_eq!(f.drones().len(), 5, "{name}");
+        assert_eq!(f.drones().len(), drones, "{name}");
+        // every shipped file flies a moving frame in a 4 m x 4 m x 2 m net, and starts in it
+        assert_eq!(f.lab.frame, FrameMode::Moving, "{name}");
+        let a = f.lab.arena.expect("arena");
+        assert_eq!((a.min, a.max), ([-2.0, -2.0, 0.0], [2.0, 2.0, 2.0]), "{name}");
+        for r in f.drones() {
+            let [x, y, _] = r.initial_position;
+            assert!(x.abs() < 2.0 && y.abs() < 2.0, "{name}: {} starts outside", r.name);
+        }
     }
     // The testbed file carries the V settings down to the model and the controller.
     let v = FleetFile::load(&repo("config/fleet_testbed5.yaml")).expect("valid");
-    assert_eq!(v.model.params.limits.accel_max, Some(1.5));
-    assert_eq!(v.controller.seat_target, Some(0.85));
-    assert_eq!(v.controller.rho, -4.0);
+    assert_eq!(v.model.params.limits.accel_max, Some(3.0));
+    assert_eq!(v.controller.seat_target, Some(0.9));
+    assert_eq!(v.controller.rho, -10.0);
+}
+
+#[test]
+fn the_older_geofence_key_still_reads_as_the_arena_and_a_moving_frame_needs_one() {
+    let text = std::fs::read_to_string(repo("config/fleet_testbed5.yaml")).expect("read");
+    let old = text.replace("  arena:\n", "  geofence:\n");
+    assert_ne!(old, text);
+    let f = FleetFile::from_yaml(&old, Path::new("old.yaml")).expect("geofence is an alias");
+    assert!(f.lab.arena.is_some());
+    let none = text.replace(
+        "  arena:\n    min: [-2.0, -2.0, 0.0]\n    max: [2.0, 2.0, 2.0]\n",
+        "",
+    );
+    assert_ne!(none, text);
+    let err = FleetFile::from_yaml(&none, Path::new("no_arena.yaml"))
+        .expect_err("moving without an arena");
+    let msg = err.to_string();
+    assert!(msg.contains("no_arena.yaml") && msg.contains("lab.frame"), "{msg}");
 }
 
 #[test]
@@ -202,12 +232,12 @@ const INVALID: &[(&str, &str, &str)] = &[
     (
         "height_above_geofence.yaml",
         "lab.flight_height_m",
-        "2 m is not inside the geofence's z range (0, 1.5) m",
+        "2 m is not inside the arena's z range (0, 1.5) m",
     ),
     (
         "height_on_geofence_floor.yaml",
         "lab.flight_height_m",
-        "not inside the geofence's z range (0.5, 1.5) m",
+        "not inside the arena's z range (0.5, 1.5) m",
     ),
 ];
 

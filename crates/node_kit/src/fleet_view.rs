@@ -238,7 +238,7 @@ impl FleetView {
     /// Takes the bridge's newest model frame (`/anseroids/model_frame`): poses from now on
     /// convert through it. An older or non-finite one is ignored.
     pub fn set_frame_motion(&mut self, m: FrameMotion) {
-        if m.is_finite() && m.stamp_s >= self.motion.stamp_s {
+        if m.is_finite() && m.stamp_s > self.motion.stamp_s {
             self.motion = m;
         }
     }
@@ -297,7 +297,9 @@ impl FleetView {
             return self.implausible(id, why, now);
         }
         // at the pose's own stamp: the frame moved on while it travelled
-        let (x, y, theta) = self.frame.lab_pose_to_model_at(&pose, &self.motion, stamp_s);
+        let (x, y, theta) = self
+            .frame
+            .lab_pose_to_model_at(&pose, &self.motion, stamp_s);
         let sample = PoseSample {
             stamp_s,
             pos: Vector2::new(x, y),
@@ -608,7 +610,7 @@ mod tests {
     fn a_drone_held_still_in_a_moving_frame_flies_at_the_frames_speed_in_the_model() {
         let mut v = FleetView::new(LabFrame::default(), cfg());
         v.set_frame_motion(FrameMotion {
-            stamp_s: 0.0,
+            stamp_s: 0.05,
             theta_g_rad: 0.0,
             travelled_m: 2.0,
             v_ref_mps: 0.4,
@@ -618,10 +620,13 @@ mod tests {
             v.on_pose("cf1", t, pose(0.5, 0.0, 0.0), t);
         }
         let s = v.state("cf1", 0.09).expect("fresh");
-        assert!((s.pos.x - (2.5 + 0.4 * 0.09)).abs() < 1e-12, "{s:?}");
+        assert!((s.pos.x - (2.5 + 0.4 * (0.09 - 0.05))).abs() < 1e-12, "{s:?}");
         assert!((s.speed.expect("speed") - 0.4).abs() < 1e-9);
         // an older frame message (a re-delivery) does not move the frame back
-        v.set_frame_motion(FrameMotion::STILL);
+        v.set_frame_motion(FrameMotion {
+            stamp_s: 0.01,
+            ..FrameMotion::STILL
+        });
         assert_eq!(v.frame_motion().travelled_m, 2.0);
     }
 }

@@ -153,11 +153,7 @@ fn draw_tracks(area: &Area<'_>, tr: &Tracks, style: &PlotStyle) -> Result<()> {
     let lw = legend_width(style, &entries).min(w / 3);
     let (plot_area, legend_area) = area.split_horizontally(w - lw);
 
-    let corners: Vec<(f64, f64)> = tr
-        .outline
-        .iter()
-        .flat_map(|&(lo, hi)| [lo, hi])
-        .collect();
+    let corners: Vec<(f64, f64)> = tr.outline.iter().flat_map(|&(lo, hi)| [lo, hi]).collect();
     let xs = tr
         .agents
         .iter()

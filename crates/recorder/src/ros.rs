@@ -44,7 +44,9 @@ impl<T: RosMessage + Stamped> Subs<T> {
 
     /// The one fleet-wide `topic` (latched: the newest message on joining too).
     fn fleet_wide(node: &mut RosNode, topic: &str) -> Result<Self, RosError> {
-        Ok(Self(vec![node.subscription::<T>(topic, &qos::latched(10))?]))
+        Ok(Self(
+            vec![node.subscription::<T>(topic, &qos::latched(10))?],
+        ))
     }
 
     fn drain(&self, rec: &mut Recorder) -> anyhow::Result<usize> {

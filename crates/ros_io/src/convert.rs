@@ -54,6 +54,36 @@ pub fn pose_to_msg(p: &Pose, stamp: Time) -> PoseStamped {
     }
 }
 
+/// [`FrameMotion`] → anseroids_msgs/ModelFrame (frame `world`, stamped at `m.stamp_s`).
+pub fn frame_to_msg(m: &FrameMotion, moving: bool) -> ModelFrame {
+    ModelFrame {
+        header: Header {
+            stamp: stamp(m.stamp_s),
+            frame_id: WORLD_FRAME_ID.to_owned(),
+        },
+        moving,
+        theta_g: m.theta_g_rad,
+        travelled: m.travelled_m,
+        v_ref: m.v_ref_mps,
+    }
+}
+
+/// anseroids_msgs/ModelFrame → [`FrameMotion`]; `None` for a non-finite field or an unset
+/// stamp (the frame's position is only known at a time).
+pub fn frame_from_msg(m: &ModelFrame) -> Option<FrameMotion> {
+    let st = &m.header.stamp;
+    if st.sec == 0 && st.nanosec == 0 {
+        return None;
+    }
+    let f = FrameMotion {
+        stamp_s: st.to_nanos() as f64 * 1e-9,
+        theta_g_rad: m.theta_g,
+        travelled_m: m.travelled,
+        v_ref_mps: m.v_ref,
+    };
+    f.is_finite().then_some(f)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -87,34 +117,29 @@ mod tests {
         m.pose.position.x = f64::NAN;
         assert_eq!(pose_from_msg(&m), Err(PoseError::NonFinite));
     }
-}
 
-/// [`FrameMotion`] → anseroids_msgs/ModelFrame (frame `world`, stamped at `m.stamp_s`).
-pub fn frame_to_msg(m: &FrameMotion, moving: bool) -> ModelFrame {
-    ModelFrame {
-        header: Header {
-            stamp: stamp(m.stamp_s),
-            frame_id: WORLD_FRAME_ID.to_owned(),
-        },
-        moving,
-        theta_g: m.theta_g_rad,
-        travelled: m.travelled_m,
-        v_ref: m.v_ref_mps,
+    #[test]
+    fn a_model_frame_survives_the_wire_and_a_bad_one_is_refused() {
+        let f = FrameMotion {
+            stamp_s: 1_700_000_000.25,
+            theta_g_rad: 0.1,
+            travelled_m: 12.5,
+            v_ref_mps: 0.42,
+        };
+        let m = frame_to_msg(&f, true);
+        assert!(m.moving);
+        let back = frame_from_msg(&m).expect("valid");
+        assert!((back.stamp_s - f.stamp_s).abs() < 1e-6);
+        assert_eq!((back.travelled_m, back.v_ref_mps), (12.5, 0.42));
+        let nan = ModelFrame {
+            v_ref: f64::NAN,
+            ..m.clone()
+        };
+        assert_eq!(frame_from_msg(&nan), None);
+        let unstamped = ModelFrame {
+            header: Header::default(),
+            ..m
+        };
+        assert_eq!(frame_from_msg(&unstamped), None);
     }
-}
-
-/// anseroids_msgs/ModelFrame → [`FrameMotion`]; `None` for a non-finite field or an unset
-/// stamp (the frame's position is only known at a time).
-pub fn frame_from_msg(m: &ModelFrame) -> Option<FrameMotion> {
-    let st = &m.header.stamp;
-    if st.sec == 0 && st.nanosec == 0 {
-        return None;
-    }
-    let f = FrameMotion {
-        stamp_s: st.to_nanos() as f64 * 1e-9,
-        theta_g_rad: m.theta_g,
-        travelled_m: m.travelled,
-        v_ref_mps: m.v_ref,
-    };
-    f.is_finite().then_some(f)
 }

@@ -208,7 +208,10 @@ impl PoseInputs {
                 .filter_map(|rx| {
                     let f = frame_from_msg(&rx.message);
                     if f.is_none() {
-                        tracing::warn!(topic = MODEL_FRAME_TOPIC, "model frame without a stamp or with a non-finite field: dropped");
+                        tracing::warn!(
+                            topic = MODEL_FRAME_TOPIC,
+                            "model frame without a stamp or with a non-finite field: dropped"
+                        );
                     }
                     f
                 })

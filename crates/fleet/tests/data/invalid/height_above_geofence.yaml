@@ -1,4 +1,4 @@
-# Expected: field `lab.flight_height_m`: 2 m is not inside the geofence's z range (0, 1.5) m.
+# Expected: field `lab.flight_height_m`: 2 m is not inside the arena's z range (0, 1.5) m.
 fleet: {name: bad, backend: mock}
 params: {b: 0.2, gamma: 124.0, omega_core: 6768.0, mu: 0.4, sigma: 0.26, kappa: 0.0, c1: 160000.0,
          c2: 5000.0, lift: 1870.0, upwash_gain: 0.01, v_min: 0.01, v_max: 2.0, omega_max: 1.0}
