@@ -1,6 +1,7 @@
 # The paper's 11-agent Crazyswarm run (Sec. V-C, Fig. 5) through the ROS 2 node graph: 11
 # Crazyflies line abreast, the controller of config/flock11.yaml, in a 4 m x 4 m net with the
-# model frame moving (lab.frame) and the model scaled 0.7 into the lab (lab.scale).
+# model frame moving (lab.frame) and the model scaled 0.7 into the lab (lab.scale). The
+# initial x offsets are config/flock11.yaml's seed-2 jitter, scaled.
 #   cargo run --release -- launch config/fleet_flock11.yaml --duration 60
 # README ("11 drones through the graph") has its measured V rate.
 fleet:
@@ -29,7 +30,7 @@ controller:
   rho: -4.0
   solver: clarabel
   neighbour_speed: measured
-  horizon_s: 0.75
+  horizon_s: 0.5
   seat_target: 0.85
 lab:
   # 11 drones 0.5 model m apart span 5 m: at 0.7 lab m per model m the line abreast is 3.5 m
@@ -54,17 +55,17 @@ mock:
 # `crazyflies:` at its own file instead, see config/crazyflies_lab.yaml)
 fileversion: 3
 robots:
-  cf1: {enabled: true, uri: "radio://0/80/2M/E7E7E7E701", initial_position: [0.004, -1.75, 0.0], type: cf21}
-  cf2: {enabled: true, uri: "radio://0/80/2M/E7E7E7E702", initial_position: [-0.003, -1.4, 0.0], type: cf21}
-  cf3: {enabled: true, uri: "radio://0/80/2M/E7E7E7E703", initial_position: [0.002, -1.05, 0.0], type: cf21}
-  cf4: {enabled: true, uri: "radio://0/80/2M/E7E7E7E704", initial_position: [-0.004, -0.7, 0.0], type: cf21}
-  cf5: {enabled: true, uri: "radio://0/80/2M/E7E7E7E705", initial_position: [0.001, -0.35, 0.0], type: cf21}
-  cf6: {enabled: true, uri: "radio://0/80/2M/E7E7E7E706", initial_position: [-0.002, 0.0, 0.0], type: cf21}
-  cf7: {enabled: true, uri: "radio://0/90/2M/E7E7E7E707", initial_position: [0.003, 0.35, 0.0], type: cf21}
-  cf8: {enabled: true, uri: "radio://0/90/2M/E7E7E7E708", initial_position: [-0.001, 0.7, 0.0], type: cf21}
-  cf9: {enabled: true, uri: "radio://0/90/2M/E7E7E7E709", initial_position: [0.004, 1.05, 0.0], type: cf21}
-  cf10: {enabled: true, uri: "radio://0/90/2M/E7E7E7E70A", initial_position: [-0.003, 1.4, 0.0], type: cf21}
-  cf11: {enabled: true, uri: "radio://0/90/2M/E7E7E7E70B", initial_position: [0.002, 1.75, 0.0], type: cf21}
+  cf1: {enabled: true, uri: "radio://0/80/2M/E7E7E7E701", initial_position: [0.00034, -1.75, 0.0], type: cf21}
+  cf2: {enabled: true, uri: "radio://0/80/2M/E7E7E7E702", initial_position: [0.0025, -1.4, 0.0], type: cf21}
+  cf3: {enabled: true, uri: "radio://0/80/2M/E7E7E7E703", initial_position: [0.00123, -1.05, 0.0], type: cf21}
+  cf4: {enabled: true, uri: "radio://0/80/2M/E7E7E7E704", initial_position: [-0.00338, -0.7, 0.0], type: cf21}
+  cf5: {enabled: true, uri: "radio://0/80/2M/E7E7E7E705", initial_position: [-0.0019, -0.35, 0.0], type: cf21}
+  cf6: {enabled: true, uri: "radio://0/80/2M/E7E7E7E706", initial_position: [0.00332, 0.0, 0.0], type: cf21}
+  cf7: {enabled: true, uri: "radio://0/90/2M/E7E7E7E707", initial_position: [0.00213, 0.35, 0.0], type: cf21}
+  cf8: {enabled: true, uri: "radio://0/90/2M/E7E7E7E708", initial_position: [-0.00279, 0.7, 0.0], type: cf21}
+  cf9: {enabled: true, uri: "radio://0/90/2M/E7E7E7E709", initial_position: [0.00258, 1.05, 0.0], type: cf21}
+  cf10: {enabled: true, uri: "radio://0/90/2M/E7E7E7E70A", initial_position: [0.00247, 1.4, 0.0], type: cf21}
+  cf11: {enabled: true, uri: "radio://0/90/2M/E7E7E7E70B", initial_position: [0.00054, 1.75, 0.0], type: cf21}
 robot_types:
   cf21:
     motion_capture: {tracking: librigidbodytracker, marker: default_single_marker, dynamics: default}

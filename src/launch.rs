@@ -772,7 +772,7 @@ fn lab_report(fleet: &FleetFile, flight: &replay::Flight) -> serde_json::Value {
         "used_m": flight.lab_extent.map(corners),
         "inside_arena": inside,
         "frame_travelled_m": flight.frame_last.map(|f| mm(f.travelled_m)),
-        "v_ref_final_mps": flight.frame_last.map(|f| mm(f.v_ref_mps)),
+        "v_ref_mean_mps": flight.frame_last.map(|f| mm(f.v_ref_mps)),
     })
 }
 

@@ -92,3 +92,30 @@ fn a_moving_frame_flies_the_same_formation_as_a_fixed_one_inside_the_arena() {
     eprintln!("worst seat difference: {worst:.3} of mu or b");
     assert!(worst < 0.35, "the seats differ by {worst:.2} of μ or b");
 }
+
+#[test]
+fn the_papers_eleven_drones_form_a_v_through_the_graphs_logic_inside_the_arena() {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/fleet_flock11.yaml");
+    let f = FleetFile::load(&p).expect("flock11 fleet file loads");
+    let flight = inproc::fly(&f, 60.0).expect("in-process flight");
+    let arena = f.lab.arena.expect("arena");
+    let worst = flight
+        .lab
+        .values()
+        .flatten()
+        .map(|(_, p)| (p.x.abs() - arena.max[0]).max(p.y.abs() - arena.max[1]))
+        .fold(f64::MIN, f64::max);
+    eprintln!("closest to the net: {:.3} m inside", -worst);
+    assert!(worst <= 0.0, "a drone flew {worst:.3} m outside the arena");
+    let r = inproc::summarise(&f, flight).expect("summary");
+    let s = &r.summary;
+    eprintln!(
+        "flock11 in-process: {:?} from {:?} s, lead {:?} m, steady {:?}, closest {:.3} m",
+        s.final_shape,
+        s.emergence_time_s,
+        s.leader_travel_at_emergence_m,
+        s.speed_steady_share_min,
+        s.min_separation_m
+    );
+    assert_eq!(s.final_shape, Shape::V, "{s:?}");
+}

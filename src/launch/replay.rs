@@ -87,7 +87,8 @@ pub struct Flight {
     /// The box every drone's lab pose stayed inside over the formation window, m
     /// (min, max corners); `None` without poses.
     pub lab_extent: Option<([f64; 3], [f64; 3])>,
-    /// The model frame as last published in the window (`None`: no frame topic in the bag).
+    /// The model frame as last published in the window, with `v_ref_mps` its mean over the
+    /// window (`None`: no frame topic in the bag).
     pub frame_last: Option<FrameMotion>,
     /// Whether the bridge said its frame moves.
     pub frame_moving: bool,
@@ -253,8 +254,16 @@ pub fn read_flight(dir: &std::path::Path, fleet: &FleetFile) -> Result<Flight, R
     };
     let mut lab_tracks: BTreeMap<String, Vec<(f64, f64, f64)>> = BTreeMap::new();
     let mut lab_extent: Option<([f64; 3], [f64; 3])> = None;
-    let stop_s = t_stop as f64 * 1e-9;
-    let frame_last = frames.iter().rev().find(|f| f.stamp_s <= stop_s).copied();
+    let (start_s, stop_s) = (t0_ns as f64 * 1e-9, t_stop as f64 * 1e-9);
+    let in_window: Vec<&FrameMotion> = frames
+        .iter()
+        .filter(|f| start_s <= f.stamp_s && f.stamp_s < stop_s)
+        .collect();
+    // the frame stops in the tick the fleet lands: its speed over the window is the mean
+    let frame_last = in_window.last().map(|f| FrameMotion {
+        v_ref_mps: in_window.iter().map(|f| f.v_ref_mps).sum::<f64>() / in_window.len() as f64,
+        ..**f
+    });
     let timeout_ns = (fleet.fleet.pose_timeout_s * 1e9) as u64;
     let separation_guard = streams
         .iter()

@@ -43,8 +43,9 @@ pub enum FrameMode {
 /// tracks a velocity setpoint with a lag (≈ 0.2 s for a Crazyflie), so a change of v_ref at
 /// rate a moves every drone's model velocity off its command by ≈ lag·a at once; the
 /// controllers see it, change their speeds together, and a fast v_ref would follow them into
-/// an oscillation (measured in-process: with a 1 s time constant from rest the 5-drone V never
-/// formed; from v*₀ with 5 s it forms as in a fixed frame).
+/// an oscillation. Measured in-process (`tests/inproc_frame.rs`): from rest with a 1 s time
+/// constant the 5-drone V never formed; from v*₀ with 5 s it did, the 11-drone one only with
+/// 10 s (and the centring at 15 s).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MovingFrameConfig {
@@ -60,10 +61,10 @@ pub struct MovingFrameConfig {
 }
 
 fn default_speed_tau() -> f64 {
-    5.0
+    10.0
 }
 fn default_centre_tau() -> f64 {
-    8.0
+    15.0
 }
 
 impl Default for MovingFrameConfig {
@@ -239,16 +240,16 @@ mod tests {
             first.v_ref_mps, 0.42,
             "the frame starts at the cruise speed"
         );
-        for _ in 0..6000 {
+        for _ in 0..12000 {
             now += 0.01;
             // a flock kept at the centre: the frame must carry it at its own speed
             t.step(now, Some((0.3, 0.0)));
         }
         let m = t.motion();
         assert!((m.v_ref_mps - 0.3).abs() < 1e-4, "{m:?}");
-        // 60 s at 0.3 m/s, plus the start at 0.42 decaying with τ = 5 s: 0.12·5 = 0.6 m
+        // 120 s at 0.3 m/s, plus the start at 0.42 decaying with τ = 10 s: 0.12·10 m
         assert!(
-            (m.travelled_m - (18.0 + 0.6)).abs() < 0.05,
+            (m.travelled_m - (36.0 + 1.2)).abs() < 0.05,
             "travelled {}",
             m.travelled_m
         );
@@ -264,13 +265,13 @@ mod tests {
         let mut t = Treadmill::new(MovingFrameConfig::default(), 0.0, 2.0, 0.4);
         let (mut c, mut now, dt) = (1.0_f64, 0.0, 0.01);
         let mut min_c = c;
-        for _ in 0..6000 {
+        for _ in 0..12000 {
             let m = t.step(now, Some((0.4, c)));
             c += (0.4 - m.v_ref_mps) * dt;
             min_c = min_c.min(c);
             now += dt;
         }
-        assert!(c.abs() < 0.01, "centroid still {c} m ahead after 60 s");
+        assert!(c.abs() < 0.01, "centroid still {c} m ahead after 120 s");
         assert!(min_c > -0.05, "overshot the centre by {} m", -min_c);
     }
 
