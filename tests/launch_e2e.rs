@@ -18,7 +18,7 @@ const SUITE: [&str; 6] = [
     "health",
 ];
 const DRONES: [&str; 5] = ["cf1", "cf2", "cf3", "cf4", "cf5"];
-/// Formation flight time, s (the V forms in ~12 s and must hold to the end).
+/// Formation flight time, s (the V forms in ~5 s and must hold to the end).
 const FORMATION_S: f64 = 30.0;
 /// Flights allowed for the V: one, and two more if the first ends otherwise.
 const V_FLIGHTS: usize = 3;
@@ -176,6 +176,14 @@ fn launch_testbed5_records_every_topic_writes_the_summary_and_flies_a_v() {
             topics.push(t);
         }
     }
+    // The moving frame's state is in the bag (a bag turns back into model poses by itself).
+    let frames = bag
+        .topic_message_count(fleet::MODEL_FRAME_TOPIC)
+        .unwrap_or(0);
+    assert!(
+        frames as f64 > 0.8 * 100.0 * FORMATION_S,
+        "only {frames} model frame messages"
+    );
     // Poses at ~100 Hz over at least the formation time.
     let poses = bag.topic_message_count("/cf1/pose").unwrap();
     assert!(
@@ -217,6 +225,21 @@ fn launch_testbed5_records_every_topic_writes_the_summary_and_flies_a_v() {
         summary["min_separation_m"].as_f64().unwrap() > 0.2,
         "{summary}"
     );
+    // The whole formation inside the lab's 4 m net, from every drone's recorded lab pose,
+    // while the model frame carried the flock on (30 s at ~0.42 m/s).
+    let lab = &summary["lab"];
+    assert_eq!(lab["frame"], "moving", "{lab}");
+    assert_eq!(lab["inside_arena"], true, "a drone left the arena: {lab}");
+    for k in 0..2 {
+        let (lo, hi) = (
+            lab["used_m"]["min"][k].as_f64().unwrap(),
+            lab["used_m"]["max"][k].as_f64().unwrap(),
+        );
+        assert!(-2.0 <= lo && hi <= 2.0, "axis {k}: {lo}..{hi} m: {lab}");
+    }
+    let travelled = lab["frame_travelled_m"].as_f64().unwrap();
+    assert!(travelled > 0.6 * 0.42 * FORMATION_S, "{lab}");
+    assert!(out.join("lab_tracks.png").is_file(), "no lab_tracks.png");
     assert!(out.join("trajectory.csv").is_file());
     assert!(
         std::fs::read_dir(&out)

@@ -379,6 +379,12 @@ pub(crate) fn run_bridge(fleet: &FleetFile, opts: BridgeRosOptions) -> anyhow::R
     if cs2 {
         tracing::info!(?style, "crazyswarm2 services in this request/reply mapping");
     }
+    if backend == BackendKind::Crazyswarm2 {
+        // not refused: a lab may run its server from another file; said before take-off
+        for gap in &fleet.registry.crazyswarm2_gaps {
+            tracing::warn!(file = %fleet.path.display(), "crazyswarm2 would need: {gap}");
+        }
+    }
     let (node, (topics, eps)) = build_node("/", "fleet_bridge", move |node| {
         endpoints(node, &setup_ids, cs2, style, &|| wd.progress())
     })
