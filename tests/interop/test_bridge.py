@@ -207,6 +207,13 @@ def test_bridge_against_rclpy_crazyswarm2_server(crazyswarm2_fleet):
             VelocityWorld, f"/{d}/cmd_velocity_world", on_vel(d), 500 if judged else 10
         )
         pubs[d] = node.create_publisher(PoseStamped, f"/{d}/pose", 10)
+    # the moving model frame (the shipped fleet files fly lab.frame: moving), latched
+    from anseroids_msgs.msg import ModelFrame
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+    frames = []
+    latched = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    streams.create_subscription(ModelFrame, "/anseroids/model_frame", frames.append, latched)
     cmd = node.create_publisher(Twist, "/cf1/cmd_vel", 10)
     cmd2 = node.create_publisher(Twist, "/cf2/cmd_vel", 10)  # cf2 flies too (no watchdog land)
     status_pubs = {d: node.create_publisher(Status, f"/{d}/status", 10) for d in DRONES}
@@ -252,7 +259,13 @@ def test_bridge_against_rclpy_crazyswarm2_server(crazyswarm2_fleet):
         # take-off 2 s + settle 0.5 s, then formation: cf1 streams VelocityWorld
         assert _wait(lambda: len(vel["cf1"]) >= 20, 15), f"no VelocityWorld for cf1\n{bridge.log()}"
         m = vel["cf1"][-1]
-        assert abs(m.vel.x - V * math.cos(YAW)) < 1e-3, m
+        # lab velocity = the model command along the drone's yaw, less the frame's v_ref along
+        # θ_g = 0 (which the bridge published through our interface package to rclpy)
+        assert frames, f"no /anseroids/model_frame\n{bridge.log()}"
+        f = frames[-1]
+        assert f.moving and f.header.frame_id == "world" and f.theta_g == 0.0, f
+        assert 0.3 < f.v_ref < 0.5, f"v_ref starts at v*0 = 0.42 m/s: {f}"
+        assert abs(m.vel.x - (V * math.cos(YAW) - f.v_ref)) < 5e-3, (m, f)
         assert abs(m.vel.y - V * math.sin(YAW)) < 1e-3, m
         assert abs(m.vel.z) < 1e-3, "at flight height: no climb"
         # crazyswarm2 cflib convention: deg/s, CCW positive

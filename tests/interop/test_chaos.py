@@ -248,7 +248,8 @@ def _chaos_flight(tmp_path: Path, attempt: int) -> str:
     if emerged is not None and emerged <= LAST_FAULT_S:
             print(f"final shape {shape}, held from {emerged} s through the last fault")
     else:
-        print(f"final shape {shape}, re-formed at {emerged} s ({emerged and emerged - LAST_FAULT_S:.1f} s after the last fault)")
+        after = "never" if emerged is None else f"{emerged - LAST_FAULT_S:.1f} s after the last fault"
+        print(f"final shape {shape}, re-formed at {emerged} s ({after})")
     return shape
 
 

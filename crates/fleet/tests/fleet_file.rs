@@ -32,10 +32,18 @@ fn every_fleet_file_in_config_loads() {
         // every shipped file flies a moving frame in a 4 m x 4 m x 2 m net, and starts in it
         assert_eq!(f.lab.frame, FrameMode::Moving, "{name}");
         let a = f.lab.arena.expect("arena");
-        assert_eq!((a.min, a.max), ([-2.0, -2.0, 0.0], [2.0, 2.0, 2.0]), "{name}");
+        assert_eq!(
+            (a.min, a.max),
+            ([-2.0, -2.0, 0.0], [2.0, 2.0, 2.0]),
+            "{name}"
+        );
         for r in f.drones() {
             let [x, y, _] = r.initial_position;
-            assert!(x.abs() < 2.0 && y.abs() < 2.0, "{name}: {} starts outside", r.name);
+            assert!(
+                x.abs() < 2.0 && y.abs() < 2.0,
+                "{name}: {} starts outside",
+                r.name
+            );
         }
     }
     // The testbed file carries the V settings down to the model and the controller.
@@ -60,7 +68,10 @@ fn the_older_geofence_key_still_reads_as_the_arena_and_a_moving_frame_needs_one(
     let err = FleetFile::from_yaml(&none, Path::new("no_arena.yaml"))
         .expect_err("moving without an arena");
     let msg = err.to_string();
-    assert!(msg.contains("no_arena.yaml") && msg.contains("lab.frame"), "{msg}");
+    assert!(
+        msg.contains("no_arena.yaml") && msg.contains("lab.frame"),
+        "{msg}"
+    );
 }
 
 #[test]

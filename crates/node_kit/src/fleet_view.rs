@@ -620,7 +620,10 @@ mod tests {
             v.on_pose("cf1", t, pose(0.5, 0.0, 0.0), t);
         }
         let s = v.state("cf1", 0.09).expect("fresh");
-        assert!((s.pos.x - (2.5 + 0.4 * (0.09 - 0.05))).abs() < 1e-12, "{s:?}");
+        assert!(
+            (s.pos.x - (2.5 + 0.4 * (0.09 - 0.05))).abs() < 1e-12,
+            "{s:?}"
+        );
         assert!((s.speed.expect("speed") - 0.4).abs() < 1e-9);
         // an older frame message (a re-delivery) does not move the frame back
         v.set_frame_motion(FrameMotion {
