@@ -111,9 +111,10 @@ fn cs2_endpoints(
 }
 
 impl RosCs2Transport {
-    /// Find every drone's four services ([`discover`]: round-robin, backoff, a report per
-    /// missing drone); a drone not found by the deadline stays not ready, so it never connects
-    /// and is never commanded. Returns how many were found.
+    /// Find every drone's four services and a subscriber on its `cmd_velocity_world`
+    /// ([`discover`]: round-robin, backoff, a report per missing drone naming what is
+    /// missing); a drone not found by the deadline stays not ready, so it never connects,
+    /// never takes off and is never commanded. Returns how many were found.
     fn discover(&mut self, node: &RosNode, policy: &DiscoveryPolicy, progress: &dyn Fn()) -> usize {
         let mut drones = lock(&self.drones);
         let ids: Vec<DroneId> = drones.keys().cloned().collect();
@@ -140,7 +141,17 @@ impl RosCs2Transport {
                 check(
                     node.wait_for_service(&io.emergency, slice).is_ok(),
                     "emergency",
-                )
+                )?;
+                // Setpoints nobody reads: the drone would take off and never move.
+                let topic = format!("/{id}/cmd_velocity_world");
+                match node.has_remote_reader(&topic) {
+                    true => Ok(()),
+                    false => Err(format!(
+                        "{topic} has no subscriber: crazyswarm2 subscribes to it from 1.0.4 on \
+                         (cflib and cpp backends; its sim backend never does), update \
+                         crazyswarm2 or run another backend"
+                    )),
+                }
             },
             || signal_count() > 0,
         );

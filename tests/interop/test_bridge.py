@@ -342,6 +342,59 @@ def test_bridge_against_rclpy_crazyswarm2_server(crazyswarm2_fleet):
         ros.close()
 
 
+def test_a_server_without_cmd_velocity_world_keeps_that_drone_on_the_ground_and_names_the_topic(crazyswarm2_fleet):
+    """crazyswarm2's sim backend (and servers before 1.0.4) offer the services but never
+    subscribe to cmd_velocity_world: the drone would take off and never move."""
+    from crazyflie_interfaces.msg import VelocityWorld
+    from crazyflie_interfaces.srv import Land, NotifySetpointsStop, Takeoff
+    from geometry_msgs.msg import PoseStamped
+    from std_srvs.srv import Empty
+
+    domain = _domain(2)
+    ros = Ros(domain, "fake_crazyswarm2_no_setpoints")
+    node = ros.node
+    takeoffs = []
+
+    def on_takeoff(drone):
+        def h(request, response):
+            takeoffs.append(drone)
+            return response
+
+        return h
+
+    pubs = {}
+    for d in DRONES:
+        node.create_service(Takeoff, f"/{d}/takeoff", on_takeoff(d))
+        node.create_service(Land, f"/{d}/land", lambda req, resp: resp)
+        node.create_service(NotifySetpointsStop, f"/{d}/notify_setpoints_stop", lambda req, resp: resp)
+        node.create_service(Empty, f"/{d}/emergency", lambda req, resp: resp)
+        if d != "cf3":  # cf3's server has no setpoint subscriber
+            node.create_subscription(VelocityWorld, f"/{d}/cmd_velocity_world", lambda m: None, 10)
+        pubs[d] = node.create_publisher(PoseStamped, f"/{d}/pose", 10)
+    stop = threading.Event()
+
+    def pump():
+        while not stop.is_set():
+            for i, d in enumerate(DRONES):
+                pubs[d].publish(_pose_msg(0.0, -1.0 + 0.5 * i, 0.0, 0.0))
+            time.sleep(0.05)
+
+    threading.Thread(target=pump, daemon=True).start()
+    bridge = Proc([_binary("fleet_bridge"), "--fleet", crazyswarm2_fleet, "--wait-services", "6"], domain)
+    try:
+        assert bridge.ready.wait(40), f"bridge not ready; rc={bridge.p.poll()} log:\n{bridge.log()}"
+        assert _wait(lambda: {"cf1", "cf2", "cf4", "cf5"} <= set(takeoffs), 15), f"{takeoffs}\n{bridge.log()}"
+        time.sleep(1.0)
+        assert "cf3" not in takeoffs, "a drone whose setpoints nobody reads must stay on the ground"
+        log = "".join(bridge.err)
+        assert "/cf3/cmd_velocity_world has no subscriber" in log, log[-3000:]
+        assert "1.0.4" in log and "stays on the ground" in log, log[-3000:]
+    finally:
+        stop.set()
+        bridge.close()
+        ros.close()
+
+
 def test_mock_fleet_takes_off_moves_and_holds():
     from crazyflie_interfaces.msg import VelocityWorld
     from crazyflie_interfaces.srv import Takeoff

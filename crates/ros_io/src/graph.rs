@@ -1,5 +1,5 @@
-//! Graph discovery: the writers other participants announced, read from the node's own DDS
-//! participant. A second participant per process, just to list topics, would double the
+//! Graph discovery: the writers and readers other participants announced, read from the
+//! node's own DDS participant. A second participant per process, just to list topics, would double the
 //! discovery traffic and threads and add one more way into the RustDDS start-up deadlock.
 
 use crate::RosNode;
@@ -37,5 +37,18 @@ impl RosNode {
                 type_name: w.publication_topic_data.type_name,
             })
             .collect()
+    }
+
+    /// Whether another participant has announced a subscriber (DDS reader) on the ROS topic
+    /// `topic` (e.g. `/cf1/cmd_velocity_world`), from the same discovery database.
+    pub fn has_remote_reader(&self, topic: &str) -> bool {
+        use ros2_client::dds::rustdds::RTPSEntity as _;
+        let dp = self.context.domain_participant();
+        let own = dp.guid().prefix;
+        let dds_topic = format!("rt{topic}");
+        dp.discovered_readers().into_iter().any(|r| {
+            r.reader_proxy.remote_reader_guid.prefix != own
+                && r.subscription_topic_data.topic_name == dds_topic
+        })
     }
 }
