@@ -13,6 +13,7 @@
 use std::collections::BTreeMap;
 
 use anseroid_node::logic::{AnseroidLogic, TickOutput, WakeInput};
+use anseroid_node::ros::twist;
 use crazyswarm2::sim::MockConfig;
 use crazyswarm2::DroneId;
 use fleet::{FleetFile, Pose};
@@ -20,7 +21,6 @@ use fleet_bridge::backend::MockFleet;
 use fleet_bridge::config::bridge_config_from_fleet;
 use fleet_bridge::node::{BridgeNode, RunOptions};
 use fleet_bridge::supervisor::Bridge;
-use msg::geometry_msgs::msg::{Twist, Vector3};
 use sim::recorded::{RecordedAgent, Sample};
 use wake_sim_node::logic::WakeLogic;
 
@@ -77,7 +77,6 @@ pub fn fly(fleet: &FleetFile, formation_s: f64) -> Result<InprocFlight, InprocEr
     let dt = fleet.dt();
     // a wall-clock-like origin: stamps must be positive, as on the wire
     let t0 = 1_000.0;
-    let mut formation_start: Option<f64> = None;
     let mut travelled = 0.0;
     bridge.start(t0);
     let max_steps = ((formation_s + 30.0) / dt).ceil() as u64;
@@ -100,23 +99,13 @@ pub fn fly(fleet: &FleetFile, formation_s: f64) -> Result<InprocFlight, InprocEr
                 let _ = c.on_wake(WakeInput { fields: w.fields }, now);
             }
         }
-        let flying = formation_start.map(|s| now - s);
+        let flying = bridge.formation_since().map(|s| now - s);
         for (id, c) in ctrls.iter_mut() {
             let TickOutput::Command(out) = c.tick(now) else {
                 continue;
             };
             let cmd = out.step.command;
-            let twist = Twist {
-                linear: Vector3 {
-                    x: cmd.v,
-                    ..Vector3::default()
-                },
-                angular: Vector3 {
-                    z: cmd.omega,
-                    ..Vector3::default()
-                },
-            };
-            bridge.on_twist(&DroneId::new(id.clone()), &twist, Some(id), now);
+            bridge.on_twist(&DroneId::new(id.clone()), &twist(&out), Some(id), now);
             if let (Some(t), Some(own)) = (flying, c.own_state(now)) {
                 samples.entry(id.clone()).or_default().push(Sample {
                     t,
@@ -145,16 +134,13 @@ pub fn fly(fleet: &FleetFile, formation_s: f64) -> Result<InprocFlight, InprocEr
                 c.on_frame_motion(frame);
             }
         }
-        if out.report.all_up && formation_start.is_none() {
-            formation_start = Some(now);
-        }
         let landing = out.report.drones.iter().any(|d| {
             !matches!(
                 d.phase,
                 fleet_bridge::sequencer::FlightPhase::Formation { .. }
             )
         });
-        if out.exit.is_some() || (formation_start.is_some() && landing) {
+        if out.exit.is_some() || (bridge.formation_since().is_some() && landing) {
             break;
         }
     }

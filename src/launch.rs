@@ -704,10 +704,11 @@ pub fn summarise(
         "emergency_stop_s": flight.emergency_stop_s,
         "bridge": flight.faults,
     });
-    let lab = lab_report(fleet, &flight);
-    if let Some(line) = lab_line(&lab) {
+    let lab_report = LabReport::of(fleet, &flight);
+    if let Some(line) = lab_report.line() {
         say(&line);
     }
+    let lab = serde_json::to_value(&lab_report)?;
     let mut summary = serde_json::to_value(&result.summary)?;
     if let Some(m) = summary.as_object_mut() {
         m.insert("lab".into(), lab.clone());
@@ -754,65 +755,85 @@ fn mm(v: f64) -> f64 {
     (v * 1000.0).round() / 1000.0
 }
 
-/// summary.json's `lab`: the frame, the arena, the box the drones' lab poses actually used over
-/// the formation, whether it stayed inside, and how far a moving frame travelled.
-fn lab_report(fleet: &FleetFile, flight: &replay::Flight) -> serde_json::Value {
-    let corners =
-        |(lo, hi): ([f64; 3], [f64; 3])| serde_json::json!({"min": lo.map(mm), "max": hi.map(mm)});
-    let arena = fleet.lab.arena.map(|g| (g.min, g.max));
-    let inside = match (arena, flight.lab_extent) {
-        (Some((a_lo, a_hi)), Some((lo, hi))) => {
-            serde_json::json!((0..3).all(|i| lo[i] >= a_lo[i] && hi[i] <= a_hi[i]))
-        }
-        _ => serde_json::Value::Null,
-    };
-    serde_json::json!({
-        "frame": fleet.lab.frame,
-        "arena_m": arena.map(corners),
-        "used_m": flight.lab_extent.map(corners),
-        "inside_arena": inside,
-        "frame_travelled_m": flight.frame_last.map(|f| mm(f.travelled_m)),
-        "v_ref_mean_mps": flight.frame_last.map(|f| mm(f.v_ref_mps)),
-    })
+/// An axis-aligned box in the lab, m (ENU).
+#[derive(Debug, Clone, Copy, serde::Serialize)]
+struct LabBox {
+    min: [f64; 3],
+    max: [f64; 3],
 }
 
-/// The headline's line on where in the lab the flight went.
-fn lab_line(lab: &serde_json::Value) -> Option<String> {
-    let used = lab.get("used_m")?;
-    let span = |k: usize| -> Option<String> {
-        let lo = used["min"][k].as_f64()?;
-        let hi = used["max"][k].as_f64()?;
-        Some(format!("{lo:.2}..{hi:.2}"))
-    };
-    let arena = match &lab["arena_m"] {
-        serde_json::Value::Null => "no arena set".to_string(),
-        a => format!(
-            "arena x {:.1}..{:.1}, y {:.1}..{:.1}, z {:.1}..{:.1} m, {}",
-            a["min"][0].as_f64()?,
-            a["max"][0].as_f64()?,
-            a["min"][1].as_f64()?,
-            a["max"][1].as_f64()?,
-            a["min"][2].as_f64()?,
-            a["max"][2].as_f64()?,
-            if lab["inside_arena"] == true {
-                "every pose inside"
-            } else {
-                "LEFT THE ARENA"
-            }
-        ),
-    };
-    let travelled = lab["frame_travelled_m"]
-        .as_f64()
-        .map_or(String::new(), |d| {
+impl LabBox {
+    fn new((lo, hi): ([f64; 3], [f64; 3])) -> Self {
+        Self {
+            min: lo.map(mm),
+            max: hi.map(mm),
+        }
+    }
+
+    fn contains(&self, other: &LabBox) -> bool {
+        (0..3).all(|i| other.min[i] >= self.min[i] && other.max[i] <= self.max[i])
+    }
+}
+
+/// summary.json's `lab`: the frame, the arena, the box the drones' lab poses actually used over
+/// the formation, whether it stayed inside, and how far (model m) and how fast (model m/s) a
+/// moving frame went.
+#[derive(Debug, Clone, serde::Serialize)]
+struct LabReport {
+    frame: fleet::FrameMode,
+    arena_m: Option<LabBox>,
+    used_m: Option<LabBox>,
+    inside_arena: Option<bool>,
+    frame_travelled_m: Option<f64>,
+    v_ref_mean_mps: Option<f64>,
+}
+
+impl LabReport {
+    fn of(fleet: &FleetFile, flight: &replay::Flight) -> Self {
+        let arena_m = fleet.lab.arena.map(|g| LabBox::new((g.min, g.max)));
+        let used_m = flight.lab_extent.map(LabBox::new);
+        Self {
+            frame: fleet.lab.frame,
+            arena_m,
+            used_m,
+            inside_arena: arena_m.zip(used_m).map(|(a, u)| a.contains(&u)),
+            frame_travelled_m: flight.frame_last.map(|f| mm(f.travelled_m)),
+            v_ref_mean_mps: flight.frame_last.map(|f| mm(f.v_ref_mps)),
+        }
+    }
+
+    /// The headline's line on where in the lab the flight went.
+    fn line(&self) -> Option<String> {
+        let u = self.used_m?;
+        let span = |k: usize| format!("{:.2}..{:.2}", u.min[k], u.max[k]);
+        let arena = match (self.arena_m, self.inside_arena) {
+            (Some(a), inside) => format!(
+                "arena x {:.1}..{:.1}, y {:.1}..{:.1}, z {:.1}..{:.1} m, {}",
+                a.min[0],
+                a.max[0],
+                a.min[1],
+                a.max[1],
+                a.min[2],
+                a.max[2],
+                if inside == Some(true) {
+                    "every pose inside"
+                } else {
+                    "LEFT THE ARENA"
+                }
+            ),
+            (None, _) => "no arena set".to_string(),
+        };
+        let travelled = self.frame_travelled_m.map_or(String::new(), |d| {
             format!("; the model frame travelled {d:.1} m")
         });
-    Some(format!(
-        "lab ({} frame): drones used x {}, y {}, z {} m; {arena}{travelled}",
-        lab["frame"].as_str().unwrap_or("?"),
-        span(0)?,
-        span(1)?,
-        span(2)?,
-    ))
+        Some(format!(
+            "lab ({} frame): drones used x {}, y {}, z {} m; {arena}{travelled}",
+            self.frame.as_str(),
+            span(0),
+            span(1),
+            span(2),
+        ))
+    }
 }
 
 /// lab_tracks.png: every drone's lab track over the formation, inside the arena's outline.
@@ -846,9 +867,7 @@ fn plot_lab_tracks(path: &Path, fleet: &FleetFile, flight: &replay::Flight) -> a
     let title = format!(
         "{}: lab tracks ({} frame) in the arena",
         fleet.fleet.name,
-        serde_json::to_value(fleet.lab.frame)?
-            .as_str()
-            .unwrap_or("?")
+        fleet.lab.frame.as_str()
     );
     plots::plot_tracks(
         path,

@@ -8,6 +8,17 @@ fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_anseroids"))
 }
 
+/// Runs `anseroids ARGS` and requires success, showing its stderr otherwise.
+fn run_ok(args: &[&str]) -> std::process::Output {
+    let st = bin().args(args).output().expect("runs");
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+    st
+}
+
 fn repo(p: &str) -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(p)
 }
@@ -15,20 +26,12 @@ fn repo(p: &str) -> std::path::PathBuf {
 #[test]
 fn sim_writes_summary_trajectory_and_plots() {
     let out = tempdir("sim");
-    let st = bin()
-        .args([
-            "sim",
-            repo("config/pair.yaml").to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .output()
-        .expect("runs");
-    assert!(
-        st.status.success(),
-        "{}",
-        String::from_utf8_lossy(&st.stderr)
-    );
+    let st = run_ok(&[
+        "sim",
+        repo("config/pair.yaml").to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     for f in [
         "summary.json",
         "trajectory.csv",
@@ -92,22 +95,14 @@ fn sim_writes_summary_trajectory_and_plots() {
 #[test]
 fn field_writes_the_grid_and_its_map() {
     let out = tempdir("field").join("field.csv");
-    let st = bin()
-        .args([
-            "field",
-            repo("config/testbed5.yaml").to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--resolution",
-            "41",
-        ])
-        .output()
-        .expect("runs");
-    assert!(
-        st.status.success(),
-        "{}",
-        String::from_utf8_lossy(&st.stderr)
-    );
+    run_ok(&[
+        "field",
+        repo("config/testbed5.yaml").to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--resolution",
+        "41",
+    ]);
     let csv = std::fs::read_to_string(&out).unwrap();
     assert_eq!(
         csv.lines().next(),
@@ -160,26 +155,18 @@ fn tempdir(tag: &str) -> std::path::PathBuf {
 #[test]
 fn sweep_runs_every_seed_and_setting_and_writes_one_csv_row_each() {
     let out = tempdir("sweep").join("sweep.csv");
-    let st = bin()
-        .args([
-            "sweep",
-            repo("config/pair.yaml").to_str().unwrap(),
-            "--seeds",
-            "1..3",
-            "--set",
-            "duration_s=3",
-            "--set",
-            "controller.rho=0,-1",
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .output()
-        .expect("runs");
-    assert!(
-        st.status.success(),
-        "{}",
-        String::from_utf8_lossy(&st.stderr)
-    );
+    let st = run_ok(&[
+        "sweep",
+        repo("config/pair.yaml").to_str().unwrap(),
+        "--seeds",
+        "1..3",
+        "--set",
+        "duration_s=3",
+        "--set",
+        "controller.rho=0,-1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     let csv = std::fs::read_to_string(&out).unwrap();
     assert_eq!(csv.lines().count(), 1 + 6, "{csv}");
     assert!(csv

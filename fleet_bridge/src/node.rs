@@ -208,6 +208,11 @@ impl<B: FleetBackend> BridgeNode<B> {
             self.landing_since = Some(now);
         }
     }
+    /// When every drone was first up and formation flight began, s on the node clock.
+    pub fn formation_since(&self) -> Option<f64> {
+        self.formation_since
+    }
+
     /// Latest pose of a drone (lab frame).
     pub fn pose(&self, id: &DroneId) -> Option<Pose> {
         self.poses.get(id).copied()

@@ -30,6 +30,16 @@ pub enum FrameMode {
     Moving,
 }
 
+impl FrameMode {
+    /// The fleet file's spelling: `fixed` or `moving`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            FrameMode::Fixed => "fixed",
+            FrameMode::Moving => "moving",
+        }
+    }
+}
+
 /// Tuning of the moving frame's reference speed v_ref (`lab.moving_frame`).
 ///
 /// v_ref = v̄_f + c / `centre_tau_s`, with v̄_f the flock's mean model speed along θ_g through
@@ -124,9 +134,6 @@ impl FrameMotion {
     /// Model m travelled at `t_s` (linear from the stamp at v_ref: v_ref changes slowly, so a
     /// pose stamped between two frame messages still converts to within mm).
     pub fn travelled_at(&self, t_s: f64) -> f64 {
-        if self.v_ref_mps == 0.0 {
-            return self.travelled_m;
-        }
         self.travelled_m + self.v_ref_mps * (t_s - self.stamp_s)
     }
 
@@ -195,10 +202,8 @@ impl Treadmill {
     /// formation, and the frame then stops where it is (drones that hover or land hold
     /// their lab position).
     pub fn step(&mut self, now_s: f64, flock: Option<(f64, f64)>) -> FrameMotion {
-        let dt = self
-            .last_s
-            .map_or(0.0, |t| (now_s - t).clamp(0.0, 1.0))
-            .max(0.0);
+        // a stalled loop does not integrate a stale v_ref over the whole gap
+        let dt = self.last_s.map_or(0.0, |t| (now_s - t).clamp(0.0, 1.0));
         self.last_s = Some(now_s);
         // the distance covered at the speed consumers extrapolated with since the last stamp
         self.state.travelled_m += self.state.v_ref_mps * dt;
