@@ -44,6 +44,10 @@ lab:
     min: [-2.0, -2.0, 0.0]
     max: [2.0, 2.0, 2.0]
   frame: moving
+  # Velocity setpoints (PID labs): the 11-drone V through the in-process graph is marginal
+  # (V at 16 s with τ = 0.2 s, fragmented at τ = 0.22 s) and full state's position term tips it
+  # over (fragmented at τ 0.18–0.22 s); testbed5 flies full state.
+  setpoint: velocity_world
 mock:
   tau_s: 0.2
   pose_rate_hz: 100

@@ -4,7 +4,11 @@
 use crate::mapping::AltitudeHold;
 use crate::safety::{BatteryConfig, CommandLimits, Geofence, SeparationGuard, WatchdogConfig};
 use crazyswarm2::DroneId;
-use fleet::{FleetFile, FrameMode, LabFrame, MovingFrameConfig, PoseGateConfig};
+use fleet::fleet_file::{needs_arming, FullStateConfig};
+use fleet::{
+    FirmwareController, FleetFile, FrameMode, LabFrame, MovingFrameConfig, PoseGateConfig,
+    SetpointKind,
+};
 use serde::{Deserialize, Serialize};
 
 /// One drone in the bridge configuration.
@@ -18,6 +22,13 @@ pub struct DroneConfig {
     /// Per-drone critical battery voltage, V (overrides `battery.critical_v`).
     #[serde(default)]
     pub battery_critical_v: Option<f64>,
+    /// Armed (`/<id>/arm`) before take-off: brushless and Bolt-based drones.
+    #[serde(default)]
+    pub needs_arming: bool,
+    /// The lab file's `stabilizer.controller` for this drone and the field it came from: what
+    /// the pre-flight check assumes when the drone itself does not say.
+    #[serde(default)]
+    pub lab_controller: Option<(FirmwareController, String)>,
 }
 
 /// Bridge configuration.
@@ -43,7 +54,14 @@ pub struct BridgeConfig {
     /// The speed the moving frame starts at, model m/s: the isolated optimum v*₀.
     #[serde(default)]
     pub cruise_mps: f64,
-    /// Altitude hold used while streaming.
+    /// The streamed setpoint type of formation flight and of the hold the watchdog falls
+    /// back to.
+    #[serde(default)]
+    pub setpoint: SetpointKind,
+    /// The `full_state` position reference's bounds.
+    #[serde(default)]
+    pub full_state: FullStateConfig,
+    /// Altitude hold used while streaming velocity setpoints.
     #[serde(default)]
     pub altitude: AltitudeHold,
     /// High-level take-off duration, s.
@@ -120,6 +138,8 @@ impl BridgeConfig {
             moving_frame: MovingFrameConfig::default(),
             theta_g_rad: 0.0,
             cruise_mps: 0.0,
+            setpoint: SetpointKind::default(),
+            full_state: FullStateConfig::default(),
             altitude: AltitudeHold::default(),
             takeoff_duration_s: default_takeoff_s(),
             land_duration_s: default_land_s(),
@@ -264,6 +284,8 @@ pub fn bridge_config_from_fleet(f: &FleetFile) -> Result<BridgeConfig, ConfigErr
             id: DroneId::new(r.name.clone()),
             flight_height_m: f.lab.flight_height_m,
             battery_critical_v: r.battery_critical_v,
+            needs_arming: needs_arming(&r.robot_type, &f.lab.arm_types),
+            lab_controller: r.controller.clone(),
         })
         .collect();
     let mut cfg = BridgeConfig::with_drones(drones);
@@ -273,6 +295,8 @@ pub fn bridge_config_from_fleet(f: &FleetFile) -> Result<BridgeConfig, ConfigErr
     cfg.theta_g_rad = f.controller.theta_g;
     cfg.cruise_mps = f.model.v_iso;
     cfg.takeoff_duration_s = f.lab.takeoff_s;
+    cfg.setpoint = f.lab.setpoint;
+    cfg.full_state = f.lab.full_state;
     cfg.separation.radius_m = f.lab.separation_m;
     let lim = &f.model.params.limits;
     cfg.limits = CommandLimits {

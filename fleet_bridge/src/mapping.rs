@@ -10,7 +10,9 @@
 //! The lab frame is [`fleet::LabFrame`].
 
 use crate::command::UnicycleCommand;
-use crazyswarm2::VelocityWorldSetpoint;
+use crazyswarm2::{FullStateSetpoint, HoverSetpoint, VelocityWorldSetpoint};
+use fleet::fleet_file::FullStateConfig;
+use fleet::geometry::wrap_angle;
 use fleet::{FrameMotion, LabFrame, Pose};
 use serde::{Deserialize, Serialize};
 
@@ -65,10 +67,155 @@ pub fn unicycle_to_velocity_world(
     }
 }
 
+/// A lab velocity setpoint as a hover setpoint: (vx, vy) rotated into the body frame of the
+/// drone's measured yaw, the yaw rate as is, the flight height absolute (the firmware holds it).
+pub fn velocity_to_hover(
+    sp: &VelocityWorldSetpoint,
+    pose: &Pose,
+    flight_height_m: f64,
+) -> HoverSetpoint {
+    let (s, c) = pose.yaw.sin_cos();
+    HoverSetpoint {
+        vx_body_mps: c * sp.vx_mps + s * sp.vy_mps,
+        vy_body_mps: -s * sp.vx_mps + c * sp.vy_mps,
+        yaw_rate_radps: sp.yaw_rate_radps,
+        z_m: flight_height_m,
+    }
+}
+
+/// Longest step the reference takes at once, s: after a stalled cycle it does not jump.
+const MAX_REFERENCE_STEP_S: f64 = 0.1;
+
+/// The `full_state` setpoint's reference of one drone (lab ENU, m, rad): a position and yaw
+/// advanced by the commanded lab velocity and yaw rate, re-anchored toward the measured pose
+/// when it leads by more than [`FullStateConfig`]'s bounds. Every firmware controller tracks
+/// the result; the velocity and yaw rate ride along as feed-forward, so on a drone that keeps
+/// up the position term stays near zero and it flies the command as a velocity setpoint would.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PositionReference {
+    xy_m: [f64; 2],
+    yaw_rad: f64,
+    at_s: f64,
+}
+
+impl PositionReference {
+    /// A reference at the measured pose, at `now` s.
+    pub fn anchored(pose: &Pose, now: f64) -> Self {
+        Self {
+            xy_m: [pose.x, pose.y],
+            yaw_rad: pose.yaw,
+            at_s: now,
+        }
+    }
+    /// Horizontal position of the reference, m.
+    pub fn xy_m(&self) -> [f64; 2] {
+        self.xy_m
+    }
+    /// Advance to `now` by `sp` (lab velocity, yaw rate) and return the full-state setpoint:
+    /// position at `flight_height_m` (vz feed-forward 0: the firmware holds the height),
+    /// velocity and yaw-rate feed-forward from `sp`, no acceleration feed-forward.
+    pub fn advance(
+        &mut self,
+        sp: &VelocityWorldSetpoint,
+        pose: &Pose,
+        flight_height_m: f64,
+        now: f64,
+        bounds: &FullStateConfig,
+    ) -> FullStateSetpoint {
+        let dt = (now - self.at_s).clamp(0.0, MAX_REFERENCE_STEP_S);
+        self.at_s = now;
+        self.xy_m[0] += sp.vx_mps * dt;
+        self.xy_m[1] += sp.vy_mps * dt;
+        let lead = [self.xy_m[0] - pose.x, self.xy_m[1] - pose.y];
+        let d = lead[0].hypot(lead[1]);
+        if d > bounds.max_lead_m {
+            let k = bounds.max_lead_m / d;
+            self.xy_m = [pose.x + lead[0] * k, pose.y + lead[1] * k];
+        }
+        self.yaw_rad = wrap_angle(self.yaw_rad + sp.yaw_rate_radps * dt);
+        let e = wrap_angle(self.yaw_rad - pose.yaw);
+        let max = bounds.max_yaw_lead_rad;
+        if e.abs() > max {
+            self.yaw_rad = wrap_angle(pose.yaw + max.copysign(e));
+        }
+        FullStateSetpoint {
+            pos_m: [self.xy_m[0], self.xy_m[1], flight_height_m],
+            vel_mps: [sp.vx_mps, sp.vy_mps, 0.0],
+            acc_mps2: [0.0; 3],
+            yaw_rad: self.yaw_rad,
+            yaw_rate_radps: sp.yaw_rate_radps,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use std::f64::consts::FRAC_PI_2;
+
+    #[test]
+    fn the_reference_advances_by_the_command_and_waits_for_a_drone_held_back() {
+        let bounds = FullStateConfig::default();
+        let start = Pose {
+            z: 0.5,
+            ..Pose::default()
+        };
+        let mut r = PositionReference::anchored(&start, 0.0);
+        let sp = VelocityWorldSetpoint {
+            vx_mps: 0.4,
+            yaw_rate_radps: 0.2,
+            ..Default::default()
+        };
+        // a drone that keeps up: the reference sits where it is going, velocity rides along
+        let moving = Pose { x: 0.02, ..start };
+        let fs = r.advance(&sp, &moving, 0.5, 0.05, &bounds);
+        assert!(
+            (fs.pos_m[0] - 0.02).abs() < 1e-12 && fs.pos_m[2] == 0.5,
+            "{fs:?}"
+        );
+        assert_eq!((fs.vel_mps, fs.yaw_rate_radps), ([0.4, 0.0, 0.0], 0.2));
+        assert!((fs.yaw_rad - 0.01).abs() < 1e-12);
+        // a drone stuck at x = 0: the lead grows to max_lead_m and no further
+        let mut t = 0.05;
+        for _ in 0..100 {
+            t += 0.01;
+            r.advance(&sp, &start, 0.5, t, &bounds);
+        }
+        let lead = r.xy_m()[0] - start.x;
+        assert!((lead - bounds.max_lead_m).abs() < 1e-12, "lead {lead}");
+        assert!(
+            r.advance(&sp, &start, 0.5, t + 0.01, &bounds).yaw_rad
+                <= bounds.max_yaw_lead_rad + 1e-12
+        );
+        // a stalled cycle moves it by at most MAX_REFERENCE_STEP_S of command
+        let mut fresh = PositionReference::anchored(&start, 0.0);
+        let far = Pose { x: 10.0, ..start };
+        let fs = fresh.advance(&sp, &far, 0.5, 5.0, &bounds);
+        assert!(
+            (fs.pos_m[0] - (10.0 - bounds.max_lead_m)).abs() < 1e-12,
+            "clamped lead toward the drone: {fs:?}"
+        );
+    }
+
+    #[test]
+    fn a_hover_setpoint_is_the_velocity_in_the_body_frame() {
+        let sp = VelocityWorldSetpoint {
+            vx_mps: 0.0,
+            vy_mps: 0.3,
+            vz_mps: 0.1,
+            yaw_rate_radps: 0.2,
+        };
+        let pose = Pose {
+            yaw: FRAC_PI_2,
+            ..Pose::default()
+        };
+        let h = velocity_to_hover(&sp, &pose, 0.7);
+        assert!(
+            (h.vx_body_mps - 0.3).abs() < 1e-12 && h.vy_body_mps.abs() < 1e-12,
+            "{h:?}"
+        );
+        assert_eq!((h.yaw_rate_radps, h.z_m), (0.2, 0.7));
+    }
 
     fn close(a: f64, b: f64) -> bool {
         (a - b).abs() < 1e-9

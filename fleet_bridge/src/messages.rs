@@ -51,6 +51,7 @@ fn reason_name(r: SafetyReason) -> &'static str {
         R::Finished => "finished",
         R::NoPose => "no_pose",
         R::CommandLimited => "command_limited",
+        R::PreflightRefused => "preflight_refused",
     }
 }
 

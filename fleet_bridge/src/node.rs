@@ -299,9 +299,12 @@ mod tests {
                 id: DroneId::from(n),
                 flight_height_m: 0.5,
                 battery_critical_v: None,
+                needs_arming: false,
+                lab_controller: None,
             })
             .to_vec();
         let mut cfg = BridgeConfig::with_drones(drones);
+        cfg.setpoint = fleet::SetpointKind::VelocityWorld;
         cfg.takeoff_duration_s = 1.0;
         cfg.land_duration_s = 1.0;
         cfg.settle_s = 0.0;

@@ -15,11 +15,13 @@ use anyhow::Context as _;
 use crazyswarm2::wire;
 use crazyswarm2::{DroneId, DroneOp};
 use fleet::fleet_file::BackendKind;
-use fleet::{FleetFile, FrameMotion, MODEL_FRAME_TOPIC};
+use fleet::{FleetFile, FrameMotion, SetpointKind, MODEL_FRAME_TOPIC};
 use msg::anseroids_msgs::msg::{DroneHealth as DroneHealthMsg, ModelFrame};
-use msg::crazyflie_interfaces::msg::{Hover, Status, VelocityWorld};
-use msg::crazyflie_interfaces::srv::{Land, NotifySetpointsStop, Takeoff};
+use msg::crazyflie_interfaces::msg::{FullState, Hover, Status, VelocityWorld};
+use msg::crazyflie_interfaces::srv::{Arm, Land, NotifySetpointsStop, Takeoff};
 use msg::geometry_msgs::msg::{PoseStamped, Twist};
+use msg::rcl_interfaces::msg::ParameterType;
+use msg::rcl_interfaces::srv::{GetParameters, GetParametersRequest};
 use msg::std_srvs::srv::{Empty, EmptyResponse};
 use node_kit::startup::StartupWatchdog;
 use node_kit::stop::signal_count;
@@ -50,6 +52,8 @@ fn drone_ids(f: &FleetFile) -> Vec<DroneId> {
 struct Cs2Io {
     vel: Publisher<VelocityWorld>,
     hover: Publisher<Hover>,
+    full: Publisher<FullState>,
+    arm: ServiceClient<Arm>,
     takeoff: ServiceClient<Takeoff>,
     land: ServiceClient<Land>,
     notify: ServiceClient<NotifySetpointsStop>,
@@ -96,6 +100,8 @@ fn cs2_endpoints(
         let io = Cs2Io {
             vel: node.publisher(&format!("/{id}/cmd_velocity_world"), &q)?,
             hover: node.publisher(&format!("/{id}/cmd_hover"), &q)?,
+            full: node.publisher(&format!("/{id}/cmd_full_state"), &q)?,
+            arm: node.client(&format!("/{id}/arm"))?,
             takeoff: node.client(&format!("/{id}/takeoff"))?,
             land: node.client(&format!("/{id}/land"))?,
             notify: node.client(&format!("/{id}/notify_setpoints_stop"))?,
@@ -111,11 +117,18 @@ fn cs2_endpoints(
 }
 
 impl RosCs2Transport {
-    /// Find every drone's four services and a subscriber on its `cmd_velocity_world`
-    /// ([`discover`]: round-robin, backoff, a report per missing drone naming what is
-    /// missing); a drone not found by the deadline stays not ready, so it never connects,
-    /// never takes off and is never commanded. Returns how many were found.
-    fn discover(&mut self, node: &RosNode, policy: &DiscoveryPolicy, progress: &dyn Fn()) -> usize {
+    /// Find every drone's four services (five with `arm` for a drone that needs arming) and a
+    /// subscriber on its setpoint topic ([`discover`]: round-robin, backoff, a report per
+    /// missing drone naming what is missing); a drone not found by the deadline stays not
+    /// ready, so it never connects, never takes off and is never commanded. Returns how many
+    /// were found.
+    fn discover(
+        &mut self,
+        node: &RosNode,
+        policy: &DiscoveryPolicy,
+        need: &Cs2Needs,
+        progress: &dyn Fn(),
+    ) -> usize {
         let mut drones = lock(&self.drones);
         let ids: Vec<DroneId> = drones.keys().cloned().collect();
         // A found service stays found; only the missing ones are waited on, briefly.
@@ -142,15 +155,14 @@ impl RosCs2Transport {
                     node.wait_for_service(&io.emergency, slice).is_ok(),
                     "emergency",
                 )?;
+                if need.arming.contains(id) {
+                    check(node.wait_for_service(&io.arm, slice).is_ok(), "arm")?;
+                }
                 // Setpoints nobody reads: the drone would take off and never move.
-                let topic = format!("/{id}/cmd_velocity_world");
+                let topic = format!("/{id}/{}", need.setpoint.topic());
                 match node.has_remote_reader(&topic) {
                     true => Ok(()),
-                    false => Err(format!(
-                        "{topic} has no subscriber: crazyswarm2 subscribes to it from 1.0.4 on \
-                         (cflib and cpp backends; its sim backend never does), update \
-                         crazyswarm2 or run another backend"
-                    )),
+                    false => Err(missing_setpoint_reader(&topic, need.setpoint)),
                 }
             },
             || signal_count() > 0,
@@ -161,6 +173,28 @@ impl RosCs2Transport {
             }
         }
         found.found.len()
+    }
+}
+
+/// What discovery waits for besides the four services every drone has.
+struct Cs2Needs {
+    setpoint: SetpointKind,
+    /// Drones armed before take-off: their `/<id>/arm` must be there too.
+    arming: std::collections::BTreeSet<DroneId>,
+}
+
+/// Why a drone whose setpoint topic nobody subscribes to stays on the ground, and the fix.
+fn missing_setpoint_reader(topic: &str, kind: SetpointKind) -> String {
+    match kind {
+        SetpointKind::VelocityWorld => format!(
+            "{topic} has no subscriber: crazyswarm2 subscribes to it from 1.0.4 on (cflib and \
+             cpp backends; its sim backend never does): update to crazyswarm2 >= 1.0.4 or set \
+             `lab.setpoint: full_state`"
+        ),
+        SetpointKind::FullState | SetpointKind::Hover => format!(
+            "{topic} has no subscriber: no crazyswarm2 server flies this drone (every \
+             crazyswarm2 backend subscribes to it)"
+        ),
     }
 }
 
@@ -209,6 +243,13 @@ impl Cs2Transport for RosCs2Transport {
         msg.header.stamp = wire::wall_stamp();
         io.hover.publish(msg).map_err(|e| e.to_string())
     }
+    fn publish_full_state(&mut self, id: &DroneId, mut msg: FullState) -> Result<(), String> {
+        let drones = lock(&self.drones);
+        let io = drones.get(id).ok_or("unknown drone")?;
+        msg.header.stamp = wire::wall_stamp();
+        msg.header.frame_id = "world".into();
+        io.full.publish(msg).map_err(|e| e.to_string())
+    }
     fn send_request(&mut self, id: &DroneId, req: &DroneOp) -> Result<Ticket, String> {
         let mut drones = lock(&self.drones);
         let io = drones.get_mut(id).ok_or("unknown drone")?;
@@ -225,7 +266,8 @@ impl Cs2Transport for RosCs2Transport {
                 io.notify.send(wire::notify_request(remain_valid_ms))
             }
             DroneOp::EmergencyStop => io.emergency.send(Default::default()),
-            DroneOp::VelocityWorld(_) | DroneOp::Hover(_) => {
+            DroneOp::Arm(arm) => io.arm.send(wire::arm_request(arm)),
+            DroneOp::VelocityWorld(_) | DroneOp::Hover(_) | DroneOp::FullState(_) => {
                 return Err(format!("{} is a topic, not a service", req.endpoint()))
             }
         }
@@ -242,6 +284,7 @@ impl Cs2Transport for RosCs2Transport {
     fn poll_responses(&mut self) -> Vec<(DroneId, Ticket)> {
         let mut out = Vec::new();
         for (id, io) in lock(&self.drones).iter_mut() {
+            collect(&io.arm, &mut io.pending, id, &mut out);
             collect(&io.takeoff, &mut io.pending, id, &mut out);
             collect(&io.land, &mut io.pending, id, &mut out);
             collect(&io.notify, &mut io.pending, id, &mut out);
@@ -417,7 +460,16 @@ pub(crate) fn run_bridge(fleet: &FleetFile, opts: BridgeRosOptions) -> anyhow::R
                 deadline_s: opts.wait_services_s,
                 ..DiscoveryPolicy::default()
             };
-            let found = transport.discover(&io.node, &policy, &|| watchdog.progress());
+            let need = Cs2Needs {
+                setpoint: cfg.setpoint,
+                arming: cfg
+                    .drones
+                    .iter()
+                    .filter(|d| d.needs_arming)
+                    .map(|d| d.id.clone())
+                    .collect(),
+            };
+            let found = transport.discover(&io.node, &policy, &need, &|| watchdog.progress());
             watchdog.finish();
             refuse_a_crowded_domain(&io.node, &ids)?;
             if found < ids.len() {
@@ -428,7 +480,14 @@ pub(crate) fn run_bridge(fleet: &FleetFile, opts: BridgeRosOptions) -> anyhow::R
                      on the ground"
                 );
             }
-            let backend = Crazyswarm2Backend::new(transport, ids.iter().cloned(), opts.cs2);
+            // the simple mock has no server parameters: it tracks every setpoint type
+            let controllers =
+                match backend == BackendKind::Crazyswarm2 || fleet.mock.firmware.is_some() {
+                    true => read_controllers(&mut io.node, &ids, opts.cs2.service_timeout_s),
+                    false => BTreeMap::new(),
+                };
+            let mut backend = Crazyswarm2Backend::new(transport, ids.iter().cloned(), opts.cs2);
+            backend.set_controllers(controllers);
             let bridge = Bridge::new(cfg, backend).context("bridge configuration")?;
             run_node_loop(&mut io, BridgeNode::new(bridge, opts.run), rate)
         }
@@ -441,6 +500,79 @@ pub(crate) fn run_bridge(fleet: &FleetFile, opts: BridgeRosOptions) -> anyhow::R
             anyhow::bail!("the crazyswarm2 transport was not created")
         }
     }
+}
+
+/// crazyswarm2's server node: its parameters `<name>.params.<group>.<param>` mirror each
+/// drone's firmware parameters (both servers; declared with a value when the lab file sets
+/// the parameter or `firmware_params.query_all_values_on_connect` is on).
+const SERVER_GET_PARAMETERS: &str = "/crazyflie_server/get_parameters";
+
+/// Every drone's `stabilizer.controller` as the crazyswarm2 server's parameters tell it; a
+/// drone left out when the service is absent, too slow, or the value not set (the pre-flight
+/// check then falls back on the lab file).
+fn read_controllers(
+    node: &mut RosNode,
+    ids: &[DroneId],
+    timeout_s: f64,
+) -> BTreeMap<DroneId, fleet::FirmwareController> {
+    let mut out = BTreeMap::new();
+    let limit = Duration::from_secs_f64(timeout_s.max(0.05));
+    let client = match node.client::<GetParameters>(SERVER_GET_PARAMETERS) {
+        Ok(c) => c,
+        Err(e) => {
+            tracing::warn!("{SERVER_GET_PARAMETERS}: {e}; controllers from the lab file only");
+            return out;
+        }
+    };
+    if node.wait_for_service(&client, limit).is_err() {
+        tracing::info!(
+            "{SERVER_GET_PARAMETERS} not found within {limit:?}: controllers from the lab file only"
+        );
+        return out;
+    }
+    let names: Vec<String> = ids
+        .iter()
+        .map(|id| format!("{id}.params.stabilizer.controller"))
+        .collect();
+    let request = GetParametersRequest {
+        names: names.clone(),
+    };
+    let sent = match client.send(request) {
+        Ok(r) => r,
+        Err(e) => {
+            tracing::warn!("{SERVER_GET_PARAMETERS}: {e}");
+            return out;
+        }
+    };
+    let start = std::time::Instant::now();
+    while start.elapsed() < limit {
+        match client.try_response() {
+            Ok(Some((rid, resp))) if rid == sent => {
+                for (id, v) in ids.iter().zip(&resp.values) {
+                    let value = match v.r#type {
+                        ParameterType::PARAMETER_INTEGER => v.integer_value as f64,
+                        ParameterType::PARAMETER_DOUBLE => v.double_value,
+                        _ => continue,
+                    };
+                    match fleet::FirmwareController::from_param(value) {
+                        Ok(c) => {
+                            tracing::info!(drone = %id, "stabilizer.controller {c} (crazyswarm2 parameter)");
+                            out.insert(id.clone(), c);
+                        }
+                        Err(e) => tracing::warn!(drone = %id, "{e}"),
+                    }
+                }
+                return out;
+            }
+            Ok(_) => std::thread::sleep(Duration::from_millis(5)),
+            Err(e) => {
+                tracing::warn!("{SERVER_GET_PARAMETERS}: {e}");
+                return out;
+            }
+        }
+    }
+    tracing::warn!("{SERVER_GET_PARAMETERS}: no answer within {limit:?}");
+    out
 }
 
 /// How long discovery runs before the domain check (every participant's writers known).

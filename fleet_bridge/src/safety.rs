@@ -415,6 +415,9 @@ pub enum SafetyReason {
     NoPose,
     /// The command exceeded the drone's limits and was cut to them.
     CommandLimited,
+    /// Kept on the ground before take-off: its firmware controller cannot track the fleet's
+    /// setpoint type (the error names controller and fix).
+    PreflightRefused,
 }
 
 impl SafetyReason {
@@ -443,6 +446,8 @@ pub enum SentKind {
     VelocityWorld,
     /// Hover setpoint.
     Hover,
+    /// Full-state setpoint.
+    FullState,
     /// Take-off.
     Takeoff,
     /// Notify-setpoints-stop then land.

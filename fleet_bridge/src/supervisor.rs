@@ -1,16 +1,16 @@
 //! The supervisor ([`Bridge`]): the per-drone state machine and its safety rules. One `tick` per
 //! cycle decides, per drone, what to send; no sleeping inside.
 
-use crate::backend::{BackendError, FleetBackend, LinkState};
+use crate::backend::{BackendError, ControllerRead, FleetBackend, LinkState};
 use crate::command::UnicycleCommand;
 use crate::config::{BridgeConfig, ConfigError};
-use crate::mapping::unicycle_to_velocity_world;
+use crate::mapping::{unicycle_to_velocity_world, velocity_to_hover, PositionReference};
 use crate::safety::{
     BatteryMonitor, DroneHealth, FaultCounts, Neighbour, SafetyReason, SentKind, WatchdogVerdict,
 };
 use crate::sequencer::{FlightPhase, Sequencer, SequencerTiming};
-use crazyswarm2::{DroneId, HoverSetpoint, VelocityWorldSetpoint};
-use fleet::{FrameMode, FrameMotion, Pose, Treadmill};
+use crazyswarm2::{DroneId, FullStateSetpoint, HoverSetpoint, VelocityWorldSetpoint};
+use fleet::{FrameMode, FrameMotion, Pose, SetpointKind, Treadmill};
 use std::collections::BTreeMap;
 
 /// Result of one tick.
@@ -31,6 +31,13 @@ pub struct TickReport {
 #[derive(Debug, Clone, Default)]
 struct DroneState {
     flight_height_m: f64,
+    needs_arming: bool,
+    /// `full_state`: the reference being flown (None: anchor at the pose on the next setpoint).
+    reference: Option<PositionReference>,
+    /// `full_state`: where a holding drone is held (lab m) and its yaw (rad).
+    hold: Option<([f64; 3], f64)>,
+    /// When the pre-flight check first waited for the drone's controller, s.
+    preflight_since: Option<f64>,
     critical_v: f64,
     last_cmd: Option<(UnicycleCommand, f64)>,
     /// Last forward speed streamed (model m/s) and when, s: the speed-change bound's origin.
@@ -43,6 +50,16 @@ struct DroneState {
     failing_since: Option<f64>,
     last_error: Option<String>,
     reason: Option<SafetyReason>,
+}
+
+/// How long take-off waits for a backend still reading a drone's controller, s.
+const PREFLIGHT_WAIT_S: f64 = 5.0;
+
+/// Outcome of [`Bridge::preflight`].
+enum Preflight {
+    Go,
+    Wait,
+    Refused(fleet::firmware::SetpointRefused),
 }
 
 /// The bridge. Generic over the backend so tests use [`crate::backend::FakeBackend`].
@@ -76,6 +93,7 @@ impl<B: FleetBackend> Bridge<B> {
                     d.id.clone(),
                     DroneState {
                         flight_height_m: d.flight_height_m,
+                        needs_arming: d.needs_arming,
                         critical_v: d.battery_critical_v.unwrap_or(cfg.battery.critical_v),
                         ..DroneState::default()
                     },
@@ -390,12 +408,32 @@ impl<B: FleetBackend> Bridge<B> {
         let Some(s) = self.drones.get(id) else {
             return SentKind::None;
         };
-        let height = s.flight_height_m;
+        let (height, needs_arming) = (s.flight_height_m, s.needs_arming);
         let (kind, result) = match phase {
             FlightPhase::TakingOff { accepted_at: None } => {
-                let r = self
-                    .backend
-                    .takeoff(id, height, self.cfg.takeoff_duration_s, now);
+                match self.preflight(id, now) {
+                    Preflight::Wait => return SentKind::None,
+                    Preflight::Refused(e) => {
+                        tracing::error!("{e}");
+                        self.seq.drop_out(id);
+                        self.seq.set_phase(id, FlightPhase::Landed);
+                        if let Some(s) = self.drones.get_mut(id) {
+                            s.reason = Some(SafetyReason::PreflightRefused);
+                            s.last_error = Some(e.to_string());
+                        }
+                        return SentKind::None;
+                    }
+                    Preflight::Go => {}
+                }
+                // Arming goes first; a backend orders it before the take-off on the wire.
+                let arm = match needs_arming {
+                    true => self.backend.arm(id, true, now),
+                    false => Ok(()),
+                };
+                let r = arm.and_then(|()| {
+                    self.backend
+                        .takeoff(id, height, self.cfg.takeoff_duration_s, now)
+                });
                 if r.is_ok() {
                     self.seq.set_phase(
                         id,
@@ -430,6 +468,40 @@ impl<B: FleetBackend> Bridge<B> {
         };
         self.note_result(id, result, now);
         kind
+    }
+
+    /// The pre-flight rule for one drone about to take off ([`fleet::firmware`]): the
+    /// controller the drone reports, else the lab file's, must track the setpoint type.
+    fn preflight(&mut self, id: &DroneId, now: f64) -> Preflight {
+        let read = self.backend.firmware_controller(id, now);
+        let Some(s) = self.drones.get_mut(id) else {
+            return Preflight::Go;
+        };
+        let since = *s.preflight_since.get_or_insert(now);
+        let firmware = match read {
+            ControllerRead::Known(c) => Some(c),
+            ControllerRead::Pending if now - since < PREFLIGHT_WAIT_S => return Preflight::Wait,
+            ControllerRead::Pending | ControllerRead::Unknown => None,
+        };
+        let lab = self
+            .cfg
+            .drones
+            .iter()
+            .find(|d| &d.id == id)
+            .and_then(|d| d.lab_controller.clone());
+        let controller = fleet::firmware::effective_controller(firmware, lab);
+        if controller.is_none() && self.cfg.setpoint != SetpointKind::FullState {
+            tracing::warn!(
+                drone = %id,
+                "stabilizer.controller unknown (not read from the drone, not in the lab file): \
+                 assuming the firmware's auto-select (PID), which tracks `{}`",
+                self.cfg.setpoint.as_str()
+            );
+        }
+        match fleet::firmware::check_setpoint(id.as_str(), controller, self.cfg.setpoint) {
+            Ok(()) => Preflight::Go,
+            Err(e) => Preflight::Refused(e),
+        }
     }
 
     fn fly(
@@ -491,10 +563,28 @@ impl<B: FleetBackend> Bridge<B> {
                     (limited || capped).then_some(SafetyReason::CommandLimited)
                 };
                 s.last_sent_v = Some((cmd.v_mps, now));
-                (
-                    SentKind::VelocityWorld,
-                    self.backend.send_velocity_world(id, &sp, now),
-                )
+                s.hold = None;
+                match self.cfg.setpoint {
+                    SetpointKind::VelocityWorld => (
+                        SentKind::VelocityWorld,
+                        self.backend.send_velocity_world(id, &sp, now),
+                    ),
+                    SetpointKind::Hover => (
+                        SentKind::Hover,
+                        self.backend
+                            .send_hover(id, &velocity_to_hover(&sp, &p, height), now),
+                    ),
+                    SetpointKind::FullState => {
+                        let r = s
+                            .reference
+                            .get_or_insert_with(|| PositionReference::anchored(&p, now));
+                        let fs = r.advance(&sp, &p, height, now, &self.cfg.full_state);
+                        (
+                            SentKind::FullState,
+                            self.backend.send_full_state(id, &fs, now),
+                        )
+                    }
+                }
             }
             (v, _, p) => {
                 // hovering brings the drone to rest: the next command ramps up from 0
@@ -504,11 +594,28 @@ impl<B: FleetBackend> Bridge<B> {
                 } else {
                     SafetyReason::WatchdogHover
                 });
-                (
-                    SentKind::Hover,
-                    self.backend
-                        .send_hover(id, &HoverSetpoint::hold(height), now),
-                )
+                s.reference = None;
+                // Full state holds a position (Mellinger and Lee track nothing else); the
+                // place is fixed when the hold begins so pose noise does not walk it.
+                let hold = match (self.cfg.setpoint, s.hold, p) {
+                    (SetpointKind::FullState, Some(h), _) => Some(h),
+                    (SetpointKind::FullState, None, Some(p)) => {
+                        Some(*s.hold.insert(([p.x, p.y, height], p.yaw)))
+                    }
+                    _ => None,
+                };
+                match hold {
+                    Some((pos, yaw)) => (
+                        SentKind::FullState,
+                        self.backend
+                            .send_full_state(id, &FullStateSetpoint::hold(pos, yaw), now),
+                    ),
+                    None => (
+                        SentKind::Hover,
+                        self.backend
+                            .send_hover(id, &HoverSetpoint::hold(height), now),
+                    ),
+                }
             }
         };
         self.note_result(id, result, now);

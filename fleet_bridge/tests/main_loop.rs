@@ -19,7 +19,7 @@ use fleet_bridge::node::{BridgeNode, Exit, RunOptions};
 use fleet_bridge::safety::DroneHealth;
 use fleet_bridge::{Bridge, BridgeConfig, DroneConfig, DroneId, FlightPhase};
 use msg::builtin_interfaces::msg::Time;
-use msg::crazyflie_interfaces::msg::{Hover, Status, VelocityWorld};
+use msg::crazyflie_interfaces::msg::{FullState, Hover, Status, VelocityWorld};
 use msg::geometry_msgs::msg::Twist;
 use ros_io::convert;
 use std::cell::Cell;
@@ -115,6 +115,9 @@ impl Cs2Transport for ScriptedServer {
     fn publish_hover(&mut self, id: &DroneId, _msg: Hover) -> Result<(), String> {
         self.hover.push((self.clock.t(), id.clone()));
         Ok(())
+    }
+    fn publish_full_state(&mut self, _id: &DroneId, _msg: FullState) -> Result<(), String> {
+        Err("this server streams velocity-world setpoints only".into())
     }
     fn send_request(&mut self, id: &DroneId, req: &DroneOp) -> Result<Ticket, String> {
         let landing = matches!(
@@ -241,9 +244,12 @@ fn run_with(cf2: Cf2Services, missing: &[&str], dies_at: Option<f64>) -> Run {
             id: DroneId::from(*d),
             flight_height_m: 0.5,
             battery_critical_v: None,
+            needs_arming: false,
+            lab_controller: None,
         })
         .collect();
     let mut cfg = BridgeConfig::with_drones(drones);
+    cfg.setpoint = fleet::SetpointKind::VelocityWorld;
     cfg.takeoff_duration_s = 0.8;
     // land_duration_s stays at its default (3 s), longer than a service timeout (1 s) plus the
     // link timeout (1 s): a drone whose land is never answered ends Lost, not Landed.

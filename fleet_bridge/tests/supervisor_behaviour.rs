@@ -15,17 +15,22 @@ fn ids() -> Vec<DroneId> {
     ["a", "b", "c"].map(DroneId::from).to_vec()
 }
 
+/// Velocity-world setpoints: what these behaviours assert on (full state has its own tests).
 fn config() -> BridgeConfig {
-    BridgeConfig::with_drones(
+    let mut c = BridgeConfig::with_drones(
         ids()
             .into_iter()
             .map(|id| DroneConfig {
                 id,
                 flight_height_m: 1.0,
                 battery_critical_v: None,
+                needs_arming: false,
+                lab_controller: None,
             })
             .collect(),
-    )
+    );
+    c.setpoint = fleet::SetpointKind::VelocityWorld;
+    c
 }
 
 fn pose_at(x: f64) -> Pose {
@@ -569,4 +574,193 @@ fn drones_commanded_head_on_are_held_apart_by_the_separation_guard() {
         unguarded < 0.05,
         "without the guard they meet: {unguarded:.3} m"
     );
+}
+
+fn firmware_mock(controller: fleet::FirmwareController, needs_arming: bool) -> MockFleet {
+    let start = ids().into_iter().enumerate().map(|(i, id)| {
+        let x = i as f64 * 0.5 - 0.5;
+        (
+            id,
+            Pose {
+                x,
+                ..Pose::default()
+            },
+        )
+    });
+    let cfg = MockConfig {
+        controller,
+        needs_arming,
+        response: crazyswarm2::sim::Response::SecondOrder {
+            natural_radps: 8.0,
+            damping: 0.6,
+        },
+        ..MockConfig::default()
+    };
+    MockFleet::new(cfg, start)
+}
+
+/// Fly `b` for `until` s on the constant commands of `cmds`, then land; returns the last report.
+fn fly_closed_loop(b: &mut Bridge<MockFleet>, until: f64) -> TickReport {
+    for (_, r) in b.connect_all(0.0) {
+        r.expect("mock connects");
+    }
+    b.start(0.0);
+    let mut t = 0.0;
+    let mut last = b.tick(0.0, &[], &[]);
+    while t < until {
+        t += DT;
+        b.backend_mut().step_to(t);
+        let p = b.backend_mut().poses();
+        last = b.tick(t, &cmds(t), &p);
+    }
+    last
+}
+
+#[test]
+fn mellinger_flies_full_state_setpoints_like_velocity_setpoints_on_pid() {
+    let mut cfg = config();
+    cfg.setpoint = fleet::SetpointKind::FullState;
+    let mut b = Bridge::new(
+        cfg,
+        firmware_mock(fleet::FirmwareController::Mellinger, false),
+    )
+    .expect("config ok");
+    let r = fly_closed_loop(&mut b, 8.0);
+    for h in &r.drones {
+        assert!(matches!(h.phase, FlightPhase::Formation { .. }), "{h:?}");
+        assert_eq!(h.sent, SentKind::FullState, "{h:?}");
+    }
+    for id in ids() {
+        let d = b.backend().drone(&id).expect("mock drone");
+        assert!(
+            (d.pose().z - 1.0).abs() < 0.05,
+            "{id} holds its height: {:?}",
+            d.pose()
+        );
+        assert!(
+            d.velocity()[0] > 0.1,
+            "{id} flies its command: {:?}",
+            d.velocity()
+        );
+    }
+}
+
+#[test]
+fn mellinger_with_velocity_setpoints_is_refused_before_take_off() {
+    let mut cfg = config(); // velocity_world
+    cfg.drones[1].lab_controller = Some((
+        fleet::FirmwareController::Pid,
+        "all.firmware_params.stabilizer.controller".into(),
+    ));
+    let mut b = Bridge::new(
+        cfg,
+        firmware_mock(fleet::FirmwareController::Mellinger, false),
+    )
+    .expect("config ok");
+    let r = fly_closed_loop(&mut b, 4.0);
+    for h in &r.drones {
+        assert_eq!(h.reason, Some(SafetyReason::PreflightRefused), "{h:?}");
+        assert_eq!(h.phase, FlightPhase::Landed, "never took off: {h:?}");
+        let e = h.last_error.as_deref().unwrap_or_default();
+        assert!(
+            e.contains("Mellinger (2)")
+                && e.contains("read from the drone")
+                && e.contains("full_state"),
+            "the drone's own answer beats the lab file, and the fix is named: {e}"
+        );
+    }
+    for id in ids() {
+        let d = b.backend().drone(&id).expect("mock drone");
+        assert!(!d.motors_on(), "{id} stayed on the ground");
+    }
+}
+
+#[test]
+fn a_drone_that_needs_arming_is_armed_before_its_take_off() {
+    let mut cfg = config();
+    cfg.drones[0].needs_arming = true;
+    let mut b =
+        Bridge::new(cfg, firmware_mock(fleet::FirmwareController::Pid, true)).expect("config ok");
+    let r = fly_closed_loop(&mut b, 6.0);
+    let a = r.drones.iter().find(|h| h.id.as_str() == "a").expect("a");
+    assert!(
+        matches!(a.phase, FlightPhase::Formation { .. }),
+        "armed and up: {a:?}"
+    );
+    let d = b.backend().drone(&DroneId::from("a")).expect("a");
+    assert!(
+        d.is_armed() && (d.pose().z - 1.0).abs() < 0.05,
+        "{:?}",
+        d.pose()
+    );
+    for id in ["b", "c"] {
+        let d = b.backend().drone(&DroneId::from(id)).expect("drone");
+        assert!(
+            !d.motors_on(),
+            "{id} needs arming too (mock) but the fleet file says not: it stays down"
+        );
+    }
+}
+
+#[test]
+fn arm_goes_on_the_wire_before_take_off() {
+    let mut cfg = config();
+    cfg.drones[0].needs_arming = true;
+    let mut b = Bridge::new(cfg, FakeBackend::new()).expect("config ok");
+    for (_, r) in b.connect_all(0.0) {
+        r.expect("fake connects");
+    }
+    b.start(0.0);
+    b.tick(0.0, &[], &poses());
+    let ops = |id: &str| -> Vec<DroneOp> {
+        b.backend()
+            .calls_for(&DroneId::from(id))
+            .map(|c| c.op)
+            .collect()
+    };
+    assert!(
+        matches!(
+            ops("a").as_slice(),
+            [DroneOp::Arm(true), DroneOp::Takeoff { .. }]
+        ),
+        "{:?}",
+        ops("a")
+    );
+    assert!(
+        matches!(ops("b").as_slice(), [DroneOp::Takeoff { .. }]),
+        "{:?}",
+        ops("b")
+    );
+}
+
+#[test]
+fn a_full_state_hold_keeps_the_place_where_the_command_stopped() {
+    let mut cfg = config();
+    cfg.setpoint = fleet::SetpointKind::FullState;
+    let mut b =
+        Bridge::new(cfg, firmware_mock(fleet::FirmwareController::Lee, false)).expect("config ok");
+    fly_closed_loop(&mut b, 6.0);
+    // commands stop: the watchdog holds every drone where it was, in full state (Lee tracks
+    // nothing else)
+    let mut t = 6.0;
+    let mut held = None;
+    while t < 7.5 {
+        t += DT;
+        b.backend_mut().step_to(t);
+        let p = b.backend_mut().poses();
+        let r = b.tick(t, &[], &p);
+        let h = r.drones.iter().find(|h| h.id.as_str() == "a").expect("a");
+        if h.reason == Some(SafetyReason::WatchdogHover) {
+            assert_eq!(h.sent, SentKind::FullState, "{h:?}");
+            held.get_or_insert(p.iter().find(|(id, _)| id.as_str() == "a").map(|(_, p)| *p));
+        }
+    }
+    let start = held.flatten().expect("the watchdog held a");
+    let d = b.backend().drone(&DroneId::from("a")).expect("a");
+    let drift = (d.pose().x - start.x).hypot(d.pose().y - start.y);
+    assert!(
+        drift < 0.15,
+        "held near where the hold began: drift {drift} m"
+    );
+    assert!((d.pose().z - 1.0).abs() < 0.05);
 }

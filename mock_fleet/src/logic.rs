@@ -6,9 +6,13 @@ use crazyswarm2::sim::{MockConfig, MockDynamics};
 use crazyswarm2::wire;
 use crazyswarm2::{Crazyswarm2Server, DroneId};
 use fleet::fleet_file::MockBatteryConfig;
+use fleet::fleet_file::{MockFirmwareConfig, ServerStart};
+use fleet::FirmwareController;
 use fleet::Pose;
-use msg::crazyflie_interfaces::msg::{Hover, VelocityWorld};
-use msg::crazyflie_interfaces::srv::{LandRequest, NotifySetpointsStopRequest, TakeoffRequest};
+use msg::crazyflie_interfaces::msg::{FullState, Hover, VelocityWorld};
+use msg::crazyflie_interfaces::srv::{
+    ArmRequest, LandRequest, NotifySetpointsStopRequest, TakeoffRequest,
+};
 use node_kit::pacing::RateCap;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -31,6 +35,17 @@ pub struct MockNodeConfig {
     pub server: Crazyswarm2Server,
     /// Simulated batteries (`mock.battery`); `None` = publish no `/<id>/status`.
     pub battery: Option<MockBatteryConfig>,
+    /// Firmware-like drones and server (`mock.firmware`); `None`: the simple mock.
+    pub firmware: Option<MockFirmwareConfig>,
+}
+
+/// A drone's firmware as the lab file sets it (`mock.firmware` only).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DroneFirmware {
+    /// `stabilizer.controller` (auto-select when the lab file sets none).
+    pub controller: FirmwareController,
+    /// Take-off ignored until armed.
+    pub needs_arming: bool,
 }
 
 /// Period of the mock's `/<id>/status` (crazyswarm2's `crazyflie_interfaces/Status`), s.
@@ -50,11 +65,20 @@ pub struct BatterySample {
 impl MockNodeConfig {
     /// From the fleet file's `mock` section (setpoint timeouts at firmware values 0.5 s / 2 s).
     pub fn from_fleet(m: &fleet::fleet_file::MockConfig) -> Self {
+        let response = match &m.firmware {
+            Some(f) => crazyswarm2::sim::Response::SecondOrder {
+                natural_radps: 2.0 * std::f64::consts::PI * f.natural_hz,
+                damping: f.damping,
+            },
+            None => crazyswarm2::sim::Response::FirstOrder,
+        };
         Self {
             dynamics: MockConfig {
                 tau_s: m.tau_s,
+                response,
                 ..MockConfig::default()
             },
+            firmware: m.firmware.clone(),
             noise_m: m.noise_m,
             latency_s: m.latency_s,
             drop_rate: m.drop_rate,
@@ -122,6 +146,69 @@ impl MockFleetNode {
     /// One drone's simulator.
     pub fn drone(&self, id: &DroneId) -> Option<&MockDynamics> {
         self.drones.get(id)
+    }
+    /// Give a drone its firmware (controller, arming), as the lab file sets it.
+    pub fn set_firmware(&mut self, id: &DroneId, fw: DroneFirmware) {
+        if let Some(d) = self.drones.get_mut(id) {
+            let cfg = MockConfig {
+                controller: fw.controller,
+                needs_arming: fw.needs_arming,
+                ..*d.config()
+            };
+            *d = MockDynamics::new(cfg, d.pose());
+        }
+    }
+    /// Whether `id`'s crazyswarm2 services and setpoint subscriptions exist at node time
+    /// `now` s: at once with the simple mock; with `mock.firmware`, after its link came up
+    /// (`connect_s` per drone, in name order), and with the Python server's
+    /// `all_or_nothing` start only once every drone connected, never if one fails.
+    pub fn is_served(&self, id: &DroneId, now: f64) -> bool {
+        let Some(fw) = &self.cfg.firmware else {
+            return true;
+        };
+        let fails = |d: &DroneId| fw.connect_fail.iter().any(|f| f == d.as_str());
+        match fw.server_start {
+            ServerStart::PerDrone => {
+                let k = self
+                    .drones
+                    .keys()
+                    .position(|d| d == id)
+                    .map_or(0, |i| i + 1);
+                !fails(id) && now >= fw.connect_s * k as f64
+            }
+            ServerStart::AllOrNothing => {
+                !self.drones.keys().any(fails) && now >= fw.connect_s * self.drones.len() as f64
+            }
+        }
+    }
+    /// The value of the server parameter `name` this mock knows:
+    /// `<id>.params.stabilizer.controller` with `mock.firmware`.
+    pub fn parameter(&self, name: &str) -> Option<i64> {
+        self.cfg.firmware.as_ref()?;
+        let id = name.strip_suffix(".params.stabilizer.controller")?;
+        let d = self.drones.get(&DroneId::from(id))?;
+        Some(i64::from(d.config().controller.param()))
+    }
+    /// `/<id>/cmd_full_state` received at `now`. Non-finite messages are dropped (warned).
+    pub fn on_full_state(&mut self, id: &DroneId, m: &FullState, now: f64) {
+        match wire::full_state_from_msg(m) {
+            Some(sp) => {
+                if let Some(d) = self.get(id, now) {
+                    d.set_full_state(sp, now);
+                }
+            }
+            None => {
+                if self.warn.try_acquire(&format!("fs/{id}"), now) {
+                    tracing::warn!(drone = %id, "non-finite FullState dropped");
+                }
+            }
+        }
+    }
+    /// `/<id>/arm`.
+    pub fn on_arm(&mut self, id: &DroneId, r: &ArmRequest, now: f64) {
+        if let Some(d) = self.get(id, now) {
+            d.arm(r.arm);
+        }
     }
 
     /// Bring every drone's simulation up to `now` before applying an input at `now`.
@@ -279,6 +366,7 @@ mod tests {
             seed: 1,
             server: Crazyswarm2Server::Cflib,
             battery: None,
+            firmware: None,
         }
     }
 

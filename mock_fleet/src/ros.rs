@@ -3,13 +3,15 @@
 //! `node_kit`'s event loop. What is decided is decided by [`crate::logic`]; this module moves
 //! messages.
 
-use crate::logic::{MockFleetNode, MockNodeConfig};
+use crate::logic::{DroneFirmware, MockFleetNode, MockNodeConfig};
 use crazyswarm2::wire;
 use crazyswarm2::DroneId;
 use fleet::FleetFile;
-use msg::crazyflie_interfaces::msg::{Hover, Status, VelocityWorld};
-use msg::crazyflie_interfaces::srv::{Land, NotifySetpointsStop, Takeoff};
+use msg::crazyflie_interfaces::msg::{FullState, Hover, Status, VelocityWorld};
+use msg::crazyflie_interfaces::srv::{Arm, Land, NotifySetpointsStop, Takeoff};
 use msg::geometry_msgs::msg::PoseStamped;
+use msg::rcl_interfaces::msg::{ParameterType, ParameterValue};
+use msg::rcl_interfaces::srv::{GetParameters, GetParametersResponse};
 use msg::std_srvs::srv::Empty;
 use node_kit::event_loop::{self, LoopConfig, LoopEnd, NodeLoop, Woken};
 use node_kit::startup::StartupWatchdog;
@@ -22,12 +24,66 @@ struct MockIo {
     pose: Publisher<PoseStamped>,
     /// crazyswarm2's `/<id>/status`; only with `mock.battery`.
     status: Option<Publisher<Status>>,
+    /// The server's side of this drone, once its link is up ([`MockFleetNode::is_served`]).
+    served: Option<ServedIo>,
+}
+
+/// What a crazyswarm2 server creates for a drone once it is connected.
+struct ServedIo {
     vel: Subscription<VelocityWorld>,
     hover: Subscription<Hover>,
+    full: Subscription<FullState>,
     takeoff: ServiceServer<Takeoff>,
     land: ServiceServer<Land>,
     notify: ServiceServer<NotifySetpointsStop>,
     emergency: ServiceServer<Empty>,
+    arm: ServiceServer<Arm>,
+}
+
+fn served_io(node: &mut RosNode, id: &DroneId) -> Result<ServedIo, ros_io::RosError> {
+    let q = qos::reliable(10);
+    Ok(ServedIo {
+        vel: node.subscription(&format!("/{id}/cmd_velocity_world"), &q)?,
+        hover: node.subscription(&format!("/{id}/cmd_hover"), &q)?,
+        full: node.subscription(&format!("/{id}/cmd_full_state"), &q)?,
+        takeoff: node.server(&format!("/{id}/takeoff"))?,
+        land: node.server(&format!("/{id}/land"))?,
+        notify: node.server(&format!("/{id}/notify_setpoints_stop"))?,
+        emergency: node.server(&format!("/{id}/emergency"))?,
+        arm: node.server(&format!("/{id}/arm"))?,
+    })
+}
+
+/// crazyswarm2's parameter service, answering `<id>.params.stabilizer.controller`.
+const GET_PARAMETERS: &str = "/crazyflie_server/get_parameters";
+
+fn serve_parameters(srv: &ServiceServer<GetParameters>, logic: &MockFleetNode) {
+    loop {
+        match srv.try_request() {
+            Ok(Some((rid, req))) => {
+                let values = req
+                    .names
+                    .iter()
+                    .map(|n| match logic.parameter(n) {
+                        Some(v) => ParameterValue {
+                            r#type: ParameterType::PARAMETER_INTEGER,
+                            integer_value: v,
+                            ..ParameterValue::default()
+                        },
+                        None => ParameterValue::default(),
+                    })
+                    .collect();
+                if let Err(e) = srv.respond(rid, GetParametersResponse { values }) {
+                    tracing::warn!("{GET_PARAMETERS} response: {e}");
+                }
+            }
+            Ok(None) => return,
+            Err(e) => {
+                tracing::warn!("{GET_PARAMETERS} request: {e}");
+                return;
+            }
+        }
+    }
 }
 
 fn serve<S: msg::RosService>(
@@ -71,7 +127,21 @@ pub fn run_mock_fleet(
         .map(|r| (DroneId::new(r.name.clone()), r.initial_position))
         .collect();
     let cfg_battery = cfg.battery.is_some();
-    let logic = MockFleetNode::new(cfg, drones.iter().cloned());
+    let firmware = cfg.firmware.is_some();
+    let mut logic = MockFleetNode::new(cfg, drones.iter().cloned());
+    if firmware {
+        for r in fleet.drones() {
+            let fw = DroneFirmware {
+                controller: r
+                    .controller
+                    .as_ref()
+                    .map_or(fleet::FirmwareController::AutoSelect, |(c, _)| *c),
+                needs_arming: fleet::fleet_file::needs_arming(&r.robot_type, &fleet.lab.arm_types),
+            };
+            tracing::info!(drone = %r.name, controller = %fw.controller, arming = fw.needs_arming, "firmware");
+            logic.set_firmware(&DroneId::new(r.name.clone()), fw);
+        }
+    }
     let (ids, wd) = (
         drones.iter().map(|(id, _)| id.clone()).collect::<Vec<_>>(),
         watchdog.clone(),
@@ -89,17 +159,21 @@ pub fn run_mock_fleet(
                     true => Some(node.publisher(&format!("/{id}/status"), &q)?),
                     false => None,
                 },
-                vel: node.subscription(&format!("/{id}/cmd_velocity_world"), &q)?,
-                hover: node.subscription(&format!("/{id}/cmd_hover"), &q)?,
-                takeoff: node.server(&format!("/{id}/takeoff"))?,
-                land: node.server(&format!("/{id}/land"))?,
-                notify: node.server(&format!("/{id}/notify_setpoints_stop"))?,
-                emergency: node.server(&format!("/{id}/emergency"))?,
+                // the simple mock serves at once, under the start-up watchdog
+                served: match firmware {
+                    false => Some(served_io(node, id)?),
+                    true => None,
+                },
             });
             wd.progress();
         }
-        Ok(io)
+        let params = match firmware {
+            true => Some(node.server::<GetParameters>(GET_PARAMETERS)?),
+            false => None,
+        };
+        Ok((io, params))
     })?;
+    let (io, params) = io;
     watchdog.finish();
     tracing::info!(drones = io.len(), "mock fleet serving");
     let clock = SystemClock::new();
@@ -107,6 +181,7 @@ pub fn run_mock_fleet(
     let mut m = MockLoop {
         node,
         io,
+        params,
         logic,
         clock,
         period,
@@ -139,6 +214,7 @@ pub fn run_mock_fleet(
 struct MockLoop {
     node: RosNode,
     io: Vec<MockIo>,
+    params: Option<ServiceServer<GetParameters>>,
     logic: MockFleetNode,
     clock: SystemClock,
     period: Duration,
@@ -161,32 +237,51 @@ impl NodeLoop for MockLoop {
             mono.after(self.period)
         };
         let now = mono.secs();
+        for d in self.io.iter_mut().filter(|d| d.served.is_none()) {
+            if self.logic.is_served(&d.id, now) {
+                d.served = Some(served_io(&mut self.node, &d.id)?);
+                tracing::info!(drone = %d.id, "connected: services up");
+            }
+        }
         let (io, logic) = (&self.io, &mut self.logic);
-        for d in io {
+        if let Some(p) = &self.params {
+            serve_parameters(p, logic);
+        }
+        for (d, s) in io.iter().filter_map(|d| d.served.as_ref().map(|s| (d, s))) {
             let id = &d.id;
-            match d.vel.try_recv_all() {
+            match s.vel.try_recv_all() {
                 Ok(v) => v
                     .iter()
                     .for_each(|r| logic.on_velocity_world(id, &r.message, now)),
                 Err(e) => tracing::debug!(drone = %id, "cmd_velocity_world read: {e}"),
             }
-            match d.hover.try_recv_all() {
+            match s.hover.try_recv_all() {
                 Ok(v) => v.iter().for_each(|r| logic.on_hover(id, &r.message, now)),
                 Err(e) => tracing::debug!(drone = %id, "cmd_hover read: {e}"),
             }
-            serve(&d.takeoff, id, |r| {
+            match s.full.try_recv_all() {
+                Ok(v) => v
+                    .iter()
+                    .for_each(|r| logic.on_full_state(id, &r.message, now)),
+                Err(e) => tracing::debug!(drone = %id, "cmd_full_state read: {e}"),
+            }
+            serve(&s.arm, id, |r| {
+                logic.on_arm(id, r, now);
+                tracing::info!(drone = %id, arm = r.arm, "arm");
+            });
+            serve(&s.takeoff, id, |r| {
                 let ok = logic.on_takeoff(id, r, now);
                 tracing::info!(drone = %id, height = r.height, accepted = ok, "takeoff");
             });
-            serve(&d.notify, id, |r| {
+            serve(&s.notify, id, |r| {
                 logic.on_notify_setpoints_stop(id, r, now);
                 tracing::info!(drone = %id, "notify_setpoints_stop");
             });
-            serve(&d.land, id, |r| {
+            serve(&s.land, id, |r| {
                 let ok = logic.on_land(id, r, now);
                 tracing::info!(drone = %id, height = r.height, accepted = ok, "land");
             });
-            serve(&d.emergency, id, |_| logic.on_emergency(id, now));
+            serve(&s.emergency, id, |_| logic.on_emergency(id, now));
         }
         let statuses = logic.battery_status(now);
         if !statuses.is_empty() {

@@ -10,9 +10,11 @@ find_package(geometry_msgs REQUIRED)
 # Subset of IMRCLab/crazyswarm2 crazyflie_interfaces; same names and fields as upstream so
 # that our nodes interoperate with a real crazyflie_server.
 rosidl_generate_interfaces(${PROJECT_NAME}
+  "msg/FullState.msg"
   "msg/Hover.msg"
   "msg/Status.msg"
   "msg/VelocityWorld.msg"
+  "srv/Arm.srv"
   "srv/Land.srv"
   "srv/NotifySetpointsStop.srv"
   "srv/Takeoff.srv"

@@ -52,6 +52,45 @@ pub struct HoverSetpoint {
     pub z_m: f64,
 }
 
+/// Streamed full-state setpoint in SI units: lab world frame, ENU. The firmware tracks the
+/// position with `vel_mps`/`acc_mps2` as feed-forward and the attitude from `yaw_rad`.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct FullStateSetpoint {
+    /// Position reference, m.
+    pub pos_m: [f64; 3],
+    /// Velocity feed-forward, m/s.
+    pub vel_mps: [f64; 3],
+    /// Acceleration feed-forward, m/s².
+    pub acc_mps2: [f64; 3],
+    /// Yaw reference, rad, CCW from lab +x (roll and pitch references are 0).
+    pub yaw_rad: f64,
+    /// Yaw-rate feed-forward, rad/s, CCW positive: crazyswarm2 passes `twist.angular` on
+    /// unconverted, cflib and crazyflie_cpp pack it ×1000 as the packet's mrad/s, and
+    /// crazyflie-lib 0.8 takes rad/s; no sign flip anywhere (the full-state packet is not a
+    /// legacy type).
+    pub yaw_rate_radps: f64,
+}
+
+impl FullStateSetpoint {
+    /// Hold `pos_m` at `yaw_rad`, at rest.
+    pub fn hold(pos_m: [f64; 3], yaw_rad: f64) -> Self {
+        Self {
+            pos_m,
+            yaw_rad,
+            ..Self::default()
+        }
+    }
+    /// True when every field is finite.
+    pub fn is_finite(&self) -> bool {
+        self.pos_m
+            .iter()
+            .chain(&self.vel_mps)
+            .chain(&self.acc_mps2)
+            .chain([&self.yaw_rad, &self.yaw_rate_radps])
+            .all(|v| v.is_finite())
+    }
+}
+
 impl HoverSetpoint {
     /// Hold still at `z_m` (used by the watchdog: hover in place).
     pub fn hold(z_m: f64) -> Self {

@@ -13,7 +13,9 @@ pub mod firmware_units;
 pub mod sim;
 pub mod wire;
 
-pub use firmware_units::{Crazyswarm2Server, HoverSetpoint, VelocityWorldSetpoint};
+pub use firmware_units::{
+    Crazyswarm2Server, FullStateSetpoint, HoverSetpoint, VelocityWorldSetpoint,
+};
 
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -55,6 +57,11 @@ pub enum DroneOp {
     VelocityWorld(VelocityWorldSetpoint),
     /// Stream a hover setpoint (`/<id>/cmd_hover`).
     Hover(HoverSetpoint),
+    /// Stream a full-state setpoint (`/<id>/cmd_full_state`).
+    FullState(FullStateSetpoint),
+    /// Arm (`true`) or disarm the motors (`/<id>/arm`); brushless drones need it before
+    /// take-off.
+    Arm(bool),
     /// High-level take-off (`/<id>/takeoff`): to absolute `height_m` (m) over `duration_s` (s).
     Takeoff {
         /// m, absolute.
@@ -85,6 +92,8 @@ impl DroneOp {
         match self {
             DroneOp::VelocityWorld(_) => "cmd_velocity_world",
             DroneOp::Hover(_) => "cmd_hover",
+            DroneOp::FullState(_) => "cmd_full_state",
+            DroneOp::Arm(_) => "arm",
             DroneOp::Takeoff { .. } => "takeoff",
             DroneOp::Land { .. } => "land",
             DroneOp::NotifySetpointsStop { .. } => "notify_setpoints_stop",

@@ -4,13 +4,15 @@
 
 use crate::firmware_units::{
     crazyswarm2_hover_yaw_rate, crazyswarm2_velocity_world_yaw_rate,
-    crazyswarm2_velocity_world_yaw_rate_radps, Crazyswarm2Server, HoverSetpoint,
+    crazyswarm2_velocity_world_yaw_rate_radps, Crazyswarm2Server, FullStateSetpoint, HoverSetpoint,
     VelocityWorldSetpoint,
 };
 use msg::builtin_interfaces::msg::{Duration as RosDuration, Time};
-use msg::crazyflie_interfaces::msg::{Hover, Status, VelocityWorld};
-use msg::crazyflie_interfaces::srv::{LandRequest, NotifySetpointsStopRequest, TakeoffRequest};
-use msg::geometry_msgs::msg::Vector3;
+use msg::crazyflie_interfaces::msg::{FullState, Hover, Status, VelocityWorld};
+use msg::crazyflie_interfaces::srv::{
+    ArmRequest, LandRequest, NotifySetpointsStopRequest, TakeoffRequest,
+};
+use msg::geometry_msgs::msg::{Point, Pose, Quaternion, Twist, Vector3};
 use msg::std_msgs::msg::Header;
 
 /// Lowest battery voltage taken as a real reading, V. A 1S LiPo (Crazyflie) browns out near
@@ -118,6 +120,66 @@ pub fn hover_to_msg(sp: &HoverSetpoint) -> Hover {
     }
 }
 
+/// SI setpoint → `crazyflie_interfaces/FullState` (m, m/s, m/s², yaw as a quaternion about +z,
+/// `twist.angular.z` the yaw rate in rad/s; see [`FullStateSetpoint`]). Header left for the
+/// sender to stamp.
+pub fn full_state_to_msg(sp: &FullStateSetpoint) -> FullState {
+    let v3 = |a: [f64; 3]| Vector3 {
+        x: a[0],
+        y: a[1],
+        z: a[2],
+    };
+    let (s, c) = (sp.yaw_rad / 2.0).sin_cos();
+    FullState {
+        header: Header::default(),
+        pose: Pose {
+            position: Point {
+                x: sp.pos_m[0],
+                y: sp.pos_m[1],
+                z: sp.pos_m[2],
+            },
+            orientation: Quaternion {
+                x: 0.0,
+                y: 0.0,
+                z: s,
+                w: c,
+            },
+        },
+        twist: Twist {
+            linear: v3(sp.vel_mps),
+            angular: v3([0.0, 0.0, sp.yaw_rate_radps]),
+        },
+        acc: v3(sp.acc_mps2),
+    }
+}
+
+/// `FullState` → SI setpoint (yaw of the orientation about +z); `None` if non-finite or the
+/// quaternion is degenerate.
+pub fn full_state_from_msg(m: &FullState) -> Option<FullStateSetpoint> {
+    let q = &m.pose.orientation;
+    let n = q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w;
+    if !(n.is_finite() && n > 1e-12) {
+        return None;
+    }
+    // scale-free form: a non-unit quaternion gives the same yaw
+    let yaw = (2.0 * (q.w * q.z + q.x * q.y)).atan2(q.w * q.w + q.x * q.x - q.y * q.y - q.z * q.z);
+    let p = &m.pose.position;
+    let (v, a) = (&m.twist.linear, &m.acc);
+    let sp = FullStateSetpoint {
+        pos_m: [p.x, p.y, p.z],
+        vel_mps: [v.x, v.y, v.z],
+        acc_mps2: [a.x, a.y, a.z],
+        yaw_rad: yaw,
+        yaw_rate_radps: m.twist.angular.z,
+    };
+    sp.is_finite().then_some(sp)
+}
+
+/// `crazyflie_interfaces/srv/Arm` request.
+pub fn arm_request(arm: bool) -> ArmRequest {
+    ArmRequest { arm }
+}
+
 /// `Hover` → SI hover setpoint; `None` if non-finite.
 pub fn hover_from_msg(m: &Hover) -> Option<HoverSetpoint> {
     let sp = HoverSetpoint {
@@ -179,6 +241,33 @@ pub fn stamp_minus(stamp: Time, secs: f64) -> Time {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn full_state_carries_yaw_as_a_quaternion_and_the_rate_in_rad_per_s() {
+        let sp = FullStateSetpoint {
+            pos_m: [1.0, -0.5, 0.5],
+            vel_mps: [0.3, 0.1, 0.0],
+            acc_mps2: [0.0; 3],
+            yaw_rad: 2.5,
+            yaw_rate_radps: -0.4,
+        };
+        let m = full_state_to_msg(&sp);
+        assert!((m.pose.orientation.z - 1.25_f64.sin()).abs() < 1e-12);
+        assert_eq!(m.twist.angular.z, -0.4, "rad/s, unconverted, CCW positive");
+        let back = full_state_from_msg(&m).expect("finite");
+        assert!(
+            (back.yaw_rad - 2.5).abs() < 1e-12 && back.pos_m == sp.pos_m,
+            "{back:?}"
+        );
+        let mut scaled = m.clone();
+        scaled.pose.orientation.z *= 3.0;
+        scaled.pose.orientation.w *= 3.0;
+        assert!(full_state_from_msg(&scaled).is_some_and(|b| (b.yaw_rad - 2.5).abs() < 1e-12));
+        let mut bad = m;
+        bad.pose.orientation = Default::default();
+        bad.pose.orientation.w = 0.0;
+        assert!(full_state_from_msg(&bad).is_none(), "zero quaternion");
+    }
 
     #[test]
     fn velocity_world_message_round_trips_per_server_convention() {

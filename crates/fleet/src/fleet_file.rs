@@ -27,6 +27,7 @@
 //!   whatever the separation;
 //! - an arena is given and `lab.flight_height_m` is not strictly inside its z range.
 
+use crate::firmware::SetpointKind;
 use crate::moving_frame::{FrameMode, MovingFrameConfig};
 use crate::registry::{Registry, RobotEntry};
 use model::config::{ConfigError, ControllerConfig, ParamsConfig};
@@ -99,7 +100,7 @@ fn default_margin() -> f64 {
 }
 
 /// Where the model's plane sits in the lab.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LabConfig {
     /// Lab position of the model's origin, m.
@@ -136,6 +137,64 @@ pub struct LabConfig {
     /// the model's `v_max`, whatever a command asks for.
     #[serde(default = "default_max_speed")]
     pub max_speed_mps: f64,
+    /// The streamed setpoint of formation flight (`full_state`, `velocity_world`, `hover`).
+    #[serde(default)]
+    pub setpoint: SetpointKind,
+    /// Tuning of the `full_state` position reference.
+    #[serde(default)]
+    pub full_state: FullStateConfig,
+    /// Robot types armed (`/<name>/arm`) before take-off, besides every type whose name says
+    /// brushless (see [`needs_arming`]).
+    #[serde(default)]
+    pub arm_types: Vec<String>,
+}
+
+/// The `full_state` setpoint's position reference: advanced by the commanded velocity every
+/// tick and pulled back toward the measured pose when it leads by more than these bounds
+/// (a drone held back by a wall, a neighbour or its own limits must not wind up a reference
+/// it would then race to).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FullStateConfig {
+    /// Largest horizontal lead of the reference over the measured position, m.
+    #[serde(default = "default_max_lead")]
+    pub max_lead_m: f64,
+    /// Largest lead of the yaw reference over the measured yaw, rad.
+    #[serde(default = "default_max_yaw_lead")]
+    pub max_yaw_lead_rad: f64,
+}
+
+/// Small on purpose: the controllers are decentralised *velocity* controllers that measure
+/// each other's speeds, so the position term may only take out the firmware's velocity-loop
+/// drift. With 0.1 m a drone catches up distance no controller asked for (after every speed
+/// change it lags by v·τ), and testbed5's fixed-frame V came at 25.5 s instead of 8 s
+/// (in-process graph, simple mock); with 0.02 m at 8.0 s, as with velocity setpoints.
+fn default_max_lead() -> f64 {
+    0.02
+}
+/// Same reasoning for yaw: ≤ 0.15 rad/s of correction under the firmware's yaw gain of 3.
+fn default_max_yaw_lead() -> f64 {
+    0.05
+}
+
+impl Default for FullStateConfig {
+    fn default() -> Self {
+        Self {
+            max_lead_m: default_max_lead(),
+            max_yaw_lead_rad: default_max_yaw_lead(),
+        }
+    }
+}
+
+/// Whether a robot of `robot_type` is armed before take-off: listed in `lab.arm_types`, or its
+/// type name says brushless (`brushless`, `cf21bl`, `bolt`, any case): brushless Crazyflies and
+/// Bolt-based drones do not arm themselves, brushed Crazyflie 2.x do.
+pub fn needs_arming(robot_type: &str, arm_types: &[String]) -> bool {
+    let t = robot_type.to_ascii_lowercase();
+    arm_types.iter().any(|a| a == robot_type)
+        || ["brushless", "cf21bl", "bolt"]
+            .iter()
+            .any(|k| t.contains(k))
 }
 
 fn one() -> f64 {
@@ -171,6 +230,9 @@ impl Default for LabConfig {
             takeoff_s: default_takeoff(),
             separation_m: default_separation(),
             max_speed_mps: default_max_speed(),
+            setpoint: SetpointKind::default(),
+            full_state: FullStateConfig::default(),
+            arm_types: Vec::new(),
         }
     }
 }
@@ -205,6 +267,60 @@ pub struct MockConfig {
     /// no status and the bridge sees no battery reading.
     #[serde(default)]
     pub battery: Option<MockBatteryConfig>,
+    /// Behave like the firmware behind a crazyswarm2 server; absent: the simple first-order
+    /// drone that tracks every setpoint type.
+    #[serde(default)]
+    pub firmware: Option<MockFirmwareConfig>,
+}
+
+/// `mock.firmware`: the mock as a real lab's drones and server behave. Each drone runs the
+/// controller its lab-file entry sets (`firmware_params.stabilizer.controller` after
+/// precedence; auto-select, i.e. PID, when none), tracks only what that controller tracks,
+/// answers `/crazyflie_server/get_parameters` for `<name>.params.stabilizer.controller`, and a
+/// drone that needs arming ([`needs_arming`]) ignores take-off until `/<name>/arm`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MockFirmwareConfig {
+    /// Natural frequency of the second-order velocity response, Hz.
+    #[serde(default = "default_natural_hz")]
+    pub natural_hz: f64,
+    /// Damping ratio of that response (< 1 overshoots).
+    #[serde(default = "default_damping")]
+    pub damping: f64,
+    /// How the server comes up: `per_drone` (each drone's services as soon as it connects, the
+    /// cpp server) or `all_or_nothing` (crazyswarm2's Python server: no service before every
+    /// drone connected, none at all if one fails).
+    #[serde(default)]
+    pub server_start: ServerStart,
+    /// Time each drone's link takes to come up, s (the Python server connects them in turn).
+    #[serde(default = "default_connect_s")]
+    pub connect_s: f64,
+    /// Drones whose link never comes up.
+    #[serde(default)]
+    pub connect_fail: Vec<String>,
+}
+
+/// See [`MockFirmwareConfig::server_start`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ServerStart {
+    /// Services per drone as soon as its link is up.
+    #[default]
+    PerDrone,
+    /// crazyswarm2's Python server: services only after every drone connected.
+    AllOrNothing,
+}
+
+/// ζ = 0.6 overshoots by ~9 %, like a Crazyflie's velocity step under the stock PID.
+fn default_damping() -> f64 {
+    0.6
+}
+/// 1.3 Hz: a rise time near the simple mock's τ = 0.2 s.
+fn default_natural_hz() -> f64 {
+    1.3
+}
+fn default_connect_s() -> f64 {
+    0.3
 }
 
 /// Lowest/highest voltage a 1S LiPo (Crazyflie) reading can have, V; the bridge ignores
@@ -284,6 +400,7 @@ impl Default for MockConfig {
             drop_rate: 0.0,
             seed: 0,
             battery: None,
+            firmware: None,
         }
     }
 }
@@ -460,7 +577,43 @@ impl FleetFile {
                 ));
             }
         }
+        let fs = lab.full_state;
+        if !(fs.max_lead_m.is_finite() && fs.max_lead_m > 0.0) {
+            return Err(invalid(
+                "lab.full_state.max_lead_m",
+                "must be finite and > 0".into(),
+            ));
+        }
+        if !(fs.max_yaw_lead_rad.is_finite()
+            && fs.max_yaw_lead_rad > 0.0
+            && fs.max_yaw_lead_rad < std::f64::consts::PI)
+        {
+            return Err(invalid(
+                "lab.full_state.max_yaw_lead_rad",
+                "must be in (0, π) rad".into(),
+            ));
+        }
         let m = &raw.mock;
+        if let Some(fw) = &m.firmware {
+            if !(fw.natural_hz.is_finite() && fw.natural_hz > 0.0) {
+                return Err(invalid(
+                    "mock.firmware.natural_hz",
+                    "must be finite and > 0".into(),
+                ));
+            }
+            if !(fw.damping.is_finite() && fw.damping > 0.0) {
+                return Err(invalid(
+                    "mock.firmware.damping",
+                    "must be finite and > 0".into(),
+                ));
+            }
+            if !(fw.connect_s.is_finite() && fw.connect_s >= 0.0) {
+                return Err(invalid(
+                    "mock.firmware.connect_s",
+                    "must be finite and >= 0".into(),
+                ));
+            }
+        }
         if !(m.tau_s.is_finite() && m.tau_s > 0.0) {
             return Err(invalid("mock.tau_s", "must be finite and > 0".into()));
         }

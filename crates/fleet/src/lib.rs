@@ -2,6 +2,7 @@
 //! `crazyflies.yaml` layout, so a lab's existing file works as it is) and the suite's own
 //! parameters (model, controller, lab frame, safety, mock hardware, recording).
 
+pub mod firmware;
 pub mod fleet_file;
 pub mod registry;
 
@@ -11,6 +12,7 @@ pub mod geometry;
 pub mod moving_frame;
 pub mod pose_gate;
 
+pub use firmware::{FirmwareController, SetpointKind};
 pub use geometry::{LabFrame, Pose, PoseError};
 pub use moving_frame::{FrameMode, FrameMotion, MovingFrameConfig, Treadmill, MODEL_FRAME_TOPIC};
 pub use pose_gate::{PoseGate, PoseGateConfig, PoseRejection};

@@ -40,6 +40,7 @@
 //! [`check_robot_name`]: it becomes the drone's ROS namespace (`/<name>/pose`) and the name of
 //! its folder in a run's output, so a name such as `../../x` or `cf/1` is refused at load.
 
+use crate::firmware::FirmwareController;
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::num::NonZeroU32;
@@ -369,6 +370,9 @@ pub struct RobotEntry {
     pub battery_warning_v: Option<f64>,
     /// Battery critical voltage, V.
     pub battery_critical_v: Option<f64>,
+    /// `firmware_params.stabilizer.controller` after precedence and the field it came from
+    /// (crazyswarm2 writes it to the drone on connect); None when no level sets it.
+    pub controller: Option<(FirmwareController, String)>,
 }
 
 /// A virtual object: a robot whose type has `connection: none`. crazyswarm2 tracks it (its
@@ -607,21 +611,13 @@ fn gaps_of(
             .and_then(|p| p.get("stabilizer"))
             .and_then(|s| s.get("controller"))
     });
-    let field = format!("robots.{name}.firmware_params.stabilizer.controller");
-    match controller {
-        Some(c) if *c == 1.0 => {}
-        Some(c) => gap(
-            field,
-            &format!(
-                "{c} (after precedence): the bridge streams velocity setpoints, which PID (1) \
-                 tracks; Mellinger (2) and Lee (5) leave x/y unregulated"
-            ),
-        ),
-        None => gap(
-            field,
-            "not set on the robot, its type or all: set 1 (PID), the controller that tracks \
-             the bridge's velocity setpoints",
-        ),
+    if controller.is_none() {
+        gap(
+            format!("robots.{name}.firmware_params.stabilizer.controller"),
+            "not set on the robot, its type or all: the firmware's auto-select is then in \
+             effect; set it (1 PID tracks every setpoint type; Mellinger 2 and Lee 5 only \
+             full_state) so the bridge's pre-flight check knows it",
+        );
     }
 }
 
@@ -765,6 +761,26 @@ impl Registry {
                     }
                 }
             }
+            let level_names = [
+                format!("robots.{name}"),
+                format!("robot_types.{robot_type}"),
+                "all".to_owned(),
+            ];
+            let controller = levels
+                .iter()
+                .zip(&level_names)
+                .find_map(|(l, at)| {
+                    let v = l
+                        .firmware_params
+                        .and_then(|p| p.get("stabilizer"))
+                        .and_then(|s| s.get("controller"))?;
+                    Some((*v, format!("{at}.firmware_params.stabilizer.controller")))
+                })
+                .map(|(v, field)| match FirmwareController::from_param(v) {
+                    Ok(c) => Ok((c, field)),
+                    Err(e) => Err((field, e)),
+                })
+                .transpose()?;
             robots.push(RobotEntry {
                 name: name.clone(),
                 enabled,
@@ -773,6 +789,7 @@ impl Registry {
                 robot_type,
                 battery_warning_v: warning,
                 battery_critical_v: critical,
+                controller,
             });
         }
         Ok(Registry {

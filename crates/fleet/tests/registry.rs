@@ -216,9 +216,16 @@ fn a_lab_file_crazyswarm2_cannot_run_loads_and_lists_what_it_lacks() {
         "robot_types.no_marker.motion_capture.marker",
         "librigidbodytracker",
     );
-    has(
-        "robots.cf2.firmware_params.stabilizer.controller",
-        "2 (after precedence)",
+    assert_eq!(
+        r.robots
+            .iter()
+            .find(|x| x.name == "cf2")
+            .and_then(|x| x.controller.clone()),
+        Some((
+            fleet::FirmwareController::Mellinger,
+            "all.firmware_params.stabilizer.controller".to_owned()
+        )),
+        "the controller after precedence (cf2 and its type set none), with the field it came from"
     );
     assert!(
         !gaps
@@ -252,7 +259,7 @@ fn pose_logging_off_and_a_missing_controller_are_gaps() {
     assert!(
         r.crazyswarm2_gaps.iter().any(|g| g.field
             == "robots.cf231.firmware_params.stabilizer.controller"
-            && g.reason.contains("set 1 (PID)")),
+            && g.reason.contains("auto-select")),
         "{:?}",
         r.crazyswarm2_gaps
     );

@@ -18,13 +18,15 @@
 //! once, `battery_v` stays `None`); a failing stream stops only the battery reading — a lost
 //! link shows up on the next command as before.
 
+use super::ControllerRead;
 use super::{BackendError, FleetBackend, LinkState, Telemetry};
 use crazyflie_lib::subsystems::log::{LogPeriod, LogStream};
 use crazyflie_lib::{Crazyflie, NoTocCache, Value};
 use crazyflie_link::LinkContext;
 use crazyswarm2::firmware_units::cflib_rs_yaw_rate_degps;
 use crazyswarm2::wire::{battery_voltage_checked, BatteryError};
-use crazyswarm2::{DroneId, DroneOp, HoverSetpoint, VelocityWorldSetpoint};
+use crazyswarm2::{DroneId, DroneOp, FullStateSetpoint, HoverSetpoint, VelocityWorldSetpoint};
+use fleet::FirmwareController;
 use std::collections::{BTreeMap, HashMap};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
@@ -39,6 +41,8 @@ struct Status {
     battery_v: Option<f64>,
     /// Why there is no battery reading (setup failed, stream ended), if so.
     battery_error: Option<String>,
+    /// `stabilizer.controller`, once read after connecting (`Unknown` if the read failed).
+    controller: Option<ControllerRead>,
 }
 
 /// Firmware log variable of the battery voltage (V, float).
@@ -252,6 +256,21 @@ async fn send(cf: &Crazyflie, cmd: DroneOp) -> Result<(), crazyflie_lib::Error> 
                 .land(h as f32, None, d as f32, None)
                 .await
         }
+        DroneOp::FullState(sp) => {
+            let f = |a: [f64; 3]| a.map(|v| v as f32);
+            let (s, c) = (sp.yaw_rad / 2.0).sin_cos();
+            cf.commander
+                .setpoint_full_state(
+                    f(sp.pos_m),
+                    f(sp.vel_mps),
+                    f(sp.acc_mps2),
+                    [0.0, 0.0, s as f32, c as f32],
+                    // rad/s: crazyflie-lib packs the packet's mrad/s itself
+                    [0.0, 0.0, sp.yaw_rate_radps as f32],
+                )
+                .await
+        }
+        DroneOp::Arm(arm) => cf.supervisor.send_arming_request(arm).await,
         DroneOp::NotifySetpointsStop {
             remain_valid_ms: ms,
         } => cf.commander.notify_setpoint_stop(ms).await,
@@ -275,6 +294,29 @@ async fn run_link(
     .map_err(|e| format!("connect to {uri}: {e:?}"))?;
     if let Ok(mut s) = status.lock() {
         s.link = LinkState::Connected;
+    }
+    // The pre-flight check waits for this before take-off.
+    let limit = Duration::from_secs_f64(opts.battery_setup_timeout_s.max(0.01));
+    let controller =
+        match tokio::time::timeout(limit, cf.param.get::<u8>("stabilizer.controller")).await {
+            Ok(Ok(v)) => match FirmwareController::from_param(f64::from(v)) {
+                Ok(c) => ControllerRead::Known(c),
+                Err(e) => {
+                    tracing::warn!(uri = %uri, "{e}");
+                    ControllerRead::Unknown
+                }
+            },
+            Ok(Err(e)) => {
+                tracing::warn!(uri = %uri, "stabilizer.controller not read: {e:?}");
+                ControllerRead::Unknown
+            }
+            Err(_) => {
+                tracing::warn!(uri = %uri, "stabilizer.controller not read within {limit:?}");
+                ControllerRead::Unknown
+            }
+        };
+    if let Ok(mut s) = status.lock() {
+        s.controller = Some(controller);
     }
     let mut vbat = None;
     if opts.battery_period_ms > 0 {
@@ -381,6 +423,30 @@ impl FleetBackend for CrazyflieBackend {
         _now: f64,
     ) -> Result<(), BackendError> {
         self.queue(id, DroneOp::Hover(*sp))
+    }
+    fn send_full_state(
+        &mut self,
+        id: &DroneId,
+        sp: &FullStateSetpoint,
+        _now: f64,
+    ) -> Result<(), BackendError> {
+        self.queue(id, DroneOp::FullState(*sp))
+    }
+    fn arm(&mut self, id: &DroneId, arm: bool, _now: f64) -> Result<(), BackendError> {
+        self.queue(id, DroneOp::Arm(arm))
+    }
+    fn firmware_controller(&mut self, id: &DroneId, _now: f64) -> ControllerRead {
+        let Some(link) = self.links.get(id) else {
+            return ControllerRead::Unknown;
+        };
+        match link.status.lock() {
+            Ok(s) => match (s.controller, s.link) {
+                (Some(c), _) => c,
+                (None, LinkState::Connecting | LinkState::Connected) => ControllerRead::Pending,
+                (None, _) => ControllerRead::Unknown,
+            },
+            Err(_) => ControllerRead::Unknown,
+        }
     }
     fn takeoff(
         &mut self,

@@ -17,10 +17,12 @@
 //! [`FleetBackend::poll_telemetry`] reports it as `battery_v`, so the bridge's low-battery rule
 //! works the same for crazyswarm2 and the mock fleet.
 
-use crate::backend::{BackendError, FleetBackend, LinkState, Telemetry};
+use crate::backend::{BackendError, ControllerRead, FleetBackend, LinkState, Telemetry};
 use crazyswarm2::wire;
-use crazyswarm2::{Crazyswarm2Server, DroneId, DroneOp, HoverSetpoint, VelocityWorldSetpoint};
-use msg::crazyflie_interfaces::msg::{Hover, Status, VelocityWorld};
+use crazyswarm2::{
+    Crazyswarm2Server, DroneId, DroneOp, FullStateSetpoint, HoverSetpoint, VelocityWorldSetpoint,
+};
+use msg::crazyflie_interfaces::msg::{FullState, Hover, Status, VelocityWorld};
 use std::collections::{BTreeMap, VecDeque};
 
 /// Handle of one sent request, unique per transport.
@@ -37,7 +39,10 @@ pub trait Cs2Transport {
     fn publish_velocity_world(&mut self, id: &DroneId, msg: VelocityWorld) -> Result<(), String>;
     /// Publish on `/<id>/cmd_hover` (the transport fills the header stamp).
     fn publish_hover(&mut self, id: &DroneId, msg: Hover) -> Result<(), String>;
-    /// Send a service request (takeoff, land, notify_setpoints_stop, emergency) without waiting.
+    /// Publish on `/<id>/cmd_full_state` (the transport fills the header stamp).
+    fn publish_full_state(&mut self, id: &DroneId, msg: FullState) -> Result<(), String>;
+    /// Send a service request (arm, takeoff, land, notify_setpoints_stop, emergency) without
+    /// waiting.
     /// `Err` = refused at once (the drone is marked failed); streamed ops are refused.
     fn send_request(&mut self, id: &DroneId, req: &DroneOp) -> Result<Ticket, String>;
     /// Responses received since the last call.
@@ -98,6 +103,9 @@ pub struct Crazyswarm2Backend<T: Cs2Transport> {
     opts: Cs2Options,
     drones: BTreeMap<DroneId, DroneBook>,
     last_pump: Option<f64>,
+    /// `stabilizer.controller` as the server's parameters told it (see
+    /// [`Self::set_controllers`]).
+    controllers: BTreeMap<DroneId, fleet::FirmwareController>,
 }
 
 impl<T: Cs2Transport> Crazyswarm2Backend<T> {
@@ -111,7 +119,13 @@ impl<T: Cs2Transport> Crazyswarm2Backend<T> {
                 .map(|id| (id, DroneBook::default()))
                 .collect(),
             last_pump: None,
+            controllers: BTreeMap::new(),
         }
+    }
+    /// The controllers read from the server's `<id>.params.stabilizer.controller` parameters
+    /// before take-off; a drone left out is [`ControllerRead::Unknown`].
+    pub fn set_controllers(&mut self, c: BTreeMap<DroneId, fleet::FirmwareController>) {
+        self.controllers = c;
     }
     /// The transport (tests inspect what was sent).
     pub fn transport(&self) -> &T {
@@ -298,6 +312,23 @@ impl<T: Cs2Transport> FleetBackend for Crazyswarm2Backend<T> {
         self.stream_result(id, r)
     }
 
+    fn send_full_state(
+        &mut self,
+        id: &DroneId,
+        sp: &FullStateSetpoint,
+        _now: f64,
+    ) -> Result<(), BackendError> {
+        self.book(id)?;
+        let r = self
+            .transport
+            .publish_full_state(id, wire::full_state_to_msg(sp));
+        self.stream_result(id, r)
+    }
+
+    fn arm(&mut self, id: &DroneId, arm: bool, now: f64) -> Result<(), BackendError> {
+        self.enqueue(id, DroneOp::Arm(arm), now)
+    }
+
     fn takeoff(
         &mut self,
         id: &DroneId,
@@ -380,6 +411,12 @@ impl<T: Cs2Transport> FleetBackend for Crazyswarm2Backend<T> {
         }
     }
 
+    fn firmware_controller(&mut self, id: &DroneId, _now: f64) -> ControllerRead {
+        self.controllers
+            .get(id)
+            .map_or(ControllerRead::Unknown, |c| ControllerRead::Known(*c))
+    }
+
     fn poll_telemetry(&mut self, id: &DroneId, now: f64) -> Result<Telemetry, BackendError> {
         if self.last_pump != Some(now) {
             self.pump(now);
@@ -451,6 +488,9 @@ mod tests {
             Ok(())
         }
         fn publish_hover(&mut self, _id: &DroneId, _msg: Hover) -> Result<(), String> {
+            Ok(())
+        }
+        fn publish_full_state(&mut self, _id: &DroneId, _msg: FullState) -> Result<(), String> {
             Ok(())
         }
         fn send_request(&mut self, id: &DroneId, req: &DroneOp) -> Result<Ticket, String> {
@@ -673,15 +713,18 @@ mod tests {
         use crate::supervisor::Bridge;
         use fleet::Pose;
         let (a, bb) = (DroneId::from("a"), DroneId::from("b"));
-        let cfg = BridgeConfig::with_drones(
+        let mut cfg = BridgeConfig::with_drones(
             [&a, &bb]
                 .map(|id| DroneConfig {
                     id: id.clone(),
                     flight_height_m: 0.5,
                     battery_critical_v: None,
+                    needs_arming: false,
+                    lab_controller: None,
                 })
                 .to_vec(),
         );
+        cfg.setpoint = fleet::SetpointKind::VelocityWorld;
         let t = Crazyswarm2Backend::new(
             FakeTransport::default(),
             [a.clone(), bb.clone()],

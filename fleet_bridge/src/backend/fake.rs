@@ -2,7 +2,7 @@
 //! (connects apart, in [`FakeBackend::connects`]), and faults can be injected per drone.
 
 use super::{BackendError, FleetBackend, LinkState, Telemetry};
-use crazyswarm2::{DroneId, DroneOp, HoverSetpoint, VelocityWorldSetpoint};
+use crazyswarm2::{DroneId, DroneOp, FullStateSetpoint, HoverSetpoint, VelocityWorldSetpoint};
 use std::collections::BTreeMap;
 
 /// A recorded call.
@@ -132,6 +132,17 @@ impl FleetBackend for FakeBackend {
         now: f64,
     ) -> Result<(), BackendError> {
         self.record(id, DroneOp::Hover(*sp), now)
+    }
+    fn send_full_state(
+        &mut self,
+        id: &DroneId,
+        sp: &FullStateSetpoint,
+        now: f64,
+    ) -> Result<(), BackendError> {
+        self.record(id, DroneOp::FullState(*sp), now)
+    }
+    fn arm(&mut self, id: &DroneId, arm: bool, now: f64) -> Result<(), BackendError> {
+        self.record(id, DroneOp::Arm(arm), now)
     }
     fn takeoff(
         &mut self,

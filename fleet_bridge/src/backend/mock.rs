@@ -1,9 +1,9 @@
 //! [`MockFleet`]: simulated Crazyflies ([`crazyswarm2::sim::MockDynamics`]) behind the
 //! [`FleetBackend`] trait, in process, for the bridge's closed-loop tests (feature `in-process`).
 
-use super::{BackendError, FleetBackend, LinkState, Telemetry};
+use super::{BackendError, ControllerRead, FleetBackend, LinkState, Telemetry};
 use crazyswarm2::sim::{MockConfig, MockDynamics};
-use crazyswarm2::{DroneId, HoverSetpoint, VelocityWorldSetpoint};
+use crazyswarm2::{DroneId, FullStateSetpoint, HoverSetpoint, VelocityWorldSetpoint};
 use fleet::Pose;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -121,6 +121,18 @@ impl FleetBackend for MockFleet {
         self.get(id)
             .map(|d| d.into_iter().for_each(|d| d.set_hover(*sp, now)))
     }
+    fn send_full_state(
+        &mut self,
+        id: &DroneId,
+        sp: &FullStateSetpoint,
+        now: f64,
+    ) -> Result<(), BackendError> {
+        self.get(id)
+            .map(|d| d.into_iter().for_each(|d| d.set_full_state(*sp, now)))
+    }
+    fn arm(&mut self, id: &DroneId, arm: bool, _now: f64) -> Result<(), BackendError> {
+        self.get(id).map(|d| d.into_iter().for_each(|d| d.arm(arm)))
+    }
     fn takeoff(
         &mut self,
         id: &DroneId,
@@ -164,6 +176,12 @@ impl FleetBackend for MockFleet {
                 Ok(())
             }
             None => Err(BackendError::UnknownDrone { id: id.clone() }),
+        }
+    }
+    fn firmware_controller(&mut self, id: &DroneId, _now: f64) -> ControllerRead {
+        match self.drones.get(id) {
+            Some(d) => ControllerRead::Known(d.config().controller),
+            None => ControllerRead::Unknown,
         }
     }
     fn poll_telemetry(&mut self, id: &DroneId, _now: f64) -> Result<Telemetry, BackendError> {

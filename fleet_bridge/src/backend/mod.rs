@@ -13,7 +13,7 @@
 //!
 //! Every backend is asked for the same requests, [`crazyswarm2::DroneOp`] (setpoints in SI).
 
-use ::crazyswarm2::{DroneId, HoverSetpoint, VelocityWorldSetpoint};
+use ::crazyswarm2::{DroneId, FullStateSetpoint, HoverSetpoint, VelocityWorldSetpoint};
 
 #[cfg(feature = "crazyflie")]
 pub mod crazyflie;
@@ -130,6 +130,17 @@ impl Telemetry {
     }
 }
 
+/// What a backend knows of a drone's `stabilizer.controller`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ControllerRead {
+    /// Read from the drone (or its crazyswarm2 server's parameter).
+    Known(fleet::FirmwareController),
+    /// Still being read: take-off waits for it.
+    Pending,
+    /// The backend cannot tell (no parameter service, not queried on connect).
+    Unknown,
+}
+
 /// Per-drone operations. `now` is the bridge clock, s.
 pub trait FleetBackend {
     /// Open (or start opening) the link. Must not block for long.
@@ -148,6 +159,16 @@ pub trait FleetBackend {
         sp: &HoverSetpoint,
         now: f64,
     ) -> Result<(), BackendError>;
+    /// Stream a full-state setpoint (SI).
+    fn send_full_state(
+        &mut self,
+        id: &DroneId,
+        sp: &FullStateSetpoint,
+        now: f64,
+    ) -> Result<(), BackendError>;
+    /// Arm (`true`) or disarm the motors; the bridge arms drones that need it (brushless)
+    /// right before their take-off, and a backend orders the two.
+    fn arm(&mut self, id: &DroneId, arm: bool, now: f64) -> Result<(), BackendError>;
     /// High-level commander take-off to `height_m` (m, absolute) over `duration_s` (s).
     fn takeoff(
         &mut self,
@@ -176,4 +197,8 @@ pub trait FleetBackend {
     fn emergency_stop(&mut self, id: &DroneId, now: f64) -> Result<(), BackendError>;
     /// Latest telemetry (never waits for the drone).
     fn poll_telemetry(&mut self, id: &DroneId, now: f64) -> Result<Telemetry, BackendError>;
+    /// The drone's firmware controller as far as the backend knows it (never waits).
+    fn firmware_controller(&mut self, _id: &DroneId, _now: f64) -> ControllerRead {
+        ControllerRead::Unknown
+    }
 }

@@ -1,7 +1,8 @@
 # Loads (every key is fileversion 3's), but crazyswarm2 1.0.5 cannot run it as its
 # crazyflies.yaml with the bridge flying through it: cf1 leaves out `enabled`, nothing sets
 # firmware_logging.enabled, cf2's type has no motion_capture, cf3's type tracks with
-# librigidbodytracker without a marker, and the controller is Mellinger.
+# librigidbodytracker without a marker. The controller is Mellinger: fine for full_state
+# setpoints, refused by the bridge for velocity setpoints (not a crazyswarm2 gap).
 fileversion: 3
 robots:
   cf1: {uri: "radio://0/80/2M/E7E7E7E701", initial_position: [0.0, 0.0, 0.0], type: cf21}
