@@ -48,6 +48,9 @@ lab:
   # flies its formation for as long as it likes and stays near the arena's centre. `fixed`
   # flies it straight through the lab instead (it then needs a 15 m long hall for 30 s).
   frame: moving
+  # Full-state setpoints (cmd_full_state): every firmware controller tracks them, so do
+  # crazyswarm2 before 1.0.4 and its sim backend; `velocity_world` needs PID and >= 1.0.4.
+  setpoint: full_state
 mock:
   tau_s: 0.2
   pose_rate_hz: 100
@@ -80,7 +83,7 @@ all:
     commander: {enHighLevel: 1}
     stabilizer:
       estimator: 2   # 1: complementary, 2: kalman
-      controller: 1  # 1: PID, the one that tracks velocity setpoints (2: Mellinger does not)
+      controller: 1  # 1: PID tracks every setpoint type; 2 Mellinger and 5 Lee full_state only
     locSrv: {extPosStdDev: 1.0e-3, extQuatStdDev: 0.05}
   reference_frame: world
   broadcasts: {num_repeats: 15, delay_between_repeats_ms: 1}

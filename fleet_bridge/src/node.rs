@@ -5,7 +5,7 @@
 use crate::backend::FleetBackend;
 use crate::command::UnicycleCommand;
 use crate::messages;
-use crate::safety::DroneHealth;
+use crate::safety::{DroneHealth, SafetyReason};
 use crate::supervisor::{Bridge, TickReport};
 use crazyswarm2::DroneId;
 use fleet::{FrameMode, FrameMotion, Pose, PoseGate, PoseRejection};
@@ -27,6 +27,9 @@ pub enum Exit {
     AllLost,
     /// The middleware died and could not be restarted (exit code 7, `ros_io::EXIT_TRANSPORT_DEAD`).
     TransportDead,
+    /// The pre-flight check kept every drone on the ground (exit code 6; the log names each
+    /// drone, its controller and the fix).
+    PreflightRefused,
 }
 
 impl Exit {
@@ -38,6 +41,7 @@ impl Exit {
             Exit::LandTimeout => 4,
             Exit::AllLost => 5,
             Exit::TransportDead => 7,
+            Exit::PreflightRefused => 6,
         }
     }
 }
@@ -253,11 +257,14 @@ impl<B: FleetBackend> BridgeNode<B> {
         let exit = if let Some(at) = self.estop_at {
             (now - at >= self.opts.estop_grace_s).then_some(Exit::EmergencyStopped)
         } else if report.finished {
+            let refused = |d: &DroneHealth| d.reason == Some(SafetyReason::PreflightRefused);
             let any_landed = report
                 .drones
                 .iter()
-                .any(|d| d.phase == crate::sequencer::FlightPhase::Landed);
-            Some(if self.landing_since.is_some() || any_landed {
+                .any(|d| d.phase == crate::sequencer::FlightPhase::Landed && !refused(d));
+            Some(if report.drones.iter().all(refused) {
+                Exit::PreflightRefused
+            } else if self.landing_since.is_some() || any_landed {
                 Exit::Done
             } else {
                 Exit::AllLost

@@ -472,6 +472,18 @@ pub(crate) fn run_bridge(fleet: &FleetFile, opts: BridgeRosOptions) -> anyhow::R
             let found = transport.discover(&io.node, &policy, &need, &|| watchdog.progress());
             watchdog.finish();
             refuse_a_crowded_domain(&io.node, &ids)?;
+            if found == 0 {
+                // Nothing at all: the all-or-nothing start of the Python server, or no server.
+                anyhow::bail!(
+                    "no drone's crazyswarm2 services appeared within {} s (each drone is \
+                     reported above). crazyswarm2's Python server (crazyflie_server_py) creates \
+                     them only after every drone in its crazyflies.yaml connected and closes \
+                     every link if one fails: find the first failed URI in its log, fix or \
+                     disable that robot (`enabled: false`) and restart it; the cpp server \
+                     serves each drone as it connects",
+                    opts.wait_services_s
+                );
+            }
             if found < ids.len() {
                 tracing::warn!(
                     found,

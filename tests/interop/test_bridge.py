@@ -157,9 +157,11 @@ def _pose_msg(x, y, z, yaw):
 @pytest.fixture()
 def crazyswarm2_fleet(tmp_path):
     text = FLEET.read_text()
-    assert "backend: mock" in text
+    assert "backend: mock" in text and "setpoint: full_state" in text
     path = tmp_path / "fleet_cs2.yaml"
-    path.write_text(text.replace("backend: mock", "backend: crazyswarm2"))
+    # these tests read the velocity-world stream (full state: test_crazyswarm2_lab.py)
+    text = text.replace("backend: mock", "backend: crazyswarm2")
+    path.write_text(text.replace("setpoint: full_state", "setpoint: velocity_world"))
     return path
 
 
