@@ -9,12 +9,14 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 const EXE: &str = env!("CARGO_BIN_EXE_anseroids");
+/// The suite's per-drone topics a flight fills (testbed5 streams full-state setpoints; the
+/// recorder also subscribes `cmd_velocity_world`, empty here).
 const SUITE: [&str; 6] = [
     "pose",
     "wake",
     "cmd_vel",
     "controller_status",
-    "cmd_velocity_world",
+    "cmd_full_state",
     "health",
 ];
 const DRONES: [&str; 5] = ["cf1", "cf2", "cf3", "cf4", "cf5"];
@@ -393,7 +395,7 @@ fn the_crazyswarm2_backend_flies_the_same_graph_against_a_crazyswarm2_server() {
     );
     let bag = bag::BagReader::open(&out.join("bag")).unwrap();
     for d in DRONES {
-        for s in ["pose", "cmd_vel", "cmd_velocity_world", "health"] {
+        for s in ["pose", "cmd_vel", "cmd_full_state", "health"] {
             let t = format!("/{d}/{s}");
             assert!(
                 bag.topic_message_count(&t).unwrap_or(0) > 0,
@@ -489,4 +491,52 @@ fn the_graph_flies_an_approximate_v_into_wake_seats() {
             a["final_W"]
         );
     }
+}
+
+/// The firmware-like mock (config/fleet_firmware.yaml: each drone tracks what its lab-file
+/// controller tracks, second-order response with overshoot, services only once its link is
+/// up, the server's parameters read before take-off) flown with full-state setpoints forms the
+/// same V. Two flights allowed: a V in either.
+#[test]
+fn the_graph_flies_a_v_against_the_firmware_like_mock_with_full_state_setpoints() {
+    let _flight = one_flight();
+    let mut seen = Vec::new();
+    for attempt in 0..2 {
+        let tmp = tempfile::tempdir().unwrap();
+        let out = tmp.path().join("run");
+        let domain = (domain_id() + 4 + attempt).to_string();
+        let child = launch_child(
+            &repo().join("config/fleet_firmware.yaml"),
+            &["--duration", "20", "--no-plots", "--domain-id", &domain],
+            &out,
+            &[],
+        );
+        let (status, _stdout, stderr) = wait_bounded(child, Duration::from_secs(150));
+        assert!(
+            status.success(),
+            "launch exited {status}\n{}\n{}",
+            launcher_lines(&stderr).join("\n"),
+            log_tails(&out)
+        );
+        let bridge = std::fs::read_to_string(out.join("logs/fleet_bridge.log")).unwrap();
+        assert!(
+            bridge.contains("stabilizer.controller PID (1) (crazyswarm2 parameter)"),
+            "the bridge read every drone's controller from the server"
+        );
+        let bag = bag::BagReader::open(&out.join("bag")).unwrap();
+        assert!(bag.topic_message_count("/cf3/cmd_full_state").unwrap_or(0) > 1000);
+        assert_eq!(
+            bag.topic_message_count("/cf3/cmd_velocity_world")
+                .unwrap_or(0),
+            0
+        );
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
+                .unwrap();
+        if summary["final_shape"] == "V" {
+            return;
+        }
+        seen.push(summary["final_shape"].clone());
+    }
+    panic!("no V in two flights: {seen:?}");
 }

@@ -133,6 +133,11 @@ def _read_bag(bag: Path):
                 m = reader.deserialize(raw, conn.msgtype)
                 v = math.sqrt(m.vel.x**2 + m.vel.y**2 + m.vel.z**2)
                 setpoints.append((drone, v, m.yaw_rate))
+            elif suffix == "cmd_full_state":  # the fleet's default setpoint type
+                m = reader.deserialize(raw, conn.msgtype)
+                lin = m.twist.linear
+                v = math.sqrt(lin.x**2 + lin.y**2 + lin.z**2)
+                setpoints.append((drone, v, math.degrees(m.twist.angular.z)))
             elif suffix == "health":
                 m = reader.deserialize(raw, conn.msgtype)
                 health[drone].append((ts * 1e-9, m.state, m))

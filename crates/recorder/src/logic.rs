@@ -10,7 +10,7 @@ use std::path::Path;
 
 use bag::{BagError, BagSummary, BagWriter, TopicId, TopicQos, WriterOptions};
 use msg::anseroids_msgs::msg::{ControllerStatus, DroneHealth, ModelFrame, WakeField};
-use msg::crazyflie_interfaces::msg::VelocityWorld;
+use msg::crazyflie_interfaces::msg::{FullState, VelocityWorld};
 use msg::geometry_msgs::msg::{PoseStamped, Twist};
 use msg::std_msgs::msg::Header;
 use msg::RosMessage;
@@ -47,18 +47,21 @@ pub enum SuiteTopic {
     Status,
     /// `/<id>/cmd_velocity_world`, crazyflie_interfaces/VelocityWorld (m/s, yaw rate deg/s).
     CmdVelocityWorld,
+    /// `/<id>/cmd_full_state`, crazyflie_interfaces/FullState (m, m/s, yaw quaternion, rad/s).
+    CmdFullState,
     /// `/<id>/health`, anseroids_msgs/DroneHealth, 10 Hz.
     Health,
 }
 
 impl SuiteTopic {
     /// Every suite topic, in the order they are added to a bag.
-    pub const ALL: [SuiteTopic; 6] = [
+    pub const ALL: [SuiteTopic; 7] = [
         SuiteTopic::Pose,
         SuiteTopic::Wake,
         SuiteTopic::CmdVel,
         SuiteTopic::Status,
         SuiteTopic::CmdVelocityWorld,
+        SuiteTopic::CmdFullState,
         SuiteTopic::Health,
     ];
 
@@ -70,6 +73,7 @@ impl SuiteTopic {
             SuiteTopic::CmdVel => "cmd_vel",
             SuiteTopic::Status => "controller_status",
             SuiteTopic::CmdVelocityWorld => "cmd_velocity_world",
+            SuiteTopic::CmdFullState => "cmd_full_state",
             SuiteTopic::Health => "health",
         }
     }
@@ -87,6 +91,7 @@ impl SuiteTopic {
             SuiteTopic::CmdVel => Twist::TYPE_NAME,
             SuiteTopic::Status => ControllerStatus::TYPE_NAME,
             SuiteTopic::CmdVelocityWorld => VelocityWorld::TYPE_NAME,
+            SuiteTopic::CmdFullState => FullState::TYPE_NAME,
             SuiteTopic::Health => DroneHealth::TYPE_NAME,
         }
     }
@@ -99,6 +104,7 @@ impl SuiteTopic {
             SuiteTopic::CmdVel => Twist::definition(),
             SuiteTopic::Status => ControllerStatus::definition(),
             SuiteTopic::CmdVelocityWorld => VelocityWorld::definition(),
+            SuiteTopic::CmdFullState => FullState::definition(),
             SuiteTopic::Health => DroneHealth::definition(),
         }
     }
@@ -141,6 +147,7 @@ stamped_by_header!(
     WakeField,
     ControllerStatus,
     VelocityWorld,
+    FullState,
     DroneHealth,
     ModelFrame
 );

@@ -6,7 +6,7 @@ use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
 use bag::BagSummary;
 use msg::anseroids_msgs::msg::{ControllerStatus, DroneHealth, ModelFrame, WakeField};
-use msg::crazyflie_interfaces::msg::VelocityWorld;
+use msg::crazyflie_interfaces::msg::{FullState, VelocityWorld};
 use msg::geometry_msgs::msg::{PoseStamped, Twist};
 use msg::RosMessage;
 use node_kit::event_loop::{self, LoopConfig, LoopEnd, NodeLoop, Woken};
@@ -79,6 +79,7 @@ struct SuiteSubs {
     cmds: Subs<Twist>,
     status: Subs<ControllerStatus>,
     vw: Subs<VelocityWorld>,
+    full: Subs<FullState>,
     health: Subs<DroneHealth>,
     frame: Subs<ModelFrame>,
 }
@@ -97,6 +98,7 @@ pub fn subscribe(ids: &[String]) -> anyhow::Result<RecorderIo> {
             cmds: Subs::new(node, &ids, SuiteTopic::CmdVel)?,
             status: Subs::new(node, &ids, SuiteTopic::Status)?,
             vw: Subs::new(node, &ids, SuiteTopic::CmdVelocityWorld)?,
+            full: Subs::new(node, &ids, SuiteTopic::CmdFullState)?,
             health: Subs::new(node, &ids, SuiteTopic::Health)?,
             frame: Subs::fleet_wide(node, fleet::MODEL_FRAME_TOPIC)?,
         })
@@ -122,6 +124,7 @@ impl SuiteSubs {
             + self.cmds.drain(rec)?
             + self.status.drain(rec)?
             + self.vw.drain(rec)?
+            + self.full.drain(rec)?
             + self.health.drain(rec)?
             + self.frame.drain(rec)?)
     }
