@@ -28,7 +28,7 @@
 //! Prints `READY fleet_bridge drones=N connected=M` on stdout once take-off is ordered.
 //! Exit codes (see [`exit_code`]): 0 landed (end of `--duration` or SIGINT/SIGTERM), 1 error,
 //! 3 emergency stop, 4 landing not finished in time (or second signal), 5 every drone lost,
-//! 6 every drone kept on the ground by the pre-flight check (controller vs `lab.setpoint`).
+//! 8 every drone kept on the ground by the pre-flight check (controller vs `lab.setpoint`).
 
 pub mod backend;
 pub mod command;

@@ -27,7 +27,7 @@ pub enum Exit {
     AllLost,
     /// The middleware died and could not be restarted (exit code 7, `ros_io::EXIT_TRANSPORT_DEAD`).
     TransportDead,
-    /// The pre-flight check kept every drone on the ground (exit code 6; the log names each
+    /// The pre-flight check kept every drone on the ground (exit code 8; the log names each
     /// drone, its controller and the fix).
     PreflightRefused,
 }
@@ -41,7 +41,7 @@ impl Exit {
             Exit::LandTimeout => 4,
             Exit::AllLost => 5,
             Exit::TransportDead => 7,
-            Exit::PreflightRefused => 6,
+            Exit::PreflightRefused => 8,
         }
     }
 }

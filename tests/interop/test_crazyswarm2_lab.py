@@ -5,7 +5,7 @@ Needs: `cargo build --workspace --bins` and `. scripts/ros-env.sh`.
 (a) rclpy plays crazyswarm2's server *node* `crazyflie_server`, whose parameters
     `<name>.params.stabilizer.controller` say Mellinger (2), as crazyswarm2 declares them:
     with `lab.setpoint: velocity_world` the bridge reads them, keeps every drone on the ground,
-    names drone, controller and fix, and exits 6; with `full_state` every drone takes off and
+    names drone, controller and fix, and exits 8; with `full_state` every drone takes off and
     `cmd_full_state` streams finite setpoints; cf1, of a brushless type, is armed (`/cf1/arm`)
     before its take-off and no other drone is.
 (b) the mock fleet as crazyswarm2's Python server (`mock.firmware.server_start:
@@ -98,7 +98,7 @@ def test_a_mellinger_lab_refuses_velocity_setpoints_and_flies_full_state(tmp_pat
         try:
             assert _wait(lambda: bridge.p.poll() is not None, 45), f"bridge still running:\n{bridge.log()}"
             log = "".join(bridge.err)
-            assert bridge.p.returncode == 6, f"rc {bridge.p.returncode}:\n{log[-3000:]}"
+            assert bridge.p.returncode == 8, f"rc {bridge.p.returncode}:\n{log[-3000:]}"
             for d in DRONES:
                 assert f"drone {d}: stabilizer.controller is Mellinger (2) (read from the drone)" in log, log[-3000:]
                 assert "takeoff" not in server.services(d), f"{d} took off"
