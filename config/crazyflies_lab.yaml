@@ -4,8 +4,9 @@
 # fleet file at it (`crazyflies: crazyflies_lab.yaml` instead of the inline drones).
 # What differs from the sample, and why:
 # - five drones cf1..cf5 where config/fleet_testbed5.yaml has them, and a spare cf6 (disabled);
-# - stabilizer.controller 1 (PID): the bridge streams velocity setpoints, which Mellinger (2,
-#   the sample's) does not track;
+# - stabilizer.controller 1 (PID): it tracks every setpoint type the bridge can stream; the
+#   sample's Mellinger (2) tracks only full state (`lab.setpoint: full_state`, the default), and
+#   the bridge refuses it for velocity_world/hover before take-off;
 # - /<name>/pose logged at 100 Hz (the sample: 10): the bridge flies by it;
 #   status at 2 Hz: battery voltage for the bridge's low-battery rule;
 # - a virtual object `obstacle` (type marker, connection: none), disabled: enable it, and
@@ -105,7 +106,7 @@ all:
       enHighLevel: 1
     stabilizer:
       estimator: 2 # 1: complementary, 2: kalman
-      controller: 1 # 1: PID (tracks velocity setpoints), 2: mellinger (does not)
+      controller: 1 # 1: PID (every setpoint type), 2: mellinger (full state only)
     locSrv:
       extPosStdDev: 1.0e-3 # the sample writes 1e-3, a string to YAML 1.1 readers (PyYAML)
       extQuatStdDev: 0.5e-1
