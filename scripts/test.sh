@@ -46,4 +46,19 @@ cargo build --workspace --bins --examples --quiet
 
 step "interop tests against rclpy and rosbags"
 python -m pytest -q tests/interop crates/bag/tests/interop
+
+step "a fleet across three hosts: network namespaces on veth links (scripts/multihost.sh)"
+# One retry: the flight is one sample of the V rate (README), not a unit test.
+mh=0
+for attempt in 1 2; do
+  mh=0
+  scripts/multihost.sh config/fleet_testbed5.yaml 20 "$repo/target/multihost" || mh=$?
+  [[ $mh == 0 || $mh == 77 ]] && break
+  echo "multihost flight $attempt: exit $mh"
+done
+case $mh in
+  0) ;;
+  77) echo "multihost test skipped: this machine cannot create network namespaces (needs root)" ;;
+  *) exit "$mh" ;;
+esac
 step "disk: target/ $(du -sh target 2>/dev/null | cut -f1), $(disk) free"

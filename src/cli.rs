@@ -83,6 +83,10 @@ enum Cmd {
         /// Skip the PNG plots.
         #[arg(long)]
         no_plots: bool,
+        /// The controllers run on other hosts (`anseroids node anseroid --fleet F --id ID`
+        /// there, same ROS domain): start the recorder, mock fleet, wake node and bridge only.
+        #[arg(long)]
+        controllers_elsewhere: bool,
     },
     /// Run one node of the suite in this process (see `anseroids node <name> --help`).
     Node {
@@ -139,6 +143,7 @@ pub fn main() -> ExitCode {
             out,
             domain_id,
             no_plots,
+            controllers_elsewhere,
         } => {
             let opts = launch::LaunchOptions {
                 fleet,
@@ -147,6 +152,7 @@ pub fn main() -> ExitCode {
                 domain_id,
                 plots: !no_plots,
                 exe: None,
+                local_controllers: !controllers_elsewhere,
             };
             return match launch::launch(&opts) {
                 Ok(r) => {

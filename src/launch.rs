@@ -43,6 +43,9 @@ pub struct LaunchOptions {
     pub plots: bool,
     /// Executable to run `node ...` with (default: this one).
     pub exe: Option<PathBuf>,
+    /// Start one controller per drone here; `false`: they run on other hosts
+    /// (`anseroids node anseroid`), found over DDS like every other node.
+    pub local_controllers: bool,
 }
 
 /// How the launch went.
@@ -384,7 +387,7 @@ pub fn launch(o: &LaunchOptions) -> anyhow::Result<LaunchReport> {
     }
     let mut wake = restarts.spawn("wake_sim", "wake-sim", base("wake_sim"))?;
     let mut controllers = Vec::new();
-    for id in &ids {
+    for id in ids.iter().filter(|_| o.local_controllers) {
         let name = format!("{id}/anseroid");
         let mut a = base(&name);
         a.extend(["--id".into(), id.clone()]);
