@@ -764,3 +764,34 @@ fn a_full_state_hold_keeps_the_place_where_the_command_stopped() {
     );
     assert!((d.pose().z - 1.0).abs() < 0.05);
 }
+
+#[test]
+fn hover_setpoints_carry_the_command_in_the_body_frame_at_the_flight_height() {
+    let mut cfg = config();
+    cfg.setpoint = fleet::SetpointKind::Hover;
+    let mut b = Bridge::new(cfg, FakeBackend::new()).expect("config ok");
+    for (_, r) in b.connect_all(0.0) {
+        r.expect("fake connects");
+    }
+    b.start(0.0);
+    let mut t = 0.0;
+    while t < 5.0 {
+        b.tick(t, &cmds(t), &poses());
+        t += DT;
+    }
+    let last = b
+        .backend()
+        .calls_for(&DroneId::from("a"))
+        .filter_map(|c| match c.op {
+            DroneOp::Hover(h) => Some(h),
+            _ => None,
+        })
+        .last()
+        .expect("hover setpoints streamed");
+    // pose yaw 0: body x = lab x; v = 0.2 m/s forward, 0.1 rad/s, height 1 m
+    assert!(
+        (last.vx_body_mps - 0.2).abs() < 1e-9 && last.vy_body_mps.abs() < 1e-9,
+        "{last:?}"
+    );
+    assert_eq!((last.yaw_rate_radps, last.z_m), (0.1, 1.0));
+}
