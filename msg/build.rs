@@ -1,7 +1,8 @@
 //! Generates plain serde structs from the `.msg`/`.srv` files under this crate, which are
 //! the single source of truth for every ROS interface that anseroids uses.
 //!
-//! Inputs: `anseroids_msgs/`, `crazyflie_interfaces/` (real ROS interface packages) and
+//! Inputs: `anseroids_msgs/`, `crazyflie_interfaces/`, `motion_capture_tracking_interfaces/`
+//! (real ROS interface packages) and
 //! `ros_std/<pkg>/` (verbatim copies of the Jazzy standard definitions; not built as ROS
 //! packages). Output: `$OUT_DIR/generated.rs`, included by `src/lib.rs`.
 //!
@@ -15,7 +16,12 @@ use std::fmt::Write as _;
 use std::fs;
 use std::path::{Path, PathBuf};
 
-const PACKAGE_ROOTS: &[&str] = &["anseroids_msgs", "crazyflie_interfaces", "ros_std"];
+const PACKAGE_ROOTS: &[&str] = &[
+    "anseroids_msgs",
+    "crazyflie_interfaces",
+    "motion_capture_tracking_interfaces",
+    "ros_std",
+];
 const DELIMITER: &str =
     "================================================================================\n";
 

@@ -6,9 +6,10 @@
 #                             into the current shell so `python -c "import rclpy"` works
 #
 # Creates <repo>/.venv-ros (rclpy + Fast DDS + std message wheels + cmake/ament/rosidl
-# toolchain, rosbags, pytest) and builds msg/anseroids_msgs and msg/crazyflie_interfaces with
-# plain cmake into <repo>/.ros-build/install. Steps are skipped when their stamp file matches
-# a hash of this script (venv) or of this script plus the msg package files (build).
+# toolchain, rosbags, pytest) and builds msg/anseroids_msgs, msg/crazyflie_interfaces and
+# msg/motion_capture_tracking_interfaces with plain cmake into <repo>/.ros-build/install.
+# Steps are skipped when their stamp file matches a hash of this script (venv) or of this
+# script plus the msg package files (build).
 # Environment: PYTHON (default python3.11), ROS_ENV_JOBS (default 2), ROS_ENV_FORCE=1 rebuilds.
 # See /work/shared/notes/ros2-jazzy-from-pypi.md for why each step exists.
 
@@ -26,7 +27,7 @@ _ros_env_main() {
   # Stamps: the venv depends on this script only; the build also on the msg packages.
   local script_hash msg_hash
   script_hash=$(sha256sum "$repo/scripts/ros-env.sh" | cut -d' ' -f1)
-  msg_hash=$(cd "$repo/msg" && find anseroids_msgs crazyflie_interfaces -type f \
+  msg_hash=$(cd "$repo/msg" && find anseroids_msgs crazyflie_interfaces motion_capture_tracking_interfaces -type f \
     \( -name '*.msg' -o -name '*.srv' -o -name 'package.xml' -o -name 'CMakeLists.txt' \) \
     -print0 | LC_ALL=C sort -z | xargs -0 sha256sum | sha256sum | cut -d' ' -f1)
   local venv_stamp="$venv/.anseroids-stamp" build_stamp="$build/.anseroids-stamp"
@@ -108,7 +109,7 @@ _ros_env_main() {
     rm -rf "$build"
     mkdir -p "$install"
     local pkg
-    for pkg in anseroids_msgs crazyflie_interfaces; do
+    for pkg in anseroids_msgs crazyflie_interfaces motion_capture_tracking_interfaces; do
       log "building $pkg"
       (
         export PATH="$venv/bin:$PATH" VIRTUAL_ENV="$venv"
@@ -124,7 +125,8 @@ _ros_env_main() {
     (
       _ros_env_exports "$repo"
       python -c "import rclpy; from anseroids_msgs.msg import WakeField, ControllerStatus, DroneHealth; \
-from crazyflie_interfaces.msg import VelocityWorld, Hover; from crazyflie_interfaces.srv import Takeoff, Land, NotifySetpointsStop"
+from crazyflie_interfaces.msg import VelocityWorld, Hover; from crazyflie_interfaces.srv import Takeoff, Land, NotifySetpointsStop; \
+from motion_capture_tracking_interfaces.msg import NamedPoseArray"
     ) || { log "built packages do not import"; return 1; }
     echo "$want_build" >"$build_stamp"
   fi

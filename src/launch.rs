@@ -639,7 +639,14 @@ pub fn summarise(
             String::new()
         }
     ));
-    for (topic, n) in flight.topic_counts.iter().filter(|(_, n)| **n == 0) {
+    // with motion capture every pose is on /poses: the per-drone pose topics stay empty
+    let mocap = fleet.fleet.pose_source == fleet::PoseSource::Mocap;
+    let silent_by_design = |t: &str| mocap && t.ends_with("/pose");
+    for (topic, n) in flight
+        .topic_counts
+        .iter()
+        .filter(|(t, n)| **n == 0 && !silent_by_design(t))
+    {
         say(&format!("topic {topic} recorded no messages ({n})"));
     }
     if !flight.t0_from_health {
@@ -709,8 +716,25 @@ pub fn summarise(
         say(&line);
     }
     let lab = serde_json::to_value(&lab_report)?;
+    // the bridge's measured pose rate per drone while it flew (health), against the bounds
+    let ps = fleet.fleet.pose_settings();
+    for (id, r) in &flight.pose_rates {
+        if r.min_hz < ps.warn_hz {
+            say(&format!(
+                "{id}: pose rate fell to {:.1} Hz in flight (median {:.1} Hz; \
+                 fleet.pose_rate_warn_hz {} Hz)",
+                r.min_hz, r.median_hz, ps.warn_hz
+            ));
+        }
+    }
+    let poses = serde_json::json!({
+        "source": ps.source.as_str(),
+        "frame_id": ps.frame_id,
+        "rate_hz": flight.pose_rates,
+    });
     let mut summary = serde_json::to_value(&result.summary)?;
     if let Some(m) = summary.as_object_mut() {
+        m.insert("poses".into(), poses.clone());
         m.insert("lab".into(), lab.clone());
         m.insert("verdict".into(), verdict.into());
         m.insert("final_shape".into(), final_shape.clone());
@@ -743,6 +767,7 @@ pub fn summarise(
             "min_separation_m": s.min_separation_m, "flock_speed_final": s.flock_speed_final,
             "separation_guard_reports": separation_guard,
             "lab": lab,
+            "poses": poses,
             "faults": faults,
             "out": out.display().to_string(),
         }))?

@@ -85,6 +85,7 @@ pub fn run(args: NodeArgs) -> anyhow::Result<()> {
         ids,
         fleet.fleet.rate_hz,
         !args.no_discovery,
+        &fleet.fleet.pose_settings(),
         args.duration,
         &stop,
     )

@@ -325,6 +325,7 @@ pub(crate) fn run_loop(
     fleet_ids: Vec<String>,
     rate_hz: f64,
     discover: bool,
+    pose: &fleet::PoseSourceSettings,
     duration_s: Option<f64>,
     stop: &std::sync::atomic::AtomicBool,
 ) -> anyhow::Result<()> {
@@ -332,11 +333,13 @@ pub(crate) fn run_loop(
 
     let id = logic.id().to_string();
     let setup_id = id.clone();
+    let pose = pose.clone();
     let (node, (mut poses, mut wake, cmd, stat)) =
         build_node(&format!("/{id}"), "anseroid", move |node| {
             let id = &setup_id;
             let q = qos::reliable(10);
-            let poses = PoseInputs::new(node, fleet_ids.iter().map(String::as_str), discover)?;
+            let poses =
+                PoseInputs::new(node, fleet_ids.iter().map(String::as_str), discover, &pose)?;
             // Best effort, like the poses: only the newest field matters, and a reliable reader
             // answers every sample's heartbeat with an ACKNACK (sent to each of the writer's
             // locators), which the wake node's event loop must take in the middle of its

@@ -79,6 +79,7 @@ pub fn health_to_msg(h: &DroneHealth, stamp: Time) -> DroneHealthMsg {
         intruder_commands: clamp_u32(h.faults.intruder_commands),
         outlier_poses: clamp_u32(h.faults.outlier_poses),
         impostor_poses: clamp_u32(h.faults.impostor_poses),
+        pose_rate_hz: h.pose_rate_hz.unwrap_or(f64::NAN),
     }
 }
 
@@ -127,8 +128,10 @@ mod tests {
                 outlier_poses: 4,
                 impostor_poses: 5,
             },
+            pose_rate_hz: Some(118.0),
         };
         let m = health_to_msg(&h, Time::from_nanos(7));
+        assert_eq!(m.pose_rate_hz, 118.0);
         assert_eq!(m.drone_id, "cf3");
         assert_eq!(m.state, DroneHealthMsg::STATE_FLYING);
         assert!((m.battery_voltage - 3.9).abs() < 1e-6);
@@ -153,10 +156,12 @@ mod tests {
             last_command_age_s: None,
             reason: Some(SafetyReason::LinkLost),
             last_error: Some("drone cf3: timed out after 1 s".into()),
+            pose_rate_hz: None,
             ..h
         };
         let m = health_to_msg(&lost, Time::default());
         assert_eq!(m.state, DroneHealthMsg::STATE_FAILED);
+        assert!(m.pose_rate_hz.is_nan(), "no rate yet");
         assert!(m.battery_voltage.is_nan() && m.last_command_age_s.is_nan());
         assert_eq!(m.reason, "link_lost: drone cf3: timed out after 1 s");
         assert_eq!(phase_to_state(FlightPhase::EmergencyStopped), 6);

@@ -8,7 +8,10 @@ use crate::messages;
 use crate::safety::DroneHealth;
 use crate::supervisor::{Bridge, TickReport};
 use crazyswarm2::DroneId;
-use fleet::{FrameMode, FrameMotion, Pose, PoseGate, PoseRejection};
+use fleet::pose_source::{
+    check_formation_rates, rate_verdict, FrameCheck, FrameVerdict, PoseRateMeter, RateVerdict,
+};
+use fleet::{FrameMode, FrameMotion, Pose, PoseGate, PoseRejection, PoseSourceSettings};
 use msg::geometry_msgs::msg::{PoseStamped, Twist};
 use node_kit::pacing::RateCap;
 use ros_io::convert;
@@ -98,7 +101,18 @@ pub struct BridgeNode<B: FleetBackend> {
     landing_since: Option<f64>,
     estop_requested: bool,
     estop_at: Option<f64>,
+    /// `fleet.pose_source` and its frame and rate bounds.
+    pose_source: PoseSourceSettings,
+    frames: FrameCheck,
+    rates: PoseRateMeter,
+    /// At most one slow-pose warning per drone every [`RATE_WARN_PERIOD_S`].
+    rate_warn: RateCap,
 }
+
+/// The pose rate is measured over this window, s.
+pub const POSE_RATE_WINDOW_S: f64 = 1.0;
+/// A drone whose pose rate stays low is warned about this often, s.
+const RATE_WARN_PERIOD_S: f64 = 5.0;
 
 impl<B: FleetBackend> BridgeNode<B> {
     /// Wrap a bridge.
@@ -117,7 +131,70 @@ impl<B: FleetBackend> BridgeNode<B> {
             landing_since: None,
             estop_requested: false,
             estop_at: None,
+            pose_source: PoseSourceSettings::default(),
+            frames: FrameCheck::new(fleet::pose_source::DEFAULT_POSE_FRAME_ID),
+            rates: PoseRateMeter::new(POSE_RATE_WINDOW_S),
+            rate_warn: RateCap::new(1.0 / RATE_WARN_PERIOD_S, 1),
         }
+    }
+
+    /// Poses from `s.source`, checked against its frame and rate bounds (default: per drone,
+    /// `world`, 50 / 20 Hz).
+    pub fn with_pose_source(mut self, s: PoseSourceSettings) -> Self {
+        self.frames = FrameCheck::new(&s.frame_id);
+        self.pose_source = s;
+        self
+    }
+
+    /// The pose rates are measured from `now` s on (a drone never heard from then reads 0 Hz
+    /// once a window has passed). The first tick starts them too.
+    pub fn listen_for_poses(&mut self, now: f64) {
+        self.rates.start(now);
+    }
+
+    /// Drone `id`'s measured pose rate at `now` s, Hz (`None` before a full window).
+    pub fn pose_rate_hz(&self, id: &DroneId, now: f64) -> Option<f64> {
+        self.rates.rate_hz(id.as_str(), now)
+    }
+
+    /// The formation's pose-rate check at `now` s ([`check_formation_rates`]): `Ok` with a
+    /// warning per slow drone, `Err` (refuse to take off) naming every drone below
+    /// `fleet.pose_rate_min_hz`. `Err` too before a full window has been measured.
+    pub fn check_pose_rates(&self, now: f64) -> Result<Vec<String>, String> {
+        let ids: Vec<DroneId> = self
+            .bridge
+            .config()
+            .drones
+            .iter()
+            .map(|d| d.id.clone())
+            .collect();
+        let mut rates = Vec::new();
+        for id in &ids {
+            match self.rates.rate_hz(id.as_str(), now) {
+                Some(r) => rates.push((id.as_str(), r)),
+                None => {
+                    return Err(format!(
+                        "pose rate not measured yet ({POSE_RATE_WINDOW_S} s window)"
+                    ))
+                }
+            }
+        }
+        check_formation_rates(rates, &self.pose_source).map_err(|e| {
+            let wrong: Vec<String> = ids
+                .iter()
+                .map(|id| (id, self.frames.dropped(id.as_str())))
+                .filter(|(_, n)| *n > 0)
+                .map(|(id, n)| format!("{id} {n}"))
+                .collect();
+            match wrong.is_empty() {
+                true => e,
+                false => format!(
+                    "{e}; poses dropped for a frame other than {:?}: {}",
+                    self.pose_source.frame_id,
+                    wrong.join(", ")
+                ),
+            }
+        })
     }
     /// The bridge.
     pub fn bridge(&self) -> &Bridge<B> {
@@ -166,11 +243,25 @@ impl<B: FleetBackend> BridgeNode<B> {
     /// `/<id>/pose` from `publisher` (GID; `None` = unknown) received at `now`; NaN/inf,
     /// zero-quaternion and implausible poses ([`fleet::pose_gate`]: outliers, impostors) are
     /// dropped with a warning at most once per second per drone and kind.
+    /// A pose whose `header.frame_id` is not `fleet.pose_frame_id` is dropped, with an error the
+    /// first time per drone and topic ([`FrameCheck`]). Accepted poses are counted for the
+    /// drone's pose rate.
     pub fn on_pose(&mut self, id: &DroneId, m: &PoseStamped, publisher: Option<&str>, now: f64) {
+        let topic = self.pose_source.source.topic(id.as_str());
+        if let FrameVerdict::Wrong { log } =
+            self.frames
+                .check(id.as_str(), &topic, &m.header.frame_id, now)
+        {
+            if let Some(text) = log {
+                tracing::error!(drone = %id, %topic, "{text}");
+            }
+            return;
+        }
         match convert::pose_from_msg(m) {
             Ok(p) => match self.gate.check(id.as_str(), &p, publisher, now) {
                 Ok(()) => {
                     self.poses.insert(id.clone(), p);
+                    self.rates.record(id.as_str(), now);
                 }
                 Err(why) => {
                     let impostor = matches!(why, PoseRejection::Impostor { .. });
@@ -226,7 +317,25 @@ impl<B: FleetBackend> BridgeNode<B> {
         }
         let poses: Vec<(DroneId, Pose)> = self.poses.iter().map(|(k, v)| (k.clone(), *v)).collect();
         let cmds = std::mem::take(&mut self.cmds);
-        let report = self.bridge.tick(now, &cmds, &poses);
+        let mut report = self.bridge.tick(now, &cmds, &poses);
+        self.rates.start(now);
+        for h in &mut report.drones {
+            h.pose_rate_hz = self.rates.rate_hz(h.id.as_str(), now);
+            let (Some(r), true) = (h.pose_rate_hz, h.phase.is_airborne()) else {
+                continue;
+            };
+            let verdict = rate_verdict(r, &self.pose_source);
+            if verdict != RateVerdict::Ok && self.rate_warn.try_acquire(h.id.as_str(), now) {
+                let s = &self.pose_source;
+                tracing::warn!(
+                    drone = %h.id,
+                    topic = %s.source.topic(h.id.as_str()),
+                    "pose rate {r:.1} Hz in flight, below {} Hz (fleet.pose_rate_{}_hz)",
+                    if matches!(verdict, RateVerdict::Low { .. }) { s.warn_hz } else { s.min_hz },
+                    if matches!(verdict, RateVerdict::Low { .. }) { "warn" } else { "min" },
+                );
+            }
+        }
 
         if report.all_up && self.formation_since.is_none() {
             tracing::info!("every drone up: formation flight");
@@ -596,5 +705,70 @@ mod tests {
         let e = out.iter().find_map(|o| o.exit);
         assert_eq!(e, Some(Exit::Done));
         assert_eq!(Exit::Done.code(), 0);
+    }
+
+    #[test]
+    fn a_pose_in_another_frame_is_never_used_and_counted_per_drone() {
+        let mut n = node(None).with_pose_source(PoseSourceSettings {
+            source: fleet::PoseSource::Mocap,
+            ..PoseSourceSettings::default()
+        });
+        let id = DroneId::from("cf1");
+        let mut p = pose(0.0);
+        p.header.frame_id = "mocap".into();
+        for k in 0..50 {
+            n.on_pose(&id, &p, Some("mocap"), k as f64 * 0.01);
+        }
+        assert!(n.pose(&id).is_none(), "a pose in frame `mocap` was used");
+        assert_eq!(n.frames.dropped("cf1"), 50);
+        p.header.frame_id.clear();
+        n.on_pose(&id, &p, Some("mocap"), 0.6);
+        assert!(n.pose(&id).is_none(), "an empty frame_id is refused too");
+        p.header.frame_id = "world".into();
+        n.on_pose(&id, &p, Some("mocap"), 0.7);
+        assert!(n.pose(&id).is_some());
+    }
+
+    #[test]
+    fn the_pose_rate_is_in_the_health_and_ten_hz_refuses_the_formation() {
+        let mut n = node(None);
+        n.listen_for_poses(0.0);
+        let silent = n.check_pose_rates(1.0);
+        assert!(
+            matches!(&silent, Err(e) if e.contains("cf1 0.0 Hz") && e.contains("cf2 0.0 Hz")),
+            "no pose at all: {silent:?}"
+        );
+        n.start(0.0);
+        assert!(
+            n.check_pose_rates(0.5).is_err(),
+            "refused until a full window is measured"
+        );
+        let out = fly(&mut n, 0.0, 1.5);
+        let r = health_of(&out, "cf1").and_then(|h| h.pose_rate_hz);
+        assert!(r.is_some_and(|r| (99.0..=101.0).contains(&r)), "{r:?}");
+        assert!(n.check_pose_rates(1.5).is_ok_and(|w| w.is_empty()));
+        // cf2's poses then arrive at 10 Hz only (crazyswarm2's on-board estimate)
+        let cf1 = DroneId::from("cf1");
+        let cf2 = DroneId::from("cf2");
+        let mut t = 1.5;
+        let mut last = None;
+        for k in 0..150 {
+            t += 0.01;
+            n.on_pose(&cf1, &pose(0.0), Some("mocap"), t);
+            if k % 10 == 0 {
+                let mut p = pose(0.0);
+                p.pose.position.y = 1.0;
+                n.on_pose(&cf2, &p, Some("mocap"), t);
+            }
+            last = Some(n.tick(t));
+        }
+        let e = n.check_pose_rates(t);
+        assert!(
+            matches!(&e, Err(e) if e.contains("cf2 10.0 Hz on /cf2/pose") && !e.contains("cf1")),
+            "{e:?}"
+        );
+        let h = last.map(|o| o.report.drones);
+        let cf2_rate = h.and_then(|d| d.into_iter().find(|h| h.id == cf2)?.pose_rate_hz);
+        assert_eq!(cf2_rate, Some(10.0));
     }
 }

@@ -15,11 +15,12 @@ use anyhow::Context as _;
 use crazyswarm2::wire;
 use crazyswarm2::{DroneId, DroneOp};
 use fleet::fleet_file::BackendKind;
-use fleet::{FleetFile, FrameMotion, MODEL_FRAME_TOPIC};
+use fleet::{FleetFile, FrameMotion, PoseSource, MODEL_FRAME_TOPIC};
 use msg::anseroids_msgs::msg::{DroneHealth as DroneHealthMsg, ModelFrame};
 use msg::crazyflie_interfaces::msg::{Hover, Status, VelocityWorld};
 use msg::crazyflie_interfaces::srv::{Land, NotifySetpointsStop, Takeoff};
 use msg::geometry_msgs::msg::{PoseStamped, Twist};
+use msg::motion_capture_tracking_interfaces::msg::NamedPoseArray;
 use msg::std_srvs::srv::{Empty, EmptyResponse};
 use node_kit::startup::StartupWatchdog;
 use node_kit::stop::signal_count;
@@ -274,7 +275,10 @@ pub(crate) struct BridgeRosOptions {
 
 /// The bridge's own topics and service (those of the drones are in [`Cs2Io`]).
 struct BridgeTopics {
+    /// `/<id>/pose` per drone (`fleet.pose_source: per_drone`; empty with `mocap`).
     poses: Vec<Subscription<PoseStamped>>,
+    /// `/poses` (`fleet.pose_source: mocap`).
+    mocap: Option<Subscription<NamedPoseArray>>,
     cmds: Vec<Subscription<Twist>>,
     health: Vec<Publisher<DroneHealthMsg>>,
     frame: Publisher<ModelFrame>,
@@ -289,12 +293,17 @@ fn endpoints(
     ids: &[DroneId],
     cs2: bool,
     style: ServiceStyle,
+    source: PoseSource,
     progress: &dyn Fn(),
 ) -> Result<(BridgeTopics, Option<BTreeMap<DroneId, Cs2Io>>), RosError> {
     node.set_service_style(style);
     let (q, sensor) = (qos::reliable(10), qos::sensor_data(10));
     let mut t = BridgeTopics {
         poses: Vec::new(),
+        mocap: match source {
+            PoseSource::Mocap => Some(node.subscription(fleet::MOCAP_POSES_TOPIC, &sensor)?),
+            PoseSource::PerDrone => None,
+        },
         cmds: Vec::new(),
         health: Vec::new(),
         frame: node.publisher(MODEL_FRAME_TOPIC, &qos::latched(1))?,
@@ -302,8 +311,10 @@ fn endpoints(
         estop_topic: node.subscription::<StdEmpty>("/emergency_stop", &q)?,
     };
     for id in ids {
-        t.poses
-            .push(node.subscription(&format!("/{id}/pose"), &sensor)?);
+        if source == PoseSource::PerDrone {
+            t.poses
+                .push(node.subscription(&format!("/{id}/pose"), &sensor)?);
+        }
         t.cmds
             .push(node.subscription(&format!("/{id}/cmd_vel"), &q)?);
         t.health.push(node.publisher(&format!("/{id}/health"), &q)?);
@@ -323,6 +334,7 @@ struct BridgeIo {
     node: RosNode,
     ids: Vec<DroneId>,
     style: ServiceStyle,
+    source: PoseSource,
     topics: BridgeTopics,
     /// Shared with the crazyswarm2 backend's transport (`None`: direct radio).
     cs2: Option<Cs2Endpoints>,
@@ -339,14 +351,19 @@ impl BridgeIo {
             return Err(format!("{MAX_TRANSPORT_RESTARTS} restarts already"));
         }
         self.restarts += 1;
-        let (ids, cs2, style) = (self.ids.clone(), self.cs2.is_some(), self.style);
+        let (ids, cs2, style, source) = (
+            self.ids.clone(),
+            self.cs2.is_some(),
+            self.style,
+            self.source,
+        );
         let domain = self.node.domain_id();
         let (node, (topics, eps)) = RosNode::build(
             domain,
             "/",
             "fleet_bridge",
             StallGuard::default(),
-            move |node| endpoints(node, &ids, cs2, style, &|| {}),
+            move |node| endpoints(node, &ids, cs2, style, source, &|| {}),
         )
         .map_err(|e| e.to_string())?;
         std::mem::forget(std::mem::replace(&mut self.node, node));
@@ -396,8 +413,9 @@ pub(crate) fn run_bridge(fleet: &FleetFile, opts: BridgeRosOptions) -> anyhow::R
             tracing::warn!(file = %fleet.path.display(), "crazyswarm2 would need: {gap}");
         }
     }
+    let source = fleet.fleet.pose_source;
     let (node, (topics, eps)) = build_node("/", "fleet_bridge", move |node| {
-        endpoints(node, &setup_ids, cs2, style, &|| wd.progress())
+        endpoints(node, &setup_ids, cs2, style, source, &|| wd.progress())
     })
     .context("starting the ROS node")?;
     let shared = eps.map(|e| Arc::new(Mutex::new(e)));
@@ -405,6 +423,7 @@ pub(crate) fn run_bridge(fleet: &FleetFile, opts: BridgeRosOptions) -> anyhow::R
         node,
         ids: ids.clone(),
         style,
+        source,
         topics,
         cs2: shared.clone(),
         restarts: 0,
@@ -419,7 +438,6 @@ pub(crate) fn run_bridge(fleet: &FleetFile, opts: BridgeRosOptions) -> anyhow::R
             };
             let found = transport.discover(&io.node, &policy, &|| watchdog.progress());
             watchdog.finish();
-            refuse_a_crowded_domain(&io.node, &ids)?;
             if found < ids.len() {
                 tracing::warn!(
                     found,
@@ -430,11 +448,12 @@ pub(crate) fn run_bridge(fleet: &FleetFile, opts: BridgeRosOptions) -> anyhow::R
             }
             let backend = Crazyswarm2Backend::new(transport, ids.iter().cloned(), opts.cs2);
             let bridge = Bridge::new(cfg, backend).context("bridge configuration")?;
-            run_node_loop(&mut io, BridgeNode::new(bridge, opts.run), rate)
+            let node =
+                BridgeNode::new(bridge, opts.run).with_pose_source(fleet.fleet.pose_settings());
+            run_node_loop(&mut io, node, rate)
         }
         (BackendKind::Crazyflie, _) => {
             watchdog.finish();
-            refuse_a_crowded_domain(&io.node, &ids)?;
             run_crazyflie(fleet, cfg, &mut io, opts, rate)
         }
         (BackendKind::Mock | BackendKind::Crazyswarm2, None) => {
@@ -447,11 +466,8 @@ pub(crate) fn run_bridge(fleet: &FleetFile, opts: BridgeRosOptions) -> anyhow::R
 const DOMAIN_SETTLE: Duration = Duration::from_millis(1500);
 
 /// Take-off is refused while another participant on the domain commands or impersonates
-/// these drones ([`crate::domain_check`]).
+/// these drones ([`crate::domain_check`]). Call after [`DOMAIN_SETTLE`] of discovery.
 fn refuse_a_crowded_domain(node: &RosNode, ids: &[DroneId]) -> anyhow::Result<()> {
-    // Participants that started long before this one answer its announcement at their own
-    // pace: give discovery a moment before judging the domain clear.
-    std::thread::sleep(DOMAIN_SETTLE);
     let writers = node.discovered_writers();
     let found = crate::domain_check::conflicts(
         ids,
@@ -492,7 +508,8 @@ fn run_crazyflie(
         .map(|r| (DroneId::new(r.name.clone()), r.uri.as_str().to_owned()));
     let backend = CrazyflieBackend::new(rt.handle().clone(), drones, CrazyflieOptions::default());
     let bridge = Bridge::new(cfg, backend).context("bridge configuration")?;
-    run_node_loop(io, BridgeNode::new(bridge, opts.run), rate)
+    let node = BridgeNode::new(bridge, opts.run).with_pose_source(fleet.fleet.pose_settings());
+    run_node_loop(io, node, rate)
 }
 
 #[cfg(not(feature = "crazyflie"))]
@@ -540,14 +557,8 @@ impl LoopIo for BridgeIo {
             Ok(_) => {}
             Err(e) => tracing::warn!("/emergency_stop topic: {e}"),
         }
+        inputs.poses = self.receive_poses();
         for (k, id) in self.ids.iter().enumerate() {
-            match self.topics.poses[k].try_recv_all() {
-                Ok(v) => inputs.poses.extend(
-                    v.into_iter()
-                        .map(|r| (id.clone(), r.message, Some(r.publisher))),
-                ),
-                Err(e) => tracing::debug!(drone = %id, "pose read: {e}"),
-            }
             match self.topics.cmds[k].try_recv_all() {
                 Ok(v) => inputs.twists.extend(
                     v.into_iter()
@@ -604,12 +615,97 @@ impl LoopIo for BridgeIo {
     }
 }
 
+impl BridgeIo {
+    /// Every pose received since the last call, as `/<id>/pose` messages: from `/poses` each
+    /// entry named after one of the drones, with the array's header.
+    fn receive_poses(&mut self) -> Vec<(DroneId, PoseStamped, Option<String>)> {
+        let mut out = Vec::new();
+        if let Some(sub) = &self.topics.mocap {
+            match sub.try_recv_all() {
+                Ok(v) => {
+                    for r in v {
+                        for e in &r.message.poses {
+                            if let Some(id) = self.ids.iter().find(|i| i.as_str() == e.name) {
+                                let m = PoseStamped {
+                                    header: r.message.header.clone(),
+                                    pose: e.pose.clone(),
+                                };
+                                out.push((id.clone(), m, Some(r.publisher.clone())));
+                            }
+                        }
+                    }
+                }
+                Err(e) => tracing::debug!("/poses read: {e}"),
+            }
+        }
+        for (id, sub) in self.ids.iter().zip(&self.topics.poses) {
+            match sub.try_recv_all() {
+                Ok(v) => out.extend(
+                    v.into_iter()
+                        .map(|r| (id.clone(), r.message, Some(r.publisher))),
+                ),
+                Err(e) => tracing::debug!(drone = %id, "pose read: {e}"),
+            }
+        }
+        out
+    }
+}
+
+/// Before take-off: listens to the poses for [`DOMAIN_SETTLE`] (discovery settles meanwhile),
+/// then refuses a crowded domain ([`refuse_a_crowded_domain`]) and a pose rate below
+/// `fleet.pose_rate_min_hz` ([`BridgeNode::check_pose_rates`]); warns about a rate below
+/// `fleet.pose_rate_warn_hz`. An emergency stop or a signal meanwhile is kept for the loop.
+fn preflight<B: FleetBackend>(
+    io: &mut BridgeIo,
+    logic: &mut BridgeNode<B>,
+    clock: &mut WallClock,
+) -> anyhow::Result<()> {
+    use crate::main_loop::Clock as _;
+    let end = clock.now() + DOMAIN_SETTLE.as_secs_f64();
+    logic.listen_for_poses(clock.now());
+    while clock.now() < end && signal_count() == 0 {
+        let now = clock.now();
+        for (id, m, from) in io.receive_poses() {
+            logic.on_pose(&id, &m, from.as_deref(), now);
+        }
+        clock.sleep_until(now + 0.01);
+    }
+    refuse_a_crowded_domain(&io.node, &io.ids)?;
+    if signal_count() > 0 {
+        return Ok(()); // the loop exits before take-off
+    }
+    match logic.check_pose_rates(clock.now()) {
+        Ok(warnings) => {
+            for w in warnings {
+                tracing::warn!("{w}");
+            }
+            let rates: Vec<String> = io
+                .ids
+                .iter()
+                .map(|id| {
+                    let r = logic.pose_rate_hz(id, clock.now()).unwrap_or(f64::NAN);
+                    format!("{id} {r:.0} Hz")
+                })
+                .collect();
+            tracing::info!(
+                source = io.source.as_str(),
+                "pose rates before take-off: {}",
+                rates.join(", ")
+            );
+            Ok(())
+        }
+        Err(e) => anyhow::bail!("refusing to take off: {e}"),
+    }
+}
+
 fn run_node_loop<B: FleetBackend>(
     io: &mut BridgeIo,
     mut logic: BridgeNode<B>,
     rate_hz: f64,
 ) -> anyhow::Result<Exit> {
-    let (exit, _stats) = run_loop(io, &mut logic, rate_hz, &mut WallClock::new());
+    let mut clock = WallClock::new();
+    preflight(io, &mut logic, &mut clock)?;
+    let (exit, _stats) = run_loop(io, &mut logic, rate_hz, &mut clock);
     // RustDDS sends from its own thread: give the final health (every drone's last state) time
     // to leave before the process exits
     std::thread::sleep(Duration::from_millis(200));

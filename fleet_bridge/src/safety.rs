@@ -474,6 +474,9 @@ pub struct DroneHealth {
     pub active: bool,
     /// What was refused or cut so far.
     pub faults: FaultCounts,
+    /// Poses accepted per second over the last second, Hz (`None` until a second has passed);
+    /// filled in by [`crate::node::BridgeNode`], which measures it.
+    pub pose_rate_hz: Option<f64>,
 }
 
 #[cfg(test)]

@@ -548,6 +548,7 @@ impl<B: FleetBackend> Bridge<B> {
                 sent: sent.get(id).copied().unwrap_or_default(),
                 active: self.seq.is_active(id),
                 faults: s.faults,
+                pose_rate_hz: None, // measured by the node (crate::node)
             })
             .collect();
         TickReport {

@@ -252,6 +252,12 @@ impl MockFleetNode {
                 measured_at: now,
             });
         }
+        self.release(now)
+    }
+
+    /// The samples whose latency has elapsed by `now` s, oldest first, without measuring:
+    /// between two measurements, so a latency shorter than the pose period is kept.
+    pub fn release(&mut self, now: f64) -> Vec<PoseSample> {
         let mut out = Vec::new();
         while let Some(s) = self.pipeline.front() {
             if s.measured_at + self.cfg.latency_s > now + 1e-9 {
@@ -263,6 +269,26 @@ impl MockFleetNode {
         }
         out
     }
+
+    /// When the oldest sample still held becomes due, s on the node clock.
+    pub fn next_release(&self) -> Option<f64> {
+        self.pipeline
+            .front()
+            .map(|s| s.measured_at + self.cfg.latency_s)
+    }
+}
+
+/// Samples of one motion-capture frame: `samples` (oldest first) grouped by measurement time,
+/// each group one `/poses` array stamped at its `measured_at` (s).
+pub fn mocap_frames(samples: Vec<PoseSample>) -> Vec<(f64, Vec<PoseSample>)> {
+    let mut out: Vec<(f64, Vec<PoseSample>)> = Vec::new();
+    for s in samples {
+        match out.last_mut() {
+            Some((t, group)) if *t == s.measured_at => group.push(s),
+            _ => out.push((s.measured_at, vec![s])),
+        }
+    }
+    out
 }
 
 #[cfg(test)]
@@ -445,5 +471,26 @@ mod tests {
         );
         n.on_emergency(&id, 0.1);
         assert!(n.drone(&id).is_some_and(|d| d.is_locked()));
+    }
+
+    #[test]
+    fn a_latency_shorter_than_the_pose_period_is_released_between_measurements() {
+        let mut c = cfg();
+        c.latency_s = 0.005;
+        let mut n = node(c);
+        assert!(n.tick(0.0).is_empty(), "held for the latency");
+        assert_eq!(n.next_release(), Some(0.005));
+        assert!(n.release(0.004).is_empty());
+        let out = n.release(0.005);
+        assert_eq!(out.len(), 2, "both drones' samples of one measurement");
+        assert!(out.iter().all(|s| s.measured_at == 0.0));
+        assert_eq!(n.next_release(), None);
+        // a mocap frame per measurement time, every drone in it
+        n.tick(1.0 / 120.0);
+        n.tick(2.0 / 120.0);
+        let frames = mocap_frames(n.release(1.0));
+        assert_eq!(frames.len(), 2);
+        assert!(frames.iter().all(|(_, g)| g.len() == 2));
+        assert!(frames[0].0 < frames[1].0);
     }
 }

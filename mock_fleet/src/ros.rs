@@ -3,13 +3,15 @@
 //! `node_kit`'s event loop. What is decided is decided by [`crate::logic`]; this module moves
 //! messages.
 
-use crate::logic::{MockFleetNode, MockNodeConfig};
+use crate::logic::{mocap_frames, MockFleetNode, MockNodeConfig, PoseSample};
 use crazyswarm2::wire;
 use crazyswarm2::DroneId;
-use fleet::FleetFile;
+use fleet::{FleetFile, PoseSource};
 use msg::crazyflie_interfaces::msg::{Hover, Status, VelocityWorld};
 use msg::crazyflie_interfaces::srv::{Land, NotifySetpointsStop, Takeoff};
 use msg::geometry_msgs::msg::PoseStamped;
+use msg::motion_capture_tracking_interfaces::msg::{NamedPose, NamedPoseArray};
+use msg::std_msgs::msg::Header;
 use msg::std_srvs::srv::Empty;
 use node_kit::event_loop::{self, LoopConfig, LoopEnd, NodeLoop, Woken};
 use node_kit::startup::StartupWatchdog;
@@ -19,7 +21,8 @@ use std::time::Duration;
 
 struct MockIo {
     id: DroneId,
-    pose: Publisher<PoseStamped>,
+    /// `/<id>/pose` (`fleet.pose_source: per_drone`; `None` with `mocap`).
+    pose: Option<Publisher<PoseStamped>>,
     /// crazyswarm2's `/<id>/status`; only with `mock.battery`.
     status: Option<Publisher<Status>>,
     vel: Subscription<VelocityWorld>,
@@ -77,14 +80,30 @@ pub fn run_mock_fleet(
         watchdog.clone(),
     );
     let style = ServiceStyle::from(fleet.fleet.service_mapping);
-    let (node, io) = build_node("/", "mock_fleet", move |node| {
+    let source = fleet.fleet.pose_source;
+    let frame_id = fleet
+        .mock
+        .pose_frame_id
+        .clone()
+        .unwrap_or_else(|| fleet.fleet.pose_frame_id.clone());
+    let (node, (io, mocap)) = build_node("/", "mock_fleet", move |node| {
         node.set_service_style(style);
         let q = qos::reliable(10);
+        let mocap = match source {
+            // motion_capture_tracking's `topics.poses.qos.mode: sensor`
+            PoseSource::Mocap => Some(
+                node.publisher::<NamedPoseArray>(fleet::MOCAP_POSES_TOPIC, &qos::sensor_data(10))?,
+            ),
+            PoseSource::PerDrone => None,
+        };
         let mut io = Vec::new();
         for id in &ids {
             io.push(MockIo {
                 id: id.clone(),
-                pose: node.publisher(&format!("/{id}/pose"), &q)?,
+                pose: match source {
+                    PoseSource::PerDrone => Some(node.publisher(&format!("/{id}/pose"), &q)?),
+                    PoseSource::Mocap => None,
+                },
                 status: match cfg_battery {
                     true => Some(node.publisher(&format!("/{id}/status"), &q)?),
                     false => None,
@@ -98,15 +117,24 @@ pub fn run_mock_fleet(
             });
             wd.progress();
         }
-        Ok(io)
+        Ok((io, mocap))
     })?;
     watchdog.finish();
-    tracing::info!(drones = io.len(), "mock fleet serving");
+    tracing::info!(
+        drones = io.len(),
+        pose_source = source.as_str(),
+        %frame_id,
+        pose_rate_hz = fleet.mock.pose_rate_hz,
+        latency_s = fleet.mock.latency_s,
+        "mock fleet serving"
+    );
     let clock = SystemClock::new();
     let period = Duration::from_secs_f64(1.0 / fleet.mock.pose_rate_hz.clamp(0.1, 1000.0));
     let mut m = MockLoop {
         node,
         io,
+        mocap,
+        frame_id,
         logic,
         clock,
         period,
@@ -139,6 +167,10 @@ pub fn run_mock_fleet(
 struct MockLoop {
     node: RosNode,
     io: Vec<MockIo>,
+    /// `/poses` (`fleet.pose_source: mocap`).
+    mocap: Option<Publisher<NamedPoseArray>>,
+    /// `header.frame_id` of every pose published.
+    frame_id: String,
     logic: MockFleetNode,
     clock: SystemClock,
     period: Duration,
@@ -152,6 +184,9 @@ impl NodeLoop for MockLoop {
     fn cycle(&mut self, _woken: &Woken, _wall: WallTime) -> anyhow::Result<()> {
         let mono = self.clock.mono();
         if mono < self.next {
+            // between measurements: only samples whose latency just elapsed
+            let due = self.logic.release(mono.secs());
+            self.publish_poses(due, mono.secs());
             return Ok(());
         }
         let after = self.next.after(self.period);
@@ -206,25 +241,16 @@ impl NodeLoop for MockLoop {
             }
         }
         let samples = logic.tick(now);
-        if !samples.is_empty() {
-            let stamp = wire::wall_stamp();
-            for s in samples {
-                let msg = ros_io::convert::pose_to_msg(
-                    &s.pose,
-                    wire::stamp_minus(stamp.clone(), (now - s.measured_at).max(0.0)),
-                );
-                if let Some(d) = io.iter().find(|d| d.id == s.id) {
-                    if let Err(e) = d.pose.publish(msg) {
-                        tracing::debug!(drone = %s.id, "pose publish: {e}");
-                    }
-                }
-            }
-        }
+        self.publish_poses(samples, now);
         Ok(())
     }
 
     fn next_due(&self, _now: MonoTime) -> Option<MonoTime> {
-        Some(self.next)
+        let release = self.logic.next_release().map(MonoTime);
+        Some(match release {
+            Some(r) if r < self.next => r,
+            _ => self.next,
+        })
     }
 
     fn transport_alive(&self) -> bool {
@@ -232,4 +258,52 @@ impl NodeLoop for MockLoop {
     }
 
     fn report(&mut self, _now: WallTime) {}
+}
+
+impl MockLoop {
+    /// Publishes `samples` (taken at `now` s on the node clock) per the pose source, each
+    /// stamped at its measurement time.
+    fn publish_poses(&self, samples: Vec<PoseSample>, now: f64) {
+        if samples.is_empty() {
+            return;
+        }
+        let stamp = wire::wall_stamp();
+        let stamped =
+            |measured_at: f64| wire::stamp_minus(stamp.clone(), (now - measured_at).max(0.0));
+        if let Some(p) = &self.mocap {
+            for (measured_at, group) in mocap_frames(samples) {
+                let msg = NamedPoseArray {
+                    header: Header {
+                        stamp: stamped(measured_at),
+                        frame_id: self.frame_id.clone(),
+                    },
+                    poses: group
+                        .iter()
+                        .map(|s| NamedPose {
+                            name: s.id.to_string(),
+                            pose: ros_io::convert::pose_to_msg(&s.pose, stamp.clone()).pose,
+                        })
+                        .collect(),
+                };
+                if let Err(e) = p.publish(msg) {
+                    tracing::debug!("/poses publish: {e}");
+                }
+            }
+            return;
+        }
+        for s in samples {
+            let mut msg = ros_io::convert::pose_to_msg(&s.pose, stamped(s.measured_at));
+            msg.header.frame_id.clone_from(&self.frame_id);
+            if let Some(p) = self
+                .io
+                .iter()
+                .find(|d| d.id == s.id)
+                .and_then(|d| d.pose.as_ref())
+            {
+                if let Err(e) = p.publish(msg) {
+                    tracing::debug!(drone = %s.id, "pose publish: {e}");
+                }
+            }
+        }
+    }
 }

@@ -142,6 +142,8 @@ fn generated_set_covers_the_required_types() {
         "crazyflie_interfaces/srv/Takeoff_Request",
         "crazyflie_interfaces/srv/Land_Response",
         "crazyflie_interfaces/srv/NotifySetpointsStop_Request",
+        "motion_capture_tracking_interfaces/msg/NamedPose",
+        "motion_capture_tracking_interfaces/msg/NamedPoseArray",
     ] {
         assert!(names.contains(&want), "missing {want}");
     }
@@ -291,4 +293,21 @@ fn unhex(s: &str) -> Vec<u8> {
         .step_by(2)
         .map(|i| u8::from_str_radix(&s[i..i + 2], 16).unwrap())
         .collect()
+}
+
+#[test]
+fn named_pose_array_is_upstreams_layout_with_its_dependencies() {
+    use msg::motion_capture_tracking_interfaces::msg::NamedPoseArray;
+    let d = NamedPoseArray::definition();
+    assert!(
+        d.starts_with("std_msgs/Header header\nNamedPose[] poses\n"),
+        "{d}"
+    );
+    for dep in [
+        "MSG: motion_capture_tracking_interfaces/NamedPose\nstring name\ngeometry_msgs/Pose pose",
+        "MSG: geometry_msgs/Pose",
+        "MSG: std_msgs/Header",
+    ] {
+        assert!(d.contains(dep), "missing {dep:?} in\n{d}");
+    }
 }

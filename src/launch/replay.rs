@@ -18,10 +18,12 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use bag::BagReader;
+use fleet::pose_source::{FrameCheck, FrameVerdict};
 use fleet::{FleetFile, FrameMotion, LabFrame, Pose, MODEL_FRAME_TOPIC};
 use fleet_bridge::safety::FaultCounts;
 use msg::anseroids_msgs::msg::{ControllerStatus, DroneHealth, ModelFrame};
 use msg::geometry_msgs::msg::PoseStamped;
+use msg::motion_capture_tracking_interfaces::msg::NamedPoseArray;
 use sim::recorded::{RecordedAgent, Sample};
 
 /// Errors reading a flight back from its bag.
@@ -58,6 +60,17 @@ struct Streams {
     /// FLYING health reports, and those whose reason is the separation guard's.
     flying_reports: u64,
     separation_reports: u64,
+    /// The bridge's measured pose rates in FLYING health reports, Hz.
+    pose_rates: Vec<f64>,
+}
+
+/// A drone's pose rate as the bridge measured it over the flight, Hz (FLYING reports).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct PoseRate {
+    /// Lowest one-second rate.
+    pub min_hz: f64,
+    /// Median one-second rate.
+    pub median_hz: f64,
 }
 
 /// What [`read_flight`] extracted.
@@ -92,6 +105,8 @@ pub struct Flight {
     pub frame_last: Option<FrameMotion>,
     /// Whether the bridge said its frame moves.
     pub frame_moving: bool,
+    /// Per drone, the pose rate the bridge measured while it flew (drones with a rate).
+    pub pose_rates: BTreeMap<String, PoseRate>,
 }
 
 /// The reason name a health report carries (`"watchdog_land: backend …"` → `watchdog_land`).
@@ -133,6 +148,9 @@ pub fn read_flight(dir: &std::path::Path, fleet: &FleetFile) -> Result<Flight, R
     let mut gate = fleet::PoseGate::new(fleet::PoseGateConfig::for_fleet(fleet));
     let mut frames: Vec<FrameMotion> = Vec::new();
     let mut frame_moving = false;
+    let mut pose_frames = FrameCheck::new(&fleet.fleet.pose_frame_id);
+    // `/poses` also carries other rigid bodies: only the fleet's drones are judged
+    let drone_names: Vec<String> = fleet.drones().iter().map(|d| d.name.clone()).collect();
     for m in bag.messages() {
         let m = m.map_err(bag_err)?;
         if &*m.topic == MODEL_FRAME_TOPIC {
@@ -145,23 +163,42 @@ pub fn read_flight(dir: &std::path::Path, fleet: &FleetFile) -> Result<Flight, R
             }
             continue;
         }
+        let t = m.log_time_ns;
+        // a pose the nodes dropped (wrong frame, NaN, no orientation, outlier) is dropped here too
+        let mut take_pose = |id: &str, p: &PoseStamped| {
+            let log_s = t as f64 * 1e-9;
+            if pose_frames.check(id, "", &p.header.frame_id, log_s) != FrameVerdict::Ok {
+                return;
+            }
+            if let Ok(pose) = ros_io::convert::pose_from_msg(p) {
+                if gate.check(id, &pose, None, log_s).is_ok() {
+                    let stamp_s = ros_io::convert::stamp_or(&p.header.stamp, log_s);
+                    let s = streams.entry(id.to_owned()).or_default();
+                    s.poses.push((t, stamp_s, pose));
+                }
+            }
+        };
+        if &*m.topic == fleet::MOCAP_POSES_TOPIC {
+            match msg::cdr::from_slice::<NamedPoseArray>(&m.data) {
+                Ok(a) => {
+                    for e in a.poses.iter().filter(|e| drone_names.contains(&e.name)) {
+                        let p = PoseStamped {
+                            header: a.header.clone(),
+                            pose: e.pose.clone(),
+                        };
+                        take_pose(&e.name, &p);
+                    }
+                }
+                Err(_) => undecodable += 1,
+            }
+            continue;
+        }
         let Some((id, suffix)) = split_topic(&m.topic) else {
             continue;
         };
-        let t = m.log_time_ns;
         match suffix {
             "pose" => match msg::cdr::from_slice::<PoseStamped>(&m.data) {
-                Ok(p) => {
-                    // a pose the nodes dropped (NaN, no orientation, outlier) is dropped here too
-                    if let Ok(pose) = ros_io::convert::pose_from_msg(&p) {
-                        let log_s = t as f64 * 1e-9;
-                        if gate.check(id, &pose, None, log_s).is_ok() {
-                            let stamp_s = ros_io::convert::stamp_or(&p.header.stamp, log_s);
-                            let s = streams.entry(id.to_owned()).or_default();
-                            s.poses.push((t, stamp_s, pose));
-                        }
-                    }
-                }
+                Ok(p) => take_pose(id, &p),
                 Err(_) => undecodable += 1,
             },
             "controller_status" => match msg::cdr::from_slice::<ControllerStatus>(&m.data) {
@@ -184,6 +221,9 @@ pub fn read_flight(dir: &std::path::Path, fleet: &FleetFile) -> Result<Flight, R
                     if h.state == DroneHealth::STATE_FLYING {
                         s.flying_ns.get_or_insert(t);
                         s.flying_reports += 1;
+                        if h.pose_rate_hz.is_finite() {
+                            s.pose_rates.push(h.pose_rate_hz);
+                        }
                         if h.reason.starts_with("separation_clip") {
                             s.separation_reports += 1;
                         }
@@ -238,6 +278,18 @@ pub fn read_flight(dir: &std::path::Path, fleet: &FleetFile) -> Result<Flight, R
         .iter()
         .filter(|(_, s)| s.faults.any())
         .map(|(id, s)| (id.clone(), s.faults))
+        .collect();
+    let pose_rates = streams
+        .iter()
+        .filter_map(|(id, s)| {
+            let mut r = s.pose_rates.clone();
+            r.sort_by(f64::total_cmp);
+            let rate = PoseRate {
+                min_hz: *r.first()?,
+                median_hz: r[r.len() / 2],
+            };
+            Some((id.clone(), rate))
+        })
         .collect();
     let frame = LabFrame::of_fleet(fleet);
     frames.sort_by(|a, b| a.stamp_s.total_cmp(&b.stamp_s));
@@ -348,6 +400,7 @@ pub fn read_flight(dir: &std::path::Path, fleet: &FleetFile) -> Result<Flight, R
         lab_extent,
         frame_last,
         frame_moving,
+        pose_rates,
     })
 }
 

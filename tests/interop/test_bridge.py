@@ -377,7 +377,7 @@ def test_a_server_without_cmd_velocity_world_keeps_that_drone_on_the_ground_and_
         while not stop.is_set():
             for i, d in enumerate(DRONES):
                 pubs[d].publish(_pose_msg(0.0, -1.0 + 0.5 * i, 0.0, 0.0))
-            time.sleep(0.05)
+            time.sleep(0.02)  # 50 Hz: above the bridge's pose-rate floor (fleet.pose_rate_min_hz)
 
     threading.Thread(target=pump, daemon=True).start()
     bridge = Proc([_binary("fleet_bridge"), "--fleet", crazyswarm2_fleet, "--wait-services", "6"], domain)

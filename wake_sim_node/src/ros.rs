@@ -173,14 +173,16 @@ pub(crate) fn run_loop(
     fleet_ids: Vec<String>,
     rate_hz: f64,
     discover: bool,
+    pose: &fleet::PoseSourceSettings,
     duration_s: Option<f64>,
     stop: &std::sync::atomic::AtomicBool,
 ) -> anyhow::Result<()> {
     use anyhow::Context as _;
 
     let ids = fleet_ids.clone();
+    let pose = pose.clone();
     let (node, (mut inputs, pubs)) = build_node("/", "wake_sim", move |node| {
-        let inputs = PoseInputs::new(node, ids.iter().map(String::as_str), discover)?;
+        let inputs = PoseInputs::new(node, ids.iter().map(String::as_str), discover, &pose)?;
         let mut pubs: BTreeMap<String, Publisher<WakeField>> = BTreeMap::new();
         for id in &ids {
             let p = node.publisher::<WakeField>(&format!("/{id}/wake"), &qos::reliable(10))?;

@@ -28,6 +28,10 @@
 //! - an arena is given and `lab.flight_height_m` is not strictly inside its z range.
 
 use crate::moving_frame::{FrameMode, MovingFrameConfig};
+use crate::pose_source::{
+    PoseSource, PoseSourceSettings, DEFAULT_POSE_FRAME_ID, DEFAULT_POSE_RATE_MIN_HZ,
+    DEFAULT_POSE_RATE_WARN_HZ,
+};
 use crate::registry::{Registry, RobotEntry};
 use model::config::{ConfigError, ControllerConfig, ParamsConfig};
 use model::{AgentModel, ControllerParams};
@@ -74,6 +78,41 @@ pub struct FleetSection {
     /// doctor --report | grep middleware`, or `echo $RMW_IMPLEMENTATION`; unset = Fast DDS).
     #[serde(default)]
     pub service_mapping: ServiceMapping,
+    /// Where the lab poses come from: `per_drone` (`/<id>/pose`) or `mocap` (`/poses`,
+    /// entries matched by drone name) ([`crate::pose_source`]).
+    #[serde(default)]
+    pub pose_source: PoseSource,
+    /// The `header.frame_id` every pose must carry; others are dropped with an error.
+    #[serde(default = "default_pose_frame_id")]
+    pub pose_frame_id: String,
+    /// Below this measured pose rate per drone the bridge warns, Hz.
+    #[serde(default = "default_pose_rate_warn")]
+    pub pose_rate_warn_hz: f64,
+    /// Below this measured pose rate per drone the bridge refuses the formation, Hz.
+    #[serde(default = "default_pose_rate_min")]
+    pub pose_rate_min_hz: f64,
+}
+
+fn default_pose_frame_id() -> String {
+    DEFAULT_POSE_FRAME_ID.to_string()
+}
+fn default_pose_rate_warn() -> f64 {
+    DEFAULT_POSE_RATE_WARN_HZ
+}
+fn default_pose_rate_min() -> f64 {
+    DEFAULT_POSE_RATE_MIN_HZ
+}
+
+impl FleetSection {
+    /// The pose source's checks as the nodes apply them.
+    pub fn pose_settings(&self) -> PoseSourceSettings {
+        PoseSourceSettings {
+            source: self.pose_source,
+            frame_id: self.pose_frame_id.clone(),
+            warn_hz: self.pose_rate_warn_hz,
+            min_hz: self.pose_rate_min_hz,
+        }
+    }
 }
 
 fn default_rate() -> f64 {
@@ -200,6 +239,10 @@ pub struct MockConfig {
     pub drop_rate: f64,
     #[serde(default)]
     pub seed: u64,
+    /// `header.frame_id` of the mock's poses (default: `fleet.pose_frame_id`); another value
+    /// plays a mocap or server in the wrong frame.
+    #[serde(default)]
+    pub pose_frame_id: Option<String>,
     /// Simulated batteries. When given, the mock publishes crazyswarm2's `/<id>/status`
     /// (`crazyflie_interfaces/Status`, `battery_voltage` V) at 2 Hz; when absent it publishes
     /// no status and the bridge sees no battery reading.
@@ -283,6 +326,7 @@ impl Default for MockConfig {
             latency_s: 0.0,
             drop_rate: 0.0,
             seed: 0,
+            pose_frame_id: None,
             battery: None,
         }
     }
@@ -398,6 +442,9 @@ impl FleetFile {
                 "must be finite and > 0".into(),
             ));
         }
+        f.pose_settings()
+            .validate(f.pose_timeout_s)
+            .map_err(|(field, r)| invalid(field, r))?;
         let lab = raw.lab;
         if !(lab.scale.is_finite() && lab.scale > 0.0) {
             return Err(invalid("lab.scale", "must be finite and > 0".into()));

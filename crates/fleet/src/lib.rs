@@ -10,7 +10,9 @@ pub use model::config::ConfigError;
 pub mod geometry;
 pub mod moving_frame;
 pub mod pose_gate;
+pub mod pose_source;
 
 pub use geometry::{LabFrame, Pose, PoseError};
 pub use moving_frame::{FrameMode, FrameMotion, MovingFrameConfig, Treadmill, MODEL_FRAME_TOPIC};
 pub use pose_gate::{PoseGate, PoseGateConfig, PoseRejection};
+pub use pose_source::{PoseSource, PoseSourceSettings, MOCAP_POSES_TOPIC};

@@ -25,6 +25,7 @@ fn every_fleet_file_in_config_loads() {
         ("fleet_testbed5.yaml", 5),
         ("fleet_v5_approx.yaml", 5),
         ("fleet_flock11.yaml", 11),
+        ("fleet_mocap.yaml", 5),
     ] {
         let f = FleetFile::load(&repo(&format!("config/{name}")))
             .unwrap_or_else(|e| panic!("{name}: {e:#}"));
@@ -308,4 +309,43 @@ fn the_service_mapping_defaults_to_fast_dds_and_names_a_bad_value() {
         err.contains("fleet.service_mapping") && err.contains("zenoh"),
         "{err}"
     );
+}
+
+#[test]
+fn the_pose_source_defaults_to_per_drone_in_world_and_mocap_reads_with_its_bounds() {
+    use fleet::PoseSource;
+    let text = std::fs::read_to_string(repo("config/fleet_testbed5.yaml")).unwrap();
+    let f = FleetFile::from_yaml(&text, Path::new("f.yaml")).expect("valid");
+    let s = f.fleet.pose_settings();
+    assert_eq!(
+        (s.source, s.frame_id.as_str(), s.warn_hz, s.min_hz),
+        (PoseSource::PerDrone, "world", 50.0, 20.0)
+    );
+    assert_eq!(f.mock.pose_frame_id, None);
+    let m = FleetFile::load(&repo("config/fleet_mocap.yaml")).expect("valid");
+    assert_eq!(m.fleet.pose_source, PoseSource::Mocap);
+    assert_eq!((m.mock.pose_rate_hz, m.mock.latency_s), (120.0, 0.005));
+    let with = |extra: &str| {
+        FleetFile::from_yaml(
+            &text.replace(
+                "  pose_timeout_s: 0.5",
+                &format!("  pose_timeout_s: 0.5\n{extra}"),
+            ),
+            Path::new("f.yaml"),
+        )
+    };
+    let field = |extra: &str| match with(extra) {
+        Err(fleet::ConfigError::Invalid { field, reason, .. }) => format!("{field}: {reason}"),
+        other => panic!("{extra} loaded: {other:?}"),
+    };
+    assert!(field("  pose_source: vicon").starts_with("fleet.pose_source"));
+    assert!(field("  pose_frame_id: \"\"").starts_with("fleet.pose_frame_id"));
+    let e = field("  pose_rate_min_hz: 1");
+    assert!(
+        e.starts_with("fleet.pose_rate_min_hz") && e.contains("4 Hz"),
+        "{e}"
+    );
+    assert!(field("  pose_rate_warn_hz: 10").starts_with("fleet.pose_rate_warn_hz"));
+    let ok = with("  pose_source: per_drone\n  pose_frame_id: mocap\n  pose_rate_min_hz: 8\n  pose_rate_warn_hz: 9");
+    assert!(ok.is_ok_and(|f| f.fleet.pose_frame_id == "mocap" && f.fleet.pose_rate_min_hz == 8.0));
 }

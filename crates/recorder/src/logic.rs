@@ -12,6 +12,7 @@ use bag::{BagError, BagSummary, BagWriter, TopicId, TopicQos, WriterOptions};
 use msg::anseroids_msgs::msg::{ControllerStatus, DroneHealth, ModelFrame, WakeField};
 use msg::crazyflie_interfaces::msg::VelocityWorld;
 use msg::geometry_msgs::msg::{PoseStamped, Twist};
+use msg::motion_capture_tracking_interfaces::msg::NamedPoseArray;
 use msg::std_msgs::msg::Header;
 use msg::RosMessage;
 
@@ -142,7 +143,8 @@ stamped_by_header!(
     ControllerStatus,
     VelocityWorld,
     DroneHealth,
-    ModelFrame
+    ModelFrame,
+    NamedPoseArray
 );
 
 impl Stamped for Twist {
@@ -205,6 +207,18 @@ impl Recorder {
             r.add_drone(id)?;
         }
         Ok(r)
+    }
+
+    /// Adds the motion capture's `/poses` (motion_capture_tracking_interfaces/NamedPoseArray,
+    /// every drone's pose by name; `fleet.pose_source: mocap`), idempotent.
+    pub fn add_mocap(&mut self) -> Result<(), RecorderError> {
+        self.topic_id(
+            fleet::MOCAP_POSES_TOPIC,
+            NamedPoseArray::TYPE_NAME,
+            NamedPoseArray::definition(),
+            TopicQos::default(),
+        )?;
+        Ok(())
     }
 
     /// Adds the six suite topics of drone `id` (idempotent).

@@ -8,6 +8,7 @@ use bag::BagSummary;
 use msg::anseroids_msgs::msg::{ControllerStatus, DroneHealth, ModelFrame, WakeField};
 use msg::crazyflie_interfaces::msg::VelocityWorld;
 use msg::geometry_msgs::msg::{PoseStamped, Twist};
+use msg::motion_capture_tracking_interfaces::msg::NamedPoseArray;
 use msg::RosMessage;
 use node_kit::event_loop::{self, LoopConfig, LoopEnd, NodeLoop, Woken};
 use node_kit::{Clock, MonoTime, SystemClock, WallTime};
@@ -81,13 +82,16 @@ struct SuiteSubs {
     vw: Subs<VelocityWorld>,
     health: Subs<DroneHealth>,
     frame: Subs<ModelFrame>,
+    /// `/poses`, best effort like the per-drone poses (empty unless `pose_source: mocap`).
+    mocap: Subs<NamedPoseArray>,
 }
 
 /// Creates the recorder node on `ROS_DOMAIN_ID` with a subscription to every suite topic of
 /// `ids`, through [`RosNode::build`] (the guard against the RustDDS discovery deadlock). When
 /// every attempt stalled, exits with [`EXIT_STARTUP_STALLED`]; nothing has been written yet
-/// (the bag is created after this), so a fresh process can start over.
-pub fn subscribe(ids: &[String]) -> anyhow::Result<RecorderIo> {
+/// (the bag is created after this), so a fresh process can start over. With `mocap`, also
+/// the motion capture's `/poses`.
+pub fn subscribe(ids: &[String], mocap: bool) -> anyhow::Result<RecorderIo> {
     use anyhow::Context as _;
     let ids = ids.to_vec();
     let (node, subs) = ros_io::build_node("/", "recorder", move |node| {
@@ -99,6 +103,13 @@ pub fn subscribe(ids: &[String]) -> anyhow::Result<RecorderIo> {
             vw: Subs::new(node, &ids, SuiteTopic::CmdVelocityWorld)?,
             health: Subs::new(node, &ids, SuiteTopic::Health)?,
             frame: Subs::fleet_wide(node, fleet::MODEL_FRAME_TOPIC)?,
+            mocap: match mocap {
+                true => Subs(vec![node.subscription::<NamedPoseArray>(
+                    fleet::MOCAP_POSES_TOPIC,
+                    &qos::sensor_data(10),
+                )?]),
+                false => Subs(Vec::new()),
+            },
         })
     })
     .context("starting the ROS node")?;
@@ -123,7 +134,8 @@ impl SuiteSubs {
             + self.status.drain(rec)?
             + self.vw.drain(rec)?
             + self.health.drain(rec)?
-            + self.frame.drain(rec)?)
+            + self.frame.drain(rec)?
+            + self.mocap.drain(rec)?)
     }
 }
 

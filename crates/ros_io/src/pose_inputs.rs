@@ -1,14 +1,19 @@
-//! Every drone's `/<id>/pose` (geometry_msgs/PoseStamped, lab frame) as one input: the
+//! Every drone's lab pose as one input, from either source of `fleet.pose_source`: each
+//! drone's `/<id>/pose` (geometry_msgs/PoseStamped) or the motion capture's `/poses`
+//! (motion_capture_tracking_interfaces/NamedPoseArray, entries matched by drone name). The
 //! subscriptions, the discovery of drones that appear later, which of them wake a
-//! [`Waiter`], and the model frame's motion ([`fleet::MODEL_FRAME_TOPIC`]) that turns those
-//! lab poses into model poses.
+//! [`Waiter`], the `frame_id` check ([`fleet::pose_source::FrameCheck`]), and the model
+//! frame's motion ([`fleet::MODEL_FRAME_TOPIC`]) that turns those lab poses into model poses.
+//! Both sources deliver the same [`PoseArrival`]s.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet, VecDeque};
 use std::time::{Duration, Instant};
 
-use fleet::{FrameMotion, Pose, PoseError, MODEL_FRAME_TOPIC};
+use fleet::pose_source::{FrameCheck, FrameVerdict};
+use fleet::{FrameMotion, Pose, PoseError, PoseSource, PoseSourceSettings, MODEL_FRAME_TOPIC};
 use msg::anseroids_msgs::msg::ModelFrame;
 use msg::geometry_msgs::msg::PoseStamped;
+use msg::motion_capture_tracking_interfaces::msg::NamedPoseArray;
 
 use crate::convert::{frame_from_msg, pose_from_msg, stamp_or};
 use crate::{qos, Registrar, RosError, RosNode, Subscription, Waiter};
@@ -25,20 +30,48 @@ pub const POSE_WAIT_KEY: usize = 16;
 pub fn pose_topic_id(dds_topic: &str) -> Option<&str> {
     let rest = dds_topic.strip_prefix("rt/")?;
     let id = rest.strip_suffix("/pose")?;
-    let mut chars = id.chars();
-    let first = chars.next()?;
-    let ok = (first.is_ascii_alphabetic() || first == '_')
-        && chars.all(|c| c.is_ascii_alphanumeric() || c == '_');
-    ok.then_some(id)
+    is_drone_name(id).then_some(id)
 }
 
-/// Subscriptions to every drone's `/<id>/pose` (QoS `sensor_data(10)`).
+/// Whether `id` can name a drone (a ROS name token: its topics live under `/<id>/`).
+fn is_drone_name(id: &str) -> bool {
+    let mut chars = id.chars();
+    chars
+        .next()
+        .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+        && chars.all(|c| c.is_ascii_alphanumeric() || c == '_')
+}
+
+/// Poses held per drone from `/poses` until that drone is drained; older ones are dropped
+/// (a drone nobody drains must not grow without bound).
+const MOCAP_PENDING_MAX: usize = 64;
+
+/// `/poses`: one subscription for every drone, its entries sorted out by name.
+struct MocapInput {
+    sub: Subscription<NamedPoseArray>,
+    /// Names taken as drones (the fleet's, and with discovery every other valid one seen).
+    known: BTreeSet<String>,
+    /// Entries received but not drained yet, per drone, oldest first.
+    pending: BTreeMap<String, VecDeque<PoseArrival>>,
+    /// Whether the subscription is registered with the waiter now.
+    registered: bool,
+}
+
+/// Subscriptions to every drone's pose (QoS `sensor_data(10)`): `/<id>/pose` per drone, or
+/// the one `/poses`.
 ///
 /// New drones: when `discover` is set, [`PoseInputs::discover`] reads the node's own discovery
 /// database ([`RosNode::discovered_writers`]) every second and a subscription is created for
-/// each new `/<id>/pose` publisher of type PoseStamped.
+/// each new `/<id>/pose` publisher of type PoseStamped; from `/poses`, every new entry name
+/// (a ROS name) is taken as a drone.
+///
+/// Poses whose `header.frame_id` is not `fleet.pose_frame_id` are dropped, with an error
+/// logged the first time per drone and topic (then every [`FrameCheck::REPEAT_S`]).
 pub struct PoseInputs {
     subs: BTreeMap<String, Subscription<PoseStamped>>,
+    /// `Some` with `pose_source: mocap` (then `subs` stays empty).
+    mocap: Option<MocapInput>,
+    frames: FrameCheck,
     /// The bridge's model frame (latched: a late joiner gets the newest at once).
     frame: Subscription<ModelFrame>,
     discover: bool,
@@ -69,15 +102,35 @@ pub struct PoseArrival {
 }
 
 impl PoseInputs {
-    /// Subscribes `/<id>/pose` for each of `ids`; `discover` enables topic discovery.
+    /// Subscribes the poses of each of `ids` from `pose.source` (`/<id>/pose`, or `/poses`);
+    /// `discover` enables the discovery of further drones.
     pub fn new<'a>(
         node: &mut RosNode,
         ids: impl IntoIterator<Item = &'a str>,
         discover: bool,
+        pose: &PoseSourceSettings,
     ) -> Result<Self, RosError> {
         let frame = node.subscription::<ModelFrame>(MODEL_FRAME_TOPIC, &qos::latched(1))?;
+        let mocap = match pose.source {
+            PoseSource::PerDrone => None,
+            PoseSource::Mocap => {
+                let sub = node.subscription::<NamedPoseArray>(
+                    fleet::MOCAP_POSES_TOPIC,
+                    &qos::sensor_data(10),
+                )?;
+                tracing::info!(topic = fleet::MOCAP_POSES_TOPIC, "subscribed");
+                Some(MocapInput {
+                    sub,
+                    known: BTreeSet::new(),
+                    pending: BTreeMap::new(),
+                    registered: false,
+                })
+            }
+        };
         let mut s = Self {
             subs: BTreeMap::new(),
+            mocap,
+            frames: FrameCheck::new(&pose.frame_id),
             frame,
             discover,
             last_scan: Instant::now() - DISCOVERY_PERIOD,
@@ -93,6 +146,10 @@ impl PoseInputs {
     }
 
     fn add(&mut self, node: &mut RosNode, id: &str) -> Result<(), RosError> {
+        if let Some(m) = &mut self.mocap {
+            m.known.insert(id.to_string());
+            return Ok(());
+        }
         if self.subs.contains_key(id) {
             return Ok(());
         }
@@ -121,6 +178,11 @@ impl PoseInputs {
     /// poses already received signal nothing.
     pub fn attach(&mut self, waiter: &Waiter, only: Option<&str>) -> Result<(), RosError> {
         let r = waiter.registrar();
+        if let Some(m) = &mut self.mocap {
+            // every array holds the own pose too: the one subscription wakes in either case
+            r.add(&mut m.sub, POSE_WAIT_KEY)?;
+            m.registered = true;
+        }
         for (id, sub) in &mut self.subs {
             if let (true, Some(&key)) = (only.is_none_or(|w| w == id), self.keys.get(id)) {
                 r.add(sub, key)?;
@@ -144,7 +206,14 @@ impl PoseInputs {
         if on == self.waking {
             return Ok(());
         }
-        if let (Some(sub), Some(&key)) = (self.subs.get_mut(id), self.keys.get(id)) {
+        if let Some(m) = &mut self.mocap {
+            match (on, m.registered) {
+                (true, false) => r.add(&mut m.sub, POSE_WAIT_KEY)?,
+                (false, true) => r.remove(&mut m.sub)?,
+                _ => {}
+            }
+            m.registered = on;
+        } else if let (Some(sub), Some(&key)) = (self.subs.get_mut(id), self.keys.get(id)) {
             match on {
                 true => r.add(sub, key)?,
                 false => r.remove(sub)?,
@@ -159,25 +228,37 @@ impl PoseInputs {
         self.discover
     }
 
-    /// Number of subscriptions (grows as topics are discovered).
+    /// Number of drones whose poses are taken (grows as drones are discovered).
     pub fn len(&self) -> usize {
-        self.subs.len()
+        match &self.mocap {
+            Some(m) => m.known.len(),
+            None => self.subs.len(),
+        }
     }
 
-    /// No subscription at all.
+    /// No drone at all.
     pub fn is_empty(&self) -> bool {
-        self.subs.is_empty()
+        self.len() == 0
     }
 
-    /// Names whose pose topic is subscribed.
-    pub fn ids(&self) -> impl Iterator<Item = &str> {
-        self.subs.keys().map(String::as_str)
+    /// Names whose poses are taken.
+    pub fn ids(&self) -> Box<dyn Iterator<Item = &str> + '_> {
+        match &self.mocap {
+            Some(m) => Box::new(m.known.iter().map(String::as_str)),
+            None => Box::new(self.subs.keys().map(String::as_str)),
+        }
+    }
+
+    /// Poses of drone `id` dropped so far for a wrong `header.frame_id`.
+    pub fn wrong_frame(&self, id: &str) -> u64 {
+        self.frames.dropped(id)
     }
 
     /// Subscribes newly discovered pose topics (at most once a second); `node` is the one
     /// the subscriptions were made on.
     pub fn discover(&mut self, node: &mut RosNode) -> Result<(), RosError> {
-        if !self.discover || self.last_scan.elapsed() < DISCOVERY_PERIOD {
+        // `/poses` names its drones itself (see `drain_mocap`)
+        if self.mocap.is_some() || !self.discover || self.last_scan.elapsed() < DISCOVERY_PERIOD {
             return Ok(());
         }
         self.last_scan = Instant::now();
@@ -225,35 +306,120 @@ impl PoseInputs {
 
     /// Drains every subscription, in arrival order per drone. A read error on one topic is
     /// logged and that topic skipped for this call.
-    pub fn drain_timed(&self, now: f64) -> Vec<PoseArrival> {
+    pub fn drain_timed(&mut self, now: f64) -> Vec<PoseArrival> {
         self.drain_where(|_| true, now)
     }
 
-    /// Like [`PoseInputs::drain_timed`], only the drones `pick` selects (by name).
-    pub fn drain_where(&self, pick: impl Fn(&str) -> bool, now: f64) -> Vec<PoseArrival> {
+    /// Like [`PoseInputs::drain_timed`], only the drones `pick` selects (by name); from
+    /// `/poses` the others' entries are held for a later call.
+    pub fn drain_where(&mut self, pick: impl Fn(&str) -> bool, now: f64) -> Vec<PoseArrival> {
         let mut out = Vec::new();
+        if self.mocap.is_some() {
+            self.drain_mocap(now);
+            if let Some(m) = &mut self.mocap {
+                for (_, q) in m.pending.iter_mut().filter(|(id, _)| pick(id)) {
+                    out.extend(q.drain(..));
+                }
+            }
+            return out;
+        }
         for (id, sub) in self.subs.iter().filter(|(id, _)| pick(id)) {
-            Self::drain_one(id, sub, now, &mut out);
+            Self::drain_one(id, sub, &mut self.frames, now, &mut out);
         }
         out
     }
 
     /// Like [`PoseInputs::drain_timed`], only the subscriptions whose waiter key is in `keys`
     /// (those a wake-up reported; the others have nothing new unless they are not attached).
-    pub fn drain_keys(&self, keys: &[usize], now: f64) -> Vec<PoseArrival> {
+    pub fn drain_keys(&mut self, keys: &[usize], now: f64) -> Vec<PoseArrival> {
+        if self.mocap.is_some() {
+            return match keys.contains(&POSE_WAIT_KEY) {
+                true => self.drain_timed(now),
+                false => Vec::new(),
+            };
+        }
         let mut out = Vec::new();
         for (id, sub) in &self.subs {
             if self.keys.get(id).is_some_and(|k| keys.contains(k)) {
-                Self::drain_one(id, sub, now, &mut out);
+                Self::drain_one(id, sub, &mut self.frames, now, &mut out);
             }
         }
         out
     }
 
-    fn drain_one(id: &str, sub: &Subscription<PoseStamped>, now: f64, out: &mut Vec<PoseArrival>) {
+    /// Sorts every `/poses` array received into the drones' pending queues.
+    fn drain_mocap(&mut self, now: f64) {
+        let (Some(m), discover) = (&mut self.mocap, self.discover) else {
+            return;
+        };
+        let msgs = match m.sub.try_recv_all() {
+            Ok(msgs) => msgs,
+            Err(e) => {
+                tracing::warn!(topic = %m.sub.topic(), error = %e, "pose read failed");
+                return;
+            }
+        };
+        for rx in msgs {
+            let arr = &rx.message;
+            let stamp_s = stamp_or(&arr.header.stamp, now);
+            let recv_s = rx.received_time.map_or(now, |t| t.to_nanos() as f64 * 1e-9);
+            for entry in &arr.poses {
+                let id = entry.name.as_str();
+                if !m.known.contains(id) {
+                    // another rigid body (an obstacle, a wand), or a drone that joins late
+                    if !(discover && is_drone_name(id)) {
+                        continue;
+                    }
+                    tracing::info!(drone = %id, "discovered a new drone on /poses");
+                    m.known.insert(id.to_string());
+                }
+                if !frame_ok(
+                    &mut self.frames,
+                    id,
+                    fleet::MOCAP_POSES_TOPIC,
+                    &arr.header.frame_id,
+                    now,
+                ) {
+                    continue;
+                }
+                let p = &entry.pose;
+                let pose = fleet::geometry::pose_from_parts(
+                    [p.position.x, p.position.y, p.position.z],
+                    [
+                        p.orientation.x,
+                        p.orientation.y,
+                        p.orientation.z,
+                        p.orientation.w,
+                    ],
+                );
+                let q = m.pending.entry(id.to_string()).or_default();
+                if q.len() >= MOCAP_PENDING_MAX {
+                    q.pop_front();
+                }
+                q.push_back(PoseArrival {
+                    id: id.to_string(),
+                    stamp_s,
+                    pose,
+                    recv_s,
+                    publisher: rx.publisher.clone(),
+                });
+            }
+        }
+    }
+
+    fn drain_one(
+        id: &str,
+        sub: &Subscription<PoseStamped>,
+        frames: &mut FrameCheck,
+        now: f64,
+        out: &mut Vec<PoseArrival>,
+    ) {
         match sub.try_recv_all() {
             Ok(msgs) => {
                 for rx in msgs {
+                    if !frame_ok(frames, id, sub.topic(), &rx.message.header.frame_id, now) {
+                        continue;
+                    }
                     let stamp_s = stamp_or(&rx.message.header.stamp, now);
                     let pose = pose_from_msg(&rx.message);
                     let recv_s = rx.received_time.map_or(now, |t| t.to_nanos() as f64 * 1e-9);
@@ -271,6 +437,20 @@ impl PoseInputs {
     }
 }
 
+/// Whether drone `id`'s pose from `topic` is in the expected frame; the error is logged as
+/// [`FrameCheck`] decides.
+fn frame_ok(frames: &mut FrameCheck, id: &str, topic: &str, frame_id: &str, now: f64) -> bool {
+    match frames.check(id, topic, frame_id, now) {
+        FrameVerdict::Ok => true,
+        FrameVerdict::Wrong { log } => {
+            if let Some(text) = log {
+                tracing::error!(drone = %id, %topic, "{text}");
+            }
+            false
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -282,5 +462,6 @@ mod tests {
         assert_eq!(pose_topic_id("rt/a/b/pose"), None);
         assert_eq!(pose_topic_id("rt/pose"), None);
         assert_eq!(pose_topic_id("rt/9x/pose"), None);
+        assert!(is_drone_name("cf_1") && !is_drone_name("") && !is_drone_name("wand-2"));
     }
 }

@@ -32,7 +32,8 @@ fn pose_discovery_finds_a_late_drone_through_the_nodes_own_participant() {
     let d = domain();
     let id = "graph_drone";
     let mut node = RosNode::with_domain(d, "/", "graph_listener").expect("listener node");
-    let mut inputs = PoseInputs::new(&mut node, [], true).expect("pose inputs");
+    let mut inputs =
+        PoseInputs::new(&mut node, [], true, &Default::default()).expect("pose inputs");
     assert!(inputs.discovers());
     // The drone appears after the inputs were made, like a late drone in a launch.
     let mut drone = RosNode::with_domain(d, "/", "graph_drone").expect("drone node");

@@ -32,3 +32,7 @@ uint32 intruder_commands
 uint32 outlier_poses
 # poses from a second publisher on the drone's pose topic (dropped).
 uint32 impostor_poses
+
+# Poses of this drone the bridge accepted per second over the last second, Hz (NaN until a
+# second has passed); fleet.pose_rate_warn_hz / pose_rate_min_hz judge it.
+float64 pose_rate_hz

@@ -1,0 +1,86 @@
+# fleet_testbed5.yaml with its poses from motion capture: the mock plays
+# IMRCLab/motion_capture_tracking, publishing every drone's pose in one
+# motion_capture_tracking_interfaces/NamedPoseArray on /poses (best effort, frame `world`) at
+# 120 Hz with 5 ms latency, and every node reads the drones' entries by name
+# (fleet.pose_source: mocap). Everything else is fleet_testbed5.yaml's.
+fleet:
+  name: testbed5_mocap
+  backend: mock
+  rate_hz: 100
+  pose_timeout_s: 0.5
+  pose_source: mocap         # /poses NamedPoseArray, entries by drone name (per_drone: /<id>/pose)
+  pose_frame_id: world       # header.frame_id every pose must carry (motion_capture_tracking: world)
+  pose_rate_warn_hz: 50      # Hz: warned below (half the controllers' rate)
+  pose_rate_min_hz: 20       # Hz: formation refused below (4 lab.max_speed_mps / lab.separation_m)
+params:
+  b: 0.2
+  gamma: 124.0
+  omega_core: 6768.0
+  mu: 0.4
+  sigma: 0.26
+  kappa: 0.0
+  c1: 160000.0
+  c2: 5000.0
+  lift: 1870.0
+  upwash_gain: 0.01
+  v_min: 0.01
+  v_max: 2.0
+  omega_max: 1.0
+  accel_max: 3.0
+controller:
+  epsilon: 0.2
+  theta_g: 0.0
+  rho: -10.0
+  solver: clarabel
+  neighbour_speed: measured
+  horizon_s: 1.0
+  seat_target: 0.9
+lab:
+  flight_height_m: 0.5
+  takeoff_s: 2.0
+  separation_m: 0.3   # the bridge keeps drones this far apart (centre to centre; 0 = off)
+  # A common Crazyflie net, 4 m x 4 m x 2 m: the bridge's geofence (drones are held at its
+  # edge, and land if they get more than margin_m outside).
+  arena:
+    min: [-2.0, -2.0, 0.0]
+    max: [2.0, 2.0, 2.0]
+  # The model plane slides along theta_g at the flock's own speed (the treadmill): the flock
+  # flies its formation for as long as it likes and stays near the arena's centre. `fixed`
+  # flies it straight through the lab instead (it then needs a 15 m long hall for 30 s).
+  frame: moving
+mock:
+  tau_s: 0.2
+  pose_rate_hz: 120   # Hz, a motion capture system's frame rate
+  noise_m: 0.0
+  latency_s: 0.005    # s, capture to publication
+  drop_rate: 0.0
+  seed: 1
+# crazyswarm2's crazyflies.yaml (fileversion 3, as crazyswarm2 1.0.5 reads it; a lab can point
+# `crazyflies:` at its own file instead, see config/crazyflies_lab.yaml)
+fileversion: 3
+robots:
+  cf1: {enabled: true, uri: "radio://0/80/2M/E7E7E7E701", initial_position: [0.0, -1.0, 0.0], type: cf21}
+  cf2: {enabled: true, uri: "radio://0/80/2M/E7E7E7E702", initial_position: [0.01, -0.5, 0.0], type: cf21}
+  cf3: {enabled: true, uri: "radio://0/80/2M/E7E7E7E703", initial_position: [-0.01, 0.0, 0.0], type: cf21}
+  cf4: {enabled: true, uri: "radio://0/90/2M/E7E7E7E704", initial_position: [0.015, 0.5, 0.0], type: cf21}
+  cf5: {enabled: true, uri: "radio://0/90/2M/E7E7E7E705", initial_position: [-0.005, 1.0, 0.0], type: cf21}
+robot_types:
+  cf21:
+    motion_capture: {tracking: librigidbodytracker, marker: default_single_marker, dynamics: default}
+    big_quad: false
+    battery: {voltage_warning: 3.8, voltage_critical: 3.7}
+all:
+  # /<id>/pose is the on-board estimate, logged; the bridge flies by it (fastest log period 10 ms)
+  firmware_logging:
+    enabled: true
+    default_topics:
+      pose: {frequency: 100}  # Hz
+      status: {frequency: 2}  # Hz, battery voltage for the bridge's low-battery rule
+  firmware_params:
+    commander: {enHighLevel: 1}
+    stabilizer:
+      estimator: 2   # 1: complementary, 2: kalman
+      controller: 1  # 1: PID, the one that tracks velocity setpoints (2: Mellinger does not)
+    locSrv: {extPosStdDev: 1.0e-3, extQuatStdDev: 0.05}
+  reference_frame: world
+  broadcasts: {num_repeats: 15, delay_between_repeats_ms: 1}
