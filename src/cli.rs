@@ -187,16 +187,7 @@ fn sweep(
         .collect::<Result<Vec<_>, _>>()?;
     let text =
         std::fs::read_to_string(config).with_context(|| format!("reading {}", config.display()))?;
-    let mut work = Vec::new();
-    for setting in sweep::settings(&sets) {
-        for &seed in &seeds {
-            work.push(sweep::Job {
-                setting: sweep::label(&setting),
-                seed,
-                scenario: sweep::scenario_with(&text, config, &setting, seed)?,
-            });
-        }
-    }
+    let work = sweep::jobs(&text, config, &sets, &seeds)?;
     let threads = jobs
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
         .max(1);

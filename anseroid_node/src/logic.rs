@@ -8,8 +8,8 @@ use fleet::FleetFile;
 use fleet::{Pose, PoseError};
 use model::config::NeighbourSpeed;
 use model::{
-    fields_at, leader_of, step_with_fields, AgentModel, AgentState, ControlError, ControllerParams,
-    Fields, StepOutput,
+    fields_at, leader_of, step_with_sources, AgentModel, AgentState, ConstraintForm, ControlError,
+    ControllerParams, Fields, StepOutput,
 };
 use node_kit::fleet_view::{FleetView, PoseVerdict};
 use node_kit::pacing::{RateCap, RATE_HEADROOM};
@@ -51,7 +51,7 @@ pub struct ControlOutput {
     /// Fresh neighbours considered.
     pub neighbours: u32,
     pub field_source: FieldSource,
-    /// Wall-clock time of `step_with_fields`, µs (informational; not part of the decision).
+    /// Wall-clock time of `step_with_sources`, µs (informational; not part of the decision).
     pub solve_time_us: f64,
 }
 
@@ -269,12 +269,19 @@ impl AnseroidLogic {
             .wake
             .filter(|(t, _)| now - *t <= self.wake_timeout_s)
             .map(|(_, f)| f);
-        let (fields, source) = match fresh_wake {
+        // The next-state constraint differences E(p⁺, t + τ) and E(p, t): both must come
+        // from the same sources, so it always takes the local fields.
+        let next_state = self.ctrl.constraint == ConstraintForm::NextState;
+        let (fields, source) = match fresh_wake.filter(|_| !next_state) {
             Some(f) => (f, FieldSource::WakeTopic),
             None => (local, FieldSource::Local),
         };
         if self.last_source != Some(source) {
             match source {
+                FieldSource::Local if next_state => tracing::info!(
+                    drone = %self.id,
+                    "constraint next_state: the fields come from the neighbour poses"
+                ),
                 FieldSource::Local => tracing::warn!(
                     drone = %self.id,
                     "wake field missing or stale: computing the fields from the neighbour poses"
@@ -286,7 +293,7 @@ impl AnseroidLogic {
             self.last_source = Some(source);
         }
         let t0 = Instant::now();
-        let result = step_with_fields(&self.model, &self.ctrl, &own, &fields, self.dt);
+        let result = step_with_sources(&self.model, &self.ctrl, &own, &fields, &sources, self.dt);
         let solve_time_us = t0.elapsed().as_secs_f64() * 1e6;
         if let Ok(step) = &result {
             self.last_cmd = Some((now, step.command.v));

@@ -2,7 +2,8 @@
 //! errors), under the names the run summaries report.
 
 use crate::{
-    AgentModel, AgentParams, ControllerParams, DragParams, Limits, ModelError, QpSolver, WakeParams,
+    AgentModel, AgentParams, ConstraintForm, ControllerParams, DragParams, Limits, ModelError,
+    QpSolver, WakeParams,
 };
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
@@ -206,6 +207,9 @@ pub struct ControllerConfig {
     /// What an agent assumes of the others' speeds over a step.
     #[serde(default)]
     pub neighbour_speed: NeighbourSpeed,
+    /// `linearised` (default) or `next_state`, the paper's exact next-state constraint.
+    #[serde(default, skip_serializing_if = "ConstraintForm::is_linearised")]
+    pub constraint: ConstraintForm,
 }
 
 /// The paper's constant-speed assumption, read two ways.
@@ -228,6 +232,7 @@ impl From<ControllerConfig> for ControllerParams {
             seat_target: c.seat_target,
             solver: c.solver,
             horizon_s: c.horizon_s,
+            constraint: c.constraint,
         }
     }
 }

@@ -178,6 +178,30 @@ pub enum QpSolver {
     ActiveSet,
 }
 
+/// How Problem 1's flock-cost constraint is written on the discrete step (module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ConstraintForm {
+    /// Linearised in (v, ω) around (v̄, 0): a two-variable QP, Theorem 3 decides feasibility
+    /// exactly before any solver runs.
+    #[default]
+    Linearised,
+    /// The paper's formulation: the exact next-state constraint E(p⁺, t + τ) − E(p, t) ≤ ρ·τ
+    /// with the others advanced at their assumed speeds, solved by SQP (each subproblem the
+    /// linearised QP of the current iterate), then the paper's violation check: a command that
+    /// still violates the constraint falls back to Problem 2. Needs the sources, not only
+    /// the fields (see [`step_with_sources`]).
+    NextState,
+}
+
+impl ConstraintForm {
+    /// True for the default form (kept out of serialised parameters, so summaries of
+    /// linearised runs are unchanged).
+    pub fn is_linearised(&self) -> bool {
+        *self == ConstraintForm::Linearised
+    }
+}
+
 /// Controller parameters shared by the fleet.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -201,6 +225,9 @@ pub struct ControllerParams {
     /// one-step formulation is τ = dt (None). See the module docs.
     #[serde(default)]
     pub horizon_s: Option<f64>,
+    /// Linearised (default) or the exact next-state constraint.
+    #[serde(default, skip_serializing_if = "ConstraintForm::is_linearised")]
+    pub constraint: ConstraintForm,
 }
 
 impl ControllerParams {
@@ -311,7 +338,8 @@ impl ActiveConstraints {
 pub struct StepOutput {
     pub command: Command,
     pub mode: Mode,
-    /// Linearised dE/dt at the command, m²/s² (E per second).
+    /// Predicted dE/dt at the command, m²/s² (E per second): linearised, or with
+    /// `constraint: next_state` the exact (E(p⁺, t + τ) − E(p, t))/τ.
     pub e_dot_predicted: f64,
     /// E = κ|M| − W at the current state.
     pub e: f64,
@@ -324,8 +352,9 @@ pub struct StepOutput {
     /// Drag-minimising speed v* at w̄ (Lemma 1), m/s.
     pub v_star: f64,
     pub active: ActiveConstraints,
-    /// Clarabel's iteration count; 0 when Clarabel was not called: the active-set solver,
-    /// relaxed mode, or a flock-cost row the box optimum already satisfies (solved exactly).
+    /// Linearised form: Clarabel's iteration count; 0 when Clarabel was not called: the
+    /// active-set solver, relaxed mode, or a flock-cost row the box optimum already satisfies
+    /// (solved exactly). Next-state form: SQP iterations (0: the box optimum was admissible).
     pub qp_iterations: u32,
     /// False when Clarabel did not report success and the exact solver's answer was used.
     pub qp_ok: bool,
@@ -338,6 +367,10 @@ pub enum ControlError {
     NonFinite { what: &'static str, value: f64 },
     #[error("time step dt must be finite and > 0, got {0}")]
     BadDt(f64),
+    /// `constraint: next_state` evaluates E at the next state from the wake sources;
+    /// fields alone (a wake topic) do not carry them.
+    #[error("constraint next_state needs the wake sources, not only the fields at the agent")]
+    SourcesNeeded,
 }
 
 /// Wraps an angle to (−π, π].
@@ -383,11 +416,31 @@ pub fn step(
     finite("position x", own.pos.x)?;
     finite("position y", own.pos.y)?;
     let fields = fields_at(&own.pos, agent.b(), sources);
-    step_with_fields(agent, ctrl, own, &fields, dt)
+    step_with_sources(agent, ctrl, own, &fields, sources, dt)
+}
+
+/// One controller step from the fields at the agent and the sources they were summed from
+/// (the own agent excluded): the linearised form reads only the fields, the next-state form
+/// also evaluates E at the next state from the sources, advanced at their speeds. The
+/// fields must come from the same sources (E(p, t) and E(p⁺, t + τ) are differenced).
+pub fn step_with_sources<'a>(
+    agent: &AgentModel,
+    ctrl: &ControllerParams,
+    own: &AgentState,
+    fields: &Fields,
+    sources: impl IntoIterator<Item = &'a Source>,
+    dt: f64,
+) -> Result<StepOutput, ControlError> {
+    let prep = prepare(agent, ctrl, own, fields, dt)?;
+    match ctrl.constraint {
+        ConstraintForm::Linearised => Ok(solve_linearised(ctrl, &prep)),
+        ConstraintForm::NextState => Ok(next_state::solve(agent, ctrl, own, &prep, sources)),
+    }
 }
 
 /// One controller step from fields already evaluated at the agent (e.g. received from the
-/// wake simulation node).
+/// wake simulation node). The linearised form only: `constraint: next_state` needs the
+/// sources ([`step_with_sources`]) and is refused with [`ControlError::SourcesNeeded`].
 pub fn step_with_fields(
     agent: &AgentModel,
     ctrl: &ControllerParams,
@@ -395,6 +448,39 @@ pub fn step_with_fields(
     fields: &Fields,
     dt: f64,
 ) -> Result<StepOutput, ControlError> {
+    if ctrl.constraint != ConstraintForm::Linearised {
+        return Err(ControlError::SourcesNeeded);
+    }
+    let prep = prepare(agent, ctrl, own, fields, dt)?;
+    Ok(solve_linearised(ctrl, &prep))
+}
+
+/// What both constraint forms need of one step: the checked input, the linearised QP at the
+/// current state and the scalars the output reports.
+struct Prep {
+    qp: Qp,
+    lim: Limits,
+    band: OmegaBand,
+    fields: Fields,
+    e: f64,
+    e_t: f64,
+    upwash_speed: f64,
+    v_star: f64,
+    /// ρ after the seat target, m²/s².
+    rho: f64,
+    /// Look-ahead τ ≥ dt of the turn-rate term (linearised) or of the next state, s.
+    tau: f64,
+    /// The step, s.
+    dt: f64,
+}
+
+fn prepare(
+    agent: &AgentModel,
+    ctrl: &ControllerParams,
+    own: &AgentState,
+    fields: &Fields,
+    dt: f64,
+) -> Result<Prep, ControlError> {
     if !(dt.is_finite() && dt > 0.0) {
         return Err(ControlError::BadDt(dt));
     }
@@ -453,6 +539,25 @@ pub fn step_with_fields(
         a_w,
         c,
     };
+    Ok(Prep {
+        qp,
+        lim,
+        band,
+        fields: *fields,
+        e,
+        e_t,
+        upwash_speed,
+        v_star,
+        rho,
+        tau,
+        dt,
+    })
+}
+
+/// Problem 1 with the linearised constraint, Theorem 3, Problem 2.
+fn solve_linearised(ctrl: &ControllerParams, prep: &Prep) -> StepOutput {
+    let (qp, lim, e_t) = (prep.qp, prep.lim, prep.e_t);
+    let (a_v, a_w, c) = (qp.a_v, qp.a_w, qp.c);
     let tol = 1e-12 * (c.abs() + a_v.abs() * lim.v_max + a_w.abs() * lim.omega_max) + 1e-300;
     let feasible = qp.min_lhs() <= c + tol;
 
@@ -466,44 +571,63 @@ pub fn step_with_fields(
         (qp.box_optimum(), Mode::Relaxed, 0, true)
     };
 
-    // Clarabel stops ~1e-8 inside a bound it presses against.
-    let near = |a: f64, b: f64| (a - b).abs() <= 1e-7 * (1.0 + b.abs());
-    let mut active = ActiveConstraints {
-        v_min: near(cmd.v, lim.v_min),
-        v_max: near(cmd.v, lim.v_max),
-        accel: (v_lo > lim.v_min && near(cmd.v, v_lo)) || (v_hi < lim.v_max && near(cmd.v, v_hi)),
-        ..Default::default()
-    };
-    if near(cmd.omega, band.lo) {
-        active.omega_min |= band.lo_is_rate;
-        active.heading_band |= !band.lo_is_rate;
-    }
-    if near(cmd.omega, band.hi) {
-        active.omega_max |= band.hi_is_rate;
-        active.heading_band |= !band.hi_is_rate;
-    }
     let lhs = a_v * cmd.v + a_w * cmd.omega;
     // Clarabel stops inside a row it presses against, by up to a few 1e-2 when it is weakly
     // active, so the row also counts as active when the box optimum violates it: then the
     // (convex) QP's optimum lies on it.
-    active.flock_cost = mode == Mode::Nominal
+    let flock_cost = mode == Mode::Nominal
         && (lhs >= c - 1e-9 * (1.0 + c.abs()) || qp.optimum_if_flock_row_inactive().is_none());
-
-    Ok(StepOutput {
-        command: cmd,
-        mode,
-        e_dot_predicted: lhs + e_t,
-        e,
-        w: fields.w,
-        m: fields.m,
-        upwash_speed,
-        v_star,
-        active,
-        qp_iterations: iterations,
-        qp_ok,
-    })
+    prep.output(cmd, mode, lhs + e_t, flock_cost, iterations, qp_ok)
 }
 
+impl Prep {
+    /// The step's output for a command; the bound flags are read off the command.
+    fn output(
+        &self,
+        cmd: Command,
+        mode: Mode,
+        e_dot_predicted: f64,
+        flock_cost: bool,
+        qp_iterations: u32,
+        qp_ok: bool,
+    ) -> StepOutput {
+        let (lim, band) = (self.lim, &self.band);
+        let (v_lo, v_hi) = (self.qp.v_lo, self.qp.v_hi);
+        // Clarabel stops ~1e-8 inside a bound it presses against.
+        let near = |a: f64, b: f64| (a - b).abs() <= 1e-7 * (1.0 + b.abs());
+        let mut active = ActiveConstraints {
+            v_min: near(cmd.v, lim.v_min),
+            v_max: near(cmd.v, lim.v_max),
+            accel: (v_lo > lim.v_min && near(cmd.v, v_lo))
+                || (v_hi < lim.v_max && near(cmd.v, v_hi)),
+            ..Default::default()
+        };
+        if near(cmd.omega, band.lo) {
+            active.omega_min |= band.lo_is_rate;
+            active.heading_band |= !band.lo_is_rate;
+        }
+        if near(cmd.omega, band.hi) {
+            active.omega_max |= band.hi_is_rate;
+            active.heading_band |= !band.hi_is_rate;
+        }
+        active.flock_cost = flock_cost;
+        StepOutput {
+            command: cmd,
+            mode,
+            e_dot_predicted,
+            e: self.e,
+            w: self.fields.w,
+            m: self.fields.m,
+            upwash_speed: self.upwash_speed,
+            v_star: self.v_star,
+            active,
+            qp_iterations,
+            qp_ok,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy)]
 struct OmegaBand {
     lo: f64,
     hi: f64,
@@ -763,5 +887,6 @@ impl ClarabelData {
     }
 }
 
+mod next_state;
 #[cfg(test)]
 mod tests;

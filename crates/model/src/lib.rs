@@ -18,8 +18,9 @@ pub mod vortex;
 pub mod wake;
 
 pub use controller::{
-    integrate, step, step_with_fields, wrap_angle, ActiveConstraints, AgentModel, AgentParams,
-    AgentState, Command, ControlError, ControllerParams, Limits, Mode, QpSolver, StepOutput,
+    integrate, step, step_with_fields, step_with_sources, wrap_angle, ActiveConstraints,
+    AgentModel, AgentParams, AgentState, Command, ConstraintForm, ControlError, ControllerParams,
+    Limits, Mode, QpSolver, StepOutput,
 };
 pub use drag::DragParams;
 pub use nalgebra::Vector2;

@@ -3,7 +3,7 @@
 
 use crate::scenario::{NeighbourSpeed, Scenario};
 use model::{
-    fields_at, integrate, step_with_fields, upwash_fields_at, AgentState, ControlError,
+    fields_at, integrate, step_with_sources, upwash_fields_at, AgentState, ControlError,
     ControllerParams, Mode, Source, StepOutput, Vector2,
 };
 
@@ -210,13 +210,13 @@ impl<'s> Simulator<'s> {
             } else {
                 upwash_fields_at(&state.pos, spec.model.b(), near)
             };
-            let mut out = step_with_fields(&spec.model, &self.ctrl, state, &fields, dt).map_err(
-                |source| SimError::Control {
+            let near = self.buf_idx.iter().map(|&j| &sources[j]);
+            let mut out = step_with_sources(&spec.model, &self.ctrl, state, &fields, near, dt)
+                .map_err(|source| SimError::Control {
                     agent: self.agents[i].id.clone(),
                     t: self.t,
                     source,
-                },
-            )?;
+                })?;
             if !moment {
                 out.m = f64::NAN;
             }

@@ -151,6 +151,27 @@ pub fn scenario_with(
     Ok(Scenario::from_yaml_with_seed(&text, origin, Some(seed))?)
 }
 
+/// Every job of a sweep: each setting of `sets` (see [`settings`]) × each seed, on the
+/// scenario in `text` (from `origin`), settings outermost.
+pub fn jobs(
+    text: &str,
+    origin: &Path,
+    sets: &[SetArg],
+    seeds: &[u64],
+) -> Result<Vec<Job>, SweepError> {
+    let mut work = Vec::new();
+    for setting in settings(sets) {
+        for &seed in seeds {
+            work.push(Job {
+                setting: label(&setting),
+                seed,
+                scenario: scenario_with(text, origin, &setting, seed)?,
+            });
+        }
+    }
+    Ok(work)
+}
+
 /// The figures of one run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SweepRow {

@@ -464,3 +464,42 @@ fn testbed5_v_forms_within_five_seconds_of_the_start() {
         );
     }
 }
+
+#[test]
+fn an_unknown_constraint_form_is_rejected_naming_the_field_and_the_forms() {
+    let e = error_of("unknown_constraint.yaml");
+    assert!(
+        e.contains("unknown_constraint.yaml")
+            && e.contains("controller.constraint")
+            && e.contains("linearised")
+            && e.contains("next_state"),
+        "{e}"
+    );
+}
+
+#[test]
+fn testbed5_flies_the_next_state_constraint_when_the_file_asks_for_it() {
+    let text = std::fs::read_to_string(config("testbed5.yaml"))
+        .unwrap()
+        .replace(
+            "solver: clarabel",
+            "solver: active_set\n  constraint: next_state",
+        )
+        .replace("duration_s: 20.0", "duration_s: 2.0");
+    let sc = Scenario::from_yaml(&text, Path::new("testbed5_next_state.yaml")).expect("valid");
+    assert_eq!(sc.controller.constraint, model::ConstraintForm::NextState);
+    let next = run(&sc, &mut |_, _| {}).expect("run");
+    let lin_text = text.replace("\n  constraint: next_state", "");
+    let lin = Scenario::from_yaml(&lin_text, Path::new("testbed5.yaml")).expect("valid");
+    assert_eq!(lin.controller.constraint, model::ConstraintForm::Linearised);
+    let lin = run(&lin, &mut |_, _| {}).expect("run");
+    // Same start, different constraint: the flights part.
+    let cost = |r: &RunResult| {
+        r.summary
+            .agents_detail
+            .iter()
+            .map(|a| a.total_cost)
+            .collect::<Vec<_>>()
+    };
+    assert_ne!(cost(&next), cost(&lin));
+}

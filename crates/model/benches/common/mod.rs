@@ -2,7 +2,9 @@
 //! steps criterion times: the Crazyswarm scale of the paper (Table II), ten neighbours.
 
 use model::config::ParamsConfig;
-use model::{step, AgentModel, AgentState, ControllerParams, Mode, QpSolver, Source, Vector2};
+use model::{
+    step, AgentModel, AgentState, ConstraintForm, ControllerParams, Mode, QpSolver, Source, Vector2,
+};
 
 pub fn params() -> ParamsConfig {
     ParamsConfig::crazyswarm()
@@ -32,6 +34,7 @@ pub fn ctrl(solver: QpSolver) -> ControllerParams {
         solver,
         horizon_s: None,
         seat_target: None,
+        constraint: ConstraintForm::Linearised,
     }
 }
 

@@ -40,6 +40,7 @@ fn ctrl(solver: QpSolver) -> ControllerParams {
         solver,
         horizon_s: None,
         seat_target: None,
+        constraint: ConstraintForm::Linearised,
     }
 }
 
