@@ -44,6 +44,6 @@ fi
 step "binaries the interop tests start"
 cargo build --workspace --bins --examples --quiet
 
-step "interop tests against rclpy and rosbags"
-python -m pytest -q tests/interop crates/bag/tests/interop
+step "interop tests against rclpy and rosbags; the SciPy implementation of the paper against ours"
+python -m pytest -q tests/interop crates/bag/tests/interop scripts/paper
 step "disk: target/ $(du -sh target 2>/dev/null | cut -f1), $(disk) free"

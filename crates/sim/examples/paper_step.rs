@@ -42,6 +42,10 @@ struct Out {
     /// The flock-cost constraint binds at the command.
     binding: bool,
     e: f64,
+    /// SQP iterations (next_state) or Clarabel's (linearised).
+    iterations: u32,
+    /// Predicted (E⁺ − E)/τ at the command, m²/s².
+    e_dot: f64,
 }
 
 fn main() -> Result<(), Box<dyn Error>> {
@@ -138,6 +142,8 @@ fn main() -> Result<(), Box<dyn Error>> {
                 },
                 binding: out.active.flock_cost,
                 e: out.e,
+                iterations: out.qp_iterations,
+                e_dot: out.e_dot_predicted,
             });
         }
         println!("{}", serde_json::json!({ "commands": commands }));

@@ -7,8 +7,10 @@
 //!
 //! Solved by SQP: each iterate's subproblem is the linearised QP of g at that iterate (solved
 //! exactly by its KKT conditions, or by Clarabel), full steps, until an iterate moves less than
-//! [`STEP_TOL_EXACT`] ([`STEP_TOL_CLARABEL`] with Clarabel) in the scaled variables
-//! (v/(v_max − v_min), ω/ω_max). Then the paper's violation check: a command with
+//! [`STEP_TOL_EXACT`] ([`STEP_TOL_CLARABEL`] with Clarabel, whose last iterates are then solved
+//! exactly) in the scaled variables (v/(v_max − v_min), ω/ω_max). With a look-ahead τ > dt, or
+//! when SQP ends outside the admissible set, a coarse boundary search (21 turn rates) gives
+//! starts that SQP, kept admissible, polishes. Then the paper's violation check: a command with
 //! g > [`VIOLATION_TOL`]·(1 + |E|) is not admissible and the step falls back to Problem 2.
 //! When the box optimum already satisfies g ≤ 0 it is the answer exactly (no iteration).
 
@@ -186,6 +188,13 @@ fn sqp(ns: &NextState, prep: &Prep, solver: QpSolver, mut x: Command) -> (Comman
         if moved < step_tol {
             break;
         }
+    }
+    if solver == QpSolver::Clarabel {
+        // Clarabel's interior point stops up to ~1e-5 short of a row it presses against
+        // (weakly active rows): the last iterates are solved exactly, so both solvers stop
+        // on the boundary they found.
+        let (y, more, _) = sqp(ns, prep, QpSolver::ActiveSet, x);
+        return (y, it + more, all_ok);
     }
     (x, it, all_ok)
 }

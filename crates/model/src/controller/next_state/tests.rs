@@ -201,7 +201,7 @@ fn sqp_on_clarabel_and_on_the_exact_qp_agree() {
             .max((x.command.omega - y.command.omega).abs());
     }
     assert!(binding > 20, "too few binding cases: {binding}");
-    assert!(worst < 1e-5, "SQP solvers differ by {worst}");
+    assert!(worst < 1e-8, "SQP solvers differ by {worst}");
 }
 
 #[test]
