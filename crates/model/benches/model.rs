@@ -84,6 +84,32 @@ fn bench(c: &mut Criterion) {
         });
         g.finish();
     }
+    // The paper's formulation (`constraint: next_state`), one step and a 1 s look-ahead: the
+    // same 400-step path, to compare with the linearised rows above and the SciPy baseline
+    // (scripts/paper/scipy_problem1.py).
+    for (name, horizon_s) in [
+        ("controller_step_10_neighbours_next_state", None),
+        (
+            "controller_step_10_neighbours_next_state_horizon_1s",
+            Some(1.0),
+        ),
+    ] {
+        let ctrl = model::ControllerParams {
+            constraint: model::ConstraintForm::NextState,
+            horizon_s,
+            ..ctrl(QpSolver::ActiveSet)
+        };
+        let mut g = c.benchmark_group(format!("{name}_path"));
+        g.throughput(Throughput::Elements(path.len() as u64));
+        g.bench_function("400_steps", |b| {
+            b.iter(|| {
+                for s in &path {
+                    let _ = black_box(step(&model, &ctrl, black_box(s), black_box(&srcs), 0.01));
+                }
+            })
+        });
+        g.finish();
+    }
 }
 
 criterion_group!(benches, bench);
