@@ -44,8 +44,8 @@ fi
 step "binaries the interop tests start"
 cargo build --workspace --bins --examples --quiet
 
-step "interop tests against rclpy and rosbags"
-python -m pytest -q tests/interop crates/bag/tests/interop
+step "interop tests against rclpy and rosbags; the SciPy implementation of the paper against ours"
+python -m pytest -q tests/interop crates/bag/tests/interop scripts/paper
 
 step "a fleet across three hosts: network namespaces on veth links (scripts/multihost.sh)"
 # One retry: the flight is one sample of the V rate (README), not a unit test.
