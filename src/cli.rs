@@ -243,21 +243,36 @@ fn sim(config: &Path, out: &Path, seed: Option<u64>, plots: bool) -> Result<()> 
             }
         }
     };
+    let (name, params) = (&scenario.file.name, &scenario.file.params);
+    // Work that does not wait for the run goes on threads: the span profile (the model
+    // alone) while the flock flies, trajectory.csv while the run's figures are drawn.
+    let span = plots.then(|| {
+        let (out, name, params) = (out.to_path_buf(), name.clone(), *params);
+        std::thread::spawn(move || sim::figures::write_span_profile(&out, &name, &params))
+    });
     let t0 = std::time::Instant::now();
-    let result = sim::run(&scenario, &mut progress)
+    // Each step's agents are planned on every core (the same flock, bit for bit).
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let result = sim::run_on(&scenario, &mut progress, threads)
         .with_context(|| format!("simulating {}", config.display()))?;
     let wall = t0.elapsed().as_secs_f64();
-    write_summary(&out.join("summary.json"), &result.summary).context("writing summary.json")?;
-    write_trajectory(&out.join("trajectory.csv"), &result).context("writing trajectory.csv")?;
-    if plots {
-        sim::figures::write_all(
-            out,
-            &scenario.file.name,
-            &scenario.file.params,
-            scenario.controller.theta_g,
-            &result,
-        )
-        .context("drawing plots")?;
+    std::thread::scope(|s| -> Result<()> {
+        let csv = s.spawn(|| write_trajectory(&out.join("trajectory.csv"), &result));
+        write_summary(&out.join("summary.json"), &result.summary)
+            .context("writing summary.json")?;
+        if plots {
+            let theta_g = scenario.controller.theta_g;
+            sim::figures::write_all(out, name, params, theta_g, &result, false)
+                .context("drawing plots")?;
+        }
+        csv.join()
+            .map_err(|_| anyhow::anyhow!("the trajectory.csv thread panicked"))?
+            .context("writing trajectory.csv")
+    })?;
+    if let Some(span) = span {
+        span.join()
+            .map_err(|_| anyhow::anyhow!("the span_profile.png thread panicked"))?
+            .context("drawing span_profile.png")?;
     }
     let s = &result.summary;
     tracing::info!(

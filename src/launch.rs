@@ -728,6 +728,7 @@ pub fn summarise(
             &fleet.params,
             fleet.controller.theta_g,
             &result,
+            true,
         )
         .context("drawing plots")?;
         plot_lab_tracks(&out.join("lab_tracks.png"), fleet, &flight)

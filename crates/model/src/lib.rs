@@ -24,7 +24,8 @@ pub use controller::{
 pub use drag::DragParams;
 pub use nalgebra::Vector2;
 pub use wake::{
-    fields_at, leader_of, upwash_fields_at, Fields, PairEffect, Source, Wake, WakeParams,
+    fields_at, leader_of, to_local, upwash_fields_at, FieldSum, Fields, PairEffect, Source, Upwash,
+    Wake, WakeParams, LANES,
 };
 
 /// A parameter outside its domain.

@@ -235,6 +235,18 @@ impl Wake {
         (g * s * w0, dg * s * w0, g * (s * dw0 + ds * w0))
     }
 
+    /// [`Wake::upwash_effect`] as a [`PairEffect`] whose M terms are zero.
+    #[inline(always)]
+    pub fn upwash_pair(&self, receiver_b: f64, x: f64, y: f64) -> PairEffect {
+        let (w, dw_dx, dw_dy) = self.upwash_effect(receiver_b, x, y);
+        PairEffect {
+            w,
+            dw_dx,
+            dw_dy,
+            ..PairEffect::default()
+        }
+    }
+
     /// (∫f, ∂/∂y ∫f) over the receiver's wing: w/g and its y-derivative.
     #[inline]
     fn span_upwash(&self, bi: f64, y: f64) -> (f64, f64) {
@@ -347,12 +359,16 @@ impl Source {
     /// The receiver's position in this source's frame: (x forward, y left), m.
     #[inline]
     pub fn to_local(&self, p: &Vector2<f64>) -> (f64, f64) {
-        let s = p - self.pos;
-        (
-            s.x * self.dir.x + s.y * self.dir.y,
-            -s.x * self.dir.y + s.y * self.dir.x,
-        )
+        to_local(&self.pos, &self.dir, p)
     }
+}
+
+/// `p` (m, world) in the frame of a source at `pos` (m) heading along the unit vector `dir`:
+/// (x forward, y left), m. [`Source::to_local`] for callers that keep sources packed.
+#[inline(always)]
+pub fn to_local(pos: &Vector2<f64>, dir: &Vector2<f64>, p: &Vector2<f64>) -> (f64, f64) {
+    let s = p - pos;
+    (s.x * dir.x + s.y * dir.y, -s.x * dir.y + s.y * dir.x)
 }
 
 /// W, M at one receiver, their world-frame gradients and partial time
@@ -428,13 +444,7 @@ pub fn upwash_fields_at<'a>(
     sources: impl IntoIterator<Item = &'a Source>,
 ) -> Fields {
     sum_fields::<false>(p, sources, |src, x, y| {
-        let (w, dw_dx, dw_dy) = src.wake.upwash_effect(receiver_b, x, y);
-        PairEffect {
-            w,
-            dw_dx,
-            dw_dy,
-            ..PairEffect::default()
-        }
+        src.wake.upwash_pair(receiver_b, x, y)
     })
 }
 
@@ -446,31 +456,58 @@ fn sum_fields<'a, const MOMENT: bool>(
     sources: impl IntoIterator<Item = &'a Source>,
     effect: impl Fn(&Source, f64, f64) -> PairEffect,
 ) -> Fields {
-    let mut out = Fields::default();
-    let mut best = 0.0;
-    for (i, src) in sources.into_iter().enumerate() {
+    let mut acc = FieldSum::<MOMENT>::default();
+    for src in sources {
         let (x, y) = src.to_local(p);
-        let e = effect(src, x, y);
+        acc.add(&src.dir, src.speed, &effect(src, x, y));
+    }
+    acc.fields()
+}
+
+/// The running sum behind [`fields_at`] and [`upwash_fields_at`], for callers that iterate
+/// sources their own way (the simulator's packed neighbour grid): add the sources' effects in
+/// order and the result is the same, bit for bit. With `MOMENT` false the M terms stay zero.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct FieldSum<const MOMENT: bool> {
+    out: Fields,
+    best: f64,
+    /// Sources added so far (the index `strongest` reports).
+    seen: usize,
+}
+
+impl<const MOMENT: bool> FieldSum<MOMENT> {
+    /// Adds the effect `e` of a source heading along the unit vector `dir` (world) at
+    /// `speed` (m/s); `e` is in the source's frame.
+    #[inline(always)]
+    pub fn add(&mut self, dir: &Vector2<f64>, speed: f64, e: &PairEffect) {
+        let i = self.seen;
+        self.seen += 1;
         if e.w == 0.0 && (!MOMENT || e.m == 0.0) && e.dw_dy == 0.0 {
-            continue;
+            return;
         }
+        let out = &mut self.out;
         out.contributors += 1;
-        let n = Vector2::new(-src.dir.y, src.dir.x);
+        let n = Vector2::new(-dir.y, dir.x);
         out.w += e.w;
-        out.grad_w += src.dir * e.dw_dx + n * e.dw_dy;
+        out.grad_w += dir * e.dw_dx + n * e.dw_dy;
         // The source moving forward at v shifts the receiver back in its frame: ∂/∂t = −v ∂/∂x.
-        out.dw_dt -= src.speed * e.dw_dx;
+        out.dw_dt -= speed * e.dw_dx;
         if MOMENT {
             out.m += e.m;
-            out.grad_m += src.dir * e.dm_dx + n * e.dm_dy;
-            out.dm_dt -= src.speed * e.dm_dx;
+            out.grad_m += dir * e.dm_dx + n * e.dm_dy;
+            out.dm_dt -= speed * e.dm_dx;
         }
-        if e.w > best {
-            best = e.w;
+        if e.w > self.best {
+            self.best = e.w;
             out.strongest = Some((i, e.w));
         }
     }
-    out
+
+    /// The fields summed so far.
+    #[inline]
+    pub fn fields(&self) -> Fields {
+        self.out
+    }
 }
 
 /// The agent's leader: of the sources *ahead* of it (x < 0 in the source's frame), the one
@@ -492,6 +529,9 @@ pub fn leader_of(p: &Vector2<f64>, receiver_b: f64, sources: &[Source]) -> Optio
     }
     best
 }
+
+mod kernel;
+pub use kernel::{exp_neg, ln_pos, Upwash, LANES};
 
 #[cfg(test)]
 mod tests;

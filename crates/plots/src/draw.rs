@@ -88,6 +88,18 @@ fn downsample(rgb: &[u8], w: u32, h: u32, k: u32) -> (Vec<u8>, u32, u32) {
         return (rgb.to_vec(), w, h);
     }
     let (ow, oh) = (w / k, h / k);
+    if k == 2 {
+        return (
+            downsample2(rgb, w as usize, ow as usize, oh as usize),
+            ow,
+            oh,
+        );
+    }
+    (downsample_any(rgb, w, k, ow, oh), ow, oh)
+}
+
+/// [`downsample`] for any k: the definition [`downsample2`] is tested against.
+fn downsample_any(rgb: &[u8], w: u32, k: u32, ow: u32, oh: u32) -> Vec<u8> {
     let (w, k) = (w as usize, k as usize);
     let mut out = vec![0u8; ow as usize * oh as usize * 3];
     for oy in 0..oh as usize {
@@ -105,7 +117,29 @@ fn downsample(rgb: &[u8], w: u32, h: u32, k: u32) -> (Vec<u8>, u32, u32) {
             }
         }
     }
-    (out, ow, oh)
+    out
+}
+
+/// [`downsample`] for k = 2 (the [`SUPERSAMPLE`] in use): the same rounded means, row pair by
+/// row pair over slices, so the compiler can vectorise it (the generic loop was a third of
+/// all the figures' time).
+fn downsample2(rgb: &[u8], w: usize, ow: usize, oh: usize) -> Vec<u8> {
+    let mut out = vec![0u8; ow * oh * 3];
+    // Row pair summed first (contiguous, so it vectorises), then neighbouring pixels.
+    let mut col = vec![0u16; w * 3];
+    let rows = rgb.chunks_exact(2 * w * 3);
+    for (pair, orow) in rows.zip(out.chunks_exact_mut(ow * 3)) {
+        let (r0, r1) = pair.split_at(w * 3);
+        for ((s, &a), &b) in col.iter_mut().zip(r0).zip(r1) {
+            *s = u16::from(a) + u16::from(b);
+        }
+        for (o, px) in orow.chunks_exact_mut(3).zip(col.chunks_exact(6)) {
+            o[0] = ((px[0] + px[3] + 2) / 4) as u8;
+            o[1] = ((px[1] + px[4] + 2) / 4) as u8;
+            o[2] = ((px[2] + px[5] + 2) / 4) as u8;
+        }
+    }
+    out
 }
 
 fn encode_png(rgb: &[u8], w: u32, h: u32) -> Result<Vec<u8>> {
@@ -479,4 +513,32 @@ pub(crate) fn chart_text(
     ))
     .map_err(draw_err)?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn two_by_two_downsample_equals_the_generic_mean() {
+        let (w, h) = (38u32, 22u32);
+        // A level per 2 x 2 block, and inside each block the pixels a few steps apart (every
+        // remainder of the rounded mean), in every channel.
+        let rgb: Vec<u8> = (0..w * h * 3)
+            .map(|i| {
+                let (p, c) = (i / 3, i % 3);
+                let (x, y) = (p % w, p / w);
+                let level = ((x / 2) * 53 + (y / 2) * 97 + c * 31) % 250;
+                (level + (x % 2) * (1 + x % 3) + (y % 2) * 2) as u8
+            })
+            .collect();
+        let (fast, ow, oh) = downsample(&rgb, w, h, 2);
+        assert_eq!((ow, oh), (19, 11));
+        assert_eq!(fast, downsample_any(&rgb, w, 2, ow, oh));
+        let (lo, hi) = (fast.iter().min(), fast.iter().max());
+        assert!(
+            lo < Some(&40) && hi > Some(&215),
+            "a test image of some contrast"
+        );
+    }
 }

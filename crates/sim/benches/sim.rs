@@ -1,5 +1,5 @@
-//! Simulator throughput in agent-steps per second at N = 11, 100, 1000 agents (line abreast,
-//! 0.5 m apart, Crazyswarm parameters). Run: cargo bench -p sim
+//! Simulator throughput in agent-steps per second at N = 11, 100, 1000 and 10 000 agents (line
+//! abreast, 0.5 m apart, Crazyswarm parameters). Run: cargo bench -p sim
 //!
 //! The headline step is the run loop's: `step_control_only`, which skips the rolling moment
 //! where κ = 0 (the Crazyswarm case) on the steps the run does not record. `full/1000` is the
@@ -23,7 +23,12 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("sim_step");
     g.sample_size(10);
     for solver in ["active_set", "clarabel"] {
-        for n in [11usize, 100, 1000] {
+        // N = 10 000 with the exact QP only: the cost per agent should stay flat to there.
+        let sizes: &[usize] = match solver {
+            "active_set" => &[11, 100, 1000, 10_000],
+            _ => &[11, 100, 1000],
+        };
+        for &n in sizes {
             let sc = scenario(n, solver);
             g.throughput(Throughput::Elements(n as u64));
             g.bench_with_input(BenchmarkId::new(solver, n), &sc, |b, sc| {

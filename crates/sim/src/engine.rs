@@ -3,9 +3,10 @@
 
 use crate::scenario::{NeighbourSpeed, Scenario};
 use model::{
-    fields_at, integrate, step_with_fields, upwash_fields_at, AgentState, ControlError,
-    ControllerParams, Mode, Source, StepOutput, Vector2,
+    integrate, step_with_fields, to_local, AgentState, ControlError, ControllerParams, FieldSum,
+    Fields, Mode, PairEffect, StepOutput, Upwash, Vector2, Wake, LANES,
 };
+use std::sync::Arc;
 
 /// Fleets at most this large are searched exhaustively; larger ones use a spatial grid.
 const BRUTE_FORCE_MAX: usize = 32;
@@ -19,6 +20,8 @@ pub enum SimError {
         #[source]
         source: ControlError,
     },
+    #[error("a step worker thread stopped (it panicked)")]
+    Worker,
 }
 
 /// Running totals of one agent's cost to flock (paper Table I).
@@ -69,17 +72,19 @@ pub struct SimAgent {
 
 pub struct Simulator<'s> {
     scenario: &'s Scenario,
-    ctrl: ControllerParams,
     pub agents: Vec<SimAgent>,
     /// Simulation time, s.
     pub t: f64,
     pub steps: u64,
     /// Smallest centre distance between two active agents seen so far, m.
     pub min_separation: f64,
-    reach: f64,
     /// Fleets up to this size are searched exhaustively (tests lower it to compare the grid).
     brute_force_max: usize,
-    buf_idx: Vec<usize>,
+    plan: Plan<'s>,
+    snap: Arc<Snapshot>,
+    batch: Batch,
+    outs: Vec<(usize, StepOutput)>,
+    workers: Option<Workers>,
 }
 
 impl<'s> Simulator<'s> {
@@ -106,16 +111,37 @@ impl<'s> Simulator<'s> {
             .iter()
             .map(|a| a.model.wake.reach())
             .fold(0.0, f64::max);
+        let mut wakes: Vec<Wake> = Vec::new();
+        let wake_of = scenario
+            .agents
+            .iter()
+            .map(|a| {
+                let w = a.model.wake;
+                let at = wakes.iter().position(|x| *x == w).unwrap_or_else(|| {
+                    wakes.push(w);
+                    wakes.len() - 1
+                });
+                at as u32
+            })
+            .collect();
         Self {
             scenario,
-            ctrl: scenario.controller,
             agents,
             t: 0.0,
             steps: 0,
             min_separation: f64::INFINITY,
-            reach,
             brute_force_max: BRUTE_FORCE_MAX,
-            buf_idx: Vec::new(),
+            plan: Plan {
+                scenario,
+                ctrl: scenario.controller,
+                reach,
+                wakes,
+                wake_of,
+            },
+            snap: Arc::default(),
+            batch: Batch::default(),
+            outs: Vec::new(),
+            workers: None,
         }
     }
 
@@ -153,77 +179,149 @@ impl<'s> Simulator<'s> {
         self.advance(false)
     }
 
+    /// Plans the following steps on `n` more threads of `scope` (the calling thread plans too):
+    /// each thread takes a contiguous share of the agents, all from the same snapshot, and
+    /// the shares are joined in agent order, so the flock is the same, bit for bit, whatever
+    /// the thread count (each thread has its own solver; a step's answer depends on its data
+    /// only). The workers stop when the simulator is dropped.
+    pub fn spawn_workers<'scope>(&mut self, scope: &'scope std::thread::Scope<'scope, '_>, n: usize)
+    where
+        's: 'scope,
+    {
+        let (reply_tx, reply_rx) = std::sync::mpsc::channel::<Reply>();
+        let mut tasks = Vec::with_capacity(n);
+        for _ in 0..n {
+            let (tx, rx) = std::sync::mpsc::channel::<Task>();
+            let (reply, plan) = (reply_tx.clone(), self.plan.clone());
+            scope.spawn(move || {
+                let mut batch = Batch::default();
+                while let Ok(Task {
+                    snap,
+                    ks,
+                    mut outs,
+                    slot,
+                }) = rx.recv()
+                {
+                    outs.clear();
+                    let r = plan.range(&snap, ks, &mut batch, &mut outs);
+                    // The snapshot goes before the reply, so the caller may reuse it.
+                    drop(snap);
+                    if reply.send((slot, r.map(|m| (m, outs)))).is_err() {
+                        break;
+                    }
+                }
+            });
+            tasks.push(tx);
+        }
+        self.workers = Some(Workers {
+            tasks,
+            replies: reply_rx,
+            spare: Vec::new(),
+        });
+    }
+
     fn advance(&mut self, report_moment: bool) -> Result<(), SimError> {
         self.update_membership();
         let dt = self.scenario.file.dt;
-        let active: Vec<usize> = (0..self.agents.len())
-            .filter(|&i| self.agents[i].active)
-            .collect();
-        let sources: Vec<Source> = active
-            .iter()
-            .map(|&i| {
+        self.snapshot(report_moment);
+        let mut outs = std::mem::take(&mut self.outs);
+        outs.clear();
+        let res = self.plan_all(&mut outs);
+        if let Ok(min_sep2) = res {
+            self.min_separation = self.min_separation.min(min_sep2.sqrt());
+            self.apply(&outs);
+        }
+        self.outs = outs;
+        res?;
+        self.steps += 1;
+        self.t = self.steps as f64 * dt;
+        Ok(())
+    }
+
+    /// The state every planner of this step reads.
+    fn snapshot(&mut self, report_moment: bool) {
+        // Workers drop their handle before replying, so this is the only one left and the
+        // buffers are reused; a copy only if a worker died holding one.
+        let snap = Arc::make_mut(&mut self.snap);
+        let speed_of = self.scenario.file.controller.neighbour_speed;
+        snap.report_moment = report_moment;
+        snap.t = self.t;
+        snap.active.clear();
+        snap.active
+            .extend((0..self.agents.len()).filter(|&i| self.agents[i].active));
+        snap.states.clear();
+        snap.states
+            .extend(snap.active.iter().map(|&i| self.agents[i].state));
+        snap.packed.clear();
+        snap.packed
+            .extend(snap.active.iter().enumerate().map(|(k, &i)| {
                 let a = &self.agents[i];
                 let model = &self.scenario.agents[i].model;
-                let speed = match self.scenario.file.controller.neighbour_speed {
+                let speed = match speed_of {
                     NeighbourSpeed::Measured => a.state.v,
                     NeighbourSpeed::IsolatedOptimum => model.v_iso,
                 };
-                Source::new(a.state.pos, a.state.theta, speed, model.wake)
-            })
-            .collect();
-        let grid = (active.len() > self.brute_force_max).then(|| Grid::new(&sources, self.reach));
-
-        let mut outs: Vec<(usize, StepOutput)> = Vec::with_capacity(active.len());
-        let mut memo = None;
-        for (k, &i) in active.iter().enumerate() {
-            // Candidates are gathered as indices and the fields summed over references: a
-            // Source carries its whole wake model, and copying tens of them per agent per step
-            // cost more than evaluating them.
-            self.buf_idx.clear();
-            let me = sources[k].pos;
-            let mut min_sep2 = f64::INFINITY;
-            let reach2 = self.reach * self.reach;
-            let mut consider = |j: usize, idx: &mut Vec<usize>| {
-                if j != k {
-                    let d2 = (sources[j].pos - me).norm_squared();
-                    // Positions are finite, so no NaN: a plain compare keeps the chain short.
-                    if d2 < min_sep2 {
-                        min_sep2 = d2;
-                    }
-                    // Beyond the largest reach a wake is exactly zero (the cut-off).
-                    if d2 <= reach2 {
-                        idx.push(j);
-                    }
+                // Source::new's heading vector, without copying the wake into every source.
+                let (sn, cs) = a.state.theta.sin_cos();
+                Packed {
+                    pos: a.state.pos,
+                    dir: Vector2::new(cs, sn),
+                    speed,
+                    k: k as u32,
+                    wake: self.plan.wake_of[i],
                 }
-            };
-            match &grid {
-                None => (0..sources.len()).for_each(|j| consider(j, &mut self.buf_idx)),
-                Some(g) => g.for_each_near(&me, &mut memo, |j| consider(j, &mut self.buf_idx)),
-            }
-            self.min_separation = self.min_separation.min(min_sep2.sqrt());
-            let spec = &self.scenario.agents[i];
-            let state = &self.agents[i].state;
-            let near = self.buf_idx.iter().map(|&j| &sources[j]);
-            let moment = report_moment || spec.model.params.kappa != 0.0;
-            let fields = if moment {
-                fields_at(&state.pos, spec.model.b(), near)
-            } else {
-                upwash_fields_at(&state.pos, spec.model.b(), near)
-            };
-            let mut out = step_with_fields(&spec.model, &self.ctrl, state, &fields, dt).map_err(
-                |source| SimError::Control {
-                    agent: self.agents[i].id.clone(),
-                    t: self.t,
-                    source,
-                },
-            )?;
-            if !moment {
-                out.m = f64::NAN;
-            }
-            outs.push((i, out));
+            }));
+        snap.use_grid = snap.active.len() > self.brute_force_max;
+        if snap.use_grid {
+            snap.grid.rebuild(&mut snap.packed, self.plan.reach);
         }
+    }
+
+    /// Every active agent's step from the snapshot, into `outs` in agent order (nothing moves
+    /// yet), shared with the workers if there are any; the smallest squared separation, m².
+    fn plan_all(&mut self, outs: &mut Vec<(usize, StepOutput)>) -> Result<f64, SimError> {
+        let n = self.snap.active.len();
+        let Some(w) = self.workers.as_mut().filter(|w| n > w.tasks.len()) else {
+            return self.plan.range(&self.snap, 0..n, &mut self.batch, outs);
+        };
+        let parts = w.tasks.len() + 1;
+        let share = |p: usize| p * n / parts..(p + 1) * n / parts;
+        let mut sent = 0;
+        for (p, tx) in w.tasks.iter().enumerate() {
+            let task = Task {
+                snap: Arc::clone(&self.snap),
+                ks: share(p + 1),
+                outs: w.spare.pop().unwrap_or_default(),
+                slot: p,
+            };
+            if tx.send(task).is_ok() {
+                sent += 1;
+            }
+        }
+        let mine = self.plan.range(&self.snap, share(0), &mut self.batch, outs);
+        let mut got: Vec<Option<Result<(f64, Vec<_>), SimError>>> =
+            (0..parts - 1).map(|_| None).collect();
+        for _ in 0..sent {
+            match w.replies.recv() {
+                Ok((slot, r)) => got[slot] = Some(r),
+                Err(_) => break,
+            }
+        }
+        let mut min_sep2 = mine?;
+        for r in got {
+            let (m, mut theirs) = r.ok_or(SimError::Worker)??;
+            min_sep2 = min_sep2.min(m);
+            outs.append(&mut theirs);
+            w.spare.push(theirs);
+        }
+        Ok(min_sep2)
+    }
+
+    /// Moves every planned agent and books its costs.
+    fn apply(&mut self, outs: &[(usize, StepOutput)]) {
+        let dt = self.scenario.file.dt;
         let in_window = self.t >= self.scenario.file.duration_s - SAVING_WINDOW_S - 1e-9;
-        for (i, out) in outs {
+        for &(i, out) in outs {
             let a = &mut self.agents[i];
             if in_window {
                 let drag = &self.scenario.agents[i].model.params.drag;
@@ -242,75 +340,332 @@ impl<'s> Simulator<'s> {
             a.omega = out.command.omega;
             a.last = Some(out);
         }
-        self.steps += 1;
-        self.t = self.steps as f64 * dt;
-        Ok(())
+    }
+}
+
+/// What a planner needs besides the snapshot: the scenario and the fleet's wakes.
+#[derive(Clone)]
+struct Plan<'s> {
+    scenario: &'s Scenario,
+    ctrl: ControllerParams,
+    /// Largest wake reach, m.
+    reach: f64,
+    /// The fleet's distinct wakes, and each agent's index into them.
+    wakes: Vec<Wake>,
+    wake_of: Vec<u32>,
+}
+
+impl Plan<'_> {
+    /// The steps of the snapshot's active agents `ks` (indices into `snap.active`), appended
+    /// to `outs` in order; the smallest squared distance from one of them to another agent, m².
+    fn range(
+        &self,
+        snap: &Snapshot,
+        ks: std::ops::Range<usize>,
+        batch: &mut Batch,
+        outs: &mut Vec<(usize, StepOutput)>,
+    ) -> Result<f64, SimError> {
+        let dt = self.scenario.file.dt;
+        let reach2 = self.reach * self.reach;
+        let mut memo = None;
+        let mut min_sep2_all = f64::INFINITY;
+        let wakes = &self.wakes[..];
+        for k in ks {
+            let i = snap.active[k];
+            let me = snap.packed_pos(k);
+            let runs = if snap.use_grid {
+                snap.grid.runs_near(&me, &mut memo)
+            } else {
+                [(0, snap.packed.len()), (0, 0), (0, 0)]
+            };
+            let spec = &self.scenario.agents[i];
+            let b = spec.model.b();
+            let moment = snap.report_moment || spec.model.params.kappa != 0.0;
+            let cands = Candidates {
+                packed: &snap.packed,
+                runs,
+                k: k as u32,
+                me,
+                reach2,
+            };
+            let (fields, min_sep2) = if moment {
+                cands.fields::<true>(|c, x, y| wakes[c.wake as usize].effect(b, x, y))
+            } else if let [wake] = wakes {
+                batch.upwash_fields(&cands, wake, b)
+            } else {
+                cands.fields::<false>(|c, x, y| wakes[c.wake as usize].upwash_pair(b, x, y))
+            };
+            min_sep2_all = min_sep2_all.min(min_sep2);
+            let state = &snap.states[k];
+            let mut out = step_with_fields(&spec.model, &self.ctrl, state, &fields, dt).map_err(
+                |source| SimError::Control {
+                    agent: spec.id.clone(),
+                    t: snap.t,
+                    source,
+                },
+            )?;
+            if !moment {
+                out.m = f64::NAN;
+            }
+            outs.push((i, out));
+        }
+        Ok(min_sep2_all)
+    }
+}
+
+/// One share of a step for a worker: the snapshot, the agents (indices into its `active`),
+/// a buffer for the answers and which share it is.
+struct Task {
+    snap: Arc<Snapshot>,
+    ks: std::ops::Range<usize>,
+    outs: Vec<(usize, StepOutput)>,
+    slot: usize,
+}
+
+/// A worker's answer: its share and the steps (or the first error) with the smallest squared
+/// separation, m².
+type Reply = (usize, Result<(f64, Vec<(usize, StepOutput)>), SimError>);
+
+/// The planning threads of [`Simulator::spawn_workers`].
+struct Workers {
+    tasks: Vec<std::sync::mpsc::Sender<Task>>,
+    replies: std::sync::mpsc::Receiver<Reply>,
+    /// Answer buffers back from the workers, sent out again next step.
+    spare: Vec<Vec<(usize, StepOutput)>>,
+}
+
+/// The sources one receiver visits: runs of the packed array (cell by cell).
+struct Candidates<'a> {
+    packed: &'a [Packed],
+    runs: [(usize, usize); 3],
+    /// The receiver, which is skipped.
+    k: u32,
+    /// The receiver's position, m.
+    me: Vector2<f64>,
+    /// Squared reach, m²: farther sources add exactly nothing.
+    reach2: f64,
+}
+
+impl Candidates<'_> {
+    /// Visits every candidate once, in order, and returns the smallest squared distance (m²)
+    /// to any of them; `near` gets those within reach and the receiver in their frame (m).
+    #[inline(always)]
+    fn visit(&self, mut near: impl FnMut(&Packed, f64, f64)) -> f64 {
+        let mut min_sep2 = f64::INFINITY;
+        for &(lo, hi) in &self.runs {
+            for c in &self.packed[lo..hi] {
+                if c.k == self.k {
+                    continue;
+                }
+                let d2 = (c.pos - self.me).norm_squared();
+                // Positions are finite, so no NaN: a plain compare keeps the chain short.
+                if d2 < min_sep2 {
+                    min_sep2 = d2;
+                }
+                // Beyond the largest reach a wake is exactly zero (the cut-off).
+                if d2 <= self.reach2 {
+                    let (x, y) = to_local(&c.pos, &c.dir, &self.me);
+                    near(c, x, y);
+                }
+            }
+        }
+        min_sep2
+    }
+
+    /// The fields at the receiver summed in candidate order, and the smallest squared
+    /// distance (m²) to a candidate.
+    #[inline(always)]
+    fn fields<const MOMENT: bool>(
+        &self,
+        effect: impl Fn(&Packed, f64, f64) -> PairEffect,
+    ) -> (Fields, f64) {
+        let mut sum = FieldSum::<MOMENT>::default();
+        let min_sep2 = self.visit(|c, x, y| sum.add(&c.dir, c.speed, &effect(c, x, y)));
+        (sum.fields(), min_sep2)
+    }
+
+    /// How many candidates the runs hold (an upper bound on those within reach).
+    fn len(&self) -> usize {
+        self.runs.iter().map(|(lo, hi)| hi - lo).sum()
     }
 }
 
 pub use model::leader_of;
 
-/// Uniform grid with cells the size of the largest wake reach: every source that can affect
-/// a point lies in the 3×3 cells around it. Stored as (cell, index) pairs sorted by cell, so
-/// a step allocates once and visits candidates in a fixed order (cell by cell, ascending
-/// index inside): runs are deterministic.
-struct Grid {
-    cell: f64,
-    entries: Vec<((i64, i64), usize)>,
+/// One active agent as a wake source, packed for the neighbour loop (48 bytes): a [`model::Source`]
+/// carries its whole wake model, and visiting ~25 candidates of 200 bytes each per agent
+/// cost more than evaluating the wakes; the wake is an index into the fleet's distinct wakes.
+#[derive(Debug, Clone, Copy)]
+struct Packed {
+    /// World position, m.
+    pos: Vector2<f64>,
+    /// (cos θ, sin θ) of the heading.
+    dir: Vector2<f64>,
+    /// Forward speed the fields assume, m/s.
+    speed: f64,
+    /// Index among this step's active agents.
+    k: u32,
+    /// Index into [`Simulator::wakes`].
+    wake: u32,
 }
 
-/// A cell and the three runs of [`Grid::entries`] around it.
+/// The candidates of one receiver within reach, in visiting order, for
+/// [`Wake::upwash_batch`]: one fleet-wide wake, so all of them go through one batched call
+/// (inlined exp and log, several receivers per instruction) and are then summed in the same
+/// order as [`Candidates::fields`] sums them.
+#[derive(Default)]
+struct Batch {
+    /// The receiver in each candidate's frame, m.
+    x: Vec<f64>,
+    y: Vec<f64>,
+    dir: Vec<Vector2<f64>>,
+    speed: Vec<f64>,
+    w: Vec<f64>,
+    dw_dx: Vec<f64>,
+    dw_dy: Vec<f64>,
+}
+
+impl Batch {
+    /// [`Candidates::fields`] without the moment, for a fleet whose agents share `wake`.
+    fn upwash_fields(&mut self, cands: &Candidates, wake: &Wake, b: f64) -> (Fields, f64) {
+        // Sized once to the candidate count and written by index: four pushes per candidate
+        // (capacity checks and length updates) cost as much as the wake.
+        // Room for the padding to whole vectors, too.
+        let cap = cands.len() + LANES;
+        if self.x.len() < cap {
+            self.x.resize(cap, 0.0);
+            self.y.resize(cap, 0.0);
+            self.dir.resize(cap, Vector2::zeros());
+            self.speed.resize(cap, 0.0);
+            self.w.resize(cap, 0.0);
+            self.dw_dx.resize(cap, 0.0);
+            self.dw_dy.resize(cap, 0.0);
+        }
+        let mut n = 0;
+        let (xs, ys, dirs, speeds) = (&mut self.x, &mut self.y, &mut self.dir, &mut self.speed);
+        let min_sep2 = cands.visit(|c, x, y| {
+            xs[n] = x;
+            ys[n] = y;
+            dirs[n] = c.dir;
+            speeds[n] = c.speed;
+            n += 1;
+        });
+        // Pad to whole vectors with receivers out of range (their w is 0 and not summed): the
+        // vectorised loop then has no scalar remainder, which cost as much as the vectors.
+        let padded = n.div_ceil(LANES) * LANES;
+        self.x[n..padded].fill(f64::MAX);
+        self.y[n..padded].fill(0.0);
+        let out = Upwash {
+            w: &mut self.w[..padded],
+            dw_dx: &mut self.dw_dx[..padded],
+            dw_dy: &mut self.dw_dy[..padded],
+        };
+        wake.upwash_batch(b, &self.x[..padded], &self.y[..padded], out);
+        let mut sum = FieldSum::<false>::default();
+        let effects = self.w.iter().zip(&self.dw_dx).zip(&self.dw_dy);
+        for ((dir, &speed), ((&w, &dw_dx), &dw_dy)) in
+            self.dir[..n].iter().zip(&self.speed).zip(effects)
+        {
+            let e = PairEffect {
+                w,
+                dw_dx,
+                dw_dy,
+                ..PairEffect::default()
+            };
+            sum.add(dir, speed, &e);
+        }
+        (sum.fields(), min_sep2)
+    }
+}
+
+/// One step's state as every planner reads it, refilled in place each step (a step
+/// allocates nothing once warm).
+#[derive(Default, Clone)]
+struct Snapshot {
+    /// Agent indices of this step's active agents.
+    active: Vec<usize>,
+    /// Their states, in `active` order.
+    states: Vec<AgentState>,
+    /// The active agents as sources: in `active` order, or in grid order once the grid is
+    /// built (then `grid.slot[k]` is where active agent k went).
+    packed: Vec<Packed>,
+    use_grid: bool,
+    grid: Grid,
+    /// Evaluate M for every agent (a recorded step).
+    report_moment: bool,
+    /// Time of the step, s.
+    t: f64,
+}
+
+impl Snapshot {
+    fn packed_pos(&self, k: usize) -> Vector2<f64> {
+        let slot = if self.use_grid { self.grid.slot[k] } else { k };
+        self.packed[slot].pos
+    }
+}
+
+/// Uniform grid with cells the size of the largest wake reach: every source that can affect
+/// a point lies in the 3×3 cells around it. The packed sources are sorted by (cell, index),
+/// so a step allocates nothing once warm and visits candidates in a fixed order (cell by cell,
+/// ascending index inside): runs are deterministic.
+#[derive(Default, Clone)]
+struct Grid {
+    cell: f64,
+    /// The cell of each packed source, in the sorted order.
+    keys: Vec<(i64, i64)>,
+    /// Position in the sorted order of active agent k.
+    slot: Vec<usize>,
+    order: Vec<((i64, i64), u32)>,
+    scratch: Vec<Packed>,
+}
+
+/// A cell and the three runs of [`Grid::keys`] around it.
 type CellRuns = ((i64, i64), [(usize, usize); 3]);
 
 impl Grid {
-    fn new(sources: &[Source], reach: f64) -> Self {
-        let cell = reach.max(1e-9);
-        let mut entries: Vec<((i64, i64), usize)> = sources
-            .iter()
-            .enumerate()
-            .map(|(j, s)| (Self::key(cell, &s.pos), j))
-            .collect();
-        entries.sort_unstable();
-        Self { cell, entries }
+    /// Sorts `packed` (in active order) into cell order and indexes it.
+    fn rebuild(&mut self, packed: &mut Vec<Packed>, reach: f64) {
+        self.cell = reach.max(1e-9);
+        let cell = self.cell;
+        self.order.clear();
+        self.order
+            .extend(packed.iter().map(|p| (Self::key(cell, &p.pos), p.k)));
+        self.order.sort_unstable();
+        self.keys.clear();
+        self.keys.extend(self.order.iter().map(|e| e.0));
+        self.slot.clear();
+        self.slot.resize(packed.len(), 0);
+        self.scratch.clear();
+        for (s, &(_, k)) in self.order.iter().enumerate() {
+            self.slot[k as usize] = s;
+            self.scratch.push(packed[k as usize]);
+        }
+        std::mem::swap(packed, &mut self.scratch);
     }
 
     fn key(cell: f64, p: &Vector2<f64>) -> (i64, i64) {
         ((p.x / cell).floor() as i64, (p.y / cell).floor() as i64)
     }
 
-    /// The three runs of `entries` holding the 3×3 cells around `p`'s cell: cells
-    /// (cx+dx, cy−1..=cy+1) are contiguous in the sorted order.
-    fn runs_near(&self, p: &Vector2<f64>) -> CellRuns {
+    /// The three runs of the sorted sources holding the 3×3 cells around `p`'s cell: cells
+    /// (cx+dx, cy−1..=cy+1) are contiguous in the sorted order. `memo` keeps the last cell's
+    /// runs: consecutive agents usually share a cell, and the binary searches were a tenth of
+    /// a step at N = 1000.
+    fn runs_near(&self, p: &Vector2<f64>, memo: &mut Option<CellRuns>) -> [(usize, usize); 3] {
         let (cx, cy) = Self::key(self.cell, p);
+        if let Some((k, runs)) = memo {
+            if *k == (cx, cy) {
+                return *runs;
+            }
+        }
         let mut runs = [(0, 0); 3];
         for (r, dx) in runs.iter_mut().zip(-1..=1) {
-            let lo = self.entries.partition_point(|e| e.0 < (cx + dx, cy - 1));
-            let hi = self.entries.partition_point(|e| e.0 <= (cx + dx, cy + 1));
+            let lo = self.keys.partition_point(|e| *e < (cx + dx, cy - 1));
+            let hi = self.keys.partition_point(|e| *e <= (cx + dx, cy + 1));
             *r = (lo, hi);
         }
-        ((cx, cy), runs)
-    }
-
-    /// Visits the candidates around `p`. `memo` keeps the last cell's runs: consecutive agents
-    /// usually share a cell, and the binary searches were a tenth of a step at N = 1000.
-    fn for_each_near(
-        &self,
-        p: &Vector2<f64>,
-        memo: &mut Option<CellRuns>,
-        mut f: impl FnMut(usize),
-    ) {
-        let key = Self::key(self.cell, p);
-        let runs = match memo {
-            Some((k, runs)) if *k == key => *runs,
-            _ => {
-                let m = self.runs_near(p);
-                *memo = Some(m);
-                m.1
-            }
-        };
-        for (lo, hi) in runs {
-            self.entries[lo..hi].iter().for_each(|e| f(e.1));
-        }
+        *memo = Some(((cx, cy), runs));
+        runs
     }
 }
 
@@ -355,6 +710,55 @@ mod tests {
                 "M is reported as not evaluated"
             );
         }
+    }
+
+    /// Bits of every agent's state and last step output.
+    fn bits(agents: &[SimAgent]) -> Vec<[u64; 6]> {
+        agents
+            .iter()
+            .map(|a| {
+                let o = a.last.expect("stepped");
+                [
+                    a.state.pos.x.to_bits(),
+                    a.state.pos.y.to_bits(),
+                    a.state.theta.to_bits(),
+                    a.state.v.to_bits(),
+                    o.w.to_bits(),
+                    o.e.to_bits(),
+                ]
+            })
+            .collect()
+    }
+
+    #[test]
+    fn planning_on_worker_threads_flies_the_same_flock_bit_for_bit() {
+        // flock11 as shipped: Clarabel, whose solvers are per thread.
+        let text = std::fs::read_to_string(
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config/flock11.yaml"),
+        )
+        .expect("config/flock11.yaml");
+        let sc = Scenario::from_yaml(&text, Path::new("flock11")).expect("valid");
+        let steps = |threads: usize| {
+            std::thread::scope(|s| {
+                let mut sim = Simulator::new(&sc);
+                if threads > 1 {
+                    sim.spawn_workers(s, threads - 1);
+                }
+                for k in 0..300 {
+                    if k % 5 == 0 {
+                        sim.step().expect("step");
+                    } else {
+                        sim.step_control_only().expect("step");
+                    }
+                }
+                (bits(&sim.agents), sim.min_separation.to_bits())
+            })
+        };
+        let one = steps(1);
+        assert_eq!(one, steps(2));
+        assert_eq!(one, steps(4));
+        // More workers than agents: the extra ones idle, the answer is the same.
+        assert_eq!(one, steps(13));
     }
 
     #[test]

@@ -79,28 +79,118 @@ pub fn write_field(path: &Path, scenario: &Scenario, n: usize) -> Result<(), Fig
     field_map(&path.with_extension("png"), &xs, &ys, &grid_e, &model)
 }
 
+/// A figure to draw: its file name and the closure that draws it.
+type Job<'a> = (
+    &'static str,
+    Box<dyn FnOnce() -> Result<(), PlotError> + Send + 'a>,
+);
+
 /// Every PNG of a run: tracks with the flock outline (Fig. 5), cost over time (Fig. 4),
-/// speeds, and the span profile of the wake (Figs. 2–3).
+/// speeds, and — with `span` true — the span profile of the wake (Figs. 2–3), which does not
+/// depend on the run (a caller may draw it with [`write_span_profile`] while the flock flies).
+/// The figures are independent and drawn on every core; the files are the same either way.
 pub fn write_all(
     out: &Path,
     name: &str,
     params: &ParamsConfig,
     theta_g: f64,
     result: &RunResult,
+    span: bool,
 ) -> Result<(), FigureError> {
-    let params_theta = |_: &RunResult| theta_g;
-    let model = params.to_model().map_err(|e| FigureError::Plot {
+    let model = to_model(out, params)?;
+    let mut jobs = run_jobs(out, name, &model, theta_g, result)?;
+    if span {
+        jobs.push(span_job(out, name, model));
+    }
+    draw_jobs(out, jobs, default_threads())
+}
+
+/// span_profile.png of [`write_all`] alone: the wake across the span (Figs. 2–3).
+pub fn write_span_profile(
+    out: &Path,
+    name: &str,
+    params: &ParamsConfig,
+) -> Result<(), FigureError> {
+    let model = to_model(out, params)?;
+    draw_jobs(out, vec![span_job(out, name, model)], 1)
+}
+
+/// Every core the process may use (the figures are drawn in parallel).
+fn default_threads() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+fn to_model(out: &Path, params: &ParamsConfig) -> Result<AgentModel, FigureError> {
+    params.to_model().map_err(|e| FigureError::Plot {
         path: out.display().to_string(),
         reason: e.to_string(),
-    })?;
-    let series = Resampled::new(result, 0.05);
-    let style = |title: String| PlotStyle::default().with_title(title);
-    let plot = |file: &str, r: Result<(), PlotError>| {
-        r.map_err(|e| FigureError::Plot {
-            path: out.join(file).display().to_string(),
-            reason: e.to_string(),
-        })
+    })
+}
+
+fn style(title: String) -> PlotStyle {
+    PlotStyle::default().with_title(title)
+}
+
+fn span_job<'a>(out: &Path, name: &str, model: AgentModel) -> Job<'a> {
+    let path = out.join("span_profile.png");
+    let st = style(format!("{name}: wake across the span"));
+    (
+        "span_profile.png",
+        Box::new(move || plot_span_profile(path, &span_profile(&model), &st)),
+    )
+}
+
+/// Draws `jobs` on up to `threads` threads, largest first (the order they come in); the first
+/// failure in job order is returned.
+fn draw_jobs(out: &Path, jobs: Vec<Job<'_>>, threads: usize) -> Result<(), FigureError> {
+    let names: Vec<&'static str> = jobs.iter().map(|j| j.0).collect();
+    let n = jobs.len();
+    let queue = std::sync::Mutex::new(jobs.into_iter().enumerate().collect::<Vec<_>>());
+    let results = std::sync::Mutex::new(Vec::with_capacity(n));
+    let work = || loop {
+        // Jobs were pushed largest first; take from the front.
+        let next = match queue.lock() {
+            Ok(mut q) if !q.is_empty() => Some(q.remove(0)),
+            _ => None,
+        };
+        let Some((i, (_, job))) = next else { break };
+        let r = job();
+        if let Ok(mut res) = results.lock() {
+            res.push((i, r));
+        }
     };
+    std::thread::scope(|s| {
+        for _ in 1..threads.clamp(1, n.max(1)) {
+            s.spawn(work);
+        }
+        work();
+    });
+    let mut res = results.into_inner().unwrap_or_default();
+    if res.len() != n {
+        return Err(FigureError::Plot {
+            path: out.display().to_string(),
+            reason: "a figure thread stopped without a result".into(),
+        });
+    }
+    res.sort_by_key(|r| r.0);
+    for (i, r) in res {
+        r.map_err(|e| FigureError::Plot {
+            path: out.join(names[i]).display().to_string(),
+            reason: e.to_string(),
+        })?;
+    }
+    Ok(())
+}
+
+/// The four figures of a run, largest first.
+fn run_jobs<'a>(
+    out: &Path,
+    name: &str,
+    model: &AgentModel,
+    theta_g: f64,
+    result: &'a RunResult,
+) -> Result<Vec<Job<'a>>, FigureError> {
+    let series = Resampled::new(result, 0.05);
     if series.t.is_empty() {
         return Err(FigureError::Plot {
             path: out.display().to_string(),
@@ -136,12 +226,8 @@ pub fn write_all(
     let mut track_style = style(format!("{name}: tracks and flock shape"));
     track_style.height_px = 900;
     track_style.width_px = 1800;
-    plot(
-        "tracks.png",
-        plot_tracks(out.join("tracks.png"), &tracks, &track_style),
-    )?;
     // The same flock in the frame of its front agent: the shape itself, at any speed.
-    let (sg, cg) = params_theta(result).sin_cos();
+    let (sg, cg) = theta_g.sin_cos();
     let along = series.pick(|r| r.s.x * cg + r.s.y * sg);
     let across = series.pick(|r| -r.s.x * sg + r.s.y * cg);
     let front: Vec<f64> = (0..series.t.len())
@@ -171,45 +257,43 @@ pub fn write_all(
         "{name}: formation relative to the front agent (m, along / across the flight direction)"
     ));
     rel_style.height_px = 1200;
-    plot(
-        "formation.png",
-        plot_tracks(out.join("formation.png"), &relative, &rel_style),
-    )?;
     let costs = CostSeries {
         t: series.t.clone(),
         agents: series.pick(|r| r.s.e),
     };
-    plot(
-        "costs.png",
-        plot_costs(
-            out.join("costs.png"),
-            &costs,
-            &style(format!("{name}: cost to flock E per agent")),
-        ),
-    )?;
+    let cost_style = style(format!("{name}: cost to flock E per agent"));
     let speeds = SpeedSeries {
         t: series.t.clone(),
         flock: series.flock_speed(),
         agents: series.pick(|r| r.s.v),
         references: vec![("isolated v*".into(), model.v_iso)],
     };
-    plot(
-        "speeds.png",
-        plot_speeds(
-            out.join("speeds.png"),
-            &speeds,
-            &style(format!("{name}: speeds")),
+    let speed_style = style(format!("{name}: speeds"));
+    let path = |f: &str| out.join(f);
+    let (p_tracks, p_form, p_costs, p_speeds) = (
+        path("tracks.png"),
+        path("formation.png"),
+        path("costs.png"),
+        path("speeds.png"),
+    );
+    Ok(vec![
+        (
+            "tracks.png",
+            Box::new(move || plot_tracks(p_tracks, &tracks, &track_style)),
         ),
-    )?;
-    let profile = span_profile(&model);
-    plot(
-        "span_profile.png",
-        plot_span_profile(
-            out.join("span_profile.png"),
-            &profile,
-            &style(format!("{name}: wake across the span")),
+        (
+            "formation.png",
+            Box::new(move || plot_tracks(p_form, &relative, &rel_style)),
         ),
-    )
+        (
+            "costs.png",
+            Box::new(move || plot_costs(p_costs, &costs, &cost_style)),
+        ),
+        (
+            "speeds.png",
+            Box::new(move || plot_speeds(p_speeds, &speeds, &speed_style)),
+        ),
+    ])
 }
 
 /// f(y), w(y), m(y) across the span at g = 1 (the paper's Figs. 2–3).

@@ -12,5 +12,5 @@ pub mod sweep;
 pub use analysis::Shape;
 pub use engine::{SimError, Simulator};
 pub use model::config::ConfigError;
-pub use run::{run, RunResult, Summary};
+pub use run::{run, run_on, RunResult, Summary};
 pub use scenario::Scenario;

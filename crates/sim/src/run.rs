@@ -183,7 +183,32 @@ pub struct RunResult {
 
 /// Runs the scenario to its end. `progress(done, total)` is called every few hundred steps.
 pub fn run(scenario: &Scenario, progress: &mut dyn FnMut(u64, u64)) -> Result<RunResult, SimError> {
-    let mut sim = Simulator::new(scenario);
+    run_on(scenario, progress, 1)
+}
+
+/// [`run`] with each step planned on `threads` threads ([`Simulator::spawn_workers`]): the
+/// same result, bit for bit, sooner when the controller's solver dominates (Clarabel).
+pub fn run_on(
+    scenario: &Scenario,
+    progress: &mut dyn FnMut(u64, u64),
+    threads: usize,
+) -> Result<RunResult, SimError> {
+    if threads <= 1 {
+        return run_sim(Simulator::new(scenario), progress);
+    }
+    std::thread::scope(|s| {
+        let mut sim = Simulator::new(scenario);
+        sim.spawn_workers(s, threads - 1);
+        // The workers stop when run_sim drops the simulator; the scope then joins them.
+        run_sim(sim, progress)
+    })
+}
+
+fn run_sim(
+    mut sim: Simulator<'_>,
+    progress: &mut dyn FnMut(u64, u64),
+) -> Result<RunResult, SimError> {
+    let scenario = sim.scenario();
     let total = sim.total_steps();
     let dt = scenario.file.dt;
     let record_every = ((scenario.record_every_s / dt).round() as u64).max(1);
