@@ -20,7 +20,7 @@ pub enum SimError {
         #[source]
         source: ControlError,
     },
-    #[error("a step worker thread stopped (it panicked)")]
+    #[error("a step worker thread panicked or stopped")]
     Worker,
 }
 
@@ -203,7 +203,12 @@ impl<'s> Simulator<'s> {
                 }) = rx.recv()
                 {
                     outs.clear();
-                    let r = plan.range(&snap, ks, &mut batch, &mut outs);
+                    // A panic still answers (as an error), so the caller never waits on a
+                    // share that will not come.
+                    let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                        plan.range(&snap, ks, &mut batch, &mut outs)
+                    }))
+                    .unwrap_or(Err(SimError::Worker));
                     // The snapshot goes before the reply, so the caller may reuse it.
                     drop(snap);
                     if reply.send((slot, r.map(|m| (m, outs)))).is_err() {
