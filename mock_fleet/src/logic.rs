@@ -486,9 +486,10 @@ mod tests {
         assert!(out.iter().all(|s| s.measured_at == 0.0));
         assert_eq!(n.next_release(), None);
         // a mocap frame per measurement time, every drone in it
-        n.tick(1.0 / 120.0);
-        n.tick(2.0 / 120.0);
-        let frames = mocap_frames(n.release(1.0));
+        let mut got = n.tick(1.0 / 120.0);
+        got.extend(n.tick(2.0 / 120.0));
+        got.extend(n.release(1.0));
+        let frames = mocap_frames(got);
         assert_eq!(frames.len(), 2);
         assert!(frames.iter().all(|(_, g)| g.len() == 2));
         assert!(frames[0].0 < frames[1].0);
