@@ -454,6 +454,7 @@ mod tests {
         for k in 0..40u64 {
             let t = T0 + k * 100 * MS;
             let mut p = PoseStamped::default();
+            p.header.frame_id = "world".into(); // fleet.pose_frame_id: other frames are dropped
             p.header.stamp = Time::from_nanos(t as i64);
             p.pose.position.x = 0.1 * k as f64;
             // yaw 90°: quaternion (0, 0, sin 45°, cos 45°)
@@ -494,6 +495,71 @@ mod tests {
         assert!(s.iter().all(|x| x.v == 0.4));
     }
 
+    #[test]
+    fn a_mocap_bag_reads_the_drones_entries_of_poses_in_the_fleets_frame_and_their_rates() {
+        use msg::motion_capture_tracking_interfaces::msg::NamedPose;
+        let fleet = FleetFile::load(Path::new("config/fleet_mocap.yaml")).unwrap();
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().join("bag");
+        let mut rec = Recorder::create(&dir, &["cf1".into()], RecorderOptions::default()).unwrap();
+        rec.add_mocap().unwrap();
+        let flying = |rate| DroneHealth {
+            state: DroneHealth::STATE_FLYING,
+            pose_rate_hz: rate,
+            ..Default::default()
+        };
+        rec.record("/cf1/health", &flying(f64::NAN), T0, None)
+            .unwrap();
+        rec.record("/cf1/health", &flying(118.0), T0 + 1000 * MS, None)
+            .unwrap();
+        rec.record("/cf1/health", &flying(60.0), T0 + 2000 * MS, None)
+            .unwrap();
+        for k in 0..30u64 {
+            let t = T0 + k * 100 * MS;
+            let entry = |name: &str, x: f64| {
+                let mut p = NamedPose {
+                    name: name.into(),
+                    ..Default::default()
+                };
+                p.pose.position.x = x;
+                p.pose.orientation.w = 1.0;
+                p
+            };
+            let mut a = NamedPoseArray::default();
+            a.header.stamp = Time::from_nanos(t as i64);
+            // from 2 s on the frame is wrong: those poses are dropped as the nodes drop them
+            a.header.frame_id = if k < 20 { "world" } else { "mocap" }.into();
+            a.poses = vec![entry("wand", 9.0), entry("cf1", 0.1 * k as f64)];
+            rec.record(fleet::MOCAP_POSES_TOPIC, &a, t, None).unwrap();
+            let st = ControllerStatus {
+                v_cmd: 0.4,
+                ..Default::default()
+            };
+            rec.record("/cf1/controller_status", &st, t + MS, None)
+                .unwrap();
+        }
+        rec.finish().unwrap();
+        let f = read_flight(&dir, &fleet).unwrap();
+        assert_eq!(f.agents.len(), 1, "`wand` is no drone");
+        let s = &f.agents[0].samples;
+        assert!(
+            (s[10].x - 1.0).abs() < 1e-9,
+            "cf1's entry at 1.0 s: {}",
+            s[10].x
+        );
+        let last_x = s.iter().map(|x| x.x).fold(f64::MIN, f64::max);
+        assert!(
+            last_x < 1.95,
+            "a pose in frame `mocap` was used: x {last_x}"
+        );
+        let r = f.pose_rates.get("cf1").copied();
+        assert_eq!(
+            r.map(|r| (r.min_hz, r.median_hz)),
+            Some((60.0, 118.0)),
+            "NaN (not measured yet) is skipped"
+        );
+    }
+
     /// Two drones, statuses and poses every 100 ms for 4 s, FLYING at 1 s; `events` are
     /// (drone, log ms, state, reason) health reports on top.
     fn two_drone_bag(events: &[(&str, u64, u8, &str)]) -> Flight {
@@ -524,6 +590,7 @@ mod tests {
             let t = T0 + k * 100 * MS;
             for (j, id) in ids.iter().enumerate() {
                 let mut p = PoseStamped::default();
+                p.header.frame_id = "world".into(); // fleet.pose_frame_id: other frames are dropped
                 p.header.stamp = Time::from_nanos(t as i64);
                 p.pose.position.x = 0.04 * k as f64;
                 p.pose.position.y = j as f64;
@@ -606,6 +673,7 @@ mod tests {
         for k in 0..20u64 {
             let t = T0 + k * 100 * MS;
             let mut p = PoseStamped::default();
+            p.header.frame_id = "world".into(); // fleet.pose_frame_id: other frames are dropped
             p.pose.orientation.w = 1.0;
             rec.record("/cf1/pose", &p, t, None).unwrap();
             rec.record(
