@@ -1,4 +1,5 @@
-# testbed5 against a mock that behaves like a crazyswarm2 lab's drones (mock.firmware): each
+# testbed5 against a mock that behaves like a crazyswarm2 lab (mock.firmware), with its poses
+# from motion capture (/poses, as config/fleet_mocap.yaml): each
 # drone runs the controller its lab entry sets and tracks only what that controller tracks,
 # with a second-order velocity response that overshoots, answers the server's parameter
 # service, and comes up after its link does. Same flock, same settings as
@@ -18,6 +19,8 @@ fleet:
   backend: mock
   rate_hz: 100
   pose_timeout_s: 0.5
+  pose_source: mocap         # /poses NamedPoseArray at 120 Hz, 5 ms latency (mock below)
+  pose_frame_id: world
 params:
   b: 0.2
   gamma: 124.0
