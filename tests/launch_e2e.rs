@@ -444,6 +444,31 @@ fn a_bridge_stalled_at_startup_is_restarted_and_the_fleet_flies() {
     );
 }
 
+/// `anseroids launch FLEET --duration S --no-plots` (FLEET relative to the repo) on `domain`
+/// into `out`, which must succeed within 150 s.
+fn fly_ok(fleet: &str, duration_s: u32, domain: u16, out: &Path) {
+    let (duration, domain) = (duration_s.to_string(), domain.to_string());
+    let child = launch_child(
+        &repo().join(fleet),
+        &[
+            "--duration",
+            &duration,
+            "--no-plots",
+            "--domain-id",
+            &domain,
+        ],
+        out,
+        &[],
+    );
+    let (status, _stdout, stderr) = wait_bounded(child, Duration::from_secs(150));
+    assert!(
+        status.success(),
+        "launch exited {status}\n{}\n{}",
+        launcher_lines(&stderr).join("\n"),
+        log_tails(out)
+    );
+}
+
 /// The paper's convergence claim through the whole graph: five mock drones started in a rough
 /// V (config/fleet_v5_approx.yaml, the offline config/v5_approx.yaml's start) still fly a V at
 /// the end, every follower seated in its leader's upwash near (−μ, ±2b), saving energy.
@@ -452,20 +477,7 @@ fn the_graph_flies_an_approximate_v_into_wake_seats() {
     let _flight = one_flight();
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("run");
-    let domain = (domain_id() + 3).to_string();
-    let child = launch_child(
-        &repo().join("config/fleet_v5_approx.yaml"),
-        &["--duration", "20", "--no-plots", "--domain-id", &domain],
-        &out,
-        &[],
-    );
-    let (status, _stdout, stderr) = wait_bounded(child, Duration::from_secs(150));
-    assert!(
-        status.success(),
-        "launch exited {status}\n{}\n{}",
-        launcher_lines(&stderr).join("\n"),
-        log_tails(&out)
-    );
+    fly_ok("config/fleet_v5_approx.yaml", 20, domain_id() + 3, &out);
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["final_shape"], "V", "{summary:#}");
@@ -504,19 +516,11 @@ fn the_graph_flies_a_v_against_the_firmware_like_mock_with_full_state_setpoints(
     for attempt in 0..2 {
         let tmp = tempfile::tempdir().unwrap();
         let out = tmp.path().join("run");
-        let domain = (domain_id() + 4 + attempt).to_string();
-        let child = launch_child(
-            &repo().join("config/fleet_firmware.yaml"),
-            &["--duration", "20", "--no-plots", "--domain-id", &domain],
+        fly_ok(
+            "config/fleet_firmware.yaml",
+            20,
+            domain_id() + 4 + attempt,
             &out,
-            &[],
-        );
-        let (status, _stdout, stderr) = wait_bounded(child, Duration::from_secs(150));
-        assert!(
-            status.success(),
-            "launch exited {status}\n{}\n{}",
-            launcher_lines(&stderr).join("\n"),
-            log_tails(&out)
         );
         let bridge = std::fs::read_to_string(out.join("logs/fleet_bridge.log")).unwrap();
         assert!(

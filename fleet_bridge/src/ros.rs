@@ -248,7 +248,7 @@ impl Cs2Transport for RosCs2Transport {
         let drones = lock(&self.drones);
         let io = drones.get(id).ok_or("unknown drone")?;
         msg.header.stamp = wire::wall_stamp();
-        msg.header.frame_id = "world".into();
+        msg.header.frame_id = fleet::geometry::WORLD_FRAME_ID.to_owned();
         io.full.publish(msg).map_err(|e| e.to_string())
     }
     fn send_request(&mut self, id: &DroneId, req: &DroneOp) -> Result<Ticket, String> {

@@ -32,6 +32,8 @@ pub struct TickReport {
 struct DroneState {
     flight_height_m: f64,
     needs_arming: bool,
+    /// The lab file's controller for the pre-flight check ([`crate::config::DroneConfig::lab_controller`]).
+    lab_controller: Option<(fleet::FirmwareController, String)>,
     /// `full_state`: the reference being flown (None: anchor at the pose on the next setpoint).
     reference: Option<PositionReference>,
     /// `full_state`: where a holding drone is held (lab m) and its yaw (rad).
@@ -94,6 +96,7 @@ impl<B: FleetBackend> Bridge<B> {
                     DroneState {
                         flight_height_m: d.flight_height_m,
                         needs_arming: d.needs_arming,
+                        lab_controller: d.lab_controller.clone(),
                         critical_v: d.battery_critical_v.unwrap_or(cfg.battery.critical_v),
                         ..DroneState::default()
                     },
@@ -483,13 +486,7 @@ impl<B: FleetBackend> Bridge<B> {
             ControllerRead::Pending if now - since < PREFLIGHT_WAIT_S => return Preflight::Wait,
             ControllerRead::Pending | ControllerRead::Unknown => None,
         };
-        let lab = self
-            .cfg
-            .drones
-            .iter()
-            .find(|d| &d.id == id)
-            .and_then(|d| d.lab_controller.clone());
-        let controller = fleet::firmware::effective_controller(firmware, lab);
+        let controller = fleet::firmware::effective_controller(firmware, s.lab_controller.clone());
         if controller.is_none() && self.cfg.setpoint != SetpointKind::FullState {
             tracing::warn!(
                 drone = %id,

@@ -7,6 +7,7 @@ use crate::firmware_units::{
     crazyswarm2_velocity_world_yaw_rate_radps, Crazyswarm2Server, FullStateSetpoint, HoverSetpoint,
     VelocityWorldSetpoint,
 };
+use fleet::geometry::{quaternion_from_yaw, yaw_from_quaternion};
 use msg::builtin_interfaces::msg::{Duration as RosDuration, Time};
 use msg::crazyflie_interfaces::msg::{FullState, Hover, Status, VelocityWorld};
 use msg::crazyflie_interfaces::srv::{
@@ -129,7 +130,7 @@ pub fn full_state_to_msg(sp: &FullStateSetpoint) -> FullState {
         y: a[1],
         z: a[2],
     };
-    let (s, c) = (sp.yaw_rad / 2.0).sin_cos();
+    let [qx, qy, qz, qw] = quaternion_from_yaw(sp.yaw_rad);
     FullState {
         header: Header::default(),
         pose: Pose {
@@ -139,10 +140,10 @@ pub fn full_state_to_msg(sp: &FullStateSetpoint) -> FullState {
                 z: sp.pos_m[2],
             },
             orientation: Quaternion {
-                x: 0.0,
-                y: 0.0,
-                z: s,
-                w: c,
+                x: qx,
+                y: qy,
+                z: qz,
+                w: qw,
             },
         },
         twist: Twist {
@@ -157,12 +158,8 @@ pub fn full_state_to_msg(sp: &FullStateSetpoint) -> FullState {
 /// quaternion is degenerate.
 pub fn full_state_from_msg(m: &FullState) -> Option<FullStateSetpoint> {
     let q = &m.pose.orientation;
-    let n = q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w;
-    if !(n.is_finite() && n > 1e-12) {
-        return None;
-    }
-    // scale-free form: a non-unit quaternion gives the same yaw
-    let yaw = (2.0 * (q.w * q.z + q.x * q.y)).atan2(q.w * q.w + q.x * q.x - q.y * q.y - q.z * q.z);
+    // NaN for a degenerate quaternion: refused by the finiteness check below
+    let yaw = yaw_from_quaternion(q.x, q.y, q.z, q.w);
     let p = &m.pose.position;
     let (v, a) = (&m.twist.linear, &m.acc);
     let sp = FullStateSetpoint {

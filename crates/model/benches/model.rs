@@ -73,16 +73,7 @@ fn bench(c: &mut Criterion) {
                 )
             })
         });
-        let mut g = c.benchmark_group(format!("{name}_path"));
-        g.throughput(Throughput::Elements(path.len() as u64));
-        g.bench_function("400_steps", |b| {
-            b.iter(|| {
-                for s in &path {
-                    let _ = black_box(step(&model, &ctrl, black_box(s), black_box(&srcs), 0.01));
-                }
-            })
-        });
-        g.finish();
+        bench_path(c, name, &model, &ctrl, &srcs, &path);
     }
     // The paper's formulation (`constraint: next_state`), one step and a 1 s look-ahead: the
     // same 400-step path, to compare with the linearised rows above and the SciPy baseline
@@ -99,17 +90,29 @@ fn bench(c: &mut Criterion) {
             horizon_s,
             ..ctrl(QpSolver::ActiveSet)
         };
-        let mut g = c.benchmark_group(format!("{name}_path"));
-        g.throughput(Throughput::Elements(path.len() as u64));
-        g.bench_function("400_steps", |b| {
-            b.iter(|| {
-                for s in &path {
-                    let _ = black_box(step(&model, &ctrl, black_box(s), black_box(&srcs), 0.01));
-                }
-            })
-        });
-        g.finish();
+        bench_path(c, name, &model, &ctrl, &srcs, &path);
     }
+}
+
+/// One controller step along every state of `path` (behind a leader), as one group.
+fn bench_path(
+    c: &mut Criterion,
+    name: &str,
+    model: &model::AgentModel,
+    ctrl: &model::ControllerParams,
+    srcs: &[model::Source],
+    path: &[model::AgentState],
+) {
+    let mut g = c.benchmark_group(format!("{name}_path"));
+    g.throughput(Throughput::Elements(path.len() as u64));
+    g.bench_function("400_steps", |b| {
+        b.iter(|| {
+            for s in path {
+                let _ = black_box(step(model, ctrl, black_box(s), black_box(srcs), 0.01));
+            }
+        })
+    });
+    g.finish();
 }
 
 criterion_group!(benches, bench);

@@ -258,13 +258,13 @@ async fn send(cf: &Crazyflie, cmd: DroneOp) -> Result<(), crazyflie_lib::Error> 
         }
         DroneOp::FullState(sp) => {
             let f = |a: [f64; 3]| a.map(|v| v as f32);
-            let (s, c) = (sp.yaw_rad / 2.0).sin_cos();
+            let q = fleet::geometry::quaternion_from_yaw(sp.yaw_rad).map(|v| v as f32);
             cf.commander
                 .setpoint_full_state(
                     f(sp.pos_m),
                     f(sp.vel_mps),
                     f(sp.acc_mps2),
-                    [0.0, 0.0, s as f32, c as f32],
+                    q,
                     // rad/s: crazyflie-lib packs the packet's mrad/s itself
                     [0.0, 0.0, sp.yaw_rate_radps as f32],
                 )
