@@ -13,3 +13,11 @@ pub struct StudyContext {
     /// The repository's `config/` folder (scenario files).
     pub config_dir: PathBuf,
 }
+
+/// Every study, in report order: one [`crate::Section`] each, figures written to `ctx.out`.
+pub fn run_all(ctx: &StudyContext) -> Result<Vec<crate::Section>, crate::PaperError> {
+    // Filled in by the studies' modules (disturbances, feasible parameters, heterogeneity,
+    // leader switching) as they land.
+    let _ = ctx;
+    Ok(Vec::new())
+}
