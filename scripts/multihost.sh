@@ -3,8 +3,11 @@
 # bridge, the way a lab splits a fleet over computers (one per radio, one per group of drones).
 #
 #   ans-h1 (10.77.0.1): recorder, mock fleet, wake node, bridge   (`anseroids launch --controllers-elsewhere`)
-#   ans-h2 (10.77.0.2): the controllers of cf1 cf2 cf3            (`anseroids node anseroid`)
-#   ans-h3 (10.77.0.3): the controllers of cf4 cf5
+#   ans-h2 (10.77.0.2): the controllers of cf1 cf2 cf3, composed  (`anseroids node composed`)
+#   ans-h3 (10.77.0.3): the controllers of cf4 cf5, one process each (`anseroids node anseroid`)
+#
+# One flight so covers both ways a lab runs the controllers of a computer: one process for all
+# of them (one DDS participant), and one process per controller.
 #
 # DDS discovers over multicast on the veths (SPDP 239.255.0.1; each namespace routes
 # 224.0.0.0/4 to its veth). No traffic leaves the namespaces this script creates; they are
@@ -83,14 +86,18 @@ read -r -a all <<<"$(echo $drones)"
 [[ ${#all[@]} -ge 2 ]] || { log "no drones found in $fleet"; exit 1; }
 half=$(((${#all[@]} + 1) / 2))
 # the controllers first: they wait for poses, which appear once the mock fleet runs
-for k in "${!all[@]}"; do
-  id=${all[$k]}
-  h=h2; [[ $k -ge $half ]] && h=h3
+composed=$(IFS=,; echo "${all[*]:0:$half}")
+mkdir -p "$out/remote/h2"
+ip netns exec "$tag-h2" "$exe" node composed --fleet "$fleet" --controllers "$composed" \
+  >"$out/remote/h2/stdout.log" 2>"$out/remote/h2/composed.log" &
+pids+=($!)
+log "controllers $composed on h2, in one process"
+for id in "${all[@]:$half}"; do
   mkdir -p "$out/remote/$id"
-  ip netns exec "$tag-$h" "$exe" node anseroid --fleet "$fleet" --id "$id" \
+  ip netns exec "$tag-h3" "$exe" node anseroid --fleet "$fleet" --id "$id" \
     >"$out/remote/$id/stdout.log" 2>"$out/remote/$id/anseroid.log" &
   pids+=($!)
-  log "$id controller on $h"
+  log "$id controller on h3"
 done
 set +e
 ip netns exec "$tag-h1" "$exe" launch "$fleet" --duration "$duration" --out "$out" \

@@ -87,6 +87,11 @@ enum Cmd {
         /// there, same ROS domain): start the recorder, mock fleet, wake node and bridge only.
         #[arg(long)]
         controllers_elsewhere: bool,
+        /// Group the nodes into processes: per_node, per_host (wake + controllers composed on
+        /// one DDS participant) or per_host_with_bridge (default: the fleet file's
+        /// `fleet.processes`, else per_node).
+        #[arg(long, value_parser = parse_processes)]
+        processes: Option<fleet::fleet_file::Processes>,
     },
     /// Run one node of the suite in this process (see `anseroids node <name> --help`).
     Node {
@@ -113,6 +118,14 @@ enum NodeCmd {
     /// Records every suite topic into a rosbag2 folder (binary `recorder`).
     #[command(name = "recorder")]
     Recorder(recorder::RecorderArgs),
+    /// Several nodes in this process on one DDS participant (ROS 2 composition): controllers,
+    /// and optionally the wake node and the bridge, each its own ROS node on its own thread.
+    #[command(name = "composed")]
+    Composed(crate::compose::ComposedArgs),
+}
+
+fn parse_processes(s: &str) -> Result<fleet::fleet_file::Processes, String> {
+    s.parse()
 }
 
 pub fn main() -> ExitCode {
@@ -144,6 +157,7 @@ pub fn main() -> ExitCode {
             domain_id,
             no_plots,
             controllers_elsewhere,
+            processes,
         } => {
             let opts = launch::LaunchOptions {
                 fleet,
@@ -153,6 +167,7 @@ pub fn main() -> ExitCode {
                 plots: !no_plots,
                 exe: None,
                 local_controllers: !controllers_elsewhere,
+                processes,
             };
             return match launch::launch(&opts) {
                 Ok(r) => {
@@ -318,6 +333,15 @@ fn node(n: NodeCmd) -> ExitCode {
             return ExitCode::from(u8::try_from(code).unwrap_or(1));
         }
         NodeCmd::Recorder(a) => ("recorder", recorder::run(a)),
+        NodeCmd::Composed(a) => {
+            return match crate::compose::run(&a) {
+                Ok(code) => ExitCode::from(code),
+                Err(e) => {
+                    eprintln!("composed: {e:#}");
+                    ExitCode::FAILURE
+                }
+            }
+        }
     };
     match res {
         Ok(()) => ExitCode::SUCCESS,

@@ -4,7 +4,11 @@
 //!
 //! Start order: recorder (waits for its `READY`), mock_fleet (backend `mock` only, waits for
 //! its `READY`), wake_sim, one anseroid per drone, fleet_bridge (given `--duration`: it flies
-//! the formation that long once every drone is up, then lands and exits). Each child's
+//! the formation that long once every drone is up, then lands and exits). With
+//! `fleet.processes: per_host` the wake node and the controllers are one composed process,
+//! `host` (`anseroids node composed`), started where the wake node would be; with
+//! `per_host_with_bridge` the bridge is in it too, and `host` stands where the bridge would
+//! (its exit code is the bridge's). Each child's
 //! output lines are echoed as `[name] line` and written to `DIR/logs/<name>.log`. A child
 //! that exits before READY with the start-up-stalled code (6: its DDS endpoint creation hung
 //! in the middleware) is started again, at most twice, its log kept as
@@ -23,7 +27,7 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use anyhow::Context as _;
-use fleet::fleet_file::BackendKind;
+use fleet::fleet_file::{BackendKind, Processes};
 use fleet::FleetFile;
 
 use procs::{describe, spawn, stop_group, NodeProc};
@@ -46,6 +50,8 @@ pub struct LaunchOptions {
     /// Start one controller per drone here; `false`: they run on other hosts
     /// (`anseroids node anseroid`), found over DDS like every other node.
     pub local_controllers: bool,
+    /// How the nodes are grouped into processes (default: the fleet file's `fleet.processes`).
+    pub processes: Option<Processes>,
 }
 
 /// How the launch went.
@@ -190,6 +196,9 @@ fn say(msg: &str) {
 
 /// How often a node that stalled at start-up is started again.
 const STARTUP_RESTARTS: u32 = 2;
+
+/// Display name (and log file) of the composed process of `fleet.processes: per_host*`.
+pub const COMPOSED_NAME: &str = "host";
 
 /// How to start a node again after a start-up stall, and how often it was.
 struct Restart {
@@ -385,15 +394,50 @@ pub fn launch(o: &LaunchOptions) -> anyhow::Result<LaunchReport> {
             &stop,
         )?);
     }
-    let mut wake = restarts.spawn("wake_sim", "wake-sim", base("wake_sim"))?;
-    let mut controllers = Vec::new();
-    for id in ids.iter().filter(|_| o.local_controllers) {
-        let name = format!("{id}/anseroid");
-        let mut a = base(&name);
-        a.extend(["--id".into(), id.clone()]);
-        controllers.push(restarts.spawn(&name, "anseroid", a)?);
+    let mut processes = o.processes.unwrap_or(fleet.fleet.processes);
+    if processes == Processes::PerHostWithBridge && fleet.fleet.backend == BackendKind::Crazyflie {
+        say(
+            "fleet.processes per_host_with_bridge: the radio bridge is its own binary, so it \
+             keeps its own process (per_host)",
+        );
+        processes = Processes::PerHost;
     }
-    let bridge_args = {
+    // `--controllers a,b --wake [--bridge]`: the host's composed process
+    let composed_args = |bridge: bool| {
+        let mut a = vec!["--fleet".to_string(), fleet_arg.clone(), "--wake".into()];
+        if o.local_controllers && !ids.is_empty() {
+            a.extend(["--controllers".into(), ids.join(",")]);
+        }
+        if bridge {
+            a.extend([
+                "--bridge".into(),
+                "--duration".into(),
+                o.duration_s.to_string(),
+            ]);
+        }
+        a
+    };
+    // The composed process stands where the wake node would (with the bridge: the bridge).
+    let mut wake = None;
+    let mut controllers = Vec::new();
+    match processes {
+        Processes::PerNode => {
+            wake = Some(restarts.spawn("wake_sim", "wake-sim", base("wake_sim"))?);
+            for id in ids.iter().filter(|_| o.local_controllers) {
+                let name = format!("{id}/anseroid");
+                let mut a = base(&name);
+                a.extend(["--id".into(), id.clone()]);
+                controllers.push(restarts.spawn(&name, "anseroid", a)?);
+            }
+        }
+        Processes::PerHost => {
+            wake = Some(restarts.spawn(COMPOSED_NAME, "composed", composed_args(false))?);
+        }
+        Processes::PerHostWithBridge => {}
+    }
+    let bridge_args = if processes == Processes::PerHostWithBridge {
+        composed_args(true)
+    } else {
         let mut a = base("fleet_bridge");
         a.extend(["--duration".into(), o.duration_s.to_string()]);
         a
@@ -410,13 +454,20 @@ pub fn launch(o: &LaunchOptions) -> anyhow::Result<LaunchReport> {
             exe.display()
         );
         (b, "")
+    } else if processes == Processes::PerHostWithBridge {
+        (exe.clone(), "composed")
     } else {
         (exe.clone(), "fleet-bridge")
+    };
+    let bridge_name = if processes == Processes::PerHostWithBridge {
+        COMPOSED_NAME
+    } else {
+        "fleet_bridge"
     };
     let spawn_bridge = || {
         spawn(
             &bridge_exe,
-            "fleet_bridge",
+            bridge_name,
             bridge_kind,
             &bridge_args,
             domain_id,
@@ -425,10 +476,12 @@ pub fn launch(o: &LaunchOptions) -> anyhow::Result<LaunchReport> {
     };
     let mut bridge = spawn_bridge()?;
     let mut bridge_restarts = 0;
+    let processes_started =
+        2 + usize::from(wake.is_some()) + controllers.len() + usize::from(mock.is_some());
     say(&format!(
-        "{} nodes started in {:.1} s",
-        3 + ids.len() + usize::from(mock.is_some()),
-        t_start.elapsed().as_secs_f64()
+        "{processes_started} processes started in {:.1} s (fleet.processes {})",
+        t_start.elapsed().as_secs_f64(),
+        processes.as_str()
     ));
     let estop = EstopKey::start(domain_id);
 
@@ -439,6 +492,8 @@ pub fn launch(o: &LaunchOptions) -> anyhow::Result<LaunchReport> {
     let mut unexpected = Vec::new();
     let mut bridge_status = None;
     let mut interrupted = false;
+    // the bridge's CPU is read while it runs: it has exited when the others' is read
+    let mut bridge_cpu = None;
     loop {
         if let Some(s) = bridge.poll() {
             if bridge_restarts < STARTUP_RESTARTS
@@ -474,7 +529,7 @@ pub fn launch(o: &LaunchOptions) -> anyhow::Result<LaunchReport> {
         }
         let others = std::iter::once(&mut recorder)
             .chain(mock.iter_mut())
-            .chain(std::iter::once(&mut wake))
+            .chain(wake.iter_mut())
             .chain(controllers.iter_mut());
         for p in others {
             if !p.reported {
@@ -492,6 +547,7 @@ pub fn launch(o: &LaunchOptions) -> anyhow::Result<LaunchReport> {
                 }
             }
         }
+        bridge_cpu = procs::cpu_seconds(bridge.pid()).or(bridge_cpu);
         std::thread::sleep(Duration::from_millis(100));
     }
     let mut killed = Vec::new();
@@ -499,10 +555,16 @@ pub fn launch(o: &LaunchOptions) -> anyhow::Result<LaunchReport> {
     let mut cpu_parts = Vec::new();
     for p in std::iter::once(&recorder)
         .chain(mock.iter())
-        .chain([&wake, &bridge])
+        .chain(wake.iter())
+        .chain([&bridge])
         .chain(controllers.iter())
     {
-        if let Some(c) = procs::cpu_seconds(p.pid()) {
+        let last = if std::ptr::eq(p, &bridge) {
+            bridge_cpu
+        } else {
+            None
+        };
+        if let Some(c) = procs::cpu_seconds(p.pid()).or(last) {
             cpu_total += c;
             cpu_parts.push(format!("{} {c:.1}", p.name));
         }
@@ -541,7 +603,7 @@ pub fn launch(o: &LaunchOptions) -> anyhow::Result<LaunchReport> {
         &mut controllers.iter_mut().collect::<Vec<_>>(),
         t,
     ));
-    killed.extend(stop_group(&mut [&mut wake], t));
+    killed.extend(stop_group(&mut wake.iter_mut().collect::<Vec<_>>(), t));
     if let Some(m) = mock.as_mut() {
         killed.extend(stop_group(&mut [m], t));
     }
@@ -549,7 +611,8 @@ pub fn launch(o: &LaunchOptions) -> anyhow::Result<LaunchReport> {
     killed.extend(stop_group(&mut [&mut recorder], Duration::from_secs(10)));
     for p in std::iter::once(&mut recorder)
         .chain(mock.iter_mut())
-        .chain([&mut wake, &mut bridge])
+        .chain(wake.iter_mut())
+        .chain([&mut bridge])
         .chain(controllers.iter_mut())
     {
         p.join_output();
@@ -567,7 +630,8 @@ pub fn launch(o: &LaunchOptions) -> anyhow::Result<LaunchReport> {
     }
     let restarted: BTreeMap<String, usize> = std::iter::once(&recorder)
         .chain(mock.iter())
-        .chain([&wake, &bridge])
+        .chain(wake.iter())
+        .chain([&bridge])
         .chain(controllers.iter())
         .map(|p| (p.name.clone(), p.transport_restarts.load(Ordering::SeqCst)))
         .filter(|(_, n)| *n > 0)

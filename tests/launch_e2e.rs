@@ -447,19 +447,21 @@ fn a_bridge_stalled_at_startup_is_restarted_and_the_fleet_flies() {
 /// `anseroids launch FLEET --duration S --no-plots` (FLEET relative to the repo) on `domain`
 /// into `out`, which must succeed within 150 s.
 fn fly_ok(fleet: &str, duration_s: u32, domain: u16, out: &Path) {
+    fly_ok_with(fleet, duration_s, domain, out, &[]);
+}
+
+/// [`fly_ok`] with further launch arguments.
+fn fly_ok_with(fleet: &str, duration_s: u32, domain: u16, out: &Path, extra: &[&str]) {
     let (duration, domain) = (duration_s.to_string(), domain.to_string());
-    let child = launch_child(
-        &repo().join(fleet),
-        &[
-            "--duration",
-            &duration,
-            "--no-plots",
-            "--domain-id",
-            &domain,
-        ],
-        out,
-        &[],
-    );
+    let mut args = vec![
+        "--duration",
+        &duration,
+        "--no-plots",
+        "--domain-id",
+        &domain,
+    ];
+    args.extend_from_slice(extra);
+    let child = launch_child(&repo().join(fleet), &args, out, &[]);
     let (status, _stdout, stderr) = wait_bounded(child, Duration::from_secs(150));
     assert!(
         status.success(),
@@ -543,4 +545,64 @@ fn the_graph_flies_a_v_against_the_firmware_like_mock_with_full_state_setpoints(
         seen.push(summary["final_shape"].clone());
     }
     panic!("no V in two flights: {seen:?}");
+}
+
+/// `--processes per_host_with_bridge`: the wake node, the five controllers and the bridge in
+/// one process on one DDS participant (the recorder and the mock fleet on their own), with the
+/// same node names, the same topics in the bag and the same V. Two flights allowed: a V in
+/// either.
+#[test]
+fn the_composed_graph_keeps_node_names_and_topics_and_flies_the_v() {
+    let _flight = one_flight();
+    let mut seen = Vec::new();
+    for attempt in 0..2 {
+        let tmp = tempfile::tempdir().unwrap();
+        let out = tmp.path().join("run");
+        fly_ok_with(
+            "config/fleet_testbed5.yaml",
+            20,
+            domain_id() + 6 + attempt,
+            &out,
+            &["--processes", "per_host_with_bridge"],
+        );
+        let logs = out.join("logs");
+        for per_node in ["wake_sim.log", "fleet_bridge.log", "cf1/anseroid.log"] {
+            assert!(!logs.join(per_node).exists(), "{per_node}: no such process");
+        }
+        let host = std::fs::read_to_string(logs.join("host.log")).unwrap();
+        assert!(host.contains("READY composed nodes=7"), "{host}");
+        for node in [
+            "/wake_sim",
+            "/fleet_bridge",
+            "/cf1/anseroid",
+            "/cf5/anseroid",
+        ] {
+            assert!(
+                host.contains(&format!("ROS node started node={node} ")),
+                "{node} is its own ROS node in the composed process"
+            );
+        }
+        assert_eq!(
+            host.matches("ROS node started").count(),
+            7,
+            "seven nodes, no more (one participant, not one per node)"
+        );
+        let bag = bag::BagReader::open(&out.join("bag")).unwrap();
+        for d in DRONES {
+            for t in ["wake", "cmd_vel", "controller_status", "cmd_full_state"] {
+                assert!(
+                    bag.topic_message_count(&format!("/{d}/{t}")).unwrap_or(0) > 500,
+                    "/{d}/{t} recorded"
+                );
+            }
+        }
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
+                .unwrap();
+        if summary["final_shape"] == "V" {
+            return;
+        }
+        seen.push(summary["final_shape"].clone());
+    }
+    panic!("no V in two composed flights: {seen:?}");
 }

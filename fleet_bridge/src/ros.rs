@@ -743,7 +743,9 @@ impl LoopIo for BridgeIo {
     }
 
     fn ready(&mut self, drones: usize, connected: usize) {
-        println!("READY fleet_bridge drones={drones} connected={connected}");
+        node_kit::ready::announce(&format!(
+            "READY fleet_bridge drones={drones} connected={connected}"
+        ));
     }
 
     fn transport_alive(&self) -> bool {

@@ -1,10 +1,13 @@
 //! Latency and CPU benchmark of the ROS 2 graph (not a timed test).
 //!
-//! `cargo run --release --bin bench_latency -- [--drones 11] [--seconds 20] [--domain-id N]`
+//! `cargo run --release --bin bench_latency -- [--drones 11 | --fleet FILE] [--seconds 20]
+//! [--processes per_node|per_host|per_host_with_bridge] [--domain-id N]`
 //!
 //! Builds an N-drone fleet file from config/fleet_testbed5.yaml (drones 0.5 m apart in y, at
-//! 100 Hz), starts mock_fleet, wake_sim, N anseroid controllers and fleet_bridge as
-//! `anseroids node ...` children, and listens in-process (event-driven, RustDDS receive
+//! 100 Hz), or takes `--fleet`, starts mock_fleet, wake_sim, N anseroid controllers and
+//! fleet_bridge as `anseroids node ...` children (composed as `--processes` says: the wake node
+//! and the controllers in one `anseroids node composed` process, with or without the bridge),
+//! and listens in-process (event-driven, RustDDS receive
 //! stamps) to every `/<id>/pose`, `/<id>/cmd_vel` and `/<id>/controller_status` for
 //! `--seconds` of formation flight. Reports (wall clock, one host):
 //! - pose stamped → cmd_vel received here: for each `/<id>/cmd_vel`, its receive time minus
@@ -25,6 +28,7 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 use anseroids::launch::procs;
 use anyhow::Context as _;
 use clap::Parser;
+use fleet::fleet_file::Processes;
 use msg::anseroids_msgs::msg::ControllerStatus;
 use msg::geometry_msgs::msg::{PoseStamped, Twist};
 use ros_io::{qos, Waiter};
@@ -42,6 +46,12 @@ struct Args {
     /// Formation flight measured, s.
     #[arg(long, default_value_t = 20.0)]
     seconds: f64,
+    /// A fleet file to fly instead of the generated one (e.g. config/fleet_31.yaml).
+    #[arg(long, conflicts_with = "drones")]
+    fleet: Option<PathBuf>,
+    /// How the nodes are grouped into processes.
+    #[arg(long, default_value = "per_node", value_parser = |s: &str| s.parse::<Processes>())]
+    processes: Processes,
     /// ROS domain of the run (default: 150 + pid mod 50, so parallel runs do not cross-talk).
     #[arg(long, value_parser = clap::value_parser!(u16).range(0..=232))]
     domain_id: Option<u16>,
@@ -128,7 +138,6 @@ fn stall_recoveries(dir: &std::path::Path) -> usize {
 
 fn main() -> anyhow::Result<()> {
     let args = Args::parse();
-    let n = usize::from(args.drones);
     let seconds = args.seconds;
     anyhow::ensure!(
         seconds.is_finite() && seconds > 0.0,
@@ -147,9 +156,18 @@ fn main() -> anyhow::Result<()> {
     let dir = std::env::temp_dir().join(format!("anseroids_bench_{}", std::process::id()));
     let logs = dir.join("logs");
     std::fs::create_dir_all(&logs)?;
-    let fleet = fleet_file(n, &dir)?;
+    let fleet = match &args.fleet {
+        Some(p) => p.clone(),
+        None => fleet_file(usize::from(args.drones), &dir)?,
+    };
     let f = fleet.display().to_string();
-    let ids: Vec<String> = (1..=n).map(|k| format!("cf{k}")).collect();
+    let ids: Vec<String> = fleet::FleetFile::load(&fleet)
+        .map_err(|e| anyhow::anyhow!("{e}"))?
+        .drones()
+        .iter()
+        .map(|d| d.name.clone())
+        .collect();
+    let n = ids.len();
     std::env::set_var("ROS_DOMAIN_ID", domain.to_string());
     // The listener's endpoints go through RosNode::build (the RustDDS discovery-deadlock
     // guard); a stalled listener fails the run before any child is started.
@@ -204,36 +222,80 @@ fn main() -> anyhow::Result<()> {
         domain,
         &logs,
     )?];
-    children.push(procs::spawn(
-        &exe,
-        "wake_sim",
-        "wake-sim",
-        &common("wake_sim"),
-        domain,
-        &logs,
-    )?);
-    for id in &ids {
-        let mut a = common(id);
-        a.extend(["--id".into(), id.clone()]);
+    let bridge_duration = (seconds + 60.0).to_string();
+    let composed = |bridge: bool| {
+        let mut a = vec![
+            "--fleet".to_string(),
+            f.clone(),
+            "--wake".into(),
+            "--controllers".into(),
+            ids.join(","),
+        ];
+        if bridge {
+            a.extend([
+                "--bridge".into(),
+                "--duration".into(),
+                bridge_duration.clone(),
+            ]);
+        }
+        a
+    };
+    match args.processes {
+        Processes::PerNode => {
+            children.push(procs::spawn(
+                &exe,
+                "wake_sim",
+                "wake-sim",
+                &common("wake_sim"),
+                domain,
+                &logs,
+            )?);
+            for id in &ids {
+                let mut a = common(id);
+                a.extend(["--id".into(), id.clone()]);
+                children.push(procs::spawn(
+                    &exe,
+                    &format!("{id}/anseroid"),
+                    "anseroid",
+                    &a,
+                    domain,
+                    &logs,
+                )?);
+            }
+        }
+        Processes::PerHost => {
+            children.push(procs::spawn(
+                &exe,
+                "host",
+                "composed",
+                &composed(false),
+                domain,
+                &logs,
+            )?);
+        }
+        Processes::PerHostWithBridge => {}
+    }
+    if args.processes == Processes::PerHostWithBridge {
         children.push(procs::spawn(
             &exe,
-            &format!("{id}/anseroid"),
-            "anseroid",
+            "host",
+            "composed",
+            &composed(true),
+            domain,
+            &logs,
+        )?);
+    } else {
+        let mut a = common("fleet_bridge");
+        a.extend(["--duration".into(), bridge_duration.clone()]);
+        children.push(procs::spawn(
+            &exe,
+            "fleet_bridge",
+            "fleet-bridge",
             &a,
             domain,
             &logs,
         )?);
     }
-    let mut a = common("fleet_bridge");
-    a.extend(["--duration".into(), (seconds + 60.0).to_string()]);
-    children.push(procs::spawn(
-        &exe,
-        "fleet_bridge",
-        "fleet-bridge",
-        &a,
-        domain,
-        &logs,
-    )?);
     eprintln!(
         "bench: {n} drones, domain {domain}, {} children; logs {}",
         children.len(),
@@ -349,7 +411,8 @@ fn main() -> anyhow::Result<()> {
         );
     };
     println!(
-        "drones {n} at 100 Hz ({seconds} s measured after {} s warm-up)",
+        "drones {n} at 100 Hz, processes {} ({seconds} s measured after {} s warm-up)",
+        args.processes.as_str(),
         warmup.as_secs()
     );
     if stalls > 0 {
@@ -394,15 +457,31 @@ fn main() -> anyhow::Result<()> {
     let (wake, _) = cpu(&|n| n == "wake_sim");
     let (ctrl, nc) = cpu(&|n| n.ends_with("/anseroid"));
     let (brg, _) = cpu(&|n| n == "fleet_bridge");
+    let (host, nh) = cpu(&|n| n == "host");
     let (all, np) = cpu(&|_| true);
     let listener = 100.0 * (me1 - me0) / wall;
-    println!(
-        "CPU, % of one core over {wall:.1} s: mock_fleet {mock:.1}, wake_sim {wake:.1}, \
-         {nc} controllers {ctrl:.1} ({:.1} each), fleet_bridge {brg:.1}; \
-         controllers + wake {:.1} (target < 100); graph total {all:.1} ({np} processes); \
-         this listener {listener:.1}",
-        ctrl / nc.max(1) as f64,
-        ctrl + wake
-    );
+    if nh > 0 {
+        println!(
+            "CPU, % of one core over {wall:.1} s: mock_fleet {mock:.1}, composed host {host:.1} \
+             (wake + {n} controllers{}), fleet_bridge {brg:.1}; graph total {all:.1} \
+             ({np} processes); graph without the mock fleet {:.1}; this listener {listener:.1}",
+            if args.processes == Processes::PerHostWithBridge {
+                " + bridge"
+            } else {
+                ""
+            },
+            all - mock
+        );
+    } else {
+        println!(
+            "CPU, % of one core over {wall:.1} s: mock_fleet {mock:.1}, wake_sim {wake:.1}, \
+             {nc} controllers {ctrl:.1} ({:.1} each), fleet_bridge {brg:.1}; \
+             controllers + wake {:.1} (target < 100); graph total {all:.1} ({np} processes); \
+             graph without the mock fleet {:.1}; this listener {listener:.1}",
+            ctrl / nc.max(1) as f64,
+            ctrl + wake,
+            all - mock
+        );
+    }
     Ok(())
 }

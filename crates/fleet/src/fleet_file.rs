@@ -92,6 +92,60 @@ pub struct FleetSection {
     /// Below this measured pose rate per drone the bridge refuses the formation, Hz.
     #[serde(default = "default_pose_rate_min")]
     pub pose_rate_min_hz: f64,
+    /// How `anseroids launch` groups this host's nodes into processes.
+    #[serde(default)]
+    pub processes: Processes,
+}
+
+/// `fleet.processes`: how `anseroids launch` groups this host's nodes into processes. Node
+/// names, topics, bags and summaries are the same in every mode; the recorder and the mock
+/// fleet always run on their own.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Processes {
+    /// One process per node: a crashed controller grounds only its own drone.
+    #[default]
+    PerNode,
+    /// The wake node and every controller of the host in one process on one DDS participant
+    /// (ROS 2 composition); the bridge keeps its own, so its watchdog still hovers and lands
+    /// the drones if that process dies.
+    PerHost,
+    /// The bridge too: the fewest hops, but a dead process leaves the drones to the
+    /// crazyswarm2 server's and the firmware's own setpoint timeouts.
+    PerHostWithBridge,
+}
+
+impl Processes {
+    /// As the fleet file spells it.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Processes::PerNode => "per_node",
+            Processes::PerHost => "per_host",
+            Processes::PerHostWithBridge => "per_host_with_bridge",
+        }
+    }
+
+    pub const ALL: [Processes; 3] = [
+        Processes::PerNode,
+        Processes::PerHost,
+        Processes::PerHostWithBridge,
+    ];
+}
+
+impl std::str::FromStr for Processes {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        Self::ALL
+            .into_iter()
+            .find(|p| p.as_str() == s)
+            .ok_or_else(|| {
+                let all: Vec<&str> = Self::ALL.iter().map(|p| p.as_str()).collect();
+                format!(
+                    "unknown process grouping {s:?}: expected one of {}",
+                    all.join(", ")
+                )
+            })
+    }
 }
 
 fn default_pose_frame_id() -> String {

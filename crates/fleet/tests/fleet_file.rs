@@ -242,6 +242,11 @@ const INVALID: &[(&str, &str, &str)] = &[
         "0.200 m from cf2 (horizontal x/y distance), closer than lab.separation_m = 0.3 m",
     ),
     (
+        "processes_unknown.yaml",
+        "fleet.processes",
+        "per_host_with_bridge",
+    ),
+    (
         "height_above_geofence.yaml",
         "lab.flight_height_m",
         "2 m is not inside the arena's z range (0, 1.5) m",
@@ -348,4 +353,37 @@ fn the_pose_source_defaults_to_per_drone_in_world_and_mocap_reads_with_its_bound
     assert!(field("  pose_rate_warn_hz: 10").starts_with("fleet.pose_rate_warn_hz"));
     let ok = with("  pose_source: per_drone\n  pose_frame_id: mocap\n  pose_rate_min_hz: 8\n  pose_rate_warn_hz: 9");
     assert!(ok.is_ok_and(|f| f.fleet.pose_frame_id == "mocap" && f.fleet.pose_rate_min_hz == 8.0));
+}
+
+#[test]
+fn processes_default_to_one_per_node_and_fleet_31_is_a_line_of_31_in_its_hall() {
+    use fleet::fleet_file::Processes;
+    let f = FleetFile::load(&repo("config/fleet_31.yaml")).expect("valid");
+    assert_eq!(f.fleet.processes, Processes::PerNode);
+    let drones = f.drones();
+    assert_eq!(drones.len(), 31);
+    let mut ys: Vec<f64> = drones.iter().map(|d| d.initial_position[1]).collect();
+    ys.sort_by(f64::total_cmp);
+    assert!(
+        ys.windows(2).all(|w| (w[1] - w[0] - 0.5).abs() < 1e-9),
+        "0.5 m apart: {ys:?}"
+    );
+    let arena = f.lab.arena.expect("an arena");
+    assert!(
+        arena.min[1] < ys[0] - 1.0 && arena.max[1] > ys[30] + 1.0,
+        "the line fits across"
+    );
+    let text = std::fs::read_to_string(repo("config/fleet_testbed5.yaml")).unwrap();
+    for p in Processes::ALL {
+        let with = text.replace(
+            "  pose_timeout_s: 0.5",
+            &format!("  pose_timeout_s: 0.5\n  processes: {}", p.as_str()),
+        );
+        let f = FleetFile::from_yaml(&with, Path::new("f.yaml")).expect("valid");
+        assert_eq!(f.fleet.processes, p);
+        assert_eq!(p.as_str().parse::<Processes>(), Ok(p));
+    }
+    assert!("per_drone"
+        .parse::<Processes>()
+        .is_err_and(|e| e.contains("per_host")));
 }

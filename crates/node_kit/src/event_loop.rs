@@ -112,7 +112,7 @@ where
     W: FnMut(Instant) -> Result<Vec<usize>, N::Error>,
 {
     let start = clock.mono();
-    println!("{}", cfg.ready_line);
+    crate::ready::announce(&cfg.ready_line);
     let mut woken = Woken::All;
     let mut last_full = start;
     let mut last_report = start;

@@ -8,6 +8,7 @@
 //! - [`event_loop`]: the one loop every node runs ([`event_loop::NodeLoop`] callbacks);
 //! - [`clock`]: [`clock::WallTime`], [`clock::MonoTime`], [`clock::Clock`] with a mock;
 //! - [`stop`], [`logging`]: process-wide signal handling and `tracing` set-up;
+//! - [`ready`]: the `READY` line (counted, not printed, in a composed process);
 //! - [`startup`]: the start-up watchdog (a stalled middleware start-up ends the process).
 
 pub mod clock;
@@ -16,6 +17,7 @@ pub mod fleet_view;
 pub mod latency;
 pub mod logging;
 pub mod pacing;
+pub mod ready;
 pub mod startup;
 pub mod stop;
 

@@ -42,13 +42,24 @@ impl RosNode {
     /// Whether another participant has announced a subscriber (DDS reader) on the ROS topic
     /// `topic` (e.g. `/cf1/cmd_velocity_world`), from the same discovery database.
     pub fn has_remote_reader(&self, topic: &str) -> bool {
+        self.remote_reader_on(&format!("rt{topic}"))
+    }
+
+    /// Whether another participant has announced a reader on DDS topic `dds_topic`.
+    pub(crate) fn remote_reader_on(&self, dds_topic: &str) -> bool {
         use ros2_client::dds::rustdds::RTPSEntity as _;
         let dp = self.context.domain_participant();
         let own = dp.guid().prefix;
-        let dds_topic = format!("rt{topic}");
         dp.discovered_readers().into_iter().any(|r| {
             r.reader_proxy.remote_reader_guid.prefix != own
                 && r.subscription_topic_data.topic_name == dds_topic
         })
+    }
+
+    /// Whether another participant has announced a writer on DDS topic `dds_topic`.
+    pub(crate) fn remote_writer_on(&self, dds_topic: &str) -> bool {
+        self.discovered_writers()
+            .iter()
+            .any(|w| w.topic_name == dds_topic)
     }
 }

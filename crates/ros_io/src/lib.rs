@@ -1,7 +1,8 @@
 //! Thin typed layer over `ros2-client` 0.12 (RustDDS) for the anseroids nodes.
 //!
-//! This is the only crate that touches `ros2-client` (it is not re-exported), and each
-//! process's [`RosNode`] owns its only DDS participant.
+//! This is the only crate that touches `ros2-client` (it is not re-exported). A process has
+//! one DDS participant: its one [`RosNode`]'s, or, composed ([`share_one_participant`]), the
+//! one all its nodes share.
 //! It adds what ros2-client leaves to the caller:
 //! - `ROS_DOMAIN_ID` handling ([`domain_id_from_env`]; ros2-client itself always uses 0),
 //! - a background thread running the node's discovery spinner (without it rclpy never sees
@@ -48,7 +49,7 @@ pub mod waiter;
 pub use domain::{domain_id_from_env, parse_domain_id, MAX_DOMAIN_ID};
 pub use error::{exit_transport_dead, RosError, EXIT_STARTUP_STALLED, EXIT_TRANSPORT_DEAD};
 pub use graph::DiscoveredWriter;
-pub use node::{build_node, RosNode, StallGuard};
+pub use node::{build_node, composed, share_one_participant, RosNode, StallGuard};
 pub use pose_inputs::{pose_topic_id, PoseArrival, PoseInputs, POSE_WAIT_KEY};
 pub use pubsub::{Publisher, Received, Subscription, Wire, MAX_DRAIN};
 pub use service::{RequestId, ServiceClient, ServiceServer, ServiceStyle};

@@ -1,8 +1,9 @@
-//! [`RosNode`]: one DDS participant and ROS node per process with its discovery spinner, and
+//! [`RosNode`]: a ROS node with its discovery spinner on the process's DDS participant (its
+//! own, or one shared by every node of a composed process: [`share_one_participant`]), and
 //! [`RosNode::build`], the guarded start-up that survives the RustDDS discovery deadlock.
 
-use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
@@ -30,6 +31,80 @@ where
             std::process::exit(EXIT_STARTUP_STALLED);
         }
         built => built,
+    }
+}
+
+/// Set by [`share_one_participant`]: every node of this process joins one DDS participant.
+static COMPOSED: AtomicBool = AtomicBool::new(false);
+/// The participant the nodes of a composed process share, created by the first of them.
+static SHARED: Mutex<Option<SharedParticipant>> = Mutex::new(None);
+/// Held while a node of a composed process creates its participant share and endpoints:
+/// endpoint creation on two threads at once is one way into the RustDDS discovery deadlock
+/// (see [`RosNode::build`]).
+static BUILD: Mutex<()> = Mutex::new(());
+
+struct SharedParticipant {
+    domain_id: u16,
+    context: ros2_client::Context,
+    dds_tids: Vec<u32>,
+}
+
+/// ROS 2 composition: from now on every [`RosNode`] of this process is a node of one DDS
+/// participant (as every node of an rclcpp component container shares its context) instead
+/// of bringing its own. Call it before the first node is created. Each node keeps its own
+/// name, topics, parameters and spinner; their endpoints are created one node at a time, and a
+/// start-up stall then ends the whole process with [`EXIT_STARTUP_STALLED`] (a fresh
+/// participant for one node would leave the others on the stalled one).
+pub fn share_one_participant() {
+    COMPOSED.store(true, Ordering::SeqCst);
+}
+
+/// True once [`share_one_participant`] was called.
+pub fn composed() -> bool {
+    COMPOSED.load(Ordering::SeqCst)
+}
+
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    // a node thread that panicked while holding it left nothing half-done that matters here
+    m.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+/// A fresh DDS participant on `domain_id` and the RustDDS threads it started.
+fn new_participant(domain_id: u16) -> Result<(ros2_client::Context, Vec<u32>), RosError> {
+    let before = dds_threads();
+    let context =
+        ros2_client::Context::with_options(ros2_client::ContextOptions::new().domain_id(domain_id))
+            .map_err(|e| {
+                create_err(format!("DDS participant on domain {domain_id}"))(e.to_string())
+            })?;
+    let dds_tids: Vec<u32> = dds_threads().difference(&before).copied().collect();
+    Ok((context, dds_tids))
+}
+
+/// This process's participant on `domain_id`: the shared one in a composed process (created
+/// by its first node), else a fresh one.
+fn participant(domain_id: u16) -> Result<(ros2_client::Context, Vec<u32>), RosError> {
+    if !composed() {
+        return new_participant(domain_id);
+    }
+    let mut shared = lock(&SHARED);
+    match shared.as_ref() {
+        Some(p) if p.domain_id == domain_id => Ok((p.context.clone(), p.dds_tids.clone())),
+        Some(p) => Err(
+            create_err(format!("DDS participant on domain {domain_id}"))(format!(
+                "this composed process shares one participant, on domain {}",
+                p.domain_id
+            )),
+        ),
+        None => {
+            let (context, dds_tids) = new_participant(domain_id)?;
+            *shared = Some(SharedParticipant {
+                domain_id,
+                context: context.clone(),
+                dds_tids: dds_tids.clone(),
+            });
+            Ok((context, dds_tids))
+        }
     }
 }
 
@@ -123,13 +198,8 @@ impl RosNode {
         }
         let step = || progress.fetch_add(1, Ordering::SeqCst);
         let fq = node_name.fully_qualified_name();
-        let before = dds_threads();
-        let context = ros2_client::Context::with_options(
-            ros2_client::ContextOptions::new().domain_id(domain_id),
-        )
-        .map_err(|e| create_err(format!("DDS participant on domain {domain_id}"))(e.to_string()))?;
+        let (context, dds_tids) = participant(domain_id)?;
         step();
-        let dds_tids: Vec<u32> = dds_threads().difference(&before).copied().collect();
         let mut node = context
             .new_node(node_name, NodeOptions::new())
             .map_err(|e| create_err(format!("node {fq}"))(e.to_string()))?;
@@ -229,16 +299,23 @@ impl RosNode {
         let node_name = node_name(namespace, name)?;
         let fq = node_name.fully_qualified_name();
         let setup = Arc::new(setup);
-        let attempts = guard.attempts.max(1);
+        // the shared participant of a composed process cannot be swapped for one node
+        let attempts = if composed() { 1 } else { guard.attempts.max(1) };
         for attempt in 1..=attempts {
             let progress = Arc::new(AtomicU64::new(0));
+            // Waiting for another node of a composed process to finish its endpoints is not a
+            // stall: the clock starts when this node's turn comes.
+            let turn = Arc::new(AtomicBool::new(false));
             let (tx, rx) = std::sync::mpsc::channel();
             let (setup, nn, p) = (Arc::clone(&setup), node_name.clone(), Arc::clone(&progress));
+            let my_turn = Arc::clone(&turn);
             let span = tracing::Span::current();
             std::thread::Builder::new()
                 .name("ros-setup".into())
                 .spawn(move || {
                     let _span = span.enter();
+                    let _one_at_a_time = composed().then(|| lock(&BUILD));
+                    my_turn.store(true, Ordering::SeqCst);
                     let built = RosNode::start(domain_id, nn, p).and_then(|mut node| {
                         let t = setup(&mut node)?;
                         Ok((node, t))
@@ -259,7 +336,7 @@ impl RosNode {
                     Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {}
                 }
                 let now = progress.load(Ordering::SeqCst);
-                if now != seen {
+                if now != seen || !turn.load(Ordering::SeqCst) {
                     (seen, since) = (now, Instant::now());
                 } else if since.elapsed() >= guard.stall {
                     tracing::warn!(

@@ -111,10 +111,33 @@ impl RosNode {
         client: &ServiceClient<S>,
         timeout: Duration,
     ) -> Result<(), RosError> {
-        retry_until(timeout, |slice| {
-            block_on_timeout(client.inner.wait_for_service(&self.node), slice)
-        })
-        .ok_or_else(|| RosError::Timeout(timeout, format!("service {}", client.service)))
+        // (absolute names only: a relative one would need the node's namespace resolved)
+        let found = if crate::composed() && client.service.starts_with('/') {
+            // ros2-client's wait follows the match events its node's spinner takes from the
+            // participant; the spinners of a composed process's nodes split those events
+            // between them, so each sees only some matches. The discovery database holds all.
+            let (request, reply) = (
+                format!("rq{}Request", client.service),
+                format!("rr{}Reply", client.service),
+            );
+            retry_until(timeout, |slice| {
+                let end = Instant::now() + slice;
+                loop {
+                    if self.remote_reader_on(&request) && self.remote_writer_on(&reply) {
+                        return Some(());
+                    }
+                    if Instant::now() >= end {
+                        return None;
+                    }
+                    std::thread::sleep(Duration::from_millis(10));
+                }
+            })
+        } else {
+            retry_until(timeout, |slice| {
+                block_on_timeout(client.inner.wait_for_service(&self.node), slice)
+            })
+        };
+        found.ok_or_else(|| RosError::Timeout(timeout, format!("service {}", client.service)))
     }
 }
 

@@ -1,0 +1,114 @@
+# Thirty-one Crazyflies 0.5 m apart in a line abreast (15 m wide), flown by the ROS 2 node
+# graph with testbed5's controller settings (config/fleet_testbed5.yaml explains them). The
+# scale benchmark's largest fleet (README, Benchmarks: `bench_latency --fleet
+# config/fleet_31.yaml`); `anseroids launch config/fleet_31.yaml --processes per_host` flies
+# it composed. Three radios, as a lab splits a fleet this size (about 10-15 drones a radio).
+# The arena is a 12 m x 20 m hall: the line itself needs 15 m across, and a 31-drone V about
+# 7 m deep behind its leader; the model frame moves with the flock (lab.frame), so the V
+# stays near the hall's centre.
+fleet:
+  name: fleet31
+  backend: mock
+  rate_hz: 100
+  pose_timeout_s: 0.5
+params:
+  b: 0.2
+  gamma: 124.0
+  omega_core: 6768.0
+  mu: 0.4
+  sigma: 0.26
+  kappa: 0.0
+  c1: 160000.0
+  c2: 5000.0
+  lift: 1870.0
+  upwash_gain: 0.01
+  v_min: 0.01
+  v_max: 2.0
+  omega_max: 1.0
+  accel_max: 3.0
+controller:
+  epsilon: 0.2
+  theta_g: 0.0
+  rho: -10.0
+  solver: clarabel
+  neighbour_speed: measured
+  horizon_s: 1.0
+  seat_target: 0.9
+lab:
+  flight_height_m: 0.5
+  takeoff_s: 2.0
+  separation_m: 0.3   # the bridge keeps drones this far apart (centre to centre; 0 = off)
+  # A 12 m x 20 m x 2 m hall: the bridge's geofence (drones are held at its edge, and land
+  # if they get more than margin_m outside).
+  arena:
+    min: [-6.0, -10.0, 0.0]
+    max: [6.0, 10.0, 2.0]
+  # The model plane slides along theta_g at the flock's own speed (the treadmill): the flock
+  # flies its formation for as long as it likes and stays near the arena's centre. `fixed`
+  # flies it straight through the lab instead.
+  frame: moving
+  # Full-state setpoints (cmd_full_state): every firmware controller tracks them, so do
+  # crazyswarm2 before 1.0.4 and its sim backend; `velocity_world` needs PID and >= 1.0.4.
+  setpoint: full_state
+mock:
+  tau_s: 0.2
+  pose_rate_hz: 100
+  noise_m: 0.0
+  latency_s: 0.0
+  drop_rate: 0.0
+  seed: 1
+# crazyswarm2's crazyflies.yaml (fileversion 3, as crazyswarm2 1.0.5 reads it; a lab can point
+# `crazyflies:` at its own file instead, see config/crazyflies_lab.yaml)
+fileversion: 3
+robots:
+  cf1: {enabled: true, uri: "radio://0/80/2M/E7E7E7E701", initial_position: [-0.015, -7.5, 0.0], type: cf21}
+  cf2: {enabled: true, uri: "radio://0/80/2M/E7E7E7E702", initial_position: [-0.012, -7.0, 0.0], type: cf21}
+  cf3: {enabled: true, uri: "radio://0/80/2M/E7E7E7E703", initial_position: [-0.003, -6.5, 0.0], type: cf21}
+  cf4: {enabled: true, uri: "radio://0/80/2M/E7E7E7E704", initial_position: [0.006, -6.0, 0.0], type: cf21}
+  cf5: {enabled: true, uri: "radio://0/80/2M/E7E7E7E705", initial_position: [-0.011, -5.5, 0.0], type: cf21}
+  cf6: {enabled: true, uri: "radio://0/80/2M/E7E7E7E706", initial_position: [-0.012, -5.0, 0.0], type: cf21}
+  cf7: {enabled: true, uri: "radio://0/80/2M/E7E7E7E707", initial_position: [-0.008, -4.5, 0.0], type: cf21}
+  cf8: {enabled: true, uri: "radio://0/80/2M/E7E7E7E708", initial_position: [0.008, -4.0, 0.0], type: cf21}
+  cf9: {enabled: true, uri: "radio://0/80/2M/E7E7E7E709", initial_position: [-0.011, -3.5, 0.0], type: cf21}
+  cf10: {enabled: true, uri: "radio://0/80/2M/E7E7E7E70A", initial_position: [0.007, -3.0, 0.0], type: cf21}
+  cf11: {enabled: true, uri: "radio://0/80/2M/E7E7E7E70B", initial_position: [0.005, -2.5, 0.0], type: cf21}
+  cf12: {enabled: true, uri: "radio://1/90/2M/E7E7E7E70C", initial_position: [-0.011, -2.0, 0.0], type: cf21}
+  cf13: {enabled: true, uri: "radio://1/90/2M/E7E7E7E70D", initial_position: [0.001, -1.5, 0.0], type: cf21}
+  cf14: {enabled: true, uri: "radio://1/90/2M/E7E7E7E70E", initial_position: [-0.002, -1.0, 0.0], type: cf21}
+  cf15: {enabled: true, uri: "radio://1/90/2M/E7E7E7E70F", initial_position: [-0.003, -0.5, 0.0], type: cf21}
+  cf16: {enabled: true, uri: "radio://1/90/2M/E7E7E7E710", initial_position: [0.015, 0.0, 0.0], type: cf21}
+  cf17: {enabled: true, uri: "radio://1/90/2M/E7E7E7E711", initial_position: [-0.012, 0.5, 0.0], type: cf21}
+  cf18: {enabled: true, uri: "radio://1/90/2M/E7E7E7E712", initial_position: [-0.014, 1.0, 0.0], type: cf21}
+  cf19: {enabled: true, uri: "radio://1/90/2M/E7E7E7E713", initial_position: [0.013, 1.5, 0.0], type: cf21}
+  cf20: {enabled: true, uri: "radio://1/90/2M/E7E7E7E714", initial_position: [-0.003, 2.0, 0.0], type: cf21}
+  cf21: {enabled: true, uri: "radio://1/90/2M/E7E7E7E715", initial_position: [-0.009, 2.5, 0.0], type: cf21}
+  cf22: {enabled: true, uri: "radio://1/90/2M/E7E7E7E716", initial_position: [-0.005, 3.0, 0.0], type: cf21}
+  cf23: {enabled: true, uri: "radio://2/100/2M/E7E7E7E717", initial_position: [-0.004, 3.5, 0.0], type: cf21}
+  cf24: {enabled: true, uri: "radio://2/100/2M/E7E7E7E718", initial_position: [0.014, 4.0, 0.0], type: cf21}
+  cf25: {enabled: true, uri: "radio://2/100/2M/E7E7E7E719", initial_position: [-0.009, 4.5, 0.0], type: cf21}
+  cf26: {enabled: true, uri: "radio://2/100/2M/E7E7E7E71A", initial_position: [-0.008, 5.0, 0.0], type: cf21}
+  cf27: {enabled: true, uri: "radio://2/100/2M/E7E7E7E71B", initial_position: [0.003, 5.5, 0.0], type: cf21}
+  cf28: {enabled: true, uri: "radio://2/100/2M/E7E7E7E71C", initial_position: [0.001, 6.0, 0.0], type: cf21}
+  cf29: {enabled: true, uri: "radio://2/100/2M/E7E7E7E71D", initial_position: [0.014, 6.5, 0.0], type: cf21}
+  cf30: {enabled: true, uri: "radio://2/100/2M/E7E7E7E71E", initial_position: [0.01, 7.0, 0.0], type: cf21}
+  cf31: {enabled: true, uri: "radio://2/100/2M/E7E7E7E71F", initial_position: [-0.004, 7.5, 0.0], type: cf21}
+robot_types:
+  cf21:
+    motion_capture: {tracking: librigidbodytracker, marker: default_single_marker, dynamics: default}
+    big_quad: false
+    battery: {voltage_warning: 3.8, voltage_critical: 3.7}
+all:
+  # /<id>/pose is the on-board estimate, logged; the bridge flies by it (fastest log period 10 ms)
+  firmware_logging:
+    enabled: true
+    default_topics:
+      pose: {frequency: 100}  # Hz
+      status: {frequency: 2}  # Hz, battery voltage for the bridge's low-battery rule
+  firmware_params:
+    commander: {enHighLevel: 1}
+    stabilizer:
+      estimator: 2   # 1: complementary, 2: kalman
+      controller: 1  # 1: PID tracks every setpoint type; 2 Mellinger and 5 Lee full_state only
+    locSrv: {extPosStdDev: 1.0e-3, extQuatStdDev: 0.05}
+  reference_frame: world
+  broadcasts: {num_repeats: 15, delay_between_repeats_ms: 1}
