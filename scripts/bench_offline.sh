@@ -10,7 +10,7 @@
 #   scripts/bench_offline.sh [--config config/flock11.yaml] [--runs 5] [--scipy CMD|none]
 #                            [--no-build] [--no-step]
 #
-# The SciPy hook: CMD is run as `CMD CONFIG` and must print a line `us_per_agent_step=<µs>`
+# The SciPy hook: CMD is run as `CMD CONFIG --duration 5` and must print a line `us_per_agent_step=<µs>`
 # (its median over the agent-steps it solved). Default CMD: `python3
 # scripts/paper/scipy_problem1.py` if that file exists (with .venv-ros's python if present).
 # Times are wall clock on a shared machine: the load average is printed before and after;
@@ -90,7 +90,8 @@ if [[ $scipy == auto ]]; then
 fi
 if [[ $scipy != none ]]; then
   echo "== SciPy baseline: $scipy $config"
-  line=$($scipy "$config" | tee /dev/stderr | grep -E '^us_per_agent_step=' | tail -1 || true)
+  # 5 s of the scenario: at ~1.5 ms per agent-step its whole run would take minutes
+  line=$($scipy "$config" --duration 5 | tee /dev/stderr | grep -E '^us_per_agent_step=' | tail -1 || true)
   if [[ -z $line ]]; then
     echo "the SciPy command printed no us_per_agent_step= line" >&2
     exit 1

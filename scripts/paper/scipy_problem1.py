@@ -427,6 +427,8 @@ def main(argv=None) -> int:
     print(f"agent-steps: {n}; solve time per agent-step (Problem 1 + check + Problem 2, no I/O): "
           f"mean {sum(times) / n:.6f} s, median {times[n // 2]:.6f} s, "
           f"p99 {times[min(n - 1, int(0.99 * n))]:.6f} s, max {times[-1]:.6f} s")
+    # the line scripts/bench_offline.sh reads (the mean, as ours is a whole run over its steps)
+    print(f"us_per_agent_step={1e6 * sum(times) / n:.3f}")
     return 0
 
 
