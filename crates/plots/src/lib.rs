@@ -8,6 +8,7 @@
 //! | [`plot_costs`] | Fig. 4 (cost of each agent over time, 0 = isolated flight) |
 //! | [`plot_tracks`] | Fig. 5 (tracks of N agents, black lines = flock shape at instants) |
 //! | [`plot_speeds`] | flock and per-agent speed over time |
+//! | [`plot_heatmap`] | parameter maps and per-agent tables (future-work studies) |
 //!
 //! Every `plot_*` function writes a PNG file; the matching `render_*`
 //! function returns the PNG bytes instead. Inputs are plain data types
@@ -24,6 +25,7 @@ mod draw;
 mod error;
 mod field;
 mod font;
+mod heatmap;
 mod series;
 mod span;
 mod style;
@@ -31,6 +33,7 @@ mod tracks;
 
 pub use error::PlotError;
 pub use field::{plot_field_map, render_field_map, FieldGrid, Marker};
+pub use heatmap::{plot_heatmap, render_heatmap, Heatmap};
 pub use series::{plot_costs, plot_speeds, render_costs, render_speeds, CostSeries, SpeedSeries};
 pub use span::{plot_span_profile, render_span_profile, SpanProfile};
 pub use style::{PlotStyle, PALETTE};

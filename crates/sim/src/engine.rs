@@ -86,6 +86,68 @@ pub struct Simulator<'s> {
     batch: Batch,
     outs: Vec<(usize, StepOutput)>,
     workers: Option<Workers>,
+    /// The others as the agents see them, when the scenario asks for noise or delay.
+    perception: Option<Perceived>,
+}
+
+/// Noisy, delayed poses of every agent as the others see them (scenario `perception`).
+struct Perceived {
+    /// Delay in whole steps.
+    delay_steps: usize,
+    /// Position noise per coordinate, m (standard deviation).
+    noise_m: f64,
+    rng: rand_chacha::ChaCha8Rng,
+    /// Each agent's last `delay_steps + 1` states while it is active, oldest first.
+    history: Vec<std::collections::VecDeque<AgentState>>,
+    /// Each agent's pose as broadcast this step.
+    seen: Vec<AgentState>,
+}
+
+impl Perceived {
+    /// Keeps the noise apart from the line's jitter, which the same seed drives.
+    const STREAM: u64 = 0x7065_7263_6570_7421;
+
+    fn new(p: &crate::scenario::Perception, dt: f64, seed: u64, n: usize) -> Self {
+        use rand::SeedableRng;
+        Self {
+            delay_steps: (p.delay_s / dt).round() as usize,
+            noise_m: p.position_noise_m,
+            rng: rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ Self::STREAM),
+            history: vec![std::collections::VecDeque::new(); n],
+            seen: Vec::with_capacity(n),
+        }
+    }
+
+    /// One standard normal draw (Box–Muller; two uniforms per draw keep the stream simple).
+    fn gauss(&mut self) -> f64 {
+        use rand::Rng;
+        let u1: f64 = 1.0 - self.rng.gen::<f64>(); // (0, 1]: ln is finite
+        let u2: f64 = self.rng.gen();
+        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    }
+
+    /// This step's broadcast poses, from the agents' states now (in agent order).
+    fn update(&mut self, agents: &[SimAgent]) {
+        self.seen.clear();
+        for (i, a) in agents.iter().enumerate() {
+            let h = &mut self.history[i];
+            if !a.active {
+                h.clear();
+                self.seen.push(a.state);
+                continue;
+            }
+            h.push_back(a.state);
+            while h.len() > self.delay_steps + 1 {
+                h.pop_front();
+            }
+            let mut s = h.front().copied().unwrap_or(a.state);
+            if self.noise_m > 0.0 {
+                let (dx, dy) = (self.gauss(), self.gauss());
+                s.pos += Vector2::new(dx, dy) * self.noise_m;
+            }
+            self.seen.push(s);
+        }
+    }
 }
 
 impl<'s> Simulator<'s> {
@@ -143,6 +205,14 @@ impl<'s> Simulator<'s> {
             batch: Batch::default(),
             outs: Vec::new(),
             workers: None,
+            perception: scenario.file.perception.map(|p| {
+                Perceived::new(
+                    &p,
+                    scenario.file.dt,
+                    scenario.file.seed,
+                    scenario.agents.len(),
+                )
+            }),
         }
     }
 
@@ -233,6 +303,10 @@ impl<'s> Simulator<'s> {
         let mut outs = std::mem::take(&mut self.outs);
         outs.clear();
         let res = self.plan_all(&mut outs);
+        let res = match (res, self.perception.is_some()) {
+            (Ok(_), true) => Ok(self.snap.true_min_sep2()),
+            (r, _) => r,
+        };
         if let Ok(min_sep2) = res {
             self.min_separation = self.min_separation.min(min_sep2.sqrt());
             self.apply(&outs);
@@ -248,6 +322,10 @@ impl<'s> Simulator<'s> {
     fn snapshot(&mut self, report_moment: bool) {
         // Workers drop their handle before replying, so this is the only one left and the
         // buffers are reused; a copy only if a worker died holding one.
+        if let Some(p) = self.perception.as_mut() {
+            p.update(&self.agents);
+        }
+        let seen = self.perception.as_ref().map(|p| &p.seen);
         let snap = Arc::make_mut(&mut self.snap);
         let speed_of = self.scenario.file.controller.neighbour_speed;
         snap.report_moment = report_moment;
@@ -261,16 +339,17 @@ impl<'s> Simulator<'s> {
         snap.packed.clear();
         snap.packed
             .extend(snap.active.iter().enumerate().map(|(k, &i)| {
-                let a = &self.agents[i];
+                // What the others see of agent i: its state, or its noisy, delayed pose.
+                let st = seen.map_or(&self.agents[i].state, |s| &s[i]);
                 let model = &self.scenario.agents[i].model;
                 let speed = match speed_of {
-                    NeighbourSpeed::Measured => a.state.v,
+                    NeighbourSpeed::Measured => st.v,
                     NeighbourSpeed::IsolatedOptimum => model.v_iso,
                 };
                 // Source::new's heading vector, without copying the wake into every source.
-                let (sn, cs) = a.state.theta.sin_cos();
+                let (sn, cs) = st.theta.sin_cos();
                 Packed {
-                    pos: a.state.pos,
+                    pos: st.pos,
                     dir: Vector2::new(cs, sn),
                     speed,
                     k: k as u32,
@@ -378,7 +457,9 @@ impl Plan<'_> {
         let wakes = &self.wakes[..];
         for k in ks {
             let i = snap.active[k];
-            let me = snap.packed_pos(k);
+            // The receiver's own position is its true state (the packed one is what the
+            // others see of it); without perception the two are the same bits.
+            let me = snap.states[k].pos;
             let runs = if snap.use_grid {
                 snap.grid.runs_near(&me, &mut memo)
             } else {
@@ -623,9 +704,16 @@ struct Snapshot {
 }
 
 impl Snapshot {
-    fn packed_pos(&self, k: usize) -> Vector2<f64> {
-        let slot = if self.use_grid { self.grid.slot[k] } else { k };
-        self.packed[slot].pos
+    /// Smallest squared distance between two of the true states, m² (the planners measure
+    /// it to what they see, which noise and delay move).
+    fn true_min_sep2(&self) -> f64 {
+        let mut m = f64::INFINITY;
+        for (k, a) in self.states.iter().enumerate() {
+            for b in &self.states[k + 1..] {
+                m = m.min((a.pos - b.pos).norm_squared());
+            }
+        }
+        m
     }
 }
 

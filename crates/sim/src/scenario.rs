@@ -72,6 +72,27 @@ pub struct LeaveEvent {
     pub at_s: f64,
 }
 
+/// What an agent knows of the others (issue 16, disturbances): their broadcast poses, with
+/// seeded Gaussian position noise and a latency. Absent, the others are seen exactly and at
+/// once (every scenario before it). An agent's own state is always exact (onboard estimate).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Perception {
+    /// Standard deviation of the noise on each coordinate of a broadcast position, m; drawn
+    /// once per agent and step (every receiver sees the same noisy pose).
+    #[serde(default)]
+    pub position_noise_m: f64,
+    /// Age of the poses (and measured speeds) the others are seen at, s; rounded to whole
+    /// steps. An agent that joined less than this ago is seen at its first pose.
+    #[serde(default)]
+    pub delay_s: f64,
+}
+
+/// Largest position noise, m: beyond it the wake (span 2b ~ 0.4 m) is noise itself.
+pub const MAX_POSITION_NOISE_M: f64 = 10.0;
+/// Longest perception delay, s.
+pub const MAX_DELAY_S: f64 = 60.0;
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ScenarioFile {
@@ -92,6 +113,9 @@ pub struct ScenarioFile {
     /// Interval between trajectory rows, s; default 0.05.
     #[serde(default)]
     pub record_every_s: Option<f64>,
+    /// Noisy, delayed perception of the others; default exact.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub perception: Option<Perception>,
 }
 
 /// One agent as the simulator starts it.
@@ -198,6 +222,23 @@ impl Scenario {
                      (got duration_s = {duration} s, dt = {dt} s)"
                 ),
             ));
+        }
+        if let Some(p) = &file.perception {
+            let (noise, delay) = (p.position_noise_m, p.delay_s);
+            if !(noise.is_finite() && (0.0..=MAX_POSITION_NOISE_M).contains(&noise)) {
+                return Err(invalid(
+                    "perception.position_noise_m".into(),
+                    format!("must be finite, in 0..={MAX_POSITION_NOISE_M} m (got {noise} m)"),
+                ));
+            }
+            if !(delay.is_finite() && (0.0..=MAX_DELAY_S.min(duration)).contains(&delay)) {
+                return Err(invalid(
+                    "perception.delay_s".into(),
+                    format!(
+                        "must be finite, in 0..={MAX_DELAY_S} s and <= duration_s (got {delay} s)"
+                    ),
+                ));
+            }
         }
         let record_every_s = file.record_every_s.unwrap_or(0.05).max(file.dt);
         if !record_every_s.is_finite() {

@@ -3,6 +3,11 @@
 
 use std::path::PathBuf;
 
+pub mod common;
+pub mod disturbances;
+pub mod feasibility;
+pub mod heterogeneity;
+
 /// Where and how a study runs.
 #[derive(Debug, Clone)]
 pub struct StudyContext {
@@ -14,10 +19,23 @@ pub struct StudyContext {
     pub config_dir: PathBuf,
 }
 
+/// The studies by name, in report order.
+pub const NAMES: [&str; 3] = ["disturbances", "heterogeneity", "feasibility"];
+
+/// One study by name ([`NAMES`]); None for an unknown name.
+pub fn run_named(
+    ctx: &StudyContext,
+    name: &str,
+) -> Option<Result<crate::Section, crate::PaperError>> {
+    Some(match name {
+        "disturbances" => disturbances::run(ctx),
+        "heterogeneity" => heterogeneity::run(ctx),
+        "feasibility" => feasibility::run(ctx),
+        _ => return None,
+    })
+}
+
 /// Every study, in report order: one [`crate::Section`] each, figures written to `ctx.out`.
 pub fn run_all(ctx: &StudyContext) -> Result<Vec<crate::Section>, crate::PaperError> {
-    // Filled in by the studies' modules (disturbances, feasible parameters, heterogeneity,
-    // leader switching) as they land.
-    let _ = ctx;
-    Ok(Vec::new())
+    NAMES.iter().filter_map(|n| run_named(ctx, n)).collect()
 }
