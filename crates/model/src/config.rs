@@ -210,6 +210,10 @@ pub struct ControllerConfig {
     /// `linearised` (default) or `next_state`, the paper's exact next-state constraint.
     #[serde(default, skip_serializing_if = "ConstraintForm::is_linearised")]
     pub constraint: ConstraintForm,
+    /// Leader switching (default off): `{after_s, yield_speed, lead_below, seated_above,
+    /// max_yield_s}`, see [`crate::LeaderSwitch`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub leader_switch: Option<crate::LeaderSwitch>,
 }
 
 /// The paper's constant-speed assumption, read two ways.
@@ -233,6 +237,7 @@ impl From<ControllerConfig> for ControllerParams {
             solver: c.solver,
             horizon_s: c.horizon_s,
             constraint: c.constraint,
+            leader_switch: c.leader_switch,
         }
     }
 }

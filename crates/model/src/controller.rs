@@ -228,10 +228,17 @@ pub struct ControllerParams {
     /// Linearised (default) or the exact next-state constraint.
     #[serde(default, skip_serializing_if = "ConstraintForm::is_linearised")]
     pub constraint: ConstraintForm,
+    /// A leader that has flown at E ≈ 0 long enough drops back ([`LeaderSwitch`]); None
+    /// (default): never. Applied by the caller around the step (it needs a clock).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub leader_switch: Option<LeaderSwitch>,
 }
 
 impl ControllerParams {
     pub fn validate(&self) -> Result<(), ModelError> {
+        if let Some(ls) = &self.leader_switch {
+            ls.validate()?;
+        }
         if !(self.epsilon.is_finite() && self.epsilon > 0.0 && self.epsilon < PI) {
             return Err(ModelError::invalid(
                 "epsilon",
@@ -887,6 +894,8 @@ impl ClarabelData {
     }
 }
 
+mod leader_switch;
 mod next_state;
+pub use leader_switch::{LeaderSwitch, SwitchState, MAX_SWITCH_S};
 #[cfg(test)]
 mod tests;

@@ -137,3 +137,22 @@ fn theorem_two_equilibrium_ends_at_kappa_star_and_a_flat_wake_gives_no_v() {
     let long = [("params.sigma".to_string(), format!("{}", p.mu / 0.75))];
     assert_eq!(feasibility::formed_in(&c, &long, &[1, 2]).expect("runs"), 0);
 }
+
+#[test]
+fn a_leader_that_slows_to_yield_drags_its_followers_down_instead_of_handing_over_the_front() {
+    use paper::studies::leader_switch;
+    let c = ctx("leader_switch");
+    let f = leader_switch::measure(&c, &[1], Some(120.0)).expect("study runs");
+    let (off, on) = (&f[0], &f[1]);
+    assert!(!off.switching && on.switching);
+    // The isolated v* is 0.42 m/s: without the rule the flock flies it, with the rule the
+    // leader's yields (0.8 v*₀) hold the whole flock back.
+    assert!((off.mean_speed - 0.42).abs() < 0.01, "{}", off.mean_speed);
+    assert!(on.mean_speed < 0.41, "{}", on.mean_speed);
+    // The same agent stays in front, and the energy of the agents is no more even.
+    assert_eq!(on.front_changes, off.front_changes);
+    assert!(on.saving_spread_pp() > off.saving_spread_pp() - 2.0);
+    assert!(on.mean_saving_pct() < off.mean_saving_pct());
+    leader_switch::section(&c, &f).expect("section");
+    png(c.out.join(leader_switch::FIGURE));
+}

@@ -5,7 +5,7 @@ use crate::scenario::{NeighbourSpeed, Scenario};
 use model::{
     fields_at, integrate, step_with_fields, step_with_sources, to_local, AgentState,
     ConstraintForm, ControlError, ControllerParams, FieldSum, Fields, Mode, PairEffect, Source,
-    StepOutput, Upwash, Vector2, Wake, LANES,
+    StepOutput, SwitchState, Upwash, Vector2, Wake, LANES,
 };
 use std::sync::Arc;
 
@@ -69,6 +69,8 @@ pub struct SimAgent {
     /// The last controller step (None before the agent's first step).
     pub last: Option<StepOutput>,
     pub stats: CostStats,
+    /// Its leader-switch clock (`controller.leader_switch`; idle without one).
+    pub switch: SwitchState,
 }
 
 pub struct Simulator<'s> {
@@ -167,6 +169,7 @@ impl<'s> Simulator<'s> {
                 ever_active: false,
                 last: None,
                 stats: CostStats::default(),
+                switch: SwitchState::default(),
             })
             .collect();
         let reach = scenario
@@ -406,8 +409,17 @@ impl<'s> Simulator<'s> {
     fn apply(&mut self, outs: &[(usize, StepOutput)]) {
         let dt = self.scenario.file.dt;
         let in_window = self.t >= self.scenario.file.duration_s - SAVING_WINDOW_S - 1e-9;
-        for &(i, out) in outs {
+        let switch = self.plan.ctrl.leader_switch;
+        for &(i, planned) in outs {
             let a = &mut self.agents[i];
+            let mut out = planned;
+            // A leader's own clock may make it yield: the turn rate stays the controller's.
+            if let Some(ls) = &switch {
+                let model = &self.scenario.agents[i].model;
+                if ls.update(&mut a.switch, out.e, model.w_seat, dt) {
+                    out.command = ls.yield_command(model, &a.state, out.command, dt);
+                }
+            }
             if in_window {
                 let drag = &self.scenario.agents[i].model.params.drag;
                 let b = self.scenario.agents[i].model.b();

@@ -35,6 +35,7 @@ pub fn ctrl(solver: QpSolver) -> ControllerParams {
         horizon_s: None,
         seat_target: None,
         constraint: ConstraintForm::Linearised,
+        leader_switch: None,
     }
 }
 

@@ -41,6 +41,7 @@ fn ctrl(solver: QpSolver) -> ControllerParams {
         horizon_s: None,
         seat_target: None,
         constraint: ConstraintForm::Linearised,
+        leader_switch: None,
     }
 }
 

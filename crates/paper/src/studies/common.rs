@@ -190,6 +190,34 @@ pub fn figure_err(path: &Path, e: plots::PlotError) -> PaperError {
     }
 }
 
+/// A table of savings (%) as a heat map: one row per (label, saving per column), drawn top
+/// to bottom in the order given, each cell labelled with its value; the scale from 0 to the
+/// largest saving (at least 1 %).
+pub fn saving_map(
+    columns: Vec<String>,
+    rows: &[(String, Vec<f64>)],
+    x_label: &str,
+    y_label: &str,
+) -> plots::Heatmap {
+    // The heat map's rows run bottom to top.
+    let rows: Vec<&(String, Vec<f64>)> = rows.iter().rev().collect();
+    let values: Vec<f64> = rows.iter().flat_map(|r| r.1.clone()).collect();
+    let hi = values
+        .iter()
+        .copied()
+        .filter(|v| v.is_finite())
+        .fold(1.0, f64::max);
+    plots::Heatmap {
+        columns,
+        rows: rows.iter().map(|r| r.0.clone()).collect(),
+        cell_text: values.iter().map(|v| format!("{v:.1} %")).collect(),
+        values,
+        x_label: x_label.into(),
+        y_label: y_label.into(),
+        range: (0.0, hi),
+    }
+}
+
 /// Median of the finite values (None for none).
 pub fn median(xs: &[f64]) -> Option<f64> {
     let mut v: Vec<f64> = xs.iter().copied().filter(|x| x.is_finite()).collect();

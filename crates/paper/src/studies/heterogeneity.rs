@@ -182,28 +182,18 @@ pub fn measure(ctx: &StudyContext) -> Result<Heterogeneity, PaperError> {
 /// Writes the plot and returns the report section.
 pub fn section(ctx: &StudyContext, h: &Heterogeneity) -> Result<Section, PaperError> {
     let path = ctx.out.join(FIGURE);
-    let rows: Vec<&Flock> = h.flocks.iter().rev().collect();
-    let values: Vec<f64> = rows.iter().flat_map(|f| f.saving_pct.clone()).collect();
-    let hi = values
+    let rows: Vec<(String, Vec<f64>)> = h
+        .flocks
         .iter()
-        .copied()
-        .filter(|v| v.is_finite())
-        .fold(1.0, f64::max);
-    let map = plots::Heatmap {
-        columns: vec![
-            "front p0".into(),
-            "inner p1".into(),
-            "inner p2".into(),
-            "outer p3".into(),
-            "outer p4".into(),
-        ],
-        rows: rows.iter().map(|f| f.label()).collect(),
-        cell_text: values.iter().map(|v| format!("{v:.1} %")).collect(),
-        values,
-        x_label: "seat".into(),
-        y_label: "flock".into(),
-        range: (0.0, hi),
-    };
+        .map(|f| (f.label(), f.saving_pct.clone()))
+        .collect();
+    let columns = ["front p0", "inner p1", "inner p2", "outer p3", "outer p4"];
+    let map = super::common::saving_map(
+        columns.iter().map(|c| c.to_string()).collect(),
+        &rows,
+        "seat",
+        "flock",
+    );
     let style = plots::PlotStyle {
         width_px: 1800,
         ..plots::PlotStyle::default()

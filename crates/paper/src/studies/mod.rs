@@ -7,6 +7,7 @@ pub mod common;
 pub mod disturbances;
 pub mod feasibility;
 pub mod heterogeneity;
+pub mod leader_switch;
 
 /// Where and how a study runs.
 #[derive(Debug, Clone)]
@@ -20,7 +21,12 @@ pub struct StudyContext {
 }
 
 /// The studies by name, in report order.
-pub const NAMES: [&str; 3] = ["disturbances", "heterogeneity", "feasibility"];
+pub const NAMES: [&str; 4] = [
+    "disturbances",
+    "heterogeneity",
+    "leader_switch",
+    "feasibility",
+];
 
 /// One study by name ([`NAMES`]); None for an unknown name.
 pub fn run_named(
@@ -30,6 +36,7 @@ pub fn run_named(
     Some(match name {
         "disturbances" => disturbances::run(ctx),
         "heterogeneity" => heterogeneity::run(ctx),
+        "leader_switch" => leader_switch::run(ctx),
         "feasibility" => feasibility::run(ctx),
         _ => return None,
     })

@@ -26,6 +26,7 @@ fn ctrl(constraint: ConstraintForm, solver: QpSolver, rho: f64) -> ControllerPar
         solver,
         horizon_s: None,
         constraint,
+        leader_switch: None,
     }
 }
 
