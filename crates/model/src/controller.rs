@@ -238,6 +238,13 @@ impl ControllerParams {
     pub fn validate(&self) -> Result<(), ModelError> {
         if let Some(ls) = &self.leader_switch {
             ls.validate()?;
+            if ls.yield_heading.abs() > self.epsilon {
+                return Err(ModelError::invalid(
+                    "leader_switch.yield_heading",
+                    ls.yield_heading,
+                    "must be within the heading band, |yield_heading| <= epsilon",
+                ));
+            }
         }
         if !(self.epsilon.is_finite() && self.epsilon > 0.0 && self.epsilon < PI) {
             return Err(ModelError::invalid(

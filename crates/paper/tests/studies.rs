@@ -144,7 +144,10 @@ fn a_leader_that_slows_to_yield_drags_its_followers_down_instead_of_handing_over
     let c = ctx("leader_switch");
     let f = leader_switch::measure(&c, &[1], Some(120.0)).expect("study runs");
     let (off, on) = (&f[0], &f[1]);
-    assert!(!off.switching && on.switching);
+    assert_eq!(
+        (off.rule, on.rule),
+        (leader_switch::Rule::Off, leader_switch::Rule::Slow)
+    );
     // The isolated v* is 0.42 m/s: without the rule the flock flies it, with the rule the
     // leader's yields (0.8 v*₀) hold the whole flock back.
     assert!((off.mean_speed - 0.42).abs() < 0.01, "{}", off.mean_speed);

@@ -417,7 +417,8 @@ impl<'s> Simulator<'s> {
             if let Some(ls) = &switch {
                 let model = &self.scenario.agents[i].model;
                 if ls.update(&mut a.switch, out.e, model.w_seat, dt) {
-                    out.command = ls.yield_command(model, &a.state, out.command, dt);
+                    let theta_g = self.plan.ctrl.theta_g;
+                    out.command = ls.yield_command(model, &a.state, out.command, theta_g, dt);
                 }
             }
             if in_window {

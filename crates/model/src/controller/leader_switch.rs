@@ -38,6 +38,11 @@ pub struct LeaderSwitch {
     /// Longest yield, s (> 0): a yielding agent that finds no seat flies on.
     #[serde(default = "default_max_yield_s")]
     pub max_yield_s: f64,
+    /// Heading offset from θ_g while yielding, rad (positive: to the left), within the
+    /// heading band ±ε; 0 (default): the controller's turn rate. A side step takes the
+    /// yielding agent out of its followers' reference: slowing alone, they slow with it.
+    #[serde(default)]
+    pub yield_heading: f64,
 }
 
 fn default_yield_speed() -> f64 {
@@ -55,6 +60,9 @@ fn default_max_yield_s() -> f64 {
 
 /// Longest `after_s` and `max_yield_s`, s: a day.
 pub const MAX_SWITCH_S: f64 = 86_400.0;
+
+/// Time constant of a yielding agent's turn to its `yield_heading`, s.
+pub const YIELD_TURN_S: f64 = 1.0;
 
 /// One agent's clock for [`LeaderSwitch`].
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -98,6 +106,13 @@ impl LeaderSwitch {
                 "must be in (0, 1)",
             ));
         }
+        if !(self.yield_heading.is_finite() && self.yield_heading.abs() < std::f64::consts::PI) {
+            return Err(ModelError::invalid(
+                "leader_switch.yield_heading",
+                self.yield_heading,
+                "must be finite and in (-pi, pi)",
+            ));
+        }
         if !(self.seated_above.is_finite()
             && self.seated_above >= self.lead_below
             && self.seated_above <= 2.0)
@@ -138,19 +153,29 @@ impl LeaderSwitch {
         false
     }
 
-    /// A yielding agent's command: the controller's turn rate, the yield speed within the
-    /// agent's speed range for the step (bounds and acceleration).
+    /// A yielding agent's command: the yield speed within the agent's speed range for the
+    /// step (bounds and acceleration); the controller's turn rate, or with a
+    /// `yield_heading` a turn toward θ_g + `yield_heading` at 1/[`YIELD_TURN_S`] of the
+    /// heading error, within ±ω_max.
     pub fn yield_command(
         &self,
         model: &AgentModel,
         state: &AgentState,
         planned: Command,
+        theta_g: f64,
         dt: f64,
     ) -> Command {
-        let (lo, hi) = model.params.limits.speed_range(state.v, dt);
+        let limits = &model.params.limits;
+        let (lo, hi) = limits.speed_range(state.v, dt);
+        let omega = if self.yield_heading == 0.0 {
+            planned.omega
+        } else {
+            let err = super::wrap_angle(theta_g + self.yield_heading - state.theta);
+            (err / YIELD_TURN_S).clamp(-limits.omega_max, limits.omega_max)
+        };
         Command {
             v: (self.yield_speed * model.v_iso).clamp(lo, hi),
-            omega: planned.omega,
+            omega,
         }
     }
 }
@@ -166,6 +191,7 @@ mod tests {
             lead_below: 0.1,
             seated_above: 0.5,
             max_yield_s: 5.0,
+            yield_heading: 0.0,
         }
     }
 

@@ -16,15 +16,45 @@ pub const FILE: &str = "leader_switch.yaml";
 pub const FIGURE: &str = "study_leader_switch.png";
 /// Seeds of the report.
 pub const SEEDS: [u64; 3] = [1, 2, 3];
+/// Savings are measured from this time on, s: the start (line abreast, edges slowing hard
+/// toward v_min where the C₂/v² drag is large) would otherwise dominate a mean of drag.
+pub const WARMUP_S: f64 = 60.0;
 /// A change of front agent counts once the new one has led this long, s.
 pub const FRONT_HOLD_S: f64 = 5.0;
+
+/// Heading offset of the side-step variant, rad (within testbed5's ε = 0.2).
+pub const SIDE_STEP_RAD: f64 = 0.15;
+
+/// Which rule a flight flies.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Rule {
+    /// No `leader_switch`.
+    Off,
+    /// The file's rule: the leader slows to yield.
+    Slow,
+    /// The same, turning [`SIDE_STEP_RAD`] to the left while yielding.
+    SideStep,
+}
+
+impl Rule {
+    pub const ALL: [Rule; 3] = [Rule::Off, Rule::Slow, Rule::SideStep];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Rule::Off => "off",
+            Rule::Slow => "slow down",
+            Rule::SideStep => "slow down + side step",
+        }
+    }
+}
 
 /// One flight.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Flight {
     pub seed: u64,
-    pub switching: bool,
-    /// Each agent's mean drag saving over the flight against isolated flight at v*₀, %.
+    pub rule: Rule,
+    /// Each agent's mean drag saving from [`WARMUP_S`] to the end against isolated flight at
+    /// v*₀, %.
     pub saving_pct: Vec<f64>,
     /// Each agent's ∫E dt over the flight, m²/s·s (negative: a benefit).
     pub total_cost: Vec<f64>,
@@ -113,28 +143,40 @@ pub fn measure(
     let mut runs: Vec<(String, Scenario)> = Vec::new();
     let mut plan = Vec::new();
     for &seed in seeds {
-        for switching in [false, true] {
+        for rule in Rule::ALL {
             let mut set = Vec::new();
-            if !switching {
-                set.push(("controller.leader_switch".to_string(), "null".to_string()));
+            match rule {
+                Rule::Off => {
+                    set.push(("controller.leader_switch".to_string(), "null".to_string()));
+                }
+                Rule::Slow => {}
+                Rule::SideStep => set.push((
+                    "controller.leader_switch.yield_heading".to_string(),
+                    format!("{SIDE_STEP_RAD}"),
+                )),
             }
             if let Some(d) = duration_s {
                 set.push(("duration_s".to_string(), format!("{d}")));
             }
             runs.push((
-                format!("{FILE} seed {seed}, switching {switching}"),
+                format!("{FILE} seed {seed}, leader switch {}", rule.name()),
                 file.scenario(&set, seed)?,
             ));
-            plan.push((seed, switching));
+            plan.push((seed, rule));
         }
     }
     let results = run_many(ctx, &runs)?;
     let mut out = Vec::new();
-    for (((seed, switching), (_, sc)), r) in plan.iter().zip(&runs).zip(&results) {
+    for (((seed, rule), (_, sc)), r) in plan.iter().zip(&runs).zip(&results) {
         let power = row_power(sc, r);
         let n = r.ids.len();
         let (mut drag, mut rows) = (vec![0.0; n], vec![0usize; n]);
-        for (row, (_, _, p)) in r.rows.iter().zip(&power) {
+        for (row, (_, _, p)) in r
+            .rows
+            .iter()
+            .zip(&power)
+            .filter(|(row, _)| row.s.t >= WARMUP_S)
+        {
             // Power over speed: the drag of the row, N.
             drag[row.agent] += p / row.s.v.max(1e-9);
             rows[row.agent] += 1;
@@ -148,7 +190,7 @@ pub fn measure(
         let speeds: Vec<f64> = r.rows.iter().map(|row| row.s.v).collect();
         out.push(Flight {
             seed: *seed,
-            switching: *switching,
+            rule: *rule,
             saving_pct,
             total_cost: r
                 .summary
@@ -174,18 +216,14 @@ pub fn section(ctx: &StudyContext, flights: &[Flight]) -> Result<Section, PaperE
     let rows: Vec<(String, Vec<f64>)> = flights
         .iter()
         .map(|f| {
-            let how = if f.switching {
-                "switching"
-            } else {
-                "no switching"
-            };
+            let how = format!("switch {}", f.rule.name());
             (format!("seed {}, {how}", f.seed), f.saving_pct.clone())
         })
         .collect();
     let columns = (0..n).map(|i| format!("a{i}")).collect();
     let map = super::common::saving_map(columns, &rows, "agent", "flight");
     let style = plots::PlotStyle::default()
-        .with_title("mean drag saving of each agent over a 10-minute flight (testbed5)");
+        .with_title("mean drag saving of each agent, 60-600 s of a 10-minute flight (testbed5)");
     plots::plot_heatmap(&path, &map, &style).map_err(|e| figure_err(&path, e))?;
 
     let mut table = String::from(
@@ -195,7 +233,7 @@ pub fn section(ctx: &StudyContext, flights: &[Flight]) -> Result<Section, PaperE
         table += &format!(
             "| {} | {} | {} | {:.1} pp | {:.1} % | {:.1} % | {} | {} | {:.3} m/s | {:.0} % | {:?} | {:.2} m |\n",
             f.seed,
-            if f.switching { "on" } else { "off" },
+            f.rule.name(),
             f.saving_pct
                 .iter()
                 .map(|v| format!("{v:.1}"))
@@ -216,27 +254,29 @@ pub fn section(ctx: &StudyContext, flights: &[Flight]) -> Result<Section, PaperE
             f.min_separation_m,
         );
     }
-    let pick =
-        |on: bool| -> Vec<&Flight> { flights.iter().filter(|f| f.switching == on).collect() };
-    let (off, on) = (pick(false), pick(true));
+    let pick = |r: Rule| -> Vec<&Flight> { flights.iter().filter(|f| f.rule == r).collect() };
     let mean = |fs: &[&Flight], g: &dyn Fn(&Flight) -> f64| {
         fs.iter().map(|f| g(f)).sum::<f64>() / fs.len().max(1) as f64
     };
     let command = "cargo run --release -p paper --example studies -- --out DIR leader_switch";
+    let per_rule = |g: &dyn Fn(&Flight) -> f64, unit: &str| {
+        Rule::ALL
+            .iter()
+            .map(|&r| format!("{} {:.1}{unit}", r.name(), mean(&pick(r), g)))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let seeds: Vec<u64> = pick(Rule::Off).iter().map(|f| f.seed).collect();
     let claims = vec![
         Claim {
             id: "study.leader_switch.spread".into(),
             claim: "leader switching evens out the agents' energy over a 10-minute flight".into(),
             paper: "– (future work)".into(),
             ours: format!(
-                "spread of per-agent mean saving {:.1} pp without, {:.1} pp with; least-saving agent {:.1} % without, {:.1} % with; flock mean {:.1} % without, {:.1} % with (means over seeds {:?})",
-                mean(&off, &Flight::saving_spread_pp),
-                mean(&on, &Flight::saving_spread_pp),
-                mean(&off, &Flight::least_saving_pct),
-                mean(&on, &Flight::least_saving_pct),
-                mean(&off, &Flight::mean_saving_pct),
-                mean(&on, &Flight::mean_saving_pct),
-                on.iter().map(|f| f.seed).collect::<Vec<_>>(),
+                "spread of per-agent mean saving: {}; least-saving agent: {}; flock mean: {} (means over seeds {seeds:?})",
+                per_rule(&Flight::saving_spread_pp, " pp"),
+                per_rule(&Flight::least_saving_pct, " %"),
+                per_rule(&Flight::mean_saving_pct, " %"),
             ),
             command: command.into(),
             verdict: Verdict::Measured,
@@ -246,16 +286,27 @@ pub fn section(ctx: &StudyContext, flights: &[Flight]) -> Result<Section, PaperE
             claim: "another agent takes the front".into(),
             paper: "– (future work)".into(),
             ours: format!(
-                "front changes holding {FRONT_HOLD_S} s: {} without, {} with",
-                off.iter().map(|f| f.front_changes.to_string()).collect::<Vec<_>>().join("/"),
-                on.iter().map(|f| f.front_changes.to_string()).collect::<Vec<_>>().join("/"),
+                "front changes holding {FRONT_HOLD_S} s, per seed: {}",
+                Rule::ALL
+                    .iter()
+                    .map(|&r| format!(
+                        "{} {}",
+                        r.name(),
+                        pick(r)
+                            .iter()
+                            .map(|f| f.front_changes.to_string())
+                            .collect::<Vec<_>>()
+                            .join("/")
+                    ))
+                    .collect::<Vec<_>>()
+                    .join(", "),
             ),
             command: command.into(),
             verdict: Verdict::Measured,
         },
     ];
     let body = format!(
-        "testbed5's five drones and controller for 600 s (`config/studies/leader_switch.yaml`), with and without `controller.leader_switch` (after 30 s at E ≈ 0, i.e. E > −0.1 W_seat, an agent flies at 0.8 v*₀ until E ≤ −0.5 W_seat or 20 s have passed; its turn rate stays the controller's). The rule reads only the agent's own E and clock: decentralised, no messages. Saving: each agent's mean drag over the flight (rows every 0.1 s) against isolated flight at v*₀.\n\n{table}\nWhat the table shows: slowing down does not hand over the front. The followers are constraint-driven: as their leader slows they would slide forward off the wake's peak and lose upwash, so dE/dt ≤ ρ makes them slow with it, and the whole flock flies slower (mean speed below v*₀) with the same agent in front; every agent then flies further from its v* and saves less. A rule that hands over the front must move the leader out of its followers' reference (e.g. sideways past a wing) or change the followers' rule too; neither is tried here. Without the rule the five-drone V does not hold for 10 minutes either: the two outer agents lose their seats (their savings over the flight are near or below 0)."
+        "testbed5's five drones and controller for 600 s (`config/studies/leader_switch.yaml`), without `controller.leader_switch`, with it as the file has it (after 30 s at E ≈ 0, i.e. E > −0.1 W_seat, an agent flies at 0.8 v*₀ until E ≤ −0.5 W_seat or 20 s have passed; its turn rate stays the controller's), and with it turning to θ_g + 0.15 rad while yielding (`yield_heading`, a side step to the left). The rule reads only the agent's own E and clock: decentralised, no messages. Saving: each agent's mean drag from 60 s to the end (rows every 0.1 s; the first minute holds the start from the line abreast, where the edges slow hard and their C₂/v² drag would dominate a mean) against isolated flight at v*₀.\n\n{table}\nWhat the table shows: slowing down does not hand over the front. The followers are constraint-driven: as their leader slows they would slide forward off the wake's peak and lose upwash, so dE/dt ≤ ρ makes them slow with it, and the whole flock flies slower (mean speed below v*₀) with the same agent in front; every agent then flies further from its v* and saves less. The side step does not help either: the followers turn with their leader and the formation breaks up (the shape is a V or echelon only ~70 % of the time). A rule that hands over the front needs the followers' side too (e.g. a follower whose leader flies well below v*₀ stops holding its seat); that is not tried here. Without the rule the five-drone V holds for the 10 minutes, the front agent saving nothing and the four followers ~12.7 % each: that spread is what a working rule would even out."
     );
     Ok(Section {
         id: "study.leader_switch".into(),
