@@ -138,6 +138,11 @@ pub fn scenario_with(
             .map_err(|e| invalid(key, format!("--set value {value:?}: {e}")))?;
         let mut node = &mut doc;
         for part in key.split('.') {
+            // An absent optional section (`perception`, `controller.leader_switch`) is made
+            // on the way down, so `--set perception.delay_s=0.05` works on any file.
+            if node.is_null() {
+                *node = serde_yaml_ng::Value::Mapping(serde_yaml_ng::Mapping::new());
+            }
             let map = node
                 .as_mapping_mut()
                 .ok_or_else(|| invalid(key, format!("`{part}` is not under a mapping")))?;
@@ -428,6 +433,15 @@ mod tests {
         assert!(msg.contains("duration_s"), "{msg}");
         let unknown = scenario_with(&text, path, &[("controller.nope".into(), "1".into())], 1);
         assert!(unknown.is_err(), "unknown keys are refused as in the file");
+        // A key under a section the file does not have makes the section.
+        let late = scenario_with(
+            &text,
+            path,
+            &[("perception.delay_s".into(), "0.05".into())],
+            1,
+        )
+        .expect("perception made");
+        assert_eq!(late.file.perception.map(|p| p.delay_s), Some(0.05));
     }
 
     #[test]
