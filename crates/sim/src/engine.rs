@@ -419,6 +419,8 @@ impl<'s> Simulator<'s> {
                 if ls.update(&mut a.switch, out.e, model.w_seat, dt) {
                     let theta_g = self.plan.ctrl.theta_g;
                     out.command = ls.yield_command(model, &a.state, out.command, theta_g, dt);
+                } else {
+                    out.command = ls.floor_command(model, &a.state, out.command, dt);
                 }
             }
             if in_window {

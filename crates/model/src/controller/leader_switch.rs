@@ -43,6 +43,12 @@ pub struct LeaderSwitch {
     /// yielding agent out of its followers' reference: slowing alone, they slow with it.
     #[serde(default)]
     pub yield_heading: f64,
+    /// The followers' side of the rule: an agent that is not yielding never flies slower
+    /// than this fraction of its v*₀ (within its speed range), in [0, 1); 0 (default): no
+    /// floor. With a floor above `yield_speed` the followers stop holding the seat behind a
+    /// yielding leader and pass it.
+    #[serde(default)]
+    pub hold_floor: f64,
 }
 
 fn default_yield_speed() -> f64 {
@@ -113,6 +119,13 @@ impl LeaderSwitch {
                 "must be finite and in (-pi, pi)",
             ));
         }
+        if !(self.hold_floor.is_finite() && (0.0..1.0).contains(&self.hold_floor)) {
+            return Err(ModelError::invalid(
+                "leader_switch.hold_floor",
+                self.hold_floor,
+                "must be in [0, 1)",
+            ));
+        }
         if !(self.seated_above.is_finite()
             && self.seated_above >= self.lead_below
             && self.seated_above <= 2.0)
@@ -180,6 +193,28 @@ impl LeaderSwitch {
     }
 }
 
+impl LeaderSwitch {
+    /// A non-yielding agent's command under [`LeaderSwitch::hold_floor`]: the planned one,
+    /// its speed raised to the floor (within the step's speed range).
+    pub fn floor_command(
+        &self,
+        model: &AgentModel,
+        state: &AgentState,
+        planned: Command,
+        dt: f64,
+    ) -> Command {
+        if self.hold_floor == 0.0 {
+            return planned;
+        }
+        let (lo, hi) = model.params.limits.speed_range(state.v, dt);
+        let floor = (self.hold_floor * model.v_iso).clamp(lo, hi);
+        Command {
+            v: planned.v.max(floor),
+            omega: planned.omega,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -192,6 +227,7 @@ mod tests {
             seated_above: 0.5,
             max_yield_s: 5.0,
             yield_heading: 0.0,
+            hold_floor: 0.0,
         }
     }
 
@@ -231,6 +267,35 @@ mod tests {
     }
 
     #[test]
+    fn the_followers_floor_raises_a_slow_command_and_leaves_a_fast_one() {
+        let m = crate::controller::tests::crazyswarm();
+        let floor = LeaderSwitch {
+            hold_floor: 0.9,
+            ..rule()
+        };
+        let st = AgentState {
+            pos: nalgebra::Vector2::zeros(),
+            theta: 0.0,
+            v: m.v_iso,
+        };
+        let slow = Command {
+            v: 0.5 * m.v_iso,
+            omega: 0.1,
+        };
+        let raised = floor.floor_command(&m, &st, slow, 0.01);
+        let (lo, hi) = m.params.limits.speed_range(st.v, 0.01);
+        assert!((raised.v - (0.9 * m.v_iso).clamp(lo, hi)).abs() < 1e-12);
+        assert_eq!(raised.omega, 0.1);
+        let fast = Command {
+            v: m.v_iso,
+            omega: 0.0,
+        };
+        assert_eq!(floor.floor_command(&m, &st, fast, 0.01), fast);
+        // No floor: the plan as it was.
+        assert_eq!(rule().floor_command(&m, &st, slow, 0.01), slow);
+    }
+
+    #[test]
     fn out_of_range_settings_name_their_field() {
         for (bad, field) in [
             (
@@ -260,6 +325,13 @@ mod tests {
                     ..rule()
                 },
                 "leader_switch.max_yield_s",
+            ),
+            (
+                LeaderSwitch {
+                    hold_floor: 1.0,
+                    ..rule()
+                },
+                "leader_switch.hold_floor",
             ),
         ] {
             assert_eq!(bad.validate().map_err(|e| e.field), Err(field));

@@ -34,16 +34,25 @@ pub enum Rule {
     Slow,
     /// The same, turning [`SIDE_STEP_RAD`] to the left while yielding.
     SideStep,
+    /// The followers' side too: yielding at [`FLOOR_YIELD`]·v*₀, every other agent flying
+    /// no slower than [`FLOOR`]·v*₀, so they pass a yielding leader.
+    Floor,
 }
 
+/// Yield speed of [`Rule::Floor`], fraction of v*₀.
+pub const FLOOR_YIELD: f64 = 0.6;
+/// Speed floor of [`Rule::Floor`]'s non-yielding agents, fraction of v*₀.
+pub const FLOOR: f64 = 0.9;
+
 impl Rule {
-    pub const ALL: [Rule; 3] = [Rule::Off, Rule::Slow, Rule::SideStep];
+    pub const ALL: [Rule; 4] = [Rule::Off, Rule::Slow, Rule::SideStep, Rule::Floor];
 
     pub fn name(self) -> &'static str {
         match self {
             Rule::Off => "off",
             Rule::Slow => "slow down",
             Rule::SideStep => "slow down + side step",
+            Rule::Floor => "slow down + followers' floor",
         }
     }
 }
@@ -154,6 +163,16 @@ pub fn measure(
                     "controller.leader_switch.yield_heading".to_string(),
                     format!("{SIDE_STEP_RAD}"),
                 )),
+                Rule::Floor => {
+                    set.push((
+                        "controller.leader_switch.yield_speed".to_string(),
+                        format!("{FLOOR_YIELD}"),
+                    ));
+                    set.push((
+                        "controller.leader_switch.hold_floor".to_string(),
+                        format!("{FLOOR}"),
+                    ));
+                }
             }
             if let Some(d) = duration_s {
                 set.push(("duration_s".to_string(), format!("{d}")));
@@ -306,7 +325,7 @@ pub fn section(ctx: &StudyContext, flights: &[Flight]) -> Result<Section, PaperE
         },
     ];
     let body = format!(
-        "testbed5's five drones and controller for 600 s (`config/studies/leader_switch.yaml`), without `controller.leader_switch`, with it as the file has it (after 30 s at E ≈ 0, i.e. E > −0.1 W_seat, an agent flies at 0.8 v*₀ until E ≤ −0.5 W_seat or 20 s have passed; its turn rate stays the controller's), and with it turning to θ_g + 0.15 rad while yielding (`yield_heading`, a side step to the left). The rule reads only the agent's own E and clock: decentralised, no messages. Saving: each agent's mean drag from 60 s to the end (rows every 0.1 s; the first minute holds the start from the line abreast, where the edges slow hard and their C₂/v² drag would dominate a mean) against isolated flight at v*₀.\n\n{table}\nWhat the table shows: slowing down does not hand over the front. The followers are constraint-driven: as their leader slows they would slide forward off the wake's peak and lose upwash, so dE/dt ≤ ρ makes them slow with it, and the whole flock flies slower (mean speed below v*₀) with the same agent in front; every agent then flies further from its v* and saves less. The side step does not help either: the followers turn with their leader and the formation breaks up (the shape is a V or echelon only ~70 % of the time). A rule that hands over the front needs the followers' side too (e.g. a follower whose leader flies well below v*₀ stops holding its seat); that is not tried here. Without the rule the five-drone V holds for the 10 minutes, the front agent saving nothing and the four followers ~12.7 % each: that spread is what a working rule would even out."
+        "testbed5's five drones and controller for 600 s (`config/studies/leader_switch.yaml`), without `controller.leader_switch`, with it as the file has it (after 30 s at E ≈ 0, i.e. E > −0.1 W_seat, an agent flies at 0.8 v*₀ until E ≤ −0.5 W_seat or 20 s have passed; its turn rate stays the controller's), with it turning to θ_g + 0.15 rad while yielding (`yield_heading`, a side step to the left), and with the followers' side of the rule too (`hold_floor`: an agent that is not yielding flies no slower than 0.9 v*₀, the yield at 0.6 v*₀). The rule reads only the agent's own E and clock: decentralised, no messages. Saving: each agent's mean drag from 60 s to the end (rows every 0.1 s; the first minute holds the start from the line abreast, where the edges slow hard and their C₂/v² drag would dominate a mean) against isolated flight at v*₀.\n\n{table}\nWhat the table shows: slowing down does not hand over the front. The followers are constraint-driven: as their leader slows they would slide forward off the wake's peak and lose upwash, so dE/dt ≤ ρ makes them slow with it, and the whole flock flies slower (mean speed below v*₀) with the same agent in front; every agent then flies further from its v* and saves less. The side step does not help either: the followers turn with their leader and the formation breaks up (the shape is a V or echelon only ~70 % of the time). The followers' floor does move the cost: the old leader passes to the back of its followers and saves 2–7 %, the spread of savings falls from 12.7 pp to ~9 pp and the largest/smallest benefit ∫E dt from ~220 to ~3, but the formation is broken most of the time (V or echelon in 0–20 % of the samples), the flock's mean saving falls (~8 % against 10.2 %) and the agents come closer (minimum separation 0.31–0.37 m against 0.49–0.50 m). Leader switching with this controller trades the flock's saving for evenness; a rule that keeps the V while rotating its front is still open. Without the rule the five-drone V holds for the 10 minutes, the front agent saving nothing and the four followers ~12.7 % each: that spread is what a working rule would even out."
     );
     Ok(Section {
         id: "study.leader_switch".into(),
