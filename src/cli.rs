@@ -55,6 +55,19 @@ enum Cmd {
         #[arg(long)]
         jobs: Option<usize>,
     },
+    /// Regenerate every result of the paper offline (no ROS) and write REPORT.md, report.json
+    /// and the PNGs: for each claim the paper's value, ours, the command and a verdict.
+    Reproduce {
+        /// Output folder (created).
+        #[arg(long, default_value = "runs/reproduce")]
+        out: PathBuf,
+        /// Worker threads (default: every core).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// The scenario files' folder (pair.yaml, flock11.yaml, …).
+        #[arg(long, default_value = "config")]
+        config: PathBuf,
+    },
     /// Tabulate the wake of one leader at the origin heading +x (scenario's parameters).
     Field {
         config: PathBuf,
@@ -137,6 +150,7 @@ pub fn main() -> ExitCode {
             out,
             jobs,
         } => sweep(&config, &seeds, &set, &out, jobs),
+        Cmd::Reproduce { out, jobs, config } => reproduce(&out, jobs, &config),
         Cmd::Launch {
             fleet,
             duration,
@@ -215,6 +229,26 @@ fn sweep(
         t0.elapsed().as_secs_f64(),
         out.display()
     );
+    Ok(())
+}
+
+fn reproduce(out: &Path, jobs: Option<usize>, config: &Path) -> Result<()> {
+    let jobs = jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .max(1);
+    let ctx = paper::StudyContext {
+        out: out.to_path_buf(),
+        jobs,
+        config_dir: config.to_path_buf(),
+    };
+    eprintln!(
+        "reproducing the paper from {} on {jobs} threads into {}",
+        config.display(),
+        out.display()
+    );
+    let report = paper::reproduce(&ctx).context("reproducing the paper")?;
+    paper::render::write(&report, out).context("writing the report")?;
+    println!("{}", paper::render::summary_line(&report, out));
     Ok(())
 }
 

@@ -2,6 +2,7 @@
 //! simulator, and the analysis that turns a run into the paper's figures of merit.
 
 pub mod analysis;
+pub mod checks;
 pub mod engine;
 pub mod figures;
 pub mod recorded;

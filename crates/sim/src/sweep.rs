@@ -242,8 +242,21 @@ pub struct Job {
 /// Runs every job on `threads` threads (each job once, results in job order); a failed run
 /// is its error text.
 pub fn run_all(jobs: Vec<Job>, threads: usize) -> Vec<Result<SweepRow, String>> {
+    run_each(&jobs, threads, &|job, res| {
+        SweepRow::of(job.setting.clone(), job.seed, &res.summary)
+    })
+}
+
+/// Runs every job on `threads` threads, largest first as given, and keeps `keep(job, result)`
+/// of each (results in job order; a failed run is its error text): the whole run for a caller
+/// that draws it, its summary for one that counts.
+pub fn run_each<T: Send>(
+    jobs: &[Job],
+    threads: usize,
+    keep: &(dyn Fn(&Job, crate::RunResult) -> T + Sync),
+) -> Vec<Result<T, String>> {
     let next = AtomicUsize::new(0);
-    let results: Mutex<Vec<Option<Result<SweepRow, String>>>> =
+    let results: Mutex<Vec<Option<Result<T, String>>>> =
         Mutex::new((0..jobs.len()).map(|_| None).collect());
     std::thread::scope(|s| {
         for _ in 0..threads.clamp(1, jobs.len().max(1)) {
@@ -253,7 +266,7 @@ pub fn run_all(jobs: Vec<Job>, threads: usize) -> Vec<Result<SweepRow, String>> 
                     break;
                 };
                 let r = crate::run(&job.scenario, &mut |_, _| {})
-                    .map(|res| SweepRow::of(job.setting.clone(), job.seed, &res.summary))
+                    .map(|res| keep(job, res))
                     .map_err(|e| e.to_string());
                 if let Ok(mut all) = results.lock() {
                     all[k] = Some(r);

@@ -2,7 +2,7 @@
 //! guarantees (determinism, open system, clear errors).
 
 use sim::run::RunResult;
-use sim::{run, Scenario, Shape};
+use sim::{checks, run, Scenario};
 use std::path::{Path, PathBuf};
 
 fn config(name: &str) -> PathBuf {
@@ -22,67 +22,13 @@ fn simulate(path: &Path) -> RunResult {
     run(&sc, &mut |_, _| {}).expect("run")
 }
 
-/// In its leader's upwash, at x/μ and |y|/b within the given ranges of that leader.
-fn assert_seated(
-    a: &sim::run::AgentDetail,
-    x_over_mu: std::ops::RangeInclusive<f64>,
-    y_over_b: std::ops::RangeInclusive<f64>,
-) {
-    assert!(
-        a.leader.is_some() && a.final_W > 0.0,
-        "{} is out of the wake",
-        a.id
-    );
-    let ox = a.offset_x_over_mu.unwrap_or(f64::NAN);
-    let oy = a.offset_y_over_b.unwrap_or(f64::NAN).abs();
-    assert!(x_over_mu.contains(&ox), "{}: x/μ = {ox}", a.id);
-    assert!(y_over_b.contains(&oy), "{}: |y|/b = {oy}", a.id);
-}
-
 #[test]
 fn pair_settles_into_theorem_two_equilibrium_with_table_one_costs() {
+    // Theorem 2: about μ behind, just outside √2 b sideways; Table I: both benefit, the rear
+    // at least three times as much; plausible savings (follower 5–15 %, leader near zero);
+    // the leader near its isolated optimum speed (`sim::checks`, the report's check too).
     let r = simulate(&config("pair.yaml"));
-    let s = &r.summary;
-    assert_eq!(s.final_shape, Shape::Echelon);
-    let (rear, front) = {
-        let a = &s.agents_detail;
-        if a[0].leader.is_some() && a[0].offset_x_over_mu.unwrap_or(0.0) < 0.0 {
-            (&a[0], &a[1])
-        } else {
-            (&a[1], &a[0])
-        }
-    };
-    // Theorem 2: about μ behind, just outside √2 b sideways.
-    let ox = rear.offset_x_over_mu.expect("follower has a leader");
-    let oy = rear.offset_y_over_b.expect("follower has a leader").abs();
-    assert!((-1.3..=-0.7).contains(&ox), "offset_x_over_mu = {ox}");
-    assert!((1.42..=2.5).contains(&oy), "offset_y_over_b = {oy}");
-    // Table I: both benefit, the rear at least three times as much.
-    assert!(front.total_cost < 0.0 && rear.total_cost < 0.0);
-    assert!(
-        rear.total_cost <= 3.0 * front.total_cost,
-        "rear {} front {}",
-        rear.total_cost,
-        front.total_cost
-    );
-    // Plausible savings: follower 5–15 % of drag, leader near zero.
-    assert!(
-        (5.0..=15.0).contains(&rear.energy_saving_pct),
-        "{}",
-        rear.energy_saving_pct
-    );
-    assert!(
-        front.energy_saving_pct.abs() < 1.0,
-        "{}",
-        front.energy_saving_pct
-    );
-    // The leader ends near its isolated optimum speed.
-    let v_iso = s.params.v_star_isolated;
-    assert!(
-        (front.final_speed - v_iso).abs() < 0.02 * v_iso,
-        "{} vs {v_iso}",
-        front.final_speed
-    );
+    checks::pair_equilibrium(&r.summary).unwrap_or_else(|e| panic!("{e}"));
 }
 
 #[test]
@@ -284,85 +230,18 @@ fn an_approximate_v_is_kept_with_every_follower_in_a_wake_seat() {
     // The paper's convergence claim: from a rough V, each follower ends in a seat about μ
     // behind its leader and just outside √2 b sideways, and the V holds throughout.
     let r = simulate(&config("v5_approx.yaml"));
-    let s = &r.summary;
-    assert_eq!(s.final_shape, Shape::V);
-    assert_eq!(
-        s.emergence_time_s,
-        Some(0.5),
-        "the V must hold from the first sample"
-    );
-    for a in s.agents_detail.iter().filter(|a| a.id != "lead") {
-        assert_seated(a, -2.0..=-0.5, 1.42..=2.5);
-        assert!(a.energy_saving_pct > 0.0 && a.energy_saving_pct < 20.0);
-    }
-    let lead = s
-        .agents_detail
-        .iter()
-        .find(|a| a.id == "lead")
-        .expect("lead");
-    assert!(lead.energy_saving_pct.abs() < 1.0);
+    checks::approximate_v_kept(&r.summary, "lead").unwrap_or_else(|e| panic!("{e}"));
 }
 
-/// Both edge agents (the outermost at the start) are at least 3 cm behind every other agent at
-/// `t` s: the paper's "the agents at the edge of the formation quickly fall back".
 fn assert_edges_fall_back_first(r: &RunResult, t: f64) {
-    let at = |agent: usize, t: f64| {
-        r.rows
-            .iter()
-            .find(|row| row.agent == agent && (row.s.t - t).abs() < 1e-6)
-            .map(|row| (row.s.x, row.s.y))
-            .expect("recorded sample")
-    };
-    let n = r.ids.len();
-    let mut by_y: Vec<usize> = (0..n).collect();
-    by_y.sort_by(|&a, &b| at(a, 0.0).1.total_cmp(&at(b, 0.0).1));
-    let (edges, inner) = ([by_y[0], by_y[n - 1]], &by_y[1..n - 1]);
-    let rearmost_inner = inner
-        .iter()
-        .map(|&i| at(i, t).0)
-        .fold(f64::INFINITY, f64::min);
-    for e in edges {
-        assert!(
-            at(e, t).0 < rearmost_inner - 0.03,
-            "at {t} s edge {} (x = {}) is not behind the inner agents (rearmost {rearmost_inner})",
-            r.ids[e],
-            at(e, t).0
-        );
-    }
+    checks::edges_fall_back_first(r, t).unwrap_or_else(|e| panic!("{e}"));
 }
 
 /// The final V: one leader near its isolated v*, every other agent in a wake seat and saving
 /// about what real followers save (5–15 %, model note; the idealised wake gives up to ~15 %,
 /// so the bound is 20 % as for v5_approx), the leader nothing.
 fn assert_v_with_every_follower_seated(r: &RunResult, leader: Option<&str>) {
-    let s = &r.summary;
-    assert_eq!(s.final_shape, Shape::V);
-    let v_iso = s.params.v_star_isolated;
-    let leaders: Vec<_> = s
-        .agents_detail
-        .iter()
-        .filter(|a| a.leader.is_none())
-        .collect();
-    assert_eq!(leaders.len(), 1, "one leader");
-    if let Some(id) = leader {
-        assert_eq!(leaders[0].id, id);
-    }
-    assert!(
-        (leaders[0].final_speed - v_iso).abs() < 0.02 * v_iso,
-        "leader at {} m/s",
-        leaders[0].final_speed
-    );
-    assert!(leaders[0].energy_saving_pct.abs() < 1.0);
-    for a in s.agents_detail.iter().filter(|a| a.leader.is_some()) {
-        assert_seated(a, -1.6..=-0.6, 1.42..=2.6);
-        assert!(
-            (5.0..=20.0).contains(&a.energy_saving_pct),
-            "{} saves {} %",
-            a.id,
-            a.energy_saving_pct
-        );
-    }
-    assert!(s.min_separation_m > 0.3, "{}", s.min_separation_m);
+    checks::v_with_every_follower_seated(&r.summary, leader).unwrap_or_else(|e| panic!("{e}"));
 }
 
 #[test]
@@ -393,40 +272,32 @@ fn seed_summaries(name: &str) -> Vec<sim::Summary> {
         .collect()
 }
 
-/// A V with a single leader and every follower saving energy.
-fn is_v_with_one_leader(s: &sim::Summary) -> bool {
-    s.final_shape == Shape::V
-        && s.agents_detail
-            .iter()
-            .filter(|a| a.leader.is_none())
-            .count()
-            == 1
-        && s.agents_detail
-            .iter()
-            .all(|a| a.leader.is_none() || a.energy_saving_pct > 0.0)
-}
-
 #[test]
 fn the_v_forms_from_most_perturbed_lines_and_the_followers_keep_pace() {
     // The dynamics switch between nominal and relaxed mode and are chaotic: one seed is a
     // sample, the rate is the claim (12 and 11 of 12 at the time of writing).
     let t5 = seed_summaries("testbed5.yaml");
-    let n5 = t5.iter().filter(|s| is_v_with_one_leader(s)).count();
-    assert!(n5 >= 11, "testbed5: {n5} of 12 seeds");
+    let n5 = t5
+        .iter()
+        .filter(|s| checks::is_v_with_one_leader(s))
+        .count();
+    assert!(n5 >= checks::TESTBED5_V_OF_12, "testbed5: {n5} of 12 seeds");
     let f11 = seed_summaries("flock11.yaml");
-    let v11: Vec<&sim::Summary> = f11.iter().filter(|s| is_v_with_one_leader(s)).collect();
-    assert!(v11.len() >= 10, "flock11: {} of 12 seeds", v11.len());
+    let n11 = f11
+        .iter()
+        .filter(|s| checks::is_v_with_one_leader(s))
+        .count();
+    assert!(n11 >= checks::FLOCK11_V_OF_12, "flock11: {n11} of 12 seeds");
     // Steadiness (issue 12): once the V has emerged every follower keeps within ±25 % of the
     // front agent's speed for most of the time; flock11 still reshuffles a side of its V once
     // (a follower drifts sideways inside the heading band), so the bound is 90 % (measured
     // 91.6–95.1 % in its V seeds), testbed5's 93 % (measured 94.7–99.4 %).
-    for (name, runs, bound) in [
-        ("testbed5", t5.iter().collect::<Vec<_>>(), 0.93),
-        ("flock11", v11, 0.90),
+    for (runs, bound) in [
+        (&t5, checks::TESTBED5_STEADY_MIN),
+        (&f11, checks::FLOCK11_STEADY_MIN),
     ] {
-        for s in runs.iter().filter(|s| is_v_with_one_leader(s)) {
-            let share = s.speed_steady_share_min.expect("a V emerged");
-            assert!(share >= bound, "{name} seed {}: {share}", s.seed);
+        for s in runs {
+            checks::followers_keep_pace(s, bound).unwrap_or_else(|e| panic!("{}: {e}", s.scenario));
         }
     }
 }
@@ -440,26 +311,16 @@ fn testbed5_v_forms_within_five_seconds_of_the_start() {
     let runs = seed_summaries("testbed5.yaml");
     let soon: Vec<(u64, f64, f64)> = runs
         .iter()
-        .filter(|s| is_v_with_one_leader(s))
-        .filter_map(|s| {
-            let t = s.emergence_time_s?;
-            (t <= 5.0).then(|| {
-                (
-                    s.seed,
-                    t,
-                    s.leader_travel_at_emergence_m.unwrap_or(f64::NAN),
-                )
-            })
-        })
+        .filter_map(|s| checks::v_soon(s).map(|(t, travel)| (s.seed, t, travel)))
         .collect();
     assert!(
-        soon.len() >= 10,
+        soon.len() >= checks::TESTBED5_SOON_OF_12,
         "V by 5 s in {} of 12: {soon:?}",
         soon.len()
     );
     for (seed, _, travel) in &soon {
         assert!(
-            (0.0..=2.5).contains(travel),
+            checks::V_SOON_TRAVEL_M.contains(travel),
             "seed {seed}: the front agent flew {travel} m before the V"
         );
     }
