@@ -150,3 +150,17 @@ fn report_md_counts_each_verdict_and_report_json_holds_every_claim() {
         .sum::<usize>();
     assert_eq!(claims, total);
 }
+
+#[test]
+fn every_guarding_test_the_report_names_exists_in_the_scenario_tests() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../sim/tests/scenarios.rs");
+    let text = std::fs::read_to_string(&path).expect("scenarios.rs");
+    for (id, test) in GUARDED {
+        let name = test.trim_start_matches("scenarios.rs: ");
+        assert!(
+            text.contains(&format!("#[test]\nfn {name}()")),
+            "{id}: no test {name} in {}",
+            path.display()
+        );
+    }
+}
