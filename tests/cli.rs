@@ -19,6 +19,13 @@ fn run_ok(args: &[&str]) -> std::process::Output {
     st
 }
 
+/// Runs `anseroids ARGS`, requires exit code 2 (bad input) and returns its stderr.
+fn run_err(args: &[&str]) -> String {
+    let st = bin().args(args).output().expect("runs");
+    assert_eq!(st.status.code(), Some(2), "{args:?}");
+    String::from_utf8_lossy(&st.stderr).into_owned()
+}
+
 fn repo(p: &str) -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(p)
 }
@@ -182,16 +189,31 @@ fn sweep_runs_every_seed_and_setting_and_writes_one_csv_row_each() {
 
 #[test]
 fn sweep_with_an_invalid_override_names_the_key_and_fails() {
-    let st = bin()
-        .args([
-            "sweep",
-            repo("config/pair.yaml").to_str().unwrap(),
-            "--set",
-            "dt=0",
-        ])
-        .output()
-        .expect("runs");
-    assert_eq!(st.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&st.stderr);
+    let err = run_err(&[
+        "sweep",
+        repo("config/pair.yaml").to_str().unwrap(),
+        "--set",
+        "dt=0",
+    ]);
     assert!(err.contains("pair.yaml") && err.contains("dt"), "{err}");
+}
+
+#[test]
+fn reproduce_without_the_scenario_files_names_the_missing_file_and_fails() {
+    let out = tempdir("reproduce_bad");
+    let missing = out.join("no_config");
+    let err = run_err(&[
+        "reproduce",
+        "--config",
+        missing.to_str().unwrap(),
+        "--out",
+        out.join("report").to_str().unwrap(),
+        "--jobs",
+        "1",
+    ]);
+    assert!(
+        err.contains("no_config") && err.contains(".yaml") && err.contains("cannot read"),
+        "{err}"
+    );
+    assert!(!out.join("report/REPORT.md").exists());
 }
