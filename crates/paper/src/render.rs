@@ -70,17 +70,17 @@ pub fn markdown(r: &Report) -> String {
            same setting, a different figure; *measured* — the paper gives no figure (its future \
            work).\n\n";
     for s in &r.sections {
-        let k = s
-            .claims
-            .iter()
-            .filter(|c| matches!(c.verdict, Verdict::Reproduced | Verdict::Departs(_)))
-            .count();
-        md += &format!(
-            "- [{}](#{}) — {k} of {} reproduced or departing\n",
-            s.title,
-            s.id,
-            s.claims.len()
-        );
+        let count = |f: fn(&Verdict) -> bool| s.claims.iter().filter(|c| f(&c.verdict)).count();
+        let measured = count(|v| matches!(v, Verdict::Measured));
+        let k = count(|v| matches!(v, Verdict::Reproduced | Verdict::Departs(_)));
+        let compared = s.claims.len() - measured;
+        // a study's claims are measurements: "0 of 6 reproduced" would misread them
+        let tally = match (compared, measured) {
+            (0, m) => format!("{m} measured"),
+            (c, 0) => format!("{k} of {c} reproduced or departing"),
+            (c, m) => format!("{k} of {c} reproduced or departing, {m} measured"),
+        };
+        md += &format!("- [{}](#{}) — {tally}\n", s.title, s.id);
     }
     for s in &r.sections {
         md += &format!(
