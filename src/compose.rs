@@ -44,6 +44,23 @@ pub struct ComposedArgs {
     pub duration: Option<f64>,
 }
 
+/// The arguments of `anseroids node composed` (after `node composed`): the wake node, the
+/// given controllers, and with `bridge_duration_s` the bridge flying that long (s).
+pub fn composed_argv(
+    fleet: &str,
+    controllers: &[String],
+    bridge_duration_s: Option<f64>,
+) -> Vec<String> {
+    let mut a = vec!["--fleet".to_string(), fleet.to_string(), "--wake".into()];
+    if !controllers.is_empty() {
+        a.extend(["--controllers".into(), controllers.join(",")]);
+    }
+    if let Some(d) = bridge_duration_s {
+        a.extend(["--bridge".into(), "--duration".into(), d.to_string()]);
+    }
+    a
+}
+
 /// How one member node ended.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum MemberEnd {
@@ -165,79 +182,72 @@ fn exit_u8(code: i32) -> u8 {
     u8::try_from(code).unwrap_or(1)
 }
 
+/// A member whose run ends like a node binary's `main`: 0, or 1 with the error logged under
+/// its name.
+fn node_member(name: String, run: impl FnOnce() -> anyhow::Result<()> + Send + 'static) -> Member {
+    let tag = name.clone();
+    Member {
+        name,
+        primary: false,
+        run: Box::new(move || match run() {
+            Ok(()) => 0,
+            Err(e) => {
+                tracing::error!("{tag}: {e:#}");
+                1
+            }
+        }),
+    }
+}
+
 /// The members `args` asks for, each parsed from the same arguments its own process gets.
 fn members(args: &ComposedArgs) -> anyhow::Result<Vec<Member>> {
     let fleet = args.fleet.display().to_string();
-    let base = |prefix: &str| {
-        vec![
-            "--fleet".to_string(),
+    let duration: Vec<String> = args
+        .duration
+        .map(|d| vec!["--duration".into(), d.to_string()])
+        .unwrap_or_default();
+    // `binary --fleet F --log-prefix P [extra] [--duration D]`; with the bridge, only the bridge
+    // takes the duration (its formation time; its end stops the rest)
+    let argv = |binary: &str, prefix: &str, extra: &[String], timed: bool| {
+        let mut a = vec![
+            binary.to_string(),
+            "--fleet".into(),
             fleet.clone(),
             "--log-prefix".into(),
             prefix.into(),
-        ]
+        ];
+        a.extend_from_slice(extra);
+        if timed {
+            a.extend_from_slice(&duration);
+        }
+        a
     };
     let mut out = Vec::new();
     if args.wake {
-        let mut a = base("wake_sim");
-        if !args.bridge {
-            a.extend(
-                args.duration
-                    .map(|d| ["--duration".into(), d.to_string()])
-                    .into_iter()
-                    .flatten(),
-            );
-        }
-        let a =
-            wake_sim_node::NodeArgs::try_parse_from(std::iter::once("wake_sim".into()).chain(a))?;
-        out.push(Member {
-            name: "wake_sim".into(),
-            primary: false,
-            run: Box::new(move || match wake_sim_node::run(a) {
-                Ok(()) => 0,
-                Err(e) => {
-                    tracing::error!("wake_sim: {e:#}");
-                    1
-                }
-            }),
-        });
+        let a = wake_sim_node::NodeArgs::try_parse_from(argv(
+            "wake_sim",
+            "wake_sim",
+            &[],
+            !args.bridge,
+        ))?;
+        out.push(node_member("wake_sim".into(), move || {
+            wake_sim_node::run(a)
+        }));
     }
     for id in &args.controllers {
         let name = format!("{id}/anseroid");
-        let mut a = base(&name);
-        a.extend(["--id".into(), id.clone()]);
-        if !args.bridge {
-            a.extend(
-                args.duration
-                    .map(|d| ["--duration".into(), d.to_string()])
-                    .into_iter()
-                    .flatten(),
-            );
-        }
+        let extra = ["--id".to_string(), id.clone()];
         let a =
-            anseroid_node::NodeArgs::try_parse_from(std::iter::once("anseroid".into()).chain(a))?;
-        out.push(Member {
-            name: name.clone(),
-            primary: false,
-            run: Box::new(move || match anseroid_node::run(a) {
-                Ok(()) => 0,
-                Err(e) => {
-                    tracing::error!("{name}: {e:#}");
-                    1
-                }
-            }),
-        });
+            anseroid_node::NodeArgs::try_parse_from(argv("anseroid", &name, &extra, !args.bridge))?;
+        out.push(node_member(name, move || anseroid_node::run(a)));
     }
     if args.bridge {
-        let mut a = base("fleet_bridge");
-        a.extend(
-            args.duration
-                .map(|d| ["--duration".into(), d.to_string()])
-                .into_iter()
-                .flatten(),
-        );
-        let a = fleet_bridge::NodeArgs::try_parse_from(
-            std::iter::once("fleet_bridge".into()).chain(a),
-        )?;
+        let a = fleet_bridge::NodeArgs::try_parse_from(argv(
+            "fleet_bridge",
+            "fleet_bridge",
+            &[],
+            true,
+        ))?;
         out.push(Member {
             name: "fleet_bridge".into(),
             primary: true,
@@ -361,6 +371,26 @@ mod tests {
         )
         .expect("runs");
         assert_eq!(bad.code, 1);
+    }
+
+    #[test]
+    fn the_launchers_argv_parses_as_the_composed_command() {
+        #[derive(clap::Parser)]
+        struct Cmd {
+            #[command(flatten)]
+            args: ComposedArgs,
+        }
+        let ids = ["cf1".to_string(), "cf2".to_string()];
+        let argv = composed_argv("f.yaml", &ids, Some(30.0));
+        let c = Cmd::try_parse_from(std::iter::once("composed".to_string()).chain(argv))
+            .expect("parses");
+        assert_eq!(c.args.controllers, ids);
+        assert!(c.args.wake && c.args.bridge);
+        assert_eq!(c.args.duration, Some(30.0));
+        let bare = composed_argv("f.yaml", &[], None);
+        let c = Cmd::try_parse_from(std::iter::once("composed".to_string()).chain(bare))
+            .expect("parses");
+        assert!(c.args.controllers.is_empty() && c.args.wake && !c.args.bridge);
     }
 
     #[test]

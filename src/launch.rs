@@ -402,28 +402,14 @@ pub fn launch(o: &LaunchOptions) -> anyhow::Result<LaunchReport> {
         );
         processes = Processes::PerHost;
     }
-    // `--controllers a,b --wake [--bridge]`: the host's composed process
-    let composed_args = |bridge: bool| {
-        let mut a = vec!["--fleet".to_string(), fleet_arg.clone(), "--wake".into()];
-        if o.local_controllers && !ids.is_empty() {
-            a.extend(["--controllers".into(), ids.join(",")]);
-        }
-        if bridge {
-            a.extend([
-                "--bridge".into(),
-                "--duration".into(),
-                o.duration_s.to_string(),
-            ]);
-        }
-        a
-    };
+    let local: &[String] = if o.local_controllers { &ids } else { &[] };
     // The composed process stands where the wake node would (with the bridge: the bridge).
     let mut wake = None;
     let mut controllers = Vec::new();
     match processes {
         Processes::PerNode => {
             wake = Some(restarts.spawn("wake_sim", "wake-sim", base("wake_sim"))?);
-            for id in ids.iter().filter(|_| o.local_controllers) {
+            for id in local {
                 let name = format!("{id}/anseroid");
                 let mut a = base(&name);
                 a.extend(["--id".into(), id.clone()]);
@@ -431,39 +417,34 @@ pub fn launch(o: &LaunchOptions) -> anyhow::Result<LaunchReport> {
             }
         }
         Processes::PerHost => {
-            wake = Some(restarts.spawn(COMPOSED_NAME, "composed", composed_args(false))?);
+            let a = crate::compose::composed_argv(&fleet_arg, local, None);
+            wake = Some(restarts.spawn(COMPOSED_NAME, "composed", a)?);
         }
         Processes::PerHostWithBridge => {}
     }
-    let bridge_args = if processes == Processes::PerHostWithBridge {
-        composed_args(true)
-    } else {
-        let mut a = base("fleet_bridge");
-        a.extend(["--duration".into(), o.duration_s.to_string()]);
-        a
-    };
     // Direct radio links need crazyflie-lib (and tokio), which only the bridge's own binary links
     // (`cargo build --release -p fleet_bridge --features crazyflie`): every other node, the
     // controllers above all, stays free of them.
-    let (bridge_exe, bridge_kind) = if fleet.fleet.backend == BackendKind::Crazyflie {
-        let b = exe.with_file_name("fleet_bridge");
-        anyhow::ensure!(
-            b.is_file(),
-            "backend crazyflie needs the bridge built with its radio backend beside {}: \
-             cargo build --release -p fleet_bridge --features crazyflie",
-            exe.display()
-        );
-        (b, "")
-    } else if processes == Processes::PerHostWithBridge {
-        (exe.clone(), "composed")
-    } else {
-        (exe.clone(), "fleet-bridge")
-    };
-    let bridge_name = if processes == Processes::PerHostWithBridge {
-        COMPOSED_NAME
-    } else {
-        "fleet_bridge"
-    };
+    let (bridge_exe, bridge_kind, bridge_name, bridge_args) =
+        if processes == Processes::PerHostWithBridge {
+            let a = crate::compose::composed_argv(&fleet_arg, local, Some(o.duration_s));
+            (exe.clone(), "composed", COMPOSED_NAME, a)
+        } else {
+            let mut a = base("fleet_bridge");
+            a.extend(["--duration".into(), o.duration_s.to_string()]);
+            if fleet.fleet.backend == BackendKind::Crazyflie {
+                let b = exe.with_file_name("fleet_bridge");
+                anyhow::ensure!(
+                    b.is_file(),
+                    "backend crazyflie needs the bridge built with its radio backend beside {}: \
+                 cargo build --release -p fleet_bridge --features crazyflie",
+                    exe.display()
+                );
+                (b, "", "fleet_bridge", a)
+            } else {
+                (exe.clone(), "fleet-bridge", "fleet_bridge", a)
+            }
+        };
     let spawn_bridge = || {
         spawn(
             &bridge_exe,

@@ -471,6 +471,27 @@ fn fly_ok_with(fleet: &str, duration_s: u32, domain: u16, out: &Path, extra: &[&
     );
 }
 
+/// Flies `fleet` (20 s, `extra` launch arguments) up to twice, on `domain` and `domain + 1`,
+/// running `check` on each flight's output folder; returns at the first flight whose summary
+/// says V, fails after two without one.
+fn v_in_two_flights(fleet: &str, domain: u16, extra: &[&str], check: impl Fn(&Path)) {
+    let mut seen = Vec::new();
+    for attempt in 0..2 {
+        let tmp = tempfile::tempdir().unwrap();
+        let out = tmp.path().join("run");
+        fly_ok_with(fleet, 20, domain + attempt, &out, extra);
+        check(&out);
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
+                .unwrap();
+        if summary["final_shape"] == "V" {
+            return;
+        }
+        seen.push(summary["final_shape"].clone());
+    }
+    panic!("{fleet} {extra:?}: no V in two flights: {seen:?}");
+}
+
 /// The paper's convergence claim through the whole graph: five mock drones started in a rough
 /// V (config/fleet_v5_approx.yaml, the offline config/v5_approx.yaml's start) still fly a V at
 /// the end, every follower seated in its leader's upwash near (−μ, ±2b), saving energy.
@@ -514,16 +535,7 @@ fn the_graph_flies_an_approximate_v_into_wake_seats() {
 #[test]
 fn the_graph_flies_a_v_against_the_firmware_like_mock_with_full_state_setpoints() {
     let _flight = one_flight();
-    let mut seen = Vec::new();
-    for attempt in 0..2 {
-        let tmp = tempfile::tempdir().unwrap();
-        let out = tmp.path().join("run");
-        fly_ok(
-            "config/fleet_firmware.yaml",
-            20,
-            domain_id() + 4 + attempt,
-            &out,
-        );
+    v_in_two_flights("config/fleet_firmware.yaml", domain_id() + 4, &[], |out| {
         let bridge = std::fs::read_to_string(out.join("logs/fleet_bridge.log")).unwrap();
         assert!(
             bridge.contains("stabilizer.controller PID (1) (crazyswarm2 parameter)"),
@@ -536,15 +548,7 @@ fn the_graph_flies_a_v_against_the_firmware_like_mock_with_full_state_setpoints(
                 .unwrap_or(0),
             0
         );
-        let summary: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
-                .unwrap();
-        if summary["final_shape"] == "V" {
-            return;
-        }
-        seen.push(summary["final_shape"].clone());
-    }
-    panic!("no V in two flights: {seen:?}");
+    });
 }
 
 /// `--processes per_host_with_bridge`: the wake node, the five controllers and the bridge in
@@ -554,55 +558,43 @@ fn the_graph_flies_a_v_against_the_firmware_like_mock_with_full_state_setpoints(
 #[test]
 fn the_composed_graph_keeps_node_names_and_topics_and_flies_the_v() {
     let _flight = one_flight();
-    let mut seen = Vec::new();
-    for attempt in 0..2 {
-        let tmp = tempfile::tempdir().unwrap();
-        let out = tmp.path().join("run");
-        fly_ok_with(
-            "config/fleet_testbed5.yaml",
-            20,
-            domain_id() + 6 + attempt,
-            &out,
-            &["--processes", "per_host_with_bridge"],
-        );
-        let logs = out.join("logs");
-        for per_node in ["wake_sim.log", "fleet_bridge.log", "cf1/anseroid.log"] {
-            assert!(!logs.join(per_node).exists(), "{per_node}: no such process");
-        }
-        let host = std::fs::read_to_string(logs.join("host.log")).unwrap();
-        assert!(host.contains("READY composed nodes=7"), "{host}");
-        for node in [
-            "/wake_sim",
-            "/fleet_bridge",
-            "/cf1/anseroid",
-            "/cf5/anseroid",
-        ] {
-            assert!(
-                host.contains(&format!("ROS node started node={node} ")),
-                "{node} is its own ROS node in the composed process"
-            );
-        }
-        assert_eq!(
-            host.matches("ROS node started").count(),
-            7,
-            "seven nodes, no more (one participant, not one per node)"
-        );
-        let bag = bag::BagReader::open(&out.join("bag")).unwrap();
-        for d in DRONES {
-            for t in ["wake", "cmd_vel", "controller_status", "cmd_full_state"] {
+    let extra = ["--processes", "per_host_with_bridge"];
+    v_in_two_flights(
+        "config/fleet_testbed5.yaml",
+        domain_id() + 6,
+        &extra,
+        |out| {
+            let logs = out.join("logs");
+            for per_node in ["wake_sim.log", "fleet_bridge.log", "cf1/anseroid.log"] {
+                assert!(!logs.join(per_node).exists(), "{per_node}: no such process");
+            }
+            let host = std::fs::read_to_string(logs.join("host.log")).unwrap();
+            assert!(host.contains("READY composed nodes=7"), "{host}");
+            for node in [
+                "/wake_sim",
+                "/fleet_bridge",
+                "/cf1/anseroid",
+                "/cf5/anseroid",
+            ] {
                 assert!(
-                    bag.topic_message_count(&format!("/{d}/{t}")).unwrap_or(0) > 500,
-                    "/{d}/{t} recorded"
+                    host.contains(&format!("ROS node started node={node} ")),
+                    "{node} is its own ROS node in the composed process"
                 );
             }
-        }
-        let summary: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
-                .unwrap();
-        if summary["final_shape"] == "V" {
-            return;
-        }
-        seen.push(summary["final_shape"].clone());
-    }
-    panic!("no V in two composed flights: {seen:?}");
+            assert_eq!(
+                host.matches("ROS node started").count(),
+                7,
+                "seven nodes, no more (one participant, not one per node)"
+            );
+            let bag = bag::BagReader::open(&out.join("bag")).unwrap();
+            for d in DRONES {
+                for t in ["wake", "cmd_vel", "controller_status", "cmd_full_state"] {
+                    assert!(
+                        bag.topic_message_count(&format!("/{d}/{t}")).unwrap_or(0) > 500,
+                        "/{d}/{t} recorded"
+                    );
+                }
+            }
+        },
+    );
 }

@@ -222,24 +222,7 @@ fn main() -> anyhow::Result<()> {
         domain,
         &logs,
     )?];
-    let bridge_duration = (seconds + 60.0).to_string();
-    let composed = |bridge: bool| {
-        let mut a = vec![
-            "--fleet".to_string(),
-            f.clone(),
-            "--wake".into(),
-            "--controllers".into(),
-            ids.join(","),
-        ];
-        if bridge {
-            a.extend([
-                "--bridge".into(),
-                "--duration".into(),
-                bridge_duration.clone(),
-            ]);
-        }
-        a
-    };
+    let bridge_duration_s = seconds + 60.0;
     match args.processes {
         Processes::PerNode => {
             children.push(procs::spawn(
@@ -268,7 +251,7 @@ fn main() -> anyhow::Result<()> {
                 &exe,
                 "host",
                 "composed",
-                &composed(false),
+                &anseroids::compose::composed_argv(&f, &ids, None),
                 domain,
                 &logs,
             )?);
@@ -280,13 +263,13 @@ fn main() -> anyhow::Result<()> {
             &exe,
             "host",
             "composed",
-            &composed(true),
+            &anseroids::compose::composed_argv(&f, &ids, Some(bridge_duration_s)),
             domain,
             &logs,
         )?);
     } else {
         let mut a = common("fleet_bridge");
-        a.extend(["--duration".into(), bridge_duration.clone()]);
+        a.extend(["--duration".into(), bridge_duration_s.to_string()]);
         children.push(procs::spawn(
             &exe,
             "fleet_bridge",

@@ -8,18 +8,13 @@ use std::time::{Duration, Instant};
 use msg::geometry_msgs::msg::PoseStamped;
 use ros_io::{qos, RosNode, StallGuard};
 
+mod support;
+use support::participants_in_process;
+
 /// Own domain per run, apart from the other test binaries' (build.rs 160..190, graph.rs
 /// 190..200, waiter.rs 200..230).
 fn domain() -> u16 {
     230 + (std::process::id() % 3) as u16
-}
-
-fn participants_in_process() -> usize {
-    std::fs::read_dir("/proc/self/task")
-        .expect("/proc/self/task")
-        .filter_map(|t| std::fs::read_to_string(t.ok()?.path().join("comm")).ok())
-        .filter(|name| name.starts_with("RustDDS discov"))
-        .count()
 }
 
 #[test]

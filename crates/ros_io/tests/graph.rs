@@ -8,6 +8,9 @@ use std::time::{Duration, Instant};
 use msg::geometry_msgs::msg::PoseStamped;
 use ros_io::{qos, PoseInputs, RosNode};
 
+mod support;
+use support::participants_in_process;
+
 /// Own domain per run (ANSEROIDS_TEST_DOMAIN_ID, else from the pid), apart from build.rs's
 /// (160..190) and waiter.rs's (200..230).
 fn domain() -> u16 {
@@ -15,16 +18,6 @@ fn domain() -> u16 {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(190 + (std::process::id() % 10) as u16)
-}
-
-/// RustDDS participants alive in this process: each runs one thread named
-/// "RustDDS discovery thread" (the kernel keeps the first 15 bytes of a thread name).
-fn participants_in_process() -> usize {
-    std::fs::read_dir("/proc/self/task")
-        .expect("/proc/self/task")
-        .filter_map(|t| std::fs::read_to_string(t.ok()?.path().join("comm")).ok())
-        .filter(|name| name.starts_with("RustDDS discov"))
-        .count()
 }
 
 #[test]

@@ -260,30 +260,41 @@ pub fn run_each<T: Send>(
     threads: usize,
     keep: &(dyn Fn(&Job, crate::RunResult) -> T + Sync),
 ) -> Vec<Result<T, String>> {
+    par_map(jobs, threads, |job| {
+        crate::run(&job.scenario, &mut |_, _| {})
+            .map(|res| keep(job, res))
+            .map_err(|e| e.to_string())
+    })
+}
+
+/// `f` of every item on up to `threads` threads, results in item order (each item's result
+/// depends on it alone, so the order of work changes no figure). A panic in `f` propagates.
+pub fn par_map<T: Sync, R: Send>(
+    items: &[T],
+    threads: usize,
+    f: impl Fn(&T) -> R + Sync,
+) -> Vec<R> {
     let next = AtomicUsize::new(0);
-    let results: Mutex<Vec<Option<Result<T, String>>>> =
-        Mutex::new((0..jobs.len()).map(|_| None).collect());
+    let out: Mutex<Vec<Option<R>>> = Mutex::new((0..items.len()).map(|_| None).collect());
     std::thread::scope(|s| {
-        for _ in 0..threads.clamp(1, jobs.len().max(1)) {
+        for _ in 0..threads.clamp(1, items.len().max(1)) {
             s.spawn(|| loop {
                 let k = next.fetch_add(1, Ordering::SeqCst);
-                let Some(job) = jobs.get(k) else {
+                let Some(item) = items.get(k) else {
                     break;
                 };
-                let r = crate::run(&job.scenario, &mut |_, _| {})
-                    .map(|res| keep(job, res))
-                    .map_err(|e| e.to_string());
-                if let Ok(mut all) = results.lock() {
+                let r = f(item);
+                if let Ok(mut all) = out.lock() {
                     all[k] = Some(r);
                 }
             });
         }
     });
-    results
-        .into_inner()
+    // every slot is filled: a thread that panicked has ended the scope with its panic
+    out.into_inner()
         .unwrap_or_else(std::sync::PoisonError::into_inner)
         .into_iter()
-        .map(|r| r.unwrap_or_else(|| Err("not run".into())))
+        .flatten()
         .collect()
 }
 

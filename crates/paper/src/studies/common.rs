@@ -8,8 +8,6 @@ use sim::run::RunResult;
 use sim::sweep::{scenario_with, SweepError};
 use sim::{Scenario, Shape};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
 
 /// A study's scenario file: its text and where it came from (errors name it).
 pub struct StudyFile {
@@ -61,40 +59,12 @@ pub fn display_rel(path: &Path) -> String {
     }
 }
 
-/// `f` of every item on up to `threads` threads, results in item order (each item's result
-/// depends on it alone, so the order of work does not change any figure).
-pub fn par_map<T: Sync, R: Send>(
-    items: &[T],
-    threads: usize,
-    f: impl Fn(&T) -> R + Sync,
-) -> Vec<R> {
-    let next = AtomicUsize::new(0);
-    let out: Mutex<Vec<Option<R>>> = Mutex::new((0..items.len()).map(|_| None).collect());
-    std::thread::scope(|s| {
-        for _ in 0..threads.clamp(1, items.len().max(1)) {
-            s.spawn(|| loop {
-                let k = next.fetch_add(1, Ordering::SeqCst);
-                let Some(item) = items.get(k) else { break };
-                let r = f(item);
-                if let Ok(mut all) = out.lock() {
-                    all[k] = Some(r);
-                }
-            });
-        }
-    });
-    out.into_inner()
-        .unwrap_or_else(std::sync::PoisonError::into_inner)
-        .into_iter()
-        .flatten()
-        .collect()
-}
-
 /// Runs every scenario (named by `what` in errors) on the context's threads.
 pub fn run_many(
     ctx: &StudyContext,
     runs: &[(String, Scenario)],
 ) -> Result<Vec<RunResult>, PaperError> {
-    par_map(runs, ctx.jobs, |(what, sc)| {
+    sim::sweep::par_map(runs, ctx.jobs, |(what, sc)| {
         sim::run(sc, &mut |_, _| {}).map_err(|source| PaperError::Sim {
             what: what.clone(),
             source,

@@ -7,11 +7,12 @@
 //! - *simulation*: from testbed5's line abreast, in how many seeds the flock ends in a V or
 //!   echelon in which every follower saves energy.
 
-use super::common::{figure_err, par_map, StudyFile};
+use super::common::{figure_err, StudyFile};
 use super::StudyContext;
 use crate::{Claim, PaperError, Section, Verdict};
 use model::config::ParamsConfig;
 use sim::run::RunResult;
+use sim::sweep::par_map;
 use sim::Scenario;
 
 /// The scenario file, under `config/studies/`.
