@@ -99,6 +99,8 @@ for id in "${all[@]:$half}"; do
   pids+=($!)
   log "$id controller on h3"
 done
+# this flight's verdict must not come from an earlier flight's summary in the same folder
+rm -f "$out/summary.json"
 set +e
 ip netns exec "$tag-h1" "$exe" launch "$fleet" --duration "$duration" --out "$out" \
   --domain-id "$domain" --no-plots --controllers-elsewhere >"$out/launch.log" 2>&1

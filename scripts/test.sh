@@ -52,6 +52,8 @@ step "a fleet across three hosts: network namespaces on veth links (scripts/mult
 mh=0
 for attempt in 1 2; do
   mh=0
+  # a fresh folder per flight: launch refuses one that already holds a bag
+  rm -rf "$repo/target/multihost"
   scripts/multihost.sh config/fleet_testbed5.yaml 20 "$repo/target/multihost" || mh=$?
   [[ $mh == 0 || $mh == 77 ]] && break
   echo "multihost flight $attempt: exit $mh"
