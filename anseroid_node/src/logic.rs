@@ -9,7 +9,7 @@ use fleet::{Pose, PoseError};
 use model::config::NeighbourSpeed;
 use model::{
     fields_at, leader_of, step_with_sources, AgentModel, AgentState, ConstraintForm, ControlError,
-    ControllerParams, Fields, StepOutput,
+    ControllerParams, Fields, StepOutput, Surroundings, SwitchState,
 };
 use node_kit::fleet_view::{FleetView, PoseVerdict};
 use node_kit::pacing::{RateCap, RATE_HEADROOM};
@@ -92,6 +92,9 @@ pub struct AnseroidLogic {
     wake_rejected: u64,
     /// The last commanded speed (m/s) and when (s): the speed `accel_max` slews from.
     last_cmd: Option<(f64, f64)>,
+    /// The leader-switch clock (`controller.leader_switch`) and when it last ran (s).
+    switch: SwitchState,
+    switch_at: Option<f64>,
 }
 
 impl AnseroidLogic {
@@ -120,6 +123,8 @@ impl AnseroidLogic {
             warn: RateCap::new(1.0, 1),
             wake_rejected: 0,
             last_cmd: None,
+            switch: SwitchState::default(),
+            switch_at: None,
         }
     }
 
@@ -295,6 +300,7 @@ impl AnseroidLogic {
         let t0 = Instant::now();
         let result = step_with_sources(&self.model, &self.ctrl, &own, &fields, &sources, self.dt);
         let solve_time_us = t0.elapsed().as_secs_f64() * 1e6;
+        let result = result.map(|step| self.leader_switch(step, &own, &sources, now));
         if let Ok(step) = &result {
             self.last_cmd = Some((now, step.command.v));
         }
@@ -315,6 +321,45 @@ impl AnseroidLogic {
                 TickOutput::Silent(SilentReason::Control(e))
             }
         }
+    }
+}
+
+impl AnseroidLogic {
+    /// The step's command under `controller.leader_switch` (the plan as it is without one),
+    /// the rule's clock advanced by the time since its last step (the first: one period;
+    /// at most 1 s, so a stall does not count as leading).
+    fn leader_switch(
+        &mut self,
+        mut step: StepOutput,
+        own: &AgentState,
+        others: &[model::Source],
+        now: f64,
+    ) -> StepOutput {
+        let Some(ls) = self.ctrl.leader_switch else {
+            return step;
+        };
+        let dt = self
+            .switch_at
+            .map_or(self.dt, |t| (now - t).clamp(0.0, 1.0));
+        self.switch_at = Some(now);
+        let theta_g = self.ctrl.theta_g;
+        let around = Surroundings::of(own.pos, theta_g, others.iter().map(|s| s.pos));
+        step.command = ls.steer(
+            &mut self.switch,
+            &self.model,
+            own,
+            step.command,
+            step.e,
+            theta_g,
+            dt,
+            &around,
+        );
+        step
+    }
+
+    /// The leader-switch clock (idle without `controller.leader_switch`).
+    pub fn switch_state(&self) -> &SwitchState {
+        &self.switch
     }
 }
 

@@ -1,7 +1,8 @@
 # Leader switching (issue 16, the paper's future work): testbed5's five drones and controller
 # (config/testbed5.yaml) flown for 10 minutes with the decentralised leader-switch rule below.
-# The study (crates/paper/src/studies/leader_switch.rs) flies it over seeds 1-3 as it stands
-# and without `controller.leader_switch`, and compares the spread of the agents' energy.
+# The study (crates/paper/src/studies/leader_switch.rs) flies it over seeds 1-3 as it stands,
+# without `controller.leader_switch` and with three rules that slow the leader where it is
+# (tried first, kept for comparison), and compares the spread of the agents' energy.
 # Run it alone with `anseroids sim config/studies/leader_switch.yaml`.
 name: leader_switch
 duration_s: 600.0
@@ -31,14 +32,25 @@ controller:
   neighbour_speed: measured
   horizon_s: 1.0
   seat_target: 0.9
-  # Leader switching (crates/model/src/controller/leader_switch.rs): after 30 s at E ~ 0
-  # (E above -0.1 W_seat) an agent flies at 0.8 v* until E <= -0.5 W_seat (a seat) or 20 s.
+  # Leader switching (crates/model/src/controller/leader_switch.rs), the peel-off: after
+  # 120 s at the front with E ~ 0 (E above -0.1 W_seat, nobody ahead) an agent steps out of
+  # the V at 1.5 v* (0.8 rad off theta_g, to the side with fewer agents) until it is 1.5 m
+  # outside the flock, drops back at 0.8 v* until it is 0.8 m behind the rearmost agent,
+  # then steps in to the seat behind the outermost agent on its side (within 0.4 m), or
+  # gives up after 120 s. A free agent (at the front or without upwash) turns back to
+  # theta_g. The study's other variants override these settings.
   leader_switch:
-    after_s: 30.0
+    after_s: 120.0
     yield_speed: 0.8
     lead_below: 0.1
-    seated_above: 0.5
-    max_yield_s: 20.0
+    max_yield_s: 120.0
+    peel_off:
+      heading: 0.8
+      out_speed: 1.5
+      side_m: 1.5
+      behind_m: 0.8
+      in_heading: 0.2
+      join_m: 0.4
 line_abreast:
   count: 5
   spacing_m: 0.5

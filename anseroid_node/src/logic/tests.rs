@@ -360,3 +360,45 @@ fn neighbours_are_read_after_the_command_only_on_a_wake_step() {
     assert!(!neighbours_after_command(Some((Trigger::Deadline, 1.0))));
     assert!(!neighbours_after_command(None));
 }
+
+#[test]
+fn with_a_peel_off_rule_the_front_drone_leaves_after_its_time_and_the_others_fly_on() {
+    let mut f = fleet();
+    f.controller.leader_switch = Some(model::LeaderSwitch {
+        after_s: 0.5,
+        yield_speed: 0.8,
+        lead_below: 0.1,
+        seated_above: 0.5,
+        max_yield_s: 20.0,
+        yield_heading: 0.0,
+        hold_floor: 0.0,
+        peel_off: Some(model::PeelOff::default()),
+    });
+    let (mut front, mut back) = (
+        AnseroidLogic::from_fleet(&f, "cf3"),
+        AnseroidLogic::from_fleet(&f, "cf1"),
+    );
+    let v = f.model.v_iso;
+    let mut outs = Vec::new();
+    for k in 0..100 {
+        let t = 100.0 + k as f64 * 0.01;
+        for (id, x, y, yaw) in LINE {
+            let d = v * k as f64 * 0.01;
+            let p = lab(x + d * yaw.cos(), y + d * yaw.sin(), yaw);
+            front.on_pose(id, t, p, t);
+            back.on_pose(id, t, p, t);
+        }
+        outs.push((front.tick(t), back.tick(t)));
+    }
+    // cf3 is ahead of both others: after 0.5 s it steps out, to the left where nobody is,
+    // faster than v*₀; cf1 has somebody ahead and never counts as leading.
+    assert_eq!(front.switch_state().yields, 1);
+    assert_eq!(back.switch_state().yields, 0);
+    let (last_front, last_back) = outs.last().expect("ticks");
+    let c = command(last_front).step.command;
+    assert!(c.v > v && c.omega > 0.0, "{c:?}");
+    assert!(command(last_back).step.command.v <= f.model.params.limits.v_max);
+    // Before its time the front drone flew the controller's plan.
+    let early = command(&outs[10].0);
+    assert!(early.step.command.v <= v + 1e-9, "{:?}", early.step.command);
+}

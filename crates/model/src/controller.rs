@@ -87,6 +87,8 @@ pub struct AgentModel {
     /// Span-integrated upwash of a seat behind one leader of this agent's own kind, m²/s:
     /// max over y of w(−μ, y), the most one wake can give (scale of [`ControllerParams::seat_target`]).
     pub w_seat: f64,
+    /// Lateral offset of that seat from its leader, m (> 0; either side).
+    pub seat_y: f64,
 }
 
 impl AgentModel {
@@ -129,11 +131,13 @@ impl AgentModel {
                 "must be finite and > 0",
             ));
         }
+        let (seat_y, w_seat) = seat_upwash(&wake, params.wake.b);
         Ok(Self {
             params,
             wake,
             v_iso: params.drag.isolated_optimal_speed(),
-            w_seat: seat_upwash(&wake, params.wake.b),
+            w_seat,
+            seat_y,
         })
     }
 
@@ -143,9 +147,9 @@ impl AgentModel {
     }
 }
 
-/// max over y of w(−μ, y) for a receiver of half span `b`: a coarse scan of the upwash
+/// (argmax, max) over y of w(−μ, y) for a receiver of half span `b`: a coarse scan of the upwash
 /// side (b … 4b, where the single maximum lies, Lemma 3) refined by golden-section search.
-fn seat_upwash(wake: &Wake, b: f64) -> f64 {
+fn seat_upwash(wake: &Wake, b: f64) -> (f64, f64) {
     let x = -wake.params.mu;
     let w = |y: f64| wake.effect(b, x, y).w;
     let (lo, hi) = (b, 4.0 * b);
@@ -164,7 +168,12 @@ fn seat_upwash(wake: &Wake, b: f64) -> f64 {
             a = y1;
         }
     }
-    w(0.5 * (a + c)).max(w(best))
+    let y = 0.5 * (a + c);
+    if w(y) >= w(best) {
+        (y, w(y))
+    } else {
+        (best, w(best))
+    }
 }
 
 /// Which QP solver handles Problem 1.
@@ -903,6 +912,8 @@ impl ClarabelData {
 
 mod leader_switch;
 mod next_state;
-pub use leader_switch::{LeaderSwitch, SwitchState, MAX_SWITCH_S};
+pub use leader_switch::{
+    LeaderSwitch, Peel, PeelOff, PeelPhase, Surroundings, SwitchState, MAX_SWITCH_S,
+};
 #[cfg(test)]
 mod tests;

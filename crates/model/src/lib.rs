@@ -20,7 +20,7 @@ pub mod wake;
 pub use controller::{
     integrate, step, step_with_fields, step_with_sources, wrap_angle, ActiveConstraints,
     AgentModel, AgentParams, AgentState, Command, ConstraintForm, ControlError, ControllerParams,
-    LeaderSwitch, Limits, Mode, QpSolver, StepOutput, SwitchState,
+    LeaderSwitch, Limits, Mode, PeelOff, QpSolver, StepOutput, Surroundings, SwitchState,
 };
 pub use drag::DragParams;
 pub use nalgebra::Vector2;

@@ -142,7 +142,8 @@ fn theorem_two_equilibrium_ends_at_kappa_star_and_a_flat_wake_gives_no_v() {
 fn a_leader_that_slows_to_yield_drags_its_followers_down_instead_of_handing_over_the_front() {
     use paper::studies::leader_switch;
     let c = ctx("leader_switch");
-    let f = leader_switch::measure(&c, &[1], Some(120.0)).expect("study runs");
+    let rules = [leader_switch::Rule::Off, leader_switch::Rule::Slow];
+    let f = leader_switch::measure_rules(&c, &[1], Some(120.0), &rules, &[]).expect("study runs");
     let (off, on) = (&f[0], &f[1]);
     assert_eq!(
         (off.rule, on.rule),
@@ -158,4 +159,31 @@ fn a_leader_that_slows_to_yield_drags_its_followers_down_instead_of_handing_over
     assert!(on.mean_saving_pct() < off.mean_saving_pct());
     leader_switch::section(&c, &f).expect("section");
     png(c.out.join(leader_switch::FIGURE));
+}
+
+#[test]
+fn a_leader_that_peels_off_hands_over_the_front_and_the_v_re_forms_behind_the_next() {
+    use leader_switch::Rule;
+    use paper::studies::leader_switch;
+    let c = ctx("leader_switch_peel");
+    // Five minutes: the file's rule yields after 120 s at the front, so twice.
+    let rules = [Rule::Off, Rule::PeelOff];
+    let f = leader_switch::measure_rules(&c, &[1], Some(300.0), &rules, &[]).expect("study runs");
+    let (off, on) = (&f[0], &f[1]);
+    assert_eq!((off.rule, on.rule), (Rule::Off, Rule::PeelOff));
+    assert_eq!(off.front_changes, 0, "without the rule one agent leads");
+    assert!(on.front_changes >= 2, "front changes: {}", on.front_changes);
+    // The V stands most of the time and at the end, with the drones as far apart as without.
+    assert!(on.formation_share > 0.8, "{}", on.formation_share);
+    assert_eq!(on.final_shape, sim::Shape::V);
+    assert!(on.min_separation_m > 0.45, "{}", on.min_separation_m);
+    // The benefit is shared: the largest and smallest ∫E dt come within a few times of each
+    // other, from a hundredfold without the rule.
+    assert!(
+        off.cost_ratio() > 50.0 && on.cost_ratio() < 5.0,
+        "{} {}",
+        off.cost_ratio(),
+        on.cost_ratio()
+    );
+    assert!(on.least_saving_pct() > off.least_saving_pct() + 1.0);
 }

@@ -5,7 +5,7 @@ use crate::scenario::{NeighbourSpeed, Scenario};
 use model::{
     fields_at, integrate, step_with_fields, step_with_sources, to_local, AgentState,
     ConstraintForm, ControlError, ControllerParams, FieldSum, Fields, Mode, PairEffect, Source,
-    StepOutput, SwitchState, Upwash, Vector2, Wake, LANES,
+    StepOutput, Surroundings, SwitchState, Upwash, Vector2, Wake, LANES,
 };
 use std::sync::Arc;
 
@@ -413,15 +413,36 @@ impl<'s> Simulator<'s> {
         for &(i, planned) in outs {
             let a = &mut self.agents[i];
             let mut out = planned;
-            // A leader's own clock may make it yield: the turn rate stays the controller's.
+            // The leader-switch rule steers around the controller (its own clock, the others).
             if let Some(ls) = &switch {
                 let model = &self.scenario.agents[i].model;
-                if ls.update(&mut a.switch, out.e, model.w_seat, dt) {
-                    let theta_g = self.plan.ctrl.theta_g;
-                    out.command = ls.yield_command(model, &a.state, out.command, theta_g, dt);
+                let theta_g = self.plan.ctrl.theta_g;
+                // The others as the step's snapshot has them (true states): a peel-off steers
+                // by where they are.
+                let around = if ls.peel_off.is_some() {
+                    let snap = &self.snap;
+                    Surroundings::of(
+                        a.state.pos,
+                        theta_g,
+                        snap.active
+                            .iter()
+                            .zip(&snap.states)
+                            .filter(|&(&j, _)| j != i)
+                            .map(|(_, s)| s.pos),
+                    )
                 } else {
-                    out.command = ls.floor_command(model, &a.state, out.command, dt);
-                }
+                    Surroundings::ALONE
+                };
+                out.command = ls.steer(
+                    &mut a.switch,
+                    model,
+                    &a.state,
+                    out.command,
+                    out.e,
+                    theta_g,
+                    dt,
+                    &around,
+                );
             }
             if in_window {
                 let drag = &self.scenario.agents[i].model.params.drag;

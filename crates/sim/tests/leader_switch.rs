@@ -61,6 +61,14 @@ fn leader_switch_out_of_range_names_its_field() {
             "controller.leader_switch.seated_above",
         ),
         ("{after_s: 5.0, after: 3}", "controller.leader_switch"),
+        (
+            "{after_s: 5.0, peel_off: {side_m: 0.2}}",
+            "controller.leader_switch.peel_off.side_m",
+        ),
+        (
+            "{after_s: 5.0, peel_off: {out_spead: 2.0}}",
+            "controller.leader_switch",
+        ),
     ] {
         let e = with_switch(rule).expect_err(rule).to_string();
         assert!(

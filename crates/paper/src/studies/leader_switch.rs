@@ -1,8 +1,8 @@
 //! Leader switching (the paper's future work): testbed5's five drones for 10 minutes with
-//! and without the decentralised rule of [`model::LeaderSwitch`] (a leader that has flown at
-//! E ≈ 0 for `after_s` slows to `yield_speed`·v*₀ until it finds a seat), and the spread of
-//! the agents' energy: each agent's mean drag saving over the whole flight and its total cost
-//! ∫E dt.
+//! and without the decentralised rules of [`model::LeaderSwitch`] (a leader that has flown at
+//! E ≈ 0 for `after_s` peels off to the end of an arm, or slows where it is), and the spread
+//! of the agents' energy: each agent's mean drag saving over the whole flight and its total
+//! cost ∫E dt.
 
 use super::common::{figure_err, row_power, run_many, StudyFile};
 use super::StudyContext;
@@ -30,7 +30,10 @@ pub const SIDE_STEP_RAD: f64 = 0.15;
 pub enum Rule {
     /// No `leader_switch`.
     Off,
-    /// The file's rule: the leader slows to yield.
+    /// The file's rule, the peel-off (`peel_off`): the leader steps out of the V, drops back
+    /// along its outside and steps in to the seat at the end of an arm.
+    PeelOff,
+    /// The leader slows where it is to yield ([`SLOW`]).
     Slow,
     /// The same, turning [`SIDE_STEP_RAD`] to the left while yielding.
     SideStep,
@@ -39,13 +42,29 @@ pub enum Rule {
     Floor,
 }
 
+/// The settings of [`Rule::Slow`] over the file's (its [`Rule::SideStep`] and
+/// [`Rule::Floor`] start from them): after 30 s at E ≈ 0 the leader flies at 0.8 v*₀ where
+/// it is until it finds a seat or 20 s have passed.
+pub const SLOW: [(&str, &str); 4] = [
+    ("controller.leader_switch.peel_off", "null"),
+    ("controller.leader_switch.after_s", "30.0"),
+    ("controller.leader_switch.max_yield_s", "20.0"),
+    ("controller.leader_switch.yield_speed", "0.8"),
+];
+
 /// Yield speed of [`Rule::Floor`], fraction of v*₀.
 pub const FLOOR_YIELD: f64 = 0.6;
 /// Speed floor of [`Rule::Floor`]'s non-yielding agents, fraction of v*₀.
 pub const FLOOR: f64 = 0.9;
 
 impl Rule {
-    pub const ALL: [Rule; 4] = [Rule::Off, Rule::Slow, Rule::SideStep, Rule::Floor];
+    pub const ALL: [Rule; 5] = [
+        Rule::Off,
+        Rule::PeelOff,
+        Rule::Slow,
+        Rule::SideStep,
+        Rule::Floor,
+    ];
 
     pub fn name(self) -> &'static str {
         match self {
@@ -53,6 +72,7 @@ impl Rule {
             Rule::Slow => "slow down",
             Rule::SideStep => "slow down + side step",
             Rule::Floor => "slow down + followers' floor",
+            Rule::PeelOff => "peel off",
         }
     }
 }
@@ -148,22 +168,40 @@ pub fn measure(
     seeds: &[u64],
     duration_s: Option<f64>,
 ) -> Result<Vec<Flight>, PaperError> {
+    measure_rules(ctx, seeds, duration_s, &Rule::ALL, &[])
+}
+
+/// [`measure`] for some `rules`, with `extra` settings (dotted key, YAML value) on every
+/// flight.
+pub fn measure_rules(
+    ctx: &StudyContext,
+    seeds: &[u64],
+    duration_s: Option<f64>,
+    rules: &[Rule],
+    extra: &[(String, String)],
+) -> Result<Vec<Flight>, PaperError> {
     let file = StudyFile::load(ctx, FILE)?;
     let mut runs: Vec<(String, Scenario)> = Vec::new();
     let mut plan = Vec::new();
     for &seed in seeds {
-        for rule in Rule::ALL {
+        for &rule in rules {
             let mut set = Vec::new();
+            let slow = SLOW.iter().map(|&(k, v)| (k.to_string(), v.to_string()));
             match rule {
                 Rule::Off => {
                     set.push(("controller.leader_switch".to_string(), "null".to_string()));
                 }
-                Rule::Slow => {}
-                Rule::SideStep => set.push((
-                    "controller.leader_switch.yield_heading".to_string(),
-                    format!("{SIDE_STEP_RAD}"),
-                )),
+                Rule::PeelOff => {}
+                Rule::Slow => set.extend(slow),
+                Rule::SideStep => {
+                    set.extend(slow);
+                    set.push((
+                        "controller.leader_switch.yield_heading".to_string(),
+                        format!("{SIDE_STEP_RAD}"),
+                    ));
+                }
                 Rule::Floor => {
+                    set.extend(slow);
                     set.push((
                         "controller.leader_switch.yield_speed".to_string(),
                         format!("{FLOOR_YIELD}"),
@@ -177,6 +215,7 @@ pub fn measure(
             if let Some(d) = duration_s {
                 set.push(("duration_s".to_string(), format!("{d}")));
             }
+            set.extend(extra.iter().cloned());
             runs.push((
                 format!("{FILE} seed {seed}, leader switch {}", rule.name()),
                 file.scenario(&set, seed)?,
@@ -325,7 +364,7 @@ pub fn section(ctx: &StudyContext, flights: &[Flight]) -> Result<Section, PaperE
         },
     ];
     let body = format!(
-        "testbed5's five drones and controller for 600 s (`config/studies/leader_switch.yaml`), without `controller.leader_switch`, with it as the file has it (after 30 s at E ≈ 0, i.e. E > −0.1 W_seat, an agent flies at 0.8 v*₀ until E ≤ −0.5 W_seat or 20 s have passed; its turn rate stays the controller's), with it turning to θ_g + 0.15 rad while yielding (`yield_heading`, a side step to the left), and with the followers' side of the rule too (`hold_floor`: an agent that is not yielding flies no slower than 0.9 v*₀, the yield at 0.6 v*₀). The rule reads only the agent's own E and clock: decentralised, no messages. Saving: each agent's mean drag from 60 s to the end (rows every 0.1 s; the first minute holds the start from the line abreast, where the edges slow hard and their C₂/v² drag would dominate a mean) against isolated flight at v*₀.\n\n{table}\nWhat the table shows: slowing down does not hand over the front. The followers are constraint-driven: as their leader slows they would slide forward off the wake's peak and lose upwash, so dE/dt ≤ ρ makes them slow with it, and the whole flock flies slower (mean speed below v*₀) with the same agent in front; every agent then flies further from its v* and saves less. The side step does not help either: the followers turn with their leader and the formation breaks up (the shape is a V or echelon only ~70 % of the time). The followers' floor does move the cost: the old leader passes to the back of its followers and saves 2–7 %, the spread of savings falls from 12.7 pp to ~9 pp and the largest/smallest benefit ∫E dt from ~220 to ~3, but the formation is broken most of the time (V or echelon in 0–20 % of the samples), the flock's mean saving falls (~8 % against 10.2 %) and the agents come closer (minimum separation 0.31–0.37 m against 0.49–0.50 m). Leader switching with this controller trades the flock's saving for evenness; a rule that keeps the V while rotating its front is still open. Without the rule the five-drone V holds for the 10 minutes, the front agent saving nothing and the four followers ~12.7 % each: that spread is what a working rule would even out."
+        "testbed5's five drones and controller for 600 s (`config/studies/leader_switch.yaml`), without `controller.leader_switch` and with four rules. **Peel-off** (the file's rule, `peel_off`): an agent that has flown 120 s at the front (nobody ahead) with E ≈ 0 (E > −0.1 W_seat) steps out of the V at 1.5 v*₀, 0.8 rad off θ_g toward the side with fewer agents, until it is 1.5 m outside the flock; drops back on θ_g at 0.8 v*₀ until it is 0.8 m behind the rearmost agent; then steps in to the seat behind the outermost agent on its side (μ behind it, the seat's offset outside it) and flies on under the controller once within 0.4 m of it, or after 120 s. A free agent (at the front, or with E > −0.1 W_seat) that is not yielding turns back to θ_g with a 5 s time constant. Three rules that slow the leader where it is were tried first and are kept for comparison: **slow down** (after 30 s at E ≈ 0 the agent flies at 0.8 v*₀ until E ≤ −0.5 W_seat or 20 s have passed, its turn rate the controller's), **+ side step** (turning to θ_g + 0.15 rad while yielding) and **+ followers' floor** (an agent that is not yielding flies no slower than 0.9 v*₀, the yield at 0.6 v*₀). Every rule reads only the agent's own E, clock and the poses of the others it already receives: decentralised, no messages, no roles. Saving: each agent's mean drag from 60 s to the end (rows every 0.1 s; the first minute holds the start from the line abreast, where the edges slow hard and their C₂/v² drag would dominate a mean) against isolated flight at v*₀.\n\n{table}\nWhat the table shows. Without a rule the five-drone V holds for the 10 minutes, the front agent saving nothing and the four followers ~12.7 % each. The peel-off hands the front over 4–5 times in 10 minutes and the V re-forms behind each new front: it is a V or echelon in 87 % of the samples (the rest are the ~10 s after each hand-over), ends as a V, and the drones keep 0.48–0.50 m apart, as without the rule. The energy evens out: the spread of per-agent savings falls from 12.7 to 4.5–5.5 pp, the least-saving agent saves ~3 % instead of nothing, and the largest/smallest benefit ∫E dt falls from ~220 to 1.4. The price is the flock's mean saving, 6.0–6.1 % against 10.2 %: each peel-off costs the leaver its sprint (1.5 v*₀) and its slow drop back (0.8 v*₀), and the two agents that flanked the old front both lose their seat; one becomes the new front and the other often settles beside it in weak upwash (E ≈ −0.05 to −0.2 W_seat instead of a seat's −W_seat) until it is itself the front. The peel-off needs all three of its parts: slowing alone never hands over the front (the followers are constraint-driven: as their leader slows they would slide forward off the wake's peak, so dE/dt ≤ ρ makes them slow with it, the flock flies at ~0.39 m/s with the same agent in front); stepping out at v*₀ or inside the followers' reach drags them along, and a drop back 0.4 m outside the arm passes through the seats behind it, where the flanking agents, free after the leader's exit, take seats behind the leaver and leave with it; without the turn back to θ_g the flanking agents, which tracked the leaver's wake to the edge of the heading band, keep that heading and the flock splits in two. The side step breaks the formation up; the followers' floor evens the energy (spread ~9 pp) but the formation then stands 0–20 % of the time and the flock saves ~8 %."
     );
     Ok(Section {
         id: "study.leader_switch".into(),
