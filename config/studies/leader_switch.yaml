@@ -34,7 +34,7 @@ controller:
   seat_target: 0.9
   # Leader switching (crates/model/src/controller/leader_switch.rs), the peel-off: after
   # 120 s at the front with E ~ 0 (E above -0.1 W_seat, nobody ahead) an agent steps out of
-  # the V at 1.5 v* (0.8 rad off theta_g, to the side with fewer agents) until it is 1.5 m
+  # the V at 1.5 v* (0.8 rad off theta_g, to the side with fewer agents) until it is 0.8 m
   # outside the flock, drops back at 0.8 v* until it is 0.8 m behind the rearmost agent,
   # then steps in to the seat behind the outermost agent on its side (within 0.4 m), or
   # gives up after 120 s. A free agent (at the front or without upwash) turns back to
@@ -47,7 +47,7 @@ controller:
     peel_off:
       heading: 0.8
       out_speed: 1.5
-      side_m: 1.5
+      side_m: 0.8
       behind_m: 0.8
       in_heading: 0.2
       join_m: 0.4

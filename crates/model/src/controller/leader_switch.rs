@@ -120,7 +120,7 @@ fn default_out_speed() -> f64 {
     1.5
 }
 fn default_side_m() -> f64 {
-    1.5
+    0.8
 }
 fn default_behind_m() -> f64 {
     0.8

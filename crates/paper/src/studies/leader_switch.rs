@@ -95,6 +95,38 @@ pub struct Flight {
     pub formation_share: f64,
     pub final_shape: sim::Shape,
     pub min_separation_m: f64,
+    /// The flock's largest extent across θ_g and along it from [`WARMUP_S`] on, m: the room
+    /// the rule needs.
+    pub footprint_m: (f64, f64),
+}
+
+/// Largest extent of the flock across and along θ_g (m) over the rows from `t0` (s) on.
+fn footprint(r: &RunResult, theta_g: f64, t0: f64) -> (f64, f64) {
+    let (sn, cs) = theta_g.sin_cos();
+    let mut widest = (0.0f64, 0.0f64);
+    let mut at: Option<(f64, [f64; 4])> = None;
+    let mut close = |b: &[f64; 4]| {
+        widest.0 = widest.0.max(b[3] - b[2]);
+        widest.1 = widest.1.max(b[1] - b[0]);
+    };
+    for row in r.rows.iter().filter(|row| row.s.t >= t0) {
+        let (x, y) = (row.s.x * cs + row.s.y * sn, -row.s.x * sn + row.s.y * cs);
+        match &mut at {
+            Some((t, b)) if *t == row.s.t => {
+                *b = [b[0].min(x), b[1].max(x), b[2].min(y), b[3].max(y)];
+            }
+            _ => {
+                if let Some((_, b)) = &at {
+                    close(b);
+                }
+                at = Some((row.s.t, [x, x, y, y]));
+            }
+        }
+    }
+    if let Some((_, b)) = &at {
+        close(b);
+    }
+    widest
 }
 
 impl Flight {
@@ -262,6 +294,7 @@ pub fn measure_rules(
                 / r.shapes.len().max(1) as f64,
             final_shape: r.summary.final_shape,
             min_separation_m: r.summary.min_separation_m,
+            footprint_m: footprint(r, sc.controller.theta_g, WARMUP_S),
         });
     }
     Ok(out)
@@ -285,11 +318,11 @@ pub fn section(ctx: &StudyContext, flights: &[Flight]) -> Result<Section, PaperE
     plots::plot_heatmap(&path, &map, &style).map_err(|e| figure_err(&path, e))?;
 
     let mut table = String::from(
-        "| seed | leader switch | saving per agent | spread | least | mean | max/min benefit ∫E dt | front changes | mean speed | in formation | final shape | min separation |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| seed | leader switch | saving per agent | spread | least | mean | max/min benefit ∫E dt | front changes | mean speed | in formation | final shape | min separation | footprint (across × along) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for f in flights {
         table += &format!(
-            "| {} | {} | {} | {:.1} pp | {:.1} % | {:.1} % | {} | {} | {:.3} m/s | {:.0} % | {:?} | {:.2} m |\n",
+            "| {} | {} | {} | {:.1} pp | {:.1} % | {:.1} % | {} | {} | {:.3} m/s | {:.0} % | {:?} | {:.2} m | {:.1} × {:.1} m |\n",
             f.seed,
             f.rule.name(),
             f.saving_pct
@@ -310,6 +343,8 @@ pub fn section(ctx: &StudyContext, flights: &[Flight]) -> Result<Section, PaperE
             100.0 * f.formation_share,
             f.final_shape,
             f.min_separation_m,
+            f.footprint_m.0,
+            f.footprint_m.1,
         );
     }
     let pick = |r: Rule| -> Vec<&Flight> { flights.iter().filter(|f| f.rule == r).collect() };
@@ -364,7 +399,7 @@ pub fn section(ctx: &StudyContext, flights: &[Flight]) -> Result<Section, PaperE
         },
     ];
     let body = format!(
-        "testbed5's five drones and controller for 600 s (`config/studies/leader_switch.yaml`), without `controller.leader_switch` and with four rules. **Peel-off** (the file's rule, `peel_off`): an agent that has flown 120 s at the front (nobody ahead) with E ≈ 0 (E > −0.1 W_seat) steps out of the V at 1.5 v*₀, 0.8 rad off θ_g toward the side with fewer agents, until it is 1.5 m outside the flock; drops back on θ_g at 0.8 v*₀ until it is 0.8 m behind the rearmost agent; then steps in to the seat behind the outermost agent on its side (μ behind it, the seat's offset outside it) and flies on under the controller once within 0.4 m of it, or after 120 s. A free agent (at the front, or with E > −0.1 W_seat) that is not yielding turns back to θ_g with a 5 s time constant. Three rules that slow the leader where it is were tried first and are kept for comparison: **slow down** (after 30 s at E ≈ 0 the agent flies at 0.8 v*₀ until E ≤ −0.5 W_seat or 20 s have passed, its turn rate the controller's), **+ side step** (turning to θ_g + 0.15 rad while yielding) and **+ followers' floor** (an agent that is not yielding flies no slower than 0.9 v*₀, the yield at 0.6 v*₀). Every rule reads only the agent's own E, clock and the poses of the others it already receives: decentralised, no messages, no roles. Saving: each agent's mean drag from 60 s to the end (rows every 0.1 s; the first minute holds the start from the line abreast, where the edges slow hard and their C₂/v² drag would dominate a mean) against isolated flight at v*₀.\n\n{table}\nWhat the table shows. Without a rule the five-drone V holds for the 10 minutes, the front agent saving nothing and the four followers ~12.7 % each. The peel-off hands the front over 4–5 times in 10 minutes and the V re-forms behind each new front: it is a V or echelon in 87 % of the samples (the rest are the ~10 s after each hand-over), ends as a V, and the drones keep 0.48–0.50 m apart, as without the rule. The energy evens out: the spread of per-agent savings falls from 12.7 to 4.5–5.5 pp, the least-saving agent saves ~3 % instead of nothing, and the largest/smallest benefit ∫E dt falls from ~220 to 1.4. The price is the flock's mean saving, 6.0–6.1 % against 10.2 %: each peel-off costs the leaver its sprint (1.5 v*₀) and its slow drop back (0.8 v*₀), and the two agents that flanked the old front both lose their seat; one becomes the new front and the other often settles beside it in weak upwash (E ≈ −0.05 to −0.2 W_seat instead of a seat's −W_seat) until it is itself the front. The peel-off needs all three of its parts: slowing alone never hands over the front (the followers are constraint-driven: as their leader slows they would slide forward off the wake's peak, so dE/dt ≤ ρ makes them slow with it, the flock flies at ~0.39 m/s with the same agent in front); stepping out at v*₀ or inside the followers' reach drags them along, and a drop back 0.4 m outside the arm passes through the seats behind it, where the flanking agents, free after the leader's exit, take seats behind the leaver and leave with it; without the turn back to θ_g the flanking agents, which tracked the leaver's wake to the edge of the heading band, keep that heading and the flock splits in two. The side step breaks the formation up; the followers' floor evens the energy (spread ~9 pp) but the formation then stands 0–20 % of the time and the flock saves ~8 %."
+        "testbed5's five drones and controller for 600 s (`config/studies/leader_switch.yaml`), without `controller.leader_switch` and with four rules. **Peel-off** (the file's rule, `peel_off`): an agent that has flown 120 s at the front (nobody ahead) with E ≈ 0 (E > −0.1 W_seat) steps out of the V at 1.5 v*₀, 0.8 rad off θ_g toward the side with fewer agents, until it is 0.8 m outside the flock; drops back on θ_g at 0.8 v*₀ until it is 0.8 m behind the rearmost agent; then steps in to the seat behind the outermost agent on its side (μ behind it, the seat's offset outside it) and flies on under the controller once within 0.4 m of it, or after 120 s. A free agent (at the front, or with E > −0.1 W_seat) that is not yielding turns back to θ_g with a 5 s time constant. Three rules that slow the leader where it is were tried first and are kept for comparison: **slow down** (after 30 s at E ≈ 0 the agent flies at 0.8 v*₀ until E ≤ −0.5 W_seat or 20 s have passed, its turn rate the controller's), **+ side step** (turning to θ_g + 0.15 rad while yielding) and **+ followers' floor** (an agent that is not yielding flies no slower than 0.9 v*₀, the yield at 0.6 v*₀). Every rule reads only the agent's own E, clock and the poses of the others it already receives: decentralised, no messages, no roles. Saving: each agent's mean drag from 60 s to the end (rows every 0.1 s; the first minute holds the start from the line abreast, where the edges slow hard and their C₂/v² drag would dominate a mean) against isolated flight at v*₀.\n\n{table}\nWhat the table shows. Without a rule the five-drone V holds for the 10 minutes, the front agent saving nothing and the four followers ~12.7 % each. The peel-off hands the front over 4–5 times in 10 minutes and the V re-forms behind each new front: it is a V or echelon in 88 % of the samples (the rest are the ~10 s after each hand-over), ends as a V, and the drones keep 0.48–0.50 m apart, as without the rule. The energy evens out: the spread of per-agent savings falls from 12.7 to 4.1–5.0 pp, the least-saving agent saves 3.0–3.7 % instead of nothing, and the largest/smallest benefit ∫E dt falls from ~220 to 1.4. The price is the flock's mean saving, 6.1–6.3 % against 10.2 %, and room: the flock spreads over 4.4–4.7 m across θ_g (1.7 m without), more than a 4 m net holds (`config/fleet_testbed5.yaml`'s arena; a lane closer than 0.8 m fails, 0.6 m breaks the V): each peel-off costs the leaver its sprint (1.5 v*₀) and its slow drop back (0.8 v*₀), and the two agents that flanked the old front both lose their seat; one becomes the new front and the other often settles beside it in weak upwash (E ≈ −0.05 to −0.2 W_seat instead of a seat's −W_seat) until it is itself the front. The peel-off needs all three of its parts: slowing alone never hands over the front (the followers are constraint-driven: as their leader slows they would slide forward off the wake's peak, so dE/dt ≤ ρ makes them slow with it, the flock flies at ~0.39 m/s with the same agent in front); stepping out at v*₀ drags the followers along, and a drop back 0.4–0.6 m outside the arm passes through the seats behind it, where the flanking agents, free after the leader's exit, take seats behind the leaver and leave with it; without the turn back to θ_g the flanking agents, which tracked the leaver's wake to the edge of the heading band, keep that heading and the flock splits in two. The side step breaks the formation up; the followers' floor evens the energy (spread ~9 pp) but the formation then stands 0–20 % of the time and the flock saves ~8 %."
     );
     Ok(Section {
         id: "study.leader_switch".into(),
