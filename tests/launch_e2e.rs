@@ -445,7 +445,7 @@ fn a_bridge_stalled_at_startup_is_restarted_and_the_fleet_flies() {
 }
 
 /// `anseroids launch FLEET --duration S --no-plots` (FLEET relative to the repo) on `domain`
-/// into `out`, which must succeed within 150 s.
+/// into `out`, which must succeed within 150 s (S + 100 s for longer flights).
 fn fly_ok(fleet: &str, duration_s: u32, domain: u16, out: &Path) {
     fly_ok_with(fleet, duration_s, domain, out, &[]);
 }
@@ -462,7 +462,8 @@ fn fly_ok_with(fleet: &str, duration_s: u32, domain: u16, out: &Path, extra: &[&
     ];
     args.extend_from_slice(extra);
     let child = launch_child(&repo().join(fleet), &args, out, &[]);
-    let (status, _stdout, stderr) = wait_bounded(child, Duration::from_secs(150));
+    let bound = Duration::from_secs(150.max(u64::from(duration_s) + 100));
+    let (status, _stdout, stderr) = wait_bounded(child, bound);
     assert!(
         status.success(),
         "launch exited {status}\n{}\n{}",
@@ -597,4 +598,66 @@ fn the_composed_graph_keeps_node_names_and_topics_and_flies_the_v() {
             }
         },
     );
+}
+
+/// The peel-off leader switch through the node graph (config/fleet_leader_switch.yaml: the
+/// controllers apply `controller.leader_switch`, 50 s at the front): in a 100 s flight the
+/// front drone of the V leaves it, another takes the front, and the flock ends as a V with
+/// the drones apart. Two flights allowed.
+#[test]
+fn the_graph_hands_over_the_front_with_the_peel_off_rule_and_ends_in_a_v() {
+    let _flight = one_flight();
+    let mut seen = Vec::new();
+    for attempt in 0..2 {
+        let tmp = tempfile::tempdir().unwrap();
+        let out = tmp.path().join("run");
+        fly_ok_with(
+            "config/fleet_leader_switch.yaml",
+            100,
+            domain_id() + 7 + attempt,
+            &out,
+            &[],
+        );
+        let logs: String = DRONES
+            .iter()
+            .map(|d| std::fs::read_to_string(out.join(format!("logs/{d}/anseroid.log"))).unwrap())
+            .collect();
+        let left = logs.matches("leader switch: leaving the front").count();
+        // The front drone (largest x of the model plane) at each whole second.
+        let csv = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+        let mut front: std::collections::BTreeMap<i64, (f64, String)> = Default::default();
+        for line in csv.lines().skip(1) {
+            let f: Vec<&str> = line.split(',').collect();
+            let (t, x): (f64, f64) = (f[0].parse().unwrap(), f[2].parse().unwrap());
+            if (t - t.round()).abs() < 0.006 {
+                let e = front
+                    .entry(t.round() as i64)
+                    .or_insert((f64::MIN, String::new()));
+                if x > e.0 {
+                    *e = (x, f[1].to_string());
+                }
+            }
+        }
+        let at = |s: i64| front.get(&s).map(|(_, id)| id.clone()).unwrap_or_default();
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
+                .unwrap();
+        let ok = left >= 1
+            && at(30) != at(98)
+            && summary["final_shape"] == "V"
+            && summary["min_separation_m"].as_f64().unwrap() > 0.3
+            && summary["verdict"] == "ok";
+        if ok {
+            return;
+        }
+        seen.push(format!(
+            "yields {left}, front {} at 30 s and {} at 98 s, {} {} min sep {}",
+            at(30),
+            at(98),
+            summary["final_shape"],
+            summary["verdict"],
+            summary["min_separation_m"]
+        ));
+    }
+    panic!("no hand-over ending in a V in two flights: {seen:?}");
 }

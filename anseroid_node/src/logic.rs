@@ -344,6 +344,7 @@ impl AnseroidLogic {
         self.switch_at = Some(now);
         let theta_g = self.ctrl.theta_g;
         let around = Surroundings::of(own.pos, theta_g, others.iter().map(|s| s.pos));
+        let (yields, yielding) = (self.switch.yields, self.switch.yielding_s.is_some());
         step.command = ls.steer(
             &mut self.switch,
             &self.model,
@@ -354,6 +355,16 @@ impl AnseroidLogic {
             dt,
             &around,
         );
+        if self.switch.yields > yields {
+            tracing::info!(
+                drone = %self.id,
+                yields = self.switch.yields,
+                peel_off = ls.peel_off.is_some(),
+                "leader switch: leaving the front"
+            );
+        } else if yielding && self.switch.yielding_s.is_none() {
+            tracing::info!(drone = %self.id, "leader switch: back under the controller");
+        }
         step
     }
 
