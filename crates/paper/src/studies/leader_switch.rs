@@ -12,6 +12,8 @@ use sim::Scenario;
 
 /// The scenario file, under `config/studies/`.
 pub const FILE: &str = "leader_switch.yaml";
+/// The same rule on flock11's eleven agents, under `config/studies/`.
+pub const FILE_11: &str = "leader_switch_flock11.yaml";
 /// The plot file name.
 pub const FIGURE: &str = "study_leader_switch.png";
 /// Seeds of the report.
@@ -212,7 +214,19 @@ pub fn measure_rules(
     rules: &[Rule],
     extra: &[(String, String)],
 ) -> Result<Vec<Flight>, PaperError> {
-    let file = StudyFile::load(ctx, FILE)?;
+    measure_file(ctx, FILE, seeds, duration_s, rules, extra)
+}
+
+/// [`measure_rules`] on the study file `name` (under `config/studies/`).
+pub fn measure_file(
+    ctx: &StudyContext,
+    name: &str,
+    seeds: &[u64],
+    duration_s: Option<f64>,
+    rules: &[Rule],
+    extra: &[(String, String)],
+) -> Result<Vec<Flight>, PaperError> {
+    let file = StudyFile::load(ctx, name)?;
     let mut runs: Vec<(String, Scenario)> = Vec::new();
     let mut plan = Vec::new();
     for &seed in seeds {
@@ -249,7 +263,7 @@ pub fn measure_rules(
             }
             set.extend(extra.iter().cloned());
             runs.push((
-                format!("{FILE} seed {seed}, leader switch {}", rule.name()),
+                format!("{name} seed {seed}, leader switch {}", rule.name()),
                 file.scenario(&set, seed)?,
             ));
             plan.push((seed, rule));
@@ -301,22 +315,8 @@ pub fn measure_rules(
 }
 
 /// Writes the plot and returns the report section.
-pub fn section(ctx: &StudyContext, flights: &[Flight]) -> Result<Section, PaperError> {
-    let path = ctx.out.join(FIGURE);
-    let n = flights.first().map_or(0, |f| f.saving_pct.len());
-    let rows: Vec<(String, Vec<f64>)> = flights
-        .iter()
-        .map(|f| {
-            let how = format!("switch {}", f.rule.name());
-            (format!("seed {}, {how}", f.seed), f.saving_pct.clone())
-        })
-        .collect();
-    let columns = (0..n).map(|i| format!("a{i}")).collect();
-    let map = super::common::saving_map(columns, &rows, "agent", "flight");
-    let style = plots::PlotStyle::default()
-        .with_title("mean drag saving of each agent, 60-600 s of a 10-minute flight (testbed5)");
-    plots::plot_heatmap(&path, &map, &style).map_err(|e| figure_err(&path, e))?;
-
+/// The per-flight table of `flights`.
+fn flights_table(flights: &[Flight]) -> String {
     let mut table = String::from(
         "| seed | leader switch | saving per agent | spread | least | mean | max/min benefit ∫E dt | front changes | mean speed | in formation | final shape | min separation | footprint (across × along) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
@@ -347,6 +347,32 @@ pub fn section(ctx: &StudyContext, flights: &[Flight]) -> Result<Section, PaperE
             f.footprint_m.1,
         );
     }
+    table
+}
+
+/// The report's section: `flights` on testbed5 (the figure, the claims), `larger` the
+/// file's rule and no rule on [`FILE_11`] (a table and a claim; empty: left out).
+pub fn section(
+    ctx: &StudyContext,
+    flights: &[Flight],
+    larger: &[Flight],
+) -> Result<Section, PaperError> {
+    let path = ctx.out.join(FIGURE);
+    let n = flights.first().map_or(0, |f| f.saving_pct.len());
+    let rows: Vec<(String, Vec<f64>)> = flights
+        .iter()
+        .map(|f| {
+            let how = format!("switch {}", f.rule.name());
+            (format!("seed {}, {how}", f.seed), f.saving_pct.clone())
+        })
+        .collect();
+    let columns = (0..n).map(|i| format!("a{i}")).collect();
+    let map = super::common::saving_map(columns, &rows, "agent", "flight");
+    let style = plots::PlotStyle::default()
+        .with_title("mean drag saving of each agent, 60-600 s of a 10-minute flight (testbed5)");
+    plots::plot_heatmap(&path, &map, &style).map_err(|e| figure_err(&path, e))?;
+
+    let table = flights_table(flights);
     let pick = |r: Rule| -> Vec<&Flight> { flights.iter().filter(|f| f.rule == r).collect() };
     let mean = |fs: &[&Flight], g: &dyn Fn(&Flight) -> f64| {
         fs.iter().map(|f| g(f)).sum::<f64>() / fs.len().max(1) as f64
@@ -360,7 +386,7 @@ pub fn section(ctx: &StudyContext, flights: &[Flight]) -> Result<Section, PaperE
             .join(", ")
     };
     let seeds: Vec<u64> = pick(Rule::Off).iter().map(|f| f.seed).collect();
-    let claims = vec![
+    let mut claims = vec![
         Claim {
             id: "study.leader_switch.spread".into(),
             claim: "leader switching evens out the agents' energy over a 10-minute flight".into(),
@@ -398,9 +424,35 @@ pub fn section(ctx: &StudyContext, flights: &[Flight]) -> Result<Section, PaperE
             verdict: Verdict::Measured,
         },
     ];
-    let body = format!(
+    let mut body = format!(
         "testbed5's five drones and controller for 600 s (`config/studies/leader_switch.yaml`), without `controller.leader_switch` and with four rules. **Peel-off** (the file's rule, `peel_off`): an agent that has flown 120 s at the front (nobody ahead) with E ≈ 0 (E > −0.1 W_seat) steps out of the V at 1.5 v*₀, 0.8 rad off θ_g toward the side with fewer agents, until it is 0.8 m outside the flock; drops back on θ_g at 0.8 v*₀ until it is 0.8 m behind the rearmost agent; then steps in to the seat behind the outermost agent on its side (μ behind it, the seat's offset outside it) and flies on under the controller once within 0.4 m of it, or after 120 s. A free agent (at the front, or with E > −0.1 W_seat) that is not yielding turns back to θ_g with a 5 s time constant. Three rules that slow the leader where it is were tried first and are kept for comparison: **slow down** (after 30 s at E ≈ 0 the agent flies at 0.8 v*₀ until E ≤ −0.5 W_seat or 20 s have passed, its turn rate the controller's), **+ side step** (turning to θ_g + 0.15 rad while yielding) and **+ followers' floor** (an agent that is not yielding flies no slower than 0.9 v*₀, the yield at 0.6 v*₀). Every rule reads only the agent's own E, clock and the poses of the others it already receives: decentralised, no messages, no roles. Saving: each agent's mean drag from 60 s to the end (rows every 0.1 s; the first minute holds the start from the line abreast, where the edges slow hard and their C₂/v² drag would dominate a mean) against isolated flight at v*₀.\n\n{table}\nWhat the table shows. Without a rule the five-drone V holds for the 10 minutes, the front agent saving nothing and the four followers ~12.7 % each. The peel-off hands the front over 4–5 times in 10 minutes and the V re-forms behind each new front: it is a V or echelon in 88 % of the samples (the rest are the ~10 s after each hand-over), ends as a V, and the drones keep 0.48–0.50 m apart, as without the rule. The energy evens out: the spread of per-agent savings falls from 12.7 to 4.1–5.0 pp, the least-saving agent saves 3.0–3.7 % instead of nothing, and the largest/smallest benefit ∫E dt falls from ~220 to 1.4. The price is the flock's mean saving, 6.1–6.3 % against 10.2 %, and room: the flock spreads over 4.4–4.7 m across θ_g (1.7 m without), more than a 4 m net holds (`config/fleet_testbed5.yaml`'s arena; a lane closer than 0.8 m fails, 0.6 m breaks the V): each peel-off costs the leaver its sprint (1.5 v*₀) and its slow drop back (0.8 v*₀), and the two agents that flanked the old front both lose their seat; one becomes the new front and the other often settles beside it in weak upwash (E ≈ −0.05 to −0.2 W_seat instead of a seat's −W_seat) until it is itself the front. The peel-off needs all three of its parts: slowing alone never hands over the front (the followers are constraint-driven: as their leader slows they would slide forward off the wake's peak, so dE/dt ≤ ρ makes them slow with it, the flock flies at ~0.39 m/s with the same agent in front); stepping out at v*₀ drags the followers along, and a drop back 0.4–0.6 m outside the arm passes through the seats behind it, where the flanking agents, free after the leader's exit, take seats behind the leaver and leave with it; without the turn back to θ_g the flanking agents, which tracked the leaver's wake to the edge of the heading band, keep that heading and the flock splits in two. The side step breaks the formation up; the followers' floor evens the energy (spread ~9 pp) but the formation then stands 0–20 % of the time and the flock saves ~8 %."
     );
+    if !larger.is_empty() {
+        let on: Vec<&Flight> = larger.iter().filter(|f| f.rule == Rule::PeelOff).collect();
+        let per_seed =
+            |g: &dyn Fn(&Flight) -> String| on.iter().map(|f| g(f)).collect::<Vec<_>>().join(" / ");
+        let ours = format!(
+            "flock11 with the peel-off, seeds {}: V or echelon {} % of the samples, final shape {}, min separation {} m, front changes {}",
+            per_seed(&|f| f.seed.to_string()),
+            per_seed(&|f| format!("{:.0}", 100.0 * f.formation_share)),
+            per_seed(&|f| format!("{:?}", f.final_shape)),
+            per_seed(&|f| format!("{:.2}", f.min_separation_m)),
+            per_seed(&|f| f.front_changes.to_string()),
+        );
+        body += &format!(
+            "\n\n**Eleven agents** (`config/studies/{FILE_11}`: flock11's agents and controller, the same rule, 600 s): the peel-off is tuned on five and does not carry over.\n\n{}\nThe close approaches come before any agent yields (20–30 s into seed 1): the turn back to θ_g of agents without upwash overrides the controller's turns while the eleven-agent V is still forming from the line abreast, which five agents do not need. Keeping that turn dormant for the first `after_s` saves seed 1 (V 72 %, ends in a V, 0.42 m apart) but not seeds 2 and 3, and recentring only the front agent breaks all three. The rule is measured to work on five agents only: measure a larger flock before enabling it there.",
+            flights_table(larger)
+        );
+        claims.push(Claim {
+            id: "study.leader_switch.flock11".into(),
+            claim: "the peel-off keeps the V of eleven agents".into(),
+            paper: "– (future work)".into(),
+            ours,
+            command: "cargo run --release -p paper --example studies -- --out DIR leader_switch"
+                .into(),
+            verdict: Verdict::Measured,
+        });
+    }
     Ok(Section {
         id: "study.leader_switch".into(),
         title: "Future work: leader switching".into(),
@@ -412,5 +464,6 @@ pub fn section(ctx: &StudyContext, flights: &[Flight]) -> Result<Section, PaperE
 
 /// The study as the report shows it.
 pub fn run(ctx: &StudyContext) -> Result<Section, PaperError> {
-    section(ctx, &measure(ctx, &SEEDS, None)?)
+    let larger = measure_file(ctx, FILE_11, &SEEDS, None, &[Rule::Off, Rule::PeelOff], &[])?;
+    section(ctx, &measure(ctx, &SEEDS, None)?, &larger)
 }
