@@ -70,6 +70,17 @@ pub fn run(args: NodeArgs) -> anyhow::Result<()> {
             ids.push(e.clone());
         }
     }
+    if let Some(ls) = &fleet.controller.leader_switch {
+        tracing::info!(drone = %args.id, after_s = ls.after_s, peel_off = ls.peel_off.is_some(), "leader switch on");
+        if ids.len() > logic::LEADER_SWITCH_MEASURED_DRONES {
+            tracing::warn!(
+                drone = %args.id,
+                drones = ids.len(),
+                "controller.leader_switch is measured on {} drones only; on 11 it broke the V and brought drones within 3 cm offline (README, \"Leader switching\")",
+                logic::LEADER_SWITCH_MEASURED_DRONES
+            );
+        }
+    }
     let stop = node_kit::stop_flag()?;
     let logic = logic::AnseroidLogic::from_fleet(&fleet, &args.id);
     tracing::info!(

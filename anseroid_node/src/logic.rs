@@ -374,6 +374,10 @@ impl AnseroidLogic {
     }
 }
 
+/// The largest fleet `controller.leader_switch` has been measured to keep a V with (five:
+/// testbed5; flock11's eleven broke it): the node warns above it.
+pub const LEADER_SWITCH_MEASURED_DRONES: usize = 5;
+
 /// What made the controller step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Trigger {
