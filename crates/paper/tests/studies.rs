@@ -157,7 +157,7 @@ fn a_leader_that_slows_to_yield_drags_its_followers_down_instead_of_handing_over
     assert_eq!(on.front_changes, off.front_changes);
     assert!(on.saving_spread_pp() > off.saving_spread_pp() - 2.0);
     assert!(on.mean_saving_pct() < off.mean_saving_pct());
-    leader_switch::section(&c, &f, &[]).expect("section");
+    leader_switch::section(&c, &f, &[], &[]).expect("section");
     png(c.out.join(leader_switch::FIGURE));
 }
 

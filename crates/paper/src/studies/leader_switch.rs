@@ -16,8 +16,10 @@ pub const FILE: &str = "leader_switch.yaml";
 pub const FILE_11: &str = "leader_switch_flock11.yaml";
 /// The plot file name.
 pub const FIGURE: &str = "study_leader_switch.png";
-/// Seeds of the report.
+/// Seeds of the report's per-flight table (every rule).
 pub const SEEDS: [u64; 3] = [1, 2, 3];
+/// Further seeds flown without a rule and with the peel-off, for its 12-seed summary.
+pub const MORE_SEEDS: [u64; 9] = [4, 5, 6, 7, 8, 9, 10, 11, 12];
 /// Savings are measured from this time on, s: the start (line abreast, edges slowing hard
 /// toward v_min where the C₂/v² drag is large) would otherwise dominate a mean of drag.
 pub const WARMUP_S: f64 = 60.0;
@@ -350,11 +352,14 @@ fn flights_table(flights: &[Flight]) -> String {
     table
 }
 
-/// The report's section: `flights` on testbed5 (the figure, the claims), `larger` the
-/// file's rule and no rule on [`FILE_11`] (a table and a claim; empty: left out).
+/// The report's section: `flights` on testbed5 (the figure, the claims), `more` further
+/// seeds of no rule and the peel-off on it (with `flights`, a 12-seed summary), `larger`
+/// the file's rule and no rule on [`FILE_11`] (a table and a claim); an empty one is left
+/// out.
 pub fn section(
     ctx: &StudyContext,
     flights: &[Flight],
+    more: &[Flight],
     larger: &[Flight],
 ) -> Result<Section, PaperError> {
     let path = ctx.out.join(FIGURE);
@@ -427,6 +432,52 @@ pub fn section(
     let mut body = format!(
         "testbed5's five drones and controller for 600 s (`config/studies/leader_switch.yaml`), without `controller.leader_switch` and with four rules. **Peel-off** (the file's rule, `peel_off`): an agent that has flown 120 s at the front (nobody ahead) with E ≈ 0 (E > −0.1 W_seat) steps out of the V at 1.5 v*₀, 0.8 rad off θ_g toward the side with fewer agents, until it is 0.8 m outside the flock; drops back on θ_g at 0.8 v*₀ until it is 0.8 m behind the rearmost agent; then steps in to the seat behind the outermost agent on its side (μ behind it, the seat's offset outside it) and flies on under the controller once within 0.4 m of it, or after 120 s. A free agent (at the front, or with E > −0.1 W_seat) that is not yielding turns back to θ_g with a 5 s time constant. Three rules that slow the leader where it is were tried first and are kept for comparison: **slow down** (after 30 s at E ≈ 0 the agent flies at 0.8 v*₀ until E ≤ −0.5 W_seat or 20 s have passed, its turn rate the controller's), **+ side step** (turning to θ_g + 0.15 rad while yielding) and **+ followers' floor** (an agent that is not yielding flies no slower than 0.9 v*₀, the yield at 0.6 v*₀). Every rule reads only the agent's own E, clock and the poses of the others it already receives: decentralised, no messages, no roles. Saving: each agent's mean drag from 60 s to the end (rows every 0.1 s; the first minute holds the start from the line abreast, where the edges slow hard and their C₂/v² drag would dominate a mean) against isolated flight at v*₀.\n\n{table}\nWhat the table shows. Without a rule the five-drone V holds for the 10 minutes, the front agent saving nothing and the four followers ~12.7 % each. The peel-off hands the front over 4–5 times in 10 minutes and the V re-forms behind each new front: it is a V or echelon in 88 % of the samples (the rest are the ~10 s after each hand-over), ends as a V, and the drones keep 0.48–0.50 m apart, as without the rule. The energy evens out: the spread of per-agent savings falls from 12.7 to 4.1–5.0 pp, the least-saving agent saves 3.0–3.7 % instead of nothing, and the largest/smallest benefit ∫E dt falls from ~220 to 1.4. The price is the flock's mean saving, 6.1–6.3 % against 10.2 %, and room: the flock spreads over 4.4–4.7 m across θ_g (1.7 m without), more than a 4 m net holds (`config/fleet_testbed5.yaml`'s arena; a lane closer than 0.8 m fails, 0.6 m breaks the V): each peel-off costs the leaver its sprint (1.5 v*₀) and its slow drop back (0.8 v*₀), and the two agents that flanked the old front both lose their seat; one becomes the new front and the other often settles beside it in weak upwash (E ≈ −0.05 to −0.2 W_seat instead of a seat's −W_seat) until it is itself the front. The peel-off needs all three of its parts: slowing alone never hands over the front (the followers are constraint-driven: as their leader slows they would slide forward off the wake's peak, so dE/dt ≤ ρ makes them slow with it, the flock flies at ~0.39 m/s with the same agent in front); stepping out at v*₀ drags the followers along, and a drop back 0.4–0.6 m outside the arm passes through the seats behind it, where the flanking agents, free after the leader's exit, take seats behind the leaver and leave with it; without the turn back to θ_g the flanking agents, which tracked the leaver's wake to the edge of the heading band, keep that heading and the flock splits in two. The side step breaks the formation up; the followers' floor evens the energy (spread ~9 pp) but the formation then stands 0–20 % of the time and the flock saves ~8 %."
     );
+    if !more.is_empty() {
+        let all: Vec<&Flight> = flights.iter().chain(more).collect();
+        let of =
+            |r: Rule| -> Vec<&Flight> { all.iter().copied().filter(|f| f.rule == r).collect() };
+        let (off, on) = (of(Rule::Off), of(Rule::PeelOff));
+        let range = |fs: &[&Flight], g: &dyn Fn(&Flight) -> f64, digits: usize| {
+            let (lo, hi) = min_max(&fs.iter().map(|f| g(f)).collect::<Vec<_>>());
+            format!("{lo:.digits$}–{hi:.digits$}")
+        };
+        let mut spreads: Vec<f64> = on.iter().map(|f| f.saving_spread_pp()).collect();
+        spreads.sort_by(f64::total_cmp);
+        let median = spreads.get(spreads.len() / 2).copied().unwrap_or(f64::NAN);
+        let off_spread = off
+            .iter()
+            .map(|f| f.saving_spread_pp())
+            .fold(f64::INFINITY, f64::min);
+        let evener = spreads.iter().filter(|&&x| x < off_spread).count();
+        let mean_of = |fs: &[&Flight]| {
+            fs.iter().map(|f| f.mean_saving_pct()).sum::<f64>() / fs.len().max(1) as f64
+        };
+        let ours = format!(
+            "peel-off over seeds 1–12 (n = {n}): spread of per-agent drag saving {} pp (median {median:.1}; below no rule's {off_spread:.1} pp in {evener} of {n}); least-saving agent {} %; flock mean {:.1} % (no rule {:.1} %); max/min benefit ∫E dt {} (no rule {}); V or echelon {} % of the samples; final V in {} of {n}; front changes {}; min separation {} m",
+            range(&on, &Flight::saving_spread_pp, 1),
+            range(&on, &Flight::least_saving_pct, 1),
+            mean_of(&on),
+            mean_of(&off),
+            range(&on, &Flight::cost_ratio, 2),
+            range(&off, &Flight::cost_ratio, 0),
+            range(&on, &|f| 100.0 * f.formation_share, 0),
+            on.iter().filter(|f| f.final_shape == sim::Shape::V).count(),
+            range(&on, &|f| f.front_changes as f64, 0),
+            range(&on, &|f| f.min_separation_m, 2),
+            n = on.len(),
+        );
+        body += &format!(
+            "\n\n**Seeds 1–12** (no rule and the peel-off): {ours}. The hand-over and the V hold in every seed and the upwash benefit ∫E dt is shared evenly in every seed; the drag saving, which also pays for the manoeuvres, is more even than without the rule in about two seeds of three only: in the others one or two agents end with a negative drag saving, and they are followers rather than the agents that led (seed 7: −14.3 % for the one agent that never led nor yielded, every yield there lasting 35–39 s): the re-forming after each hand-over costs some followers more than their seats give them back, for a reason not yet traced. Seeds 1–3, in the table above, are among the favourable ones."
+        );
+        claims.push(Claim {
+            id: "study.leader_switch.seeds_1_12".into(),
+            claim: "the peel-off hands over the front, keeps the V and evens the energy, over seeds 1–12".into(),
+            paper: "– (future work)".into(),
+            ours,
+            command: command.into(),
+            verdict: Verdict::Measured,
+        });
+    }
     if !larger.is_empty() {
         let on: Vec<&Flight> = larger.iter().filter(|f| f.rule == Rule::PeelOff).collect();
         let per_seed =
@@ -464,6 +515,8 @@ pub fn section(
 
 /// The study as the report shows it.
 pub fn run(ctx: &StudyContext) -> Result<Section, PaperError> {
-    let larger = measure_file(ctx, FILE_11, &SEEDS, None, &[Rule::Off, Rule::PeelOff], &[])?;
-    section(ctx, &measure(ctx, &SEEDS, None)?, &larger)
+    let both = [Rule::Off, Rule::PeelOff];
+    let more = measure_rules(ctx, &MORE_SEEDS, None, &both, &[])?;
+    let larger = measure_file(ctx, FILE_11, &SEEDS, None, &both, &[])?;
+    section(ctx, &measure(ctx, &SEEDS, None)?, &more, &larger)
 }
