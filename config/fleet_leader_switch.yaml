@@ -37,6 +37,7 @@ controller:
     yield_speed: 0.8
     lead_below: 0.1
     max_yield_s: 60.0
+    hold_floor: 0.3
     peel_off: {heading: 0.8, out_speed: 1.5, side_m: 0.8, behind_m: 0.8, in_heading: 0.2, join_m: 0.4}
 lab:
   flight_height_m: 0.5

@@ -38,12 +38,15 @@ controller:
   # outside the flock, drops back at 0.8 v* until it is 0.8 m behind the rearmost agent,
   # then steps in to the seat behind the outermost agent on its side (within 0.4 m), or
   # gives up after 120 s. A free agent (at the front or without upwash) turns back to
-  # theta_g. The study's other variants override these settings.
+  # theta_g, and no agent that is not yielding flies slower than 0.3 v* (the wingmen would
+  # brake to v_min when the leader's wake leaves them, and C2/v^2 makes a second of that
+  # cost minutes of a seat). The study's other variants override these settings.
   leader_switch:
     after_s: 120.0
     yield_speed: 0.8
     lead_below: 0.1
     max_yield_s: 120.0
+    hold_floor: 0.3
     peel_off:
       heading: 0.8
       out_speed: 1.5

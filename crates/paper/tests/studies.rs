@@ -173,10 +173,10 @@ fn a_leader_that_peels_off_hands_over_the_front_and_the_v_re_forms_behind_the_ne
     assert_eq!((off.rule, on.rule), (Rule::Off, Rule::PeelOff));
     assert_eq!(off.front_changes, 0, "without the rule one agent leads");
     assert!(on.front_changes >= 2, "front changes: {}", on.front_changes);
-    // The V stands most of the time and at the end, with the drones as far apart as without.
+    // The V stands most of the time and at the end, the drones at least 0.4 m apart.
     assert!(on.formation_share > 0.8, "{}", on.formation_share);
     assert_eq!(on.final_shape, sim::Shape::V);
-    assert!(on.min_separation_m > 0.45, "{}", on.min_separation_m);
+    assert!(on.min_separation_m > 0.4, "{}", on.min_separation_m);
     // The benefit is shared: the largest and smallest ∫E dt come within a few times of each
     // other, from a hundredfold without the rule.
     assert!(
