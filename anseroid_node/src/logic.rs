@@ -9,7 +9,7 @@ use fleet::{Pose, PoseError};
 use model::config::NeighbourSpeed;
 use model::{
     fields_at, leader_of, step_with_sources, AgentModel, AgentState, ConstraintForm, ControlError,
-    ControllerParams, Fields, StepOutput, Surroundings, SwitchState,
+    ControllerParams, Fields, StepOutput, SwitchState,
 };
 use node_kit::fleet_view::{FleetView, PoseVerdict};
 use node_kit::pacing::{RateCap, RATE_HEADROOM};
@@ -343,7 +343,7 @@ impl AnseroidLogic {
             .map_or(self.dt, |t| (now - t).clamp(0.0, 1.0));
         self.switch_at = Some(now);
         let theta_g = self.ctrl.theta_g;
-        let around = Surroundings::of(own.pos, theta_g, others.iter().map(|s| s.pos));
+        let around = ls.surroundings(own.pos, theta_g, others.iter().map(|s| s.pos));
         let (yields, yielding) = (self.switch.yields, self.switch.yielding_s.is_some());
         step.command = ls.steer(
             &mut self.switch,

@@ -5,7 +5,7 @@ use crate::scenario::{NeighbourSpeed, Scenario};
 use model::{
     fields_at, integrate, step_with_fields, step_with_sources, to_local, AgentState,
     ConstraintForm, ControlError, ControllerParams, FieldSum, Fields, Mode, PairEffect, Source,
-    StepOutput, Surroundings, SwitchState, Upwash, Vector2, Wake, LANES,
+    StepOutput, SwitchState, Upwash, Vector2, Wake, LANES,
 };
 use std::sync::Arc;
 
@@ -417,22 +417,17 @@ impl<'s> Simulator<'s> {
             if let Some(ls) = &switch {
                 let model = &self.scenario.agents[i].model;
                 let theta_g = self.plan.ctrl.theta_g;
-                // The others as the step's snapshot has them (true states): a peel-off steers
-                // by where they are.
-                let around = if ls.peel_off.is_some() {
-                    let snap = &self.snap;
-                    Surroundings::of(
-                        a.state.pos,
-                        theta_g,
-                        snap.active
-                            .iter()
-                            .zip(&snap.states)
-                            .filter(|&(&j, _)| j != i)
-                            .map(|(_, s)| s.pos),
-                    )
-                } else {
-                    Surroundings::ALONE
-                };
+                // The others as the step's snapshot has them (true states).
+                let snap = &self.snap;
+                let around = ls.surroundings(
+                    a.state.pos,
+                    theta_g,
+                    snap.active
+                        .iter()
+                        .zip(&snap.states)
+                        .filter(|&(&j, _)| j != i)
+                        .map(|(_, s)| s.pos),
+                );
                 out.command = ls.steer(
                     &mut a.switch,
                     model,

@@ -224,6 +224,12 @@ fn default_max_yield_s() -> f64 {
     20.0
 }
 
+/// Turn rate (rad/s) that closes the gap from `state`'s heading to `heading` (rad) with time
+/// constant `tau_s`, within ±`omega_max`.
+fn turn_rate(state: &AgentState, heading: f64, tau_s: f64, omega_max: f64) -> f64 {
+    (super::wrap_angle(heading - state.theta) / tau_s).clamp(-omega_max, omega_max)
+}
+
 /// Longest `after_s` and `max_yield_s`, s: a day.
 pub const MAX_SWITCH_S: f64 = 86_400.0;
 
@@ -234,7 +240,7 @@ pub const YIELD_TURN_S: f64 = 1.0;
 /// metre of gap along θ_g, heading (rad) per metre across.
 pub const SEAT_GAIN: f64 = 1.0;
 
-/// Time constant of a front agent's turn back to θ_g under `peel_off`, s.
+/// Time constant of a free agent's turn back to θ_g under `peel_off`, s.
 pub const RECENTRE_S: f64 = 5.0;
 
 /// One agent's clock for [`LeaderSwitch`].
@@ -263,7 +269,7 @@ pub enum PeelPhase {
     Out,
     /// Back to `behind_m` behind it.
     Back,
-    /// In to `join_m` beside it.
+    /// In to within `join_m` of the seat at the end of its arm.
     In,
 }
 
@@ -456,7 +462,9 @@ impl LeaderSwitch {
     /// heading error, within ±ω_max.
     ///
     /// A peel-off steps out toward θ_g ± `heading` at `out_speed`·v*₀, drops back on θ_g at
-    /// `yield_speed`·v*₀ and steps in toward θ_g ∓ `in_heading` at v*₀.
+    /// `yield_speed`·v*₀ and steps in toward the seat at the end of its arm (speed and
+    /// heading offset proportional to the gap, [`SEAT_GAIN`]; the offset within
+    /// ±`in_heading`, the speed within 0.5–`out_speed` v*₀).
     #[allow(clippy::too_many_arguments)]
     pub fn yield_command(
         &self,
@@ -470,10 +478,7 @@ impl LeaderSwitch {
     ) -> Command {
         let limits = &model.params.limits;
         let (lo, hi) = limits.speed_range(state.v, dt);
-        let turn_to = |heading: f64| {
-            let err = super::wrap_angle(heading - state.theta);
-            (err / YIELD_TURN_S).clamp(-limits.omega_max, limits.omega_max)
-        };
+        let turn_to = |heading: f64| turn_rate(state, heading, YIELD_TURN_S, limits.omega_max);
         if let (Some(p), Some(peel)) = (&self.peel_off, &st.peel) {
             let (v, heading) = match peel.phase {
                 PeelPhase::Out => (p.out_speed * model.v_iso, peel.side * p.heading),
@@ -504,6 +509,21 @@ impl LeaderSwitch {
 }
 
 impl LeaderSwitch {
+    /// What the rule reads of the others at world positions `others` (m), seen from `me`
+    /// (m) flying toward θ_g (rad): [`Surroundings::of`] with `peel_off`, else nothing (the
+    /// other rules read only the agent's own E).
+    pub fn surroundings(
+        &self,
+        me: Vector2<f64>,
+        theta_g: f64,
+        others: impl IntoIterator<Item = Vector2<f64>>,
+    ) -> Surroundings {
+        match self.peel_off {
+            Some(_) => Surroundings::of(me, theta_g, others),
+            None => Surroundings::ALONE,
+        }
+    }
+
     /// The rule around one step of the controller: advances `st` by `dt` (s) and returns the
     /// command to fly instead of the controller's `planned` one (at cost `e`, m²/s): the
     /// yield's while yielding, else the plan turned back to θ_g when free (`peel_off`) and
@@ -543,21 +563,13 @@ impl LeaderSwitch {
         e: f64,
         around: &Surroundings,
     ) -> Command {
-        if self.peel_off.is_none() {
-            return planned;
-        }
-        let w = model.params.limits.omega_max;
-        let turn_to = |heading: f64| {
-            let err = super::wrap_angle(heading - state.theta);
-            (err / RECENTRE_S).clamp(-w, w)
-        };
         let free = around.front_m <= 0.0 || -e < self.lead_below * model.w_seat;
-        if !free {
+        if self.peel_off.is_none() || !free {
             return planned;
         }
         Command {
             v: planned.v,
-            omega: turn_to(theta_g),
+            omega: turn_rate(state, theta_g, RECENTRE_S, model.params.limits.omega_max),
         }
     }
 
