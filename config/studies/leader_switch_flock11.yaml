@@ -1,7 +1,10 @@
 # Leader switching on eleven agents (issue 16): config/flock11.yaml's agents and controller
-# flown for 10 minutes with config/studies/leader_switch.yaml's peel-off rule. The study
-# (crates/paper/src/studies/leader_switch.rs) flies it over seeds 1-3 with and without the
-# rule: the rule, tuned on five agents, does not keep this V (README, "Leader switching").
+# flown for 10 minutes with the peel-off rule of config/studies/leader_switch.yaml, retuned
+# for eleven: the followers' floor at 0.9 v*0 (0.3 on five), the drop back at 0.6 v*0 (0.8)
+# and the step out at 1.2 v*0 (1.5). With the five-drone settings the eleven-agent V ended
+# fragmented in 12 of 12 seeds (README, "Leader switching"). The study
+# (crates/paper/src/studies/leader_switch.rs) flies it over seeds 1-12 with the rule and
+# seeds 1-3 without it.
 name: leader_switch_flock11
 duration_s: 600.0
 dt: 0.01
@@ -32,11 +35,11 @@ controller:
   seat_target: 0.85
   leader_switch:
     after_s: 120.0
-    yield_speed: 0.8
+    yield_speed: 0.6
     lead_below: 0.1
     max_yield_s: 120.0
-    hold_floor: 0.3
-    peel_off: {heading: 0.8, out_speed: 1.5, side_m: 0.8, behind_m: 0.8, in_heading: 0.2, join_m: 0.4}
+    hold_floor: 0.9
+    peel_off: {heading: 0.8, out_speed: 1.2, side_m: 0.8, behind_m: 0.8, in_heading: 0.2, join_m: 0.4}
 line_abreast:
   count: 11
   spacing_m: 0.5

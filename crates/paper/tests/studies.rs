@@ -187,3 +187,43 @@ fn a_leader_that_peels_off_hands_over_the_front_and_the_v_re_forms_behind_the_ne
     );
     assert!(on.least_saving_pct() > off.least_saving_pct() + 1.0);
 }
+
+#[test]
+fn eleven_agents_keep_their_v_through_the_hand_overs_only_with_the_peel_off_retuned_for_eleven() {
+    use leader_switch::{Rule, FILE_11};
+    use paper::studies::leader_switch;
+    let c = ctx("leader_switch_flock11");
+    // Five minutes hold two hand-overs; with the five-drone settings seed 2's V breaks at the
+    // second (about 276 s) and does not come back.
+    let five: Vec<(String, String)> = [
+        ("hold_floor", "0.3"),
+        ("yield_speed", "0.8"),
+        ("peel_off.out_speed", "1.5"),
+    ]
+    .iter()
+    .map(|(k, v)| (format!("controller.leader_switch.{k}"), v.to_string()))
+    .collect();
+    let run = |extra: &[(String, String)]| {
+        leader_switch::measure_file(&c, FILE_11, &[2], Some(300.0), &[Rule::PeelOff], extra)
+            .expect("study runs")
+            .remove(0)
+    };
+    let (retuned, as_five) = (run(&[]), run(&five));
+    assert!(
+        retuned.front_changes >= 2,
+        "front changes: {}",
+        retuned.front_changes
+    );
+    assert_eq!(retuned.final_shape, sim::Shape::V);
+    assert!(
+        retuned.formation_share > 0.75,
+        "{}",
+        retuned.formation_share
+    );
+    assert!(
+        retuned.min_separation_m > 0.3,
+        "{}",
+        retuned.min_separation_m
+    );
+    assert_eq!(as_five.final_shape, sim::Shape::Fragmented);
+}

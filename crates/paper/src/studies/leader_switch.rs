@@ -12,7 +12,7 @@ use sim::Scenario;
 
 /// The scenario file, under `config/studies/`.
 pub const FILE: &str = "leader_switch.yaml";
-/// The same rule on flock11's eleven agents, under `config/studies/`.
+/// The same rule, retuned for flock11's eleven agents, under `config/studies/`.
 pub const FILE_11: &str = "leader_switch_flock11.yaml";
 /// The plot file name.
 pub const FIGURE: &str = "study_leader_switch.png";
@@ -355,8 +355,8 @@ fn flights_table(flights: &[Flight]) -> String {
 
 /// The report's section: `flights` on testbed5 (the figure, the claims), `more` further
 /// seeds of no rule and the peel-off on it (with `flights`, a 12-seed summary), `larger`
-/// the file's rule and no rule on [`FILE_11`] (a table and a claim); an empty one is left
-/// out.
+/// flights of [`FILE_11`] (the file's rule and no rule; a table of [`SEEDS`] and a claim over
+/// all of them); an empty one is left out.
 pub fn section(
     ctx: &StudyContext,
     flights: &[Flight],
@@ -481,23 +481,58 @@ pub fn section(
     }
     if !larger.is_empty() {
         let on: Vec<&Flight> = larger.iter().filter(|f| f.rule == Rule::PeelOff).collect();
-        let per_seed =
-            |g: &dyn Fn(&Flight) -> String| on.iter().map(|f| g(f)).collect::<Vec<_>>().join(" / ");
+        let off: Vec<&Flight> = larger.iter().filter(|f| f.rule == Rule::Off).collect();
+        let range = |fs: &[&Flight], g: &dyn Fn(&Flight) -> f64, digits: usize| {
+            let (lo, hi) = min_max(&fs.iter().map(|f| g(f)).collect::<Vec<_>>());
+            if format!("{lo:.digits$}") == format!("{hi:.digits$}") {
+                format!("{lo:.digits$}")
+            } else {
+                format!("{lo:.digits$}–{hi:.digits$}")
+            }
+        };
+        let seeds = |fs: &[&Flight]| {
+            let (lo, hi) = min_max(&fs.iter().map(|f| f.seed as f64).collect::<Vec<_>>());
+            format!("{lo:.0}–{hi:.0}")
+        };
+        let mean_of = |fs: &[&Flight]| {
+            fs.iter().map(|f| f.mean_saving_pct()).sum::<f64>() / fs.len().max(1) as f64
+        };
+        let v_end = |fs: &[&Flight]| fs.iter().filter(|f| f.final_shape == sim::Shape::V).count();
         let ours = format!(
-            "flock11 with the peel-off, seeds {}: V or echelon {} % of the samples, final shape {}, min separation {} m, front changes {}",
-            per_seed(&|f| f.seed.to_string()),
-            per_seed(&|f| format!("{:.0}", 100.0 * f.formation_share)),
-            per_seed(&|f| format!("{:?}", f.final_shape)),
-            per_seed(&|f| format!("{:.2}", f.min_separation_m)),
-            per_seed(&|f| f.front_changes.to_string()),
+            "flock11 with the peel-off retuned for eleven, seeds {} (n = {n}): V or echelon {} % of the samples, final V in {} of {n}, front changes {}, min separation {} m, spread of per-agent drag saving {} pp, flock mean {:.1} %; without a rule (seeds {}): spread {} pp, flock mean {:.1} %, final V in {} of {}, min separation {} m",
+            seeds(&on),
+            range(&on, &|f| 100.0 * f.formation_share, 0),
+            v_end(&on),
+            range(&on, &|f| f.front_changes as f64, 0),
+            range(&on, &|f| f.min_separation_m, 2),
+            range(&on, &Flight::saving_spread_pp, 1),
+            mean_of(&on),
+            seeds(&off),
+            range(&off, &Flight::saving_spread_pp, 1),
+            mean_of(&off),
+            v_end(&off),
+            off.len(),
+            range(&off, &|f| f.min_separation_m, 2),
+            n = on.len(),
         );
+        let shown: Vec<Flight> = larger
+            .iter()
+            .filter(|f| SEEDS.contains(&f.seed))
+            .cloned()
+            .collect();
         body += &format!(
-            "\n\n**Eleven agents** (`config/studies/{FILE_11}`: flock11's agents and controller, the same rule, 600 s): the peel-off is tuned on five and does not carry over.\n\n{}\nThe close approaches come before any agent yields (20–30 s into seed 1): the turn back to θ_g of agents without upwash overrides the controller's turns while the eleven-agent V is still forming from the line abreast, which five agents do not need. The energy still evens out (spread 5–7 pp, flock mean 8.6 %), but the shape does not hold. Without the floor, keeping that turn dormant for the first `after_s` saved seed 1 only, and recentring only the front agent broke all three. The rule is measured to work on five agents only: measure a larger flock before enabling it there.",
-            flights_table(larger)
+            "\n\n**Eleven agents** (`config/studies/{FILE_11}`: flock11's agents and controller, 600 s), the same rule retuned: the followers' floor at 0.9 v*₀ (0.3 on five), the drop back at 0.6 v*₀ (0.8) and the step out at 1.2 v*₀ (1.5). Seeds 1–3:\n\n{}\nOver the seeds: {ours}. With the five-drone settings the eleven-agent V ended fragmented in 12 of 12 seeds: in seeds 1 and 7 it broke about 15 s in, before any yield, where the free agents' turn back to θ_g overrode the controller while the larger V formed; in the others the first or second hand-over left the old front's second wingman behind its outer neighbour, which then led the rest of that arm 1.3–1.5 m beside the new front, outside its upwash, to the end. The floor at 0.9 v*₀ keeps the flanking agents from braking and being overtaken, and the slower step out and drop back leave the arms time to close behind the new front. The price is room and distance: the flock spreads over {} m across θ_g ({} m without the rule) and the agents come within {} m ({} m without).",
+            flights_table(&shown),
+            range(&on, &|f| f.footprint_m.0, 1),
+            range(&off, &|f| f.footprint_m.0, 1),
+            range(&on, &|f| f.min_separation_m, 2),
+            range(&off, &|f| f.min_separation_m, 2),
         );
         claims.push(Claim {
             id: "study.leader_switch.flock11".into(),
-            claim: "the peel-off keeps the V of eleven agents".into(),
+            claim:
+                "the peel-off, retuned for eleven agents, hands over the front and keeps their V"
+                    .into(),
             paper: "– (future work)".into(),
             ours,
             command: "cargo run --release -p paper --example studies -- --out DIR leader_switch"
@@ -518,6 +553,14 @@ pub fn section(
 pub fn run(ctx: &StudyContext) -> Result<Section, PaperError> {
     let both = [Rule::Off, Rule::PeelOff];
     let more = measure_rules(ctx, &MORE_SEEDS, None, &both, &[])?;
-    let larger = measure_file(ctx, FILE_11, &SEEDS, None, &both, &[])?;
+    let mut larger = measure_file(ctx, FILE_11, &SEEDS, None, &both, &[])?;
+    larger.extend(measure_file(
+        ctx,
+        FILE_11,
+        &MORE_SEEDS,
+        None,
+        &[Rule::PeelOff],
+        &[],
+    )?);
     section(ctx, &measure(ctx, &SEEDS, None)?, &more, &larger)
 }
