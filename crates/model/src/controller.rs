@@ -169,10 +169,11 @@ fn seat_upwash(wake: &Wake, b: f64) -> (f64, f64) {
         }
     }
     let y = 0.5 * (a + c);
-    if w(y) >= w(best) {
-        (y, w(y))
+    let (w_y, w_best) = (w(y), w(best));
+    if w_y >= w_best {
+        (y, w_y)
     } else {
-        (best, w(best))
+        (best, w_best)
     }
 }
 

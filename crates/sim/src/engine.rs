@@ -417,16 +417,16 @@ impl<'s> Simulator<'s> {
             if let Some(ls) = &switch {
                 let model = &self.scenario.agents[i].model;
                 let theta_g = self.plan.ctrl.theta_g;
-                // The others as the step's snapshot has them (true states).
+                // The others as the controller saw them this step (noisy, delayed poses under
+                // `perception`), as the node reads them from its neighbour poses.
                 let snap = &self.snap;
                 let around = ls.surroundings(
                     a.state.pos,
                     theta_g,
-                    snap.active
+                    snap.packed
                         .iter()
-                        .zip(&snap.states)
-                        .filter(|&(&j, _)| j != i)
-                        .map(|(_, s)| s.pos),
+                        .filter(|p| snap.active[p.k as usize] != i)
+                        .map(|p| p.pos),
                 );
                 out.command = ls.steer(
                     &mut a.switch,

@@ -163,6 +163,32 @@ impl Flight {
     }
 }
 
+/// The flights of `rule` among `flights`.
+fn with_rule<'a>(flights: impl IntoIterator<Item = &'a Flight>, rule: Rule) -> Vec<&'a Flight> {
+    flights.into_iter().filter(|f| f.rule == rule).collect()
+}
+
+/// Mean of `g` over `fs` (0 for none).
+fn mean_of(fs: &[&Flight], g: impl Fn(&Flight) -> f64) -> f64 {
+    fs.iter().map(|f| g(f)).sum::<f64>() / fs.len().max(1) as f64
+}
+
+/// "lo–hi" of `g` over `fs` at `digits` decimals, one figure when both print alike.
+fn range_of(fs: &[&Flight], g: impl Fn(&Flight) -> f64, digits: usize) -> String {
+    let (lo, hi) = min_max(&fs.iter().map(|f| g(f)).collect::<Vec<_>>());
+    let (lo, hi) = (format!("{lo:.digits$}"), format!("{hi:.digits$}"));
+    if lo == hi {
+        lo
+    } else {
+        format!("{lo}–{hi}")
+    }
+}
+
+/// Flights among `fs` that end as a V.
+fn ending_in_v(fs: &[&Flight]) -> usize {
+    fs.iter().filter(|f| f.final_shape == sim::Shape::V).count()
+}
+
 fn min_max(v: &[f64]) -> (f64, f64) {
     v.iter()
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| {
@@ -379,15 +405,12 @@ pub fn section(
     plots::plot_heatmap(&path, &map, &style).map_err(|e| figure_err(&path, e))?;
 
     let table = flights_table(flights);
-    let pick = |r: Rule| -> Vec<&Flight> { flights.iter().filter(|f| f.rule == r).collect() };
-    let mean = |fs: &[&Flight], g: &dyn Fn(&Flight) -> f64| {
-        fs.iter().map(|f| g(f)).sum::<f64>() / fs.len().max(1) as f64
-    };
+    let pick = |r: Rule| with_rule(flights, r);
     let command = "cargo run --release -p paper --example studies -- --out DIR leader_switch";
     let per_rule = |g: &dyn Fn(&Flight) -> f64, unit: &str| {
         Rule::ALL
             .iter()
-            .map(|&r| format!("{} {:.1}{unit}", r.name(), mean(&pick(r), g)))
+            .map(|&r| format!("{} {:.1}{unit}", r.name(), mean_of(&pick(r), g)))
             .collect::<Vec<_>>()
             .join(", ")
     };
@@ -434,14 +457,8 @@ pub fn section(
         "testbed5's five drones and controller for 600 s (`config/studies/leader_switch.yaml`), without `controller.leader_switch` and with four rules. **Peel-off** (the file's rule, `peel_off`): an agent that has flown 120 s at the front (nobody ahead) with E ≈ 0 (E > −0.1 W_seat) steps out of the V at 1.5 v*₀, 0.8 rad off θ_g toward the side with fewer agents, until it is 0.8 m outside the flock; drops back on θ_g at 0.8 v*₀ until it is 0.8 m behind the rearmost agent; then steps in to the seat behind the outermost agent on its side (μ behind it, the seat's offset outside it) and flies on under the controller once within 0.4 m of it, or after 120 s. A free agent (at the front, or with E > −0.1 W_seat) that is not yielding turns back to θ_g with a 5 s time constant, and no agent that is not yielding flies slower than 0.3 v*₀ (`hold_floor`). Three rules that slow the leader where it is were tried first and are kept for comparison: **slow down** (after 30 s at E ≈ 0 the agent flies at 0.8 v*₀ until E ≤ −0.5 W_seat or 20 s have passed, its turn rate the controller's), **+ side step** (turning to θ_g + 0.15 rad while yielding) and **+ followers' floor** (an agent that is not yielding flies no slower than 0.9 v*₀, the yield at 0.6 v*₀). Every rule reads only the agent's own E, clock and the poses of the others it already receives: decentralised, no messages, no roles. Saving: each agent's mean drag from 60 s to the end (rows every 0.1 s; the first minute holds the start from the line abreast, where the edges slow hard and their C₂/v² drag would dominate a mean) against isolated flight at v*₀.\n\n{table}\nWhat the table shows. Without a rule the five-drone V holds for the 10 minutes, the front agent saving nothing and the four followers ~12.7 % each. The peel-off hands the front over 4–5 times in 10 minutes and the V re-forms behind each new front: it is a V or echelon in 87–88 % of the samples (the rest are the ~10 s after each hand-over), ends as a V, and the drones keep 0.44–0.45 m apart (0.49–0.50 m without the rule). The energy evens out: the spread of per-agent savings falls from 12.7 to 5.2–7.6 pp, the least-saving agent saves 4.2–5.3 % instead of nothing, and the largest/smallest benefit ∫E dt falls from ~220 to 1.7–2.2. The price is the flock's mean saving, 6.9–7.2 % against 10.2 %, and room: the flock spreads over 2.6–3.3 m across θ_g (1.7 m without; a drop-back lane 0.6 m outside the arm breaks the V): each peel-off costs the leaver its sprint (1.5 v*₀) and its slow drop back (0.8 v*₀), and the two agents that flanked the old front both lose their seat; one becomes the new front and the other often settles beside it in weak upwash (E ≈ −0.05 to −0.2 W_seat instead of a seat's −W_seat) until it is itself the front. The peel-off needs all four of its parts: slowing alone never hands over the front (the followers are constraint-driven: as their leader slows they would slide forward off the wake's peak, so dE/dt ≤ ρ makes them slow with it, the flock flies at ~0.39 m/s with the same agent in front); stepping out at v*₀ drags the followers along, and a drop back 0.4–0.6 m outside the arm passes through the seats behind it, where the flanking agents, free after the leader's exit, take seats behind the leaver and leave with it; without the turn back to θ_g the flanking agents, which tracked the leaver's wake to the edge of the heading band, keep that heading and the flock splits in two; without the floor the flanking agents brake to v_min for about a second when the leaver's wake leaves them, and the C₂/v² drag of that second costs them minutes of a seat (over seeds 1–12 the spread was then 4.1–21.9 pp, median 11.0, and the flock saved 4.6 %). The side step breaks the formation up; the followers' floor evens the energy (spread ~9 pp) but the formation then stands 0–20 % of the time and the flock saves ~8 %."
     );
     if !more.is_empty() {
-        let all: Vec<&Flight> = flights.iter().chain(more).collect();
-        let of =
-            |r: Rule| -> Vec<&Flight> { all.iter().copied().filter(|f| f.rule == r).collect() };
-        let (off, on) = (of(Rule::Off), of(Rule::PeelOff));
-        let range = |fs: &[&Flight], g: &dyn Fn(&Flight) -> f64, digits: usize| {
-            let (lo, hi) = min_max(&fs.iter().map(|f| g(f)).collect::<Vec<_>>());
-            format!("{lo:.digits$}–{hi:.digits$}")
-        };
+        let all = || flights.iter().chain(more);
+        let (off, on) = (with_rule(all(), Rule::Off), with_rule(all(), Rule::PeelOff));
         let mut spreads: Vec<f64> = on.iter().map(|f| f.saving_spread_pp()).collect();
         spreads.sort_by(f64::total_cmp);
         let median = spreads.get(spreads.len() / 2).copied().unwrap_or(f64::NAN);
@@ -450,21 +467,18 @@ pub fn section(
             .map(|f| f.saving_spread_pp())
             .fold(f64::INFINITY, f64::min);
         let evener = spreads.iter().filter(|&&x| x < off_spread).count();
-        let mean_of = |fs: &[&Flight]| {
-            fs.iter().map(|f| f.mean_saving_pct()).sum::<f64>() / fs.len().max(1) as f64
-        };
         let ours = format!(
             "peel-off over seeds 1–12 (n = {n}): spread of per-agent drag saving {} pp (median {median:.1}; below no rule's {off_spread:.1} pp in {evener} of {n}); least-saving agent {} %; flock mean {:.1} % (no rule {:.1} %); max/min benefit ∫E dt {} (no rule {}); V or echelon {} % of the samples; final V in {} of {n}; front changes {}; min separation {} m",
-            range(&on, &Flight::saving_spread_pp, 1),
-            range(&on, &Flight::least_saving_pct, 1),
-            mean_of(&on),
-            mean_of(&off),
-            range(&on, &Flight::cost_ratio, 2),
-            range(&off, &Flight::cost_ratio, 0),
-            range(&on, &|f| 100.0 * f.formation_share, 0),
-            on.iter().filter(|f| f.final_shape == sim::Shape::V).count(),
-            range(&on, &|f| f.front_changes as f64, 0),
-            range(&on, &|f| f.min_separation_m, 2),
+            range_of(&on, Flight::saving_spread_pp, 1),
+            range_of(&on, Flight::least_saving_pct, 1),
+            mean_of(&on, Flight::mean_saving_pct),
+            mean_of(&off, Flight::mean_saving_pct),
+            range_of(&on, Flight::cost_ratio, 2),
+            range_of(&off, Flight::cost_ratio, 0),
+            range_of(&on, |f| 100.0 * f.formation_share, 0),
+            ending_in_v(&on),
+            range_of(&on, |f| f.front_changes as f64, 0),
+            range_of(&on, |f| f.min_separation_m, 2),
             n = on.len(),
         );
         body += &format!(
@@ -480,39 +494,27 @@ pub fn section(
         });
     }
     if !larger.is_empty() {
-        let on: Vec<&Flight> = larger.iter().filter(|f| f.rule == Rule::PeelOff).collect();
-        let off: Vec<&Flight> = larger.iter().filter(|f| f.rule == Rule::Off).collect();
-        let range = |fs: &[&Flight], g: &dyn Fn(&Flight) -> f64, digits: usize| {
-            let (lo, hi) = min_max(&fs.iter().map(|f| g(f)).collect::<Vec<_>>());
-            if format!("{lo:.digits$}") == format!("{hi:.digits$}") {
-                format!("{lo:.digits$}")
-            } else {
-                format!("{lo:.digits$}–{hi:.digits$}")
-            }
-        };
-        let seeds = |fs: &[&Flight]| {
-            let (lo, hi) = min_max(&fs.iter().map(|f| f.seed as f64).collect::<Vec<_>>());
-            format!("{lo:.0}–{hi:.0}")
-        };
-        let mean_of = |fs: &[&Flight]| {
-            fs.iter().map(|f| f.mean_saving_pct()).sum::<f64>() / fs.len().max(1) as f64
-        };
-        let v_end = |fs: &[&Flight]| fs.iter().filter(|f| f.final_shape == sim::Shape::V).count();
+        let (on, off) = (
+            with_rule(larger, Rule::PeelOff),
+            with_rule(larger, Rule::Off),
+        );
+        let seeds = |fs: &[&Flight]| range_of(fs, |f| f.seed as f64, 0);
+        let saving = Flight::mean_saving_pct;
         let ours = format!(
             "flock11 with the peel-off retuned for eleven, seeds {} (n = {n}): V or echelon {} % of the samples, final V in {} of {n}, front changes {}, min separation {} m, spread of per-agent drag saving {} pp, flock mean {:.1} %; without a rule (seeds {}): spread {} pp, flock mean {:.1} %, final V in {} of {}, min separation {} m",
             seeds(&on),
-            range(&on, &|f| 100.0 * f.formation_share, 0),
-            v_end(&on),
-            range(&on, &|f| f.front_changes as f64, 0),
-            range(&on, &|f| f.min_separation_m, 2),
-            range(&on, &Flight::saving_spread_pp, 1),
-            mean_of(&on),
+            range_of(&on, |f| 100.0 * f.formation_share, 0),
+            ending_in_v(&on),
+            range_of(&on, |f| f.front_changes as f64, 0),
+            range_of(&on, |f| f.min_separation_m, 2),
+            range_of(&on, Flight::saving_spread_pp, 1),
+            mean_of(&on, saving),
             seeds(&off),
-            range(&off, &Flight::saving_spread_pp, 1),
-            mean_of(&off),
-            v_end(&off),
+            range_of(&off, Flight::saving_spread_pp, 1),
+            mean_of(&off, saving),
+            ending_in_v(&off),
             off.len(),
-            range(&off, &|f| f.min_separation_m, 2),
+            range_of(&off, |f| f.min_separation_m, 2),
             n = on.len(),
         );
         let shown: Vec<Flight> = larger
@@ -523,10 +525,10 @@ pub fn section(
         body += &format!(
             "\n\n**Eleven agents** (`config/studies/{FILE_11}`: flock11's agents and controller, 600 s), the same rule retuned: the followers' floor at 0.9 v*₀ (0.3 on five), the drop back at 0.6 v*₀ (0.8) and the step out at 1.2 v*₀ (1.5). Seeds 1–3:\n\n{}\nOver the seeds: {ours}. With the five-drone settings the eleven-agent V ended fragmented in 12 of 12 seeds: in seeds 1 and 7 it broke about 15 s in, before any yield, where the free agents' turn back to θ_g overrode the controller while the larger V formed; in the others the first or second hand-over left the old front's second wingman behind its outer neighbour, which then led the rest of that arm 1.3–1.5 m beside the new front, outside its upwash, to the end. The floor at 0.9 v*₀ keeps the flanking agents from braking and being overtaken, and the slower step out and drop back leave the arms time to close behind the new front. The price is room and distance: the flock spreads over {} m across θ_g ({} m without the rule) and the agents come within {} m ({} m without).",
             flights_table(&shown),
-            range(&on, &|f| f.footprint_m.0, 1),
-            range(&off, &|f| f.footprint_m.0, 1),
-            range(&on, &|f| f.min_separation_m, 2),
-            range(&off, &|f| f.min_separation_m, 2),
+            range_of(&on, |f| f.footprint_m.0, 1),
+            range_of(&off, |f| f.footprint_m.0, 1),
+            range_of(&on, |f| f.min_separation_m, 2),
+            range_of(&off, |f| f.min_separation_m, 2),
         );
         claims.push(Claim {
             id: "study.leader_switch.flock11".into(),
