@@ -8,11 +8,11 @@
 # Five Crazyflies 0.5 m apart, as in the paper's experiment, flown by the ROS 2 node graph.
 # Swap `backend: mock` for `crazyswarm2` (a running crazyswarm2 server) or `crazyflie`
 # (direct radio) to fly real drones; nothing else changes.
-# The controller flies testbed5's settings (config/testbed5.yaml; README, "How the V emerges"
-# and "In a lab's net"): rho = -10, measured neighbour speeds, a 1 s turn horizon, a
+# The controller flies testbed5's settings (config/testbed5.yaml; docs/emergence.md and
+# docs/arena.md): rho = -10, measured neighbour speeds, a 1 s turn horizon, a
 # speed-change bound of 3 m/s^2 (each controller slews from its own last command) and a seat
 # target of 0.9. The edges fall back first and a V behind the centre drone cf3 forms 4.5 s
-# after take-off (8 of 8 flights, README), inside a 4 m x 4 m net: the model frame moves
+# after take-off (8 of 8 flights, docs/arena.md), inside a 4 m x 4 m net: the model frame moves
 # with the flock (lab.frame). The bridge keeps drones lab.separation_m apart.
 fleet:
   name: testbed5_firmware

@@ -3,7 +3,7 @@
 # model frame moving (lab.frame) and the model scaled 0.7 into the lab (lab.scale). The
 # initial x offsets are config/flock11.yaml's seed-2 jitter, scaled.
 #   cargo run --release -- launch config/fleet_flock11.yaml --duration 60
-# README ("11 drones through the graph") has its measured V rate.
+# docs/arena.md ("Time to the V", fleet_flock11 through the graph) has its measured V rate.
 fleet:
   name: flock11
   backend: mock

@@ -1,5 +1,5 @@
 # Leader switching through the node graph: config/fleet_testbed5.yaml's five Crazyflies with
-# the peel-off rule of config/studies/leader_switch.yaml (README, "Leader switching"), its
+# the peel-off rule of config/studies/leader_switch.yaml (docs/model.md, "Parameters"), its
 # time at the front cut to 50 s so that a 100 s flight sees the front handed over once and
 # the V re-formed (a yield takes ~35 s: out, back along the flock, in to a seat). The
 # peel-off needs room: the flock spreads over ~4.5 m across its heading (1.7 m without), so

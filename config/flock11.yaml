@@ -1,6 +1,6 @@
 # The paper's Crazyswarm simulation (Section V-C, Table II): 11 agents line abreast, 60 s.
 # Gamma, Omega and L are the Raven's scaled by 100, as in the paper; kappa = 0.
-# The controller settings that make the V emerge (README, "How the V emerges"):
+# The controller settings that make the V emerge (docs/emergence.md):
 #   rho = -4 m^2/s^2: each drone must gain upwash, not merely keep it (the paper states rho = 0, with
 #     which the constraint is blind to the wake's strength and the edge agents lead instead);
 #   neighbour_speed = measured: the constant-speed assumption, at each neighbour's last speed;

@@ -1,6 +1,6 @@
 # The paper's two-agent simulation (Section V-B): two RQ-11 Ravens line abreast, 1.4 m apart,
 # kappa = 0.25, 20 s. Parameters from the paper; mu, sigma, epsilon, theta_g, dt and the
-# upwash calibration are ours (README, "Parameters").
+# upwash calibration are ours (docs/model.md, "Parameters").
 name: pair
 duration_s: 20.0
 dt: 0.01

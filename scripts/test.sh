@@ -48,7 +48,7 @@ step "interop tests against rclpy and rosbags; the SciPy implementation of the p
 python -m pytest -q tests/interop crates/bag/tests/interop scripts/paper
 
 step "a fleet across three hosts: network namespaces on veth links (scripts/multihost.sh)"
-# One retry: the flight is one sample of the V rate (README), not a unit test.
+# One retry: the flight is one sample of the V rate (docs/arena.md), not a unit test.
 mh=0
 for attempt in 1 2; do
   mh=0

@@ -257,7 +257,7 @@ fn launch_testbed5_records_every_topic_writes_the_summary_and_flies_a_v() {
 
     // The paper's result through the graph: a V or echelon from the line. The graph is not
     // deterministic (DDS timing decides, e.g., which of two nearly level drones leads), so a
-    // flight that ends otherwise is flown again; the README gives the measured rate.
+    // flight that ends otherwise is flown again; docs/arena.md gives the measured rate.
     let mut shapes = vec![summary["final_shape"].as_str().unwrap_or("?").to_string()];
     let formed = |s: &[String]| s.iter().any(|s| s == "V" || s == "echelon");
     while !formed(&shapes) && shapes.len() < V_FLIGHTS {

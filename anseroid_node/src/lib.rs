@@ -76,7 +76,7 @@ pub fn run(args: NodeArgs) -> anyhow::Result<()> {
             tracing::warn!(
                 drone = %args.id,
                 drones = ids.len(),
-                "controller.leader_switch is measured offline on {} drones with config/studies/leader_switch.yaml's settings and on 11 with leader_switch_flock11.yaml's (hold_floor 0.9, yield_speed 0.6, peel_off.out_speed 1.2); the five-drone settings broke the 11-drone V (README, \"Leader switching\")",
+                "controller.leader_switch is measured offline on {} drones with config/studies/leader_switch.yaml's settings and on 11 with leader_switch_flock11.yaml's (hold_floor 0.9, yield_speed 0.6, peel_off.out_speed 1.2); the five-drone settings broke the 11-drone V (docs/model.md, \"Parameters\")",
                 logic::LEADER_SWITCH_MEASURED_DRONES
             );
         }

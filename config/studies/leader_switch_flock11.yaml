@@ -2,7 +2,7 @@
 # flown for 10 minutes with the peel-off rule of config/studies/leader_switch.yaml, retuned
 # for eleven: the followers' floor at 0.9 v*0 (0.3 on five), the drop back at 0.6 v*0 (0.8)
 # and the step out at 1.2 v*0 (1.5). With the five-drone settings the eleven-agent V ended
-# fragmented in 12 of 12 seeds (README, "Leader switching"). The study
+# fragmented in 12 of 12 seeds (docs/model.md, "Parameters"). The study
 # (crates/paper/src/studies/leader_switch.rs) flies it over seeds 1-12 with the rule and
 # seeds 1-3 without it.
 name: leader_switch_flock11

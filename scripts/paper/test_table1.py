@@ -10,7 +10,7 @@ PAIR = Path(__file__).resolve().parents[2] / "config" / "pair.yaml"
 
 def test_our_table_one_extremes_are_the_start_and_the_seat():
     f = table1.figures(str(PAIR))
-    assert abs(f["E_seat_ours"] - (-1.09)) < 0.005  # the run's rear minimum (README)
+    assert abs(f["E_seat_ours"] - (-1.09)) < 0.005  # the run's rear minimum (docs/paper_table1.md)
     assert abs(f["E_start_ours"] - (-0.33)) < 0.01  # the run's rear maximum
     assert abs(f["span_ratio_seat_over_start"] - 1.0) < 1e-3
 

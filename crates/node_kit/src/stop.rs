@@ -4,7 +4,7 @@
 //! before any other thread exists, so every thread created later — RustDDS's event-loop and
 //! discovery threads above all — inherits the block. A handled signal delivered to one of those
 //! threads would make its `epoll_wait` return `EINTR`, and RustDDS 0.15 ends the thread on any
-//! poll error, leaving the process alive with dead messaging (README, "Faults"). A handler is
+//! poll error, leaving the process alive with dead messaging (docs/faults.md). A handler is
 //! installed as well, for a thread created before [`stop_flag`] that does not block the signals:
 //! it counts the same way instead of letting the default action kill the process.
 //!

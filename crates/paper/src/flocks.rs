@@ -593,7 +593,7 @@ fn paper_method(ctx: &StudyContext, runs: &Runs) -> Result<Section, PaperError> 
     body = format!(
         "Answer: **{}** with the paper's own formulation; the pair and the approximate V \
          behave as the paper says (below). ρ = 0 makes the constraint homogeneous in the \
-         wake's strength (README, \"How the V emerges\"), so nothing makes the edges fall \
+         wake's strength (docs/emergence.md), so nothing makes the edges fall \
          back. The figures show seed {} of testbed5 and seed {} of flock11 flown this way.\n\n{body}",
         answer.join("; "),
         runs.scenario("testbed5")?.file.seed,

@@ -247,7 +247,7 @@ pub(crate) fn figs2_3_and_lemmas(ctx: &StudyContext, runs: &Runs) -> Result<Sect
                controller calls): zero crossings by a grid of 6000 points on (0, 6b] refined by \
                bisection, at the wake's streamwise peak x = −μ, the pair's Raven parameters \
                (b = 0.7 m, r* = 0.054 m). The drag law is F(v) = C₁v² + C₂/v² − (L/v)·w̄ with \
-               w̄ = c_w·W/2b (README, the model)."
+               w̄ = c_w·W/2b (docs/model.md)."
             .into(),
         claims,
         figures: vec!["span/span_profile.png".into()],

@@ -20,7 +20,7 @@ pub enum Verdict {
 /// One claim, measured.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Claim {
-    /// Stable identifier (tests and the README refer to it), e.g. `table1.ratio`.
+    /// Stable identifier (tests and docs/reproduction.md refer to it), e.g. `table1.ratio`.
     pub id: String,
     /// The claim in words, e.g. "the rear agent's total cost is 4.4x the front's".
     pub claim: String,

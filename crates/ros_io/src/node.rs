@@ -256,8 +256,8 @@ impl RosNode {
     /// False once a thread of this node's DDS participant (RustDDS's event loop or discovery
     /// thread) has ended: the process then runs on with dead messaging, publishing and hearing
     /// nothing. RustDDS 0.15.1 ends both threads on any `poll` error, and `epoll_wait` returns
-    /// `EINTR` to every thread of a process resumed after SIGSTOP (signal(7)); see the README,
-    /// "Faults". Linux only (reads `/proc/self/task`); elsewhere always true. Costs one `stat`
+    /// `EINTR` to every thread of a process resumed after SIGSTOP (signal(7)); see docs/faults.md.
+    /// Linux only (reads `/proc/self/task`); elsewhere always true. Costs one `stat`
     /// per thread.
     pub fn transport_alive(&self) -> bool {
         self.dds_tids

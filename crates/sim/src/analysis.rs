@@ -1,6 +1,6 @@
 //! What a run means: the flock's shape, who follows whom, and each agent's costs and savings.
 //!
-//! Shape rule (README, "Reading a summary"), applied to the agents present at one instant,
+//! Shape rule (docs/summary.md), applied to the agents present at one instant,
 //! in the frame of θ_g (x along it, y to its left):
 //! - `line`: the streamwise spread of the flock is under μ/4 — nobody has fallen back;
 //! - otherwise take the frontmost agent F and split the others by side of F; on each side,

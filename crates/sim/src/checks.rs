@@ -14,7 +14,7 @@ pub const PAIR_X_OVER_MU: RangeInclusive<f64> = -1.3..=-0.7;
 pub const PAIR_Y_OVER_B: RangeInclusive<f64> = 1.42..=2.5;
 /// Table I: the rear agent's total cost is at least this many times the front's.
 pub const PAIR_REAR_OVER_FRONT_MIN: f64 = 3.0;
-/// Plausible follower savings in the pair, % of drag (README, "Energy saving").
+/// Plausible follower savings in the pair, % of drag (docs/model.md, "Energy saving").
 pub const PAIR_REAR_SAVING_PCT: RangeInclusive<f64> = 5.0..=15.0;
 
 /// Seeds 1–12: at least this many testbed5 runs end in a V with one leader.

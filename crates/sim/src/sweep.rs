@@ -1,5 +1,5 @@
 //! Seed and setting sweeps over one scenario, run on every core: the figures behind the
-//! README's seed rates come from here (`anseroids sweep`).
+//! The seed rates of docs/emergence.md come from here (`anseroids sweep`).
 //!
 //! A setting is a list of overrides of the scenario file, each a dotted key path and a YAML
 //! value (`controller.rho=-2`); `--set key=a,b,c` gives one setting per value, several `--set`
