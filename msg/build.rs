@@ -29,7 +29,7 @@ const DELIMITER: &str =
 enum Array {
     None,
     Unbounded,
-    Bounded,
+    Bounded(usize),
     Fixed(usize),
 }
 
@@ -39,6 +39,8 @@ struct Field {
     /// Element type: primitive name or fully qualified `pkg/Type`.
     base: String,
     array: Array,
+    /// `N` of a bounded string `string<=N` (0: unbounded); part of the type hash only.
+    string_capacity: usize,
     default: Option<String>,
 }
 
@@ -164,8 +166,11 @@ fn parse_body(
                     .unwrap_or_else(|| fail(file, lineno, "unterminated array"));
                 let arr = if inner.is_empty() {
                     Array::Unbounded
-                } else if inner.starts_with("<=") {
-                    Array::Bounded
+                } else if let Some(n) = inner.strip_prefix("<=") {
+                    Array::Bounded(
+                        n.parse()
+                            .unwrap_or_else(|_| fail(file, lineno, "bad array bound")),
+                    )
                 } else {
                     Array::Fixed(
                         inner
@@ -177,10 +182,13 @@ fn parse_body(
             }
         };
         // Bounded strings `string<=N` are plain strings on the wire.
-        let base = if base.starts_with("string<=") {
-            "string"
-        } else {
-            base
+        let (base, string_capacity) = match base.strip_prefix("string<=") {
+            Some(n) => (
+                "string",
+                n.parse()
+                    .unwrap_or_else(|_| fail(file, lineno, "bad string bound")),
+            ),
+            None => (base, 0),
         };
         let base = if PRIMITIVES.contains(&base) {
             base.to_string()
@@ -201,6 +209,7 @@ fn parse_body(
             name,
             base,
             array,
+            string_capacity,
             default,
         });
     }
@@ -250,7 +259,7 @@ fn rust_type(f: &Field) -> String {
     };
     match f.array {
         Array::None => elem,
-        Array::Unbounded | Array::Bounded => format!("::std::vec::Vec<{elem}>"),
+        Array::Unbounded | Array::Bounded(_) => format!("::std::vec::Vec<{elem}>"),
         Array::Fixed(n) => format!("[{elem}; {n}]"),
     }
 }
@@ -337,6 +346,139 @@ fn full_definition(root: &Spec, specs: &BTreeMap<String, Spec>) -> String {
     rec(root, specs, &mut BTreeSet::new(), 0)
 }
 
+/// `type_id` of a field in `type_description_interfaces/FieldType` (REP-2011): the element's
+/// id, plus 48 for a fixed array, 96 for a bounded and 144 for an unbounded sequence. A
+/// `.msg` `char` is `uint8` in the IDL rosidl hashes, `byte` is `octet`.
+fn field_type_id(f: &Field) -> u32 {
+    let elem = match f.base.as_str() {
+        "int8" => 2,
+        "uint8" | "char" => 3,
+        "int16" => 4,
+        "uint16" => 5,
+        "int32" => 6,
+        "uint32" => 7,
+        "int64" => 8,
+        "uint64" => 9,
+        "float32" => 10,
+        "float64" => 11,
+        "bool" => 15,
+        "byte" => 16,
+        "string" if f.string_capacity > 0 => 21,
+        "string" => 17,
+        _ => 1, // nested `pkg/Type`
+    };
+    elem + match f.array {
+        Array::None => 0,
+        Array::Fixed(_) => 48,
+        Array::Bounded(_) => 96,
+        Array::Unbounded => 144,
+    }
+}
+
+/// One `IndividualTypeDescription` as rosidl_generator_type_description serialises it for
+/// hashing (default values removed): `{"type_name": ..., "fields": [...]}`.
+fn individual_description(s: &Spec, specs: &BTreeMap<String, Spec>) -> String {
+    let mut fields: Vec<String> = s
+        .fields
+        .iter()
+        .map(|f| {
+            let capacity = match f.array {
+                Array::Fixed(n) | Array::Bounded(n) => n,
+                Array::None | Array::Unbounded => 0,
+            };
+            let nested = if PRIMITIVES.contains(&f.base.as_str()) {
+                String::new()
+            } else {
+                specs
+                    .get(&f.base)
+                    .unwrap_or_else(|| panic!("{}: unknown type `{}`", s.short, f.base))
+                    .full
+                    .clone()
+            };
+            format!(
+                "{{\"name\": {}, \"type\": {{\"type_id\": {}, \"capacity\": {capacity}, \
+                 \"string_capacity\": {}, \"nested_type_name\": {}}}}}",
+                json_str(&f.name),
+                field_type_id(f),
+                f.string_capacity,
+                json_str(&nested)
+            )
+        })
+        .collect();
+    if fields.is_empty() {
+        // rosidl's IDL gives an empty structure this one uint8 member, and hashes it
+        fields.push(
+            "{\"name\": \"structure_needs_at_least_one_member\", \"type\": {\"type_id\": 3, \
+             \"capacity\": 0, \"string_capacity\": 0, \"nested_type_name\": \"\"}}"
+                .to_string(),
+        );
+    }
+    format!(
+        "{{\"type_name\": {}, \"fields\": [{}]}}",
+        json_str(&s.full),
+        fields.join(", ")
+    )
+}
+
+/// JSON string literal with Python's `ensure_ascii` escaping (names here are ASCII anyway).
+fn json_str(v: &str) -> String {
+    let mut out = String::from('"');
+    for c in v.chars() {
+        match c {
+            '"' => out.push_str("\\\""),
+            '\\' => out.push_str("\\\\"),
+            c if c.is_ascii() && !c.is_ascii_control() => out.push(c),
+            c => {
+                let mut buf = [0u16; 2];
+                for u in c.encode_utf16(&mut buf) {
+                    let _ = write!(out, "\\u{u:04x}");
+                }
+            }
+        }
+    }
+    out.push('"');
+    out
+}
+
+/// The REP-2011 type hash `RIHS01_<sha256>` exactly as rosidl computes it at build time:
+/// SHA-256 of the JSON of `{type_description, referenced_type_descriptions}` (every type it
+/// references, transitively, sorted by name; no default values), with `", "` and `": "` as
+/// separators. `ros2 topic info -v`, rosbag2 and rmw compare these.
+fn type_hash(root: &Spec, specs: &BTreeMap<String, Spec>) -> String {
+    use sha2::Digest as _;
+    let mut refs: BTreeMap<String, &Spec> = BTreeMap::new();
+    let mut queue: Vec<&Spec> = vec![root];
+    while let Some(s) = queue.pop() {
+        for f in s
+            .fields
+            .iter()
+            .filter(|f| !PRIMITIVES.contains(&f.base.as_str()))
+        {
+            let dep = specs
+                .get(&f.base)
+                .unwrap_or_else(|| panic!("{}: unknown type `{}`", s.short, f.base));
+            if refs.insert(dep.full.clone(), dep).is_none() {
+                queue.push(dep);
+            }
+        }
+    }
+    let referenced: Vec<String> = refs
+        .values()
+        .map(|s| individual_description(s, specs))
+        .collect();
+    let json = format!(
+        "{{\"type_description\": {}, \"referenced_type_descriptions\": [{}]}}",
+        individual_description(root, specs),
+        referenced.join(", ")
+    );
+    let digest = sha2::Sha256::digest(json.as_bytes());
+    let mut out = String::from("RIHS01_");
+    for b in digest {
+        let _ = write!(out, "{b:02x}");
+    }
+    out
+}
+
 fn emit_struct(out: &mut String, s: &Spec, specs: &BTreeMap<String, Spec>) {
     let _ = writeln!(
         out,
@@ -405,6 +547,11 @@ fn emit_struct(out: &mut String, s: &Spec, specs: &BTreeMap<String, Spec>) {
     let _ = writeln!(out, "    const PACKAGE: &'static str = {pkg:?};");
     let _ = writeln!(out, "    const INTERFACE: &'static str = {:?};", s.module);
     let _ = writeln!(out, "    const NAME: &'static str = {name:?};");
+    let _ = writeln!(
+        out,
+        "    const TYPE_HASH: &'static str = {:?};",
+        type_hash(s, specs)
+    );
     let _ = writeln!(out, "    fn definition() -> &'static str {{");
     let _ = writeln!(out, "        {:?}", full_definition(s, specs));
     let _ = writeln!(out, "    }}\n}}");

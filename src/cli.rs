@@ -142,8 +142,13 @@ fn parse_processes(s: &str) -> Result<fleet::fleet_file::Processes, String> {
 }
 
 pub fn main() -> ExitCode {
-    node_kit::init_logging();
-    let cli = Cli::parse();
+    // ROS arguments first (`anseroids node NAME ... --ros-args ...`): they shape the logging
+    let argv = ros_io::ros_args::init_or_exit();
+    node_kit::logging::init_logging_with(
+        ros_io::rosout::layer(),
+        ros_io::ros_args::process_args().log_level(""),
+    );
+    let cli = Cli::parse_from(argv);
     let res = match cli.cmd {
         Cmd::Sim {
             config,

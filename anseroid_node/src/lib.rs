@@ -22,7 +22,6 @@ pub mod ros;
 use std::path::PathBuf;
 
 use clap::Parser;
-use fleet::FleetFile;
 
 /// Command line of `anseroid_node` (also `anseroids node anseroid ...`).
 #[derive(Debug, Clone, Parser)]
@@ -60,7 +59,8 @@ pub fn run(args: NodeArgs) -> anyhow::Result<()> {
     if ros_io::pose_topic_id(&format!("rt/{}/pose", args.id)) != Some(args.id.as_str()) {
         anyhow::bail!("--id {:?} is not a valid ROS name segment", args.id);
     }
-    let fleet = FleetFile::load(&args.fleet)?;
+    // with the ROS parameters given for the node ros.rs creates, /<id>/anseroid
+    let fleet = ros_io::load_fleet(&args.fleet, &format!("/{}", args.id), "anseroid")?;
     let mut ids: Vec<String> = fleet.drones().iter().map(|d| d.name.clone()).collect();
     if !ids.contains(&args.id) {
         tracing::warn!(drone = %args.id, "not in the fleet file: flying the fleet's default params");

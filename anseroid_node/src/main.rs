@@ -1,10 +1,15 @@
-//! `anseroid_node --fleet FILE --id NAME`: see the library docs.
+//! `anseroid_node --fleet FILE --id NAME [--ros-args ...]`: see the library docs.
 
 use clap::Parser;
 
 fn main() -> std::process::ExitCode {
-    node_kit::init_logging();
-    let args = anseroid_node::NodeArgs::parse();
+    // ROS arguments first: --log-level and --disable-rosout-logs shape the logging
+    let argv = ros_io::ros_args::init_or_exit();
+    node_kit::logging::init_logging_with(
+        ros_io::rosout::layer(),
+        ros_io::ros_args::process_args().log_level(""),
+    );
+    let args = anseroid_node::NodeArgs::parse_from(argv);
     match anseroid_node::run(args) {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {

@@ -56,7 +56,6 @@ use crate::ros::{run_bridge, BridgeRosOptions};
 use anyhow::Context as _;
 use clap::Parser;
 use crazyswarm2::Crazyswarm2Server;
-use fleet::FleetFile;
 use std::path::PathBuf;
 
 /// Command line of the `fleet_bridge` node.
@@ -138,7 +137,8 @@ pub fn run(args: NodeArgs) -> anyhow::Result<()> {
     positive("land-deadline", args.land_deadline)?;
     let span = tracing::info_span!("fleet_bridge", prefix = %args.log_prefix);
     let _g = span.enter();
-    let fleet = FleetFile::load(&args.fleet)
+    // with the ROS parameters given for the node ros.rs creates, /fleet_bridge
+    let fleet = ros_io::load_fleet(&args.fleet, "/", "fleet_bridge")
         .with_context(|| format!("loading fleet file {}", args.fleet.display()))?;
     check_backend_available(fleet.fleet.backend)?;
     let opts = BridgeRosOptions {

@@ -3,8 +3,13 @@
 use clap::Parser;
 
 fn main() {
-    node_kit::init_logging();
-    let r = fleet_bridge::run(fleet_bridge::NodeArgs::parse());
+    // ROS arguments first: --log-level and --disable-rosout-logs shape the logging
+    let argv = ros_io::ros_args::init_or_exit();
+    node_kit::logging::init_logging_with(
+        ros_io::rosout::layer(),
+        ros_io::ros_args::process_args().log_level(""),
+    );
+    let r = fleet_bridge::run(fleet_bridge::NodeArgs::parse_from(argv));
     if let Err(e) = &r {
         tracing::error!("{e:#}");
     }

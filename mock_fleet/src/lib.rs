@@ -22,7 +22,6 @@ use crate::ros::run_mock_fleet;
 use anyhow::Context as _;
 use clap::Parser;
 use crazyswarm2::Crazyswarm2Server;
-use fleet::FleetFile;
 use std::path::PathBuf;
 
 /// Command line of the `mock_fleet` node.
@@ -56,7 +55,8 @@ pub fn run(args: NodeArgs) -> anyhow::Result<()> {
     }
     let span = tracing::info_span!("mock_fleet", prefix = %args.log_prefix);
     let _g = span.enter();
-    let fleet = FleetFile::load(&args.fleet)
+    // with the ROS parameters given for the node ros.rs creates, /mock_fleet
+    let fleet = ros_io::load_fleet(&args.fleet, "/", "mock_fleet")
         .with_context(|| format!("loading fleet file {}", args.fleet.display()))?;
     let mut cfg = MockNodeConfig::from_fleet(&fleet.mock);
     cfg.server = args.server;

@@ -29,6 +29,9 @@ pub trait RosMessage:
     const INTERFACE: &'static str;
     /// Type part of the name, e.g. `"WakeField"` or `"Takeoff_Request"`.
     const NAME: &'static str;
+    /// REP-2011 type hash, `RIHS01_` + 64 hex digits, computed by `build.rs` as rosidl
+    /// computes it (bags record it as `type_description_hash`).
+    const TYPE_HASH: &'static str;
 
     /// Complete `ros2msg` schema as rosbag2/MCAP store it: this message's `.msg` text,
     /// then for each dependency (depth first, sorted, each once) a line of 80 `=`,

@@ -311,3 +311,26 @@ fn named_pose_array_is_upstreams_layout_with_its_dependencies() {
         assert!(d.contains(dep), "missing {dep:?} in\n{d}");
     }
 }
+
+/// The RIHS01 hashes rosidl wrote for the Jazzy wheels (`share/<pkg>/msg/<Type>.json`):
+/// nested types, referenced types sorted, the empty-structure member. The interop test
+/// compares every type; these pin the algorithm without the wheels.
+#[test]
+fn type_hashes_equal_the_ones_rosidl_computes() {
+    assert_eq!(
+        PoseStamped::TYPE_HASH,
+        "RIHS01_10f3786d7d40fd2b54367835614bff85d4ad3b5dab62bf8bca0cc232d73b4cd8"
+    );
+    assert_eq!(
+        Time::TYPE_HASH,
+        "RIHS01_b106235e25a4c5ed35098aa0a61a3ee9c9b18d197f398b0e4206cea9acf9c197"
+    );
+    assert_eq!(
+        Header::TYPE_HASH,
+        "RIHS01_f49fb3ae2cf070f793645ff749683ac6b06203e41c891e17701b1cb597ce6a01"
+    );
+    assert_eq!(
+        msg::std_msgs::msg::Empty::TYPE_HASH,
+        "RIHS01_20b625256f32d5dbc0d04fee44f43c41e51c70d3502f84b4a08e7a9c26a96312"
+    );
+}

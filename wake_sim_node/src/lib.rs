@@ -14,7 +14,6 @@ pub mod ros;
 use std::path::PathBuf;
 
 use clap::Parser;
-use fleet::FleetFile;
 
 /// Command line of `wake_sim_node` (also `anseroids node wake_sim ...`).
 #[derive(Debug, Clone, Parser)]
@@ -46,7 +45,8 @@ pub fn run(args: NodeArgs) -> anyhow::Result<()> {
     let prefix = args.log_prefix.clone().unwrap_or_else(|| "wake_sim".into());
     let span = tracing::info_span!("node", tag = %prefix);
     let _g = span.enter();
-    let fleet = FleetFile::load(&args.fleet)?;
+    // with the ROS parameters given for the node ros.rs creates, /wake_sim
+    let fleet = ros_io::load_fleet(&args.fleet, "/", "wake_sim")?;
     let mut ids: Vec<String> = fleet.drones().iter().map(|d| d.name.clone()).collect();
     for e in &args.extra_ids {
         if !ids.contains(e) {

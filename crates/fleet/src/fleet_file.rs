@@ -538,6 +538,9 @@ pub struct FleetFile {
     pub lab: LabConfig,
     pub mock: MockConfig,
     pub registry: Registry,
+    /// Every setting of the file, defaults filled in, overrides applied: what the nodes offer
+    /// as ROS parameters ([`FleetFile::parameters`]).
+    pub settings: serde_yaml_ng::Value,
 }
 
 /// Refuses two enabled drones that start closer than `separation_m` (when > 0) or at the same
@@ -568,6 +571,11 @@ fn check_start_separation(registry: &Registry, separation_m: f64) -> Result<(), 
 }
 
 impl FleetFile {
+    /// Every setting as a ROS parameter (dotted names, sorted; see [`crate::parameters`]).
+    pub fn parameters(&self) -> Vec<crate::Parameter> {
+        crate::parameters::flatten(&self.settings)
+    }
+
     pub fn load(path: &Path) -> Result<Self, ConfigError> {
         let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
             file: path.to_path_buf(),
@@ -577,19 +585,50 @@ impl FleetFile {
     }
 
     pub fn from_yaml(text: &str, path: &Path) -> Result<Self, ConfigError> {
+        Self::from_yaml_with(text, path, &[])
+    }
+
+    /// Loads `path` with parameter overrides (`--ros-args -p lab.flight_height_m:=0.8`)
+    /// applied before validation: an override is checked as the file's own setting would be.
+    pub fn load_with(path: &Path, overrides: &[crate::Parameter]) -> Result<Self, ConfigError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+            file: path.to_path_buf(),
+            source,
+        })?;
+        Self::from_yaml_with(&text, path, overrides)
+    }
+
+    /// [`FleetFile::from_yaml`] with parameter overrides (see [`FleetFile::load_with`]).
+    pub fn from_yaml_with(
+        text: &str,
+        path: &Path,
+        overrides: &[crate::Parameter],
+    ) -> Result<Self, ConfigError> {
         let invalid = |field: &str, reason: String| ConfigError::Invalid {
             file: path.to_path_buf(),
             field: field.to_string(),
             reason,
         };
-        let de = serde_yaml_ng::Deserializer::from_str(text);
-        let raw: Raw = serde_path_to_error::deserialize(de).map_err(|e| {
+        let located = |e: serde_path_to_error::Error<serde_yaml_ng::Error>| {
             let p = e.path().to_string();
-            invalid(
-                if p == "." { "(top level)" } else { &p },
-                e.into_inner().to_string(),
-            )
-        })?;
+            let mut reason = e.into_inner().to_string();
+            if !overrides.is_empty() {
+                let names: Vec<&str> = overrides.iter().map(|p| p.name.as_str()).collect();
+                reason = format!("{reason} (with parameter overrides {})", names.join(", "));
+            }
+            invalid(if p == "." { "(top level)" } else { &p }, reason)
+        };
+        let raw: Raw = if overrides.is_empty() {
+            serde_path_to_error::deserialize(serde_yaml_ng::Deserializer::from_str(text))
+                .map_err(located)?
+        } else {
+            let mut root: serde_yaml_ng::Value =
+                serde_yaml_ng::from_str(text).map_err(|e| invalid("(top level)", e.to_string()))?;
+            crate::parameters::apply_overrides(&mut root, overrides, path)?;
+            serde_path_to_error::deserialize(root).map_err(located)?
+        };
+        let settings =
+            serde_yaml_ng::to_value(&raw).map_err(|e| invalid("(top level)", e.to_string()))?;
         let model = raw.params.to_model().map_err(|e| {
             invalid(
                 &format!("params.{}", e.field),
@@ -816,6 +855,7 @@ impl FleetFile {
             lab,
             mock: raw.mock,
             registry,
+            settings,
         })
     }
 

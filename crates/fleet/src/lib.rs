@@ -4,10 +4,12 @@
 
 pub mod firmware;
 pub mod fleet_file;
+pub mod parameters;
 pub mod registry;
 
 pub use fleet_file::FleetFile;
 pub use model::config::ConfigError;
+pub use parameters::{ParamValue, Parameter};
 pub mod geometry;
 pub mod moving_frame;
 pub mod pose_gate;

@@ -21,9 +21,8 @@ pub mod ros;
 use std::path::PathBuf;
 
 use clap::Parser;
-use fleet::FleetFile;
 
-pub use logic::{Recorder, RecorderError, RecorderOptions, Stamped, SuiteTopic};
+pub use logic::{MsgType, Recorder, RecorderError, RecorderOptions, Stamped, SuiteTopic};
 pub use ros::EXIT_STARTUP_STALLED;
 
 /// Command line of the recorder (also `anseroids node recorder ...`).
@@ -62,7 +61,8 @@ pub fn run(args: RecorderArgs) -> anyhow::Result<()> {
     if !(args.flush_period > 0.0 && args.flush_period.is_finite()) {
         anyhow::bail!("--flush-period must be a positive number of seconds");
     }
-    let fleet = FleetFile::load(&args.fleet)?;
+    // with the ROS parameters given for the node ros.rs creates, /recorder
+    let fleet = ros_io::load_fleet(&args.fleet, "/", "recorder")?;
     let mut ids: Vec<String> = fleet.drones().iter().map(|d| d.name.clone()).collect();
     for e in &args.extra_ids {
         if !ids.contains(e) {

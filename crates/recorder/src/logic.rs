@@ -35,6 +35,29 @@ pub enum RecorderError {
     Finished,
 }
 
+/// A message type as a bag records it: `pkg/msg/Type`, its full `ros2msg` schema and its
+/// REP-2011 `RIHS01_…` hash (`ros2 bag info` and rosbag2's type checks read it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct MsgType {
+    /// `pkg/msg/Type`.
+    pub name: &'static str,
+    /// Full `ros2msg` schema text.
+    pub definition: &'static str,
+    /// `RIHS01_<sha256>`.
+    pub hash: &'static str,
+}
+
+impl MsgType {
+    /// The type of the generated message `T`.
+    pub fn of<T: RosMessage>() -> Self {
+        Self {
+            name: T::TYPE_NAME,
+            definition: T::definition(),
+            hash: T::TYPE_HASH,
+        }
+    }
+}
+
 /// The per-drone topics of the suite (see the ROS contract's topic table).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum SuiteTopic {
@@ -86,27 +109,24 @@ impl SuiteTopic {
 
     /// ROS type name, `pkg/msg/Type`.
     pub fn type_name(self) -> &'static str {
-        match self {
-            SuiteTopic::Pose => PoseStamped::TYPE_NAME,
-            SuiteTopic::Wake => WakeField::TYPE_NAME,
-            SuiteTopic::CmdVel => Twist::TYPE_NAME,
-            SuiteTopic::Status => ControllerStatus::TYPE_NAME,
-            SuiteTopic::CmdVelocityWorld => VelocityWorld::TYPE_NAME,
-            SuiteTopic::CmdFullState => FullState::TYPE_NAME,
-            SuiteTopic::Health => DroneHealth::TYPE_NAME,
-        }
+        self.msg_type().name
     }
 
     /// Full `ros2msg` schema text stored in the bag.
     pub fn definition(self) -> &'static str {
+        self.msg_type().definition
+    }
+
+    /// The message type: name, schema and RIHS01 hash as the bag stores them.
+    pub fn msg_type(self) -> MsgType {
         match self {
-            SuiteTopic::Pose => PoseStamped::definition(),
-            SuiteTopic::Wake => WakeField::definition(),
-            SuiteTopic::CmdVel => Twist::definition(),
-            SuiteTopic::Status => ControllerStatus::definition(),
-            SuiteTopic::CmdVelocityWorld => VelocityWorld::definition(),
-            SuiteTopic::CmdFullState => FullState::definition(),
-            SuiteTopic::Health => DroneHealth::definition(),
+            SuiteTopic::Pose => MsgType::of::<PoseStamped>(),
+            SuiteTopic::Wake => MsgType::of::<WakeField>(),
+            SuiteTopic::CmdVel => MsgType::of::<Twist>(),
+            SuiteTopic::Status => MsgType::of::<ControllerStatus>(),
+            SuiteTopic::CmdVelocityWorld => MsgType::of::<VelocityWorld>(),
+            SuiteTopic::CmdFullState => MsgType::of::<FullState>(),
+            SuiteTopic::Health => MsgType::of::<DroneHealth>(),
         }
     }
 
@@ -206,8 +226,7 @@ impl Recorder {
         };
         r.topic_id(
             fleet::MODEL_FRAME_TOPIC,
-            ModelFrame::TYPE_NAME,
-            ModelFrame::definition(),
+            MsgType::of::<ModelFrame>(),
             TopicQos::default(),
         )?;
         for id in ids {
@@ -221,8 +240,7 @@ impl Recorder {
     pub fn add_mocap(&mut self) -> Result<(), RecorderError> {
         self.topic_id(
             fleet::MOCAP_POSES_TOPIC,
-            NamedPoseArray::TYPE_NAME,
-            NamedPoseArray::definition(),
+            MsgType::of::<NamedPoseArray>(),
             TopicQos::default(),
         )?;
         Ok(())
@@ -231,7 +249,7 @@ impl Recorder {
     /// Adds the six suite topics of drone `id` (idempotent).
     pub fn add_drone(&mut self, id: &str) -> Result<(), RecorderError> {
         for t in SuiteTopic::ALL {
-            self.topic_id(&t.topic(id), t.type_name(), t.definition(), t.offered_qos())?;
+            self.topic_id(&t.topic(id), t.msg_type(), t.offered_qos())?;
         }
         Ok(())
     }
@@ -239,15 +257,14 @@ impl Recorder {
     fn topic_id(
         &mut self,
         topic: &str,
-        type_name: &str,
-        definition: &str,
+        ty: MsgType,
         qos: TopicQos,
     ) -> Result<TopicId, RecorderError> {
         if let Some(&id) = self.topics.get(topic) {
             return Ok(id);
         }
         let w = self.writer.as_mut().ok_or(RecorderError::Finished)?;
-        let id = w.add_topic(topic, type_name, definition, qos)?;
+        let id = w.add_topic_with_hash(topic, ty.name, ty.definition, qos, ty.hash)?;
         self.topics.insert(topic.to_owned(), id);
         Ok(id)
     }
@@ -262,7 +279,7 @@ impl Recorder {
         recv_ns: u64,
         source_ns: Option<u64>,
     ) -> Result<(), RecorderError> {
-        let id = self.topic_id(topic, T::TYPE_NAME, T::definition(), TopicQos::default())?;
+        let id = self.topic_id(topic, MsgType::of::<T>(), TopicQos::default())?;
         let cdr = msg::cdr::to_vec(msg).map_err(|e| RecorderError::Serialise {
             topic: topic.to_owned(),
             reason: e.to_string(),

@@ -9,7 +9,7 @@ use std::time::{Duration, Instant};
 
 use futures::FutureExt as _;
 use msg::builtin_interfaces::msg::Time;
-use ros2_client::{MessageTypeName, Name, NodeName, NodeOptions};
+use ros2_client::{MessageTypeName, Name, NodeName};
 
 use crate::domain::{domain_id_from_env, MAX_DOMAIN_ID};
 use crate::error::create_err;
@@ -125,6 +125,8 @@ pub struct RosNode {
     dds_tids: Vec<u32>,
     /// Request/reply mapping of the clients and servers it creates.
     pub(crate) service_style: crate::ServiceStyle,
+    /// Its namespace and name after `--ros-args`; topic and service names resolve against it.
+    identity: crate::ros_args::NodeIdentity,
 }
 
 /// Thread ids of this process's RustDDS threads (named `RustDDS …`; the kernel keeps 15 bytes
@@ -165,10 +167,12 @@ impl Default for StallGuard {
 /// Bound on the spinner creating its own readers at start-up.
 const SPINNER_START: Duration = Duration::from_secs(10);
 
+/// The node a program creates as `namespace`/`name`, renamed by the process's `--ros-args`
+/// (`__ns`, `__node`).
 fn node_name(namespace: &str, name: &str) -> Result<NodeName, RosError> {
-    let ns = if namespace.is_empty() { "/" } else { namespace };
-    NodeName::new(ns, name).map_err(|e| RosError::BadName {
-        name: format!("{ns}/{name}"),
+    let id = crate::ros_args::process_args().identity(namespace, name);
+    NodeName::new(&id.namespace, &id.name).map_err(|e| RosError::BadName {
+        name: id.fully_qualified(),
         reason: e.to_string(),
     })
 }
@@ -198,12 +202,17 @@ impl RosNode {
         }
         let step = || progress.fetch_add(1, Ordering::SeqCst);
         let fq = node_name.fully_qualified_name();
+        let identity = crate::ros_args::NodeIdentity {
+            namespace: node_name.namespace().to_owned(),
+            name: node_name.base_name().to_owned(),
+        };
         let (context, dds_tids) = participant(domain_id)?;
         step();
         let mut node = context
-            .new_node(node_name, NodeOptions::new())
+            .new_node(node_name, crate::parameters::node_options(&identity))
             .map_err(|e| create_err(format!("node {fq}"))(e.to_string()))?;
         step();
+        crate::rosout::offer(&node);
         let spinner = node
             .spinner()
             .map_err(|e| create_err("spinner")(e.to_string()))?;
@@ -250,6 +259,7 @@ impl RosNode {
             progress,
             dds_tids,
             service_style: crate::ServiceStyle::default(),
+            identity,
         })
     }
 
@@ -375,13 +385,19 @@ impl RosNode {
         Time::from_nanos(self.node.time_now().to_nanos())
     }
 
+    /// The name a topic or service `name` of this node is created on: resolved against its
+    /// namespace and remapped by the process's `--ros-args -r` rules.
+    pub fn resolve_name(&self, name: &str) -> String {
+        crate::ros_args::process_args().remap(&self.identity, name)
+    }
+
     pub(crate) fn topic(
         &mut self,
         topic: &str,
         type_name: MessageTypeName,
         qos: &ros2_client::QosProfile,
     ) -> Result<ros2_client::dds::rustdds::Topic, RosError> {
-        let name = parse_name(topic)?;
+        let name = parse_name(&self.resolve_name(topic))?;
         let t = self
             .node
             .create_topic(&name, type_name, qos)

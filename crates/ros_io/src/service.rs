@@ -63,7 +63,8 @@ impl RosNode {
     /// Client of service `S` at `service` (e.g. `/cf1/takeoff`), in this node's
     /// [`ServiceStyle`] (Fast DDS's unless set).
     pub fn client<S: RosService>(&mut self, service: &str) -> Result<ServiceClient<S>, RosError> {
-        let name = parse_name(service)?;
+        let resolved = self.resolve_name(service);
+        let name = parse_name(&resolved)?;
         let q = qos::services();
         let inner = self
             .node
@@ -78,14 +79,15 @@ impl RosNode {
         self.step();
         Ok(ServiceClient {
             inner,
-            service: service.to_string(),
+            service: resolved,
             _s: PhantomData,
         })
     }
 
     /// Server of service `S` at `service`; see [`RosNode::client`].
     pub fn server<S: RosService>(&mut self, service: &str) -> Result<ServiceServer<S>, RosError> {
-        let name = parse_name(service)?;
+        let resolved = self.resolve_name(service);
+        let name = parse_name(&resolved)?;
         let q = qos::services();
         let inner = self
             .node
@@ -100,7 +102,7 @@ impl RosNode {
         self.step();
         Ok(ServiceServer {
             inner,
-            service: service.to_string(),
+            service: resolved,
             _s: PhantomData,
         })
     }

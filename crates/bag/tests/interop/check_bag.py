@@ -9,17 +9,36 @@ pytest: set ANSEROIDS_BAG_DIR (and optionally ANSEROIDS_BAG_TOPICS=/a,/b) and ru
 It asserts that every expected topic is present, that per-topic message counts in
 metadata.yaml equal the messages actually read, that the totals agree, and that every
 message deserialises with the types `AnyReader` registers from the ros2msg schemas
-stored in the MCAP. Exits non-zero on any failure.
+stored in the MCAP, and that every topic carries its REP-2011 type hash
+(`type_description_hash`, RIHS01), equal to the one rosidl wrote for that type where its
+`share/<pkg>/msg/<Type>.json` is on AMENT_PREFIX_PATH. Exits non-zero on any failure.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
+import re
 import sys
 from collections import Counter
 from pathlib import Path
 
+
+
+def rosidl_hash(type_name: str) -> str | None:
+    """The RIHS01 hash rosidl wrote for `pkg/msg/Type` or `pkg/srv/Srv_Request` (None when no
+    prefix on AMENT_PREFIX_PATH has its json; a service's parts are in `<Srv>.json`)."""
+    pkg, kind, name = type_name.split("/")
+    for prefix in filter(None, os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep)):
+        f = Path(prefix) / "share" / pkg / kind / f"{name}.json"
+        if not f.exists() and kind == "srv":
+            f = Path(prefix) / "share" / pkg / kind / f"{name.rsplit('_', 1)[0]}.json"
+        if f.exists():
+            for h in json.loads(f.read_text())["type_hashes"]:
+                if h["type_name"] == type_name:
+                    return h["hash_string"]
+    return None
 
 
 def _load_metadata(path: Path) -> dict:
@@ -48,6 +67,10 @@ def check_bag(path: Path, expected_topics: list[str] | tuple[str, ...] = ()) -> 
             assert topic in reader_topics, f"expected topic {topic} missing; bag has {sorted(reader_topics)}"
         for topic, msgtype in reader_topics.items():
             assert meta_types.get(topic) == msgtype, f"{topic}: type {msgtype} vs metadata {meta_types.get(topic)}"
+        for c in reader.connections:
+            assert re.fullmatch(r"RIHS01_[0-9a-f]{64}", c.digest or ""), f"{c.topic}: type hash {c.digest!r}"
+            want = rosidl_hash(c.msgtype)
+            assert want is None or c.digest == want, f"{c.topic}: type hash {c.digest}, rosidl's {want}"
         for conn, _timestamp, raw in reader.messages():
             # deserialize raises on any layout mismatch or truncated payload
             reader.deserialize(raw, conn.msgtype)
