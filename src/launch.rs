@@ -687,8 +687,9 @@ pub fn summarise(
             String::new()
         }
     ));
-    // with motion capture every pose is on /poses: the per-drone pose topics stay empty
-    let mocap = fleet.fleet.pose_source == fleet::PoseSource::Mocap;
+    // with motion capture every pose is on /poses, with tf on /tf: the per-drone pose topics
+    // stay empty
+    let mocap = fleet.fleet.pose_source != fleet::PoseSource::PerDrone;
     let silent_by_design = |t: &str| mocap && t.ends_with("/pose");
     for (topic, n) in flight
         .topic_counts

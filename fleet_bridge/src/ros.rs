@@ -24,6 +24,7 @@ use msg::motion_capture_tracking_interfaces::msg::NamedPoseArray;
 use msg::rcl_interfaces::msg::ParameterType;
 use msg::rcl_interfaces::srv::{GetParameters, GetParametersRequest};
 use msg::std_srvs::srv::{Empty, EmptyResponse};
+use msg::tf2_msgs::msg::TFMessage;
 use node_kit::startup::StartupWatchdog;
 use node_kit::stop::signal_count;
 use ros_io::{
@@ -322,6 +323,8 @@ struct BridgeTopics {
     poses: Vec<Subscription<PoseStamped>>,
     /// `/poses` (`fleet.pose_source: mocap`).
     mocap: Option<Subscription<NamedPoseArray>>,
+    /// `/tf` (`fleet.pose_source: tf`).
+    tf: Option<Subscription<TFMessage>>,
     cmds: Vec<Subscription<Twist>>,
     health: Vec<Publisher<DroneHealthMsg>>,
     frame: Publisher<ModelFrame>,
@@ -345,7 +348,13 @@ fn endpoints(
         poses: Vec::new(),
         mocap: match source {
             PoseSource::Mocap => Some(node.subscription(fleet::MOCAP_POSES_TOPIC, &sensor)?),
-            PoseSource::PerDrone => None,
+            PoseSource::PerDrone | PoseSource::Tf => None,
+        },
+        tf: match source {
+            PoseSource::Tf => {
+                Some(node.subscription(ros_io::tf::TF_TOPIC, &ros_io::tf::tf_reader_qos())?)
+            }
+            PoseSource::PerDrone | PoseSource::Mocap => None,
         },
         cmds: Vec::new(),
         health: Vec::new(),
@@ -763,7 +772,8 @@ impl LoopIo for BridgeIo {
 
 impl BridgeIo {
     /// Every pose received since the last call, as `/<id>/pose` messages: from `/poses` each
-    /// entry named after one of the drones, with the array's header.
+    /// entry named after one of the drones, with the array's header; from `/tf` each
+    /// transform whose child frame is one of the drones, with its own header.
     fn receive_poses(&mut self) -> Vec<(DroneId, PoseStamped, Option<String>)> {
         let mut out = Vec::new();
         if let Some(sub) = &self.topics.mocap {
@@ -782,6 +792,20 @@ impl BridgeIo {
                     }
                 }
                 Err(e) => tracing::debug!("/poses read: {e}"),
+            }
+        }
+        if let Some(sub) = &self.topics.tf {
+            match sub.try_recv_all() {
+                Ok(v) => {
+                    for r in v {
+                        for (child, m) in ros_io::tf::poses_of(&r.message) {
+                            if let Some(id) = self.ids.iter().find(|i| i.as_str() == child) {
+                                out.push((id.clone(), m, Some(r.publisher.clone())));
+                            }
+                        }
+                    }
+                }
+                Err(e) => tracing::debug!("/tf read: {e}"),
             }
         }
         for (id, sub) in self.ids.iter().zip(&self.topics.poses) {

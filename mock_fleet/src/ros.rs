@@ -156,7 +156,7 @@ pub fn run_mock_fleet(
         .pose_frame_id
         .clone()
         .unwrap_or_else(|| fleet.fleet.pose_frame_id.clone());
-    let (node, (io, params, mocap)) = build_node("/", "mock_fleet", move |node| {
+    let (node, (io, params, mocap, tf)) = build_node("/", "mock_fleet", move |node| {
         node.set_service_style(style);
         let q = qos::reliable(10);
         let mocap = match source {
@@ -164,15 +164,17 @@ pub fn run_mock_fleet(
             PoseSource::Mocap => Some(
                 node.publisher::<NamedPoseArray>(fleet::MOCAP_POSES_TOPIC, &qos::sensor_data(10))?,
             ),
-            PoseSource::PerDrone => None,
+            PoseSource::PerDrone | PoseSource::Tf => None,
         };
+        // world → <id> for every drone, as crazyswarm2's servers and simulator broadcast it
+        let tf = ros_io::tf::TfBroadcaster::new(node)?;
         let mut io = Vec::new();
         for id in &ids {
             io.push(MockIo {
                 id: id.clone(),
                 pose: match source {
                     PoseSource::PerDrone => Some(node.publisher(&format!("/{id}/pose"), &q)?),
-                    PoseSource::Mocap => None,
+                    PoseSource::Mocap | PoseSource::Tf => None,
                 },
                 status: match cfg_battery {
                     true => Some(node.publisher(&format!("/{id}/status"), &q)?),
@@ -190,7 +192,7 @@ pub fn run_mock_fleet(
             true => Some(node.server::<GetParameters>(GET_PARAMETERS)?),
             false => None,
         };
-        Ok((io, params, mocap))
+        Ok((io, params, mocap, tf))
     })?;
     watchdog.finish();
     tracing::info!(
@@ -208,6 +210,7 @@ pub fn run_mock_fleet(
         io,
         params,
         mocap,
+        tf,
         frame_id,
         logic,
         clock,
@@ -244,6 +247,8 @@ struct MockLoop {
     params: Option<ServiceServer<GetParameters>>,
     /// `/poses` (`fleet.pose_source: mocap`).
     mocap: Option<Publisher<NamedPoseArray>>,
+    /// `/tf`: world → <id> for every drone (the only poses with `fleet.pose_source: tf`).
+    tf: ros_io::tf::TfBroadcaster,
     /// `header.frame_id` of every pose published.
     frame_id: String,
     logic: MockFleetNode,
@@ -364,6 +369,22 @@ impl MockLoop {
         let stamp = wire::wall_stamp();
         let stamped =
             |measured_at: f64| wire::stamp_minus(stamp.clone(), (now - measured_at).max(0.0));
+        let frames: Vec<ros_io::tf::Frame> = samples
+            .iter()
+            .map(|s| {
+                let q = ros_io::convert::quaternion_msg(s.pose.yaw);
+                ros_io::tf::Frame {
+                    parent: self.frame_id.clone(),
+                    child: s.id.to_string(),
+                    stamp_s: stamped(s.measured_at).to_nanos() as f64 * 1e-9,
+                    translation: [s.pose.x, s.pose.y, s.pose.z],
+                    rotation: [q.x, q.y, q.z, q.w],
+                }
+            })
+            .collect();
+        if let Err(e) = self.tf.send(&frames) {
+            tracing::debug!("/tf publish: {e}");
+        }
         if let Some(p) = &self.mocap {
             for (measured_at, group) in mocap_frames(samples) {
                 let msg = NamedPoseArray {

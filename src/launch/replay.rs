@@ -24,6 +24,7 @@ use fleet_bridge::safety::FaultCounts;
 use msg::anseroids_msgs::msg::{ControllerStatus, DroneHealth, ModelFrame};
 use msg::geometry_msgs::msg::PoseStamped;
 use msg::motion_capture_tracking_interfaces::msg::NamedPoseArray;
+use msg::tf2_msgs::msg::TFMessage;
 use sim::recorded::{RecordedAgent, Sample};
 
 /// Errors reading a flight back from its bag.
@@ -187,6 +188,19 @@ pub fn read_flight(dir: &std::path::Path, fleet: &FleetFile) -> Result<Flight, R
                             pose: e.pose.clone(),
                         };
                         take_pose(&e.name, &p);
+                    }
+                }
+                Err(_) => undecodable += 1,
+            }
+            continue;
+        }
+        if &*m.topic == fleet::pose_source::TF_TOPIC {
+            match msg::cdr::from_slice::<TFMessage>(&m.data) {
+                Ok(tf) => {
+                    for (child, p) in ros_io::tf::poses_of(&tf) {
+                        if drone_names.iter().any(|d| d == child) {
+                            take_pose(child, &p);
+                        }
                     }
                 }
                 Err(_) => undecodable += 1,

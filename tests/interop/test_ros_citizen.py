@@ -35,13 +35,10 @@ def domain_id() -> int:
 
 
 @pytest.fixture(scope="module")
-def probe(domain_id):
+def probe(rclpy_probe):
     import rclpy
     from rcl_interfaces.msg import Log
 
-    ctx = rclpy.context.Context()
-    rclpy.init(context=ctx, domain_id=domain_id)
-    node = rclpy.create_node("citizen_probe", context=ctx)
     logs: list = []
     # /rosout as rqt_console reads it (rclpy's rosout QoS: reliable, transient local)
     qos = rclpy.qos.QoSProfile(
@@ -49,16 +46,9 @@ def probe(domain_id):
         reliability=rclpy.qos.ReliabilityPolicy.RELIABLE,
         durability=rclpy.qos.DurabilityPolicy.TRANSIENT_LOCAL,
     )
-    node.create_subscription(Log, "/rosout", logs.append, qos)
-    node.logs = logs
-    node.executor_ = rclpy.executors.SingleThreadedExecutor(context=ctx)
-    node.executor_.add_node(node)
-    try:
-        yield node
-    finally:
-        node.executor_.shutdown()
-        node.destroy_node()
-        rclpy.shutdown(context=ctx)
+    rclpy_probe.create_subscription(Log, "/rosout", logs.append, qos)
+    rclpy_probe.logs = logs
+    return rclpy_probe
 
 
 @pytest.fixture(scope="module")
@@ -92,7 +82,7 @@ def wake_node(domain_id, probe, tmp_path_factory):
 def _spin_until(node, cond, timeout=TIMEOUT_S):
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
-        node.executor_.spin_once(timeout_sec=0.1)
+        node.ex.spin_once(timeout_sec=0.1)
         if cond():
             return True
     return False
@@ -105,7 +95,7 @@ def _call(node, request, tries=3):
     a fresh client's first call can go unanswered. docs/ros.md says so."""
     for _ in range(tries):
         fut = request()
-        node.executor_.spin_until_future_complete(fut, timeout_sec=5.0)
+        node.ex.spin_until_future_complete(fut, timeout_sec=5.0)
         if fut.done():
             return fut.result()
     raise AssertionError(f"parameter service did not answer {tries} calls")

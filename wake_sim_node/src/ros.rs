@@ -68,6 +68,33 @@ struct WakeNode {
     /// pose received by RustDDS → this thread runs again
     recv_to_woke: LatencyWindow,
     published: u64,
+    /// `/tf`: world → model, the frame the wake fields are in.
+    tf: ros_io::tf::TfBroadcaster,
+    /// When world → model was last sent (it is sent at most [`MODEL_TF_PERIOD`] apart).
+    last_tf: Option<MonoTime>,
+}
+
+/// world → model goes out at 20 Hz at most: TF interpolates between, and the frame moves
+/// at the flock's speed (≤ 1 m/s), 5 cm between two transforms.
+const MODEL_TF_PERIOD: Duration = Duration::from_millis(50);
+
+impl WakeNode {
+    /// Broadcasts world → model at `now` (s) when it is due.
+    fn send_model_frame(&mut self, now: f64) {
+        let mono = self.clock.mono();
+        if self
+            .last_tf
+            .is_some_and(|t| mono.since(t) < MODEL_TF_PERIOD)
+        {
+            return;
+        }
+        self.last_tf = Some(mono);
+        let view = self.logic.view();
+        let f = ros_io::tf::model_frame(view.lab_frame(), view.frame_motion(), now);
+        if let Err(e) = self.tf.send(&[f]) {
+            tracing::debug!("world -> model publish: {e}");
+        }
+    }
 }
 
 impl NodeLoop for WakeNode {
@@ -90,6 +117,7 @@ impl NodeLoop for WakeNode {
         if let Some(m) = self.inputs.drain_frame() {
             self.logic.on_frame_motion(m);
         }
+        self.send_model_frame(now);
         let arrivals = match woken {
             Woken::Keys(keys) => self.inputs.drain_keys(keys, now),
             Woken::All => self.inputs.drain_timed(now),
@@ -181,14 +209,15 @@ pub(crate) fn run_loop(
 
     let ids = fleet_ids.clone();
     let pose = pose.clone();
-    let (node, (mut inputs, pubs)) = build_node("/", "wake_sim", move |node| {
+    let (node, (mut inputs, pubs, tf)) = build_node("/", "wake_sim", move |node| {
         let inputs = PoseInputs::new(node, ids.iter().map(String::as_str), discover, &pose)?;
+        let tf = ros_io::tf::TfBroadcaster::new(node)?;
         let mut pubs: BTreeMap<String, Publisher<WakeField>> = BTreeMap::new();
         for id in &ids {
             let p = node.publisher::<WakeField>(&format!("/{id}/wake"), &qos::reliable(10))?;
             pubs.insert(id.clone(), p);
         }
-        Ok((inputs, pubs))
+        Ok((inputs, pubs, tf))
     })
     .context("starting the ROS node")?;
     let mut waiter = Waiter::new()?;
@@ -214,6 +243,8 @@ pub(crate) fn run_loop(
         latency: LatencyWindow::default(),
         recv_to_woke: LatencyWindow::default(),
         published: 0,
+        tf,
+        last_tf: None,
     };
     // Endpoints exist: a later exit is not a start-up stall (see `anseroids launch`).
     let cfg = LoopConfig::new(

@@ -9,6 +9,8 @@
 //!   IMRCLab/motion_capture_tracking publishes, best effort with `topics.poses.qos.mode:
 //!   sensor`, reliable depth 1 by default; a best-effort reader matches both), one entry per
 //!   rigid body, matched to a drone by its name (the robot's key in the lab file).
+//! - `tf`: `/tf`, tf2_msgs/TFMessage, one transform `world → <id>` per drone (what
+//!   crazyswarm2's servers and its `crazyflie_sim` broadcast), matched by child frame id.
 
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, VecDeque};
@@ -22,10 +24,16 @@ pub enum PoseSource {
     PerDrone,
     /// `/poses` (motion_capture_tracking_interfaces/NamedPoseArray), entries by name.
     Mocap,
+    /// `/tf` (tf2_msgs/TFMessage): the transforms `<pose_frame_id> → <id>` that crazyswarm2's
+    /// servers and its simulator broadcast, matched to a drone by child frame id.
+    Tf,
 }
 
 /// The one topic of [`PoseSource::Mocap`].
 pub const MOCAP_POSES_TOPIC: &str = "/poses";
+
+/// The one topic of [`PoseSource::Tf`].
+pub const TF_TOPIC: &str = "/tf";
 
 impl PoseSource {
     /// As the fleet file spells it.
@@ -33,6 +41,7 @@ impl PoseSource {
         match self {
             Self::PerDrone => "per_drone",
             Self::Mocap => "mocap",
+            Self::Tf => "tf",
         }
     }
 
@@ -41,6 +50,7 @@ impl PoseSource {
         match self {
             Self::PerDrone => format!("/{id}/pose"),
             Self::Mocap => MOCAP_POSES_TOPIC.to_string(),
+            Self::Tf => TF_TOPIC.to_string(),
         }
     }
 }

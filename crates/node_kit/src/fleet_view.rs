@@ -248,6 +248,11 @@ impl FleetView {
         &self.motion
     }
 
+    /// The model plane's placement in the lab (the fleet file's `lab` transform).
+    pub fn lab_frame(&self) -> &LabFrame {
+        &self.frame
+    }
+
     /// Takes one pose of drone `id` (header stamp `stamp_s`, lab pose) received at `now` (s),
     /// publisher unknown. A drone not seen before is taken in, whether or not the fleet file
     /// lists it.

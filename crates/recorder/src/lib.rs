@@ -4,7 +4,7 @@
 //! Topics per drone `<id>`: `/<id>/pose`, `/<id>/wake`, `/<id>/cmd_vel`, `/<id>/controller_status`,
 //! `/<id>/cmd_velocity_world`, `/<id>/health`, subscribed with their known types; with
 //! `fleet.pose_source: mocap` also `/poses` (motion_capture_tracking_interfaces/NamedPoseArray,
-//! best effort).
+//! best effort), with `tf` also `/tf` (tf2_msgs/TFMessage, best effort).
 //! Subscription QoS: **best effort** for `/<id>/pose` (so it matches any pose publisher,
 //! incl. mocap and crazyswarm2), **reliable(10)** for the rest. Each message is
 //! re-serialised to CDR; log time = receive time, publish time = header stamp (else DDS
@@ -72,8 +72,8 @@ pub fn run(args: RecorderArgs) -> anyhow::Result<()> {
     let stop = node_kit::stop_flag()?;
     // Endpoints first: a node that stalls creating them exits without leaving a bag behind,
     // so the launcher's restart finds `--out` empty.
-    let mocap = fleet.fleet.pose_source == fleet::PoseSource::Mocap;
-    let io = ros::subscribe(&ids, mocap)?;
+    let source = fleet.fleet.pose_source;
+    let io = ros::subscribe(&ids, source)?;
     let mut rec = Recorder::create(
         &args.out,
         &ids,
@@ -82,8 +82,10 @@ pub fn run(args: RecorderArgs) -> anyhow::Result<()> {
             ..RecorderOptions::default()
         },
     )?;
-    if mocap {
-        rec.add_mocap()?;
+    match source {
+        fleet::PoseSource::Mocap => rec.add_mocap()?,
+        fleet::PoseSource::Tf => rec.add_tf()?,
+        fleet::PoseSource::PerDrone => {}
     }
     tracing::info!(bag = %args.out.display(), fleet = %fleet.fleet.name, "recorder starting");
     ros::run_loop(rec, io, args.duration, &stop)?;

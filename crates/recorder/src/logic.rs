@@ -14,6 +14,7 @@ use msg::crazyflie_interfaces::msg::{FullState, VelocityWorld};
 use msg::geometry_msgs::msg::{PoseStamped, Twist};
 use msg::motion_capture_tracking_interfaces::msg::NamedPoseArray;
 use msg::std_msgs::msg::Header;
+use msg::tf2_msgs::msg::TFMessage;
 use msg::RosMessage;
 
 /// Errors of the recorder logic.
@@ -174,6 +175,13 @@ stamped_by_header!(
     NamedPoseArray
 );
 
+/// A TF message's stamp: its first transform's (tf2_ros sends one time per message).
+impl Stamped for TFMessage {
+    fn stamp_ns(&self) -> Option<u64> {
+        self.transforms.first().and_then(|t| header_ns(&t.header))
+    }
+}
+
 impl Stamped for Twist {
     fn stamp_ns(&self) -> Option<u64> {
         None
@@ -241,6 +249,17 @@ impl Recorder {
         self.topic_id(
             fleet::MOCAP_POSES_TOPIC,
             MsgType::of::<NamedPoseArray>(),
+            TopicQos::default(),
+        )?;
+        Ok(())
+    }
+
+    /// Adds `/tf` (tf2_msgs/TFMessage: every drone's world → <id>; `fleet.pose_source: tf`),
+    /// idempotent.
+    pub fn add_tf(&mut self) -> Result<(), RecorderError> {
+        self.topic_id(
+            fleet::pose_source::TF_TOPIC,
+            MsgType::of::<TFMessage>(),
             TopicQos::default(),
         )?;
         Ok(())

@@ -9,6 +9,7 @@ use msg::anseroids_msgs::msg::{ControllerStatus, DroneHealth, ModelFrame, WakeFi
 use msg::crazyflie_interfaces::msg::{FullState, VelocityWorld};
 use msg::geometry_msgs::msg::{PoseStamped, Twist};
 use msg::motion_capture_tracking_interfaces::msg::NamedPoseArray;
+use msg::tf2_msgs::msg::TFMessage;
 use msg::RosMessage;
 use node_kit::event_loop::{self, LoopConfig, LoopEnd, NodeLoop, Woken};
 use node_kit::{Clock, MonoTime, SystemClock, WallTime};
@@ -85,14 +86,20 @@ struct SuiteSubs {
     frame: Subs<ModelFrame>,
     /// `/poses`, best effort like the per-drone poses (empty unless `pose_source: mocap`).
     mocap: Subs<NamedPoseArray>,
+    /// `/tf`, best effort (empty unless `pose_source: tf`).
+    tf: Subs<TFMessage>,
 }
 
 /// Creates the recorder node on `ROS_DOMAIN_ID` with a subscription to every suite topic of
 /// `ids`, through [`RosNode::build`] (the guard against the RustDDS discovery deadlock). When
 /// every attempt stalled, exits with [`EXIT_STARTUP_STALLED`]; nothing has been written yet
 /// (the bag is created after this), so a fresh process can start over. With `mocap`, also
-/// the motion capture's `/poses`.
-pub fn subscribe(ids: &[String], mocap: bool) -> anyhow::Result<RecorderIo> {
+/// the motion capture's `/poses`; with `tf`, `/tf`.
+pub fn subscribe(ids: &[String], source: fleet::PoseSource) -> anyhow::Result<RecorderIo> {
+    let (mocap, tf) = (
+        source == fleet::PoseSource::Mocap,
+        source == fleet::PoseSource::Tf,
+    );
     use anyhow::Context as _;
     let ids = ids.to_vec();
     let (node, subs) = ros_io::build_node("/", "recorder", move |node| {
@@ -109,6 +116,13 @@ pub fn subscribe(ids: &[String], mocap: bool) -> anyhow::Result<RecorderIo> {
                 true => Subs(vec![node.subscription::<NamedPoseArray>(
                     fleet::MOCAP_POSES_TOPIC,
                     &qos::sensor_data(10),
+                )?]),
+                false => Subs(Vec::new()),
+            },
+            tf: match tf {
+                true => Subs(vec![node.subscription::<TFMessage>(
+                    ros_io::tf::TF_TOPIC,
+                    &ros_io::tf::tf_reader_qos(),
                 )?]),
                 false => Subs(Vec::new()),
             },
@@ -138,7 +152,8 @@ impl SuiteSubs {
             + self.full.drain(rec)?
             + self.health.drain(rec)?
             + self.frame.drain(rec)?
-            + self.mocap.drain(rec)?)
+            + self.mocap.drain(rec)?
+            + self.tf.drain(rec)?)
     }
 }
 

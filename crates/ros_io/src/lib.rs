@@ -47,6 +47,7 @@ pub mod qos;
 pub mod ros_args;
 pub mod rosout;
 pub mod service;
+pub mod tf;
 pub mod waiter;
 
 pub use domain::{domain_id_from_env, parse_domain_id, MAX_DOMAIN_ID};

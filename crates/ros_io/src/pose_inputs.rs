@@ -14,6 +14,7 @@ use fleet::{FrameMotion, Pose, PoseError, PoseSource, PoseSourceSettings, MODEL_
 use msg::anseroids_msgs::msg::ModelFrame;
 use msg::geometry_msgs::msg::PoseStamped;
 use msg::motion_capture_tracking_interfaces::msg::NamedPoseArray;
+use msg::tf2_msgs::msg::TFMessage;
 
 use crate::convert::{frame_from_msg, pose_from_msg, stamp_or};
 use crate::{qos, Registrar, RosError, RosNode, Subscription, Waiter};
@@ -46,9 +47,79 @@ fn is_drone_name(id: &str) -> bool {
 /// (a drone nobody drains must not grow without bound).
 const MOCAP_PENDING_MAX: usize = 64;
 
-/// `/poses`: one subscription for every drone, its entries sorted out by name.
+/// The one subscription of a named-entries source: `/poses` or `/tf`.
+enum NamedSub {
+    Mocap(Subscription<NamedPoseArray>),
+    Tf(Subscription<TFMessage>),
+}
+
+impl NamedSub {
+    fn topic(&self) -> &str {
+        match self {
+            NamedSub::Mocap(s) => s.topic(),
+            NamedSub::Tf(s) => s.topic(),
+        }
+    }
+
+    fn register(&mut self, r: &Registrar, key: usize) -> Result<(), RosError> {
+        match self {
+            NamedSub::Mocap(s) => r.add(s, key),
+            NamedSub::Tf(s) => r.add(s, key),
+        }
+    }
+
+    fn deregister(&mut self, r: &Registrar) -> Result<(), RosError> {
+        match self {
+            NamedSub::Mocap(s) => r.remove(s),
+            NamedSub::Tf(s) => r.remove(s),
+        }
+    }
+
+    /// Every entry received so far as (name, the pose with its header, receive time or
+    /// `None`, publisher): a `/poses` entry under its array's header, a `/tf` transform
+    /// under its own.
+    #[allow(clippy::type_complexity)]
+    fn take_entries(&self) -> Result<Vec<(String, PoseStamped, Option<f64>, String)>, RosError> {
+        let recv =
+            |t: Option<msg::builtin_interfaces::msg::Time>| t.map(|t| t.to_nanos() as f64 * 1e-9);
+        let mut out = Vec::new();
+        match self {
+            NamedSub::Mocap(s) => {
+                for rx in s.try_recv_all()? {
+                    for e in &rx.message.poses {
+                        let pose = PoseStamped {
+                            header: rx.message.header.clone(),
+                            pose: e.pose.clone(),
+                        };
+                        out.push((
+                            e.name.clone(),
+                            pose,
+                            recv(rx.received_time.clone()),
+                            rx.publisher.clone(),
+                        ));
+                    }
+                }
+            }
+            NamedSub::Tf(s) => {
+                for rx in s.try_recv_all()? {
+                    for (child, pose) in crate::tf::poses_of(&rx.message) {
+                        out.push((
+                            child.to_owned(),
+                            pose,
+                            recv(rx.received_time.clone()),
+                            rx.publisher.clone(),
+                        ));
+                    }
+                }
+            }
+        }
+        Ok(out)
+    }
+}
+
+/// `/poses` or `/tf`: one subscription for every drone, its entries sorted out by name.
 struct MocapInput {
-    sub: Subscription<NamedPoseArray>,
+    sub: NamedSub,
     /// Names taken as drones (the fleet's, and with discovery every other valid one seen).
     known: BTreeSet<String>,
     /// Entries received but not drained yet, per drone, oldest first.
@@ -113,12 +184,18 @@ impl PoseInputs {
         let frame = node.subscription::<ModelFrame>(MODEL_FRAME_TOPIC, &qos::latched(1))?;
         let mocap = match pose.source {
             PoseSource::PerDrone => None,
-            PoseSource::Mocap => {
-                let sub = node.subscription::<NamedPoseArray>(
-                    fleet::MOCAP_POSES_TOPIC,
-                    &qos::sensor_data(10),
-                )?;
-                tracing::info!(topic = fleet::MOCAP_POSES_TOPIC, "subscribed");
+            source => {
+                let sub = match source {
+                    PoseSource::Tf => NamedSub::Tf(node.subscription::<TFMessage>(
+                        crate::tf::TF_TOPIC,
+                        &crate::tf::tf_reader_qos(),
+                    )?),
+                    _ => NamedSub::Mocap(node.subscription::<NamedPoseArray>(
+                        fleet::MOCAP_POSES_TOPIC,
+                        &qos::sensor_data(10),
+                    )?),
+                };
+                tracing::info!(topic = sub.topic(), "subscribed");
                 Some(MocapInput {
                     sub,
                     known: BTreeSet::new(),
@@ -180,7 +257,7 @@ impl PoseInputs {
         let r = waiter.registrar();
         if let Some(m) = &mut self.mocap {
             // every array holds the own pose too: the one subscription wakes in either case
-            r.add(&mut m.sub, POSE_WAIT_KEY)?;
+            m.sub.register(&r, POSE_WAIT_KEY)?;
             m.registered = true;
         }
         for (id, sub) in &mut self.subs {
@@ -208,8 +285,8 @@ impl PoseInputs {
         }
         if let Some(m) = &mut self.mocap {
             match (on, m.registered) {
-                (true, false) => r.add(&mut m.sub, POSE_WAIT_KEY)?,
-                (false, true) => r.remove(&mut m.sub)?,
+                (true, false) => m.sub.register(r, POSE_WAIT_KEY)?,
+                (false, true) => m.sub.deregister(r)?,
                 _ => {}
             }
             m.registered = on;
@@ -352,58 +429,39 @@ impl PoseInputs {
         let (Some(m), discover) = (&mut self.mocap, self.discover) else {
             return;
         };
-        let msgs = match m.sub.try_recv_all() {
-            Ok(msgs) => msgs,
+        let entries = match m.sub.take_entries() {
+            Ok(e) => e,
             Err(e) => {
                 tracing::warn!(topic = %m.sub.topic(), error = %e, "pose read failed");
                 return;
             }
         };
-        for rx in msgs {
-            let arr = &rx.message;
-            let stamp_s = stamp_or(&arr.header.stamp, now);
-            let recv_s = rx.received_time.map_or(now, |t| t.to_nanos() as f64 * 1e-9);
-            for entry in &arr.poses {
-                let id = entry.name.as_str();
-                if !m.known.contains(id) {
-                    // another rigid body (an obstacle, a wand), or a drone that joins late
-                    if !(discover && is_drone_name(id)) {
-                        continue;
-                    }
-                    tracing::info!(drone = %id, "discovered a new drone on /poses");
-                    m.known.insert(id.to_string());
-                }
-                if !frame_ok(
-                    &mut self.frames,
-                    id,
-                    fleet::MOCAP_POSES_TOPIC,
-                    &arr.header.frame_id,
-                    now,
-                ) {
+        let tf = matches!(m.sub, NamedSub::Tf(_));
+        let topic = m.sub.topic().to_owned();
+        for (id, msg, recv, publisher) in entries {
+            if !m.known.contains(&id) {
+                // another rigid body (an obstacle, a wand), or a drone that joins late; on /tf
+                // every frame of the lab's tree: drones come from the fleet there, never found
+                if tf || !(discover && is_drone_name(&id)) {
                     continue;
                 }
-                let p = &entry.pose;
-                let pose = fleet::geometry::pose_from_parts(
-                    [p.position.x, p.position.y, p.position.z],
-                    [
-                        p.orientation.x,
-                        p.orientation.y,
-                        p.orientation.z,
-                        p.orientation.w,
-                    ],
-                );
-                let q = m.pending.entry(id.to_string()).or_default();
-                if q.len() >= MOCAP_PENDING_MAX {
-                    q.pop_front();
-                }
-                q.push_back(PoseArrival {
-                    id: id.to_string(),
-                    stamp_s,
-                    pose,
-                    recv_s,
-                    publisher: rx.publisher.clone(),
-                });
+                tracing::info!(drone = %id, "discovered a new drone on /poses");
+                m.known.insert(id.clone());
             }
+            if !frame_ok(&mut self.frames, &id, &topic, &msg.header.frame_id, now) {
+                continue;
+            }
+            let q = m.pending.entry(id.clone()).or_default();
+            if q.len() >= MOCAP_PENDING_MAX {
+                q.pop_front();
+            }
+            q.push_back(PoseArrival {
+                stamp_s: stamp_or(&msg.header.stamp, now),
+                pose: pose_from_msg(&msg),
+                recv_s: recv.unwrap_or(now),
+                publisher,
+                id,
+            });
         }
     }
 
