@@ -20,11 +20,19 @@ params:
   v_max: 16.0       # m/s
   omega_max: 1.0    # rad/s
 controller:
+  # The paper's own controller (a variant of the one controller, studied here): rho = 0,
+  # a one-step look-ahead, every wake in E, no seat target, seat seeking, heading hold or
+  # separation rows.
   epsilon: 0.2      # rad
   theta_g: 0.0      # rad
   rho: 0.0
   solver: clarabel
   neighbour_speed: isolated_optimum
+  horizon_s: null
+  seat_target: null
+  seat_seeking: null
+  heading_hold_s: null
+  separation: null
 line_abreast:
   count: 2
   spacing_m: 1.4

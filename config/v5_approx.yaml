@@ -21,11 +21,19 @@ params:
   v_max: 2.0
   omega_max: 1.0
 controller:
+  # The paper's own controller (a variant of the one controller, studied here): rho = 0,
+  # a one-step look-ahead, every wake in E, no seat target, seat seeking, heading hold or
+  # separation rows.
   epsilon: 0.2
   theta_g: 0.0
   rho: 0.0
   solver: clarabel
   neighbour_speed: isolated_optimum
+  horizon_s: null
+  seat_target: null
+  seat_seeking: null
+  heading_hold_s: null
+  separation: null
 agents:
   - {id: lead, x: 0.0, y: 0.0}
   - {id: l1, x: -0.3, y: 0.35}

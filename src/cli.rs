@@ -55,6 +55,30 @@ enum Cmd {
         #[arg(long)]
         jobs: Option<usize>,
     },
+    /// Fly the robustness matrix (issue 23) offline on every core: lines abreast of 2 to 50,
+    /// other spacings, grids, scattered drones, with noise and delay, with a drone leaving and
+    /// one joining; print each family's figures and the targets; write ROBUSTNESS.md and
+    /// runs.csv.
+    Robustness {
+        /// Scenario whose parameters and controller every run flies (its agents are replaced).
+        #[arg(default_value = "config/testbed5.yaml")]
+        base: PathBuf,
+        /// Seeds: N, A..B (inclusive) or a comma list.
+        #[arg(long, default_value = "1..12")]
+        seeds: String,
+        /// Only the families whose name contains one of these (e.g. `grid`, `line 50`).
+        #[arg(long = "family")]
+        family: Vec<String>,
+        /// Override a key of the base file, e.g. `controller.rho=-4` (one value).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Output folder (created).
+        #[arg(long, default_value = "runs/robustness")]
+        out: PathBuf,
+        /// Worker threads (default: every core).
+        #[arg(long)]
+        jobs: Option<usize>,
+    },
     /// Regenerate every result of the paper offline (no ROS) and write REPORT.md, report.json
     /// and the PNGs: for each claim the paper's value, ours, the command and a verdict.
     Reproduce {
@@ -168,6 +192,14 @@ pub fn main() -> ExitCode {
             out,
             jobs,
         } => sweep(&config, &seeds, &set, &out, jobs),
+        Cmd::Robustness {
+            base,
+            seeds,
+            family,
+            set,
+            out,
+            jobs,
+        } => robustness(&base, &seeds, &family, &set, &out, jobs),
         Cmd::Reproduce { out, jobs, config } => reproduce(&out, jobs, &config),
         Cmd::Launch {
             fleet,
@@ -210,6 +242,52 @@ pub fn main() -> ExitCode {
             ExitCode::from(2)
         }
     }
+}
+
+fn robustness(
+    base: &Path,
+    seeds: &str,
+    family: &[String],
+    set: &[String],
+    out: &Path,
+    jobs: Option<usize>,
+) -> Result<()> {
+    use sim::{robustness as rb, sweep};
+    let seeds = sweep::parse_seeds(seeds)?;
+    let mut setting = Vec::new();
+    for a in set {
+        let s = sweep::parse_set(a)?;
+        if s.values.len() != 1 {
+            anyhow::bail!("--set {a:?}: the matrix takes one value per key");
+        }
+        setting.push((s.key, s.values[0].clone()));
+    }
+    let text =
+        std::fs::read_to_string(base).with_context(|| format!("reading {}", base.display()))?;
+    let file = sweep::scenario_with(&text, base, &setting, 1)?.file;
+    let families: Vec<rb::Family> = rb::standard_families()
+        .into_iter()
+        .filter(|f| family.is_empty() || family.iter().any(|x| f.name.contains(x.as_str())))
+        .collect();
+    if families.is_empty() {
+        anyhow::bail!("--family {family:?}: no family of the matrix matches");
+    }
+    let threads = jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .max(1);
+    let command = std::env::args().collect::<Vec<_>>().join(" ");
+    eprintln!(
+        "{} families × {} seeds on {threads} threads (base {})",
+        families.len(),
+        seeds.len(),
+        base.display()
+    );
+    let (rows, checks) = rb::run_and_write(&file, &command, &families, &seeds, threads, out)?;
+    print!("{}", rb::to_markdown(&rows));
+    println!();
+    print!("{}", rb::targets_markdown(&checks));
+    eprintln!("written to {}", out.join("ROBUSTNESS.md").display());
+    Ok(())
 }
 
 fn sweep(

@@ -83,6 +83,7 @@ pub fn status(id: &str, o: &ControlOutput, now: f64) -> ControllerStatus {
         mode: match s.mode {
             Mode::Nominal => ControllerStatus::MODE_NOMINAL,
             Mode::Relaxed => ControllerStatus::MODE_RELAXED,
+            Mode::Seeking => ControllerStatus::MODE_SEEKING,
         },
         v_star: s.v_star,
         e_dot_predicted: s.e_dot_predicted,

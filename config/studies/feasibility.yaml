@@ -25,6 +25,8 @@ params:
   omega_max: 1.0
   accel_max: 3.0
 controller:
+  # The controller these studies were measured with before the one controller (issue 23):
+  # testbed5's former settings, none of seat seeking, heading hold or separation rows.
   epsilon: 0.2
   theta_g: 0.0
   rho: -10.0
@@ -32,6 +34,9 @@ controller:
   neighbour_speed: measured
   horizon_s: 1.0
   seat_target: 0.9
+  seat_seeking: null
+  heading_hold_s: null
+  separation: null
 line_abreast:
   count: 5
   spacing_m: 0.5

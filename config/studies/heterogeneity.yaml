@@ -27,6 +27,8 @@ params:
   omega_max: 1.0
   accel_max: 3.0
 controller:
+  # The controller these studies were measured with before the one controller (issue 23):
+  # testbed5's former settings, none of seat seeking, heading hold or separation rows.
   epsilon: 0.2
   theta_g: 0.0
   rho: -10.0
@@ -34,6 +36,9 @@ controller:
   neighbour_speed: measured
   horizon_s: 1.0
   seat_target: 0.9
+  seat_seeking: null
+  heading_hold_s: null
+  separation: null
 agents:
   - {id: p0, x: 0.0, y: 0.0}
   - {id: p1, x: -0.3, y: 0.35}

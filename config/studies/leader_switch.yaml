@@ -25,6 +25,8 @@ params:
   omega_max: 1.0
   accel_max: 3.0
 controller:
+  # The controller these studies were measured with before the one controller (issue 23):
+  # testbed5's former settings, none of seat seeking, heading hold or separation rows.
   epsilon: 0.2
   theta_g: 0.0
   rho: -10.0
@@ -32,6 +34,9 @@ controller:
   neighbour_speed: measured
   horizon_s: 1.0
   seat_target: 0.9
+  seat_seeking: null
+  heading_hold_s: null
+  separation: null
   # Leader switching (crates/model/src/controller/leader_switch.rs), the peel-off: after
   # 120 s at the front with E ~ 0 (E above -0.1 W_seat, nobody ahead) an agent steps out of
   # the V at 1.5 v* (0.8 rad off theta_g, to the side with fewer agents) until it is 0.8 m

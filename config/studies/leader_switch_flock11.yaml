@@ -33,6 +33,9 @@ controller:
   neighbour_speed: measured
   horizon_s: 0.75
   seat_target: 0.85
+  seat_seeking: null
+  heading_hold_s: null
+  separation: null
   leader_switch:
     after_s: 120.0
     yield_speed: 0.6

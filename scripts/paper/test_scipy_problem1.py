@@ -18,8 +18,13 @@ import scipy_problem1 as sp
 REPO = Path(__file__).resolve().parents[2]
 SCENARIO = REPO / "config" / "testbed5.yaml"
 
-# The paper's method at testbed5's parameters: rho = 0, one step, no speed-change bound.
-PAPER = ["controller.rho=0", "controller.seat_target=null", "controller.horizon_s=null",
+# The paper's method at testbed5's parameters: rho = 0, one step, no speed-change bound, every
+# wake in E and none of the one controller's additions (testbed5 flies the defaults; these
+# name the paper's controller whole, as crates/paper/src/runs.rs PAPER_METHOD does).
+PAPER = ["controller.epsilon=0.2", "controller.theta_g=0.0", "controller.rho=0",
+         "controller.neighbour_speed=measured", "controller.seat_target=null",
+         "controller.horizon_s=null", "controller.seat_seeking=null",
+         "controller.heading_hold_s=null", "controller.separation=null",
          "params.accel_max=null"]
 # The same with testbed5's speed-change bound (3 m/s^2): the reachable speeds narrow the box.
 # (With rho < 0 over one step the demand can often be met only by turning, whose effect on

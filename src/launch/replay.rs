@@ -377,10 +377,10 @@ pub fn read_flight(dir: &std::path::Path, fleet: &FleetFile) -> Result<Flight, R
                 w: st.w,
                 m: st.m,
                 e: st.e,
-                mode: if st.mode == ControllerStatus::MODE_RELAXED {
-                    model::Mode::Relaxed
-                } else {
-                    model::Mode::Nominal
+                mode: match st.mode {
+                    ControllerStatus::MODE_RELAXED => model::Mode::Relaxed,
+                    ControllerStatus::MODE_SEEKING => model::Mode::Seeking,
+                    _ => model::Mode::Nominal,
                 },
             });
         }

@@ -508,6 +508,7 @@ impl Default for MockConfig {
 struct Raw {
     fleet: FleetSection,
     params: ParamsConfig,
+    #[serde(default)]
     controller: ControllerConfig,
     #[serde(default)]
     lab: LabConfig,

@@ -185,9 +185,11 @@ impl ParamsConfig {
     }
 }
 
-/// Controller parameters as written in a file.
+/// Controller parameters as written in a file. Every key is optional: what a file leaves
+/// out is the one controller's ([`ControllerParams::default`]); `null` turns off an optional
+/// part of it (`seat_seeking: null`, …) for a file that studies a variant.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct ControllerConfig {
     /// Heading band half width, rad.
     pub epsilon: f64,
@@ -196,24 +198,46 @@ pub struct ControllerConfig {
     /// Allowed rise rate of E, ρ ≤ 0 (m²/s², E being in m²/s).
     pub rho: f64,
     /// Upwash target as a fraction of a seat's, in (0, 1): ρ's demand fades to 0 there and
-    /// E may rise beyond it (default: none, ρ throughout).
-    #[serde(default)]
+    /// E may rise beyond it (null: ρ throughout).
     pub seat_target: Option<f64>,
-    #[serde(default)]
     pub solver: QpSolver,
-    /// Look-ahead of the turn-rate term, s (default: one step).
-    #[serde(default)]
+    /// Look-ahead of the turn-rate term, s (null: one step).
     pub horizon_s: Option<f64>,
     /// What an agent assumes of the others' speeds over a step.
-    #[serde(default)]
     pub neighbour_speed: NeighbourSpeed,
     /// `linearised` (default) or `next_state`, the paper's exact next-state constraint.
-    #[serde(default, skip_serializing_if = "ConstraintForm::is_linearised")]
+    #[serde(skip_serializing_if = "ConstraintForm::is_linearised")]
     pub constraint: ConstraintForm,
     /// Leader switching (default off): `{after_s, yield_speed, lead_below, seated_above,
     /// max_yield_s}`, see [`crate::LeaderSwitch`].
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub leader_switch: Option<crate::LeaderSwitch>,
+    /// Seat seeking ([`crate::SeatSeeking`]; null: every wake, the paper's E).
+    pub seat_seeking: Option<crate::SeatSeeking>,
+    /// Heading hold time constant, s ([`crate::ControllerParams::heading_hold_s`]; null: none).
+    pub heading_hold_s: Option<f64>,
+    /// Separation rows: `{min_m, rate, range_m}` ([`crate::Separation`]; null: none).
+    pub separation: Option<crate::Separation>,
+}
+
+impl Default for ControllerConfig {
+    fn default() -> Self {
+        let c = ControllerParams::default();
+        Self {
+            epsilon: c.epsilon,
+            theta_g: c.theta_g,
+            rho: c.rho,
+            seat_target: c.seat_target,
+            solver: c.solver,
+            horizon_s: c.horizon_s,
+            neighbour_speed: NeighbourSpeed::default(),
+            constraint: c.constraint,
+            leader_switch: c.leader_switch,
+            seat_seeking: c.seat_seeking,
+            heading_hold_s: c.heading_hold_s,
+            separation: c.separation,
+        }
+    }
 }
 
 /// The paper's constant-speed assumption, read two ways.
@@ -238,6 +262,9 @@ impl From<ControllerConfig> for ControllerParams {
             horizon_s: c.horizon_s,
             constraint: c.constraint,
             leader_switch: c.leader_switch,
+            seat_seeking: c.seat_seeking,
+            heading_hold_s: c.heading_hold_s,
+            separation: c.separation,
         }
     }
 }

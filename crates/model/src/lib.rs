@@ -18,9 +18,11 @@ pub mod vortex;
 pub mod wake;
 
 pub use controller::{
-    integrate, step, step_with_fields, step_with_sources, wrap_angle, ActiveConstraints,
-    AgentModel, AgentParams, AgentState, Command, ConstraintForm, ControlError, ControllerParams,
-    LeaderSwitch, Limits, Mode, PeelOff, QpSolver, StepOutput, Surroundings, SwitchState,
+    integrate, order_seen, perceive, step, step_perceived, step_with_fields, step_with_sources,
+    wrap_angle, ActiveConstraints, AgentModel, AgentParams, AgentState, Command, ConstraintForm,
+    ControlError, ControllerParams, LeaderSwitch, Limits, Mode, Neighbour, PeelOff, Perception,
+    QpSolver, Scratch, SeatAim, SeatSeeking, SeenAgent, Sensed, Separation, StepOutput,
+    Surroundings, SwitchState, VOrder,
 };
 pub use drag::DragParams;
 pub use nalgebra::Vector2;

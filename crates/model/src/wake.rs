@@ -81,6 +81,21 @@ pub struct PairEffect {
     pub dm_dy: f64,
 }
 
+impl PairEffect {
+    /// Every term times `k` (a weighted source).
+    #[inline]
+    pub fn scaled(&self, k: f64) -> Self {
+        Self {
+            w: self.w * k,
+            m: self.m * k,
+            dw_dx: self.dw_dx * k,
+            dw_dy: self.dw_dy * k,
+            dm_dx: self.dm_dx * k,
+            dm_dy: self.dm_dy * k,
+        }
+    }
+}
+
 impl Wake {
     pub fn new(p: WakeParams) -> Result<Self, ModelError> {
         let positive = [

@@ -43,6 +43,15 @@ fn departure(sc: &Scenario) -> String {
     if let Some(f) = c.seat_target {
         parts.push(format!("seat target {f}"));
     }
+    if c.seat_seeking.is_some() {
+        parts.push("seat seeking".into());
+    }
+    if let Some(h) = c.heading_hold_s {
+        parts.push(format!("heading hold {h} s"));
+    }
+    if let Some(sep) = c.separation {
+        parts.push(format!("separation {} m", sep.min_m));
+    }
     format!("{}, ours", parts.join(", "))
 }
 

@@ -20,7 +20,8 @@ pub(crate) enum Method {
     /// speed-change bound, a look-ahead and a seat target).
     Shipped,
     /// The paper's own formulation: Problem 1 on the exact next-state constraint, ρ = 0, one
-    /// step, the paper's unicycle (no speed-change bound), no seat target.
+    /// step, the paper's unicycle (no speed-change bound), every wake in E, and none of ours
+    /// (seat target, seat seeking, heading hold, separation rows; the band of ±0.2 rad).
     Paper,
 }
 
@@ -33,6 +34,10 @@ pub(crate) const PAPER_METHOD: &[(&str, &str)] = &[
     ("controller.seat_target", "null"),
     ("controller.horizon_s", "null"),
     ("controller.solver", "active_set"),
+    ("controller.epsilon", "0.2"),
+    ("controller.seat_seeking", "null"),
+    ("controller.heading_hold_s", "null"),
+    ("controller.separation", "null"),
 ];
 
 impl Method {

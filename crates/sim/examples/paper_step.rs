@@ -139,6 +139,7 @@ fn main() -> Result<(), Box<dyn Error>> {
                 mode: match out.mode {
                     Mode::Nominal => "nominal",
                     Mode::Relaxed => "relaxed",
+                    Mode::Seeking => "seeking",
                 },
                 binding: out.active.flock_cost,
                 e: out.e,

@@ -110,6 +110,46 @@ pub fn classify(agents: &[Placed], theta_g: f64, mu: f64) -> Shape {
     }
 }
 
+/// The flock at one instant beyond its shape: how many agents lead (have no leader ahead
+/// whose upwash they receive) and how many of the others sit in a leader's seat.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct Formation {
+    pub shape: Shape,
+    /// Agents present.
+    pub present: usize,
+    /// Agents without a leader: the front of each V, echelon or lone agent.
+    pub fronts: usize,
+    /// Agents with a leader at least μ/2 ahead whose upwash they receive ([`Placed`]'s seat).
+    pub seated: usize,
+}
+
+impl Formation {
+    /// Seated agents as a share of the agents that are not fronts (1 when all lead).
+    pub fn seated_share(&self) -> f64 {
+        let others = self.present - self.fronts;
+        if others == 0 {
+            1.0
+        } else {
+            self.seated as f64 / others as f64
+        }
+    }
+
+    /// One V or echelon: the shape rule's formation with a single front.
+    pub fn is_one_formation(&self) -> bool {
+        self.shape.is_formation() && self.fronts == 1
+    }
+}
+
+/// [`classify`] and the counts of [`Formation`].
+pub fn formation(agents: &[Placed], theta_g: f64, mu: f64) -> Formation {
+    Formation {
+        shape: classify(agents, theta_g, mu),
+        present: agents.len(),
+        fronts: agents.iter().filter(|a| a.leader_at.is_none()).count(),
+        seated: agents.iter().filter(|a| a.seated(theta_g, mu)).count(),
+    }
+}
+
 /// Earliest time from which every later sample is a formation (V or echelon).
 pub fn emergence_time(samples: &[(f64, Shape)]) -> Option<f64> {
     let mut t = None;

@@ -3,9 +3,10 @@
 
 use crate::scenario::{NeighbourSpeed, Scenario};
 use model::{
-    fields_at, integrate, step_with_fields, step_with_sources, to_local, AgentState,
-    ConstraintForm, ControlError, ControllerParams, FieldSum, Fields, Mode, PairEffect, Source,
-    StepOutput, SwitchState, Upwash, Vector2, Wake, LANES,
+    fields_at, integrate, step_perceived, step_with_fields, step_with_sources, to_local,
+    AgentState, ConstraintForm, ControlError, ControllerParams, FieldSum, Fields, Mode, Neighbour,
+    PairEffect, Scratch, SeatAim, SeenAgent, Sensed, Source, StepOutput, SwitchState, Upwash,
+    VOrder, Vector2, Wake, LANES,
 };
 use std::sync::Arc;
 
@@ -359,6 +360,27 @@ impl<'s> Simulator<'s> {
                     wake: self.plan.wake_of[i],
                 }
             }));
+        // The V order as every agent sees it (the broadcast poses are the same for all), by
+        // active index.
+        if let Some(ss) = self.plan.ctrl.seat_seeking {
+            let (sn, cs) = self.plan.ctrl.theta_g.sin_cos();
+            snap.poses.clear();
+            snap.poses.extend(snap.packed.iter().map(|p| SeenAgent {
+                pos: p.pos,
+                dir: p.dir,
+            }));
+            // Every agent of the default flock shares one wake model: its seat geometry.
+            let model = &self.scenario.agents[0].model;
+            let prev = std::mem::take(&mut snap.order);
+            snap.order = ss.order(
+                &Vector2::new(cs, sn),
+                &snap.poses,
+                model.params.wake.mu,
+                model.seat_y,
+                Some(&prev),
+                &mut snap.scratch,
+            );
+        }
         snap.use_grid = snap.active.len() > self.brute_force_max;
         if snap.use_grid {
             snap.grid.rebuild(&mut snap.packed, self.plan.reach);
@@ -506,6 +528,14 @@ impl Plan<'_> {
                 me,
                 reach2,
             };
+            let state = &snap.states[k];
+            if self.ctrl.seat_seeking.is_some() || self.ctrl.separation.is_some() {
+                let (out, min_sep2) =
+                    self.step_seeing(&cands, spec, state, moment, snap, k, batch, dt)?;
+                min_sep2_all = min_sep2_all.min(min_sep2);
+                outs.push((i, out));
+                continue;
+            }
             let (fields, min_sep2) = if moment {
                 cands.fields::<true>(|c, x, y| wakes[c.wake as usize].effect(b, x, y))
             } else if let [wake] = wakes {
@@ -514,7 +544,6 @@ impl Plan<'_> {
                 cands.fields::<false>(|c, x, y| wakes[c.wake as usize].upwash_pair(b, x, y))
             };
             min_sep2_all = min_sep2_all.min(min_sep2);
-            let state = &snap.states[k];
             let stepped = match self.ctrl.constraint {
                 ConstraintForm::Linearised => {
                     step_with_fields(&spec.model, &self.ctrl, state, &fields, dt)
@@ -547,6 +576,99 @@ impl Plan<'_> {
             outs.push((i, out));
         }
         Ok(min_sep2_all)
+    }
+}
+
+impl Plan<'_> {
+    /// One agent's step with the controller's own perception rows: the fields it receives,
+    /// the wakes weighted by `ahead` for the flock-cost row, and its neighbours for the
+    /// separation rows. The smallest squared distance to a candidate, m².
+    #[allow(clippy::too_many_arguments)]
+    fn step_seeing(
+        &self,
+        cands: &Candidates,
+        spec: &crate::scenario::AgentSpec,
+        state: &AgentState,
+        moment: bool,
+        snap: &Snapshot,
+        k: usize,
+        batch: &mut Batch,
+        dt: f64,
+    ) -> Result<(StepOutput, f64), SimError> {
+        let b = spec.model.b();
+        let wakes = &self.wakes[..];
+        let (sn, cs) = self.ctrl.theta_g.sin_cos();
+        let goal = Vector2::new(cs, sn);
+        let range2 = self.ctrl.separation.map_or(0.0, |s| s.range_m * s.range_m);
+        // The predecessor (an active index), and whether this agent leads.
+        let seeking = self.ctrl.seat_seeking.is_some();
+        let pred = if seeking {
+            snap.order.pred.get(k).copied().flatten()
+        } else {
+            None
+        };
+        let mut phys = FieldSum::<true>::default();
+        let mut seek = FieldSum::<true>::default();
+        batch.neighbours.clear();
+        let nbs = &mut batch.neighbours;
+        let mut pred_seen = None;
+        let min_sep2 = cands.visit(|c, x, y| {
+            let wake = &wakes[c.wake as usize];
+            let e = if moment {
+                wake.effect(b, x, y)
+            } else {
+                wake.upwash_pair(b, x, y)
+            };
+            phys.add(&c.dir, c.speed, &e);
+            // Under seat seeking the row reads the predecessor's wake alone.
+            if !seeking || pred == Some(c.k as usize) {
+                seek.add(&c.dir, c.speed, &e);
+            }
+            if (c.pos - cands.me).norm_squared() <= range2 {
+                nbs.push(Neighbour {
+                    pos: c.pos,
+                    vel: c.dir * c.speed,
+                });
+            }
+        });
+        if let Some(p) = pred {
+            // The predecessor as seen, whether or not its wake reaches this agent.
+            let q = if snap.use_grid {
+                &snap.packed[snap.grid.slot[p]]
+            } else {
+                &snap.packed[p]
+            };
+            pred_seen = Some((q.pos, q.speed));
+        }
+        let aim = match (pred_seen, snap.order.side.get(k)) {
+            (Some((pos, speed)), Some(&side)) => Some(SeatAim::new(
+                &goal,
+                &pos,
+                speed,
+                side,
+                spec.model.params.wake.mu,
+                spec.model.seat_y,
+            )),
+            _ => None,
+        };
+        let seen = Sensed {
+            fields: phys.fields(),
+            seek: seek.fields(),
+            neighbours: &batch.neighbours,
+            aim,
+        };
+        let mut out =
+            step_perceived(&spec.model, &self.ctrl, state, &seen, dt).map_err(|source| {
+                SimError::Control {
+                    agent: spec.id.clone(),
+                    t: snap.t,
+                    source,
+                }
+            })?;
+        if !moment {
+            out.m = f64::NAN;
+        }
+        Ok((out, min_sep2))
     }
 }
 
@@ -660,6 +782,8 @@ struct Batch {
     w: Vec<f64>,
     dw_dx: Vec<f64>,
     dw_dy: Vec<f64>,
+    /// The receiver's neighbours for its separation rows.
+    neighbours: Vec<Neighbour>,
 }
 
 impl Batch {
@@ -732,6 +856,11 @@ struct Snapshot {
     report_moment: bool,
     /// Time of the step, s.
     t: f64,
+    /// Under `seat_seeking`, the V order of the packed poses (indices are active indices until
+    /// the grid sorts `packed`: it is built before).
+    order: VOrder,
+    poses: Vec<SeenAgent>,
+    scratch: Scratch,
 }
 
 impl Snapshot {

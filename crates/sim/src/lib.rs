@@ -6,6 +6,7 @@ pub mod checks;
 pub mod engine;
 pub mod figures;
 pub mod recorded;
+pub mod robustness;
 pub mod run;
 pub mod scenario;
 pub mod sweep;

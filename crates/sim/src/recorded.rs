@@ -1,7 +1,7 @@
 //! Summaries of runs that were not simulated here: a flight recorded in a bag (launch) is
 //! read back into per-agent samples and judged by the same rules as the offline simulator.
 
-use crate::analysis::{classify, emergence_time, Placed, Shape};
+use crate::analysis::{emergence_time, formation, Placed, Shape};
 use crate::engine::{leader_of, SAVING_WINDOW_S};
 pub use crate::run::Sample;
 use crate::run::{
@@ -100,7 +100,7 @@ pub fn summarise(rec: &Recording) -> Result<RunResult, ModelError> {
             .filter_map(|(i, a)| at(&a.samples, t).map(|s| (i, *s)))
             .collect()
     };
-    let mut shapes = Vec::new();
+    let mut formations = Vec::new();
     let mut t = SHAPE_SAMPLE_S;
     while t <= t_end + 1e-9 {
         let snap = snapshot(t);
@@ -116,9 +116,10 @@ pub fn summarise(rec: &Recording) -> Result<RunResult, ModelError> {
                     .and_then(|id| snap.iter().find(|(i, _)| *i == id).map(|(_, q)| (q.x, q.y))),
             })
             .collect();
-        shapes.push((t, classify(&placed, theta_g, mu)));
+        formations.push((t, formation(&placed, theta_g, mu)));
         t += SHAPE_SAMPLE_S;
     }
+    let shapes: Vec<(f64, Shape)> = formations.iter().map(|(t, f)| (*t, f.shape)).collect();
     let final_snap = snapshot(t_end);
     let final_leaders = leaders(&final_snap, &model);
     let mut details = Vec::new();
@@ -269,5 +270,6 @@ pub fn summarise(rec: &Recording) -> Result<RunResult, ModelError> {
         ids: rec.agents.iter().map(|a| a.id.clone()).collect(),
         rows,
         shapes,
+        formations,
     })
 }

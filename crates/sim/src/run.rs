@@ -2,8 +2,8 @@
 //! the summary of the format, and the files (summary.json, trajectory.csv).
 
 use crate::analysis::{
-    classify, emergence_time, front_travel_at, min_share, speed_steady_shares, Paced, Placed,
-    Shape, STEADY_BAND,
+    emergence_time, formation, front_travel_at, min_share, speed_steady_shares, Formation, Paced,
+    Placed, Shape, STEADY_BAND,
 };
 use crate::engine::{leader_of, SimError, Simulator};
 use crate::scenario::{ParamsConfig, Scenario};
@@ -179,6 +179,8 @@ pub struct RunResult {
     pub ids: Vec<String>,
     pub rows: Vec<TrajRow>,
     pub shapes: Vec<(f64, Shape)>,
+    /// The same samples with the counts of fronts and seated agents.
+    pub formations: Vec<(f64, Formation)>,
 }
 
 /// Runs the scenario to its end. `progress(done, total)` is called every few hundred steps.
@@ -214,7 +216,7 @@ fn run_sim(
     let record_every = ((scenario.record_every_s / dt).round() as u64).max(1);
     let shape_every = ((SHAPE_SAMPLE_S / dt).round() as u64).max(1);
     let mut rows = Vec::new();
-    let mut shapes = Vec::new();
+    let mut formations = Vec::new();
     let mut pre: Vec<(usize, model::AgentState)> = Vec::new();
     for k in 0..total {
         let record = k % record_every == 0;
@@ -251,25 +253,27 @@ fn run_sim(
             }
         }
         if (k + 1) % shape_every == 0 && (sim.agents.len() <= SHAPE_SAMPLE_MAX_AGENTS || last) {
-            shapes.push((sim.t, shape_now(&sim)));
+            formations.push((sim.t, formation_now(&sim)));
         }
         if k % 500 == 0 || last {
             progress(k + 1, total);
         }
     }
-    if shapes.is_empty() {
-        shapes.push((sim.t, shape_now(&sim)));
+    if formations.is_empty() {
+        formations.push((sim.t, formation_now(&sim)));
     }
+    let shapes: Vec<(f64, Shape)> = formations.iter().map(|(t, f)| (*t, f.shape)).collect();
     let summary = summarise(&sim, &shapes, &rows);
     Ok(RunResult {
         summary,
         ids: sim.agents.iter().map(|a| a.id.clone()).collect(),
         rows,
         shapes,
+        formations,
     })
 }
 
-fn shape_now(sim: &Simulator) -> Shape {
+fn formation_now(sim: &Simulator) -> Formation {
     let sc = sim.scenario();
     let present: Vec<usize> = (0..sim.agents.len())
         .filter(|&i| sim.agents[i].active)
@@ -307,7 +311,7 @@ fn shape_now(sim: &Simulator) -> Shape {
             }
         })
         .collect();
-    classify(&placed, sc.controller.theta_g, sc.file.params.mu)
+    formation(&placed, sc.controller.theta_g, sc.file.params.mu)
 }
 
 fn summarise(sim: &Simulator, shapes: &[(f64, Shape)], rows: &[TrajRow]) -> Summary {
@@ -501,6 +505,7 @@ pub fn write_trajectory(path: &Path, result: &RunResult) -> std::io::Result<()> 
         let mode = match r.mode {
             Mode::Nominal => "nominal",
             Mode::Relaxed => "relaxed",
+            Mode::Seeking => "seeking",
         };
         writeln!(
             w,

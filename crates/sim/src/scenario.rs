@@ -103,6 +103,7 @@ pub struct ScenarioFile {
     #[serde(default)]
     pub seed: u64,
     pub params: ParamsConfig,
+    #[serde(default)]
     pub controller: ControllerConfig,
     #[serde(default)]
     pub line_abreast: Option<LineAbreast>,
@@ -186,6 +187,17 @@ impl Scenario {
         if let Some(s) = seed {
             file.seed = s;
         }
+        Self::validate(file, &invalid)
+    }
+
+    /// Validates a scenario built in code (the robustness matrix places its agents itself);
+    /// `origin` names it in errors.
+    pub fn from_file(file: ScenarioFile, origin: &Path) -> Result<Self, ConfigError> {
+        let invalid = |field: String, reason: String| ConfigError::Invalid {
+            file: origin.to_path_buf(),
+            field,
+            reason,
+        };
         Self::validate(file, &invalid)
     }
 

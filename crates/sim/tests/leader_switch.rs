@@ -11,10 +11,8 @@ fn testbed5_text() -> String {
 }
 
 fn with_switch(rule: &str) -> Result<Scenario, sim::ConfigError> {
-    let text = testbed5_text().replace(
-        "  seat_target: 0.9\n",
-        &format!("  seat_target: 0.9\n  leader_switch: {rule}\n"),
-    );
+    // testbed5 flies the one controller (no `controller:` section): add the rule alone.
+    let text = format!("{}controller:\n  leader_switch: {rule}\n", testbed5_text());
     Scenario::from_yaml(&text, Path::new("switch.yaml"))
 }
 

@@ -340,13 +340,11 @@ fn an_unknown_constraint_form_is_rejected_naming_the_field_and_the_forms() {
 
 #[test]
 fn testbed5_flies_the_next_state_constraint_when_the_file_asks_for_it() {
+    // The paper's formulation reads every wake and has no rows of ours.
     let text = std::fs::read_to_string(config("testbed5.yaml"))
         .unwrap()
-        .replace(
-            "solver: clarabel",
-            "solver: active_set\n  constraint: next_state",
-        )
-        .replace("duration_s: 20.0", "duration_s: 2.0");
+        .replace("duration_s: 20.0", "duration_s: 2.0")
+        + "controller:\n  seat_seeking: null\n  separation: null\n  heading_hold_s: null\n  constraint: next_state\n";
     let sc = Scenario::from_yaml(&text, Path::new("testbed5_next_state.yaml")).expect("valid");
     assert_eq!(sc.controller.constraint, model::ConstraintForm::NextState);
     let next = run(&sc, &mut |_, _| {}).expect("run");

@@ -5,9 +5,11 @@ std_msgs/Header header
 # Agent that this status belongs to (e.g. "cf1").
 string agent_id
 
-# Controller mode: nominal QP or relaxed (flock-cost constraint softened).
+# Controller mode: nominal QP, relaxed (flock-cost constraint dropped: Problem 2) or seeking
+# (outside its predecessor's upwash the drone heads for its seat in the V).
 uint8 MODE_NOMINAL=0
 uint8 MODE_RELAXED=1
+uint8 MODE_SEEKING=2
 uint8 mode
 
 # Desired cruise speed v*, m/s.

@@ -36,6 +36,9 @@ pub fn ctrl(solver: QpSolver) -> ControllerParams {
         seat_target: None,
         constraint: ConstraintForm::Linearised,
         leader_switch: None,
+        seat_seeking: None,
+        heading_hold_s: None,
+        separation: None,
     }
 }
 

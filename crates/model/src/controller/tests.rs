@@ -1,6 +1,9 @@
+use super::qp::Qp;
 use super::*;
 use crate::drag::DragParams;
 use crate::wake::WakeParams;
+use nalgebra::Vector2;
+use std::f64::consts::PI;
 
 pub(crate) fn crazyswarm() -> AgentModel {
     let gamma = 124.0;
@@ -42,6 +45,9 @@ fn ctrl(solver: QpSolver) -> ControllerParams {
         seat_target: None,
         constraint: ConstraintForm::Linearised,
         leader_switch: None,
+        seat_seeking: None,
+        heading_hold_s: None,
+        separation: None,
     }
 }
 

@@ -27,6 +27,9 @@ fn ctrl(constraint: ConstraintForm, solver: QpSolver, rho: f64) -> ControllerPar
         horizon_s: None,
         constraint,
         leader_switch: None,
+        seat_seeking: None,
+        heading_hold_s: None,
+        separation: None,
     }
 }
 
