@@ -19,7 +19,15 @@
 //!   in-node measure (it includes waiting for the wake node's field computed from that pose),
 //!   split into that wait (wake stage) and the controller's own part (`trigger_to_cmd_us`);
 //! - the controller's solve time (`solve_time_us`) and what triggered its steps;
-//! - CPU (user + system, /proc/<pid>/stat) of every child and of this listener over the run.
+//! - the command rate each drone got (cmd_vel received here per second: the slowest drone and
+//!   the median);
+//! - CPU (user + system, /proc/<pid>/stat) of every child and of this listener over the run;
+//! - the DDS samples each process took per control period (from its `ros_io::stats` log lines),
+//!   by message type, and their sum over the graph: the deliveries per cycle;
+//! - the load average (/proc/loadavg) before and after.
+//!
+//! `--pose-source mocap` flies the generated fleet on `/poses` (one NamedPoseArray per mock
+//! frame) instead of `/<id>/pose`.
 
 use std::collections::HashMap;
 use std::path::PathBuf;
@@ -29,8 +37,10 @@ use anseroids::launch::procs;
 use anyhow::Context as _;
 use clap::Parser;
 use fleet::fleet_file::Processes;
+use fleet::PoseSource;
 use msg::anseroids_msgs::msg::ControllerStatus;
 use msg::geometry_msgs::msg::{PoseStamped, Twist};
+use msg::motion_capture_tracking_interfaces::msg::NamedPoseArray;
 use ros_io::{qos, Waiter};
 
 /// Command line of `bench_latency`.
@@ -55,11 +65,75 @@ struct Args {
     /// ROS domain of the run (default: 150 + pid mod 50, so parallel runs do not cross-talk).
     #[arg(long, value_parser = clap::value_parser!(u16).range(0..=232))]
     domain_id: Option<u16>,
+    /// Pose topics of the generated fleet: `per_drone` (`/<id>/pose`) or `mocap` (`/poses`).
+    #[arg(long, default_value = "per_drone", conflicts_with = "fleet", value_parser = parse_pose_source)]
+    pose_source: PoseSource,
 }
 
-/// Waiter keys: pose subscription k is k, cmd_vel k is CMD_KEY + k, status k STATUS_KEY + k.
+fn parse_pose_source(s: &str) -> Result<PoseSource, String> {
+    match s {
+        "per_drone" => Ok(PoseSource::PerDrone),
+        "mocap" => Ok(PoseSource::Mocap),
+        _ => Err(format!("{s:?}: expected per_drone or mocap")),
+    }
+}
+
+/// The 1-, 5- and 15-minute load averages as /proc/loadavg gives them.
+fn load_average() -> String {
+    std::fs::read_to_string("/proc/loadavg")
+        .map(|l| l.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
+        .unwrap_or_else(|_| "unknown".into())
+}
+
+/// DDS samples one process took over the measured window, from its `ros_io::stats` lines.
+struct Deliveries {
+    /// Samples per second, all types.
+    per_s: f64,
+    /// Samples per second by message type.
+    by_type: Vec<(String, f64)>,
+    /// The span the rate was taken over, s.
+    span_s: f64,
+}
+
+/// The sample rate of the process whose log is `log`, between its first and last stats lines
+/// stamped within `[from_s, to_s]` (wall clock, s); `None` without two such lines.
+fn deliveries(log: &std::path::Path, from_s: f64, to_s: f64) -> Option<Deliveries> {
+    let text = std::fs::read_to_string(log).ok()?;
+    let lines: Vec<_> = text
+        .lines()
+        .filter_map(ros_io::stats::parse_line)
+        .filter(|(t, _, _)| (from_s..=to_s).contains(t))
+        .collect();
+    let (first, last) = (lines.first()?, lines.last()?);
+    let span_s = last.0 - first.0;
+    if span_s <= 0.0 {
+        return None;
+    }
+    let by_type = last
+        .2
+        .iter()
+        .map(|(k, n)| {
+            let n0 = first.2.get(k).copied().unwrap_or(0);
+            (k.clone(), n.saturating_sub(n0) as f64 / span_s)
+        })
+        .filter(|(_, r)| *r > 0.0)
+        .collect();
+    Some(Deliveries {
+        per_s: last.1.saturating_sub(first.1) as f64 / span_s,
+        by_type,
+        span_s,
+    })
+}
+
+fn wall_s() -> f64 {
+    now_ns() as f64 * 1e-9
+}
+
+/// Waiter keys: pose subscription k is k (or `/poses`: MOCAP_KEY), cmd_vel k is CMD_KEY + k, status k STATUS_KEY + k.
 const CMD_KEY: usize = 1000;
 const STATUS_KEY: usize = 2000;
+/// Waiter key of `/poses` (`--pose-source mocap`).
+const MOCAP_KEY: usize = 3000;
 
 fn now_ns() -> i64 {
     SystemTime::now()
@@ -76,7 +150,7 @@ fn pct(sorted: &[f64], p: f64) -> f64 {
     sorted[i.min(sorted.len() - 1)]
 }
 
-fn fleet_file(n: usize, out: &std::path::Path) -> anyhow::Result<PathBuf> {
+fn fleet_file(n: usize, source: PoseSource, out: &std::path::Path) -> anyhow::Result<PathBuf> {
     let base = std::fs::read_to_string("config/fleet_testbed5.yaml")
         .context("run from the repository root (needs config/fleet_testbed5.yaml)")?;
     let head = base
@@ -89,7 +163,10 @@ fn fleet_file(n: usize, out: &std::path::Path) -> anyhow::Result<PathBuf> {
         .context("no robot_types:")?;
     let half = (n as f64 - 1.0) * 0.25;
     let mut s = head
-        .replace("name: testbed5", &format!("name: bench{n}"))
+        .replace(
+            "name: testbed5",
+            &format!("name: bench{n}\n  pose_source: {}", source.as_str()),
+        )
         .replace(
             "min: [-2.0, -2.0, 0.0]",
             &format!("min: [-2.0, {:.2}, 0.0]", -half - 2.0),
@@ -158,32 +235,41 @@ fn main() -> anyhow::Result<()> {
     std::fs::create_dir_all(&logs)?;
     let fleet = match &args.fleet {
         Some(p) => p.clone(),
-        None => fleet_file(usize::from(args.drones), &dir)?,
+        None => fleet_file(usize::from(args.drones), args.pose_source, &dir)?,
     };
     let f = fleet.display().to_string();
-    let ids: Vec<String> = fleet::FleetFile::load(&fleet)
-        .map_err(|e| anyhow::anyhow!("{e}"))?
-        .drones()
-        .iter()
-        .map(|d| d.name.clone())
-        .collect();
+    let loaded = fleet::FleetFile::load(&fleet).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let ids: Vec<String> = loaded.drones().iter().map(|d| d.name.clone()).collect();
+    let (rate_hz, source) = (loaded.fleet.rate_hz, loaded.fleet.pose_source);
+    anyhow::ensure!(
+        source != PoseSource::Tf,
+        "{f}: fleet.pose_source: tf is not measured by bench_latency (per_drone or mocap)"
+    );
     let n = ids.len();
+    let load_before = load_average();
     std::env::set_var("ROS_DOMAIN_ID", domain.to_string());
     // The listener's endpoints go through RosNode::build (the RustDDS discovery-deadlock
     // guard); a stalled listener fails the run before any child is started.
     let setup_ids = ids.clone();
     // Best effort throughout: a reliable reader answers every sample with an ACKNACK (to each
     // of the writer's locators), load the graph would not carry without this observer.
-    let (_node, (mut poses, mut cmds, mut stats)) =
+    let (_node, (mut poses, mut mocap, mut cmds, mut stats)) =
         ros_io::build_node("/", "bench_latency", move |node| {
             let (mut poses, mut cmds, mut stats) = (Vec::new(), Vec::new(), Vec::new());
+            let mocap = match source {
+                PoseSource::Mocap => Some(node.subscription::<NamedPoseArray>(
+                    fleet::MOCAP_POSES_TOPIC,
+                    &qos::sensor_data(10),
+                )?),
+                PoseSource::PerDrone | PoseSource::Tf => None,
+            };
             for id in &setup_ids {
-                poses.push(
-                    node.subscription::<PoseStamped>(
+                if mocap.is_none() {
+                    poses.push(node.subscription::<PoseStamped>(
                         &format!("/{id}/pose"),
                         &qos::sensor_data(10),
-                    )?,
-                );
+                    )?);
+                }
                 cmds.push(
                     node.subscription::<Twist>(&format!("/{id}/cmd_vel"), &qos::sensor_data(10))?,
                 );
@@ -192,20 +278,25 @@ fn main() -> anyhow::Result<()> {
                     &qos::sensor_data(10),
                 )?);
             }
-            Ok((poses, cmds, stats))
+            Ok((poses, mocap, cmds, stats))
         })
         .context("starting the ROS node")?;
     let mut waiter = Waiter::new()?;
-    for (k, ((p, c), st)) in poses
-        .iter_mut()
-        .zip(cmds.iter_mut())
-        .zip(stats.iter_mut())
-        .enumerate()
-    {
+    for (k, p) in poses.iter_mut().enumerate() {
         waiter.add(p, k)?;
+    }
+    if let Some(m) = &mut mocap {
+        waiter.add(m, MOCAP_KEY)?;
+    }
+    for (k, (c, st)) in cmds.iter_mut().zip(stats.iter_mut()).enumerate() {
         waiter.add(c, CMD_KEY + k)?;
         waiter.add(st, STATUS_KEY + k)?;
     }
+    let index: HashMap<&str, usize> = ids
+        .iter()
+        .enumerate()
+        .map(|(k, id)| (id.as_str(), k))
+        .collect();
     let common = |name: &str| {
         vec![
             "--fleet".to_string(),
@@ -296,7 +387,10 @@ fn main() -> anyhow::Result<()> {
     let mut wake_stage_ms = Vec::new();
     let mut ctrl_ms = Vec::new();
     let mut triggers = [0usize; 3];
+    let mut commands = vec![0usize; n];
     let mut cpu0: Option<(Instant, Vec<Option<f64>>, f64)> = None;
+    let mut window_s = (f64::NAN, f64::NAN);
+    let mut taken0 = 0;
     let warmup = Duration::from_secs(8);
     let end = warmup + Duration::from_secs_f64(seconds);
     let recv_ns =
@@ -314,6 +408,8 @@ fn main() -> anyhow::Result<()> {
                 .collect();
             let me = procs::cpu_seconds(std::process::id()).unwrap_or(0.0);
             cpu0 = Some((Instant::now(), c, me));
+            window_s.0 = wall_s();
+            taken0 = ros_io::stats::samples_taken().0;
         }
         for (k, s) in poses.iter().enumerate().filter(|(k, _)| due(*k)) {
             for m in s.try_recv_all()? {
@@ -325,8 +421,25 @@ fn main() -> anyhow::Result<()> {
                 *e = (*e).max(t);
             }
         }
+        if let (Some(s), true) = (&mocap, due(MOCAP_KEY)) {
+            for m in s.try_recv_all()? {
+                let t = m.message.header.stamp.to_nanos();
+                if measuring {
+                    pose_ms.push((recv_ns(m.received_time) - t) as f64 * 1e-6);
+                }
+                for e in &m.message.poses {
+                    if let Some(&k) = index.get(e.name.as_str()) {
+                        let e = latest_pose.entry(k).or_insert(t);
+                        *e = (*e).max(t);
+                    }
+                }
+            }
+        }
         for (k, s) in cmds.iter().enumerate().filter(|(k, _)| due(CMD_KEY + k)) {
             for m in s.try_recv_all()? {
+                if measuring {
+                    commands[k] += 1;
+                }
                 if let (true, Some(&p)) = (measuring, latest_pose.get(&k)) {
                     lat_ms.push((recv_ns(m.received_time) - p) as f64 * 1e-6);
                 }
@@ -364,6 +477,11 @@ fn main() -> anyhow::Result<()> {
         .collect();
     let me1 = procs::cpu_seconds(std::process::id()).unwrap_or(0.0);
     let wall = t_cpu.elapsed().as_secs_f64().max(1e-9);
+    window_s.1 = wall_s();
+    let listener_taken = ros_io::stats::samples_taken().0.saturating_sub(taken0) as f64 / wall;
+    // the stats lines come every ros_io::stats::PERIOD: wait for one more after the window
+    std::thread::sleep(ros_io::stats::PERIOD + Duration::from_secs(1));
+    let stats_end_s = wall_s();
     let names: Vec<String> = children.iter().map(|p| p.name.clone()).collect();
     let bridge = children.len() - 1;
     let (rest, last) = children.split_at_mut(bridge);
@@ -394,9 +512,12 @@ fn main() -> anyhow::Result<()> {
         );
     };
     println!(
-        "drones {n} at 100 Hz, processes {} ({seconds} s measured after {} s warm-up)",
+        "drones {n} at {rate_hz} Hz, poses {}, processes {} ({seconds} s measured after {} s \
+         warm-up); load average {load_before} before, {} after",
+        source.as_str(),
         args.processes.as_str(),
-        warmup.as_secs()
+        warmup.as_secs(),
+        load_average()
     );
     if stalls > 0 {
         // The abandoned participant stays matched until its lease runs out: peers keep
@@ -424,6 +545,50 @@ fn main() -> anyhow::Result<()> {
     println!(
         "controller steps triggered by wake / own pose / deadline: {} / {} / {}",
         triggers[0], triggers[1], triggers[2]
+    );
+    let mut hz: Vec<f64> = commands.iter().map(|c| *c as f64 / wall).collect();
+    hz.sort_by(f64::total_cmp);
+    println!(
+        "commands received here per drone: slowest {:.1} Hz, median {:.1} Hz (fleet rate {rate_hz} Hz)",
+        hz.first().copied().unwrap_or(f64::NAN),
+        pct(&hz, 0.5)
+    );
+    // The window's stats lines: from its start to one period after its end (the graph keeps
+    // flying until the children are stopped).
+    let (from_s, to_s) = (window_s.0, window_s.1 + ros_io::stats::PERIOD.as_secs_f64());
+    let mut graph_per_cycle = 0.0;
+    let mut counted = 0;
+    println!(
+        "DDS samples taken per {:.0} ms period (from each process's ros_io stats lines):",
+        1e3 / rate_hz
+    );
+    for name in &names {
+        match deliveries(&procs::log_path(&logs, name), from_s, to_s.min(stats_end_s)) {
+            Some(d) => {
+                graph_per_cycle += d.per_s / rate_hz;
+                counted += 1;
+                let by: Vec<String> = d
+                    .by_type
+                    .iter()
+                    .map(|(k, r)| {
+                        format!("{}: {:.1}", k.rsplit('/').next().unwrap_or(k), r / rate_hz)
+                    })
+                    .collect();
+                println!(
+                    "  {name:<24} {:>8.1}  ({}; over {:.0} s)",
+                    d.per_s / rate_hz,
+                    by.join(", "),
+                    d.span_s
+                );
+            }
+            None => println!("  {name:<24}        -  (fewer than two stats lines in the window)"),
+        }
+    }
+    println!(
+        "  graph ({counted} of {} processes)  {graph_per_cycle:.1} = {:.2} N (N = {n}); this listener {:.1}",
+        names.len(),
+        graph_per_cycle / n as f64,
+        listener_taken / rate_hz
     );
     let cpu = |pred: &dyn Fn(&str) -> bool| -> (f64, usize) {
         let mut s = 0.0;

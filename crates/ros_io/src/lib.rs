@@ -18,8 +18,8 @@
 //!   [`PoseInputs`] uses to subscribe drones that appear later.
 //!
 //! Modules by endpoint kind: [`node`] (node, start-up stall guard), [`pubsub`], [`service`],
-//! [`waiter`], [`graph`]; plus [`qos`], [`convert`] (messages ↔ `fleet` types) and
-//! [`pose_inputs`].
+//! [`waiter`], [`graph`]; plus [`qos`], [`convert`] (messages ↔ `fleet` types),
+//! [`pose_inputs`] and [`stats`] (DDS samples taken per process).
 //!
 //! ```no_run
 //! use msg::geometry_msgs::msg::{PoseStamped, Twist};
@@ -47,6 +47,7 @@ pub mod qos;
 pub mod ros_args;
 pub mod rosout;
 pub mod service;
+pub mod stats;
 pub mod tf;
 pub mod waiter;
 

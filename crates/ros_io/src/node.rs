@@ -78,6 +78,7 @@ fn new_participant(domain_id: u16) -> Result<(ros2_client::Context, Vec<u32>), R
                 create_err(format!("DDS participant on domain {domain_id}"))(e.to_string())
             })?;
     let dds_tids: Vec<u32> = dds_threads().difference(&before).copied().collect();
+    crate::stats::start_reporter();
     Ok((context, dds_tids))
 }
 

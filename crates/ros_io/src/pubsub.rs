@@ -72,6 +72,7 @@ impl RosNode {
         Ok(Subscription {
             inner,
             topic: topic.to_string(),
+            taken: crate::stats::counter(T::PACKAGE, T::NAME),
         })
     }
 
@@ -128,6 +129,8 @@ impl<T: RosMessage> Publisher<T> {
 pub struct Subscription<T: RosMessage> {
     pub(crate) inner: ros2_client::Subscription<Wire<T>>,
     pub(crate) topic: String,
+    /// This process's count of samples of `T` taken ([`crate::stats`]).
+    taken: std::sync::Arc<std::sync::atomic::AtomicU64>,
 }
 
 impl<T: RosMessage> Subscription<T> {
@@ -156,16 +159,20 @@ impl<T: RosMessage> Subscription<T> {
 
     fn take_one(&self) -> Result<Take<T>, RosError> {
         match self.inner.take() {
-            Ok(Some((Wire(message), info))) => Ok(Take::Message(Received {
-                message,
-                source_time: info
-                    .source_timestamp()
-                    .map(|t| Time::from_nanos(t.to_nanos())),
-                publisher: format!("{:?}", info.publisher_gid()),
-                received_time: info
-                    .received_timestamp()
-                    .map(|t| Time::from_nanos(t.to_nanos())),
-            })),
+            Ok(Some((Wire(message), info))) => {
+                self.taken
+                    .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                Ok(Take::Message(Received {
+                    message,
+                    source_time: info
+                        .source_timestamp()
+                        .map(|t| Time::from_nanos(t.to_nanos())),
+                    publisher: format!("{:?}", info.publisher_gid()),
+                    received_time: info
+                        .received_timestamp()
+                        .map(|t| Time::from_nanos(t.to_nanos())),
+                }))
+            }
             Ok(None) => Ok(Take::Empty),
             Err(ros2_client::ReadError::Deserialization { reason }) => {
                 tracing::warn!(topic = %self.topic, %reason, "dropping undecodable sample");
