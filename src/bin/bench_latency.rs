@@ -68,6 +68,10 @@ struct Args {
     /// Pose topics of the generated fleet: `per_drone` (`/<id>/pose`) or `mocap` (`/poses`).
     #[arg(long, default_value = "per_drone", conflicts_with = "fleet", value_parser = parse_pose_source)]
     pose_source: PoseSource,
+    /// Only write the generated fleet file here (to fly it with `anseroids launch`, or give it
+    /// to `--fleet`) and exit.
+    #[arg(long, conflicts_with = "fleet")]
+    write_fleet: Option<PathBuf>,
 }
 
 fn parse_pose_source(s: &str) -> Result<PoseSource, String> {
@@ -162,19 +166,34 @@ fn fleet_file(n: usize, source: PoseSource, out: &std::path::Path) -> anyhow::Re
         .nth(1)
         .context("no robot_types:")?;
     let half = (n as f64 - 1.0) * 0.25;
-    let mut s = head
-        .replace(
+    // The arena: a hall as wide as the line plus 2 m each side, 12 m deep (config/fleet_31.yaml's);
+    // a drone outside it would keep the bridge from taking off.
+    let mut in_arena = false;
+    let mut bounds = 0;
+    let mut s = String::new();
+    for line in head.lines() {
+        let t = line.trim_start();
+        in_arena |= t.starts_with("arena:");
+        let indent = &line[..line.len() - t.len()];
+        let line = match (in_arena, t.split(':').next()) {
+            (true, Some("min")) => format!("{indent}min: [-6.0, {:.2}, 0.0]", -half - 2.0),
+            (true, Some("max")) => format!("{indent}max: [6.0, {:.2}, 2.0]", half + 2.0),
+            _ => line.to_string(),
+        };
+        if in_arena && (t.starts_with("min:") || t.starts_with("max:")) {
+            bounds += 1;
+            in_arena = bounds < 2;
+        }
+        s.push_str(&line.replace(
             "name: testbed5",
             &format!("name: bench{n}\n  pose_source: {}", source.as_str()),
-        )
-        .replace(
-            "min: [-2.0, -2.0, 0.0]",
-            &format!("min: [-2.0, {:.2}, 0.0]", -half - 2.0),
-        )
-        .replace(
-            "max: [40.0, 2.0, 1.5]",
-            &format!("max: [60.0, {:.2}, 1.5]", half + 2.0),
-        );
+        ));
+        s.push('\n');
+    }
+    anyhow::ensure!(
+        bounds == 2 && s.contains("name: bench"),
+        "config/fleet_testbed5.yaml: no fleet.name testbed5 or no lab.arena min/max to widen"
+    );
     s.push_str("robots:\n");
     for k in 0..n {
         let y = -half + 0.5 * k as f64;
@@ -233,6 +252,12 @@ fn main() -> anyhow::Result<()> {
     let dir = std::env::temp_dir().join(format!("anseroids_bench_{}", std::process::id()));
     let logs = dir.join("logs");
     std::fs::create_dir_all(&logs)?;
+    if let Some(out) = &args.write_fleet {
+        let tmp = fleet_file(usize::from(args.drones), args.pose_source, &dir)?;
+        std::fs::copy(&tmp, out).with_context(|| format!("writing {}", out.display()))?;
+        println!("{}", out.display());
+        return Ok(());
+    }
     let fleet = match &args.fleet {
         Some(p) => p.clone(),
         None => fleet_file(usize::from(args.drones), args.pose_source, &dir)?,
