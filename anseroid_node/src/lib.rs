@@ -72,14 +72,6 @@ pub fn run(args: NodeArgs) -> anyhow::Result<()> {
     }
     if let Some(ls) = &fleet.controller.leader_switch {
         tracing::info!(drone = %args.id, after_s = ls.after_s, peel_off = ls.peel_off.is_some(), "leader switch on");
-        if ids.len() > logic::LEADER_SWITCH_MEASURED_DRONES {
-            tracing::warn!(
-                drone = %args.id,
-                drones = ids.len(),
-                "controller.leader_switch is measured offline on {} drones with config/studies/leader_switch.yaml's settings and on 11 with leader_switch_flock11.yaml's (hold_floor 0.9, yield_speed 0.6, peel_off.out_speed 1.2); the five-drone settings broke the 11-drone V (docs/model.md, \"Parameters\")",
-                logic::LEADER_SWITCH_MEASURED_DRONES
-            );
-        }
     }
     let stop = node_kit::stop_flag()?;
     let logic = logic::AnseroidLogic::from_fleet(&fleet, &args.id);

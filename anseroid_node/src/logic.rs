@@ -374,11 +374,6 @@ impl AnseroidLogic {
     }
 }
 
-/// The largest fleet `controller.leader_switch` keeps a V with at its study settings (five:
-/// testbed5); eleven need their own (`config/studies/leader_switch_flock11.yaml`): the node
-/// warns above it and names both.
-pub const LEADER_SWITCH_MEASURED_DRONES: usize = 5;
-
 /// What made the controller step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Trigger {

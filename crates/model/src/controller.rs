@@ -102,7 +102,7 @@ mod separation;
 mod types;
 
 pub use leader_switch::{
-    LeaderSwitch, Peel, PeelOff, PeelPhase, Surroundings, SwitchState, MAX_SWITCH_S,
+    LeaderSwitch, Peel, PeelOff, PeelPhase, Surroundings, SwitchState, MAX_SWITCH_S, RECENTRE_S,
 };
 pub use params::{AgentModel, AgentParams, ConstraintForm, ControllerParams, Limits, QpSolver};
 pub use perceived::{order_seen, perceive, step_perceived, Perception, Sensed};

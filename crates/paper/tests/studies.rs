@@ -157,8 +157,18 @@ fn a_leader_that_slows_to_yield_drags_its_followers_down_instead_of_handing_over
     assert_eq!(on.front_changes, off.front_changes);
     assert!(on.saving_spread_pp() > off.saving_spread_pp() - 2.0);
     assert!(on.mean_saving_pct() < off.mean_saving_pct());
-    leader_switch::section(&c, &f, &[], &[]).expect("section");
+    leader_switch::section(&c, &f, &[]).expect("section");
     png(c.out.join(leader_switch::FIGURE));
+}
+
+/// The separation minimum of the leader-switch file's controller, m.
+fn separation_min(c: &StudyContext) -> f64 {
+    let path = c
+        .config_dir
+        .join("studies")
+        .join(paper::studies::leader_switch::FILE);
+    let sc = sim::Scenario::load(&path).expect("valid file");
+    sc.controller.separation.expect("the one controller").min_m
 }
 
 #[test]
@@ -173,10 +183,17 @@ fn a_leader_that_peels_off_hands_over_the_front_and_the_v_re_forms_behind_the_ne
     assert_eq!((off.rule, on.rule), (Rule::Off, Rule::PeelOff));
     assert_eq!(off.front_changes, 0, "without the rule one agent leads");
     assert!(on.front_changes >= 2, "front changes: {}", on.front_changes);
-    // The V stands most of the time and at the end, the drones at least 0.4 m apart.
+    // The V stands most of the time, re-forms within a minute and stands at the end; nobody
+    // comes closer than the controller's separation minimum.
     assert!(on.formation_share > 0.8, "{}", on.formation_share);
+    assert!(on.longest_break_s < 60.0, "{}", on.longest_break_s);
     assert_eq!(on.final_shape, sim::Shape::V);
-    assert!(on.min_separation_m > 0.4, "{}", on.min_separation_m);
+    let min = separation_min(&c);
+    assert!(
+        on.min_separation_m >= min,
+        "{} < {min}",
+        on.min_separation_m
+    );
     // The benefit is shared: the largest and smallest ∫E dt come within a few times of each
     // other, from a hundredfold without the rule.
     assert!(
@@ -186,44 +203,57 @@ fn a_leader_that_peels_off_hands_over_the_front_and_the_v_re_forms_behind_the_ne
         on.cost_ratio()
     );
     assert!(on.least_saving_pct() > off.least_saving_pct() + 1.0);
+    assert!(
+        on.saving_spread_pp() < off.saving_spread_pp() - 2.0,
+        "{} vs {}",
+        on.saving_spread_pp(),
+        off.saving_spread_pp()
+    );
 }
 
 #[test]
-fn eleven_agents_keep_their_v_through_the_hand_overs_only_with_the_peel_off_retuned_for_eleven() {
-    use leader_switch::{Rule, FILE_11};
+fn under_seat_seeking_a_fast_step_out_and_drop_back_keep_the_leaver_in_front() {
+    use leader_switch::Rule;
     use paper::studies::leader_switch;
-    let c = ctx("leader_switch_flock11");
-    // Five minutes hold two hand-overs; with the five-drone settings seed 2's V breaks at the
-    // second (about 276 s) and does not come back.
-    let five: Vec<(String, String)> = [
-        ("hold_floor", "0.3"),
-        ("yield_speed", "0.8"),
-        ("peel_off.out_speed", "1.5"),
-    ]
-    .iter()
-    .map(|(k, v)| (format!("controller.leader_switch.{k}"), v.to_string()))
-    .collect();
-    let run = |extra: &[(String, String)]| {
-        leader_switch::measure_file(&c, FILE_11, &[2], Some(300.0), &[Rule::PeelOff], extra)
-            .expect("study runs")
-            .remove(0)
-    };
-    let (retuned, as_five) = (run(&[]), run(&five));
+    let c = ctx("leader_switch_fast");
+    // The former controller's peel-off (out at 1.5 v*₀, back at 0.8 v*₀): the followers seek
+    // their seats behind the leaver and slow with it, so the front never changes hands.
+    let fast: Vec<(String, String)> = [("yield_speed", "0.8"), ("peel_off.out_speed", "1.5")]
+        .iter()
+        .map(|(k, v)| (format!("controller.leader_switch.{k}"), v.to_string()))
+        .collect();
+    let f = leader_switch::measure_rules(&c, &[1], Some(300.0), &[Rule::PeelOff], &fast)
+        .expect("study runs");
+    assert_eq!(f[0].front_changes, 0, "{:?}", f[0]);
+    assert!(f[0].mean_speed < 0.41, "{}", f[0].mean_speed);
+}
+
+#[test]
+fn the_same_peel_off_setting_hands_over_the_front_of_twenty_one_agents() {
+    use leader_switch::Rule;
+    use paper::studies::leader_switch;
+    let c = ctx("leader_switch_21");
+    // The file's 10 minutes: the hand-overs reach enough of the 21 to lift the least saving.
+    let rules = [Rule::Off, Rule::PeelOff];
+    let f = leader_switch::measure_rules(&c, &[1], None, &rules, &leader_switch::sized(21))
+        .expect("study runs");
+    let (off, on) = (&f[0], &f[1]);
+    assert_eq!(on.saving_pct.len(), 21);
+    assert_eq!(off.front_changes, 0, "without the rule one agent leads");
+    assert!(on.front_changes >= 2, "front changes: {}", on.front_changes);
+    assert_eq!(on.final_shape, sim::Shape::V);
+    assert!(on.formation_share > 0.6, "{}", on.formation_share);
+    let min = separation_min(&c);
     assert!(
-        retuned.front_changes >= 2,
-        "front changes: {}",
-        retuned.front_changes
+        on.min_separation_m >= min,
+        "{} < {min}",
+        on.min_separation_m
     );
-    assert_eq!(retuned.final_shape, sim::Shape::V);
+    assert!(on.least_saving_pct() > off.least_saving_pct() + 1.0);
     assert!(
-        retuned.formation_share > 0.75,
-        "{}",
-        retuned.formation_share
+        on.saving_spread_pp() < off.saving_spread_pp() - 2.0,
+        "{} vs {}",
+        on.saving_spread_pp(),
+        off.saving_spread_pp()
     );
-    assert!(
-        retuned.min_separation_m > 0.3,
-        "{}",
-        retuned.min_separation_m
-    );
-    assert_eq!(as_five.final_shape, sim::Shape::Fragmented);
 }

@@ -100,7 +100,7 @@ pub struct PeelOff {
 }
 
 impl Default for PeelOff {
-    /// The settings `peel_off: {}` gives (the study's).
+    /// The settings `peel_off: {}` gives (those of `config/studies/leader_switch.yaml`).
     fn default() -> Self {
         Self {
             heading: default_peel_heading(),
@@ -117,7 +117,7 @@ fn default_peel_heading() -> f64 {
     0.8
 }
 fn default_out_speed() -> f64 {
-    1.5
+    1.2
 }
 fn default_side_m() -> f64 {
     0.8

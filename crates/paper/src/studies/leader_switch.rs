@@ -1,8 +1,9 @@
-//! Leader switching (the paper's future work): testbed5's five drones for 10 minutes with
-//! and without the decentralised rules of [`model::LeaderSwitch`] (a leader that has flown at
-//! E ≈ 0 for `after_s` peels off to the end of an arm, or slows where it is), and the spread
-//! of the agents' energy: each agent's mean drag saving over the whole flight and its total
-//! cost ∫E dt.
+//! Leader switching (the paper's future work): five drones for 10 minutes under the one
+//! controller, with and without the decentralised rules of [`model::LeaderSwitch`] (a leader
+//! that has flown at E ≈ 0 for `after_s` peels off to the end of an arm, or slows where it
+//! is), and the spread of the agents' energy: each agent's mean drag saving over the flight
+//! and its total cost ∫E dt. The file's rule, one setting, is flown at every size of
+//! [`SIZES`] (`line_abreast.count`).
 
 use super::common::{figure_err, row_power, run_many, StudyFile};
 use super::StudyContext;
@@ -12,21 +13,23 @@ use sim::Scenario;
 
 /// The scenario file, under `config/studies/`.
 pub const FILE: &str = "leader_switch.yaml";
-/// The same rule, retuned for flock11's eleven agents, under `config/studies/`.
-pub const FILE_11: &str = "leader_switch_flock11.yaml";
+/// Flock sizes the file's one setting is flown at (the file's own first), agents.
+pub const SIZES: [usize; 3] = [5, 11, 21];
 /// The plot file name.
 pub const FIGURE: &str = "study_leader_switch.png";
 /// Seeds of the report's per-flight table (every rule).
 pub const SEEDS: [u64; 3] = [1, 2, 3];
-/// Further seeds flown without a rule and with the peel-off, for its 12-seed summary.
+/// Further seeds flown with the peel-off at every size (and without a rule at the file's),
+/// for the 12-seed summary.
 pub const MORE_SEEDS: [u64; 9] = [4, 5, 6, 7, 8, 9, 10, 11, 12];
-/// Savings are measured from this time on, s: the start (line abreast, edges slowing hard
-/// toward v_min where the C₂/v² drag is large) would otherwise dominate a mean of drag.
+/// Savings, front changes and breaks of the formation are measured from this time on, s:
+/// the start (line abreast, edges slowing hard toward v_min where the C₂/v² drag is large,
+/// the apex still being found) would otherwise dominate them.
 pub const WARMUP_S: f64 = 60.0;
 /// A change of front agent counts once the new one has led this long, s.
 pub const FRONT_HOLD_S: f64 = 5.0;
 
-/// Heading offset of the side-step variant, rad (within testbed5's ε = 0.2).
+/// Heading offset of the side-step variant, rad (within the heading band ε).
 pub const SIDE_STEP_RAD: f64 = 0.15;
 
 /// Which rule a flight flies.
@@ -92,8 +95,11 @@ pub struct Flight {
     pub saving_pct: Vec<f64>,
     /// Each agent's ∫E dt over the flight, m²/s·s (negative: a benefit).
     pub total_cost: Vec<f64>,
-    /// Changes of the front agent that held [`FRONT_HOLD_S`].
+    /// Changes of the front agent from [`WARMUP_S`] on that held [`FRONT_HOLD_S`].
     pub front_changes: usize,
+    /// The longest stretch from [`WARMUP_S`] on without a V or echelon (shape samples
+    /// every 0.5 s), s: how long the flock takes to re-form after a hand-over.
+    pub longest_break_s: f64,
     /// The flock's mean speed over the flight, m/s.
     pub mean_speed: f64,
     /// Share of the shape samples (every 0.5 s) that are a V or echelon.
@@ -176,17 +182,15 @@ fn mean_of(fs: &[&Flight], g: impl Fn(&Flight) -> f64) -> f64 {
 /// "lo–hi" of `g` over `fs` at `digits` decimals, one figure when both print alike.
 fn range_of(fs: &[&Flight], g: impl Fn(&Flight) -> f64, digits: usize) -> String {
     let (lo, hi) = min_max(&fs.iter().map(|f| g(f)).collect::<Vec<_>>());
+    let negative = lo < 0.0;
     let (lo, hi) = (format!("{lo:.digits$}"), format!("{hi:.digits$}"));
     if lo == hi {
         lo
+    } else if negative {
+        format!("{lo} to {hi}")
     } else {
         format!("{lo}–{hi}")
     }
-}
-
-/// Flights among `fs` that end as a V.
-fn ending_in_v(fs: &[&Flight]) -> usize {
-    fs.iter().filter(|f| f.final_shape == sim::Shape::V).count()
 }
 
 fn min_max(v: &[f64]) -> (f64, f64) {
@@ -196,10 +200,11 @@ fn min_max(v: &[f64]) -> (f64, f64) {
         })
 }
 
-/// Changes of the frontmost agent (along θ_g) that then lead for `hold` s.
-fn front_changes(r: &RunResult, theta_g: f64, hold: f64) -> usize {
+/// Changes of the frontmost agent (along θ_g) from `t0` (s) on that then lead for `hold` s.
+fn front_changes(r: &RunResult, theta_g: f64, t0: f64, hold: f64) -> usize {
     let fronts: Vec<(f64, usize)> = paced_instants(&r.rows, theta_g)
         .iter()
+        .filter(|(t, _)| *t >= t0)
         .filter_map(|(t, p)| {
             p.iter()
                 .max_by(|a, b| a.along.total_cmp(&b.along))
@@ -225,6 +230,28 @@ fn front_changes(r: &RunResult, theta_g: f64, hold: f64) -> usize {
     changes
 }
 
+/// The longest stretch of `shapes` from `t0` (s) on without a V or echelon, s (the samples'
+/// spacing per sample that is not one; a break still open at the end counts to the end).
+fn longest_break(shapes: &[(f64, sim::Shape)], t0: f64) -> f64 {
+    let (mut longest, mut open): (f64, Option<f64>) = (0.0, None);
+    let mut last = t0;
+    for &(t, s) in shapes.iter().filter(|(t, _)| *t >= t0) {
+        match (s.is_formation(), open) {
+            (false, None) => open = Some(last),
+            (true, Some(from)) => {
+                longest = longest.max(t - from);
+                open = None;
+            }
+            _ => {}
+        }
+        last = t;
+    }
+    if let Some(from) = open {
+        longest = longest.max(last - from);
+    }
+    longest
+}
+
 /// Flies the study over `seeds` for `duration_s` (the report: the file's 600 s).
 pub fn measure(
     ctx: &StudyContext,
@@ -235,7 +262,7 @@ pub fn measure(
 }
 
 /// [`measure`] for some `rules`, with `extra` settings (dotted key, YAML value) on every
-/// flight.
+/// flight (`line_abreast.count` for another size).
 pub fn measure_rules(
     ctx: &StudyContext,
     seeds: &[u64],
@@ -331,7 +358,8 @@ pub fn measure_file(
                 .iter()
                 .map(|a| a.total_cost)
                 .collect(),
-            front_changes: front_changes(r, sc.controller.theta_g, FRONT_HOLD_S),
+            front_changes: front_changes(r, sc.controller.theta_g, WARMUP_S, FRONT_HOLD_S),
+            longest_break_s: longest_break(&r.shapes, WARMUP_S),
             mean_speed: speeds.iter().sum::<f64>() / speeds.len().max(1) as f64,
             formation_share: r.shapes.iter().filter(|(_, s)| s.is_formation()).count() as f64
                 / r.shapes.len().max(1) as f64,
@@ -343,15 +371,14 @@ pub fn measure_file(
     Ok(out)
 }
 
-/// Writes the plot and returns the report section.
 /// The per-flight table of `flights`.
 fn flights_table(flights: &[Flight]) -> String {
     let mut table = String::from(
-        "| seed | leader switch | saving per agent | spread | least | mean | max/min benefit ∫E dt | front changes | mean speed | in formation | final shape | min separation | footprint (across × along) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| seed | leader switch | saving per agent | spread | least | mean | max/min benefit ∫E dt | front changes | mean speed | in formation | longest break | final shape | min separation | footprint (across × along) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for f in flights {
         table += &format!(
-            "| {} | {} | {} | {:.1} pp | {:.1} % | {:.1} % | {} | {} | {:.3} m/s | {:.0} % | {:?} | {:.2} m | {:.1} × {:.1} m |\n",
+            "| {} | {} | {} | {:.1} pp | {:.1} % | {:.1} % | {} | {} | {:.3} m/s | {:.0} % | {:.1} s | {:?} | {:.2} m | {:.1} × {:.1} m |\n",
             f.seed,
             f.rule.name(),
             f.saving_pct
@@ -362,14 +389,11 @@ fn flights_table(flights: &[Flight]) -> String {
             f.saving_spread_pp(),
             f.least_saving_pct(),
             f.mean_saving_pct(),
-            if f.cost_ratio().is_finite() {
-                format!("{:.2}", f.cost_ratio())
-            } else {
-                "∞".into()
-            },
+            ratio_text(f.cost_ratio()),
             f.front_changes,
             f.mean_speed,
             100.0 * f.formation_share,
+            f.longest_break_s,
             f.final_shape,
             f.min_separation_m,
             f.footprint_m.0,
@@ -379,18 +403,151 @@ fn flights_table(flights: &[Flight]) -> String {
     table
 }
 
-/// The report's section: `flights` on testbed5 (the figure, the claims), `more` further
-/// seeds of no rule and the peel-off on it (with `flights`, a 12-seed summary), `larger`
-/// flights of [`FILE_11`] (the file's rule and no rule; a table of [`SEEDS`] and a claim over
-/// all of them); an empty one is left out.
+fn ratio_text(r: f64) -> String {
+    if r.is_finite() {
+        format!("{r:.2}")
+    } else {
+        "∞".into()
+    }
+}
+
+/// "lo–hi" of the benefit ratio over `fs` ("∞" where one agent has no benefit).
+fn ratio_range(fs: &[&Flight]) -> String {
+    let (lo, hi) = min_max(&fs.iter().map(|f| f.cost_ratio()).collect::<Vec<_>>());
+    let (lo, hi) = (ratio_text(lo), ratio_text(hi));
+    if lo == hi {
+        lo
+    } else {
+        format!("{lo}–{hi}")
+    }
+}
+
+/// "every one of the n" or "k of n" flights among `fs` for which `ok` holds.
+fn count_of(fs: &[&Flight], ok: impl Fn(&Flight) -> bool) -> String {
+    let k = fs.iter().filter(|f| ok(f)).count();
+    if k == fs.len() && k > 1 {
+        format!("all {k}")
+    } else {
+        format!("{k} of {}", fs.len())
+    }
+}
+
+/// Seeds of `fs` as "a–b" or a list.
+fn seeds_of(fs: &[&Flight]) -> String {
+    let mut s: Vec<u64> = fs.iter().map(|f| f.seed).collect();
+    s.sort_unstable();
+    s.dedup();
+    match (s.first(), s.last()) {
+        (Some(a), Some(b)) if s.len() > 1 && (b - a) as usize + 1 == s.len() => format!("{a}–{b}"),
+        _ => s.iter().map(u64::to_string).collect::<Vec<_>>().join(", "),
+    }
+}
+
+/// Agents of a flight.
+fn size_of(f: &Flight) -> usize {
+    f.saving_pct.len()
+}
+
+/// The table over sizes: one row per size and rule among `all` (no rule, the peel-off).
+fn sizes_table(all: &[&Flight], sizes: &[usize]) -> String {
+    let mut t = String::from(
+        "| agents | leader switch | seeds | front changes | in formation | longest break | final V | min separation | saving spread | least saving | flock mean | max/min benefit ∫E dt | footprint across |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for &n in sizes {
+        for rule in [Rule::Off, Rule::PeelOff] {
+            let fs: Vec<&Flight> = all
+                .iter()
+                .copied()
+                .filter(|f| size_of(f) == n && f.rule == rule)
+                .collect();
+            if fs.is_empty() {
+                continue;
+            }
+            t += &format!(
+                "| {n} | {} | {} | {} | {} % | {} s | {} | {} m | {} pp | {} % | {:.1} % | {} | {} m |\n",
+                rule.name(),
+                seeds_of(&fs),
+                range_of(&fs, |f| f.front_changes as f64, 0),
+                range_of(&fs, |f| 100.0 * f.formation_share, 0),
+                range_of(&fs, |f| f.longest_break_s, 1),
+                count_of(&fs, |f| f.final_shape == sim::Shape::V),
+                range_of(&fs, |f| f.min_separation_m, 2),
+                range_of(&fs, Flight::saving_spread_pp, 1),
+                range_of(&fs, Flight::least_saving_pct, 1),
+                mean_of(&fs, Flight::mean_saving_pct),
+                ratio_range(&fs),
+                range_of(&fs, |f| f.footprint_m.0, 1),
+            );
+        }
+    }
+    t
+}
+
+/// The file's rule in words, from its settings (`ls`) and the heading band `epsilon` (rad).
+fn describe_rule(ls: &model::LeaderSwitch, epsilon: f64) -> String {
+    let mut d = format!(
+        "an agent that has flown {:.0} s at the front (nobody ahead) with E ≈ 0 (E > −{} W_seat)",
+        ls.after_s, ls.lead_below
+    );
+    if let Some(p) = &ls.peel_off {
+        d += &format!(
+            " steps out of the V at {} v*₀, {} rad off θ_g (beyond the heading band ε = {epsilon}) toward the side with fewer agents, until it is {} m outside the flock; drops back on θ_g at {} v*₀ until it is {} m behind the rearmost agent; then steps in to the seat behind the outermost agent on its side (μ behind it, the seat's offset outside it) and flies on under the controller once within {} m of it, or after {:.0} s. A free agent (at the front, or with E > −{} W_seat) that is not yielding turns back to θ_g with a {} s time constant",
+            p.out_speed, p.heading, p.side_m, ls.yield_speed, p.behind_m, p.join_m, ls.max_yield_s, ls.lead_below, model::controller::RECENTRE_S,
+        );
+    } else {
+        d += &format!(
+            " flies at {} v*₀ until it has a seat or {:.0} s have passed",
+            ls.yield_speed, ls.max_yield_s
+        );
+    }
+    if ls.hold_floor > 0.0 {
+        d += &format!(
+            ", and no agent that is not yielding flies slower than {} v*₀ (`hold_floor`)",
+            ls.hold_floor
+        );
+    }
+    d
+}
+
+/// What one comparison rule did, against no rule (`off`), in words.
+fn compare_rule(rule: Rule, fs: &[&Flight], off: &[&Flight]) -> String {
+    let never = fs.iter().all(|f| f.front_changes == 0);
+    let slower = mean_of(fs, |f| f.mean_speed) < mean_of(off, |f| f.mean_speed) - 0.005;
+    let mut s = format!(
+        "**{}**: front changes {}, flock speed {} m/s (no rule {}), saving spread {} pp, least saving {} %, flock mean {:.1} %, V or echelon {} % of the samples, min separation {} m",
+        rule.name(),
+        range_of(fs, |f| f.front_changes as f64, 0),
+        range_of(fs, |f| f.mean_speed, 3),
+        range_of(off, |f| f.mean_speed, 3),
+        range_of(fs, Flight::saving_spread_pp, 1),
+        range_of(fs, Flight::least_saving_pct, 1),
+        mean_of(fs, Flight::mean_saving_pct),
+        range_of(fs, |f| 100.0 * f.formation_share, 0),
+        range_of(fs, |f| f.min_separation_m, 2),
+    );
+    if never && slower && rule != Rule::Floor {
+        s += ": the front never changes hands, the followers slow with the yielding leader (held to its wake, dE/dt ≤ ρ makes them brake with it)";
+    } else if never {
+        s += ": the front never changes hands";
+    }
+    s
+}
+
+/// The report's section: `flights` of the file's five drones (every rule: the figure, the
+/// per-flight table, the claims), `more` further flights of no rule and the peel-off at
+/// [`SIZES`] (with `flights`, the summary over seeds and sizes); an empty `more` leaves the
+/// summary out.
 pub fn section(
     ctx: &StudyContext,
     flights: &[Flight],
     more: &[Flight],
-    larger: &[Flight],
 ) -> Result<Section, PaperError> {
+    let file = StudyFile::load(ctx, FILE)?;
+    let sc = file.scenario(&[], 1)?;
+    let ctrl = &sc.controller;
+    let sep_min = ctrl.separation.map(|s| s.min_m);
     let path = ctx.out.join(FIGURE);
-    let n = flights.first().map_or(0, |f| f.saving_pct.len());
+    let n = flights.first().map_or(0, size_of);
     let rows: Vec<(String, Vec<f64>)> = flights
         .iter()
         .map(|f| {
@@ -400,8 +557,11 @@ pub fn section(
         .collect();
     let columns = (0..n).map(|i| format!("a{i}")).collect();
     let map = super::common::saving_map(columns, &rows, "agent", "flight");
-    let style = plots::PlotStyle::default()
-        .with_title("mean drag saving of each agent, 60-600 s of a 10-minute flight (testbed5)");
+    let duration = sc.file.duration_s;
+    let style = plots::PlotStyle::default().with_title(format!(
+        "mean drag saving of each agent, {WARMUP_S:.0}-{duration:.0} s ({n} drones, {})",
+        file.command()
+    ));
     plots::plot_heatmap(&path, &map, &style).map_err(|e| figure_err(&path, e))?;
 
     let table = flights_table(flights);
@@ -453,92 +613,104 @@ pub fn section(
             verdict: Verdict::Measured,
         },
     ];
+    let rule = match &ctrl.leader_switch {
+        Some(ls) => describe_rule(ls, ctrl.epsilon),
+        None => "(the file names no rule)".into(),
+    };
+    let sep_text = match sep_min {
+        Some(m) => format!("its separation rows keep {m} m between centres"),
+        None => "no separation rows".into(),
+    };
+    let (off, peel) = (pick(Rule::Off), pick(Rule::PeelOff));
     let mut body = format!(
-        "testbed5's five drones and controller for 600 s (`config/studies/leader_switch.yaml`), without `controller.leader_switch` and with four rules. **Peel-off** (the file's rule, `peel_off`): an agent that has flown 120 s at the front (nobody ahead) with E ≈ 0 (E > −0.1 W_seat) steps out of the V at 1.5 v*₀, 0.8 rad off θ_g toward the side with fewer agents, until it is 0.8 m outside the flock; drops back on θ_g at 0.8 v*₀ until it is 0.8 m behind the rearmost agent; then steps in to the seat behind the outermost agent on its side (μ behind it, the seat's offset outside it) and flies on under the controller once within 0.4 m of it, or after 120 s. A free agent (at the front, or with E > −0.1 W_seat) that is not yielding turns back to θ_g with a 5 s time constant, and no agent that is not yielding flies slower than 0.3 v*₀ (`hold_floor`). Three rules that slow the leader where it is were tried first and are kept for comparison: **slow down** (after 30 s at E ≈ 0 the agent flies at 0.8 v*₀ until E ≤ −0.5 W_seat or 20 s have passed, its turn rate the controller's), **+ side step** (turning to θ_g + 0.15 rad while yielding) and **+ followers' floor** (an agent that is not yielding flies no slower than 0.9 v*₀, the yield at 0.6 v*₀). Every rule reads only the agent's own E, clock and the poses of the others it already receives: decentralised, no messages, no roles. Saving: each agent's mean drag from 60 s to the end (rows every 0.1 s; the first minute holds the start from the line abreast, where the edges slow hard and their C₂/v² drag would dominate a mean) against isolated flight at v*₀.\n\n{table}\nWhat the table shows. Without a rule the five-drone V holds for the 10 minutes, the front agent saving nothing and the four followers ~12.7 % each. The peel-off hands the front over 4–5 times in 10 minutes and the V re-forms behind each new front: it is a V or echelon in 87–88 % of the samples (the rest are the ~10 s after each hand-over), ends as a V, and the drones keep 0.44–0.45 m apart (0.49–0.50 m without the rule). The energy evens out: the spread of per-agent savings falls from 12.7 to 5.2–7.6 pp, the least-saving agent saves 4.2–5.3 % instead of nothing, and the largest/smallest benefit ∫E dt falls from ~220 to 1.7–2.2. The price is the flock's mean saving, 6.9–7.2 % against 10.2 %, and room: the flock spreads over 2.6–3.3 m across θ_g (1.7 m without; a drop-back lane 0.6 m outside the arm breaks the V): each peel-off costs the leaver its sprint (1.5 v*₀) and its slow drop back (0.8 v*₀), and the two agents that flanked the old front both lose their seat; one becomes the new front and the other often settles beside it in weak upwash (E ≈ −0.05 to −0.2 W_seat instead of a seat's −W_seat) until it is itself the front. The peel-off needs all four of its parts: slowing alone never hands over the front (the followers are constraint-driven: as their leader slows they would slide forward off the wake's peak, so dE/dt ≤ ρ makes them slow with it, the flock flies at ~0.39 m/s with the same agent in front); stepping out at v*₀ drags the followers along, and a drop back 0.4–0.6 m outside the arm passes through the seats behind it, where the flanking agents, free after the leader's exit, take seats behind the leaver and leave with it; without the turn back to θ_g the flanking agents, which tracked the leaver's wake to the edge of the heading band, keep that heading and the flock splits in two; without the floor the flanking agents brake to v_min for about a second when the leaver's wake leaves them, and the C₂/v² drag of that second costs them minutes of a seat (over seeds 1–12 the spread was then 4.1–21.9 pp, median 11.0, and the flock saved 4.6 %). The side step breaks the formation up; the followers' floor evens the energy (spread ~9 pp) but the formation then stands 0–20 % of the time and the flock saves ~8 %."
+        "{n} drones under the one controller (the default: seat seeking, heading hold, {sep_text}) for {duration:.0} s (`config/studies/{FILE}`), without `controller.leader_switch` and with four rules. **Peel-off** (the file's rule, `peel_off`): {rule}. The yield's commands steer around the controller's QP, so its separation rows hold the others off the leaver, not the leaver off them. Three rules that slow the leader where it is are kept for comparison: **slow down** (after {} s at E ≈ 0 the agent flies at {} v*₀ until E ≤ −0.5 W_seat or {} s have passed, its turn rate the controller's), **+ side step** (turning to θ_g + {SIDE_STEP_RAD} rad while yielding) and **+ followers' floor** (an agent that is not yielding flies no slower than {FLOOR} v*₀, the yield at {FLOOR_YIELD} v*₀). Every rule reads only the agent's own E, clock and the poses of the others it already receives: decentralised, no messages, no roles, no knowledge of the flock's size. Saving: each agent's mean drag from {WARMUP_S:.0} s to the end (rows every 0.1 s; the first minute holds the start from the line abreast) against isolated flight at v*₀; front changes and the longest break of the formation are counted from {WARMUP_S:.0} s on.\n\n{table}\n",
+        SLOW[2].1, SLOW[4].1, SLOW[3].1,
     );
-    if !more.is_empty() {
-        let all = || flights.iter().chain(more);
-        let (off, on) = (with_rule(all(), Rule::Off), with_rule(all(), Rule::PeelOff));
-        let mut spreads: Vec<f64> = on.iter().map(|f| f.saving_spread_pp()).collect();
-        spreads.sort_by(f64::total_cmp);
-        let median = spreads.get(spreads.len() / 2).copied().unwrap_or(f64::NAN);
-        let off_spread = off
-            .iter()
-            .map(|f| f.saving_spread_pp())
-            .fold(f64::INFINITY, f64::min);
-        let evener = spreads.iter().filter(|&&x| x < off_spread).count();
-        let ours = format!(
-            "peel-off over seeds 1–12 (n = {n}): spread of per-agent drag saving {} pp (median {median:.1}; below no rule's {off_spread:.1} pp in {evener} of {n}); least-saving agent {} %; flock mean {:.1} % (no rule {:.1} %); max/min benefit ∫E dt {} (no rule {}); V or echelon {} % of the samples; final V in {} of {n}; front changes {}; min separation {} m",
-            range_of(&on, Flight::saving_spread_pp, 1),
-            range_of(&on, Flight::least_saving_pct, 1),
-            mean_of(&on, Flight::mean_saving_pct),
-            mean_of(&off, Flight::mean_saving_pct),
-            range_of(&on, Flight::cost_ratio, 2),
-            range_of(&off, Flight::cost_ratio, 0),
-            range_of(&on, |f| 100.0 * f.formation_share, 0),
-            ending_in_v(&on),
-            range_of(&on, |f| f.front_changes as f64, 0),
-            range_of(&on, |f| f.min_separation_m, 2),
-            n = on.len(),
-        );
+    if !off.is_empty() && !peel.is_empty() {
         body += &format!(
-            "\n\n**Seeds 1–12** (no rule and the peel-off): {ours}. The hand-over, the V, the even sharing of the upwash and of the drag saving hold in every seed."
+            "What the table shows. Without a rule the front changes {} times, the V or echelon stands {} % of the samples, the least-saving agent saves {} % and the spread of per-agent savings is {} pp (largest/smallest benefit ∫E dt {}). The peel-off hands the front over {} times, the formation stands {} % of the samples, its longest break lasts {} s and it ends as a V in {}; the drones keep {} m apart. The spread of savings is {} pp, the least-saving agent saves {} %, the largest/smallest benefit is {}. The price is the flock's mean saving, {:.1} % against {:.1} % (the leaver's sprint and slow drop back, the seats lost while the V re-forms), and room: the flock spreads over {} m across θ_g ({} m without).\n\n",
+            range_of(&off, |f| f.front_changes as f64, 0),
+            range_of(&off, |f| 100.0 * f.formation_share, 0),
+            range_of(&off, Flight::least_saving_pct, 1),
+            range_of(&off, Flight::saving_spread_pp, 1),
+            ratio_range(&off),
+            range_of(&peel, |f| f.front_changes as f64, 0),
+            range_of(&peel, |f| 100.0 * f.formation_share, 0),
+            range_of(&peel, |f| f.longest_break_s, 1),
+            count_of(&peel, |f| f.final_shape == sim::Shape::V),
+            range_of(&peel, |f| f.min_separation_m, 2),
+            range_of(&peel, Flight::saving_spread_pp, 1),
+            range_of(&peel, Flight::least_saving_pct, 1),
+            ratio_range(&peel),
+            mean_of(&peel, Flight::mean_saving_pct),
+            mean_of(&off, Flight::mean_saving_pct),
+            range_of(&peel, |f| f.footprint_m.0, 1),
+            range_of(&off, |f| f.footprint_m.0, 1),
+        );
+        let others: Vec<String> = [Rule::Slow, Rule::SideStep, Rule::Floor]
+            .iter()
+            .filter_map(|&r| {
+                let fs = pick(r);
+                (!fs.is_empty()).then(|| compare_rule(r, &fs, &off))
+            })
+            .collect();
+        if !others.is_empty() {
+            body += &format!("{}.", others.join(". "));
+        }
+    }
+    if !more.is_empty() {
+        let all: Vec<&Flight> = flights.iter().chain(more).collect();
+        let sizes: Vec<usize> = SIZES
+            .iter()
+            .copied()
+            .filter(|&k| all.iter().any(|f| size_of(f) == k))
+            .collect();
+        let sep_ok = |f: &Flight| sep_min.is_none_or(|m| f.min_separation_m >= m - 1e-3);
+        let mut per_size = Vec::new();
+        for &k in &sizes {
+            let at = |r: Rule| -> Vec<&Flight> {
+                all.iter()
+                    .copied()
+                    .filter(|f| size_of(f) == k && f.rule == r)
+                    .collect()
+            };
+            let (on, off) = (at(Rule::PeelOff), at(Rule::Off));
+            if on.is_empty() {
+                continue;
+            }
+            let off_spread = off
+                .iter()
+                .map(|f| f.saving_spread_pp())
+                .fold(f64::INFINITY, f64::min);
+            per_size.push(format!(
+                "{k} agents (seeds {}): the front changed in {}, the formation re-formed and stood at the end as a V in {}, nobody closer than the separation minimum in {}, the spread of savings below no rule's least ({off_spread:.1} pp) in {}; least-saving agent {} % (no rule {} %)",
+                seeds_of(&on),
+                count_of(&on, |f| f.front_changes > 0),
+                count_of(&on, |f| f.final_shape == sim::Shape::V),
+                count_of(&on, sep_ok),
+                count_of(&on, |f| f.saving_spread_pp() < off_spread),
+                range_of(&on, Flight::least_saving_pct, 1),
+                range_of(&off, Flight::least_saving_pct, 1),
+            ));
+        }
+        let ours = per_size.join("; ");
+        body += &format!(
+            "\n\n**One setting at every size** (the file's, the flock grown with `--set line_abreast.count=N`, {duration:.0} s; no rule on the seeds shown):\n\n{}\n{ours}.",
+            sizes_table(&all, &sizes),
         );
         claims.push(Claim {
-            id: "study.leader_switch.seeds_1_12".into(),
-            claim: "the peel-off hands over the front, keeps the V and evens the energy, over seeds 1–12".into(),
+            id: "study.leader_switch.sizes".into(),
+            claim: format!(
+                "one peel-off setting hands over the front, re-forms the V and evens the energy at {} agents",
+                sizes
+                    .iter()
+                    .map(usize::to_string)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
             paper: "– (future work)".into(),
             ours,
             command: command.into(),
-            verdict: Verdict::Measured,
-        });
-    }
-    if !larger.is_empty() {
-        let (on, off) = (
-            with_rule(larger, Rule::PeelOff),
-            with_rule(larger, Rule::Off),
-        );
-        let seeds = |fs: &[&Flight]| range_of(fs, |f| f.seed as f64, 0);
-        let saving = Flight::mean_saving_pct;
-        let ours = format!(
-            "flock11 with the peel-off retuned for eleven, seeds {} (n = {n}): V or echelon {} % of the samples, final V in {} of {n}, front changes {}, min separation {} m, spread of per-agent drag saving {} pp, flock mean {:.1} %; without a rule (seeds {}): spread {} pp, flock mean {:.1} %, final V in {} of {}, min separation {} m",
-            seeds(&on),
-            range_of(&on, |f| 100.0 * f.formation_share, 0),
-            ending_in_v(&on),
-            range_of(&on, |f| f.front_changes as f64, 0),
-            range_of(&on, |f| f.min_separation_m, 2),
-            range_of(&on, Flight::saving_spread_pp, 1),
-            mean_of(&on, saving),
-            seeds(&off),
-            range_of(&off, Flight::saving_spread_pp, 1),
-            mean_of(&off, saving),
-            ending_in_v(&off),
-            off.len(),
-            range_of(&off, |f| f.min_separation_m, 2),
-            n = on.len(),
-        );
-        let shown: Vec<Flight> = larger
-            .iter()
-            .filter(|f| SEEDS.contains(&f.seed))
-            .cloned()
-            .collect();
-        body += &format!(
-            "\n\n**Eleven agents** (`config/studies/{FILE_11}`: flock11's agents and controller, 600 s), the same rule retuned: the followers' floor at 0.9 v*₀ (0.3 on five), the drop back at 0.6 v*₀ (0.8) and the step out at 1.2 v*₀ (1.5). Seeds 1–3:\n\n{}\nOver the seeds: {ours}. With the five-drone settings the eleven-agent V ended fragmented in 12 of 12 seeds: in seeds 1 and 7 it broke about 15 s in, before any yield, where the free agents' turn back to θ_g overrode the controller while the larger V formed; in the others the first or second hand-over left the old front's second wingman behind its outer neighbour, which then led the rest of that arm 1.3–1.5 m beside the new front, outside its upwash, to the end. The floor at 0.9 v*₀ keeps the flanking agents from braking and being overtaken, and the slower step out and drop back leave the arms time to close behind the new front. The price is room and distance: the flock spreads over {} m across θ_g ({} m without the rule) and the agents come within {} m ({} m without).",
-            flights_table(&shown),
-            range_of(&on, |f| f.footprint_m.0, 1),
-            range_of(&off, |f| f.footprint_m.0, 1),
-            range_of(&on, |f| f.min_separation_m, 2),
-            range_of(&off, |f| f.min_separation_m, 2),
-        );
-        claims.push(Claim {
-            id: "study.leader_switch.flock11".into(),
-            claim:
-                "the peel-off, retuned for eleven agents, hands over the front and keeps their V"
-                    .into(),
-            paper: "– (future work)".into(),
-            ours,
-            command: "cargo run --release -p paper --example studies -- --out DIR leader_switch"
-                .into(),
             verdict: Verdict::Measured,
         });
     }
@@ -551,18 +723,24 @@ pub fn section(
     })
 }
 
+/// `line_abreast.count` set to `n` agents.
+pub fn sized(n: usize) -> Vec<(String, String)> {
+    vec![("line_abreast.count".to_string(), n.to_string())]
+}
+
 /// The study as the report shows it.
 pub fn run(ctx: &StudyContext) -> Result<Section, PaperError> {
     let both = [Rule::Off, Rule::PeelOff];
-    let more = measure_rules(ctx, &MORE_SEEDS, None, &both, &[])?;
-    let mut larger = measure_file(ctx, FILE_11, &SEEDS, None, &both, &[])?;
-    larger.extend(measure_file(
-        ctx,
-        FILE_11,
-        &MORE_SEEDS,
-        None,
-        &[Rule::PeelOff],
-        &[],
-    )?);
-    section(ctx, &measure(ctx, &SEEDS, None)?, &more, &larger)
+    let mut more = measure_rules(ctx, &MORE_SEEDS, None, &both, &[])?;
+    for &n in &SIZES[1..] {
+        more.extend(measure_rules(ctx, &SEEDS, None, &both, &sized(n))?);
+        more.extend(measure_rules(
+            ctx,
+            &MORE_SEEDS,
+            None,
+            &[Rule::PeelOff],
+            &sized(n),
+        )?);
+    }
+    section(ctx, &measure(ctx, &SEEDS, None)?, &more)
 }
