@@ -20,6 +20,21 @@ const SUITE: [&str; 6] = [
     "health",
 ];
 const DRONES: [&str; 5] = ["cf1", "cf2", "cf3", "cf4", "cf5"];
+/// What every flight's summary.json holds (the simulator's fields).
+const SUMMARY_FIELDS: [&str; 12] = [
+    "scenario",
+    "agents",
+    "duration_s",
+    "dt",
+    "params",
+    "final_shape",
+    "emergence_time_s",
+    "relaxed_fraction",
+    "min_separation_m",
+    "flock_speed_final",
+    "followers_in_upwash",
+    "agents_detail",
+];
 /// Formation flight time, s (the V forms in ~5 s and must hold to the end).
 const FORMATION_S: f64 = 30.0;
 /// Flights allowed for the V: one, and two more if the first ends otherwise.
@@ -196,20 +211,7 @@ fn launch_testbed5_records_every_topic_writes_the_summary_and_flies_a_v() {
     // summary.json with the simulator's fields.
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
-    for field in [
-        "scenario",
-        "agents",
-        "duration_s",
-        "dt",
-        "params",
-        "final_shape",
-        "emergence_time_s",
-        "relaxed_fraction",
-        "min_separation_m",
-        "flock_speed_final",
-        "followers_in_upwash",
-        "agents_detail",
-    ] {
+    for field in SUMMARY_FIELDS {
         assert!(
             summary.get(field).is_some(),
             "summary.json lacks {field}: {summary}"
@@ -553,9 +555,9 @@ fn the_graph_flies_a_v_against_the_firmware_like_mock_with_full_state_setpoints(
 }
 
 /// `--processes per_host_with_bridge`: the wake node, the five controllers and the bridge in
-/// one process on one DDS participant (the recorder and the mock fleet on their own), with the
-/// same node names, the same topics in the bag and the same V. Two flights allowed: a V in
-/// either.
+/// one process on one DDS participant (the recorder and the mock fleet on their own), the
+/// poses read once for the process (its pose view), with the same node names, the same topics
+/// in the bag and the same V. Two flights allowed: a V in either.
 #[test]
 fn the_composed_graph_keeps_node_names_and_topics_and_flies_the_v() {
     let _flight = one_flight();
@@ -582,20 +584,61 @@ fn the_composed_graph_keeps_node_names_and_topics_and_flies_the_v() {
                     "{node} is its own ROS node in the composed process"
                 );
             }
+            assert!(
+                host.contains("ROS node started node=/_pose_view "),
+                "the process's pose view is a hidden node of its own"
+            );
             assert_eq!(
                 host.matches("ROS node started").count(),
-                7,
-                "seven nodes, no more (one participant, not one per node)"
+                8,
+                "seven nodes and the hidden pose view, no more (one participant, not one per node)"
             );
+            assert_eq!(
+                host.matches("pose view: this process subscribes to the poses once")
+                    .count(),
+                1,
+                "one pose view for the process"
+            );
+            // the same bag as per node: every topic of every drone, the model frame
             let bag = bag::BagReader::open(&out.join("bag")).unwrap();
             for d in DRONES {
-                for t in ["wake", "cmd_vel", "controller_status", "cmd_full_state"] {
+                for t in SUITE {
                     assert!(
-                        bag.topic_message_count(&format!("/{d}/{t}")).unwrap_or(0) > 500,
+                        bag.topic_message_count(&format!("/{d}/{t}")).unwrap_or(0) > 0,
                         "/{d}/{t} recorded"
                     );
                 }
+                for t in [
+                    "pose",
+                    "wake",
+                    "cmd_vel",
+                    "controller_status",
+                    "cmd_full_state",
+                ] {
+                    assert!(
+                        bag.topic_message_count(&format!("/{d}/{t}")).unwrap_or(0) > 500,
+                        "/{d}/{t} recorded at the fleet rate"
+                    );
+                }
             }
+            assert!(
+                bag.topic_message_count(fleet::MODEL_FRAME_TOPIC)
+                    .unwrap_or(0)
+                    > 500
+            );
+            // and the same summary
+            let summary: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
+                    .unwrap();
+            for field in SUMMARY_FIELDS {
+                assert!(summary.get(field).is_some(), "summary.json lacks {field}");
+            }
+            assert_eq!(summary["agents"], 5);
+            assert!(
+                summary["min_separation_m"].as_f64().unwrap() > 0.2,
+                "{summary}"
+            );
+            assert_eq!(summary["lab"]["inside_arena"], true, "{summary}");
         },
     );
 }

@@ -1,6 +1,9 @@
-"""wake_sim_node + anseroid_node against real rclpy.
+"""wake_sim_node + anseroid_node against real rclpy, as two processes and composed.
 
-Needs: `cargo build -p anseroid_node -p wake_sim_node` and the env from `. scripts/ros-env.sh`.
+Needs: `cargo build -p anseroid_node -p wake_sim_node -p anseroids` and the env from
+`. scripts/ros-env.sh`. Every test runs twice: the two nodes as their own processes, and both
+in one `anseroids node composed` process (one DDS participant, the poses read once for both
+through the process's pose view): the same topics, messages, discovery and NaN handling.
 rclpy plays the fleet: PoseStamped for cf1..cf5 of config/fleet_testbed5.yaml, flying +x at
 0.3 m/s from their initial positions; later cf6 (not in the fleet file: found by topic
 discovery) flies ahead-right of cf1 where its wake gives cf1 upwash; then NaN poses.
@@ -62,18 +65,38 @@ def domain_id() -> int:
     return int(raw) if raw else random.randint(100, 200)
 
 
-@pytest.fixture(scope="module")
-def nodes(domain_id):
-    for b in ("wake_sim_node", "anseroid_node"):
+# The nodes' log tags in a composed process (each node's lines carry its span's tag).
+TAGS = {"wake_sim_node": "tag=wake_sim", "anseroid_node": "tag=cf1/anseroid"}
+
+
+@pytest.fixture(scope="module", params=["per_node", "composed"])
+def nodes(request, domain_id):
+    composed = request.param == "composed"
+    need = ("anseroids",) if composed else ("wake_sim_node", "anseroid_node")
+    for b in need:
         if not _binary(b).exists():
-            pytest.fail(f"{_binary(b)} missing: run `cargo build -p anseroid_node -p wake_sim_node`")
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), RUST_LOG="info")
-    wake = Proc([str(_binary("wake_sim_node")), "--fleet", str(FLEET), "--duration", "180"], env)
-    ctrl = Proc(
-        [str(_binary("anseroid_node")), "--fleet", str(FLEET), "--id", "cf1", "--duration", "180"],
-        env,
-    )
-    procs = {"wake_sim_node": wake, "anseroid_node": ctrl}
+            pytest.fail(
+                f"{_binary(b)} missing: run `cargo build -p anseroid_node -p wake_sim_node -p anseroids`"
+            )
+    # the composed run on a domain of its own: the per-node run's nodes may still be leaving
+    domain = domain_id + (1 if composed else 0)
+    # plain text: the composed run's lines are told apart by their span's tag
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), RUST_LOG="info", NO_COLOR="1")
+    if composed:
+        host = Proc(
+            [str(_binary("anseroids")), "node", "composed", "--fleet", str(FLEET),
+             "--controllers", "cf1", "--wake", "--duration", "180"],
+            env,
+        )
+        procs = {"wake_sim_node": host, "anseroid_node": host}
+    else:
+        wake = Proc([str(_binary("wake_sim_node")), "--fleet", str(FLEET), "--duration", "180"], env)
+        ctrl = Proc(
+            [str(_binary("anseroid_node")), "--fleet", str(FLEET), "--id", "cf1", "--duration", "180"],
+            env,
+        )
+        procs = {"wake_sim_node": wake, "anseroid_node": ctrl}
+    procs = Nodes(procs, domain, composed)
     try:
         yield procs
     finally:
@@ -81,6 +104,20 @@ def nodes(domain_id):
             if pr.p.poll() is None:
                 pr.p.kill()
             pr.p.wait(timeout=10)
+
+
+class Nodes(dict):
+    """name -> Proc (composed: both names, one process), with the domain and the mode."""
+
+    def __init__(self, procs, domain, composed):
+        super().__init__(procs)
+        self.domain = domain
+        self.composed = composed
+
+    def lines(self, name):
+        """The log lines of node `name` (composed: the lines of its span)."""
+        err = self[name].err
+        return [l for l in err if TAGS[name] in l] if self.composed else err
 
 
 class Fleet:
@@ -151,8 +188,8 @@ class Fleet:
 
 
 @pytest.fixture(scope="module")
-def fleet(domain_id, nodes):
-    f = Fleet(domain_id)
+def fleet(nodes):
+    f = Fleet(nodes.domain)
     try:
         yield f
     finally:
@@ -248,8 +285,14 @@ def test_late_drone_is_discovered_and_gives_cf1_upwash(fleet, nodes):
         f"w={fleet.statuses[-1].w} (was {base_w})\n"
         f"wake log: {nodes['wake_sim_node'].tail()}"
     )
-    for name in ("wake_sim_node", "anseroid_node"):
-        assert any("discovered a new pose topic" in l and "cf6" in l for l in nodes[name].err), name
+    found = [l for l in nodes["anseroid_node"].err if "discovered a new pose topic" in l and "cf6" in l]
+    if nodes.composed:
+        # the process's pose view discovers cf6 once for both nodes
+        assert len(found) == 1, found
+        assert any("pose view: this process subscribes to the poses once" in l for l in nodes["anseroid_node"].err)
+    else:
+        for name in ("wake_sim_node", "anseroid_node"):
+            assert any("discovered a new pose topic" in l and "cf6" in l for l in nodes[name].err), name
     assert fleet.wakes[-1].w > base_w, "cf6's upwash raises W at cf1"
     assert fleet.statuses[-1].w > base_w
     _alive(nodes)
@@ -265,12 +308,14 @@ def test_nan_poses_crash_nothing_and_never_reach_the_output(fleet, nodes):
         assert math.isfinite(tw.linear.x) and math.isfinite(tw.angular.z), tw
     for w in fleet.wakes[-50:]:
         assert math.isfinite(w.w) and math.isfinite(w.dw_dt)
-    assert any("non-finite pose dropped" in line for line in nodes["anseroid_node"].err)
-    assert any("non-finite pose dropped" in line for line in nodes["wake_sim_node"].err)
+    assert any("non-finite pose dropped" in line for line in nodes.lines("anseroid_node"))
+    assert any("non-finite pose dropped" in line for line in nodes.lines("wake_sim_node"))
 
 
 def test_nodes_exit_cleanly_on_sigterm_within_a_second(fleet, nodes):
-    for name, pr in nodes.items():
+    # one process per node, or the one composed process once
+    unique = {id(pr): (name, pr) for name, pr in nodes.items()}
+    for name, pr in unique.values():
         t0 = time.monotonic()
         pr.p.send_signal(signal.SIGTERM)
         try:

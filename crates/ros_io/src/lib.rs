@@ -42,6 +42,7 @@ pub mod graph;
 pub mod node;
 pub mod parameters;
 pub mod pose_inputs;
+pub mod pose_view;
 pub mod pubsub;
 pub mod qos;
 pub mod ros_args;

@@ -365,6 +365,17 @@ impl RosNode {
         Err(RosError::Stalled { node: fq, attempts })
     }
 
+    /// Another node on this node's participant, created as a step of this node's start-up
+    /// (its steps count as this node's progress for the [`StallGuard`]): the hidden node of a
+    /// composed process's pose view.
+    pub(crate) fn sibling(&self, namespace: &str, name: &str) -> Result<RosNode, RosError> {
+        Self::start(
+            self.domain_id,
+            node_name(namespace, name)?,
+            Arc::clone(&self.progress),
+        )
+    }
+
     /// Counts one completed creation step (see [`RosNode::build`]).
     pub(crate) fn step(&self) {
         self.progress.fetch_add(1, Ordering::SeqCst);

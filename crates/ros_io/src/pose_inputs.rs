@@ -128,6 +128,18 @@ struct MocapInput {
     registered: bool,
 }
 
+/// Every drone's poses for one node: its own subscriptions ([`DdsPoses`]), or in a composed
+/// process the process's one pose view ([`crate::pose_view`]), which subscribes each pose
+/// topic once for all the process's nodes. Both deliver the same poses through the same calls.
+pub struct PoseInputs {
+    inner: Inner,
+}
+
+enum Inner {
+    Dds(Box<DdsPoses>),
+    View(crate::pose_view::Feed),
+}
+
 /// Subscriptions to every drone's pose (QoS `sensor_data(10)`): `/<id>/pose` per drone, or
 /// the one `/poses`.
 ///
@@ -138,7 +150,7 @@ struct MocapInput {
 ///
 /// Poses whose `header.frame_id` is not `fleet.pose_frame_id` are dropped, with an error
 /// logged the first time per drone and topic (then every [`FrameCheck::REPEAT_S`]).
-pub struct PoseInputs {
+pub(crate) struct DdsPoses {
     subs: BTreeMap<String, Subscription<PoseStamped>>,
     /// `Some` with `pose_source: mocap` (then `subs` stays empty).
     mocap: Option<MocapInput>,
@@ -173,9 +185,140 @@ pub struct PoseArrival {
 }
 
 impl PoseInputs {
+    /// The poses of each of `ids` from `pose.source` (`/<id>/pose`, or `/poses`); `discover`
+    /// enables the discovery of further drones. On `node`'s own subscriptions, or in a
+    /// composed process ([`crate::share_one_participant`]) from the process's pose view (made
+    /// by the first node that asks, as part of its start-up).
+    pub fn new<'a>(
+        node: &mut RosNode,
+        ids: impl IntoIterator<Item = &'a str>,
+        discover: bool,
+        pose: &PoseSourceSettings,
+    ) -> Result<Self, RosError> {
+        let ids: Vec<&str> = ids.into_iter().collect();
+        if crate::composed() {
+            if let Some(feed) =
+                crate::pose_view::Feed::join(node, ids.iter().copied(), discover, pose)?
+            {
+                return Ok(Self {
+                    inner: Inner::View(feed),
+                });
+            }
+        }
+        Ok(Self {
+            inner: Inner::Dds(Box::new(DdsPoses::new(node, ids, discover, pose)?)),
+        })
+    }
+
+    /// Whether the poses come from the process's pose view (a composed process).
+    pub fn from_view(&self) -> bool {
+        matches!(self.inner, Inner::View(_))
+    }
+
+    /// Makes the poses wake `waiter`: every drone's, or with `only` just that drone's (a
+    /// controller steps on its own pose; the neighbours' are read when it steps). Own
+    /// subscriptions have a key each (from [`POSE_WAIT_KEY`]; see [`PoseInputs::drain_keys`]),
+    /// the pose view wakes with [`POSE_WAIT_KEY`]. Drain everything once afterwards: poses
+    /// already received may signal nothing.
+    pub fn attach(&mut self, waiter: &Waiter, only: Option<&str>) -> Result<(), RosError> {
+        match &mut self.inner {
+            Inner::Dds(d) => d.attach(waiter, only),
+            Inner::View(f) => f.attach(waiter, only),
+        }
+    }
+
+    /// With [`PoseInputs::attach`]`(waiter, Some(id))`: whether `id`'s pose wakes the waiter
+    /// (a pose already waiting then wakes it at once). A controller turns it off while its
+    /// wake field streams in: it steps on the field computed from that pose, and a wake-up per
+    /// pose would only take CPU in the middle of the pose burst, when the wake node needs it.
+    pub fn set_wake_on_own(&mut self, on: bool) -> Result<(), RosError> {
+        match &mut self.inner {
+            Inner::Dds(d) => d.set_wake_on_own(on),
+            Inner::View(f) => {
+                f.set_wake_on_own(on);
+                Ok(())
+            }
+        }
+    }
+
+    /// Whether new pose topics are discovered.
+    pub fn discovers(&self) -> bool {
+        match &self.inner {
+            Inner::Dds(d) => d.discover,
+            Inner::View(f) => f.discovers(),
+        }
+    }
+
+    /// Number of drones whose poses are taken (grows as drones are discovered).
+    pub fn len(&self) -> usize {
+        match &self.inner {
+            Inner::Dds(d) => d.len(),
+            Inner::View(f) => f.ids().len(),
+        }
+    }
+
+    /// No drone at all.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Names whose poses are taken.
+    pub fn ids(&self) -> std::vec::IntoIter<String> {
+        match &self.inner {
+            Inner::Dds(d) => d.ids().map(str::to_string).collect::<Vec<_>>().into_iter(),
+            Inner::View(f) => f.ids().into_iter(),
+        }
+    }
+
+    /// Subscribes newly discovered pose topics (at most once a second); `node` is the one
+    /// the subscriptions were made on. From the pose view: nothing to do (the view discovers).
+    pub fn discover(&mut self, node: &mut RosNode) -> Result<(), RosError> {
+        match &mut self.inner {
+            Inner::Dds(d) => d.discover(node),
+            Inner::View(_) => Ok(()),
+        }
+    }
+
+    /// The newest valid model frame received since the last call (drain it before the poses
+    /// it converts). A bad message is logged and skipped.
+    pub fn drain_frame(&self) -> Option<FrameMotion> {
+        match &self.inner {
+            Inner::Dds(d) => d.drain_frame(),
+            Inner::View(f) => f.drain_frame(),
+        }
+    }
+
+    /// Drains every drone's poses, in arrival order per drone. A read error on one topic is
+    /// logged and that topic skipped for this call.
+    pub fn drain_timed(&mut self, now: f64) -> Vec<PoseArrival> {
+        self.drain_where(|_| true, now)
+    }
+
+    /// Like [`PoseInputs::drain_timed`], only the drones `pick` selects (by name); the
+    /// others' poses wait for a later call.
+    pub fn drain_where(&mut self, pick: impl Fn(&str) -> bool, now: f64) -> Vec<PoseArrival> {
+        match &mut self.inner {
+            Inner::Dds(d) => d.drain_where(pick, now),
+            Inner::View(f) => f.drain_where(pick),
+        }
+    }
+
+    /// Like [`PoseInputs::drain_timed`], only what the waiter keys in `keys` signalled.
+    pub fn drain_keys(&mut self, keys: &[usize], now: f64) -> Vec<PoseArrival> {
+        match &mut self.inner {
+            Inner::Dds(d) => d.drain_keys(keys, now),
+            Inner::View(f) => match keys.contains(&POSE_WAIT_KEY) {
+                true => f.drain_where(|_| true),
+                false => Vec::new(),
+            },
+        }
+    }
+}
+
+impl DdsPoses {
     /// Subscribes the poses of each of `ids` from `pose.source` (`/<id>/pose`, or `/poses`);
     /// `discover` enables the discovery of further drones.
-    pub fn new<'a>(
+    pub(crate) fn new<'a>(
         node: &mut RosNode,
         ids: impl IntoIterator<Item = &'a str>,
         discover: bool,
@@ -253,7 +396,7 @@ impl PoseInputs {
     /// neighbours' are read when it steps). Each drone has its own key (from
     /// [`POSE_WAIT_KEY`]; see [`PoseInputs::drain_keys`]). Drain everything once afterwards:
     /// poses already received signal nothing.
-    pub fn attach(&mut self, waiter: &Waiter, only: Option<&str>) -> Result<(), RosError> {
+    pub(crate) fn attach(&mut self, waiter: &Waiter, only: Option<&str>) -> Result<(), RosError> {
         let r = waiter.registrar();
         if let Some(m) = &mut self.mocap {
             // every array holds the own pose too: the one subscription wakes in either case
@@ -276,7 +419,7 @@ impl PoseInputs {
     /// controller turns it off while its wake field streams in: it steps on the field computed
     /// from that pose, and a wake-up per pose would only take CPU in the middle of the pose
     /// burst, when the wake node needs it.
-    pub fn set_wake_on_own(&mut self, on: bool) -> Result<(), RosError> {
+    pub(crate) fn set_wake_on_own(&mut self, on: bool) -> Result<(), RosError> {
         let (Some(r), Some(id)) = (&self.registrar, &self.wake_on) else {
             return Ok(());
         };
@@ -300,40 +443,40 @@ impl PoseInputs {
         Ok(())
     }
 
-    /// Whether new pose topics are discovered.
-    pub fn discovers(&self) -> bool {
-        self.discover
-    }
-
     /// Number of drones whose poses are taken (grows as drones are discovered).
-    pub fn len(&self) -> usize {
+    pub(crate) fn len(&self) -> usize {
         match &self.mocap {
             Some(m) => m.known.len(),
             None => self.subs.len(),
         }
     }
 
-    /// No drone at all.
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
-
     /// Names whose poses are taken.
-    pub fn ids(&self) -> Box<dyn Iterator<Item = &str> + '_> {
+    pub(crate) fn ids(&self) -> Box<dyn Iterator<Item = &str> + '_> {
         match &self.mocap {
             Some(m) => Box::new(m.known.iter().map(String::as_str)),
             None => Box::new(self.subs.keys().map(String::as_str)),
         }
     }
 
-    /// Poses of drone `id` dropped so far for a wrong `header.frame_id`.
-    pub fn wrong_frame(&self, id: &str) -> u64 {
-        self.frames.dropped(id)
+    /// Subscribes `ids` not taken yet, and turns discovery on with `discover` (the pose view,
+    /// for a node that asked for more).
+    pub(crate) fn request(
+        &mut self,
+        node: &mut RosNode,
+        ids: &BTreeSet<String>,
+        discover: bool,
+    ) -> Result<(), RosError> {
+        self.discover |= discover;
+        for id in ids {
+            self.add(node, id)?;
+        }
+        Ok(())
     }
 
     /// Subscribes newly discovered pose topics (at most once a second); `node` is the one
     /// the subscriptions were made on.
-    pub fn discover(&mut self, node: &mut RosNode) -> Result<(), RosError> {
+    pub(crate) fn discover(&mut self, node: &mut RosNode) -> Result<(), RosError> {
         // `/poses` names its drones itself (see `drain_mocap`)
         if self.mocap.is_some() || !self.discover || self.last_scan.elapsed() < DISCOVERY_PERIOD {
             return Ok(());
@@ -359,7 +502,7 @@ impl PoseInputs {
 
     /// The newest valid model frame received since the last call (drain it before the poses
     /// it converts). A bad message is logged and skipped.
-    pub fn drain_frame(&self) -> Option<FrameMotion> {
+    pub(crate) fn drain_frame(&self) -> Option<FrameMotion> {
         match self.frame.try_recv_all() {
             Ok(msgs) => msgs
                 .iter()
@@ -383,13 +526,17 @@ impl PoseInputs {
 
     /// Drains every subscription, in arrival order per drone. A read error on one topic is
     /// logged and that topic skipped for this call.
-    pub fn drain_timed(&mut self, now: f64) -> Vec<PoseArrival> {
+    pub(crate) fn drain_timed(&mut self, now: f64) -> Vec<PoseArrival> {
         self.drain_where(|_| true, now)
     }
 
     /// Like [`PoseInputs::drain_timed`], only the drones `pick` selects (by name); from
     /// `/poses` the others' entries are held for a later call.
-    pub fn drain_where(&mut self, pick: impl Fn(&str) -> bool, now: f64) -> Vec<PoseArrival> {
+    pub(crate) fn drain_where(
+        &mut self,
+        pick: impl Fn(&str) -> bool,
+        now: f64,
+    ) -> Vec<PoseArrival> {
         let mut out = Vec::new();
         if self.mocap.is_some() {
             self.drain_mocap(now);
@@ -408,7 +555,7 @@ impl PoseInputs {
 
     /// Like [`PoseInputs::drain_timed`], only the subscriptions whose waiter key is in `keys`
     /// (those a wake-up reported; the others have nothing new unless they are not attached).
-    pub fn drain_keys(&mut self, keys: &[usize], now: f64) -> Vec<PoseArrival> {
+    pub(crate) fn drain_keys(&mut self, keys: &[usize], now: f64) -> Vec<PoseArrival> {
         if self.mocap.is_some() {
             return match keys.contains(&POSE_WAIT_KEY) {
                 true => self.drain_timed(now),

@@ -60,6 +60,16 @@ impl Registrar {
     }
 }
 
+impl Registrar {
+    /// A handle that wakes the waiter from any thread, reported as `key` (in-memory inputs:
+    /// the pose view of a composed process). One per waiter (mio allows a single waker per
+    /// poll).
+    pub fn waker(&self, key: usize) -> Result<mio1::Waker, RosError> {
+        mio1::Waker::new(&self.registry, mio1::Token(key))
+            .map_err(|e| create_err("waiter wake-up")(e.to_string()))
+    }
+}
+
 impl Waiter {
     /// A waiter with no subscriptions (one epoll instance).
     pub fn new() -> Result<Self, RosError> {
