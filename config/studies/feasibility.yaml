@@ -1,5 +1,6 @@
 # Feasible parameters (issue 16; the paper's conclusion: "the parameter ranges that make
-# flocking feasible", Theorem 2). testbed5's five drones and controller (config/testbed5.yaml),
+# flocking feasible", Theorem 2). testbed5's five drones (config/testbed5.yaml) and its former
+# controller (pinned below, see why),
 # flown 15 s. The study (crates/paper/src/studies/feasibility.rs) maps two slices, each cell
 # over seeds 1-3: (b, kappa), with the line's spacing kept at 2.5 b, and (Gamma/Omega,
 # mu/sigma), Omega and sigma varied with Gamma and mu as here; in each cell it also checks
@@ -25,8 +26,11 @@ params:
   omega_max: 1.0
   accel_max: 3.0
 controller:
-  # The controller these studies were measured with before the one controller (issue 23):
-  # testbed5's former settings, none of seat seeking, heading hold or separation rows.
+  # Pinned (issue 23): this study reads the paper's own mechanism, Theorem 2's equilibrium
+  # (a seat where dE/dy = 0 behind the leader's wake) against whether the V emerges from
+  # the agents' own cost alone, so it keeps the constraint-driven controller without our
+  # additions: testbed5's former settings, none of seat seeking (which sends an agent to
+  # its seat by the V order it sees, equilibrium or not), heading hold or separation rows.
   epsilon: 0.2
   theta_g: 0.0
   rho: -10.0

@@ -1,6 +1,6 @@
 # Heterogeneity (issue 16; the paper's Sec. "On Heterogeneity": with the slowest agents in
 # front "the faster agents in the rear ... fly slower" and every agent gains). testbed5's five
-# drones and controller (config/testbed5.yaml), started in v5_approx's approximate V so that
+# drones (config/testbed5.yaml) with its former controller (pinned below, see why), started in v5_approx's approximate V so that
 # each seat's agent is chosen: p0 in front, p1/p2 the inner seats, p3/p4 the outer ones.
 # The study (crates/paper/src/studies/heterogeneity.rs) flies it as it stands (homogeneous)
 # and with a spread in C1, C2 (isolated v* from 0.9x to 1.1x) or L (0.8x to 1.2x), the
@@ -27,8 +27,11 @@ params:
   omega_max: 1.0
   accel_max: 3.0
 controller:
-  # The controller these studies were measured with before the one controller (issue 23):
-  # testbed5's former settings, none of seat seeking, heading hold or separation rows.
+  # Pinned (issue 23): this study tests the paper's own claim (Sec. "On Heterogeneity")
+  # about its constraint-driven controller, where each agent's speed and seat follow from
+  # its own cost; seat seeking assigns seats by the V order an agent sees instead, so the
+  # study keeps testbed5's former settings, none of seat seeking, heading hold or
+  # separation rows.
   epsilon: 0.2
   theta_g: 0.0
   rho: -10.0

@@ -49,16 +49,16 @@ fn losing_the_front_agent_costs_the_flock_more_than_losing_its_chain_end() {
         let s = e.joiner_saving_pct.expect("a join reports its saving");
         assert!(s > 5.0, "seed {}: the joiner takes a seat ({s} %)", e.seed);
     }
-    // Exact perception first; 20 mm of noise costs savings, 10 ms of delay does not.
+    // Exact perception first. Under the one controller 20 mm of noise keeps the V in every
+    // seed and costs a little of the savings (under a point); 10 ms of delay costs nothing.
     let p = &d.perception;
     let exact = &p[0];
     let noisy = p.iter().find(|r| r.noise_m == 0.02).expect("σ = 20 mm");
     let late = p.iter().find(|r| r.delay_s == 0.01).expect("τ = 10 ms");
     assert_eq!(exact.v_runs, 2);
-    assert!(
-        noisy.mean_saving_pct < exact.mean_saving_pct - 1.0,
-        "{noisy:?} vs {exact:?}"
-    );
+    assert_eq!(noisy.v_runs, 2, "{noisy:?}");
+    let cost = exact.mean_saving_pct - noisy.mean_saving_pct;
+    assert!((0.3..1.5).contains(&cost), "{noisy:?} vs {exact:?}");
     assert_eq!(late.v_runs, 2);
     assert!((late.mean_saving_pct - exact.mean_saving_pct).abs() < 0.5);
     let s = disturbances::section(&c, &d).expect("section");

@@ -283,7 +283,7 @@ pub fn section(ctx: &StudyContext, h: &Heterogeneity) -> Result<Section, PaperEr
         });
     }
     let body = format!(
-        "Five agents with testbed5's parameters and controller, started in v5_approx's approximate V (`config/studies/heterogeneity.yaml`), 25 s. A spread gives the five agents isolated v* of 0.9×–1.1× (through C₁ or C₂) or weights 1.2×–0.8× (L; v* in isolation unchanged, lower in upwash for the heavier); the slowest (heaviest) sits in front and the fastest (lightest) in an outer seat, or the reverse. Savings are each agent's drag saving against its own isolated flight at its own v*, over the last 5 s. The paper's claim is read seat by seat against the homogeneous flock (the front agent saves nothing in any flock: it has no upwash), and agent by agent against the reversed order.\n\n{table}"
+        "Five agents with testbed5's parameters and its former controller (pinned in the file: the paper's claim is about its constraint-driven controller, without our seat seeking, heading hold or separation rows), started in v5_approx's approximate V (`config/studies/heterogeneity.yaml`), 25 s. A spread gives the five agents isolated v* of 0.9×–1.1× (through C₁ or C₂) or weights 1.2×–0.8× (L; v* in isolation unchanged, lower in upwash for the heavier); the slowest (heaviest) sits in front and the fastest (lightest) in an outer seat, or the reverse. Savings are each agent's drag saving against its own isolated flight at its own v*, over the last 5 s. The paper's claim is read seat by seat against the homogeneous flock (the front agent saves nothing in any flock: it has no upwash), and agent by agent against the reversed order.\n\n{table}"
     );
     Ok(Section {
         id: "study.heterogeneity".into(),
