@@ -371,14 +371,16 @@ impl<'s> Simulator<'s> {
             }));
             // Every agent of the default flock shares one wake model: its seat geometry.
             let model = &self.scenario.agents[0].model;
-            let prev = std::mem::take(&mut snap.order);
-            snap.order = ss.order(
+            // Last step's order becomes `previous`; its buffers take this one's.
+            std::mem::swap(&mut snap.order, &mut snap.previous);
+            ss.order_into(
                 &Vector2::new(cs, sn),
                 &snap.poses,
                 model.params.wake.mu,
                 model.seat_y,
-                Some(&prev),
+                Some(&snap.previous),
                 &mut snap.scratch,
+                &mut snap.order,
             );
         }
         snap.use_grid = snap.active.len() > self.brute_force_max;
@@ -859,6 +861,8 @@ struct Snapshot {
     /// Under `seat_seeking`, the V order of the packed poses (indices are active indices until
     /// the grid sorts `packed`: it is built before).
     order: VOrder,
+    /// The last step's order (same buffers, swapped each step).
+    previous: VOrder,
     poses: Vec<SeenAgent>,
     scratch: Scratch,
 }

@@ -38,17 +38,46 @@ pub fn step_perceived(
         return Err(ControlError::SourcesNeeded);
     }
     let prep = prepare_seek(agent, ctrl, own, &seen.fields, &seen.seek, dt)?;
-    let mut rows = Vec::new();
-    if let Some(sep) = &ctrl.separation {
+    if ctrl.separation.is_some() {
         for nb in seen.neighbours {
             finite("neighbour x", nb.pos.x)?;
             finite("neighbour y", nb.pos.y)?;
             finite("neighbour vx", nb.vel.x)?;
             finite("neighbour vy", nb.vel.y)?;
         }
-        let v_bar = own.v.clamp(prep.lim.v_min, prep.lim.v_max);
-        sep.rows(own, v_bar, prep.tau, seen.neighbours, &mut rows);
     }
+    // The flock-cost row, then the separation rows, in a buffer each thread reuses: a step
+    // allocates nothing once warm.
+    ROWS.with_borrow_mut(|rows| {
+        rows.clear();
+        rows.push(Row {
+            a_v: prep.qp.a_v,
+            a_w: prep.qp.a_w,
+            c: prep.qp.c,
+        });
+        if let Some(sep) = &ctrl.separation {
+            let v_bar = own.v.clamp(prep.lim.v_min, prep.lim.v_max);
+            sep.rows(own, v_bar, prep.tau, seen.neighbours, rows);
+        }
+        Ok(step_with_rows(agent, ctrl, own, seen, &prep, rows))
+    })
+}
+
+std::thread_local! {
+    /// [`step_perceived`]'s rows (the flock-cost row first).
+    static ROWS: std::cell::RefCell<Vec<Row>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// The rest of [`step_perceived`] once its rows are built (`rows[0]` the flock-cost row, the
+/// separation rows after it).
+fn step_with_rows(
+    agent: &AgentModel,
+    ctrl: &ControllerParams,
+    own: &AgentState,
+    seen: &Sensed,
+    prep: &Prep,
+    rows: &[Row],
+) -> StepOutput {
     let (relaxed_target, capture) = match (&ctrl.seat_seeking, &seen.aim) {
         (Some(ss), Some(aim)) => (
             Some(seat_guidance(ss, ctrl, agent, own, aim)),
@@ -59,14 +88,7 @@ pub fn step_perceived(
     let hold = ctrl
         .heading_hold_s
         .map_or(0.0, |t| -wrap_angle(own.theta - ctrl.theta_g) / t);
-    Ok(solve_with_rows(
-        &prep,
-        ctrl.solver,
-        &rows,
-        relaxed_target,
-        capture,
-        hold,
-    ))
+    solve_with_rows(prep, ctrl.solver, rows, relaxed_target, capture, hold)
 }
 
 /// Is the agent in its predecessor's upwash basin: behind it, outside its downwash on the arm's
@@ -114,17 +136,19 @@ fn seat_guidance(
 /// Time constant of the turn toward the seat's heading in Problem 2 under seat seeking, s.
 const TURN_TIME_S: f64 = 1.0;
 
-/// Problem 1 with the separation rows: the flock-cost row with them (nominal); without it
-/// when they admit no command together (relaxed: Problem 2 keeping the separation); when
-/// the separation rows alone admit none, the box command that violates them least.
+/// Problem 1 with the separation rows: the flock-cost row (`all[0]`) with them (`all[1..]`,
+/// nominal); without it when they admit no command together (relaxed: Problem 2 keeping the
+/// separation); when the separation rows alone admit none, the box command that violates
+/// them least.
 fn solve_with_rows(
     prep: &Prep,
     solver: QpSolver,
-    sep: &[Row],
+    all: &[Row],
     relaxed_target: Option<(f64, f64)>,
     capture: bool,
     hold: f64,
 ) -> StepOutput {
+    let sep = all.get(1..).unwrap_or_default();
     let qp = &prep.qp;
     let bounds = Bounds {
         v_star: qp.v_star,
@@ -136,13 +160,6 @@ fn solve_with_rows(
         w_hi: qp.w_hi,
         w_star: hold,
     };
-    let mut all = Vec::with_capacity(sep.len() + 1);
-    all.push(Row {
-        a_v: qp.a_v,
-        a_w: qp.a_w,
-        c: qp.c,
-    });
-    all.extend_from_slice(sep);
     // Problem 2 of an agent that does not lead heads for its seat.
     let relaxed = match relaxed_target {
         Some((v, w)) => Bounds {
@@ -158,7 +175,7 @@ fn solve_with_rows(
     };
     // Outside the basin the agent heads for its seat (seeking); otherwise Problem 1, and when
     // no command meets its demand, Problem 2 (toward the seat under seat seeking).
-    let nominal = if capture { None } else { solve(&bounds, &all) };
+    let nominal = if capture { None } else { solve(&bounds, all) };
     let fallback = if capture {
         Mode::Seeking
     } else {

@@ -198,14 +198,21 @@ impl Bounds {
     /// every row widened to a_k·x ≤ c_k + s·|a_k| admit a command, then the optimum there
     /// (bisection; s is in the rows' own units of m/s-like distance, scaled by |a_k|).
     pub fn least_violation(&self, rows: &[Row]) -> (f64, f64) {
-        let widened = |s: f64| -> Vec<Row> {
-            rows.iter()
-                .map(|r| Row {
+        // `solve` reads the first MAX_ROWS rows only: widen those, on the stack.
+        let mut buf = [Row {
+            a_v: 0.0,
+            a_w: 0.0,
+            c: 0.0,
+        }; MAX_ROWS];
+        fn widen<'b>(buf: &'b mut [Row; MAX_ROWS], rows: &[Row], s: f64) -> &'b [Row] {
+            for (w, r) in buf.iter_mut().zip(rows) {
+                *w = Row {
                     c: r.c + s * r.a_v.hypot(r.a_w),
                     ..*r
-                })
-                .collect()
-        };
+                };
+            }
+            &buf[..rows.len().min(MAX_ROWS)]
+        }
         // Every row holds at some s: the box is bounded.
         let corner_gap = rows
             .iter()
@@ -225,13 +232,13 @@ impl Bounds {
         let (mut lo, mut hi) = (0.0, corner_gap + 1e-9);
         for _ in 0..60 {
             let mid = 0.5 * (lo + hi);
-            if self.solve(&widened(mid)).is_some() {
+            if self.solve(widen(&mut buf, rows, mid)).is_some() {
                 hi = mid;
             } else {
                 lo = mid;
             }
         }
-        self.solve(&widened(hi)).unwrap_or((
+        self.solve(widen(&mut buf, rows, hi)).unwrap_or((
             self.v_star.clamp(self.v_lo, self.v_hi),
             self.w_star.clamp(self.w_lo, self.w_hi),
         ))

@@ -28,6 +28,8 @@ use crate::ModelError;
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 
+mod arms;
+
 /// The seat-seeking settings (`controller.seat_seeking`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -180,12 +182,30 @@ impl SeatSeeking {
         previous: Option<&VOrder>,
         scratch: &mut Scratch,
     ) -> VOrder {
+        let mut out = VOrder::default();
+        self.order_into(goal, poses, mu, seat_y, previous, scratch, &mut out);
+        out
+    }
+
+    /// [`SeatSeeking::order`] into `out`, whose buffers are reused (a warm caller allocates
+    /// nothing): O(N log N) for flocks in line, abreast or in a V.
+    #[allow(clippy::too_many_arguments)]
+    pub fn order_into(
+        &self,
+        goal: &Vector2<f64>,
+        poses: &[SeenAgent],
+        mu: f64,
+        seat_y: f64,
+        previous: Option<&VOrder>,
+        scratch: &mut Scratch,
+        out: &mut VOrder,
+    ) {
         let n = poses.len();
-        let mut out = VOrder {
-            apex: None,
-            pred: vec![None; n],
-            side: vec![0; n],
-        };
+        out.apex = None;
+        out.pred.clear();
+        out.pred.resize(n, None);
+        out.side.clear();
+        out.side.resize(n, 0);
         // Agents heading far off θ_g are manoeuvring (leaving the front, turning in): they
         // lead no one and take no seat until they are back in line.
         let cos_max = self.manoeuvre_rad.cos();
@@ -193,9 +213,13 @@ impl SeatSeeking {
         scratch
             .placed
             .extend(poses.iter().map(|p| p.dir.dot(goal) < cos_max));
-        let in_line: Vec<usize> = (0..n).filter(|&i| !scratch.placed[i]).collect();
+        scratch.in_line.clear();
+        scratch
+            .in_line
+            .extend((0..n).filter(|&i| !scratch.placed[i]));
+        let in_line = &scratch.in_line;
         if in_line.is_empty() {
-            return out;
+            return;
         }
         let frame = |p: &Vector2<f64>| (p.dot(goal), goal.x * p.y - goal.y * p.x);
         scratch.local.clear();
@@ -223,39 +247,32 @@ impl SeatSeeking {
             }
         }
         out.apex = Some(apex);
-        let placed = &mut scratch.placed;
-        placed[apex] = true;
-        // The two arm ends (left, right) and their free seats.
-        let mut ends = [apex, apex];
-        let seat = |end: usize, side: f64| (local[end].0 - mu, local[end].1 + side * seat_y);
-        let prev_pred = previous.filter(|p| p.pred.len() == n);
-        for _ in 1..in_line.len() {
-            let mut best: Option<(f64, usize, usize)> = None;
-            for (arm, sign) in [(0usize, 1.0), (1, -1.0)] {
-                let (sx, sy) = seat(ends[arm], sign);
-                for i in (0..n).filter(|&i| !placed[i]) {
-                    let (dx, dy) = (local[i].0 - sx, local[i].1 - sy);
-                    // An agent ahead of the seat must fall back past the arm's end, which a
-                    // neighbour abreast can block: it counts like a lateral gap.
-                    let cost_x = if dx > 0.0 { self.lateral_cost } else { 1.0 };
-                    let mut d = ((cost_x * dx).powi(2) + (self.lateral_cost * dy).powi(2)).sqrt();
-                    if prev_pred.is_some_and(|p| {
-                        p.pred[i] == Some(ends[arm]) && p.side[i] == if arm == 0 { 1 } else { -1 }
-                    }) {
-                        d -= self.keep_m;
-                    }
-                    if best.is_none_or(|(bd, _, _)| d < bd) {
-                        best = Some((d, arm, i));
-                    }
-                }
-            }
-            let Some((_, arm, i)) = best else { break };
-            out.pred[i] = Some(ends[arm]);
+        scratch.placed[apex] = true;
+        let prev = previous
+            .filter(|p| p.pred.len() == n)
+            .map(|p| (&p.pred[..], &p.side[..]));
+        let arms = arms::Arms {
+            ss: self,
+            local,
+            mu,
+            seat_y,
+            prev,
+        };
+        let take = |i: usize, arm: usize, end: usize| {
+            out.pred[i] = Some(end);
             out.side[i] = if arm == 0 { 1 } else { -1 };
-            placed[i] = true;
-            ends[arm] = i;
+        };
+        // The tree needs finite coordinates; the definition copes with any.
+        let finite = mu.is_finite()
+            && seat_y.is_finite()
+            && in_line
+                .iter()
+                .all(|&i| local[i].0.is_finite() && local[i].1.is_finite());
+        if in_line.len() > arms::TREE_MIN && finite {
+            arms.grow_by_tree(apex, &mut scratch.placed, &mut scratch.tree, take);
+        } else {
+            arms.grow_by_definition(apex, in_line.len() - 1, &mut scratch.placed, take);
         }
-        out
     }
 }
 
@@ -274,6 +291,8 @@ pub struct Scratch {
     local: Vec<(f64, f64)>,
     lats: Vec<f64>,
     placed: Vec<bool>,
+    in_line: Vec<usize>,
+    tree: arms::SeatTree,
 }
 
 /// Where an agent that does not lead heads (Problem 2 under seat seeking).
