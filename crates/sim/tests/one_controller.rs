@@ -111,3 +111,56 @@ fn the_standard_families_cover_the_starts_the_issue_lists() {
     let rows = summarise_families(&fams, &[]);
     assert!(rows.is_empty(), "no runs, no rows");
 }
+
+/// The matrix's slice in `scripts/test.sh` (issue 23): lines of 3, 8 and 21 and a 3 x 3 grid,
+/// seeds 1 and 2, clean. Every run forms (one V or echelon up to 15 drones, 90 % seated
+/// beyond), nobody comes within 0.3 m, and every seated follower saves drag.
+#[test]
+fn a_slice_of_the_robustness_matrix_meets_its_targets() {
+    let base = config("testbed5.yaml").file;
+    let families: Vec<Family> = [
+        Start::Line {
+            n: 3,
+            spacing_m: 0.5,
+        },
+        Start::Line {
+            n: 8,
+            spacing_m: 0.5,
+        },
+        Start::Line {
+            n: 21,
+            spacing_m: 0.5,
+        },
+        Start::Grid {
+            rows: 3,
+            cols: 3,
+            spacing_m: 0.5,
+        },
+    ]
+    .into_iter()
+    .map(|s| Family::new(s, Variant::Clean))
+    .collect();
+    let runs: Vec<_> = run_matrix(&base, &families, &[1, 2], 2)
+        .into_iter()
+        .collect::<Result<_, _>>()
+        .expect("every run flies");
+    for r in &runs {
+        let n = r.agents;
+        assert!(r.formed, "{} seed {}: {:?}", r.family, r.seed, r.final_formation);
+        let t = r.formed_at_s.expect("formed");
+        assert!(
+            t <= sim::robustness::allowed_formation_s(n) + 5.0,
+            "{} seed {}: formed at {t} s",
+            r.family,
+            r.seed
+        );
+        assert!(r.min_separation_m >= 0.3, "{} seed {}", r.family, r.seed);
+        assert!(
+            r.seated_saving_min_pct.is_some_and(|s| s >= 8.0),
+            "{} seed {}: {:?}",
+            r.family,
+            r.seed,
+            r.seated_saving_min_pct
+        );
+    }
+}
