@@ -1,12 +1,10 @@
 # Thirty-one Crazyflies 0.5 m apart in a line abreast (15 m wide), flown by the ROS 2 node
-# graph with testbed5's controller settings (config/fleet_testbed5.yaml explains them): the
+# graph with the one controller (no `controller:` section; docs/model.md): the
 # scale benchmark's largest fleet (docs/benchmarks.md, "Composed": `bench_latency --fleet
 # config/fleet_31.yaml --processes per_host`). Three radios, as a lab splits a fleet this size.
 # The arena is a 12 m x 20 m hall: the line needs 15 m across, a 31-drone V ~7 m behind its
 # leader; the model frame moves with the flock (lab.frame).
-# No V emerges at this size (docs/benchmarks.md, "Nor does the V emerge at 31"): offline, a 31-agent line
-# fragments with testbed5's settings (0 of seeds 1-6) and with flock11's (0 of 6), and on
-# 2 cores the graph does not keep up at 31 drones in any process mode.
+# Offline the one controller forms one V from this line in about 10 s (docs/robustness.md).
 fleet:
   name: fleet31
   backend: mock
@@ -27,14 +25,6 @@ params:
   v_max: 2.0
   omega_max: 1.0
   accel_max: 3.0
-controller:
-  epsilon: 0.2
-  theta_g: 0.0
-  rho: -10.0
-  solver: clarabel
-  neighbour_speed: measured
-  horizon_s: 1.0
-  seat_target: 0.9
 lab:
   flight_height_m: 0.5
   takeoff_s: 2.0

@@ -8,12 +8,11 @@
 # Five Crazyflies 0.5 m apart, as in the paper's experiment, flown by the ROS 2 node graph.
 # Swap `backend: mock` for `crazyswarm2` (a running crazyswarm2 server) or `crazyflie`
 # (direct radio) to fly real drones; nothing else changes.
-# The controller flies testbed5's settings (config/testbed5.yaml; docs/emergence.md and
-# docs/arena.md): rho = -10, measured neighbour speeds, a 1 s turn horizon, a
-# speed-change bound of 3 m/s^2 (each controller slews from its own last command) and a seat
-# target of 0.9. The edges fall back first and a V behind the centre drone cf3 forms 4.5 s
-# after take-off (8 of 8 flights, docs/arena.md), inside a 4 m x 4 m net: the model frame moves
-# with the flock (lab.frame). The bridge keeps drones lab.separation_m apart.
+# No `controller:` section: the one controller, the same for every fleet (docs/model.md, "The
+# one controller"; each controller slews from its own last command within params.accel_max).
+# A V behind the centre drone cf3 forms a few seconds after take-off (docs/arena.md), inside a
+# 4 m x 4 m net: the model frame moves with the flock (lab.frame). The controllers keep the
+# drones 0.35 m apart; the bridge's guard (lab.separation_m) is the last line of defence.
 fleet:
   name: testbed5_firmware
   backend: mock
@@ -36,14 +35,6 @@ params:
   v_max: 2.0
   omega_max: 1.0
   accel_max: 3.0
-controller:
-  epsilon: 0.2
-  theta_g: 0.0
-  rho: -10.0
-  solver: clarabel
-  neighbour_speed: measured
-  horizon_s: 1.0
-  seat_target: 0.9
 lab:
   flight_height_m: 0.5
   takeoff_s: 2.0

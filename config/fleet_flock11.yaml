@@ -1,5 +1,5 @@
 # The paper's 11-agent Crazyswarm run (Sec. V-C, Fig. 5) through the ROS 2 node graph: 11
-# Crazyflies line abreast, the controller of config/flock11.yaml, in a 4 m x 4 m net with the
+# Crazyflies line abreast, the one controller (no `controller:` section), in a 4 m x 4 m net with the
 # model frame moving (lab.frame) and the model scaled 0.7 into the lab (lab.scale). The
 # initial x offsets are config/flock11.yaml's seed-2 jitter, scaled.
 #   cargo run --release -- launch config/fleet_flock11.yaml --duration 60
@@ -23,15 +23,7 @@ params:
   v_min: 0.01
   v_max: 2.0
   omega_max: 1.0
-  accel_max: 1.5
-controller:
-  epsilon: 0.2
-  theta_g: 0.0
-  rho: -4.0
-  solver: clarabel
-  neighbour_speed: measured
-  horizon_s: 0.5
-  seat_target: 0.85
+  accel_max: 3.0
 lab:
   # 11 drones 0.5 model m apart span 5 m: at 0.7 lab m per model m the line abreast is 3.5 m
   # wide and the V (2.2 model m either side of its leader) 3.1 m, inside a 4 m net.

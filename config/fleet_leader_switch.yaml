@@ -25,6 +25,10 @@ params:
   omega_max: 1.0
   accel_max: 3.0
 controller:
+  # Pinned to testbed5's former controller (before the one controller of issue 23) with the
+  # peel-off rule: with the one controller's defaults this file's 100 s flight ended in an
+  # echelon whose front was the same drone at 30 s and at 98 s (tests/launch_e2e.rs); leader
+  # switching under the one controller is measured offline first (config/studies/).
   epsilon: 0.2
   theta_g: 0.0
   rho: -10.0
@@ -32,6 +36,9 @@ controller:
   neighbour_speed: measured
   horizon_s: 1.0
   seat_target: 0.9
+  seat_seeking: null
+  heading_hold_s: null
+  separation: null
   leader_switch:
     after_s: 50.0
     yield_speed: 0.8

@@ -27,14 +27,6 @@ params:
   v_max: 2.0
   omega_max: 1.0
   accel_max: 3.0
-controller:
-  epsilon: 0.2
-  theta_g: 0.0
-  rho: -10.0
-  solver: clarabel
-  neighbour_speed: measured
-  horizon_s: 1.0
-  seat_target: 0.9
 lab:
   flight_height_m: 0.5
   takeoff_s: 2.0

@@ -22,11 +22,18 @@ params:
   v_max: 2.0
   omega_max: 1.0
 controller:
+  # The paper's own controller, as config/v5_approx.yaml flies it (the claim is the paper's):
+  # rho = 0, one step, every wake in E, none of the one controller's additions.
   epsilon: 0.2
   theta_g: 0.0
   rho: 0.0
   solver: clarabel
   neighbour_speed: isolated_optimum
+  horizon_s: null
+  seat_target: null
+  seat_seeking: null
+  heading_hold_s: null
+  separation: null
 lab:
   flight_height_m: 0.5
   takeoff_s: 2.0

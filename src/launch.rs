@@ -788,6 +788,11 @@ pub fn summarise(
         m.insert("verdict".into(), verdict.into());
         m.insert("final_shape".into(), final_shape.clone());
         m.insert("faults".into(), faults.clone());
+        // How often the bridge's last line of defence held a drone, per drone (none: empty).
+        m.insert(
+            "separation_guard_reports".into(),
+            serde_json::to_value(&separation_guard)?,
+        );
     }
     let file = out.join("summary.json");
     std::fs::write(&file, serde_json::to_string_pretty(&summary)? + "\n")

@@ -37,8 +37,6 @@ const SUMMARY_FIELDS: [&str; 12] = [
 ];
 /// Formation flight time, s (the V forms in ~5 s and must hold to the end).
 const FORMATION_S: f64 = 30.0;
-/// Flights allowed for the V: one, and two more if the first ends otherwise.
-const V_FLIGHTS: usize = 3;
 
 /// One flight at a time: two 9-process graphs on a 2-core machine starve each other's
 /// 100 Hz loops and discovery.
@@ -257,42 +255,19 @@ fn launch_testbed5_records_every_topic_writes_the_summary_and_flies_a_v() {
         "no headline printed:\n{stdout}"
     );
 
-    // The paper's result through the graph: a V or echelon from the line. The graph is not
-    // deterministic (DDS timing decides, e.g., which of two nearly level drones leads), so a
-    // flight that ends otherwise is flown again; docs/arena.md gives the measured rate.
-    let mut shapes = vec![summary["final_shape"].as_str().unwrap_or("?").to_string()];
-    let formed = |s: &[String]| s.iter().any(|s| s == "V" || s == "echelon");
-    while !formed(&shapes) && shapes.len() < V_FLIGHTS {
-        let again = tmp.path().join(format!("again{}", shapes.len()));
-        let child = launch_child(
-            &repo().join("config/fleet_testbed5.yaml"),
-            &[
-                "--duration",
-                &duration,
-                "--no-plots",
-                "--domain-id",
-                &domain,
-            ],
-            &again,
-            &[],
-        );
-        let (status, _, _) = wait_bounded(child, Duration::from_secs(150));
-        assert!(
-            status.success(),
-            "flight {} exited {status}",
-            shapes.len() + 1
-        );
-        let s: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(again.join("summary.json")).unwrap())
-                .unwrap();
-        assert!(s["min_separation_m"].as_f64().unwrap() > 0.2, "{s}");
-        shapes.push(s["final_shape"].as_str().unwrap_or("?").to_string());
-    }
-    eprintln!("final shapes: {shapes:?}");
+    // The paper's result through the graph, in one flight: a V (or echelon) from the line
+    // within 5 s, the controllers' separation rows keeping every pair 0.3 m apart so that the
+    // bridge's guard never acts (docs/robustness.md, "Through the graph").
+    let shape = summary["final_shape"].as_str().unwrap_or("?");
     assert!(
-        formed(&shapes),
-        "no V or echelon in {V_FLIGHTS} flights: {shapes:?}"
+        shape == "V" || shape == "echelon",
+        "no V or echelon: {summary}"
     );
+    let formed_s = summary["emergence_time_s"]
+        .as_f64()
+        .unwrap_or(f64::INFINITY);
+    assert!(formed_s <= 5.0, "the V formed at {formed_s} s: {summary}");
+    assert_guard_idle(&summary);
 
     // Independent reader: every topic present, counts = metadata, every message decodes.
     if std::env::var_os("ANSEROIDS_SKIP_ROSBAGS").is_some() {
@@ -474,25 +449,39 @@ fn fly_ok_with(fleet: &str, duration_s: u32, domain: u16, out: &Path, extra: &[&
     );
 }
 
-/// Flies `fleet` (20 s, `extra` launch arguments) up to twice, on `domain` and `domain + 1`,
-/// running `check` on each flight's output folder; returns at the first flight whose summary
-/// says V, fails after two without one.
-fn v_in_two_flights(fleet: &str, domain: u16, extra: &[&str], check: impl Fn(&Path)) {
-    let mut seen = Vec::new();
-    for attempt in 0..2 {
-        let tmp = tempfile::tempdir().unwrap();
-        let out = tmp.path().join("run");
-        fly_ok_with(fleet, 20, domain + attempt, &out, extra);
-        check(&out);
-        let summary: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
-                .unwrap();
-        if summary["final_shape"] == "V" {
-            return;
-        }
-        seen.push(summary["final_shape"].clone());
-    }
-    panic!("{fleet} {extra:?}: no V in two flights: {seen:?}");
+/// Flies `fleet` once (20 s, `extra` launch arguments) on `domain`, runs `check` on the
+/// flight's output folder and requires a V, every pair 0.3 m apart and the guard idle.
+fn v_in_one_flight(fleet: &str, domain: u16, extra: &[&str], check: impl Fn(&Path)) {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("run");
+    fly_ok_with(fleet, 20, domain, &out, extra);
+    check(&out);
+    let summary = read_summary(&out);
+    assert_eq!(
+        summary["final_shape"], "V",
+        "{fleet} {extra:?}: {summary:#}"
+    );
+    assert_guard_idle(&summary);
+}
+
+/// The flight's summary.json.
+fn read_summary(out: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
+}
+
+/// The controllers keep every pair at least 0.3 m apart by themselves (their separation rows,
+/// 0.35 m): the bridge's separation guard, the last line of defence, never had to act.
+fn assert_guard_idle(summary: &serde_json::Value) {
+    let closest = summary["min_separation_m"].as_f64().unwrap();
+    assert!(
+        closest >= 0.3,
+        "two drones came {closest} m close: {summary}"
+    );
+    let guard = &summary["separation_guard_reports"];
+    assert!(
+        guard.as_object().is_some_and(|g| g.is_empty()),
+        "the bridge's separation guard acted: {guard}"
+    );
 }
 
 /// The paper's convergence claim through the whole graph: five mock drones started in a rough
@@ -534,11 +523,11 @@ fn the_graph_flies_an_approximate_v_into_wake_seats() {
 /// The firmware-like mock (config/fleet_firmware.yaml: each drone tracks what its lab-file
 /// controller tracks, second-order response with overshoot, services only once its link is
 /// up, the server's parameters read before take-off) flown with full-state setpoints forms the
-/// same V. Two flights allowed: a V in either.
+/// same V.
 #[test]
 fn the_graph_flies_a_v_against_the_firmware_like_mock_with_full_state_setpoints() {
     let _flight = one_flight();
-    v_in_two_flights("config/fleet_firmware.yaml", domain_id() + 4, &[], |out| {
+    v_in_one_flight("config/fleet_firmware.yaml", domain_id() + 4, &[], |out| {
         let bridge = std::fs::read_to_string(out.join("logs/fleet_bridge.log")).unwrap();
         assert!(
             bridge.contains("stabilizer.controller PID (1) (crazyswarm2 parameter)"),
@@ -557,12 +546,12 @@ fn the_graph_flies_a_v_against_the_firmware_like_mock_with_full_state_setpoints(
 /// `--processes per_host_with_bridge`: the wake node, the five controllers and the bridge in
 /// one process on one DDS participant (the recorder and the mock fleet on their own), the
 /// poses read once for the process (its pose view), with the same node names, the same topics
-/// in the bag and the same V. Two flights allowed: a V in either.
+/// in the bag and the same V.
 #[test]
 fn the_composed_graph_keeps_node_names_and_topics_and_flies_the_v() {
     let _flight = one_flight();
     let extra = ["--processes", "per_host_with_bridge"];
-    v_in_two_flights(
+    v_in_one_flight(
         "config/fleet_testbed5.yaml",
         domain_id() + 6,
         &extra,
@@ -644,63 +633,79 @@ fn the_composed_graph_keeps_node_names_and_topics_and_flies_the_v() {
 }
 
 /// The peel-off leader switch through the node graph (config/fleet_leader_switch.yaml: the
-/// controllers apply `controller.leader_switch`, 50 s at the front): in a 100 s flight the
+/// controllers apply `controller.leader_switch`, 50 s at the front): in one 100 s flight the
 /// front drone of the V leaves it, another takes the front, and the flock ends as a V with
-/// the drones apart. Two flights allowed.
+/// the drones apart.
 #[test]
 fn the_graph_hands_over_the_front_with_the_peel_off_rule_and_ends_in_a_v() {
     let _flight = one_flight();
-    let mut seen = Vec::new();
-    for attempt in 0..2 {
-        let tmp = tempfile::tempdir().unwrap();
-        let out = tmp.path().join("run");
-        fly_ok_with(
-            "config/fleet_leader_switch.yaml",
-            100,
-            domain_id() + 7 + attempt,
-            &out,
-            &[],
-        );
-        let logs: String = DRONES
-            .iter()
-            .map(|d| std::fs::read_to_string(out.join(format!("logs/{d}/anseroid.log"))).unwrap())
-            .collect();
-        let left = logs.matches("leader switch: leaving the front").count();
-        // The front drone (largest x of the model plane) at each whole second.
-        let csv = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
-        let mut front: std::collections::BTreeMap<i64, (f64, String)> = Default::default();
-        for line in csv.lines().skip(1) {
-            let f: Vec<&str> = line.split(',').collect();
-            let (t, x): (f64, f64) = (f[0].parse().unwrap(), f[2].parse().unwrap());
-            if (t - t.round()).abs() < 0.006 {
-                let e = front
-                    .entry(t.round() as i64)
-                    .or_insert((f64::MIN, String::new()));
-                if x > e.0 {
-                    *e = (x, f[1].to_string());
-                }
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("run");
+    fly_ok_with(
+        "config/fleet_leader_switch.yaml",
+        100,
+        domain_id() + 7,
+        &out,
+        &[],
+    );
+    let logs: String = DRONES
+        .iter()
+        .map(|d| std::fs::read_to_string(out.join(format!("logs/{d}/anseroid.log"))).unwrap())
+        .collect();
+    let left = logs.matches("leader switch: leaving the front").count();
+    // The front drone (largest x of the model plane) at each whole second.
+    let csv = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+    let mut front: std::collections::BTreeMap<i64, (f64, String)> = Default::default();
+    for line in csv.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        let (t, x): (f64, f64) = (f[0].parse().unwrap(), f[2].parse().unwrap());
+        if (t - t.round()).abs() < 0.006 {
+            let e = front
+                .entry(t.round() as i64)
+                .or_insert((f64::MIN, String::new()));
+            if x > e.0 {
+                *e = (x, f[1].to_string());
             }
         }
-        let at = |s: i64| front.get(&s).map(|(_, id)| id.clone()).unwrap_or_default();
-        let summary: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
-                .unwrap();
-        let ok = left >= 1
-            && at(30) != at(98)
-            && summary["final_shape"] == "V"
-            && summary["min_separation_m"].as_f64().unwrap() > 0.3
-            && summary["verdict"] == "ok";
-        if ok {
-            return;
-        }
-        seen.push(format!(
-            "yields {left}, front {} at 30 s and {} at 98 s, {} {} min sep {}",
-            at(30),
-            at(98),
-            summary["final_shape"],
-            summary["verdict"],
-            summary["min_separation_m"]
-        ));
     }
-    panic!("no hand-over ending in a V in two flights: {seen:?}");
+    let at = |s: i64| front.get(&s).map(|(_, id)| id.clone()).unwrap_or_default();
+    let summary = read_summary(&out);
+    assert!(left >= 1, "nobody left the front: {summary}");
+    assert_ne!(at(30), at(98), "the front never changed: {summary}");
+    assert_eq!(summary["final_shape"], "V", "{summary:#}");
+    assert_eq!(summary["verdict"], "ok", "{summary:#}");
+    // this file flies the former controller (no separation rows): the drones apart, guard or not
+    let closest = summary["min_separation_m"].as_f64().unwrap();
+    assert!(
+        closest > 0.3,
+        "two drones came {closest} m close: {summary}"
+    );
+}
+
+/// Eight drones from a 2 x 4 take-off grid on the floor (config/fleet_grid8.yaml), a size and
+/// a start no setting was tuned for, fly the one controller through the graph: one flight
+/// ends in a V or echelon with every drone but the front one seated in a leader's upwash and
+/// saving energy, and the drones apart without the bridge's guard.
+#[test]
+fn eight_drones_from_a_floor_grid_fly_one_v_with_every_follower_seated() {
+    let _flight = one_flight();
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("run");
+    fly_ok("config/fleet_grid8.yaml", 40, domain_id() + 9, &out);
+    let summary = read_summary(&out);
+    let shape = summary["final_shape"].as_str().unwrap_or("?");
+    assert!(shape == "V" || shape == "echelon", "{summary:#}");
+    assert_eq!(summary["followers_in_upwash"], 7, "{summary:#}");
+    let agents = summary["agents_detail"].as_array().unwrap();
+    let followers: Vec<_> = agents.iter().filter(|a| !a["leader"].is_null()).collect();
+    assert_eq!(followers.len(), 7, "one front drone: {summary:#}");
+    for a in followers {
+        let saving = a["energy_saving_pct"].as_f64().unwrap();
+        assert!(
+            (5.0..=25.0).contains(&saving),
+            "{}: saving {saving} %",
+            a["id"]
+        );
+    }
+    assert_guard_idle(&summary);
 }

@@ -11,10 +11,14 @@ use model::{step, Source, Vector2};
 use wake_sim_node::logic::WakeLogic;
 
 /// The testbed's fleet with the paper's controller (ρ = 0, neighbours at v*₀, no speed-change
-/// bound or seat target), so the model's answer needs no speed estimate.
+/// bound, seat target, seat seeking, heading hold or separation rows), so the model's answer
+/// needs no speed estimate.
 fn paper_fleet() -> FleetFile {
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/fleet_testbed5.yaml");
     let mut f = FleetFile::load(&p).expect("testbed fleet file loads");
+    f.controller_config.seat_seeking = None;
+    f.controller_config.heading_hold_s = None;
+    f.controller_config.separation = None;
     f.controller_config.neighbour_speed = NeighbourSpeed::IsolatedOptimum;
     f.controller_config.rho = 0.0;
     f.controller_config.seat_target = None;

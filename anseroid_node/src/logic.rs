@@ -8,8 +8,9 @@ use fleet::FleetFile;
 use fleet::{Pose, PoseError};
 use model::config::NeighbourSpeed;
 use model::{
-    fields_at, leader_of, step_with_sources, AgentModel, AgentState, ConstraintForm, ControlError,
-    ControllerParams, Fields, StepOutput, SwitchState,
+    fields_at, leader_of, order_seen, perceive, step_perceived, step_with_sources, AgentModel,
+    AgentState, ConstraintForm, ControlError, ControllerParams, Fields, Scratch, StepOutput,
+    SwitchState, VOrder,
 };
 use node_kit::fleet_view::{FleetView, PoseVerdict};
 use node_kit::pacing::{RateCap, RATE_HEADROOM};
@@ -95,6 +96,10 @@ pub struct AnseroidLogic {
     /// The leader-switch clock (`controller.leader_switch`) and when it last ran (s).
     switch: SwitchState,
     switch_at: Option<f64>,
+    /// Under seat seeking: the V order of the last step and the neighbours it was over (its
+    /// seats are kept unless another drone is clearly nearer), and its buffers.
+    order: Option<(Vec<String>, VOrder)>,
+    scratch: Scratch,
 }
 
 impl AnseroidLogic {
@@ -125,6 +130,8 @@ impl AnseroidLogic {
             last_cmd: None,
             switch: SwitchState::default(),
             switch_at: None,
+            order: None,
+            scratch: Scratch::default(),
         }
     }
 
@@ -298,7 +305,47 @@ impl AnseroidLogic {
             self.last_source = Some(source);
         }
         let t0 = Instant::now();
-        let result = step_with_sources(&self.model, &self.ctrl, &own, &fields, &sources, self.dt);
+        // The one controller (seat seeking, separation rows) steps from what the drone sees;
+        // a file that turns both off flies the paper's step on the fields.
+        let one = self.ctrl.seat_seeking.is_some() || self.ctrl.separation.is_some();
+        let (result, pred) = if one && !next_state {
+            let previous = self
+                .order
+                .as_ref()
+                .filter(|(prev_ids, _)| *prev_ids == ids)
+                .map(|(_, o)| o);
+            let order = self.ctrl.seat_seeking.map(|ss| {
+                order_seen(
+                    &ss,
+                    &self.ctrl,
+                    &self.model,
+                    &own,
+                    &sources,
+                    previous,
+                    &mut self.scratch,
+                )
+            });
+            let mut seen = perceive(&self.model, &self.ctrl, &own, &sources, order.as_ref());
+            // The drag law reads the wake node's field when it is fresh (the synthetic sensor);
+            // otherwise the fields perceive computed from the same poses.
+            if source == FieldSource::WakeTopic {
+                seen.fields = fields;
+            }
+            let pred = order
+                .as_ref()
+                .and_then(|o| o.pred.first().copied().flatten())
+                .and_then(|p| ids.get(p - 1).cloned());
+            self.order = order.map(|o| (ids.clone(), o));
+            (
+                step_perceived(&self.model, &self.ctrl, &own, &seen.sensed(), self.dt),
+                pred,
+            )
+        } else {
+            (
+                step_with_sources(&self.model, &self.ctrl, &own, &fields, &sources, self.dt),
+                None,
+            )
+        };
         let solve_time_us = t0.elapsed().as_secs_f64() * 1e6;
         let result = result.map(|step| self.leader_switch(step, &own, &sources, now));
         if let Ok(step) = &result {
@@ -307,9 +354,12 @@ impl AnseroidLogic {
         match result {
             Ok(step) => TickOutput::Command(Box::new(ControlOutput {
                 step,
-                leader: leader_of(&own.pos, self.model.b(), &sources)
-                    .and_then(|(i, _)| ids.get(i))
-                    .cloned(),
+                // Under seat seeking the leader is the predecessor whose seat it takes.
+                leader: pred.or_else(|| {
+                    leader_of(&own.pos, self.model.b(), &sources)
+                        .and_then(|(i, _)| ids.get(i))
+                        .cloned()
+                }),
                 neighbours: ids.len() as u32,
                 field_source: source,
                 solve_time_us,

@@ -3,12 +3,20 @@ use fleet::Pose;
 use model::{step, Source, Vector2};
 use std::path::Path;
 
-/// The testbed's fleet with the paper's controller (ρ = 0, neighbours at v*₀, no speed-change
-/// bound or seat target): these tests compare the node's path with the model's, which needs
-/// the neighbours' speeds fixed. fleet_testbed5.yaml's own settings fly in tests/launch_e2e.rs.
-fn fleet() -> FleetFile {
+fn testbed5() -> FleetFile {
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../config/fleet_testbed5.yaml");
-    let mut f = FleetFile::load(&p).expect("testbed fleet file loads");
+    FleetFile::load(&p).expect("testbed fleet file loads")
+}
+
+/// The testbed's fleet with the paper's controller (ρ = 0, neighbours at v*₀, no speed-change
+/// bound, seat target, seat seeking, heading hold or separation rows): these tests compare the
+/// node's path with the model's, which needs the neighbours' speeds fixed.
+/// fleet_testbed5.yaml's own settings (the one controller) fly in tests/launch_e2e.rs.
+fn fleet() -> FleetFile {
+    let mut f = testbed5();
+    f.controller_config.seat_seeking = None;
+    f.controller_config.heading_hold_s = None;
+    f.controller_config.separation = None;
     f.controller_config.neighbour_speed = NeighbourSpeed::IsolatedOptimum;
     f.controller_config.rho = 0.0;
     f.controller_config.seat_target = None;
@@ -153,6 +161,49 @@ fn leader_is_the_neighbour_whose_upwash_helps_most() {
     let c = command(&out);
     assert!(c.step.w < 0.0);
     assert_eq!(c.leader, None);
+}
+
+/// The one controller (the shipped file's defaults) steps from what the drone sees: the node's
+/// command is the model's `step_perceived` on `perceive` over `order_seen` of the same poses,
+/// bit for bit, and its leader is the predecessor whose seat it takes, not the strongest wake.
+#[test]
+fn the_one_controller_steps_on_the_v_order_it_sees_and_names_its_predecessor() {
+    let f = testbed5();
+    let ss = f
+        .controller
+        .seat_seeking
+        .expect("the shipped file flies seat seeking");
+    assert!(f.controller.separation.is_some());
+    let (b, mu) = (f.model.b(), f.model.wake.params.mu);
+    // cf2 leads; cf1 sits in its upwash; cf3 flies abreast of cf2 at 4 b.
+    let drones = [
+        ("cf1", -mu, -2.0 * b, 0.0),
+        ("cf2", 0.0, 0.0, 0.0),
+        ("cf3", 0.0, 4.0 * b, 0.0),
+    ];
+    let mut a = AnseroidLogic::from_fleet(&f, "cf1");
+    let now = fly(&mut a, &drones, 0.4, 30);
+    let own = a.own_state(now).expect("own state");
+    let (ids, sources) = a.view().sources_except("cf1", now, &f.model, a.rule);
+    let order = order_seen(
+        &ss,
+        &f.controller,
+        &f.model,
+        &own,
+        &sources,
+        None,
+        &mut Scratch::default(),
+    );
+    let seen = perceive(&f.model, &f.controller, &own, &sources, Some(&order));
+    let pred = order.pred[0].and_then(|p| ids.get(p - 1)).cloned();
+    assert_eq!(pred.as_deref(), Some("cf2"), "{order:?}");
+    let out = a.tick(now);
+    let c = command(&out);
+    // no wake topic in this test: the drag reads the local fields, as perceive computed them
+    assert_eq!(c.field_source, FieldSource::Local);
+    let want = step_perceived(&f.model, &f.controller, &own, &seen.sensed(), f.dt()).expect("step");
+    assert_eq!(c.step, want);
+    assert_eq!(c.leader.as_deref(), Some("cf2"));
 }
 
 #[test]

@@ -11,6 +11,7 @@ mod lemmas;
 mod pair;
 pub mod render;
 pub mod report;
+mod robustness;
 mod runs;
 pub mod studies;
 
@@ -129,10 +130,12 @@ pub fn sections(ctx: &StudyContext) -> Result<Vec<Section>, PaperError> {
     Ok(out)
 }
 
-/// The whole reproduction: [`sections`], then [`studies::run_all`], timed.
+/// The whole reproduction: [`sections`], the one controller's robustness matrix, then
+/// [`studies::run_all`], timed.
 pub fn reproduce(ctx: &StudyContext) -> Result<Report, PaperError> {
     let t0 = Instant::now();
     let mut all = sections(ctx)?;
+    all.push(robustness::section(ctx)?);
     all.extend(studies::run_all(ctx)?);
     Ok(Report {
         sections: all,

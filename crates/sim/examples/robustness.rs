@@ -87,7 +87,13 @@ fn main() -> Result<(), Box<dyn Error>> {
             );
         }
     }
-    print!("{}", to_markdown(&summarise_families(&families, &runs)));
+    let rows = summarise_families(&families, &runs);
+    print!("{}", to_markdown(&rows));
+    println!();
+    print!(
+        "{}",
+        sim::robustness::targets_markdown(&sim::robustness::targets(&rows))
+    );
     eprintln!("{} runs in {:.1} s", runs.len(), t0.elapsed().as_secs_f64());
     Ok(())
 }

@@ -308,7 +308,7 @@ pub fn standard_families() -> Vec<Family> {
             starts.push(Start::Line { n, spacing_m });
         }
     }
-    for (rows, cols) in [(2, 3), (3, 3), (2, 5), (4, 4), (5, 5)] {
+    for (rows, cols) in [(2, 3), (2, 4), (3, 3), (2, 5), (4, 4), (5, 5)] {
         starts.push(Start::Grid {
             rows,
             cols,
@@ -473,6 +473,7 @@ pub fn run_matrix(
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct FamilyRow {
     pub family: String,
+    pub variant: Variant,
     pub agents: usize,
     pub runs: usize,
     /// Runs that ended formed ([`Family::formed`]).
@@ -522,6 +523,7 @@ pub fn summarise_families(families: &[Family], runs: &[RunFigures]) -> Vec<Famil
             let times: Vec<f64> = rs.iter().filter_map(|r| r.formed_at_s).collect();
             Some(FamilyRow {
                 family: f.name.clone(),
+                variant: f.variant,
                 agents: f.start.count(),
                 runs: rs.len(),
                 formed: rs.iter().filter(|r| r.formed).count(),
@@ -654,8 +656,10 @@ pub fn targets(rows: &[FamilyRow]) -> Vec<TargetCheck> {
         ),
         check(
             "time to formation",
-            "≤ 5 s at N ≤ 5, ≤ 15 s at N ≤ 11, 15·N/11 s beyond (every run)",
+            "≤ 5 s at N ≤ 5, ≤ 15 s at N ≤ 11, 15·N/11 s beyond (every run from a start; \
+             leave+join runs re-form after the join and are not timed)",
             rows.iter()
+                .filter(|r| r.variant != Variant::LeaveJoin)
                 .filter(|r| {
                     r.formed_at_max_s
                         .is_none_or(|t| t > allowed_formation_s(r.agents))

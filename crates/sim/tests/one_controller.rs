@@ -146,7 +146,11 @@ fn a_slice_of_the_robustness_matrix_meets_its_targets() {
         .expect("every run flies");
     for r in &runs {
         let n = r.agents;
-        assert!(r.formed, "{} seed {}: {:?}", r.family, r.seed, r.final_formation);
+        assert!(
+            r.formed,
+            "{} seed {}: {:?}",
+            r.family, r.seed, r.final_formation
+        );
         let t = r.formed_at_s.expect("formed");
         assert!(
             t <= sim::robustness::allowed_formation_s(n) + 5.0,
