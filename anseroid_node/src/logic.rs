@@ -275,8 +275,6 @@ impl AnseroidLogic {
         let (ids, sources) = self
             .view
             .sources_except(&self.id, now, &self.model, self.rule);
-        // Always evaluated: names the leader, and is the fallback when the wake topic is silent.
-        let local = fields_at(&own.pos, self.model.b(), &sources);
         let fresh_wake = self
             .wake
             .filter(|(t, _)| now - *t <= self.wake_timeout_s)
@@ -284,9 +282,10 @@ impl AnseroidLogic {
         // The next-state constraint differences E(p⁺, t + τ) and E(p, t): both must come
         // from the same sources, so it always takes the local fields.
         let next_state = self.ctrl.constraint == ConstraintForm::NextState;
-        let (fields, source) = match fresh_wake.filter(|_| !next_state) {
-            Some(f) => (f, FieldSource::WakeTopic),
-            None => (local, FieldSource::Local),
+        let fresh_wake = fresh_wake.filter(|_| !next_state);
+        let source = match fresh_wake {
+            Some(_) => FieldSource::WakeTopic,
+            None => FieldSource::Local,
         };
         if self.last_source != Some(source) {
             match source {
@@ -309,11 +308,9 @@ impl AnseroidLogic {
         // a file that turns both off flies the paper's step on the fields.
         let one = self.ctrl.seat_seeking.is_some() || self.ctrl.separation.is_some();
         let (result, pred) = if one && !next_state {
-            let previous = self
-                .order
-                .as_ref()
-                .filter(|(prev_ids, _)| *prev_ids == ids)
-                .map(|(_, o)| o);
+            // The last order is a hint only over the same neighbours, in the same order.
+            let same_ids = self.order.as_ref().is_some_and(|(prev, _)| *prev == ids);
+            let previous = self.order.as_ref().filter(|_| same_ids).map(|(_, o)| o);
             let order = self.ctrl.seat_seeking.map(|ss| {
                 order_seen(
                     &ss,
@@ -328,19 +325,28 @@ impl AnseroidLogic {
             let mut seen = perceive(&self.model, &self.ctrl, &own, &sources, order.as_ref());
             // The drag law reads the wake node's field when it is fresh (the synthetic sensor);
             // otherwise the fields perceive computed from the same poses.
-            if source == FieldSource::WakeTopic {
-                seen.fields = fields;
+            if let Some(f) = fresh_wake {
+                seen.fields = f;
             }
+            // order index 0 is this drone, 1 + k is ids[k]
             let pred = order
                 .as_ref()
                 .and_then(|o| o.pred.first().copied().flatten())
-                .and_then(|p| ids.get(p - 1).cloned());
-            self.order = order.map(|o| (ids.clone(), o));
+                .and_then(|p| ids.get(p.checked_sub(1)?).cloned());
+            // keep the neighbour list it was over, copied only when it changed
+            self.order = match (order, self.order.take()) {
+                (Some(o), Some((prev, _))) if same_ids => Some((prev, o)),
+                (Some(o), _) => Some((ids.clone(), o)),
+                (None, _) => None,
+            };
             (
                 step_perceived(&self.model, &self.ctrl, &own, &seen.sensed(), self.dt),
                 pred,
             )
         } else {
+            // the wake node's field, or the same from the neighbour poses when it is silent
+            let fields =
+                fresh_wake.unwrap_or_else(|| fields_at(&own.pos, self.model.b(), &sources));
             (
                 step_with_sources(&self.model, &self.ctrl, &own, &fields, &sources, self.dt),
                 None,

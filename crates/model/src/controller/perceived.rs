@@ -218,7 +218,8 @@ impl Perception {
     }
 }
 
-/// The V order ([`SeatSeeking::order`]) of an agent at `own` among `others` (world, m) as that
+/// The V order ([`SeatSeeking::order`]) of an agent at `own` among `others` (m, in the plane
+/// the agent flies: the world offline, the model frame in the nodes) as that
 /// agent sees them: index 0 is the agent itself, index 1 + k is `others[k]`. `previous` is the
 /// order this agent computed last (the same others, in the same order) or None.
 pub fn order_seen(
