@@ -21,6 +21,7 @@ use fleet_bridge::backend::MockFleet;
 use fleet_bridge::config::bridge_config_from_fleet;
 use fleet_bridge::node::{BridgeNode, RunOptions};
 use fleet_bridge::supervisor::Bridge;
+use node_kit::{MonoTime, WallTime};
 use sim::recorded::{RecordedAgent, Sample};
 use wake_sim_node::logic::WakeLogic;
 
@@ -75,19 +76,21 @@ pub fn fly(fleet: &FleetFile, formation_s: f64) -> Result<InprocFlight, InprocEr
     let mut samples: BTreeMap<String, Vec<Sample>> = BTreeMap::new();
     let mut lab: BTreeMap<String, Vec<(f64, Pose)>> = BTreeMap::new();
     let dt = fleet.dt();
-    // a wall-clock-like origin: stamps must be positive, as on the wire
+    // One simulated clock for every node: the bridge reads it as its monotonic time, the
+    // others as the wall clock, from a wall-clock-like origin (stamps must be positive, as on
+    // the wire).
     let t0 = 1_000.0;
     let mut travelled = 0.0;
-    bridge.start(t0);
+    bridge.start(MonoTime(t0));
     let max_steps = ((formation_s + 30.0) / dt).ceil() as u64;
     for k in 0..max_steps {
-        let now = t0 + k as f64 * dt;
+        let (mono, now) = (MonoTime(t0 + k as f64 * dt), WallTime(t0 + k as f64 * dt));
         let backend = bridge.bridge_mut().backend_mut();
-        backend.step_to(now);
+        backend.step_to(mono);
         let poses = backend.poses();
         for (id, p) in &poses {
             let msg = ros_io::convert::pose_to_msg(p, ros_io::convert::stamp(now));
-            bridge.on_pose(id, &msg, Some("mocap"), now);
+            bridge.on_pose(id, &msg, Some("mocap"), mono);
             wake.on_pose(id.as_str(), now, *p, now);
             for c in ctrls.values_mut() {
                 c.on_pose(id.as_str(), now, *p, now);
@@ -99,13 +102,13 @@ pub fn fly(fleet: &FleetFile, formation_s: f64) -> Result<InprocFlight, InprocEr
                 let _ = c.on_wake(WakeInput { fields: w.fields }, now);
             }
         }
-        let flying = bridge.formation_since().map(|s| now - s);
+        let flying = bridge.formation_since().map(|s| mono - s);
         for (id, c) in ctrls.iter_mut() {
             let TickOutput::Command(out) = c.tick(now) else {
                 continue;
             };
             let cmd = out.step.command;
-            bridge.on_twist(&DroneId::new(id.clone()), &twist(&out), Some(id), now);
+            bridge.on_twist(&DroneId::new(id.clone()), &twist(&out), Some(id), mono);
             if let (Some(t), Some(own)) = (flying, c.own_state(now)) {
                 samples.entry(id.clone()).or_default().push(Sample {
                     t,
@@ -126,9 +129,11 @@ pub fn fly(fleet: &FleetFile, formation_s: f64) -> Result<InprocFlight, InprocEr
                 lab.entry(id.to_string()).or_default().push((t, *p));
             }
         }
-        let out = bridge.tick(now);
+        let out = bridge.tick(mono);
         if let Some((frame, _)) = out.frame {
             travelled = frame.travelled_m;
+            // as the bridge publishes it: stamped on the wall clock
+            let frame = frame.restamp(now);
             wake.on_frame_motion(frame);
             for c in ctrls.values_mut() {
                 c.on_frame_motion(frame);

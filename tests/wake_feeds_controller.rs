@@ -2,6 +2,7 @@
 //! would publish for a drone, taken in by that drone's controller, gives exactly the model's
 //! own step (the two node crates meet only here and on the wire).
 
+use node_kit::WallTime;
 use std::path::Path;
 
 use anseroid_node::logic::{AnseroidLogic, FieldSource, TickOutput, WakeInput};
@@ -38,9 +39,9 @@ fn the_wake_nodes_field_gives_the_controller_the_models_step_bit_for_bit() {
         ("cf2", 0.3, 0.0, 0.0),
         ("cf3", 0.62, 0.45, -0.05),
     ];
-    let mut now = 0.0;
+    let mut now = WallTime(0.0);
     for k in 0..30 {
-        now = 100.0 + k as f64 * 0.01;
+        now = WallTime(100.0 + k as f64 * 0.01);
         let d = 0.3 * (k as f64 * 0.01);
         for (id, x, y, yaw) in line {
             let p = Pose {

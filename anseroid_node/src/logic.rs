@@ -14,6 +14,7 @@ use model::{
 };
 use node_kit::fleet_view::{FleetView, PoseVerdict};
 use node_kit::pacing::{RateCap, RATE_HEADROOM};
+use node_kit::WallTime;
 
 /// Where the fields of a step came from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -85,17 +86,17 @@ pub struct AnseroidLogic {
     ctrl: ControllerParams,
     rule: NeighbourSpeed,
     dt: f64,
-    wake: Option<(f64, Fields)>,
+    wake: Option<(WallTime, Fields)>,
     wake_timeout_s: f64,
     last_source: Option<FieldSource>,
     silent: bool,
-    warn: RateCap,
+    warn: RateCap<WallTime>,
     wake_rejected: u64,
-    /// The last commanded speed (m/s) and when (s): the speed `accel_max` slews from.
-    last_cmd: Option<(f64, f64)>,
-    /// The leader-switch clock (`controller.leader_switch`) and when it last ran (s).
+    /// The last commanded speed (m/s) and when: the speed `accel_max` slews from.
+    last_cmd: Option<(WallTime, f64)>,
+    /// The leader-switch clock (`controller.leader_switch`) and when it last ran.
     switch: SwitchState,
-    switch_at: Option<f64>,
+    switch_at: Option<WallTime>,
     /// Under seat seeking: the V order of the last step and the neighbours it was over (its
     /// seats are kept unless another drone is clearly nearer), and its buffers.
     order: Option<(Vec<String>, VOrder)>,
@@ -164,25 +165,26 @@ impl AnseroidLogic {
 
     /// The bridge's model frame (`/anseroids/model_frame`): the poses after it convert
     /// through it (see [`FleetView::set_frame_motion`]).
-    pub fn on_frame_motion(&mut self, m: fleet::FrameMotion) {
+    pub fn on_frame_motion(&mut self, m: fleet::FrameMotion<WallTime>) {
         self.view.set_frame_motion(m);
     }
 
-    /// One pose message of drone `id` received at `now` (s): the pose, or why it held none.
+    /// One pose message of drone `id` (header stamp `stamp`) received at `now`: the pose, or
+    /// why it held none.
     pub fn on_pose_msg(
         &mut self,
         id: &str,
-        stamp_s: f64,
+        stamp: WallTime,
         pose: Result<Pose, PoseError>,
         publisher: Option<&str>,
-        now: f64,
+        now: WallTime,
     ) -> PoseVerdict {
-        self.view.on_pose_msg(id, stamp_s, pose, publisher, now)
+        self.view.on_pose_msg(id, stamp, pose, publisher, now)
     }
 
     /// One pose of any drone (own or neighbour); see [`FleetView::on_pose`].
-    pub fn on_pose(&mut self, id: &str, stamp_s: f64, pose: Pose, now: f64) -> PoseVerdict {
-        self.view.on_pose(id, stamp_s, pose, now)
+    pub fn on_pose(&mut self, id: &str, stamp: WallTime, pose: Pose, now: WallTime) -> PoseVerdict {
+        self.view.on_pose(id, stamp, pose, now)
     }
 
     /// A wake field as it arrives on `/<id>/wake`: `agent_id` names the drone it was computed
@@ -191,7 +193,7 @@ impl AnseroidLogic {
         &mut self,
         agent_id: &str,
         w: WakeInput,
-        now: f64,
+        now: WallTime,
     ) -> Result<(), WakeRejected> {
         if !agent_id.is_empty() && agent_id != self.id {
             return Err(WakeRejected::OtherDrone);
@@ -199,8 +201,8 @@ impl AnseroidLogic {
         self.on_wake(w, now)
     }
 
-    /// The latest wake field of this drone, received at `now` (s).
-    pub fn on_wake(&mut self, w: WakeInput, now: f64) -> Result<(), WakeRejected> {
+    /// The latest wake field of this drone, received at `now`.
+    pub fn on_wake(&mut self, w: WakeInput, now: WallTime) -> Result<(), WakeRejected> {
         let f = &w.fields;
         let all_finite = [
             f.w, f.m, f.grad_w.x, f.grad_w.y, f.grad_m.x, f.grad_m.y, f.dw_dt, f.dm_dt,
@@ -233,11 +235,11 @@ impl AnseroidLogic {
     /// last command of the past 0.5 s: the bound limits how fast the *command* may change, and
     /// the pose estimate lags it by the velocity loop's time constant. `None` if the own pose
     /// is missing or stale.
-    pub fn own_state(&self, now: f64) -> Option<AgentState> {
+    pub fn own_state(&self, now: WallTime) -> Option<AgentState> {
         let s = self.view.state(&self.id, now)?;
         let commanded = self
             .last_cmd
-            .filter(|(t, _)| self.model.params.limits.accel_max.is_some() && now - t <= 0.5)
+            .filter(|(t, _)| self.model.params.limits.accel_max.is_some() && now - *t <= 0.5)
             .map(|(_, v)| v);
         Some(AgentState {
             pos: s.pos,
@@ -246,13 +248,13 @@ impl AnseroidLogic {
         })
     }
 
-    /// One control step at `now` (s).
-    pub fn tick(&mut self, now: f64) -> TickOutput {
+    /// One control step at `now`.
+    pub fn tick(&mut self, now: WallTime) -> TickOutput {
         self.view.update_freshness(now);
         let Some(own) = self.own_state(now) else {
             let reason = match self.view.tracker(&self.id) {
                 Some(t) => SilentReason::OwnPoseStale {
-                    age_s: now - t.last_recv_s(),
+                    age_s: now - t.last_recv(),
                 },
                 None => SilentReason::NoOwnPose,
             };
@@ -389,7 +391,7 @@ impl AnseroidLogic {
         mut step: StepOutput,
         own: &AgentState,
         others: &[model::Source],
-        now: f64,
+        now: WallTime,
     ) -> StepOutput {
         let Some(ls) = self.ctrl.leader_switch else {
             return step;
@@ -444,17 +446,17 @@ pub enum Trigger {
 
 /// Whether the neighbours' poses are read after the command of this step is out (a step on a
 /// fresh wake field needs only the own pose and the field) rather than before it.
-pub fn neighbours_after_command(step: Option<(Trigger, f64)>) -> bool {
+pub fn neighbours_after_command(step: Option<(Trigger, WallTime)>) -> bool {
     matches!(step, Some((Trigger::Wake, _)))
 }
 
 /// How many control periods after the last wake field the next one is waited for before the
 /// fallback deadline steps without it (a late field then still triggers its own step).
 pub const WAKE_WAIT_PERIODS: f64 = 2.0;
-/// Steps allowed back to back by the rate cap (see [`wake_sim_node::pacing::RateCap`]).
+/// Steps allowed back to back by the rate cap (see [`node_kit::pacing::RateCap`]).
 pub const STEP_BURST: u32 = 2;
 
-/// When the event-driven controller steps (times in s, wall clock).
+/// When the event-driven controller steps (times on the wall clock).
 ///
 /// - A new wake field triggers a step at once: it was computed from the newest poses, so acting
 ///   on it gives the shortest pose → command path.
@@ -475,10 +477,10 @@ pub const STEP_BURST: u32 = 2;
 #[derive(Debug, Clone)]
 pub struct StepSchedule {
     period_s: f64,
-    cap: RateCap,
-    last_step_s: f64,
-    last_wake_s: f64,
-    pending: Option<(Trigger, f64)>,
+    cap: RateCap<WallTime>,
+    last_step: WallTime,
+    last_wake: WallTime,
+    pending: Option<(Trigger, WallTime)>,
 }
 
 impl StepSchedule {
@@ -488,61 +490,61 @@ impl StepSchedule {
         Self {
             period_s: 1.0 / rate_hz.max(1e-3),
             cap,
-            last_step_s: f64::NEG_INFINITY,
-            last_wake_s: f64::NEG_INFINITY,
+            last_step: WallTime(f64::NEG_INFINITY),
+            last_wake: WallTime(f64::NEG_INFINITY),
             pending: None,
         }
     }
 
     /// Whether a wake field arrived within [`WAKE_WAIT_PERIODS`] before `now`.
-    pub fn wake_live(&self, now: f64) -> bool {
-        now - self.last_wake_s <= WAKE_WAIT_PERIODS * self.period_s
+    pub fn wake_live(&self, now: WallTime) -> bool {
+        now - self.last_wake <= WAKE_WAIT_PERIODS * self.period_s
     }
 
-    /// A new (accepted) wake field of this drone arrived at `arrival_s`.
-    pub fn on_wake(&mut self, arrival_s: f64) {
-        self.last_wake_s = self.last_wake_s.max(arrival_s);
-        self.pending = Some((Trigger::Wake, arrival_s));
+    /// A new (accepted) wake field of this drone arrived at `arrival`.
+    pub fn on_wake(&mut self, arrival: WallTime) {
+        self.last_wake = self.last_wake.max(arrival);
+        self.pending = Some((Trigger::Wake, arrival));
     }
 
-    /// A new (accepted) own pose arrived at `arrival_s`.
-    pub fn on_own_pose(&mut self, arrival_s: f64) {
-        if self.wake_live(arrival_s) {
+    /// A new (accepted) own pose arrived at `arrival`.
+    pub fn on_own_pose(&mut self, arrival: WallTime) {
+        if self.wake_live(arrival) {
             return;
         }
         match self.pending {
             Some((Trigger::Wake, _)) => {}
-            _ => self.pending = Some((Trigger::OwnPose, arrival_s)),
+            _ => self.pending = Some((Trigger::OwnPose, arrival)),
         }
     }
 
-    /// The fallback deadline, s: one period after the last step, but not before a wake field
+    /// The fallback deadline: one period after the last step, but not before a wake field
     /// stops being expected.
-    pub fn deadline_s(&self) -> f64 {
-        (self.last_step_s + self.period_s).max(self.last_wake_s + WAKE_WAIT_PERIODS * self.period_s)
+    pub fn deadline(&self) -> WallTime {
+        (self.last_step + self.period_s).max(self.last_wake + WAKE_WAIT_PERIODS * self.period_s)
     }
 
-    /// Earliest time (s) [`StepSchedule::poll`] steps without new input.
-    pub fn next_event_s(&self) -> f64 {
+    /// Earliest time [`StepSchedule::poll`] steps without new input.
+    pub fn next_event(&self) -> WallTime {
         let held = self
             .pending
-            .map_or(f64::INFINITY, |_| self.cap.next_allowed(""));
-        held.min(self.deadline_s())
+            .map_or(WallTime(f64::INFINITY), |_| self.cap.next_allowed(""));
+        held.min(self.deadline())
     }
 
     /// Whether to step at `now`: the trigger and the time it arrived (for a deadline, the
     /// deadline itself). A step clears what is pending (the step reflects every input so far).
-    pub fn poll(&mut self, now: f64) -> Option<(Trigger, f64)> {
+    pub fn poll(&mut self, now: WallTime) -> Option<(Trigger, WallTime)> {
         let step = match self.pending {
             Some((trigger, at)) if self.cap.try_acquire("", now) => Some((trigger, at)),
             _ => {
-                let d = self.deadline_s();
+                let d = self.deadline();
                 (now >= d).then(|| (Trigger::Deadline, if d.is_finite() { d } else { now }))
             }
         };
         if step.is_some() {
             self.pending = None;
-            self.last_step_s = now;
+            self.last_step = now;
         }
         step
     }

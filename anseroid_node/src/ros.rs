@@ -10,7 +10,7 @@ use node_kit::event_loop::{self, LoopConfig, LoopEnd, NodeLoop, Woken};
 use node_kit::fleet_view::PoseVerdict;
 use node_kit::latency::LatencyWindow;
 use node_kit::{Clock, MonoTime, SystemClock, WallTime};
-use ros_io::convert::stamp;
+use ros_io::convert::{stamp, wall_time};
 use ros_io::{build_node, qos, Waiter};
 use ros_io::{PoseInputs, Publisher, RosNode, Subscription};
 
@@ -55,24 +55,24 @@ pub fn twist(o: &ControlOutput) -> Twist {
     }
 }
 
-/// Timing of one command, for `/<id>/controller_status` (wall clock, s since the Unix epoch).
+/// Timing of one command, for `/<id>/controller_status` (wall clock).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CmdTiming {
     /// What triggered the step.
     pub trigger: Trigger,
     /// Arrival of the trigger at this node (for a deadline, the deadline).
-    pub trigger_s: f64,
+    pub triggered: WallTime,
     /// Header stamp of the own pose the step used (publisher clock).
-    pub pose_stamp_s: f64,
+    pub pose_stamp: WallTime,
     /// Arrival of that pose at this node.
-    pub pose_recv_s: f64,
+    pub pose_recv: WallTime,
     /// When `/<id>/cmd_vel` was published.
-    pub sent_s: f64,
+    pub sent: WallTime,
 }
 
-/// `/<id>/controller_status` for one step, stamped `now` (s since the Unix epoch), latency
-/// fields zero (see [`status_timed`]).
-pub fn status(id: &str, o: &ControlOutput, now: f64) -> ControllerStatus {
+/// `/<id>/controller_status` for one step, stamped `now`, latency fields zero (see
+/// [`status_timed`]).
+pub fn status(id: &str, o: &ControlOutput, now: WallTime) -> ControllerStatus {
     let s = &o.step;
     ControllerStatus {
         header: Header {
@@ -103,15 +103,15 @@ pub fn status(id: &str, o: &ControlOutput, now: f64) -> ControllerStatus {
 /// `/<id>/controller_status` with the command's timing: stamped when the command was sent.
 pub fn status_timed(id: &str, o: &ControlOutput, t: &CmdTiming) -> ControllerStatus {
     ControllerStatus {
-        pose_stamp: stamp(t.pose_stamp_s),
-        pose_to_cmd_us: (t.sent_s - t.pose_recv_s) * 1e6,
-        trigger_to_cmd_us: (t.sent_s - t.trigger_s) * 1e6,
+        pose_stamp: stamp(t.pose_stamp),
+        pose_to_cmd_us: (t.sent - t.pose_recv) * 1e6,
+        trigger_to_cmd_us: (t.sent - t.triggered) * 1e6,
         trigger: match t.trigger {
             Trigger::Wake => ControllerStatus::TRIGGER_WAKE,
             Trigger::OwnPose => ControllerStatus::TRIGGER_OWN_POSE,
             Trigger::Deadline => ControllerStatus::TRIGGER_DEADLINE,
         },
-        ..status(id, o, t.sent_s)
+        ..status(id, o, t.sent)
     }
 }
 
@@ -163,10 +163,10 @@ struct Controller {
     logic: AnseroidLogic,
     schedule: StepSchedule,
     clock: SystemClock,
-    /// (stamp s, arrival s) of the newest accepted own pose
-    own_pose: Option<(f64, f64)>,
+    /// (stamp, arrival) of the newest accepted own pose
+    own_pose: Option<(WallTime, WallTime)>,
     /// header stamp (wake node clock = this host's) of the newest accepted own field
-    wake_stamp_s: f64,
+    wake_stamp: WallTime,
     pose_to_cmd: LatencyWindow,
     trigger_to_cmd: LatencyWindow,
     stages: Stages,
@@ -175,11 +175,11 @@ struct Controller {
 }
 
 impl Controller {
-    fn read_neighbours(&mut self, now: f64) {
+    fn read_neighbours(&mut self, now: WallTime) {
         let id = &self.id;
         for a in self.poses.drain_where(|d| d != id, now) {
             self.logic
-                .on_pose_msg(&a.id, a.stamp_s, a.pose, Some(&a.publisher), now);
+                .on_pose_msg(&a.id, a.stamp, a.pose, Some(&a.publisher), now);
         }
     }
 }
@@ -194,19 +194,18 @@ impl NodeLoop for Controller {
 
     fn cycle(&mut self, _woken: &Woken, now: WallTime) -> anyhow::Result<()> {
         // the loop reads the clock right after waking: the thread runs again
-        let woke_s = now.secs();
-        let now = now.secs();
+        let woke = now;
         if let Some(m) = self.poses.drain_frame() {
             self.logic.on_frame_motion(m);
         }
         for a in self.poses.drain_where(|d| d == self.id, now) {
             if self
                 .logic
-                .on_pose_msg(&a.id, a.stamp_s, a.pose, Some(&a.publisher), now)
+                .on_pose_msg(&a.id, a.stamp, a.pose, Some(&a.publisher), now)
                 == PoseVerdict::Accepted
             {
-                self.own_pose = Some((a.stamp_s, a.recv_s));
-                self.schedule.on_own_pose(a.recv_s);
+                self.own_pose = Some((a.stamp, a.recv));
+                self.schedule.on_own_pose(a.recv);
             }
         }
         match self.wake.try_recv_all() {
@@ -219,8 +218,8 @@ impl NodeLoop for Controller {
                         .on_wake_msg(&m.agent_id, wake_from_msg(m), now)
                         .is_ok()
                     {
-                        let recv = rx.received_time.map_or(now, |t| t.to_nanos() as f64 * 1e-9);
-                        self.wake_stamp_s = m.header.stamp.to_nanos() as f64 * 1e-9;
+                        let recv = rx.received_time.map_or(now, |t| wall_time(&t));
+                        self.wake_stamp = wall_time(&m.header.stamp);
                         self.schedule.on_wake(recv);
                     }
                 }
@@ -232,39 +231,42 @@ impl NodeLoop for Controller {
         if !neighbours_due {
             self.read_neighbours(now);
         }
-        if let Some((trigger, trigger_s)) = step {
+        if let Some((trigger, triggered)) = step {
             self.triggers[trigger as usize] += 1;
-            let tick_start_s = self.clock.wall().secs();
+            let tick_start = self.clock.wall();
             if let TickOutput::Command(o) = self.logic.tick(now) {
-                let tick_end_s = self.clock.wall().secs();
+                let tick_end = self.clock.wall();
                 if let Err(e) = self.cmd.publish(twist(&o)) {
                     tracing::warn!(error = %e, "cmd_vel publish failed");
                 }
-                let sent_s = self.clock.wall().secs();
+                let sent = self.clock.wall();
                 if trigger == Trigger::Wake {
                     let st = &mut self.stages;
-                    st.pose_to_field
-                        .push_s(self.wake_stamp_s - self.own_pose.map_or(f64::NAN, |p| p.1));
-                    st.field_hop.push_s(trigger_s - self.wake_stamp_s);
-                    st.recv_to_woke.push_s(woke_s - trigger_s);
-                    st.woke_to_tick.push_s(tick_start_s - woke_s);
-                    st.tick.push_s(tick_end_s - tick_start_s);
-                    st.publish.push_s(sent_s - tick_end_s);
+                    st.pose_to_field.push_s(
+                        self.own_pose
+                            .map_or(f64::NAN, |(_, recv)| self.wake_stamp - recv),
+                    );
+                    st.field_hop.push_s(triggered - self.wake_stamp);
+                    st.recv_to_woke.push_s(woke - triggered);
+                    st.woke_to_tick.push_s(tick_start - woke);
+                    st.tick.push_s(tick_end - tick_start);
+                    st.publish.push_s(sent - tick_end);
                 }
                 if neighbours_due {
                     self.read_neighbours(now);
                     neighbours_due = false;
                 }
-                let (pose_stamp_s, pose_recv_s) = self.own_pose.unwrap_or((f64::NAN, f64::NAN));
+                let unknown = WallTime(f64::NAN);
+                let (pose_stamp, pose_recv) = self.own_pose.unwrap_or((unknown, unknown));
                 let timing = CmdTiming {
                     trigger,
-                    trigger_s,
-                    pose_stamp_s,
-                    pose_recv_s,
-                    sent_s,
+                    triggered,
+                    pose_stamp,
+                    pose_recv,
+                    sent,
                 };
-                self.pose_to_cmd.push_s(sent_s - pose_recv_s);
-                self.trigger_to_cmd.push_s(sent_s - trigger_s);
+                self.pose_to_cmd.push_s(sent - pose_recv);
+                self.trigger_to_cmd.push_s(sent - triggered);
                 if let Err(e) = self.stat.publish(status_timed(&self.id, &o, &timing)) {
                     tracing::warn!(error = %e, "status publish failed");
                 }
@@ -280,7 +282,7 @@ impl NodeLoop for Controller {
     }
 
     fn next_due(&self, _now: MonoTime) -> Option<MonoTime> {
-        Some(self.clock.mono_at(WallTime(self.schedule.next_event_s())))
+        Some(self.clock.mono_at(self.schedule.next_event()))
     }
 
     fn transport_alive(&self) -> bool {
@@ -288,7 +290,6 @@ impl NodeLoop for Controller {
     }
 
     fn report(&mut self, now: WallTime) {
-        let now = now.secs();
         let s = self.logic.view().stats();
         let p = self.pose_to_cmd.take_summary();
         let t = self.trigger_to_cmd.take_summary();
@@ -375,7 +376,7 @@ pub(crate) fn run_loop(
         schedule: StepSchedule::new(rate_hz),
         clock: SystemClock::new(),
         own_pose: None,
-        wake_stamp_s: f64::NAN,
+        wake_stamp: WallTime(f64::NAN),
         pose_to_cmd: LatencyWindow::default(),
         trigger_to_cmd: LatencyWindow::default(),
         stages: Stages::default(),
@@ -416,7 +417,7 @@ mod tests {
         let f = FleetFile::load(&p).expect("testbed fleet file loads");
         let mut l = AnseroidLogic::from_fleet(&f, "cf1");
         for k in 0..10 {
-            let t = 100.0 + k as f64 * 0.01;
+            let t = WallTime(100.0 + k as f64 * 0.01);
             let pose = Pose {
                 x: 0.003 * k as f64,
                 y: 0.0,
@@ -425,15 +426,15 @@ mod tests {
             };
             l.on_pose("cf1", t, pose, t);
         }
-        let TickOutput::Command(o) = l.tick(100.09) else {
+        let TickOutput::Command(o) = l.tick(WallTime(100.09)) else {
             panic!("expected a command")
         };
         let t = CmdTiming {
             trigger: Trigger::Wake,
-            trigger_s: 100.0915,
-            pose_stamp_s: 100.09,
-            pose_recv_s: 100.0905,
-            sent_s: 100.092,
+            triggered: WallTime(100.0915),
+            pose_stamp: WallTime(100.09),
+            pose_recv: WallTime(100.0905),
+            sent: WallTime(100.092),
         };
         let s = status_timed("cf1", &o, &t);
         assert_eq!(s.trigger, ControllerStatus::TRIGGER_WAKE);
@@ -447,8 +448,8 @@ mod tests {
             "{}",
             s.trigger_to_cmd_us
         );
-        assert_eq!(s.pose_stamp, stamp(100.09));
-        assert_eq!(s.header.stamp, stamp(100.092));
+        assert_eq!(s.pose_stamp, stamp(WallTime(100.09)));
+        assert_eq!(s.header.stamp, stamp(WallTime(100.092)));
         // the rest is the plain status
         assert_eq!((s.v_cmd, s.agent_id.as_str()), (o.step.command.v, "cf1"));
     }

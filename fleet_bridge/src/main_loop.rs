@@ -1,12 +1,14 @@
 //! The fixed-rate loop of the `fleet_bridge` node and its startup discovery of crazyswarm2
 //! services, generic over I/O and clock: `crate::ros` runs exactly these functions with DDS I/O
-//! and the wall clock, and the tests run them with fakes and a simulated clock.
+//! and the system clock, and the tests run them with fakes and a [`node_kit::MockClock`].
 //!
-//! One thread ticks every drone in turn and never waits on a drone: a backend only queues work
-//! ([`FleetBackend`]'s contract; the crazyswarm2 backend sends a request and polls its answer
-//! later), so a drone whose services are slow or silent cannot delay the others' setpoints
-//! (guarded by `tests/main_loop.rs`). The loop measures itself ([`LoopStats`]) and logs the
-//! figures when it ends, so a run shows whether the bridge itself ever stalled.
+//! The loop is `node_kit`'s event loop ([`event_loop::run`]) on a [`FixedRate`] schedule; the
+//! bridge ends it itself ([`NodeLoop::finished`]) when its run is over. One thread ticks every
+//! drone in turn and never waits on a drone: a backend only queues work ([`FleetBackend`]'s
+//! contract; the crazyswarm2 backend sends a request and polls its answer later), so a drone
+//! whose services are slow or silent cannot delay the others' setpoints (guarded by
+//! `tests/main_loop.rs`). The loop measures itself ([`LoopStats`]) and logs the figures when it
+//! ends, so a run shows whether the bridge itself ever stalled.
 
 use crate::backend::FleetBackend;
 use crate::node::{BridgeNode, Exit};
@@ -14,47 +16,13 @@ use crate::safety::DroneHealth;
 use crazyswarm2::DroneId;
 use fleet::FrameMotion;
 use msg::geometry_msgs::msg::{PoseStamped, Twist};
+use node_kit::event_loop::{self, FixedRate, LoopConfig, LoopEnd, NodeLoop, Woken};
+use node_kit::{Clock, MonoTime, WallTime};
+use std::cell::Cell;
 use std::collections::BTreeMap;
-use std::time::Instant;
-
-/// Monotonic clock of the loop, s since an arbitrary origin.
-pub trait Clock {
-    /// Current time, s.
-    fn now(&mut self) -> f64;
-    /// Sleep until `t` s (returns at once if `t` has passed).
-    fn sleep_until(&mut self, t: f64);
-}
-
-/// The process's monotonic clock, s since [`WallClock::new`].
-#[derive(Debug, Clone, Copy)]
-pub struct WallClock {
-    t0: Instant,
-}
-
-impl WallClock {
-    /// A clock starting at 0 now.
-    pub fn new() -> Self {
-        Self { t0: Instant::now() }
-    }
-}
-
-impl Default for WallClock {
-    fn default() -> Self {
-        Self::new()
-    }
-}
-
-impl Clock for WallClock {
-    fn now(&mut self) -> f64 {
-        self.t0.elapsed().as_secs_f64()
-    }
-    fn sleep_until(&mut self, t: f64) {
-        let dt = t - self.now();
-        if dt > 0.0 {
-            std::thread::sleep(std::time::Duration::from_secs_f64(dt));
-        }
-    }
-}
+use std::convert::Infallible;
+use std::sync::atomic::AtomicBool;
+use std::time::Duration;
 
 /// Everything received since the previous cycle.
 #[derive(Debug, Clone, Default)]
@@ -75,8 +43,9 @@ pub trait LoopIo {
     fn receive(&mut self) -> Inputs;
     /// Publish health records on `/<id>/health`.
     fn publish_health(&mut self, health: &[DroneHealth]);
-    /// Publishes the model frame (`frame.stamp_s` is on the loop clock: stamp it now).
-    fn publish_frame(&mut self, _frame: &FrameMotion, _moving: bool) {}
+    /// Publishes the model frame (stamped on the loop clock: the I/O restamps it on the wall
+    /// clock as it publishes).
+    fn publish_frame(&mut self, _frame: &FrameMotion<MonoTime>, _moving: bool) {}
     /// Take-off ordered: `connected` of `drones` drones fly.
     fn ready(&mut self, _drones: usize, _connected: usize) {}
     /// The middleware still moves messages (false once its DDS threads ended).
@@ -113,30 +82,132 @@ pub struct LoopStats {
     pub transport_restarts: u64,
 }
 
-/// Fixed-rate schedule: the next cycle starts at the next multiple of the period; after an
-/// overrun it re-bases instead of bursting to catch up.
-#[derive(Debug, Clone, Copy)]
-struct Rate {
-    period: f64,
-    next: f64,
+/// The bridge as a fixed-rate [`NodeLoop`]: one cycle = restart a dead transport, take the
+/// signals and inputs, tick, publish.
+struct BridgeLoop<'a, I, B: FleetBackend, C> {
+    io: &'a mut I,
+    logic: &'a mut BridgeNode<B>,
+    clock: &'a C,
+    rate: FixedRate,
+    /// When the next cycle is due (shared with the loop's wait).
+    due: &'a Cell<MonoTime>,
+    stats: LoopStats,
+    signals_seen: usize,
+    prev_start: Option<MonoTime>,
+    last_late_warning: Option<MonoTime>,
+    last_restart_try: Option<MonoTime>,
+    failed_restarts: u32,
+    exit: Option<Exit>,
 }
 
-impl Rate {
-    fn new(hz: f64, now: f64) -> Self {
-        let period = 1.0 / hz.clamp(0.1, 1000.0);
-        Self {
-            period,
-            next: now + period,
+impl<I: LoopIo, B: FleetBackend, C: Clock> BridgeLoop<'_, I, B, C> {
+    /// Notes the cycle's start: its interval from the previous one, a warning if it is late.
+    fn measure_interval(&mut self, now: MonoTime) {
+        self.stats.ticks += 1;
+        if let Some(p) = self.prev_start {
+            let interval = now - p;
+            self.stats.longest_interval_s = self.stats.longest_interval_s.max(interval);
+            let period = self.rate.period_s();
+            if interval > 2.0 * period {
+                self.stats.late_cycles += 1;
+                if self.last_late_warning.is_none_or(|t| now - t >= 1.0) {
+                    self.last_late_warning = Some(now);
+                    tracing::warn!(
+                        "bridge cycle late: {:.0} ms since the previous one (period {:.0} ms)",
+                        interval * 1e3,
+                        period * 1e3
+                    );
+                }
+            }
+        }
+        self.prev_start = Some(now);
+    }
+
+    /// A dead transport is restarted in-process (every [`RESTART_RETRY_S`] while it fails);
+    /// `Some` exit after [`MAX_FAILED_RESTARTS`] failures in a row.
+    fn keep_transport(&mut self, now: MonoTime) -> Option<Exit> {
+        if self.io.transport_alive()
+            || self
+                .last_restart_try
+                .is_some_and(|t| now - t < RESTART_RETRY_S)
+        {
+            return None;
+        }
+        self.last_restart_try = Some(now);
+        tracing::error!("DDS transport dead (RustDDS threads ended): restarting it in-process");
+        match self.io.restart_transport() {
+            Ok(()) => {
+                self.failed_restarts = 0;
+                self.stats.transport_restarts += 1;
+                self.io.transport_restarted(self.stats.transport_restarts);
+                tracing::warn!(
+                    "transport restarted in {:.0} ms ({} so far)",
+                    (self.clock.mono() - now) * 1e3,
+                    self.stats.transport_restarts
+                );
+                None
+            }
+            Err(e) => {
+                self.failed_restarts += 1;
+                tracing::error!("transport restart failed ({}): {e}", self.failed_restarts);
+                (self.failed_restarts >= MAX_FAILED_RESTARTS).then_some(Exit::TransportDead)
+            }
         }
     }
-    fn sleep(&mut self, clock: &mut impl Clock) {
-        let now = clock.now();
-        if self.next > now {
-            clock.sleep_until(self.next);
-            self.next += self.period;
-        } else {
-            self.next = now + self.period;
+
+    /// Everything of one cycle but the wait; `Some` when the run is over.
+    fn run_cycle(&mut self, now: MonoTime) -> Option<Exit> {
+        self.measure_interval(now);
+        if let Some(e) = self.keep_transport(now) {
+            return Some(e);
         }
+        let signals = self.io.signals();
+        if signals > self.signals_seen {
+            self.signals_seen = signals;
+            if signals >= 2 {
+                tracing::error!("second signal: exiting without waiting for the landing");
+                return Some(Exit::LandTimeout);
+            }
+            self.logic.on_shutdown(now);
+        }
+        let inputs = self.io.receive();
+        if inputs.emergency_stop {
+            self.logic.on_emergency_stop();
+        }
+        for (id, m, from) in &inputs.poses {
+            self.logic.on_pose(id, m, from.as_deref(), now);
+        }
+        for (id, m, from) in &inputs.twists {
+            self.logic.on_twist(id, m, from.as_deref(), now);
+        }
+        let out = self.logic.tick(now);
+        if let Some((frame, moving)) = &out.frame {
+            self.io.publish_frame(frame, *moving);
+        }
+        if !out.health.is_empty() {
+            self.io.publish_health(&out.health);
+        }
+        let took = self.clock.mono() - now;
+        self.stats.longest_cycle_s = self.stats.longest_cycle_s.max(took);
+        out.exit
+    }
+}
+
+impl<I: LoopIo, B: FleetBackend, C: Clock> NodeLoop for BridgeLoop<'_, I, B, C> {
+    type Error = Infallible;
+
+    fn cycle(&mut self, _woken: &Woken, _wall: WallTime) -> Result<(), Infallible> {
+        let now = self.clock.mono();
+        self.exit = self.run_cycle(now);
+        self.due.set(self.rate.advance(self.clock.mono()));
+        Ok(())
+    }
+    fn next_due(&self, _now: MonoTime) -> Option<MonoTime> {
+        Some(self.due.get())
+    }
+    fn report(&mut self, _now: WallTime) {}
+    fn finished(&self) -> bool {
+        self.exit.is_some()
     }
 }
 
@@ -146,107 +217,67 @@ pub fn run_loop<B: FleetBackend>(
     io: &mut impl LoopIo,
     logic: &mut BridgeNode<B>,
     rate_hz: f64,
-    clock: &mut impl Clock,
+    clock: &impl Clock,
 ) -> (Exit, LoopStats) {
-    let mut stats = LoopStats::default();
     if io.signals() > 0 {
         tracing::info!("signal during startup: exiting before take-off");
-        return (Exit::Done, stats);
+        return (Exit::Done, LoopStats::default());
     }
     let drones = logic.bridge().config().drones.len();
-    let connected = logic.start(clock.now());
+    let connected = logic.start(clock.mono());
     tracing::info!(connected, drones, "take-off ordered");
     io.ready(drones, connected);
-    let mut signals_seen = 0;
-    let mut rate = Rate::new(rate_hz, clock.now());
-    let mut prev_start: Option<f64> = None;
-    let mut last_late_warning: Option<f64> = None;
-    let mut last_restart_try: Option<f64> = None;
-    let mut failed_restarts = 0u32;
-    loop {
-        let now = clock.now();
-        stats.ticks += 1;
-        if let Some(p) = prev_start {
-            let interval = now - p;
-            stats.longest_interval_s = stats.longest_interval_s.max(interval);
-            if interval > 2.0 * rate.period {
-                stats.late_cycles += 1;
-                if last_late_warning.is_none_or(|t| now - t >= 1.0) {
-                    last_late_warning = Some(now);
-                    tracing::warn!(
-                        "bridge cycle late: {:.0} ms since the previous one (period {:.0} ms)",
-                        interval * 1e3,
-                        rate.period * 1e3
-                    );
-                }
-            }
+    let due = Cell::new(clock.mono());
+    let mut node = BridgeLoop {
+        io,
+        logic,
+        clock,
+        rate: FixedRate::new(rate_hz, clock.mono()),
+        due: &due,
+        stats: LoopStats::default(),
+        signals_seen: 0,
+        prev_start: None,
+        last_late_warning: None,
+        last_restart_try: None,
+        failed_restarts: 0,
+        exit: None,
+    };
+    // The bridge announces itself (`io.ready`), stops on its own signal rule (first: land,
+    // second: give up) and has no stats line of its own: the loop only paces it.
+    let cfg = LoopConfig {
+        ready_line: None,
+        duration: None,
+        stats_period: Duration::MAX,
+        discovery_period: None,
+    };
+    let never = AtomicBool::new(false);
+    let wait = |_deadline| {
+        clock.sleep_until(due.get());
+        Ok(Vec::new())
+    };
+    let end = event_loop::run(&mut node, clock, wait, &cfg, &never);
+    let (stats, exit) = (node.stats, node.exit);
+    let exit = match (end, exit) {
+        (Ok(LoopEnd::Finished), Some(e)) => e,
+        // nothing else ends this loop: no duration, a stop flag never set, a transport the
+        // bridge restarts itself
+        (Ok(other), _) => {
+            tracing::error!(?other, "bridge loop ended without an exit");
+            Exit::TransportDead
         }
-        prev_start = Some(now);
-        if !io.transport_alive() && last_restart_try.is_none_or(|t| now - t >= RESTART_RETRY_S) {
-            last_restart_try = Some(now);
-            tracing::error!("DDS transport dead (RustDDS threads ended): restarting it in-process");
-            match io.restart_transport() {
-                Ok(()) => {
-                    failed_restarts = 0;
-                    stats.transport_restarts += 1;
-                    io.transport_restarted(stats.transport_restarts);
-                    tracing::warn!(
-                        "transport restarted in {:.0} ms ({} so far)",
-                        (clock.now() - now) * 1e3,
-                        stats.transport_restarts
-                    );
-                }
-                Err(e) => {
-                    failed_restarts += 1;
-                    tracing::error!("transport restart failed ({failed_restarts}): {e}");
-                    if failed_restarts >= MAX_FAILED_RESTARTS {
-                        return (Exit::TransportDead, stats);
-                    }
-                }
-            }
-        }
-        let signals = io.signals();
-        if signals > signals_seen {
-            signals_seen = signals;
-            if signals >= 2 {
-                tracing::error!("second signal: exiting without waiting for the landing");
-                return (Exit::LandTimeout, stats);
-            }
-            logic.on_shutdown(now);
-        }
-        let inputs = io.receive();
-        if inputs.emergency_stop {
-            logic.on_emergency_stop();
-        }
-        for (id, m, from) in &inputs.poses {
-            logic.on_pose(id, m, from.as_deref(), now);
-        }
-        for (id, m, from) in &inputs.twists {
-            logic.on_twist(id, m, from.as_deref(), now);
-        }
-        let out = logic.tick(now);
-        if let Some((frame, moving)) = &out.frame {
-            io.publish_frame(frame, *moving);
-        }
-        if !out.health.is_empty() {
-            io.publish_health(&out.health);
-        }
-        stats.longest_cycle_s = stats.longest_cycle_s.max(clock.now() - now);
-        if let Some(e) = out.exit {
-            tracing::info!(
-                ?e,
-                ticks = stats.ticks,
-                "bridge run ended; loop timing: longest cycle {:.1} ms, longest interval {:.1} ms, \
-                 late cycles {}, transport restarts {}",
-                stats.longest_cycle_s * 1e3,
-                stats.longest_interval_s * 1e3,
-                stats.late_cycles,
-                stats.transport_restarts
-            );
-            return (e, stats);
-        }
-        rate.sleep(clock);
-    }
+        (Err(never), _) => match never {},
+    };
+    tracing::info!(
+        ?exit,
+        ticks = stats.ticks,
+        "bridge run ended; loop timing: longest cycle {:.1} ms, longest interval {:.1} ms, \
+         late cycles {}, transport restarts {}",
+        stats.longest_cycle_s * 1e3,
+        stats.longest_interval_s * 1e3,
+        stats.late_cycles,
+        stats.transport_restarts
+    );
+    (exit, stats)
 }
 
 /// How startup looks for each drone's crazyswarm2 services.
@@ -290,9 +321,9 @@ pub struct Discovered {
 
 #[derive(Debug, Clone)]
 struct Probe {
-    next_at: f64,
+    next_at: MonoTime,
     backoff: f64,
-    reported_at: Option<f64>,
+    reported_at: Option<MonoTime>,
     last_miss: String,
 }
 
@@ -304,11 +335,11 @@ struct Probe {
 pub fn discover(
     ids: &[DroneId],
     policy: &DiscoveryPolicy,
-    clock: &mut impl Clock,
+    clock: &impl Clock,
     mut probe: impl FnMut(&DroneId) -> Result<(), String>,
     mut cancelled: impl FnMut() -> bool,
 ) -> Discovered {
-    let t0 = clock.now();
+    let t0 = clock.mono();
     let mut out = Discovered::default();
     let mut pending: BTreeMap<DroneId, Probe> = ids
         .iter()
@@ -329,7 +360,7 @@ pub fn discover(
             out.cancelled = true;
             break;
         }
-        let now = clock.now();
+        let now = clock.mono();
         let due: Vec<DroneId> = pending
             .iter()
             .filter(|(_, p)| p.next_at <= now)
@@ -337,7 +368,7 @@ pub fn discover(
             .collect();
         for id in due {
             let r = probe(&id);
-            let now = clock.now();
+            let now = clock.mono();
             let Some(p) = pending.get_mut(&id) else {
                 continue;
             };
@@ -365,17 +396,17 @@ pub fn discover(
                 }
             }
         }
-        let now = clock.now();
+        let now = clock.mono();
         if pending.is_empty() || now - t0 >= policy.deadline_s {
             break;
         }
         let next = pending
             .values()
-            .map(|p| p.next_at)
+            .map(|p| p.next_at.secs())
             .fold(f64::INFINITY, f64::min)
-            .min(t0 + policy.deadline_s);
+            .min((t0 + policy.deadline_s).secs());
         // Short naps keep a signal from waiting for a long backoff.
-        clock.sleep_until(next.min(now + 0.1));
+        clock.sleep_until(MonoTime(next.min((now + 0.1).secs())));
     }
     for (id, p) in pending {
         if !out.cancelled {
@@ -395,20 +426,11 @@ pub fn discover(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use std::cell::Cell;
-    use std::rc::Rc;
+    use node_kit::MockClock;
 
     /// Simulated clock shared with the probe: sleeping jumps to the wake-up time.
-    #[derive(Debug, Clone, Default)]
-    struct SimClock(Rc<Cell<f64>>);
-
-    impl Clock for SimClock {
-        fn now(&mut self) -> f64 {
-            self.0.get()
-        }
-        fn sleep_until(&mut self, t: f64) {
-            self.0.set(self.0.get().max(t));
-        }
+    fn sim_clock() -> MockClock {
+        MockClock::new(0.0)
     }
 
     fn ids(n: usize) -> Vec<DroneId> {
@@ -425,17 +447,17 @@ mod tests {
             deadline_s: 20.0,
             ..DiscoveryPolicy::default()
         };
-        let mut clock = SimClock::default();
-        let t = clock.0.clone();
+        let clock = sim_clock();
+        let t = clock.clone();
         let mut seen = Vec::new();
         // cf1..cf10 show up one second apart (discovery under load); cf11 never does.
         let r = discover(
             &ids(11),
             &policy,
-            &mut clock,
+            &clock,
             |id| {
-                seen.push((id.clone(), t.get()));
-                if number(id) <= 10.0 && t.get() >= number(id) {
+                seen.push((id.clone(), t.mono().secs()));
+                if number(id) <= 10.0 && t.mono().secs() >= number(id) {
                     Ok(())
                 } else {
                     Err(format!("/{id}/takeoff"))
@@ -456,7 +478,7 @@ mod tests {
                 "{id} found {after} s in: retried at least every second"
             );
         }
-        let end = clock.0.get();
+        let end = clock.mono().secs();
         assert!(
             (20.0..20.2).contains(&end),
             "gives up at the deadline: {end}"
@@ -472,21 +494,24 @@ mod tests {
     #[test]
     fn discovery_ends_as_soon_as_every_drone_is_found_or_on_a_signal() {
         let policy = DiscoveryPolicy::default();
-        let mut clock = SimClock::default();
-        let r = discover(&ids(5), &policy, &mut clock, |_| Ok(()), || false);
+        let clock = sim_clock();
+        let r = discover(&ids(5), &policy, &clock, |_| Ok(()), || false);
         assert_eq!(r.found.len(), 5);
-        assert_eq!(clock.0.get(), 0.0, "no wait when everything is there");
+        assert_eq!(clock.mono().secs(), 0.0, "no wait when everything is there");
 
-        let mut clock = SimClock::default();
-        let t = clock.0.clone();
+        let clock = sim_clock();
+        let t = clock.clone();
         let r = discover(
             &ids(2),
             &policy,
-            &mut clock,
+            &clock,
             |_| Err("/x/takeoff".into()),
-            || t.get() >= 3.0,
+            || t.mono().secs() >= 3.0,
         );
         assert!(r.cancelled && r.found.is_empty() && r.missing.len() == 2);
-        assert!(clock.0.get() < 3.2, "a signal ends the wait within a nap");
+        assert!(
+            clock.mono().secs() < 3.2,
+            "a signal ends the wait within a nap"
+        );
     }
 }

@@ -14,6 +14,7 @@ use crazyswarm2::{FullStateSetpoint, HoverSetpoint, VelocityWorldSetpoint};
 use fleet::fleet_file::FullStateConfig;
 use fleet::geometry::wrap_angle;
 use fleet::{FrameMotion, LabFrame, Pose};
+use node_kit::{MonoTime, Stamp};
 use serde::{Deserialize, Serialize};
 
 /// P altitude hold toward a drone's flight height.
@@ -54,7 +55,7 @@ pub fn unicycle_to_velocity_world(
     cmd: &UnicycleCommand,
     pose: &Pose,
     frame: &LabFrame,
-    motion: &FrameMotion,
+    motion: &FrameMotion<impl Stamp>,
     flight_height_m: f64,
     alt: &AltitudeHold,
 ) -> VelocityWorldSetpoint {
@@ -95,16 +96,16 @@ const MAX_REFERENCE_STEP_S: f64 = 0.1;
 pub struct PositionReference {
     xy_m: [f64; 2],
     yaw_rad: f64,
-    at_s: f64,
+    at: MonoTime,
 }
 
 impl PositionReference {
-    /// A reference at the measured pose, at `now` s.
-    pub fn anchored(pose: &Pose, now: f64) -> Self {
+    /// A reference at the measured pose, at `now`.
+    pub fn anchored(pose: &Pose, now: MonoTime) -> Self {
         Self {
             xy_m: [pose.x, pose.y],
             yaw_rad: pose.yaw,
-            at_s: now,
+            at: now,
         }
     }
     /// Horizontal position of the reference, m.
@@ -119,11 +120,11 @@ impl PositionReference {
         sp: &VelocityWorldSetpoint,
         pose: &Pose,
         flight_height_m: f64,
-        now: f64,
+        now: MonoTime,
         bounds: &FullStateConfig,
     ) -> FullStateSetpoint {
-        let dt = (now - self.at_s).clamp(0.0, MAX_REFERENCE_STEP_S);
-        self.at_s = now;
+        let dt = (now - self.at).clamp(0.0, MAX_REFERENCE_STEP_S);
+        self.at = now;
         self.xy_m[0] += sp.vx_mps * dt;
         self.xy_m[1] += sp.vy_mps * dt;
         let lead = [self.xy_m[0] - pose.x, self.xy_m[1] - pose.y];
@@ -151,6 +152,7 @@ impl PositionReference {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use node_kit::MonoTime as M;
     use std::f64::consts::FRAC_PI_2;
 
     #[test]
@@ -160,7 +162,7 @@ mod tests {
             z: 0.5,
             ..Pose::default()
         };
-        let mut r = PositionReference::anchored(&start, 0.0);
+        let mut r = PositionReference::anchored(&start, M(0.0));
         let sp = VelocityWorldSetpoint {
             vx_mps: 0.4,
             yaw_rate_radps: 0.2,
@@ -168,7 +170,7 @@ mod tests {
         };
         // a drone that keeps up: the reference sits where it is going, velocity rides along
         let moving = Pose { x: 0.02, ..start };
-        let fs = r.advance(&sp, &moving, 0.5, 0.05, &bounds);
+        let fs = r.advance(&sp, &moving, 0.5, M(0.05), &bounds);
         assert!(
             (fs.pos_m[0] - 0.02).abs() < 1e-12 && fs.pos_m[2] == 0.5,
             "{fs:?}"
@@ -176,7 +178,7 @@ mod tests {
         assert_eq!((fs.vel_mps, fs.yaw_rate_radps), ([0.4, 0.0, 0.0], 0.2));
         assert!((fs.yaw_rad - 0.01).abs() < 1e-12);
         // a drone stuck at x = 0: the lead grows to max_lead_m and no further
-        let mut t = 0.05;
+        let mut t = M(0.05);
         for _ in 0..100 {
             t += 0.01;
             r.advance(&sp, &start, 0.5, t, &bounds);
@@ -188,9 +190,9 @@ mod tests {
                 <= bounds.max_yaw_lead_rad + 1e-12
         );
         // a stalled cycle moves it by at most MAX_REFERENCE_STEP_S of command
-        let mut fresh = PositionReference::anchored(&start, 0.0);
+        let mut fresh = PositionReference::anchored(&start, M(0.0));
         let far = Pose { x: 10.0, ..start };
-        let fs = fresh.advance(&sp, &far, 0.5, 5.0, &bounds);
+        let fs = fresh.advance(&sp, &far, 0.5, M(5.0), &bounds);
         assert!(
             (fs.pos_m[0] - (10.0 - bounds.max_lead_m)).abs() < 1e-12,
             "clamped lead toward the drone: {fs:?}"
@@ -244,7 +246,7 @@ mod tests {
             },
             &pose,
             &f,
-            &FrameMotion::STILL,
+            &FrameMotion::<M>::still(),
             1.0,
             &alt,
         );
@@ -262,7 +264,7 @@ mod tests {
         let f = LabFrame::default();
         let motion = FrameMotion {
             v_ref_mps: 0.4,
-            ..FrameMotion::STILL
+            ..FrameMotion::<M>::still()
         };
         let pose = Pose {
             z: 0.5,

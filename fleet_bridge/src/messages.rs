@@ -115,7 +115,9 @@ mod tests {
     fn health_maps_phase_reason_and_unknowns() {
         let h = DroneHealth {
             id: DroneId::from("cf3"),
-            phase: FlightPhase::Formation { since: 1.0 },
+            phase: FlightPhase::Formation {
+                since: node_kit::MonoTime(1.0),
+            },
             battery_v: Some(3.9),
             link_ok: true,
             last_command_age_s: Some(0.02),

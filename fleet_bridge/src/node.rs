@@ -1,6 +1,7 @@
 //! Logic of the `fleet_bridge` node around [`Bridge`]: message intake, run control (start,
 //! `--duration`, Ctrl-C, emergency stop), 10 Hz health and the exit decision. Pure and
-//! clock-injected (`now` in s on the node's monotonic clock); `crate::ros` does the I/O.
+//! clock-injected (`now` on the node's monotonic clock, [`MonoTime`]); `crate::ros` does the
+//! I/O.
 
 use crate::backend::FleetBackend;
 use crate::command::UnicycleCommand;
@@ -14,6 +15,7 @@ use fleet::pose_source::{
 use fleet::{FrameMode, FrameMotion, Pose, PoseGate, PoseRejection, PoseSourceSettings};
 use msg::geometry_msgs::msg::{PoseStamped, Twist};
 use node_kit::pacing::RateCap;
+use node_kit::MonoTime;
 use ros_io::convert;
 use std::collections::BTreeMap;
 
@@ -82,7 +84,7 @@ pub struct BridgeOutputs {
     pub health: Vec<DroneHealth>,
     /// The model frame to publish now (stamped on the bridge clock) and whether it moves:
     /// every tick in a moving frame, with the health in a fixed one.
-    pub frame: Option<(FrameMotion, bool)>,
+    pub frame: Option<(FrameMotion<MonoTime>, bool)>,
     /// Set when the node should exit.
     pub exit: Option<Exit>,
 }
@@ -92,25 +94,25 @@ pub struct BridgeOutputs {
 pub struct BridgeNode<B: FleetBackend> {
     bridge: Bridge<B>,
     opts: RunOptions,
-    cmds: Vec<(DroneId, UnicycleCommand, f64)>,
+    cmds: Vec<(DroneId, UnicycleCommand, MonoTime)>,
     poses: BTreeMap<DroneId, Pose>,
-    gate: PoseGate,
+    gate: PoseGate<MonoTime>,
     /// The one writer each drone's `cmd_vel` is accepted from: the first heard. Never
     /// replaced: a drone whose controller changes identity hovers, then lands (watchdog).
     cmd_writer: BTreeMap<DroneId, String>,
     /// At most one warning per second per drone and kind.
-    warn: RateCap,
-    last_health: Option<f64>,
-    formation_since: Option<f64>,
-    landing_since: Option<f64>,
+    warn: RateCap<MonoTime>,
+    last_health: Option<MonoTime>,
+    formation_since: Option<MonoTime>,
+    landing_since: Option<MonoTime>,
     estop_requested: bool,
-    estop_at: Option<f64>,
+    estop_at: Option<MonoTime>,
     /// `fleet.pose_source` and its frame and rate bounds.
     pose_source: PoseSourceSettings,
-    frames: FrameCheck,
-    rates: PoseRateMeter,
+    frames: FrameCheck<MonoTime>,
+    rates: PoseRateMeter<MonoTime>,
     /// At most one slow-pose warning per drone every [`RATE_WARN_PERIOD_S`].
-    rate_warn: RateCap,
+    rate_warn: RateCap<MonoTime>,
 }
 
 /// The pose rate is measured over this window, s.
@@ -150,21 +152,21 @@ impl<B: FleetBackend> BridgeNode<B> {
         self
     }
 
-    /// The pose rates are measured from `now` s on (a drone never heard from then reads 0 Hz
+    /// The pose rates are measured from `now` on (a drone never heard from then reads 0 Hz
     /// once a window has passed). The first tick starts them too.
-    pub fn listen_for_poses(&mut self, now: f64) {
+    pub fn listen_for_poses(&mut self, now: MonoTime) {
         self.rates.start(now);
     }
 
-    /// Drone `id`'s measured pose rate at `now` s, Hz (`None` before a full window).
-    pub fn pose_rate_hz(&self, id: &DroneId, now: f64) -> Option<f64> {
+    /// Drone `id`'s measured pose rate at `now`, Hz (`None` before a full window).
+    pub fn pose_rate_hz(&self, id: &DroneId, now: MonoTime) -> Option<f64> {
         self.rates.rate_hz(id.as_str(), now)
     }
 
-    /// The formation's pose-rate check at `now` s ([`check_formation_rates`]): `Ok` with a
+    /// The formation's pose-rate check at `now` ([`check_formation_rates`]): `Ok` with a
     /// warning per slow drone, `Err` (refuse to take off) naming every drone below
     /// `fleet.pose_rate_min_hz`. `Err` too before a full window has been measured.
-    pub fn check_pose_rates(&self, now: f64) -> Result<Vec<String>, String> {
+    pub fn check_pose_rates(&self, now: MonoTime) -> Result<Vec<String>, String> {
         let ids: Vec<DroneId> = self
             .bridge
             .config()
@@ -209,7 +211,7 @@ impl<B: FleetBackend> BridgeNode<B> {
         &mut self.bridge
     }
     /// Connect every drone and order the take-off. Returns how many drones connected.
-    pub fn start(&mut self, now: f64) -> usize {
+    pub fn start(&mut self, now: MonoTime) -> usize {
         let ok = self
             .bridge
             .connect_all(now)
@@ -221,7 +223,7 @@ impl<B: FleetBackend> BridgeNode<B> {
     }
     /// `/<id>/cmd_vel` from `writer` (its GID; `None` = unknown, accepted) received at `now`
     /// (the stamp: Twist has no header). Only the first writer heard per drone is obeyed.
-    pub fn on_twist(&mut self, id: &DroneId, t: &Twist, writer: Option<&str>, now: f64) {
+    pub fn on_twist(&mut self, id: &DroneId, t: &Twist, writer: Option<&str>, now: MonoTime) {
         if let Some(w) = writer {
             let pinned = self
                 .cmd_writer
@@ -250,7 +252,13 @@ impl<B: FleetBackend> BridgeNode<B> {
     /// A pose whose `header.frame_id` is not `fleet.pose_frame_id` is dropped, with an error the
     /// first time per drone and topic ([`FrameCheck`]). Accepted poses are counted for the
     /// drone's pose rate.
-    pub fn on_pose(&mut self, id: &DroneId, m: &PoseStamped, publisher: Option<&str>, now: f64) {
+    pub fn on_pose(
+        &mut self,
+        id: &DroneId,
+        m: &PoseStamped,
+        publisher: Option<&str>,
+        now: MonoTime,
+    ) {
         let topic = self.pose_source.source.topic(id.as_str());
         if let FrameVerdict::Wrong { log } =
             self.frames
@@ -296,15 +304,15 @@ impl<B: FleetBackend> BridgeNode<B> {
         self.estop_requested = true;
     }
     /// SIGINT/SIGTERM: land everyone.
-    pub fn on_shutdown(&mut self, now: f64) {
+    pub fn on_shutdown(&mut self, now: MonoTime) {
         if self.landing_since.is_none() && self.estop_at.is_none() {
             tracing::info!("shutdown requested: landing every drone");
             self.bridge.abort(now);
             self.landing_since = Some(now);
         }
     }
-    /// When every drone was first up and formation flight began, s on the node clock.
-    pub fn formation_since(&self) -> Option<f64> {
+    /// When every drone was first up and formation flight began, on the node clock.
+    pub fn formation_since(&self) -> Option<MonoTime> {
         self.formation_since
     }
 
@@ -313,8 +321,8 @@ impl<B: FleetBackend> BridgeNode<B> {
         self.poses.get(id).copied()
     }
 
-    /// One cycle at `now` s.
-    pub fn tick(&mut self, now: f64) -> BridgeOutputs {
+    /// One cycle at `now`.
+    pub fn tick(&mut self, now: MonoTime) -> BridgeOutputs {
         if self.estop_requested && self.estop_at.is_none() {
             self.bridge.emergency_stop(now);
             self.estop_at = Some(now);
@@ -380,7 +388,7 @@ impl<B: FleetBackend> BridgeNode<B> {
             })
         } else {
             self.landing_since
-                .filter(|s| now - s > self.opts.land_deadline_s)
+                .filter(|s| now - *s > self.opts.land_deadline_s)
                 .map(|_| Exit::LandTimeout)
         };
         // the last word of a run is always published: a bag ends with every drone's final state
@@ -408,6 +416,7 @@ mod tests {
     use crate::sequencer::FlightPhase;
     use crazyswarm2::{DroneOp, VelocityWorldSetpoint};
     use msg::builtin_interfaces::msg::Time;
+    use node_kit::MonoTime as M;
 
     fn node(duration_s: Option<f64>) -> BridgeNode<FakeBackend> {
         let drones = ["cf1", "cf2"]
@@ -466,11 +475,11 @@ mod tests {
         n: &mut BridgeNode<FakeBackend>,
         from: f64,
         to: f64,
-        mut extra: impl FnMut(&mut BridgeNode<FakeBackend>, f64),
+        mut extra: impl FnMut(&mut BridgeNode<FakeBackend>, M),
     ) -> Vec<BridgeOutputs> {
         let mut out = Vec::new();
-        let mut t = from;
-        while t < to - 1e-9 {
+        let mut t = M(from);
+        while t.secs() < to - 1e-9 {
             t += 0.01;
             for (k, id) in ["cf1", "cf2"].map(DroneId::from).iter().enumerate() {
                 let mut p = pose(0.3);
@@ -507,7 +516,7 @@ mod tests {
     #[test]
     fn a_second_cmd_vel_writer_never_reaches_the_drone() {
         let mut n = node(None);
-        n.start(0.0);
+        n.start(M(0.0));
         let id = DroneId::from("cf1");
         let out = fly_with(&mut n, 0.0, 2.0, |n, t| {
             n.on_twist(&id, &twist(50.0, 100.0), Some("rogue"), t)
@@ -528,12 +537,12 @@ mod tests {
     #[test]
     fn a_command_beyond_the_drones_limits_is_cut_to_them_and_counted() {
         let mut n = node(None);
-        n.start(0.0);
+        n.start(M(0.0));
         let lim = n.bridge().config().limits;
         let id = DroneId::from("cf2");
         // the controller itself goes rogue after 1.5 s: 50 m/s, 100 rad/s
         let out = fly_with(&mut n, 0.0, 3.0, |n, t| {
-            if t > 1.5 {
+            if t.secs() > 1.5 {
                 n.on_twist(&id, &twist(50.0, -100.0), Some("ctrl-cf2"), t)
             }
         });
@@ -563,10 +572,10 @@ mod tests {
     #[test]
     fn one_spoofed_pose_neither_moves_nor_lands_a_drone() {
         let mut n = node(None);
-        n.start(0.0);
+        n.start(M(0.0));
         let id = DroneId::from("cf2");
         let out = fly_with(&mut n, 0.0, 2.0, |n, t| {
-            if (t - 1.5).abs() < 0.005 {
+            if (t.secs() - 1.5).abs() < 0.005 {
                 let mut p = pose(0.3);
                 p.pose.position.x = 1e30;
                 n.on_pose(&id, &p, Some("mocap"), t);
@@ -584,7 +593,7 @@ mod tests {
     #[test]
     fn an_impostor_pose_publisher_is_dropped_and_counted() {
         let mut n = node(None);
-        n.start(0.0);
+        n.start(M(0.0));
         let id = DroneId::from("cf1");
         let out = fly_with(&mut n, 0.0, 2.0, |n, t| {
             let mut p = pose(0.3);
@@ -599,7 +608,7 @@ mod tests {
     #[test]
     fn recorded_twist_and_pose_become_velocity_world_along_the_pose_yaw() {
         let mut n = node(None);
-        assert_eq!(n.start(0.0), 2);
+        assert_eq!(n.start(M(0.0)), 2);
         fly(&mut n, 0.0, 1.5);
         let id = DroneId::from("cf1");
         assert!(matches!(
@@ -629,16 +638,16 @@ mod tests {
         let id = DroneId::from("cf1");
         let mut p = pose(0.0);
         p.pose.position.x = f64::NAN;
-        n.on_pose(&id, &p, None, 0.0);
+        n.on_pose(&id, &p, None, M(0.0));
         assert!(n.pose(&id).is_none());
-        n.on_twist(&id, &twist(f64::INFINITY, 0.0), None, 0.0);
+        n.on_twist(&id, &twist(f64::INFINITY, 0.0), None, M(0.0));
         assert!(n.cmds.is_empty());
     }
 
     #[test]
     fn duration_lands_after_formation_time_and_exits_done() {
         let mut n = node(Some(0.5));
-        n.start(0.0);
+        n.start(M(0.0));
         let out = fly(&mut n, 0.0, 4.0);
         let exit_at = out.iter().position(|o| o.exit.is_some());
         let Some(i) = exit_at else {
@@ -646,7 +655,7 @@ mod tests {
         };
         assert_eq!(out[i].exit, Some(Exit::Done));
         // take-off 1 s, formation 0.5 s, land 1 s → ≈2.5 s
-        let t = out[i].report.now;
+        let t = out[i].report.now.secs();
         assert!((2.4..2.7).contains(&t), "exit at {t}");
         let id = DroneId::from("cf1");
         let ops: Vec<_> = n
@@ -673,7 +682,7 @@ mod tests {
     #[test]
     fn health_is_published_at_10_hz() {
         let mut n = node(None);
-        n.start(0.0);
+        n.start(M(0.0));
         let out = fly(&mut n, 0.0, 1.0);
         let slots = out.iter().filter(|o| !o.health.is_empty()).count();
         assert!((9..=11).contains(&slots), "{slots} health slots in 1 s");
@@ -686,31 +695,31 @@ mod tests {
     #[test]
     fn emergency_stop_cuts_every_drone_on_the_next_tick_and_exits() {
         let mut n = node(None);
-        n.start(0.0);
+        n.start(M(0.0));
         fly(&mut n, 0.0, 1.5);
         n.on_emergency_stop();
-        let o = n.tick(1.51);
+        let o = n.tick(M(1.51));
         for id in ["cf1", "cf2"].map(DroneId::from) {
             assert!(
                 n.bridge()
                     .backend()
                     .calls_for(&id)
-                    .any(|c| c.op == DroneOp::EmergencyStop && c.t == 1.51),
+                    .any(|c| c.op == DroneOp::EmergencyStop && c.t == M(1.51)),
                 "{id} not stopped within one cycle"
             );
             assert_eq!(n.bridge().phase(&id), Some(FlightPhase::EmergencyStopped));
         }
         assert_eq!(o.exit, None, "keeps re-sending for the grace time");
-        assert_eq!(n.tick(2.52).exit, Some(Exit::EmergencyStopped));
+        assert_eq!(n.tick(M(2.52)).exit, Some(Exit::EmergencyStopped));
         assert_eq!(Exit::EmergencyStopped.code(), 3);
     }
 
     #[test]
     fn shutdown_lands_and_exits_zero() {
         let mut n = node(None);
-        n.start(0.0);
+        n.start(M(0.0));
         fly(&mut n, 0.0, 1.5);
-        n.on_shutdown(1.5);
+        n.on_shutdown(M(1.5));
         let out = fly(&mut n, 1.5, 3.0);
         let e = out.iter().find_map(|o| o.exit);
         assert_eq!(e, Some(Exit::Done));
@@ -727,40 +736,40 @@ mod tests {
         let mut p = pose(0.0);
         p.header.frame_id = "mocap".into();
         for k in 0..50 {
-            n.on_pose(&id, &p, Some("mocap"), k as f64 * 0.01);
+            n.on_pose(&id, &p, Some("mocap"), M(k as f64 * 0.01));
         }
         assert!(n.pose(&id).is_none(), "a pose in frame `mocap` was used");
         assert_eq!(n.frames.dropped("cf1"), 50);
         p.header.frame_id.clear();
-        n.on_pose(&id, &p, Some("mocap"), 0.6);
+        n.on_pose(&id, &p, Some("mocap"), M(0.6));
         assert!(n.pose(&id).is_none(), "an empty frame_id is refused too");
         p.header.frame_id = "world".into();
-        n.on_pose(&id, &p, Some("mocap"), 0.7);
+        n.on_pose(&id, &p, Some("mocap"), M(0.7));
         assert!(n.pose(&id).is_some());
     }
 
     #[test]
     fn the_pose_rate_is_in_the_health_and_ten_hz_refuses_the_formation() {
         let mut n = node(None);
-        n.listen_for_poses(0.0);
-        let silent = n.check_pose_rates(1.0);
+        n.listen_for_poses(M(0.0));
+        let silent = n.check_pose_rates(M(1.0));
         assert!(
             matches!(&silent, Err(e) if e.contains("cf1 0.0 Hz") && e.contains("cf2 0.0 Hz")),
             "no pose at all: {silent:?}"
         );
-        n.start(0.0);
+        n.start(M(0.0));
         assert!(
-            n.check_pose_rates(0.5).is_err(),
+            n.check_pose_rates(M(0.5)).is_err(),
             "refused until a full window is measured"
         );
         let out = fly(&mut n, 0.0, 1.5);
         let r = health_of(&out, "cf1").and_then(|h| h.pose_rate_hz);
         assert!(r.is_some_and(|r| (99.0..=101.0).contains(&r)), "{r:?}");
-        assert!(n.check_pose_rates(1.5).is_ok_and(|w| w.is_empty()));
+        assert!(n.check_pose_rates(M(1.5)).is_ok_and(|w| w.is_empty()));
         // cf2's poses then arrive at 10 Hz only (crazyswarm2's on-board estimate)
         let cf1 = DroneId::from("cf1");
         let cf2 = DroneId::from("cf2");
-        let mut t = 1.5;
+        let mut t = M(1.5);
         let mut last = None;
         for k in 0..150 {
             t += 0.01;

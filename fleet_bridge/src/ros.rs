@@ -6,7 +6,7 @@
 use crate::backend::crazyswarm2::{Crazyswarm2Backend, Cs2Options, Cs2Transport, Ticket};
 use crate::backend::FleetBackend;
 use crate::config::{bridge_config_from_fleet, BridgeConfig};
-use crate::main_loop::{discover, run_loop, DiscoveryPolicy, Inputs, LoopIo, WallClock};
+use crate::main_loop::{discover, run_loop, DiscoveryPolicy, Inputs, LoopIo};
 use crate::messages::{self, StdEmpty};
 use crate::node::{BridgeNode, Exit, RunOptions};
 use crate::safety::DroneHealth;
@@ -27,6 +27,7 @@ use msg::std_srvs::srv::{Empty, EmptyResponse};
 use msg::tf2_msgs::msg::TFMessage;
 use node_kit::startup::StartupWatchdog;
 use node_kit::stop::signal_count;
+use node_kit::{Clock, MonoTime, SystemClock};
 use ros_io::{
     build_node, convert, qos, Publisher, RequestId, RosError, RosNode, ServiceClient,
     ServiceServer, ServiceStyle, StallGuard, Subscription, EXIT_STARTUP_STALLED,
@@ -79,13 +80,16 @@ fn lock(e: &Cs2Endpoints) -> std::sync::MutexGuard<'_, BTreeMap<DroneId, Cs2Io>>
 struct RosCs2Transport {
     drones: Cs2Endpoints,
     next_ticket: u64,
+    /// Stamps the setpoints.
+    clock: SystemClock,
 }
 
 impl RosCs2Transport {
-    fn new(drones: Cs2Endpoints) -> Self {
+    fn new(drones: Cs2Endpoints, clock: SystemClock) -> Self {
         Self {
             drones,
             next_ticket: 0,
+            clock,
         }
     }
 }
@@ -139,7 +143,7 @@ impl RosCs2Transport {
         let found = discover(
             &ids,
             policy,
-            &mut WallClock::new(),
+            &self.clock,
             |id| {
                 progress();
                 let io = view.get(id).ok_or_else(|| "unknown drone".to_owned())?;
@@ -236,19 +240,19 @@ impl Cs2Transport for RosCs2Transport {
     ) -> Result<(), String> {
         let drones = lock(&self.drones);
         let io = drones.get(id).ok_or("unknown drone")?;
-        msg.header.stamp = wire::wall_stamp();
+        msg.header.stamp = convert::stamp(self.clock.wall());
         io.vel.publish(msg).map_err(|e| e.to_string())
     }
     fn publish_hover(&mut self, id: &DroneId, mut msg: Hover) -> Result<(), String> {
         let drones = lock(&self.drones);
         let io = drones.get(id).ok_or("unknown drone")?;
-        msg.header.stamp = wire::wall_stamp();
+        msg.header.stamp = convert::stamp(self.clock.wall());
         io.hover.publish(msg).map_err(|e| e.to_string())
     }
     fn publish_full_state(&mut self, id: &DroneId, mut msg: FullState) -> Result<(), String> {
         let drones = lock(&self.drones);
         let io = drones.get(id).ok_or("unknown drone")?;
-        msg.header.stamp = wire::wall_stamp();
+        msg.header.stamp = convert::stamp(self.clock.wall());
         msg.header.frame_id = fleet::geometry::WORLD_FRAME_ID.to_owned();
         io.full.publish(msg).map_err(|e| e.to_string())
     }
@@ -391,6 +395,8 @@ struct BridgeIo {
     /// Shared with the crazyswarm2 backend's transport (`None`: direct radio).
     cs2: Option<Cs2Endpoints>,
     restarts: u32,
+    /// The node's one clock: the loop runs on it, and it stamps what is published.
+    clock: SystemClock,
 }
 
 impl BridgeIo {
@@ -479,11 +485,12 @@ pub(crate) fn run_bridge(fleet: &FleetFile, opts: BridgeRosOptions) -> anyhow::R
         topics,
         cs2: shared.clone(),
         restarts: 0,
+        clock: SystemClock::new(),
     };
     let rate = fleet.fleet.rate_hz;
     match (backend, shared) {
         (BackendKind::Mock | BackendKind::Crazyswarm2, Some(shared)) => {
-            let mut transport = RosCs2Transport::new(shared);
+            let mut transport = RosCs2Transport::new(shared, io.clock);
             let policy = DiscoveryPolicy {
                 deadline_s: opts.wait_services_s,
                 ..DiscoveryPolicy::default()
@@ -724,7 +731,7 @@ impl LoopIo for BridgeIo {
     }
 
     fn publish_health(&mut self, health: &[DroneHealth]) {
-        let stamp = wire::wall_stamp();
+        let stamp = convert::stamp(self.clock.wall());
         for h in health {
             if let Some(k) = self.ids.iter().position(|i| *i == h.id) {
                 if let Err(e) =
@@ -736,12 +743,9 @@ impl LoopIo for BridgeIo {
         }
     }
 
-    fn publish_frame(&mut self, frame: &FrameMotion, moving: bool) {
+    fn publish_frame(&mut self, frame: &FrameMotion<MonoTime>, moving: bool) {
         // the loop runs on a monotonic clock: the frame holds now, on the wall clock poses use
-        let stamped = FrameMotion {
-            stamp_s: wire::wall_stamp().to_nanos() as f64 * 1e-9,
-            ..*frame
-        };
+        let stamped = frame.restamp(self.clock.wall());
         if let Err(e) = self
             .topics
             .frame
@@ -828,13 +832,12 @@ impl BridgeIo {
 fn preflight<B: FleetBackend>(
     io: &mut BridgeIo,
     logic: &mut BridgeNode<B>,
-    clock: &mut WallClock,
+    clock: &impl Clock,
 ) -> anyhow::Result<()> {
-    use crate::main_loop::Clock as _;
-    let end = clock.now() + DOMAIN_SETTLE.as_secs_f64();
-    logic.listen_for_poses(clock.now());
-    while clock.now() < end && signal_count() == 0 {
-        let now = clock.now();
+    let end = clock.mono().after(DOMAIN_SETTLE);
+    logic.listen_for_poses(clock.mono());
+    while clock.mono() < end && signal_count() == 0 {
+        let now = clock.mono();
         for (id, m, from) in io.receive_poses() {
             logic.on_pose(&id, &m, from.as_deref(), now);
         }
@@ -844,7 +847,7 @@ fn preflight<B: FleetBackend>(
     if signal_count() > 0 {
         return Ok(()); // the loop exits before take-off
     }
-    match logic.check_pose_rates(clock.now()) {
+    match logic.check_pose_rates(clock.mono()) {
         Ok(warnings) => {
             for w in warnings {
                 tracing::warn!("{w}");
@@ -853,7 +856,7 @@ fn preflight<B: FleetBackend>(
                 .ids
                 .iter()
                 .map(|id| {
-                    let r = logic.pose_rate_hz(id, clock.now()).unwrap_or(f64::NAN);
+                    let r = logic.pose_rate_hz(id, clock.mono()).unwrap_or(f64::NAN);
                     format!("{id} {r:.0} Hz")
                 })
                 .collect();
@@ -873,9 +876,9 @@ fn run_node_loop<B: FleetBackend>(
     mut logic: BridgeNode<B>,
     rate_hz: f64,
 ) -> anyhow::Result<Exit> {
-    let mut clock = WallClock::new();
-    preflight(io, &mut logic, &mut clock)?;
-    let (exit, _stats) = run_loop(io, &mut logic, rate_hz, &mut clock);
+    let clock = io.clock;
+    preflight(io, &mut logic, &clock)?;
+    let (exit, _stats) = run_loop(io, &mut logic, rate_hz, &clock);
     // RustDDS sends from its own thread: give the final health (every drone's last state) time
     // to leave before the process exits
     std::thread::sleep(Duration::from_millis(200));

@@ -5,6 +5,7 @@ use crate::sequencer::FlightPhase;
 use crazyswarm2::DroneId;
 use crazyswarm2::VelocityWorldSetpoint;
 use fleet::Pose;
+use node_kit::MonoTime;
 use serde::{Deserialize, Serialize};
 
 /// Command watchdog thresholds.
@@ -84,13 +85,13 @@ impl Default for CommandLimits {
 }
 
 impl CommandLimits {
-    /// `cmd` within the model-plane limits, given the last speed sent (`(v, at_s)`, `None`
+    /// `cmd` within the model-plane limits, given the last speed sent (`(v, at)`, `None`
     /// before the first). Returns the command and whether any limit changed it.
     pub fn limit(
         &self,
         cmd: &UnicycleCommand,
-        last_sent: Option<(f64, f64)>,
-        now: f64,
+        last_sent: Option<(f64, MonoTime)>,
+        now: MonoTime,
     ) -> (UnicycleCommand, bool) {
         let mut v = cmd.v_mps.clamp(0.0, self.v_max_mps);
         if let (Some(a), Some((v0, at))) = (self.accel_max_mps2, last_sent) {
@@ -358,7 +359,7 @@ impl Default for BatteryConfig {
 /// Debounced low-battery detector for one drone.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct BatteryMonitor {
-    below_since: Option<f64>,
+    below_since: Option<MonoTime>,
 }
 
 impl BatteryMonitor {
@@ -369,7 +370,7 @@ impl BatteryMonitor {
         volts: Option<f64>,
         critical_v: f64,
         debounce_s: f64,
-        now: f64,
+        now: MonoTime,
     ) -> bool {
         match volts {
             Some(v) if v.is_finite() && v < critical_v => {
@@ -487,6 +488,7 @@ pub struct DroneHealth {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use node_kit::MonoTime as M;
 
     #[test]
     fn limits_clamp_speed_turn_rate_and_speed_change() {
@@ -500,13 +502,13 @@ mod tests {
             v_mps: v,
             omega_radps: w,
         };
-        assert_eq!(l.limit(&c(0.4, 0.2), None, 0.0), (c(0.4, 0.2), false));
-        assert_eq!(l.limit(&c(-1.0, 5.0), None, 0.0), (c(0.0, 1.0), true));
-        assert_eq!(l.limit(&c(50.0, -9.0), None, 0.0), (c(2.0, -1.0), true));
+        assert_eq!(l.limit(&c(0.4, 0.2), None, M(0.0)), (c(0.4, 0.2), false));
+        assert_eq!(l.limit(&c(-1.0, 5.0), None, M(0.0)), (c(0.0, 1.0), true));
+        assert_eq!(l.limit(&c(50.0, -9.0), None, M(0.0)), (c(2.0, -1.0), true));
         // 10 ms after sending 0.40 m/s: at most 1.5 × (0.01 + slack) more
-        let (out, cut) = l.limit(&c(2.0, 0.0), Some((0.4, 1.0)), 1.01);
+        let (out, cut) = l.limit(&c(2.0, 0.0), Some((0.4, M(1.0))), M(1.01));
         assert!(cut && (out.v_mps - (0.4 + 1.5 * (0.01 + ACCEL_SLACK_S))).abs() < 1e-12);
-        let (_, cut) = l.limit(&c(0.415, 0.0), Some((0.4, 1.0)), 1.01);
+        let (_, cut) = l.limit(&c(0.415, 0.0), Some((0.4, M(1.0))), M(1.01));
         assert!(!cut, "a controller slewing at accel_max is not cut");
         let sp = VelocityWorldSetpoint {
             vx_mps: 3.0,
@@ -701,10 +703,10 @@ mod tests {
     #[test]
     fn battery_needs_debounce_and_resets_on_recovery() {
         let mut b = BatteryMonitor::default();
-        assert!(!b.update(Some(3.1), 3.2, 1.0, 0.0));
-        assert!(!b.update(Some(3.1), 3.2, 1.0, 0.9));
-        assert!(!b.update(Some(3.3), 3.2, 1.0, 0.95), "sag recovered");
-        assert!(!b.update(Some(3.1), 3.2, 1.0, 1.0));
-        assert!(b.update(Some(3.1), 3.2, 1.0, 2.0));
+        assert!(!b.update(Some(3.1), 3.2, 1.0, M(0.0)));
+        assert!(!b.update(Some(3.1), 3.2, 1.0, M(0.9)));
+        assert!(!b.update(Some(3.3), 3.2, 1.0, M(0.95)), "sag recovered");
+        assert!(!b.update(Some(3.1), 3.2, 1.0, M(1.0)));
+        assert!(b.update(Some(3.1), 3.2, 1.0, M(2.0)));
     }
 }

@@ -3,32 +3,33 @@
 //! `Idle → TakingOff → Hovering → (every active drone up) → Formation → Landing → Landed`.
 //! Any airborne phase can go to `Landing` (abort, watchdog, geofence, battery) and any phase to
 //! `EmergencyStopped`; a drone whose link is gone becomes `Lost`. The sequencer is pure: it
-//! decides transitions; the [`crate::bridge::Bridge`] performs the backend calls they imply.
+//! decides transitions; the [`crate::supervisor::Bridge`] performs the backend calls they imply.
 
 use crazyswarm2::DroneId;
+use node_kit::MonoTime;
 use std::collections::BTreeMap;
 
-/// Flight phase of one drone. Times are bridge time, s.
+/// Flight phase of one drone. Times are on the bridge's monotonic clock.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum FlightPhase {
     /// On the ground, waiting for `start`.
     Idle,
     /// Take-off ordered; `accepted_at` is when the backend accepted it (`None` = not yet sent).
     TakingOff {
-        /// s.
-        accepted_at: Option<f64>,
+        /// Bridge time.
+        accepted_at: Option<MonoTime>,
     },
     /// At flight height under the high-level commander, waiting for the others.
     Hovering,
-    /// Streaming formation setpoints since `since` s.
+    /// Streaming formation setpoints since `since`.
     Formation {
-        /// s.
-        since: f64,
+        /// Bridge time.
+        since: MonoTime,
     },
     /// Land ordered; `accepted_at` as for take-off.
     Landing {
-        /// s.
-        accepted_at: Option<f64>,
+        /// Bridge time.
+        accepted_at: Option<MonoTime>,
     },
     /// On the ground after a land.
     Landed,
@@ -170,7 +171,7 @@ impl Sequencer {
     }
     /// Time-driven transitions: finished take-offs → Hovering, finished lands → Landed, and
     /// Hovering → Formation for every active drone once all active drones are up.
-    pub fn advance(&mut self, now: f64) {
+    pub fn advance(&mut self, now: MonoTime) {
         let t = self.timing;
         for p in self.phases.values_mut() {
             match *p {
@@ -217,6 +218,7 @@ impl Sequencer {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use node_kit::MonoTime as M;
 
     fn seq() -> Sequencer {
         Sequencer::new(
@@ -237,21 +239,21 @@ mod tests {
         s.set_phase(
             &a,
             FlightPhase::TakingOff {
-                accepted_at: Some(0.0),
+                accepted_at: Some(M(0.0)),
             },
         );
         s.set_phase(
             &b,
             FlightPhase::TakingOff {
-                accepted_at: Some(1.0),
+                accepted_at: Some(M(1.0)),
             },
         );
-        s.advance(2.6);
+        s.advance(M(2.6));
         assert_eq!(s.phase(&a), Some(FlightPhase::Hovering));
         assert!(matches!(s.phase(&b), Some(FlightPhase::TakingOff { .. })));
-        s.advance(3.5);
-        assert_eq!(s.phase(&a), Some(FlightPhase::Formation { since: 3.5 }));
-        assert_eq!(s.phase(&b), Some(FlightPhase::Formation { since: 3.5 }));
+        s.advance(M(3.5));
+        assert_eq!(s.phase(&a), Some(FlightPhase::Formation { since: M(3.5) }));
+        assert_eq!(s.phase(&b), Some(FlightPhase::Formation { since: M(3.5) }));
     }
 
     #[test]
@@ -262,12 +264,12 @@ mod tests {
         s.set_phase(
             &a,
             FlightPhase::TakingOff {
-                accepted_at: Some(0.0),
+                accepted_at: Some(M(0.0)),
             },
         );
         s.drop_out(&b);
         s.set_phase(&b, FlightPhase::Lost);
-        s.advance(3.0);
+        s.advance(M(3.0));
         assert!(matches!(s.phase(&a), Some(FlightPhase::Formation { .. })));
     }
 
@@ -275,7 +277,7 @@ mod tests {
     fn abort_lands_airborne_and_finishes_idle() {
         let mut s = seq();
         let (a, b) = (DroneId::from("a"), DroneId::from("b"));
-        s.set_phase(&a, FlightPhase::Formation { since: 0.0 });
+        s.set_phase(&a, FlightPhase::Formation { since: M(0.0) });
         s.abort();
         assert_eq!(
             s.phase(&a),
@@ -291,12 +293,12 @@ mod tests {
         s.set_phase(
             &a,
             FlightPhase::Landing {
-                accepted_at: Some(1.0),
+                accepted_at: Some(M(1.0)),
             },
         );
-        s.advance(3.4);
+        s.advance(M(3.4));
         assert!(!s.is_finished());
-        s.advance(3.5);
+        s.advance(M(3.5));
         assert!(s.is_finished());
     }
 }

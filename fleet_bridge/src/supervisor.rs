@@ -9,15 +9,16 @@ use crate::safety::{
     BatteryMonitor, DroneHealth, FaultCounts, Neighbour, SafetyReason, SentKind, WatchdogVerdict,
 };
 use crate::sequencer::{FlightPhase, Sequencer, SequencerTiming};
-use crazyswarm2::{DroneId, FullStateSetpoint, HoverSetpoint, VelocityWorldSetpoint};
+use crazyswarm2::{DroneId, DroneOp, FullStateSetpoint, HoverSetpoint, VelocityWorldSetpoint};
 use fleet::{FrameMode, FrameMotion, Pose, SetpointKind, Treadmill};
+use node_kit::MonoTime;
 use std::collections::BTreeMap;
 
 /// Result of one tick.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TickReport {
-    /// Bridge time, s.
-    pub now: f64,
+    /// Bridge time.
+    pub now: MonoTime,
     /// Per-drone health, in drone-name order.
     pub drones: Vec<DroneHealth>,
     /// True when every active drone hovers or flies formation.
@@ -25,7 +26,7 @@ pub struct TickReport {
     /// True when every drone is landed, stopped or lost: the run is over.
     pub finished: bool,
     /// The model frame as of this tick (still in a fixed frame), stamped `now`.
-    pub frame: FrameMotion,
+    pub frame: FrameMotion<MonoTime>,
 }
 
 #[derive(Debug, Clone, Default)]
@@ -38,18 +39,18 @@ struct DroneState {
     reference: Option<PositionReference>,
     /// `full_state`: where a holding drone is held (lab m) and its yaw (rad).
     hold: Option<([f64; 3], f64)>,
-    /// When the pre-flight check first waited for the drone's controller, s.
-    preflight_since: Option<f64>,
+    /// When the pre-flight check first waited for the drone's controller.
+    preflight_since: Option<MonoTime>,
     critical_v: f64,
-    last_cmd: Option<(UnicycleCommand, f64)>,
-    /// Last forward speed streamed (model m/s) and when, s: the speed-change bound's origin.
-    last_sent_v: Option<(f64, f64)>,
+    last_cmd: Option<(UnicycleCommand, MonoTime)>,
+    /// Last forward speed streamed (model m/s) and when: the speed-change bound's origin.
+    last_sent_v: Option<(f64, MonoTime)>,
     faults: FaultCounts,
     pose: Option<Pose>,
     battery: BatteryMonitor,
     battery_v: Option<f64>,
     link_ok: bool,
-    failing_since: Option<f64>,
+    failing_since: Option<MonoTime>,
     last_error: Option<String>,
     reason: Option<SafetyReason>,
 }
@@ -73,8 +74,8 @@ pub struct Bridge<B: FleetBackend> {
     drones: BTreeMap<DroneId, DroneState>,
     estop: bool,
     /// The moving frame's owner (`None` in a fixed frame).
-    treadmill: Option<Treadmill>,
-    frame: FrameMotion,
+    treadmill: Option<Treadmill<MonoTime>>,
+    frame: FrameMotion<MonoTime>,
 }
 
 impl<B: FleetBackend> Bridge<B> {
@@ -113,7 +114,7 @@ impl<B: FleetBackend> Bridge<B> {
         });
         let frame = FrameMotion {
             theta_g_rad: cfg.theta_g_rad,
-            ..FrameMotion::STILL
+            ..FrameMotion::still()
         };
         Ok(Self {
             cfg,
@@ -163,7 +164,7 @@ impl<B: FleetBackend> Bridge<B> {
     }
 
     /// Connect every drone. A drone that fails is dropped out (reason `LinkLost`), the rest go on.
-    pub fn connect_all(&mut self, now: f64) -> Vec<(DroneId, Result<(), BackendError>)> {
+    pub fn connect_all(&mut self, now: MonoTime) -> Vec<(DroneId, Result<(), BackendError>)> {
         let ids: Vec<DroneId> = self.seq.ids().cloned().collect();
         let mut out = Vec::with_capacity(ids.len());
         for id in ids {
@@ -182,11 +183,11 @@ impl<B: FleetBackend> Bridge<B> {
         out
     }
     /// Start the run: every connected drone takes off (sent on the next tick).
-    pub fn start(&mut self, _now: f64) {
+    pub fn start(&mut self, _now: MonoTime) {
         self.seq.start();
     }
     /// Abort (Ctrl-C): every airborne drone lands; the run ends when all are down.
-    pub fn abort(&mut self, _now: f64) {
+    pub fn abort(&mut self, _now: MonoTime) {
         tracing::info!("abort: landing every drone");
         self.seq.abort();
         for s in self.drones.values_mut() {
@@ -196,7 +197,7 @@ impl<B: FleetBackend> Bridge<B> {
         }
     }
     /// Finish normally: same as abort but with reason `Finished`.
-    pub fn finish(&mut self, now: f64) {
+    pub fn finish(&mut self, now: MonoTime) {
         for s in self.drones.values_mut() {
             if s.reason.is_none_or(SafetyReason::is_transient) {
                 s.reason = Some(SafetyReason::Finished);
@@ -205,7 +206,7 @@ impl<B: FleetBackend> Bridge<B> {
         self.abort(now);
     }
     /// Emergency stop: cut the motors of every drone **now**, and again on every later tick.
-    pub fn emergency_stop(&mut self, now: f64) -> Vec<(DroneId, Result<(), BackendError>)> {
+    pub fn emergency_stop(&mut self, now: MonoTime) -> Vec<(DroneId, Result<(), BackendError>)> {
         tracing::error!("EMERGENCY STOP");
         self.estop = true;
         let ids: Vec<DroneId> = self.seq.ids().cloned().collect();
@@ -217,8 +218,8 @@ impl<B: FleetBackend> Bridge<B> {
             .collect()
     }
 
-    fn estop_one(&mut self, id: &DroneId, now: f64) -> Result<(), BackendError> {
-        let r = self.backend.emergency_stop(id, now);
+    fn estop_one(&mut self, id: &DroneId, now: MonoTime) -> Result<(), BackendError> {
+        let r = self.backend.send(id, &DroneOp::EmergencyStop, now);
         self.seq.set_phase(id, FlightPhase::EmergencyStopped);
         self.seq.drop_out(id);
         if let Some(s) = self.drones.get_mut(id) {
@@ -228,12 +229,12 @@ impl<B: FleetBackend> Bridge<B> {
         r
     }
 
-    /// One bridge cycle at time `now` s. `commands` are `(drone, command, stamp s)` received since
+    /// One bridge cycle at time `now`. `commands` are `(drone, command, stamp)` received since
     /// the last tick (latest stamp wins); `poses` the latest lab poses.
     pub fn tick(
         &mut self,
-        now: f64,
-        commands: &[(DroneId, UnicycleCommand, f64)],
+        now: MonoTime,
+        commands: &[(DroneId, UnicycleCommand, MonoTime)],
         poses: &[(DroneId, Pose)],
     ) -> TickReport {
         for (id, cmd, stamp) in commands {
@@ -337,9 +338,9 @@ impl<B: FleetBackend> Bridge<B> {
 
     /// The model frame at `now`: the treadmill advanced over the drones flying formation on
     /// fresh commands (their last streamed speeds and lab centroid); still in a fixed frame.
-    fn step_frame(&mut self, now: f64) {
+    fn step_frame(&mut self, now: MonoTime) {
         let Some(treadmill) = self.treadmill.as_mut() else {
-            self.frame.stamp_s = now;
+            self.frame.stamp = now;
             return;
         };
         let (mut n, mut speed, mut cx, mut cy) = (0.0, 0.0, 0.0, 0.0);
@@ -366,7 +367,7 @@ impl<B: FleetBackend> Bridge<B> {
     }
 
     /// Every airborne drone as the separation guard sees it this cycle.
-    fn guard_view(&self, now: f64) -> Vec<(DroneId, Neighbour)> {
+    fn guard_view(&self, now: MonoTime) -> Vec<(DroneId, Neighbour)> {
         self.drones
             .iter()
             .filter_map(|(id, st)| {
@@ -405,7 +406,7 @@ impl<B: FleetBackend> Bridge<B> {
         &mut self,
         id: &DroneId,
         phase: FlightPhase,
-        now: f64,
+        now: MonoTime,
         fleet: &[(DroneId, Neighbour)],
     ) -> SentKind {
         let Some(s) = self.drones.get(id) else {
@@ -430,13 +431,14 @@ impl<B: FleetBackend> Bridge<B> {
                 }
                 // Arming goes first; a backend orders it before the take-off on the wire.
                 let arm = match needs_arming {
-                    true => self.backend.arm(id, true, now),
+                    true => self.backend.send(id, &DroneOp::Arm(true), now),
                     false => Ok(()),
                 };
-                let r = arm.and_then(|()| {
-                    self.backend
-                        .takeoff(id, height, self.cfg.takeoff_duration_s, now)
-                });
+                let takeoff = DroneOp::Takeoff {
+                    height_m: height,
+                    duration_s: self.cfg.takeoff_duration_s,
+                };
+                let r = arm.and_then(|()| self.backend.send(id, &takeoff, now));
                 if r.is_ok() {
                     self.seq.set_phase(
                         id,
@@ -449,13 +451,17 @@ impl<B: FleetBackend> Bridge<B> {
             }
             FlightPhase::Landing { accepted_at: None } => {
                 // A streamed setpoint pre-empts the high-level commander: hand back first.
+                let notify = DroneOp::NotifySetpointsStop {
+                    remain_valid_ms: self.cfg.notify_stop_remain_valid_ms,
+                };
+                let land = DroneOp::Land {
+                    height_m: self.cfg.land_height_m,
+                    duration_s: self.cfg.land_duration_s,
+                };
                 let r = self
                     .backend
-                    .notify_setpoints_stop(id, self.cfg.notify_stop_remain_valid_ms, now)
-                    .and_then(|()| {
-                        self.backend
-                            .land(id, self.cfg.land_height_m, self.cfg.land_duration_s, now)
-                    });
+                    .send(id, &notify, now)
+                    .and_then(|()| self.backend.send(id, &land, now));
                 if r.is_ok() {
                     self.seq.set_phase(
                         id,
@@ -475,7 +481,7 @@ impl<B: FleetBackend> Bridge<B> {
 
     /// The pre-flight rule for one drone about to take off ([`fleet::firmware`]): the
     /// controller the drone reports, else the lab file's, must track the setpoint type.
-    fn preflight(&mut self, id: &DroneId, now: f64) -> Preflight {
+    fn preflight(&mut self, id: &DroneId, now: MonoTime) -> Preflight {
         let read = self.backend.firmware_controller(id, now);
         let Some(s) = self.drones.get_mut(id) else {
             return Preflight::Go;
@@ -504,9 +510,9 @@ impl<B: FleetBackend> Bridge<B> {
     fn fly(
         &mut self,
         id: &DroneId,
-        since: f64,
+        since: MonoTime,
         height: f64,
-        now: f64,
+        now: MonoTime,
         fleet: &[(DroneId, Neighbour)],
     ) -> SentKind {
         let Some(s) = self.drones.get_mut(id) else {
@@ -561,27 +567,23 @@ impl<B: FleetBackend> Bridge<B> {
                 };
                 s.last_sent_v = Some((cmd.v_mps, now));
                 s.hold = None;
-                match self.cfg.setpoint {
-                    SetpointKind::VelocityWorld => (
-                        SentKind::VelocityWorld,
-                        self.backend.send_velocity_world(id, &sp, now),
-                    ),
+                let (kind, op) = match self.cfg.setpoint {
+                    SetpointKind::VelocityWorld => {
+                        (SentKind::VelocityWorld, DroneOp::VelocityWorld(sp))
+                    }
                     SetpointKind::Hover => (
                         SentKind::Hover,
-                        self.backend
-                            .send_hover(id, &velocity_to_hover(&sp, &p, height), now),
+                        DroneOp::Hover(velocity_to_hover(&sp, &p, height)),
                     ),
                     SetpointKind::FullState => {
                         let r = s
                             .reference
                             .get_or_insert_with(|| PositionReference::anchored(&p, now));
                         let fs = r.advance(&sp, &p, height, now, &self.cfg.full_state);
-                        (
-                            SentKind::FullState,
-                            self.backend.send_full_state(id, &fs, now),
-                        )
+                        (SentKind::FullState, DroneOp::FullState(fs))
                     }
-                }
+                };
+                (kind, self.backend.send(id, &op, now))
             }
             (v, _, p) => {
                 // hovering brings the drone to rest: the next command ramps up from 0
@@ -601,25 +603,21 @@ impl<B: FleetBackend> Bridge<B> {
                     }
                     _ => None,
                 };
-                match hold {
+                let (kind, op) = match hold {
                     Some((pos, yaw)) => (
                         SentKind::FullState,
-                        self.backend
-                            .send_full_state(id, &FullStateSetpoint::hold(pos, yaw), now),
+                        DroneOp::FullState(FullStateSetpoint::hold(pos, yaw)),
                     ),
-                    None => (
-                        SentKind::Hover,
-                        self.backend
-                            .send_hover(id, &HoverSetpoint::hold(height), now),
-                    ),
-                }
+                    None => (SentKind::Hover, DroneOp::Hover(HoverSetpoint::hold(height))),
+                };
+                (kind, self.backend.send(id, &op, now))
             }
         };
         self.note_result(id, result, now);
         kind
     }
 
-    fn note_result(&mut self, id: &DroneId, r: Result<(), BackendError>, now: f64) {
+    fn note_result(&mut self, id: &DroneId, r: Result<(), BackendError>, now: MonoTime) {
         let Some(s) = self.drones.get_mut(id) else {
             return;
         };
@@ -637,7 +635,7 @@ impl<B: FleetBackend> Bridge<B> {
         }
     }
 
-    fn report(&self, now: f64, sent: BTreeMap<DroneId, SentKind>) -> TickReport {
+    fn report(&self, now: MonoTime, sent: BTreeMap<DroneId, SentKind>) -> TickReport {
         let drones = self
             .drones
             .iter()

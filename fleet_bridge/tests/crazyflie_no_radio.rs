@@ -2,9 +2,11 @@
 //! drones (and the bridge) keep going.
 #![cfg(feature = "crazyflie")]
 
+use crazyswarm2::DroneOp;
 use fleet_bridge::backend::crazyflie::{radio_present, CrazyflieBackend, CrazyflieOptions};
 use fleet_bridge::backend::BackendError;
 use fleet_bridge::{DroneId, FleetBackend};
+use node_kit::MonoTime as M;
 use std::time::{Duration, Instant};
 
 fn backend(rt: &tokio::runtime::Runtime, check_radio: bool) -> CrazyflieBackend {
@@ -41,7 +43,7 @@ fn connect_without_radio_returns_no_radio_error() {
         .expect("runtime");
     let mut b = backend(&rt, true);
     for id in ["cf1", "cf2"] {
-        match b.connect(&DroneId::from(id), 0.0) {
+        match b.connect(&DroneId::from(id), M(0.0)) {
             Err(BackendError::NoRadio { id: got, .. }) => assert_eq!(got.as_str(), id),
             other => panic!("{id}: expected NoRadio, got {other:?}"),
         }
@@ -61,11 +63,11 @@ fn panic_inside_crazyradio_is_contained_to_that_drone() {
     // Skip the sysfs check so the link task really hits crazyradio/libusb.
     let mut b = backend(&rt, false);
     let cf1 = DroneId::from("cf1");
-    b.connect(&cf1, 0.0)
+    b.connect(&cf1, M(0.0))
         .expect("connect only spawns the link task");
     let deadline = Instant::now() + Duration::from_secs(8);
     let err = loop {
-        match b.poll_telemetry(&cf1, 0.0) {
+        match b.poll_telemetry(&cf1, M(0.0)) {
             Err(e) => break e,
             Ok(_) if Instant::now() > deadline => panic!("link never failed"),
             Ok(_) => std::thread::sleep(Duration::from_millis(20)),
@@ -73,9 +75,13 @@ fn panic_inside_crazyradio_is_contained_to_that_drone() {
     };
     assert!(matches!(err, BackendError::TaskFailed { .. }), "{err:?}");
     // Calls on the failed drone return errors, not panics.
-    assert!(b.takeoff(&cf1, 1.0, 2.0, 0.1).is_err());
+    let takeoff = DroneOp::Takeoff {
+        height_m: 1.0,
+        duration_s: 2.0,
+    };
+    assert!(b.send(&cf1, &takeoff, M(0.1)).is_err());
     // The other drone is untouched: not connected yet, but the backend still answers.
-    assert!(b.poll_telemetry(&DroneId::from("cf2"), 0.1).is_ok());
+    assert!(b.poll_telemetry(&DroneId::from("cf2"), M(0.1)).is_ok());
 }
 
 #[test]
@@ -88,10 +94,10 @@ fn connects_to_a_real_crazyflie() {
         .expect("runtime");
     let mut b = backend(&rt, true);
     let cf1 = DroneId::from("cf1");
-    b.connect(&cf1, 0.0).expect("radio present");
+    b.connect(&cf1, M(0.0)).expect("radio present");
     let deadline = Instant::now() + Duration::from_secs(10);
     while Instant::now() < deadline {
-        if b.poll_telemetry(&cf1, 0.0).is_ok_and(|t| t.link_ok()) {
+        if b.poll_telemetry(&cf1, M(0.0)).is_ok_and(|t| t.link_ok()) {
             return;
         }
         std::thread::sleep(Duration::from_millis(50));

@@ -14,16 +14,16 @@
 use crazyswarm2::DroneOp;
 use fleet::Pose;
 use fleet_bridge::backend::crazyswarm2::{Crazyswarm2Backend, Cs2Options, Cs2Transport, Ticket};
-use fleet_bridge::main_loop::{run_loop, Clock, Inputs, LoopIo, LoopStats};
+use fleet_bridge::main_loop::{run_loop, Inputs, LoopIo, LoopStats};
 use fleet_bridge::node::{BridgeNode, Exit, RunOptions};
 use fleet_bridge::safety::DroneHealth;
 use fleet_bridge::{Bridge, BridgeConfig, DroneConfig, DroneId, FlightPhase};
 use msg::builtin_interfaces::msg::Time;
 use msg::crazyflie_interfaces::msg::{FullState, Hover, Status, VelocityWorld};
 use msg::geometry_msgs::msg::Twist;
+use node_kit::{Clock, MockClock};
 use ros_io::convert;
-use std::cell::Cell;
-use std::rc::Rc;
+use std::time::Duration;
 
 const RATE_HZ: f64 = 100.0;
 const PERIOD: f64 = 1.0 / RATE_HZ;
@@ -33,25 +33,20 @@ const T_LOW: f64 = 3.0;
 const T_SIGINT: f64 = 9.0;
 const DRONES: [&str; 5] = ["cf1", "cf2", "cf3", "cf4", "cf5"];
 
-/// Simulated clock shared by the loop, the transport and the I/O.
-#[derive(Debug, Clone, Default)]
-struct SimClock(Rc<Cell<f64>>);
+/// Simulated clock shared by the loop, the transport and the I/O: it moves when the loop
+/// sleeps (jumping to the wake-up time) and when a test double says a call took time.
+#[derive(Debug, Clone)]
+struct SimClock(MockClock);
 
 impl SimClock {
+    fn new() -> Self {
+        Self(MockClock::new(0.0))
+    }
     fn t(&self) -> f64 {
-        self.0.get()
+        self.0.mono().secs()
     }
     fn advance(&self, dt: f64) {
-        self.0.set(self.0.get() + dt);
-    }
-}
-
-impl Clock for SimClock {
-    fn now(&mut self) -> f64 {
-        self.t()
-    }
-    fn sleep_until(&mut self, t: f64) {
-        self.0.set(self.0.get().max(t));
+        self.0.advance(Duration::from_secs_f64(dt));
     }
 }
 
@@ -237,7 +232,7 @@ fn run(cf2: Cf2Services) -> Run {
 /// Run the loop until it exits; `missing` drones' services were not found at startup; the
 /// transport dies at `dies_at` s.
 fn run_with(cf2: Cf2Services, missing: &[&str], dies_at: Option<f64>) -> Run {
-    let clock = SimClock::default();
+    let clock = SimClock::new();
     let drones = DRONES
         .iter()
         .map(|d| DroneConfig {
@@ -272,7 +267,7 @@ fn run_with(cf2: Cf2Services, missing: &[&str], dies_at: Option<f64>) -> Run {
         transport_dies_at: dies_at,
         restarts: 0,
     };
-    let (exit, stats) = run_loop(&mut io, &mut node, RATE_HZ, &mut clock.clone());
+    let (exit, stats) = run_loop(&mut io, &mut node, RATE_HZ, &clock.0);
     let cf2_phase = node.bridge().phase(&DroneId::from("cf2"));
     let server = std::mem::replace(
         node.bridge_mut().backend_mut().transport_mut(),

@@ -8,6 +8,7 @@ use fleet_bridge::safety::{SafetyReason, SentKind};
 use fleet_bridge::{
     Bridge, BridgeConfig, DroneConfig, DroneId, FlightPhase, TickReport, UnicycleCommand,
 };
+use node_kit::MonoTime as M;
 
 const DT: f64 = 0.02; // 50 Hz bridge cycle
 
@@ -30,6 +31,8 @@ fn config() -> BridgeConfig {
             .collect(),
     );
     c.setpoint = fleet::SetpointKind::VelocityWorld;
+    // the timings these behaviours are written for (the fleet file's default take-off is 2 s)
+    c.takeoff_duration_s = 2.5;
     c
 }
 
@@ -50,7 +53,7 @@ fn poses() -> Vec<(DroneId, Pose)> {
         .collect()
 }
 
-fn cmds(now: f64) -> Vec<(DroneId, UnicycleCommand, f64)> {
+fn cmds(now: f64) -> Vec<(DroneId, UnicycleCommand, M)> {
     ids()
         .into_iter()
         .map(|id| {
@@ -60,7 +63,7 @@ fn cmds(now: f64) -> Vec<(DroneId, UnicycleCommand, f64)> {
                     v_mps: 0.2,
                     omega_radps: 0.1,
                 },
-                now,
+                M(now),
             )
         })
         .collect()
@@ -75,13 +78,13 @@ fn health<'a>(r: &'a TickReport, id: &str) -> &'a fleet_bridge::safety::DroneHea
 
 /// Connect, start, and tick until every drone flies formation. Returns the time.
 fn to_formation(b: &mut Bridge<FakeBackend>) -> f64 {
-    for (_, r) in b.connect_all(0.0) {
+    for (_, r) in b.connect_all(M(0.0)) {
         r.expect("fake connects");
     }
-    b.start(0.0);
+    b.start(M(0.0));
     let mut t = 0.0;
     while t < 10.0 {
-        let r = b.tick(t, &cmds(t), &poses());
+        let r = b.tick(M(t), &cmds(t), &poses());
         if r.drones
             .iter()
             .all(|h| !h.active || matches!(h.phase, FlightPhase::Formation { .. }))
@@ -98,7 +101,7 @@ fn ops_for(b: &Bridge<FakeBackend>, id: &str, after: f64) -> Vec<DroneOp> {
     let id = DroneId::from(id);
     b.backend()
         .calls_for(&id)
-        .filter(|c| c.t >= after)
+        .filter(|c| c.t >= M(after))
         .map(|c| c.op)
         .collect()
 }
@@ -115,7 +118,7 @@ fn takeoff_to_each_height_then_formation_streams_velocity_world() {
     assert!(
         connects
             .iter()
-            .any(|(t, id, ok)| id.as_str() == "a" && *ok && *t == 0.0),
+            .any(|(t, id, ok)| id.as_str() == "a" && *ok && *t == M(0.0)),
         "a connected first: {connects:?}"
     );
     let first = ops_for(&b, "a", 0.0);
@@ -126,7 +129,7 @@ fn takeoff_to_each_height_then_formation_streams_velocity_world() {
             duration_s: 2.5
         }
     );
-    let r = b.tick(t + DT, &cmds(t + DT), &poses());
+    let r = b.tick(M(t + DT), &cmds(t + DT), &poses());
     for h in &r.drones {
         assert_eq!(h.sent, SentKind::VelocityWorld, "{h:?}");
     }
@@ -154,13 +157,13 @@ fn watchdog_hovers_at_250ms_and_lands_at_2s() {
             .filter(|(id, _, _)| id.as_str() != "a")
             .collect::<Vec<_>>()
     };
-    let mut r = b.tick(t0 + 0.24, &only_bc(t0 + 0.24), &poses());
+    let mut r = b.tick(M(t0 + 0.24), &only_bc(t0 + 0.24), &poses());
     assert_eq!(
         health(&r, "a").sent,
         SentKind::VelocityWorld,
         "fresh at 240 ms"
     );
-    r = b.tick(t0 + 0.26, &only_bc(t0 + 0.26), &poses());
+    r = b.tick(M(t0 + 0.26), &only_bc(t0 + 0.26), &poses());
     assert_eq!(
         health(&r, "a").sent,
         SentKind::Hover,
@@ -172,9 +175,9 @@ fn watchdog_hovers_at_250ms_and_lands_at_2s() {
         SentKind::VelocityWorld,
         "others unaffected"
     );
-    r = b.tick(stamp + 1.99, &only_bc(stamp + 1.99), &poses());
+    r = b.tick(M(stamp + 1.99), &only_bc(stamp + 1.99), &poses());
     assert_eq!(health(&r, "a").sent, SentKind::Hover);
-    r = b.tick(stamp + 2.01, &only_bc(stamp + 2.01), &poses());
+    r = b.tick(M(stamp + 2.01), &only_bc(stamp + 2.01), &poses());
     assert_eq!(health(&r, "a").sent, SentKind::Land, "dead at 2 s → land");
     assert_eq!(health(&r, "a").reason, Some(SafetyReason::WatchdogLand));
     assert!(matches!(health(&r, "a").phase, FlightPhase::Landing { .. }));
@@ -185,8 +188,8 @@ fn watchdog_hovers_at_250ms_and_lands_at_2s() {
 fn landing_sends_notify_setpoints_stop_before_land_for_every_drone() {
     let mut b = Bridge::new(config(), FakeBackend::new()).expect("config ok");
     let t = to_formation(&mut b);
-    b.abort(t);
-    let r = b.tick(t + DT, &[], &poses());
+    b.abort(M(t));
+    let r = b.tick(M(t + DT), &[], &poses());
     for id in ["a", "b", "c"] {
         let ops = ops_for(&b, id, t + DT);
         assert_eq!(
@@ -206,7 +209,7 @@ fn landing_sends_notify_setpoints_stop_before_land_for_every_drone() {
     while !b.is_finished() {
         t2 += DT;
         assert!(t2 < t + 10.0, "run must end with every drone landed");
-        b.tick(t2, &[], &poses());
+        b.tick(M(t2), &[], &poses());
     }
     assert!(b.phase(&DroneId::from("a")) == Some(FlightPhase::Landed));
 }
@@ -219,7 +222,7 @@ fn geofence_clips_at_boundary_and_lands_a_drone_far_outside() {
     let mut p = poses();
     p[0].1 = pose_at(1.99); // a: near the +x wall, flying +x at 0.2 m/s
     p[1].1 = pose_at(2.5); // b: 0.5 m outside → land
-    let r = b.tick(t + DT, &cmds(t + DT), &p);
+    let r = b.tick(M(t + DT), &cmds(t + DT), &p);
     assert_eq!(health(&r, "a").reason, Some(SafetyReason::GeofenceClip));
     match ops_for(&b, "a", t + DT).last() {
         Some(DroneOp::VelocityWorld(sp)) => {
@@ -248,7 +251,7 @@ fn two_drones_inside_the_separation_radius_are_pushed_apart_sharing_the_correcti
     };
     let mut b = Bridge::new(config(), FakeBackend::new()).expect("config ok");
     let t = to_formation(&mut b);
-    let r = b.tick(t + DT, &into_b(t + DT), &p);
+    let r = b.tick(M(t + DT), &into_b(t + DT), &p);
     let last_vx = |b: &Bridge<FakeBackend>, id: &str| match ops_for(b, id, t + DT).last() {
         Some(DroneOp::VelocityWorld(sp)) => sp.vx_mps,
         other => panic!("{id}: {other:?}"),
@@ -274,7 +277,7 @@ fn two_drones_inside_the_separation_radius_are_pushed_apart_sharing_the_correcti
     cfg.separation.radius_m = 0.0;
     let mut b = Bridge::new(cfg, FakeBackend::new()).expect("config ok");
     let t = to_formation(&mut b);
-    let r = b.tick(t + DT, &into_b(t + DT), &p);
+    let r = b.tick(M(t + DT), &into_b(t + DT), &p);
     assert_eq!(health(&r, "a").reason, None);
     match ops_for(&b, "a", t + DT).last() {
         Some(DroneOp::VelocityWorld(sp)) => assert!((sp.vx_mps - 0.2).abs() < 1e-9),
@@ -294,7 +297,7 @@ fn emergency_stop_cuts_every_drone_within_one_tick_and_repeats() {
         },
     );
     let before = b.backend().calls().len();
-    let res = b.emergency_stop(t);
+    let res = b.emergency_stop(M(t));
     assert_eq!(res.len(), 3);
     for id in ["a", "b", "c"] {
         assert_eq!(
@@ -303,7 +306,7 @@ fn emergency_stop_cuts_every_drone_within_one_tick_and_repeats() {
             "{id} stopped at once"
         );
     }
-    let r = b.tick(t + DT, &cmds(t + DT), &poses());
+    let r = b.tick(M(t + DT), &cmds(t + DT), &poses());
     for h in &r.drones {
         assert_eq!(h.sent, SentKind::EmergencyStop, "repeated next tick: {h:?}");
         assert_eq!(h.phase, FlightPhase::EmergencyStopped);
@@ -324,7 +327,7 @@ fn low_battery_lands_that_drone_and_the_others_carry_on() {
     let mut landed_at = None;
     while now < t + 2.0 {
         now += DT;
-        let r = b.tick(now, &cmds(now), &poses());
+        let r = b.tick(M(now), &cmds(now), &poses());
         if health(&r, "c").sent == SentKind::Land {
             landed_at = Some(now);
             assert_eq!(health(&r, "c").reason, Some(SafetyReason::LowBattery));
@@ -351,17 +354,17 @@ fn refusing_drone_does_not_block_takeoff_or_formation_of_others() {
         },
     );
     let mut b = Bridge::new(config(), fake).expect("config ok");
-    let _ = b.connect_all(0.0);
+    let _ = b.connect_all(M(0.0));
     assert_eq!(
         b.phase(&DroneId::from("b")),
         Some(FlightPhase::Lost),
         "refused connect → dropped"
     );
-    b.start(0.0);
+    b.start(M(0.0));
     let mut t = 0.0;
     let mut formation_at = None;
     while t < 5.0 {
-        let r = b.tick(t, &cmds(t), &poses());
+        let r = b.tick(M(t), &cmds(t), &poses());
         if formation_at.is_none() && matches!(health(&r, "a").phase, FlightPhase::Formation { .. })
         {
             formation_at = Some(t);
@@ -387,10 +390,10 @@ fn link_lost_in_flight_drops_drone_after_timeout_others_continue() {
         },
     );
     let mut now = t;
-    let mut r = b.tick(now, &cmds(now), &poses());
+    let mut r = b.tick(M(now), &cmds(now), &poses());
     while now < t + 1.5 {
         now += DT;
-        r = b.tick(now, &cmds(now), &poses());
+        r = b.tick(M(now), &cmds(now), &poses());
         assert_eq!(
             health(&r, "b").sent,
             SentKind::VelocityWorld,
@@ -415,9 +418,9 @@ fn lost_commands_are_invisible_but_delayed_ones_are_recorded_with_delivery_time(
     );
     let mut b = Bridge::new(config(), fake).expect("config ok");
     let t = to_formation(&mut b);
-    b.tick(t + DT, &cmds(t + DT), &poses());
+    b.tick(M(t + DT), &cmds(t + DT), &poses());
     let last = b.backend().calls_for(&a).last().cloned().expect("call");
-    assert_eq!(last.delivered_at, Some(t + DT + 0.1));
+    assert_eq!(last.delivered_at, Some(M(t + DT + 0.1)));
     b.backend_mut().set_faults(
         &a,
         FakeFaults {
@@ -425,7 +428,7 @@ fn lost_commands_are_invisible_but_delayed_ones_are_recorded_with_delivery_time(
             ..Default::default()
         },
     );
-    b.tick(t + 2.0 * DT, &cmds(t + 2.0 * DT), &poses());
+    b.tick(M(t + 2.0 * DT), &cmds(t + 2.0 * DT), &poses());
     let last = b.backend().calls_for(&a).last().cloned().expect("call");
     assert!(last.ok && last.delivered_at.is_none());
 }
@@ -447,16 +450,16 @@ fn closed_loop_with_mock_fleet_takes_off_flies_and_lands_everyone() {
         .collect();
     let fleet = MockFleet::new(MockConfig::default(), start).with_noise(0.005, 0.05, 7);
     let mut b = Bridge::new(config(), fleet).expect("config ok");
-    for (_, r) in b.connect_all(0.0) {
+    for (_, r) in b.connect_all(M(0.0)) {
         r.expect("mock connects");
     }
-    b.start(0.0);
+    b.start(M(0.0));
     let mut t = 0.0;
     let mut flew = false;
     while t < 20.0 {
-        b.backend_mut().step_to(t);
+        b.backend_mut().step_to(M(t));
         let p = b.backend_mut().poses();
-        let r = b.tick(t, &cmds(t), &p);
+        let r = b.tick(M(t), &cmds(t), &p);
         if r.drones
             .iter()
             .all(|h| matches!(h.phase, FlightPhase::Formation { .. }))
@@ -475,7 +478,7 @@ fn closed_loop_with_mock_fleet_takes_off_flies_and_lands_everyone() {
                 .phase(&DroneId::from("a"))
                 .is_some_and(|p| matches!(p, FlightPhase::Landing { .. } | FlightPhase::Landed))
         {
-            b.finish(t);
+            b.finish(M(t));
         }
         if r.finished {
             break;
@@ -521,10 +524,10 @@ fn head_on_closest_approach_m(separation_radius_m: f64) -> f64 {
     let mut cfg = config();
     cfg.separation.radius_m = separation_radius_m;
     let mut b = Bridge::new(cfg, fleet).expect("config ok");
-    for (_, r) in b.connect_all(0.0) {
+    for (_, r) in b.connect_all(M(0.0)) {
         r.expect("mock connects");
     }
-    b.start(0.0);
+    b.start(M(0.0));
     let head_on = |t: f64| {
         ids()
             .into_iter()
@@ -535,7 +538,7 @@ fn head_on_closest_approach_m(separation_radius_m: f64) -> f64 {
                         v_mps: 0.4,
                         omega_radps: 0.0,
                     },
-                    t,
+                    M(t),
                 )
             })
             .collect::<Vec<_>>()
@@ -543,9 +546,9 @@ fn head_on_closest_approach_m(separation_radius_m: f64) -> f64 {
     let (mut t, mut since) = (0.0, None);
     let mut closest = f64::INFINITY;
     while t < 20.0 {
-        b.backend_mut().step_to(t);
+        b.backend_mut().step_to(M(t));
         let p = b.backend_mut().poses();
-        let r = b.tick(t, &head_on(t), &p);
+        let r = b.tick(M(t), &head_on(t), &p);
         if r.all_up && since.is_none() {
             since = Some(t);
         }
@@ -601,17 +604,17 @@ fn firmware_mock(controller: fleet::FirmwareController, needs_arming: bool) -> M
 
 /// Fly `b` for `until` s on the constant commands of `cmds`, then land; returns the last report.
 fn fly_closed_loop(b: &mut Bridge<MockFleet>, until: f64) -> TickReport {
-    for (_, r) in b.connect_all(0.0) {
+    for (_, r) in b.connect_all(M(0.0)) {
         r.expect("mock connects");
     }
-    b.start(0.0);
+    b.start(M(0.0));
     let mut t = 0.0;
-    let mut last = b.tick(0.0, &[], &[]);
+    let mut last = b.tick(M(0.0), &[], &[]);
     while t < until {
         t += DT;
-        b.backend_mut().step_to(t);
+        b.backend_mut().step_to(M(t));
         let p = b.backend_mut().poses();
-        last = b.tick(t, &cmds(t), &p);
+        last = b.tick(M(t), &cmds(t), &p);
     }
     last
 }
@@ -707,11 +710,11 @@ fn arm_goes_on_the_wire_before_take_off() {
     let mut cfg = config();
     cfg.drones[0].needs_arming = true;
     let mut b = Bridge::new(cfg, FakeBackend::new()).expect("config ok");
-    for (_, r) in b.connect_all(0.0) {
+    for (_, r) in b.connect_all(M(0.0)) {
         r.expect("fake connects");
     }
-    b.start(0.0);
-    b.tick(0.0, &[], &poses());
+    b.start(M(0.0));
+    b.tick(M(0.0), &[], &poses());
     let ops = |id: &str| -> Vec<DroneOp> {
         b.backend()
             .calls_for(&DroneId::from(id))
@@ -746,9 +749,9 @@ fn a_full_state_hold_keeps_the_place_where_the_command_stopped() {
     let mut held = None;
     while t < 7.5 {
         t += DT;
-        b.backend_mut().step_to(t);
+        b.backend_mut().step_to(M(t));
         let p = b.backend_mut().poses();
-        let r = b.tick(t, &[], &p);
+        let r = b.tick(M(t), &[], &p);
         let h = r.drones.iter().find(|h| h.id.as_str() == "a").expect("a");
         if h.reason == Some(SafetyReason::WatchdogHover) {
             assert_eq!(h.sent, SentKind::FullState, "{h:?}");
@@ -770,13 +773,13 @@ fn hover_setpoints_carry_the_command_in_the_body_frame_at_the_flight_height() {
     let mut cfg = config();
     cfg.setpoint = fleet::SetpointKind::Hover;
     let mut b = Bridge::new(cfg, FakeBackend::new()).expect("config ok");
-    for (_, r) in b.connect_all(0.0) {
+    for (_, r) in b.connect_all(M(0.0)) {
         r.expect("fake connects");
     }
-    b.start(0.0);
+    b.start(M(0.0));
     let mut t = 0.0;
     while t < 5.0 {
-        b.tick(t, &cmds(t), &poses());
+        b.tick(M(t), &cmds(t), &poses());
         t += DT;
     }
     let last = b

@@ -1,5 +1,5 @@
 //! Logic of the `mock_fleet` node: a crazyswarm2 server for simulated Crazyflies. Pure and
-//! clock-injected (`now` in s on the node's monotonic clock); `crate::ros` feeds it messages and
+//! clock-injected (`now` on the node's monotonic clock, [`MonoTime`]); `crate::ros` feeds it messages and
 //! publishes what [`MockFleetNode::tick`] returns.
 
 use crazyswarm2::sim::{MockConfig, MockDynamics};
@@ -14,6 +14,7 @@ use msg::crazyflie_interfaces::srv::{
     ArmRequest, LandRequest, NotifySetpointsStopRequest, TakeoffRequest,
 };
 use node_kit::pacing::RateCap;
+use node_kit::MonoTime;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::collections::{BTreeMap, VecDeque};
@@ -96,8 +97,8 @@ pub struct PoseSample {
     pub id: DroneId,
     /// Measured pose (lab ENU, m, rad), noise included.
     pub pose: Pose,
-    /// Measurement time on the node clock, s (earlier than now by the latency).
-    pub measured_at: f64,
+    /// Measurement time on the node clock (earlier than now by the latency).
+    pub measured_at: MonoTime,
 }
 
 /// The mock fleet.
@@ -107,10 +108,10 @@ pub struct MockFleetNode {
     drones: BTreeMap<DroneId, MockDynamics>,
     rng: ChaCha8Rng,
     pipeline: VecDeque<PoseSample>,
-    last_step: Option<f64>,
+    last_step: Option<MonoTime>,
     /// At most one warning per second per drone and kind.
-    warn: RateCap,
-    next_status: f64,
+    warn: RateCap<MonoTime>,
+    next_status: MonoTime,
 }
 
 impl MockFleetNode {
@@ -136,7 +137,7 @@ impl MockFleetNode {
             pipeline: VecDeque::new(),
             last_step: None,
             warn: RateCap::new(1.0, 1),
-            next_status: 0.0,
+            next_status: MonoTime(0.0),
         }
     }
     /// Drone names in order.
@@ -162,7 +163,7 @@ impl MockFleetNode {
     /// `now` s: at once with the simple mock; with `mock.firmware`, after its link came up
     /// (`connect_s` per drone, in name order), and with the Python server's
     /// `all_or_nothing` start only once every drone connected, never if one fails.
-    pub fn is_served(&self, id: &DroneId, now: f64) -> bool {
+    pub fn is_served(&self, id: &DroneId, now: MonoTime) -> bool {
         let Some(fw) = &self.cfg.firmware else {
             return true;
         };
@@ -174,10 +175,11 @@ impl MockFleetNode {
                     .keys()
                     .position(|d| d == id)
                     .map_or(0, |i| i + 1);
-                !fails(id) && now >= fw.connect_s * k as f64
+                !fails(id) && now.secs() >= fw.connect_s * k as f64
             }
             ServerStart::AllOrNothing => {
-                !self.drones.keys().any(fails) && now >= fw.connect_s * self.drones.len() as f64
+                !self.drones.keys().any(fails)
+                    && now.secs() >= fw.connect_s * self.drones.len() as f64
             }
         }
     }
@@ -190,7 +192,7 @@ impl MockFleetNode {
         Some(i64::from(d.config().controller.param()))
     }
     /// `/<id>/cmd_full_state` received at `now`. Non-finite messages are dropped (warned).
-    pub fn on_full_state(&mut self, id: &DroneId, m: &FullState, now: f64) {
+    pub fn on_full_state(&mut self, id: &DroneId, m: &FullState, now: MonoTime) {
         match wire::full_state_from_msg(m) {
             Some(sp) => {
                 if let Some(d) = self.get(id, now) {
@@ -205,14 +207,14 @@ impl MockFleetNode {
         }
     }
     /// `/<id>/arm`.
-    pub fn on_arm(&mut self, id: &DroneId, r: &ArmRequest, now: f64) {
+    pub fn on_arm(&mut self, id: &DroneId, r: &ArmRequest, now: MonoTime) {
         if let Some(d) = self.get(id, now) {
             d.arm(r.arm);
         }
     }
 
     /// Bring every drone's simulation up to `now` before applying an input at `now`.
-    fn catch_up(&mut self, now: f64) {
+    fn catch_up(&mut self, now: MonoTime) {
         let dt = self.last_step.map_or(0.0, |t| now - t);
         if dt > 0.0 {
             for d in self.drones.values_mut() {
@@ -224,14 +226,14 @@ impl MockFleetNode {
         }
     }
 
-    fn get(&mut self, id: &DroneId, now: f64) -> Option<&mut MockDynamics> {
+    fn get(&mut self, id: &DroneId, now: MonoTime) -> Option<&mut MockDynamics> {
         self.catch_up(now);
         self.drones.get_mut(id)
     }
 
     /// `/<id>/cmd_velocity_world` received at `now`. NaN/inf messages are dropped (warned at most
     /// once per second per drone).
-    pub fn on_velocity_world(&mut self, id: &DroneId, m: &VelocityWorld, now: f64) {
+    pub fn on_velocity_world(&mut self, id: &DroneId, m: &VelocityWorld, now: MonoTime) {
         match wire::velocity_world_from_msg(m, self.cfg.server) {
             Some(sp) => {
                 if let Some(d) = self.get(id, now) {
@@ -246,7 +248,7 @@ impl MockFleetNode {
         }
     }
     /// `/<id>/cmd_hover` received at `now`.
-    pub fn on_hover(&mut self, id: &DroneId, m: &Hover, now: f64) {
+    pub fn on_hover(&mut self, id: &DroneId, m: &Hover, now: MonoTime) {
         match wire::hover_from_msg(m) {
             Some(sp) => {
                 if let Some(d) = self.get(id, now) {
@@ -262,7 +264,7 @@ impl MockFleetNode {
     }
     /// `/<id>/takeoff`; returns whether the simulated high-level commander accepted it (a
     /// crazyswarm2 server answers either way).
-    pub fn on_takeoff(&mut self, id: &DroneId, r: &TakeoffRequest, now: f64) -> bool {
+    pub fn on_takeoff(&mut self, id: &DroneId, r: &TakeoffRequest, now: MonoTime) -> bool {
         let (h, dur) = (f64::from(r.height), wire::duration_secs(&r.duration));
         if !(h.is_finite() && h >= 0.0) {
             return false;
@@ -270,7 +272,7 @@ impl MockFleetNode {
         self.get(id, now).is_some_and(|d| d.takeoff(h, dur, now))
     }
     /// `/<id>/land`; see [`Self::on_takeoff`].
-    pub fn on_land(&mut self, id: &DroneId, r: &LandRequest, now: f64) -> bool {
+    pub fn on_land(&mut self, id: &DroneId, r: &LandRequest, now: MonoTime) -> bool {
         let (h, dur) = (f64::from(r.height), wire::duration_secs(&r.duration));
         if !(h.is_finite() && h >= 0.0) {
             return false;
@@ -282,14 +284,14 @@ impl MockFleetNode {
         &mut self,
         id: &DroneId,
         _r: &NotifySetpointsStopRequest,
-        now: f64,
+        now: MonoTime,
     ) {
         if let Some(d) = self.get(id, now) {
             d.notify_setpoints_stop();
         }
     }
     /// `/<id>/emergency`: motors off, locked.
-    pub fn on_emergency(&mut self, id: &DroneId, now: f64) {
+    pub fn on_emergency(&mut self, id: &DroneId, now: MonoTime) {
         if let Some(d) = self.get(id, now) {
             tracing::warn!(drone = %id, "emergency stop: motors off, locked");
             d.emergency_stop();
@@ -299,7 +301,7 @@ impl MockFleetNode {
     /// Battery status of every drone when one is due (every [`STATUS_PERIOD_S`] on the node
     /// clock, whose 0 is the node's start and the origin of `mock.battery` times); empty when
     /// not due or without `mock.battery`.
-    pub fn battery_status(&mut self, now: f64) -> Vec<BatterySample> {
+    pub fn battery_status(&mut self, now: MonoTime) -> Vec<BatterySample> {
         let Some(b) = &self.cfg.battery else {
             return Vec::new();
         };
@@ -312,7 +314,7 @@ impl MockFleetNode {
             .iter()
             .map(|(id, d)| BatterySample {
                 id: id.clone(),
-                volts: b.voltage(id.as_str(), now),
+                volts: b.voltage(id.as_str(), now.secs()),
                 flying: d.motors_on(),
             })
             .collect()
@@ -320,7 +322,7 @@ impl MockFleetNode {
 
     /// Advance to `now` s, take one pose measurement per drone (noise, drop) and return the
     /// samples whose latency has elapsed, oldest first.
-    pub fn tick(&mut self, now: f64) -> Vec<PoseSample> {
+    pub fn tick(&mut self, now: MonoTime) -> Vec<PoseSample> {
         self.catch_up(now);
         let n = self.cfg.noise_m;
         for (id, d) in &self.drones {
@@ -344,7 +346,7 @@ impl MockFleetNode {
 
     /// The samples whose latency has elapsed by `now` s, oldest first, without measuring:
     /// between two measurements, so a latency shorter than the pose period is kept.
-    pub fn release(&mut self, now: f64) -> Vec<PoseSample> {
+    pub fn release(&mut self, now: MonoTime) -> Vec<PoseSample> {
         let mut out = Vec::new();
         while let Some(s) = self.pipeline.front() {
             if s.measured_at + self.cfg.latency_s > now + 1e-9 {
@@ -357,8 +359,8 @@ impl MockFleetNode {
         out
     }
 
-    /// When the oldest sample still held becomes due, s on the node clock.
-    pub fn next_release(&self) -> Option<f64> {
+    /// When the oldest sample still held becomes due, on the node clock.
+    pub fn next_release(&self) -> Option<MonoTime> {
         self.pipeline
             .front()
             .map(|s| s.measured_at + self.cfg.latency_s)
@@ -366,9 +368,9 @@ impl MockFleetNode {
 }
 
 /// Samples of one motion-capture frame: `samples` (oldest first) grouped by measurement time,
-/// each group one `/poses` array stamped at its `measured_at` (s).
-pub fn mocap_frames(samples: Vec<PoseSample>) -> Vec<(f64, Vec<PoseSample>)> {
-    let mut out: Vec<(f64, Vec<PoseSample>)> = Vec::new();
+/// each group one `/poses` array stamped at its `measured_at`.
+pub fn mocap_frames(samples: Vec<PoseSample>) -> Vec<(MonoTime, Vec<PoseSample>)> {
+    let mut out: Vec<(MonoTime, Vec<PoseSample>)> = Vec::new();
     for s in samples {
         match out.last_mut() {
             Some((t, group)) if *t == s.measured_at => group.push(s),
@@ -382,6 +384,7 @@ pub fn mocap_frames(samples: Vec<PoseSample>) -> Vec<(f64, Vec<PoseSample>)> {
 mod tests {
     use super::*;
     use msg::builtin_interfaces::msg::Duration as RosDuration;
+    use node_kit::MonoTime as M;
 
     fn cfg() -> MockNodeConfig {
         MockNodeConfig {
@@ -407,8 +410,8 @@ mod tests {
         let mut got: Vec<(f64, BatterySample)> = Vec::new();
         let mut t = 0.0;
         while t < 5.0 {
-            n.tick(t);
-            got.extend(n.battery_status(t).into_iter().map(|s| (t, s)));
+            n.tick(M(t));
+            got.extend(n.battery_status(M(t)).into_iter().map(|s| (t, s)));
             t += 0.01;
         }
         let cf1: Vec<_> = got.iter().filter(|(_, s)| s.id.as_str() == "cf1").collect();
@@ -425,7 +428,7 @@ mod tests {
             assert_eq!(s.volts, want, "cf2 at {t}");
         }
         assert!(
-            node(cfg()).battery_status(1.0).is_empty(),
+            node(cfg()).battery_status(M(1.0)).is_empty(),
             "no battery section: no status"
         );
     }
@@ -443,7 +446,7 @@ mod tests {
         let mut last = Vec::new();
         while t < to - 1e-9 {
             t += 0.01;
-            last = n.tick(t);
+            last = n.tick(M(t));
         }
         last
     }
@@ -458,7 +461,7 @@ mod tests {
     #[test]
     fn drones_start_on_the_ground_at_initial_position_and_take_off_to_height() {
         let mut n = node(cfg());
-        let s = n.tick(0.0);
+        let s = n.tick(M(0.0));
         assert_eq!(
             pose_of(&s, "cf1"),
             Pose {
@@ -473,7 +476,7 @@ mod tests {
             height: 0.5,
             duration: RosDuration::from_secs_f64(2.0),
         };
-        assert!(n.on_takeoff(&DroneId::from("cf1"), &req, 0.0));
+        assert!(n.on_takeoff(&DroneId::from("cf1"), &req, M(0.0)));
         let s = run(&mut n, 0.0, 2.1);
         assert!((pose_of(&s, "cf1").z - 0.5).abs() < 1e-6, "{s:?}");
         assert_eq!(pose_of(&s, "cf2").z, 0.0, "only cf1 took off");
@@ -488,7 +491,7 @@ mod tests {
             height: 0.5,
             duration: RosDuration::from_secs_f64(1.0),
         };
-        n.on_takeoff(&id, &req, 0.0);
+        n.on_takeoff(&id, &req, M(0.0));
         run(&mut n, 0.0, 1.0);
         let mut m = VelocityWorld::default();
         m.vel.x = 0.4;
@@ -496,9 +499,9 @@ mod tests {
         let mut t = 1.0;
         let mut s = Vec::new();
         for _ in 0..100 {
-            n.on_velocity_world(&id, &m, t);
+            n.on_velocity_world(&id, &m, M(t));
             t += 0.01;
-            s = n.tick(t);
+            s = n.tick(M(t));
         }
         let p = pose_of(&s, "cf1");
         assert!(p.x > 0.2, "moved along +x: {p:?}");
@@ -521,11 +524,11 @@ mod tests {
         let mut c = cfg();
         c.latency_s = 0.05;
         let mut n = node(c);
-        assert!(n.tick(0.0).is_empty());
-        assert!(n.tick(0.04).is_empty());
-        let s = n.tick(0.05);
+        assert!(n.tick(M(0.0)).is_empty());
+        assert!(n.tick(M(0.04)).is_empty());
+        let s = n.tick(M(0.05));
         assert_eq!(s.len(), 2);
-        assert!(s.iter().all(|p| p.measured_at == 0.0));
+        assert!(s.iter().all(|p| p.measured_at == M(0.0)));
 
         let mut c = cfg();
         c.noise_m = 0.01;
@@ -533,7 +536,7 @@ mod tests {
         let draw = |c: MockNodeConfig| {
             let mut n = node(c);
             (0..200)
-                .flat_map(|i| n.tick(i as f64 * 0.01))
+                .flat_map(|i| n.tick(M(i as f64 * 0.01)))
                 .collect::<Vec<_>>()
         };
         let (a, b) = (draw(c.clone()), draw(c));
@@ -552,12 +555,12 @@ mod tests {
         let id = DroneId::from("cf1");
         let mut m = VelocityWorld::default();
         m.vel.x = f64::NAN;
-        n.on_velocity_world(&id, &m, 0.0);
+        n.on_velocity_world(&id, &m, M(0.0));
         assert_eq!(
             n.drone(&id).map(|d| d.mode()),
             Some(crazyswarm2::sim::MockMode::Idle)
         );
-        n.on_emergency(&id, 0.1);
+        n.on_emergency(&id, M(0.1));
         assert!(n.drone(&id).is_some_and(|d| d.is_locked()));
     }
 
@@ -566,17 +569,17 @@ mod tests {
         let mut c = cfg();
         c.latency_s = 0.005;
         let mut n = node(c);
-        assert!(n.tick(0.0).is_empty(), "held for the latency");
-        assert_eq!(n.next_release(), Some(0.005));
-        assert!(n.release(0.004).is_empty());
-        let out = n.release(0.005);
+        assert!(n.tick(M(0.0)).is_empty(), "held for the latency");
+        assert_eq!(n.next_release(), Some(M(0.005)));
+        assert!(n.release(M(0.004)).is_empty());
+        let out = n.release(M(0.005));
         assert_eq!(out.len(), 2, "both drones' samples of one measurement");
-        assert!(out.iter().all(|s| s.measured_at == 0.0));
+        assert!(out.iter().all(|s| s.measured_at == M(0.0)));
         assert_eq!(n.next_release(), None);
         // a mocap frame per measurement time, every drone in it
-        let mut got = n.tick(1.0 / 120.0);
-        got.extend(n.tick(2.0 / 120.0));
-        got.extend(n.release(1.0));
+        let mut got = n.tick(M(1.0 / 120.0));
+        got.extend(n.tick(M(2.0 / 120.0)));
+        got.extend(n.release(M(1.0)));
         let frames = mocap_frames(got);
         assert_eq!(frames.len(), 2);
         assert!(frames.iter().all(|(_, g)| g.len() == 2));

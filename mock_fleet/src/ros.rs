@@ -18,7 +18,9 @@ use msg::std_srvs::srv::Empty;
 use node_kit::event_loop::{self, LoopConfig, LoopEnd, NodeLoop, Woken};
 use node_kit::startup::StartupWatchdog;
 use node_kit::{Clock, MonoTime, SystemClock, WallTime};
-use ros_io::{build_node, qos, Publisher, RosNode, ServiceServer, ServiceStyle, Subscription};
+use ros_io::{
+    build_node, convert, qos, Publisher, RosNode, ServiceServer, ServiceStyle, Subscription,
+};
 use std::time::Duration;
 
 struct MockIo {
@@ -265,8 +267,8 @@ impl NodeLoop for MockLoop {
         let mono = self.clock.mono();
         if mono < self.next {
             // between measurements: only samples whose latency just elapsed
-            let due = self.logic.release(mono.secs());
-            self.publish_poses(due, mono.secs());
+            let due = self.logic.release(mono);
+            self.publish_poses(due, mono);
             return Ok(());
         }
         let after = self.next.after(self.period);
@@ -275,7 +277,7 @@ impl NodeLoop for MockLoop {
         } else {
             mono.after(self.period)
         };
-        let now = mono.secs();
+        let now = mono;
         for d in self.io.iter_mut().filter(|d| d.served.is_none()) {
             if self.logic.is_served(&d.id, now) {
                 d.served = Some(served_io(&mut self.node, &d.id)?);
@@ -324,7 +326,7 @@ impl NodeLoop for MockLoop {
         }
         let statuses = logic.battery_status(now);
         if !statuses.is_empty() {
-            let stamp = wire::wall_stamp();
+            let stamp = convert::stamp(self.clock.wall());
             for b in statuses {
                 let Some(p) = io
                     .iter()
@@ -345,7 +347,7 @@ impl NodeLoop for MockLoop {
     }
 
     fn next_due(&self, _now: MonoTime) -> Option<MonoTime> {
-        let release = self.logic.next_release().map(MonoTime);
+        let release = self.logic.next_release();
         Some(match release {
             Some(r) if r < self.next => r,
             _ => self.next,
@@ -360,23 +362,24 @@ impl NodeLoop for MockLoop {
 }
 
 impl MockLoop {
-    /// Publishes `samples` (taken at `now` s on the node clock) per the pose source, each
+    /// Publishes `samples` (taken at `now` on the node clock) per the pose source, each
     /// stamped at its measurement time.
-    fn publish_poses(&self, samples: Vec<PoseSample>, now: f64) {
+    fn publish_poses(&self, samples: Vec<PoseSample>, now: MonoTime) {
         if samples.is_empty() {
             return;
         }
-        let stamp = wire::wall_stamp();
-        let stamped =
-            |measured_at: f64| wire::stamp_minus(stamp.clone(), (now - measured_at).max(0.0));
+        let wall = self.clock.wall();
+        let stamp = convert::stamp(wall);
+        let measured = |measured_at: MonoTime| wall - (now - measured_at).max(0.0);
+        let stamped = |measured_at: MonoTime| convert::stamp(measured(measured_at));
         let frames: Vec<ros_io::tf::Frame> = samples
             .iter()
             .map(|s| {
-                let q = ros_io::convert::quaternion_msg(s.pose.yaw);
+                let q = convert::quaternion_msg(s.pose.yaw);
                 ros_io::tf::Frame {
                     parent: self.frame_id.clone(),
                     child: s.id.to_string(),
-                    stamp_s: stamped(s.measured_at).to_nanos() as f64 * 1e-9,
+                    stamp: measured(s.measured_at),
                     translation: [s.pose.x, s.pose.y, s.pose.z],
                     rotation: [q.x, q.y, q.z, q.w],
                 }
@@ -396,7 +399,7 @@ impl MockLoop {
                         .iter()
                         .map(|s| NamedPose {
                             name: s.id.to_string(),
-                            pose: ros_io::convert::pose_to_msg(&s.pose, stamp.clone()).pose,
+                            pose: convert::pose_to_msg(&s.pose, stamp.clone()).pose,
                         })
                         .collect(),
                 };
@@ -407,7 +410,7 @@ impl MockLoop {
             return;
         }
         for s in samples {
-            let mut msg = ros_io::convert::pose_to_msg(&s.pose, stamped(s.measured_at));
+            let mut msg = convert::pose_to_msg(&s.pose, stamped(s.measured_at));
             msg.header.frame_id.clone_from(&self.frame_id);
             if let Some(p) = self
                 .io

@@ -25,6 +25,7 @@ use msg::anseroids_msgs::msg::{ControllerStatus, DroneHealth, ModelFrame};
 use msg::geometry_msgs::msg::PoseStamped;
 use msg::motion_capture_tracking_interfaces::msg::NamedPoseArray;
 use msg::tf2_msgs::msg::TFMessage;
+use node_kit::WallTime;
 use sim::recorded::{RecordedAgent, Sample};
 
 /// Errors reading a flight back from its bag.
@@ -48,8 +49,8 @@ pub enum ReplayError {
 /// Per-drone streams read from a bag (times: log time, ns since the Unix epoch).
 #[derive(Debug, Default)]
 struct Streams {
-    /// (log ns, header stamp s, lab pose).
-    poses: Vec<(u64, f64, Pose)>,
+    /// (log ns, header stamp, lab pose).
+    poses: Vec<(u64, WallTime, Pose)>,
     statuses: Vec<(u64, ControllerStatus)>,
     /// First FLYING health, log ns.
     flying_ns: Option<u64>,
@@ -167,15 +168,15 @@ pub fn read_flight(dir: &std::path::Path, fleet: &FleetFile) -> Result<Flight, R
         let t = m.log_time_ns;
         // a pose the nodes dropped (wrong frame, NaN, no orientation, outlier) is dropped here too
         let mut take_pose = |id: &str, p: &PoseStamped| {
-            let log_s = t as f64 * 1e-9;
-            if pose_frames.check(id, "", &p.header.frame_id, log_s) != FrameVerdict::Ok {
+            let logged = WallTime(t as f64 * 1e-9);
+            if pose_frames.check(id, "", &p.header.frame_id, logged) != FrameVerdict::Ok {
                 return;
             }
             if let Ok(pose) = ros_io::convert::pose_from_msg(p) {
-                if gate.check(id, &pose, None, log_s).is_ok() {
-                    let stamp_s = ros_io::convert::stamp_or(&p.header.stamp, log_s);
+                if gate.check(id, &pose, None, logged).is_ok() {
+                    let stamp = ros_io::convert::stamp_or(&p.header.stamp, logged);
                     let s = streams.entry(id.to_owned()).or_default();
-                    s.poses.push((t, stamp_s, pose));
+                    s.poses.push((t, stamp, pose));
                 }
             }
         };
@@ -306,24 +307,27 @@ pub fn read_flight(dir: &std::path::Path, fleet: &FleetFile) -> Result<Flight, R
         })
         .collect();
     let frame = LabFrame::of_fleet(fleet);
-    frames.sort_by(|a, b| a.stamp_s.total_cmp(&b.stamp_s));
+    frames.sort_by(|a, b| a.stamp.secs().total_cmp(&b.stamp.secs()));
     let still = FrameMotion {
         theta_g_rad: fleet.controller.theta_g,
-        ..FrameMotion::STILL
+        ..FrameMotion::still()
     };
-    // the frame a node held when the pose stamped `t_s` arrived: the newest stamped before it
-    let motion_at = |t_s: f64| -> &FrameMotion {
-        match frames.partition_point(|f| f.stamp_s <= t_s) {
+    // the frame a node held when the pose stamped `at` arrived: the newest stamped before it
+    let motion_at = |at: WallTime| -> &FrameMotion {
+        match frames.partition_point(|f| f.stamp <= at) {
             0 => &still,
             k => &frames[k - 1],
         }
     };
     let mut lab_tracks: BTreeMap<String, Vec<(f64, f64, f64)>> = BTreeMap::new();
     let mut lab_extent: Option<([f64; 3], [f64; 3])> = None;
-    let (start_s, stop_s) = (t0_ns as f64 * 1e-9, t_stop as f64 * 1e-9);
+    let (start, stop) = (
+        WallTime(t0_ns as f64 * 1e-9),
+        WallTime(t_stop as f64 * 1e-9),
+    );
     let in_window: Vec<&FrameMotion> = frames
         .iter()
-        .filter(|f| start_s <= f.stamp_s && f.stamp_s < stop_s)
+        .filter(|f| start <= f.stamp && f.stamp < stop)
         .collect();
     // the frame stops in the tick the fleet lands: its speed over the window is the mean
     let frame_last = in_window.last().map(|f| FrameMotion {
@@ -360,13 +364,13 @@ pub fn read_flight(dir: &std::path::Path, fleet: &FleetFile) -> Result<Flight, R
             while k + 1 < s.poses.len() && s.poses[k + 1].0 <= *t {
                 k += 1;
             }
-            let Some(&(tp, stamp_s, pose)) = s.poses.get(k).filter(|p| p.0 <= *t) else {
+            let Some(&(tp, stamp, pose)) = s.poses.get(k).filter(|p| p.0 <= *t) else {
                 continue;
             };
             if t - tp > timeout_ns {
                 continue;
             }
-            let (mx, my, theta) = frame.lab_pose_to_model_at(&pose, motion_at(stamp_s), stamp_s);
+            let (mx, my, theta) = frame.lab_pose_to_model_at(&pose, motion_at(stamp), stamp);
             samples.push(Sample {
                 t: (t - t0_ns) as f64 * 1e-9,
                 x: mx,

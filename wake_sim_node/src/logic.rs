@@ -7,6 +7,7 @@ use model::{fields_at, AgentModel, Fields, Vector2};
 
 use fleet::{Pose, PoseError};
 use node_kit::fleet_view::{FleetView, PoseVerdict};
+use node_kit::WallTime;
 
 /// The wake field one drone feels at one tick, model plane.
 #[derive(Debug, Clone, PartialEq)]
@@ -53,29 +54,30 @@ impl WakeLogic {
 
     /// The bridge's model frame (`/anseroids/model_frame`): the poses after it convert
     /// through it (see [`FleetView::set_frame_motion`]).
-    pub fn on_frame_motion(&mut self, m: fleet::FrameMotion) {
+    pub fn on_frame_motion(&mut self, m: fleet::FrameMotion<WallTime>) {
         self.view.set_frame_motion(m);
     }
 
-    /// One pose message of drone `id` received at `now` (s): the pose, or why it held none.
+    /// One pose message of drone `id` (header stamp `stamp`) received at `now`: the pose, or
+    /// why it held none.
     pub fn on_pose_msg(
         &mut self,
         id: &str,
-        stamp_s: f64,
+        stamp: WallTime,
         pose: Result<Pose, PoseError>,
         publisher: Option<&str>,
-        now: f64,
+        now: WallTime,
     ) -> PoseVerdict {
-        self.view.on_pose_msg(id, stamp_s, pose, publisher, now)
+        self.view.on_pose_msg(id, stamp, pose, publisher, now)
     }
 
     /// One pose of drone `id`; see [`FleetView::on_pose`].
-    pub fn on_pose(&mut self, id: &str, stamp_s: f64, pose: Pose, now: f64) -> PoseVerdict {
-        self.view.on_pose(id, stamp_s, pose, now)
+    pub fn on_pose(&mut self, id: &str, stamp: WallTime, pose: Pose, now: WallTime) -> PoseVerdict {
+        self.view.on_pose(id, stamp, pose, now)
     }
 
-    /// The wake field of every fresh drone from all the other fresh drones at `now` (s).
-    pub fn tick(&mut self, now: f64) -> Vec<WakeOutput> {
+    /// The wake field of every fresh drone from all the other fresh drones at `now`.
+    pub fn tick(&mut self, now: WallTime) -> Vec<WakeOutput> {
         self.view.update_freshness(now);
         let ids: Vec<String> = self
             .view
@@ -88,10 +90,10 @@ impl WakeLogic {
             .collect()
     }
 
-    /// The wake field of drone `id` from all the other fresh drones at `now` (s): what
+    /// The wake field of drone `id` from all the other fresh drones at `now`: what
     /// [`WakeLogic::tick`] gives for `id`, alone (the event-driven node computes a drone's
     /// field when its pose arrives). `None` if `id`'s own pose is missing or stale.
-    pub fn field_for(&self, id: &str, now: f64) -> Option<WakeOutput> {
+    pub fn field_for(&self, id: &str, now: WallTime) -> Option<WakeOutput> {
         let kappa = self.model.params.kappa;
         let me = self.view.state(id, now)?;
         let (source_ids, sources) = self.view.sources_except(id, now, &self.model, self.rule);
@@ -113,7 +115,7 @@ impl WakeLogic {
 
     /// Logs drones going stale or coming back (see [`FleetView::update_freshness`]); the
     /// event-driven loop calls it once per wake-up, [`WakeLogic::tick`] does it itself.
-    pub fn update_freshness(&mut self, now: f64) {
+    pub fn update_freshness(&mut self, now: WallTime) {
         self.view.update_freshness(now);
     }
 
@@ -164,14 +166,14 @@ mod tests {
             for (id, x, y) in drones {
                 l.on_pose(
                     id,
-                    t,
+                    WallTime(t),
                     Pose {
                         x: x + v * t,
                         y: *y,
                         z: 0.5,
                         yaw: 0.0,
                     },
-                    t,
+                    WallTime(t),
                 );
             }
         }
@@ -194,7 +196,7 @@ mod tests {
             0.3,
             20,
         );
-        let out = l.tick(now);
+        let out = l.tick(WallTime(now));
         let f = by_id(&out, "follow");
         assert!(f.fields.w > 0.0, "upwash expected, W = {}", f.fields.w);
         assert_eq!(f.fields.contributors, 1);
@@ -215,7 +217,7 @@ mod tests {
         let mut l = logic(NeighbourSpeed::Measured);
         let mu = l.model().wake.params.mu;
         let now = fly(&mut l, &[("lead", 0.0, 0.0), ("follow", -mu, 0.0)], 0.3, 20);
-        let f = by_id(&l.tick(now), "follow").clone();
+        let f = by_id(&l.tick(WallTime(now)), "follow").clone();
         assert!(f.fields.w < 0.0, "downwash expected, W = {}", f.fields.w);
     }
 
@@ -230,7 +232,7 @@ mod tests {
                 0.25,
                 30,
             );
-            let out = l.tick(now);
+            let out = l.tick(WallTime(now));
             let c = by_id(&out, "c");
             let speed = match rule {
                 NeighbourSpeed::Measured => 0.25,
@@ -269,8 +271,8 @@ mod tests {
         let geo = [("lead", 0.0, 0.0), ("follow", -mu, 0.4)];
         let ta = fly(&mut a, &geo, 0.1, 20);
         let tb = fly(&mut b, &geo, 0.5, 20);
-        let fa = by_id(&a.tick(ta), "follow").fields;
-        let fb = by_id(&b.tick(tb), "follow").fields;
+        let fa = by_id(&a.tick(WallTime(ta)), "follow").fields;
+        let fb = by_id(&b.tick(WallTime(tb)), "follow").fields;
         // same relative geometry, same assumed speed: same dW/dt whatever the measured speed
         assert!((fa.dw_dt - fb.dw_dt).abs() < 1e-9 * (1.0 + fa.dw_dt.abs()));
         let _: Wake = a.model().wake; // every source carries the fleet's wake
@@ -282,32 +284,32 @@ mod tests {
         let mu = l.model().wake.params.mu;
         let b = l.model().b();
         fly(&mut l, &[("follow", -mu, 2.0 * b)], 0.0, 10);
-        let out = l.tick(0.09);
+        let out = l.tick(WallTime(0.09));
         assert_eq!(by_id(&out, "follow").fields.contributors, 0);
         // a drone the fleet file never named appears ahead: taken in
         l.on_pose(
             "cf99",
-            0.1,
+            WallTime(0.1),
             Pose {
                 x: 0.0,
                 y: 0.0,
                 z: 0.5,
                 yaw: 0.0,
             },
-            0.1,
+            WallTime(0.1),
         );
         l.on_pose(
             "follow",
-            0.1,
+            WallTime(0.1),
             Pose {
                 x: -mu,
                 y: 2.0 * b,
                 z: 0.5,
                 yaw: 0.0,
             },
-            0.1,
+            WallTime(0.1),
         );
-        let out = l.tick(0.1);
+        let out = l.tick(WallTime(0.1));
         let f = by_id(&out, "follow");
         assert_eq!(f.fields.contributors, 1);
         assert!(f.fields.w > 0.0);
@@ -316,23 +318,23 @@ mod tests {
             let t = 0.1 + k as f64 * 0.01;
             l.on_pose(
                 "follow",
-                t,
+                WallTime(t),
                 Pose {
                     x: -mu,
                     y: 2.0 * b,
                     z: 0.5,
                     yaw: 0.0,
                 },
-                t,
+                WallTime(t),
             );
         }
-        let out = l.tick(0.55);
+        let out = l.tick(WallTime(0.55));
         assert_eq!(
             by_id(&out, "follow").fields.contributors,
             1,
             "within timeout"
         );
-        let out = l.tick(0.7);
+        let out = l.tick(WallTime(0.7));
         assert_eq!(
             by_id(&out, "follow").fields.contributors,
             0,
@@ -353,13 +355,17 @@ mod tests {
             0.25,
             30,
         );
-        let all = l.tick(now);
+        let all = l.tick(WallTime(now));
         for id in ["a", "b", "c"] {
-            assert_eq!(l.field_for(id, now).as_ref(), Some(by_id(&all, id)), "{id}");
+            assert_eq!(
+                l.field_for(id, WallTime(now)).as_ref(),
+                Some(by_id(&all, id)),
+                "{id}"
+            );
         }
-        assert_eq!(l.field_for("nobody", now), None);
+        assert_eq!(l.field_for("nobody", WallTime(now)), None);
         assert_eq!(
-            l.field_for("a", now + 1.0),
+            l.field_for("a", WallTime(now + 1.0)),
             None,
             "stale own pose: no field"
         );
@@ -370,20 +376,20 @@ mod tests {
         let mut l = logic(NeighbourSpeed::Measured);
         let mu = l.model().wake.params.mu;
         let now = fly(&mut l, &[("lead", 0.0, 0.0), ("follow", -mu, 0.4)], 0.3, 20);
-        let before = by_id(&l.tick(now), "follow").fields;
+        let before = by_id(&l.tick(WallTime(now)), "follow").fields;
         let v = l.on_pose(
             "lead",
-            now + 0.005,
+            WallTime(now + 0.005),
             Pose {
                 x: f64::NAN,
                 y: 0.0,
                 z: 0.5,
                 yaw: 0.0,
             },
-            now + 0.005,
+            WallTime(now + 0.005),
         );
         assert_eq!(v, PoseVerdict::NonFinite);
-        let after = by_id(&l.tick(now + 0.005), "follow").fields;
+        let after = by_id(&l.tick(WallTime(now + 0.005)), "follow").fields;
         assert_eq!(before, after);
         assert!(after.w.is_finite());
         assert_eq!(l.view().stats().non_finite, 1);

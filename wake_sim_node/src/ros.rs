@@ -31,7 +31,7 @@ fn vec3(v: model::Vector2<f64>) -> Vector3 {
 }
 
 /// The WakeField message of one output (model plane, stamped `now`).
-pub fn wake_msg(o: &WakeOutput, now: f64) -> WakeField {
+pub fn wake_msg(o: &WakeOutput, now: WallTime) -> WakeField {
     let f = &o.fields;
     WakeField {
         header: Header {
@@ -59,7 +59,7 @@ struct WakeNode {
     inputs: PoseInputs,
     pubs: BTreeMap<String, Publisher<WakeField>>,
     logic: WakeLogic,
-    schedule: PublishSchedule,
+    schedule: PublishSchedule<WallTime>,
     clock: SystemClock,
     /// Freshness is logged once per control period.
     period: Duration,
@@ -79,8 +79,8 @@ struct WakeNode {
 const MODEL_TF_PERIOD: Duration = Duration::from_millis(50);
 
 impl WakeNode {
-    /// Broadcasts world → model at `now` (s) when it is due.
-    fn send_model_frame(&mut self, now: f64) {
+    /// Broadcasts world → model at `now` when it is due.
+    fn send_model_frame(&mut self, now: WallTime) {
         let mono = self.clock.mono();
         if self
             .last_tf
@@ -108,7 +108,7 @@ impl NodeLoop for WakeNode {
 
     fn cycle(&mut self, woken: &Woken, now: WallTime) -> anyhow::Result<()> {
         // the loop reads the clock right after waking: the thread runs again
-        let (woke_s, now) = (now.secs(), now.secs());
+        let woke = now;
         let mono = self.clock.mono();
         if mono.since(self.last_freshness) >= self.period {
             self.last_freshness = mono;
@@ -123,16 +123,16 @@ impl NodeLoop for WakeNode {
             Woken::All => self.inputs.drain_timed(now),
         };
         for a in arrivals {
-            self.recv_to_woke.push_s(woke_s - a.recv_s);
+            self.recv_to_woke.push_s(woke - a.recv);
             if self
                 .logic
-                .on_pose_msg(&a.id, a.stamp_s, a.pose, Some(&a.publisher), now)
+                .on_pose_msg(&a.id, a.stamp, a.pose, Some(&a.publisher), now)
                 == PoseVerdict::Accepted
             {
-                self.schedule.on_input(&a.id, a.recv_s);
+                self.schedule.on_input(&a.id, a.recv);
             }
         }
-        for (id, arrival_s) in self.schedule.due(now) {
+        for (id, arrival) in self.schedule.due(now) {
             let Some(o) = self.logic.field_for(&id, now) else {
                 continue;
             };
@@ -147,7 +147,7 @@ impl NodeLoop for WakeNode {
                 match p.publish(wake_msg(&o, now)) {
                     Ok(()) => {
                         self.published += 1;
-                        self.latency.push_s(self.clock.wall().secs() - arrival_s);
+                        self.latency.push_s(self.clock.wall() - arrival);
                     }
                     Err(e) => tracing::warn!(drone = %o.id, error = %e, "wake publish failed"),
                 }
@@ -157,9 +157,7 @@ impl NodeLoop for WakeNode {
     }
 
     fn next_due(&self, _now: MonoTime) -> Option<MonoTime> {
-        self.schedule
-            .next_due()
-            .map(|t| self.clock.mono_at(WallTime(t)))
+        self.schedule.next_due().map(|t| self.clock.mono_at(t))
     }
 
     fn transport_alive(&self) -> bool {
@@ -171,7 +169,7 @@ impl NodeLoop for WakeNode {
         let lat = self.latency.take_summary();
         let rw = self.recv_to_woke.take_summary();
         tracing::info!(
-            fresh = ?self.logic.view().fresh_ids(now.secs()),
+            fresh = ?self.logic.view().fresh_ids(now),
             accepted = s.accepted,
             non_finite = s.non_finite,
             duplicate = s.duplicate,

@@ -1,6 +1,7 @@
 use super::*;
 use fleet::Pose;
 use model::{step, Source, Vector2};
+use node_kit::WallTime as W;
 use std::path::Path;
 
 fn testbed5() -> FleetFile {
@@ -32,10 +33,10 @@ fn lab(x: f64, y: f64, yaw: f64) -> Pose {
 
 /// Drones (id, x0, y0, yaw) flying along their yaw at `v` for `n` poses at 100 Hz into the
 /// logic; returns the last time.
-fn fly(a: &mut AnseroidLogic, drones: &[(&str, f64, f64, f64)], v: f64, n: usize) -> f64 {
-    let mut t = 0.0;
+fn fly(a: &mut AnseroidLogic, drones: &[(&str, f64, f64, f64)], v: f64, n: usize) -> W {
+    let mut t = W(0.0);
     for k in 0..n {
-        t = 100.0 + k as f64 * 0.01;
+        t = W(100.0 + k as f64 * 0.01);
         let d = v * (k as f64 * 0.01);
         for (id, x, y, yaw) in drones {
             let p = lab(x + d * yaw.cos(), y + d * yaw.sin(), *yaw);
@@ -69,7 +70,7 @@ const LINE: [(&str, f64, f64, f64); 3] = [
 
 /// The neighbours' model-plane states as the view holds them (the lab → model conversion is
 /// tested in node_kit::fleet_view; here only the controller path is compared).
-fn neighbours(a: &AnseroidLogic, now: f64) -> Vec<(f64, f64, f64)> {
+fn neighbours(a: &AnseroidLogic, now: W) -> Vec<(f64, f64, f64)> {
     LINE[1..]
         .iter()
         .map(|(id, ..)| {
@@ -210,7 +211,7 @@ fn the_one_controller_steps_on_the_v_order_it_sees_and_names_its_predecessor() {
 fn stale_or_missing_own_pose_publishes_nothing() {
     let f = fleet();
     let mut a = AnseroidLogic::from_fleet(&f, "cf1");
-    assert_eq!(a.tick(0.0), TickOutput::Silent(SilentReason::NoOwnPose));
+    assert_eq!(a.tick(W(0.0)), TickOutput::Silent(SilentReason::NoOwnPose));
     let now = fly(&mut a, &LINE, 0.3, 10);
     assert!(matches!(a.tick(now), TickOutput::Command(_)));
     let late = now + f.fleet.pose_timeout_s + 0.01;
@@ -289,7 +290,7 @@ fn drone_missing_from_the_fleet_file_is_taken_in() {
 }
 
 /// Polls `s` every 0.5 ms over [t0, t1) and returns the steps it gave.
-fn steps(s: &mut StepSchedule, t0: f64, t1: f64) -> Vec<(f64, Trigger, f64)> {
+fn steps(s: &mut StepSchedule, t0: f64, t1: f64) -> Vec<(f64, Trigger, W)> {
     let mut out = Vec::new();
     let mut k = 0;
     loop {
@@ -297,7 +298,7 @@ fn steps(s: &mut StepSchedule, t0: f64, t1: f64) -> Vec<(f64, Trigger, f64)> {
         if t >= t1 {
             return out;
         }
-        if let Some((tr, at)) = s.poll(t) {
+        if let Some((tr, at)) = s.poll(W(t)) {
             out.push((t, tr, at));
         }
         k += 1;
@@ -308,12 +309,12 @@ fn steps(s: &mut StepSchedule, t0: f64, t1: f64) -> Vec<(f64, Trigger, f64)> {
 fn each_wake_field_triggers_a_step_at_once_and_own_poses_do_not_while_it_flows() {
     let mut s = StepSchedule::new(100.0);
     assert_eq!(
-        s.poll(0.0).map(|x| x.0),
+        s.poll(W(0.0)).map(|x| x.0),
         Some(Trigger::Deadline),
         "first poll steps"
     );
     for k in 1..=50 {
-        let pose = k as f64 * 0.01;
+        let pose = W(k as f64 * 0.01);
         let wake = pose + 0.002; // the field computed from that pose, 2 ms later
         s.on_own_pose(pose);
         if k > 1 {
@@ -326,17 +327,17 @@ fn each_wake_field_triggers_a_step_at_once_and_own_poses_do_not_while_it_flows()
         s.on_wake(wake);
         assert_eq!(s.poll(wake), Some((Trigger::Wake, wake)), "wake {k}");
         // nothing more until the next field
-        assert!(s.next_event_s() > wake + 0.01, "{k}: {}", s.next_event_s());
+        assert!(s.next_event() > wake + 0.01, "{k}: {}", s.next_event());
     }
 }
 
 #[test]
 fn without_wake_fields_own_poses_trigger_and_the_deadline_keeps_the_rate() {
     let mut s = StepSchedule::new(100.0);
-    s.poll(0.0);
+    s.poll(W(0.0));
     // own poses every 10 ms, 3 ms off the deadline grid: each steps when it arrives
     for k in 0..20 {
-        let t = 0.003 + k as f64 * 0.01;
+        let t = W(0.003 + k as f64 * 0.01);
         s.on_own_pose(t);
         assert_eq!(s.poll(t), Some((Trigger::OwnPose, t)), "pose {k}");
     }
@@ -358,18 +359,18 @@ fn without_wake_fields_own_poses_trigger_and_the_deadline_keeps_the_rate() {
 #[test]
 fn a_late_wake_field_is_waited_for_two_periods_then_still_steps_on_arrival() {
     let mut s = StepSchedule::new(100.0);
-    s.poll(0.0);
-    s.on_wake(0.01);
-    assert_eq!(s.poll(0.01).map(|x| x.0), Some(Trigger::Wake));
+    s.poll(W(0.0));
+    s.on_wake(W(0.01));
+    assert_eq!(s.poll(W(0.01)).map(|x| x.0), Some(Trigger::Wake));
     // the next field is 25 ms late: no step before the wait (2 periods) ends, one at its end
     let got = steps(&mut s, 0.0105, 0.035);
     assert_eq!(got.len(), 1, "{got:?}");
     assert_eq!(got[0].1, Trigger::Deadline);
     assert!((got[0].0 - 0.03).abs() < 1e-3, "{got:?}");
-    s.on_wake(0.035);
+    s.on_wake(W(0.035));
     assert_eq!(
-        s.poll(0.035),
-        Some((Trigger::Wake, 0.035)),
+        s.poll(W(0.035)),
+        Some((Trigger::Wake, W(0.035))),
         "late field still acted on"
     );
 }
@@ -377,18 +378,18 @@ fn a_late_wake_field_is_waited_for_two_periods_then_still_steps_on_arrival() {
 #[test]
 fn a_burst_of_wake_fields_is_capped_at_the_control_rate_and_the_last_is_held() {
     let mut s = StepSchedule::new(100.0);
-    s.poll(0.0);
+    s.poll(W(0.0));
     let mut stepped = 0;
     for k in 0..10 {
-        let t = 1.0 + k as f64 * 0.0001;
+        let t = W(1.0 + k as f64 * 0.0001);
         s.on_wake(t);
         stepped += usize::from(s.poll(t).is_some());
     }
     assert_eq!(stepped, STEP_BURST as usize, "burst beyond the cap");
     // the newest field is held, and stepped on as soon as the cap allows
-    let due = s.next_event_s();
-    assert!(due > 1.001 && due <= 1.0 + 0.02, "held until {due}");
-    assert_eq!(s.poll(due), Some((Trigger::Wake, 1.0009)));
+    let due = s.next_event();
+    assert!(due > W(1.001) && due <= W(1.0 + 0.02), "held until {due}");
+    assert_eq!(s.poll(due), Some((Trigger::Wake, W(1.0009))));
 }
 
 #[test]
@@ -398,17 +399,20 @@ fn a_wake_field_for_another_drone_is_ignored_and_an_unnamed_one_taken() {
     let w = WakeInput {
         fields: model::Fields::default(),
     };
-    assert_eq!(a.on_wake_msg("cf2", w, 1.0), Err(WakeRejected::OtherDrone));
+    assert_eq!(
+        a.on_wake_msg("cf2", w, W(1.0)),
+        Err(WakeRejected::OtherDrone)
+    );
     assert_eq!(a.wake_rejected(), 0, "not counted as a bad field");
-    assert_eq!(a.on_wake_msg("cf1", w, 1.0), Ok(()));
-    assert_eq!(a.on_wake_msg("", w, 1.0), Ok(()));
+    assert_eq!(a.on_wake_msg("cf1", w, W(1.0)), Ok(()));
+    assert_eq!(a.on_wake_msg("", w, W(1.0)), Ok(()));
 }
 
 #[test]
 fn neighbours_are_read_after_the_command_only_on_a_wake_step() {
-    assert!(neighbours_after_command(Some((Trigger::Wake, 1.0))));
-    assert!(!neighbours_after_command(Some((Trigger::OwnPose, 1.0))));
-    assert!(!neighbours_after_command(Some((Trigger::Deadline, 1.0))));
+    assert!(neighbours_after_command(Some((Trigger::Wake, W(1.0)))));
+    assert!(!neighbours_after_command(Some((Trigger::OwnPose, W(1.0)))));
+    assert!(!neighbours_after_command(Some((Trigger::Deadline, W(1.0)))));
     assert!(!neighbours_after_command(None));
 }
 
@@ -432,7 +436,7 @@ fn with_a_peel_off_rule_the_front_drone_leaves_after_its_time_and_the_others_fly
     let v = f.model.v_iso;
     let mut outs = Vec::new();
     for k in 0..100 {
-        let t = 100.0 + k as f64 * 0.01;
+        let t = W(100.0 + k as f64 * 0.01);
         for (id, x, y, yaw) in LINE {
             let d = v * k as f64 * 0.01;
             let p = lab(x + d * yaw.cos(), y + d * yaw.sin(), yaw);

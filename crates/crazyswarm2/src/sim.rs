@@ -16,6 +16,7 @@
 use crate::firmware_units::{FullStateSetpoint, HoverSetpoint, VelocityWorldSetpoint};
 use fleet::geometry::wrap_angle;
 use fleet::{FirmwareController, Pose, SetpointKind};
+use timebase::MonoTime;
 
 /// How the simulated drone's velocity follows its target.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -82,8 +83,8 @@ pub enum MockMode {
         from_z: f64,
         /// Goal height, m.
         to_z: f64,
-        /// Start time, s.
-        start: f64,
+        /// Start time.
+        start: MonoTime,
         /// Duration, s.
         duration: f64,
         /// Land: motors stop when done.
@@ -95,22 +96,22 @@ pub enum MockMode {
     StreamVelocity {
         /// Last setpoint.
         sp: VelocityWorldSetpoint,
-        /// Time it arrived, s.
-        at: f64,
+        /// Time it arrived.
+        at: MonoTime,
     },
     /// Streamed hover setpoint.
     StreamHover {
         /// Last setpoint.
         sp: HoverSetpoint,
-        /// Time it arrived, s.
-        at: f64,
+        /// Time it arrived.
+        at: MonoTime,
     },
     /// Streamed full-state setpoint.
     StreamFullState {
         /// Last setpoint.
         sp: FullStateSetpoint,
-        /// Time it arrived, s.
-        at: f64,
+        /// Time it arrived.
+        at: MonoTime,
     },
     /// Motors stopped and locked until reboot (setpoint timeout or emergency stop).
     Locked,
@@ -203,21 +204,21 @@ impl MockDynamics {
     }
 
     /// Streamed velocity-world setpoint arriving at `now` (pre-empts the high-level commander).
-    pub fn set_velocity_world(&mut self, sp: VelocityWorldSetpoint, now: f64) {
+    pub fn set_velocity_world(&mut self, sp: VelocityWorldSetpoint, now: MonoTime) {
         if self.accepts_stream() {
             self.mode = MockMode::StreamVelocity { sp, at: now };
             self.leveled = false;
         }
     }
     /// Streamed hover setpoint arriving at `now`.
-    pub fn set_hover(&mut self, sp: HoverSetpoint, now: f64) {
+    pub fn set_hover(&mut self, sp: HoverSetpoint, now: MonoTime) {
         if self.accepts_stream() {
             self.mode = MockMode::StreamHover { sp, at: now };
             self.leveled = false;
         }
     }
     /// Streamed full-state setpoint arriving at `now`.
-    pub fn set_full_state(&mut self, sp: FullStateSetpoint, now: f64) {
+    pub fn set_full_state(&mut self, sp: FullStateSetpoint, now: MonoTime) {
         if self.accepts_stream() {
             self.mode = MockMode::StreamFullState { sp, at: now };
             self.leveled = false;
@@ -225,17 +226,17 @@ impl MockDynamics {
     }
     /// High-level take-off. Ignored while streamed setpoints have priority (as on the firmware),
     /// when locked, or unarmed when the drone needs arming. Returns whether it was accepted.
-    pub fn takeoff(&mut self, height_m: f64, duration_s: f64, now: f64) -> bool {
+    pub fn takeoff(&mut self, height_m: f64, duration_s: f64, now: MonoTime) -> bool {
         if self.cfg.needs_arming && !self.armed {
             return false;
         }
         self.start_segment(height_m, duration_s, now, false)
     }
     /// High-level land; same priority rule as [`Self::takeoff`].
-    pub fn land(&mut self, height_m: f64, duration_s: f64, now: f64) -> bool {
+    pub fn land(&mut self, height_m: f64, duration_s: f64, now: MonoTime) -> bool {
         self.start_segment(height_m, duration_s, now, true)
     }
-    fn start_segment(&mut self, to_z: f64, duration: f64, now: f64, landing: bool) -> bool {
+    fn start_segment(&mut self, to_z: f64, duration: f64, now: MonoTime, landing: bool) -> bool {
         if self.is_locked() || self.streaming() {
             return false;
         }
@@ -270,8 +271,8 @@ impl MockDynamics {
         self.pose.z = 0.0;
     }
 
-    /// Advance by `dt` s to time `now` s.
-    pub fn step(&mut self, dt: f64, now: f64) {
+    /// Advance by `dt` s to time `now`.
+    pub fn step(&mut self, dt: f64, now: MonoTime) {
         if dt <= 0.0 || !dt.is_finite() {
             return;
         }
@@ -401,18 +402,19 @@ impl MockDynamics {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use timebase::MonoTime as M;
 
     fn run(d: &mut MockDynamics, from: f64, to: f64, dt: f64) {
         let mut t = from;
         while t < to - 1e-12 {
             t += dt;
-            d.step(dt, t);
+            d.step(dt, M(t));
         }
     }
 
     fn flying() -> MockDynamics {
         let mut d = MockDynamics::new(MockConfig::default(), Pose::default());
-        assert!(d.takeoff(1.0, 1.0, 0.0));
+        assert!(d.takeoff(1.0, 1.0, M(0.0)));
         run(&mut d, 0.0, 1.0, 0.01);
         assert!(
             (d.pose().z - 1.0).abs() < 1e-9,
@@ -432,7 +434,7 @@ mod tests {
             ..MockConfig::default()
         };
         let mut d = MockDynamics::new(cfg, Pose::default());
-        assert!(d.takeoff(1.0, 1.0, 0.0));
+        assert!(d.takeoff(1.0, 1.0, M(0.0)));
         run(&mut d, 0.0, 1.0, 0.01);
         d
     }
@@ -441,13 +443,13 @@ mod tests {
         d: &mut MockDynamics,
         from: f64,
         to: f64,
-        mut send: impl FnMut(&mut MockDynamics, f64),
+        mut send: impl FnMut(&mut MockDynamics, M),
     ) {
         let mut t = from;
         while t < to - 1e-9 {
-            send(d, t);
+            send(d, M(t));
             t += 0.01;
-            d.step(0.01, t);
+            d.step(0.01, M(t));
         }
     }
 
@@ -513,9 +515,9 @@ mod tests {
             ..MockConfig::default()
         };
         let mut d = MockDynamics::new(cfg, Pose::default());
-        assert!(!d.takeoff(1.0, 1.0, 0.0), "unarmed");
+        assert!(!d.takeoff(1.0, 1.0, M(0.0)), "unarmed");
         d.arm(true);
-        assert!(d.is_armed() && d.takeoff(1.0, 1.0, 0.0));
+        assert!(d.is_armed() && d.takeoff(1.0, 1.0, M(0.0)));
         run(&mut d, 0.0, 1.0, 0.01);
         assert!((d.pose().z - 1.0).abs() < 1e-9);
     }
@@ -527,7 +529,7 @@ mod tests {
             vx_mps: 1.0,
             ..Default::default()
         };
-        let mut t = 1.0;
+        let mut t = M(1.0);
         for _ in 0..20 {
             d.set_velocity_world(sp, t);
             t += 0.01;
@@ -544,7 +546,7 @@ mod tests {
             yaw_rate_radps: 0.5,
             ..Default::default()
         };
-        let mut t = 1.0;
+        let mut t = M(1.0);
         for _ in 0..100 {
             d.set_velocity_world(sp, t);
             t += 0.01;
@@ -561,7 +563,7 @@ mod tests {
                 vx_mps: 0.5,
                 ..Default::default()
             },
-            1.0,
+            M(1.0),
         );
         run(&mut d, 1.0, 1.45, 0.01);
         assert!(!d.is_leveled() && d.velocity()[0] > 0.3);
@@ -578,21 +580,21 @@ mod tests {
         run(&mut d, 2.5, 3.05, 0.01);
         assert!(d.is_locked(), "locked after 2 s: {:?}", d.mode());
         // locked: a new setpoint no longer revives it
-        d.set_velocity_world(VelocityWorldSetpoint::default(), 3.1);
+        d.set_velocity_world(VelocityWorldSetpoint::default(), M(3.1));
         assert!(d.is_locked());
-        assert!(!d.takeoff(1.0, 1.0, 3.1));
+        assert!(!d.takeoff(1.0, 1.0, M(3.1)));
     }
 
     #[test]
     fn streaming_preempts_high_level_until_notify_stop() {
         let mut d = flying();
-        d.set_hover(HoverSetpoint::hold(1.0), 1.0);
+        d.set_hover(HoverSetpoint::hold(1.0), M(1.0));
         assert!(
-            !d.land(0.0, 1.0, 1.05),
+            !d.land(0.0, 1.0, M(1.05)),
             "land is ignored while streaming has priority"
         );
         d.notify_setpoints_stop();
-        assert!(d.land(0.0, 1.0, 1.1));
+        assert!(d.land(0.0, 1.0, M(1.1)));
         run(&mut d, 1.1, 2.2, 0.01);
         assert_eq!(d.mode(), MockMode::Idle);
         assert_eq!(d.pose().z, 0.0);

@@ -1,5 +1,5 @@
 //! crazyswarm2's messages ↔ the SI types of this crate: setpoint topics, high-level service
-//! requests, `/<id>/status` battery readings and stamps. Unit and sign conventions come from
+//! requests and `/<id>/status` battery readings (stamps: `ros_io::convert`). Unit and sign conventions come from
 //! [`crate::firmware_units`]; this module only moves fields.
 
 use crate::firmware_units::{
@@ -222,19 +222,6 @@ pub fn duration_secs(d: &RosDuration) -> f64 {
     f64::from(d.sec) + f64::from(d.nanosec) * 1e-9
 }
 
-/// Wall-clock stamp (ns since the Unix epoch), as ROS' system clock gives it.
-pub fn wall_stamp() -> Time {
-    let nanos = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_nanos() as i64);
-    Time::from_nanos(nanos)
-}
-
-/// `stamp` moved back by `secs` s (for measurement times before publication).
-pub fn stamp_minus(stamp: Time, secs: f64) -> Time {
-    Time::from_nanos(stamp.to_nanos() - (secs * 1e9).round() as i64)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -302,9 +289,5 @@ mod tests {
         assert!((duration_secs(&t.duration) - 2.5).abs() < 1e-12);
         assert_eq!(land_request(0.0, 3.0).duration.sec, 3);
         assert_eq!(notify_request(100).remain_valid_millisecs, 100);
-        assert_eq!(
-            stamp_minus(Time::from_nanos(2_000_000_000), 0.5).to_nanos(),
-            1_500_000_000
-        );
     }
 }

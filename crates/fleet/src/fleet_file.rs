@@ -474,12 +474,12 @@ impl Default for MockBatteryConfig {
 }
 
 impl MockBatteryConfig {
-    /// Battery voltage of `drone` at `t_s` s after the start, V (see the type docs).
-    pub fn voltage(&self, drone: &str, t_s: f64) -> f64 {
-        if self.fail.get(drone).is_some_and(|&t| t_s >= t) {
+    /// Battery voltage of `drone` `elapsed_s` s after the start, V (see the type docs).
+    pub fn voltage(&self, drone: &str, elapsed_s: f64) -> f64 {
+        if self.fail.get(drone).is_some_and(|&t| elapsed_s >= t) {
             return self.fail_v;
         }
-        (self.start_v - self.drain_v_per_s * t_s.max(0.0)).max(self.empty_v)
+        (self.start_v - self.drain_v_per_s * elapsed_s.max(0.0)).max(self.empty_v)
     }
 }
 

@@ -10,6 +10,7 @@ pub use model::wrap_angle;
 
 use crate::moving_frame::FrameMotion;
 use crate::FleetFile;
+use timebase::Stamp;
 
 /// Pose of one drone in the lab world frame (ENU), as it arrives on `/<id>/pose`.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
@@ -141,22 +142,28 @@ impl LabFrame {
         (x, y, self.lab_to_model_heading(p.yaw))
     }
 
-    /// Lab pose observed at `t_s` → model-plane pose `(x, y, θ)` in a frame that has moved
+    /// Lab pose observed at `t` → model-plane pose `(x, y, θ)` in a frame that has moved
     /// as `motion` says (the static transform, then the distance travelled along θ_g).
-    pub fn lab_pose_to_model_at(
+    pub fn lab_pose_to_model_at<T: Stamp>(
         &self,
         p: &Pose,
-        motion: &FrameMotion,
-        t_s: f64,
+        motion: &FrameMotion<T>,
+        t: T,
     ) -> (f64, f64, f64) {
         let (x, y, theta) = self.lab_pose_to_model(p);
-        let o = motion.offset_at(t_s);
+        let o = motion.offset_at(t);
         (x + o.x, y + o.y, theta)
     }
 
-    /// Model-plane point at `t_s` → lab (x, y), m. Inverse of [`Self::lab_pose_to_model_at`].
-    pub fn model_to_lab_xy_at(&self, x: f64, y: f64, motion: &FrameMotion, t_s: f64) -> (f64, f64) {
-        let o = motion.offset_at(t_s);
+    /// Model-plane point at `t` → lab (x, y), m. Inverse of [`Self::lab_pose_to_model_at`].
+    pub fn model_to_lab_xy_at<T: Stamp>(
+        &self,
+        x: f64,
+        y: f64,
+        motion: &FrameMotion<T>,
+        t: T,
+    ) -> (f64, f64) {
+        let o = motion.offset_at(t);
         self.model_to_lab_xy(x - o.x, y - o.y)
     }
 
@@ -169,11 +176,11 @@ impl LabFrame {
 
     /// Lab velocity (m/s) of a drone flying model speed `v_mps` along lab heading `lab_yaw`
     /// (rad) while the frame moves as `motion` says: `s·v·û(yaw) − s·v_ref·û(θ_g + heading)`.
-    pub fn model_to_lab_velocity(
+    pub fn model_to_lab_velocity<T: Stamp>(
         &self,
         v_mps: f64,
         lab_yaw: f64,
-        motion: &FrameMotion,
+        motion: &FrameMotion<T>,
     ) -> (f64, f64) {
         let v = self.model_to_lab_speed(v_mps);
         let (s, c) = lab_yaw.sin_cos();
@@ -243,12 +250,12 @@ mod tests {
             scale: 0.8,
         };
         let m = FrameMotion {
-            stamp_s: 10.0,
+            stamp: timebase::WallTime(10.0),
             theta_g_rad: 0.2,
             travelled_m: 3.0,
             v_ref_mps: 0.4,
         };
-        let (t, yaw) = (10.25, 0.4 + 0.2);
+        let (t, yaw) = (timebase::WallTime(10.25), 0.4 + 0.2);
         let (lx, ly) = f.model_to_lab_xy_at(5.0, 1.0, &m, t);
         let p = Pose {
             x: lx,

@@ -15,6 +15,7 @@
 use serde::{Deserialize, Serialize};
 
 use model::Vector2;
+use timebase::{Stamp, WallTime};
 
 /// The topic the frame's state travels on (anseroids_msgs/ModelFrame, reliable, latched).
 pub const MODEL_FRAME_TOPIC: &str = "/anseroids/model_frame";
@@ -101,40 +102,54 @@ impl MovingFrameConfig {
     }
 }
 
-/// The frame's state at one instant: what [`MODEL_FRAME_TOPIC`] carries.
+/// The frame's state at one instant: what [`MODEL_FRAME_TOPIC`] carries (stamped on the
+/// publisher's wall clock, as pose stamps). Its owner steps it on its own clock
+/// (`FrameMotion<MonoTime>` in the bridge) and restamps it when it publishes.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct FrameMotion {
-    /// When `travelled_m` held, s (the publisher's wall clock, as pose stamps).
-    pub stamp_s: f64,
+pub struct FrameMotion<T = WallTime> {
+    /// When `travelled_m` held.
+    pub stamp: T,
     /// Direction the frame travels, rad in the model plane (the fleet's `controller.theta_g`).
     pub theta_g_rad: f64,
-    /// Model m the frame has travelled along θ_g since the start, at `stamp_s`.
+    /// Model m the frame has travelled along θ_g since the start, at `stamp`.
     pub travelled_m: f64,
     /// The frame's speed along θ_g, model m/s (0 in a fixed frame and outside formation).
     pub v_ref_mps: f64,
 }
 
-impl FrameMotion {
+impl<T: Stamp> FrameMotion<T> {
     /// A frame that has not moved: every model pose is the static transform's.
-    pub const STILL: FrameMotion = FrameMotion {
-        stamp_s: 0.0,
-        theta_g_rad: 0.0,
-        travelled_m: 0.0,
-        v_ref_mps: 0.0,
-    };
+    pub fn still() -> Self {
+        Self {
+            stamp: T::default(),
+            theta_g_rad: 0.0,
+            travelled_m: 0.0,
+            v_ref_mps: 0.0,
+        }
+    }
+
+    /// The same state, said to hold at `stamp` of another clock (the instant it is published).
+    pub fn restamp<U: Stamp>(&self, stamp: U) -> FrameMotion<U> {
+        FrameMotion {
+            stamp,
+            theta_g_rad: self.theta_g_rad,
+            travelled_m: self.travelled_m,
+            v_ref_mps: self.v_ref_mps,
+        }
+    }
 
     /// Every field finite.
     pub fn is_finite(&self) -> bool {
-        self.stamp_s.is_finite()
+        self.stamp.is_finite()
             && self.theta_g_rad.is_finite()
             && self.travelled_m.is_finite()
             && self.v_ref_mps.is_finite()
     }
 
-    /// Model m travelled at `t_s` (linear from the stamp at v_ref: v_ref changes slowly, so a
+    /// Model m travelled at `t` (linear from the stamp at v_ref: v_ref changes slowly, so a
     /// pose stamped between two frame messages still converts to within mm).
-    pub fn travelled_at(&self, t_s: f64) -> f64 {
-        self.travelled_m + self.v_ref_mps * (t_s - self.stamp_s)
+    pub fn travelled_at(&self, t: T) -> f64 {
+        self.travelled_m + self.v_ref_mps * (t - self.stamp)
     }
 
     /// Unit vector of θ_g in the model plane.
@@ -143,28 +158,29 @@ impl FrameMotion {
         Vector2::new(c, s)
     }
 
-    /// What to add to a static-transform model position observed at `t_s`, model m.
-    pub fn offset_at(&self, t_s: f64) -> Vector2<f64> {
-        self.direction() * self.travelled_at(t_s)
+    /// What to add to a static-transform model position observed at `t`, model m.
+    pub fn offset_at(&self, t: T) -> Vector2<f64> {
+        self.direction() * self.travelled_at(t)
     }
 }
 
 /// The owner of the frame's state: v_ref from the flock's speed and place (see
-/// [`MovingFrameConfig`]), integrated into the distance travelled. Time comes in as arguments.
+/// [`MovingFrameConfig`]), integrated into the distance travelled. Time comes in as arguments,
+/// on the owner's clock `T`.
 #[derive(Debug, Clone)]
-pub struct Treadmill {
+pub struct Treadmill<T: Stamp> {
     cfg: MovingFrameConfig,
     /// Upper bound on v_ref, model m/s (the model's v_max: no drone flies faster).
     v_ref_max: f64,
-    state: FrameMotion,
+    state: FrameMotion<T>,
     /// Where the speed filter starts when the flock starts to fly, model m/s.
     cruise: f64,
     /// `None` while the flock is not flying.
     v_filtered: Option<f64>,
-    last_s: Option<f64>,
+    last: Option<T>,
 }
 
-impl Treadmill {
+impl<T: Stamp> Treadmill<T> {
     /// A still frame travelling along `theta_g_rad` once the flock flies, from
     /// `cruise_mps` (model m/s, the flock's expected speed: v*₀).
     pub fn new(
@@ -179,7 +195,7 @@ impl Treadmill {
             v_ref_max,
             state: FrameMotion {
                 theta_g_rad,
-                ..FrameMotion::STILL
+                ..FrameMotion::still()
             },
             cruise: if cruise_mps.is_finite() {
                 cruise_mps.clamp(0.0, v_ref_max)
@@ -187,27 +203,27 @@ impl Treadmill {
                 0.0
             },
             v_filtered: None,
-            last_s: None,
+            last: None,
         }
     }
 
     /// The state as of the last step.
-    pub fn motion(&self) -> FrameMotion {
+    pub fn motion(&self) -> FrameMotion<T> {
         self.state
     }
 
-    /// Advances to `now_s`. `flock` is `(mean speed, centroid ahead)` of the drones flying
+    /// Advances to `now`. `flock` is `(mean speed, centroid ahead)` of the drones flying
     /// formation: their mean model velocity along θ_g (model m/s) and how far their lab
     /// centroid stands ahead of the arena centre along θ_g (model m); `None` when none flies
     /// formation, and the frame then stops where it is (drones that hover or land hold
     /// their lab position).
-    pub fn step(&mut self, now_s: f64, flock: Option<(f64, f64)>) -> FrameMotion {
+    pub fn step(&mut self, now: T, flock: Option<(f64, f64)>) -> FrameMotion<T> {
         // a stalled loop does not integrate a stale v_ref over the whole gap
-        let dt = self.last_s.map_or(0.0, |t| (now_s - t).clamp(0.0, 1.0));
-        self.last_s = Some(now_s);
+        let dt = self.last.map_or(0.0, |t| (now - t).clamp(0.0, 1.0));
+        self.last = Some(now);
         // the distance covered at the speed consumers extrapolated with since the last stamp
         self.state.travelled_m += self.state.v_ref_mps * dt;
-        self.state.stamp_s = now_s;
+        self.state.stamp = now;
         match flock {
             Some((mean, ahead)) if mean.is_finite() && ahead.is_finite() => {
                 let a = dt / (self.cfg.speed_tau_s + dt);
@@ -228,18 +244,19 @@ impl Treadmill {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use timebase::MonoTime;
 
     #[test]
     fn a_still_frame_adds_nothing_at_any_time() {
-        let m = FrameMotion::STILL;
-        assert_eq!(m.offset_at(1e9), Vector2::zeros());
+        let m = FrameMotion::<WallTime>::still();
+        assert_eq!(m.offset_at(WallTime(1e9)), Vector2::zeros());
     }
 
     #[test]
     fn the_frame_travels_at_the_flocks_speed_and_stops_with_it() {
         // the flock settles at 0.3 m/s, below the expected 0.42
         let mut t = Treadmill::new(MovingFrameConfig::default(), 0.0, 2.0, 0.42);
-        let mut now = 0.0;
+        let mut now = MonoTime(0.0);
         let first = t.step(now, Some((0.3, 0.0)));
         assert_eq!(
             first.v_ref_mps, 0.42,
@@ -268,7 +285,7 @@ mod tests {
     fn a_flock_ahead_of_the_centre_is_brought_back_without_overshoot() {
         // lab centroid c: ċ = v̄ − v_ref; start 1 m ahead, flock at 0.4 m/s
         let mut t = Treadmill::new(MovingFrameConfig::default(), 0.0, 2.0, 0.4);
-        let (mut c, mut now, dt) = (1.0_f64, 0.0, 0.01);
+        let (mut c, mut now, dt) = (1.0_f64, MonoTime(0.0), 0.01);
         let mut min_c = c;
         for _ in 0..12000 {
             let m = t.step(now, Some((0.4, c)));
@@ -283,18 +300,18 @@ mod tests {
     #[test]
     fn v_ref_never_runs_backward_or_beyond_the_fastest_drone() {
         let mut t = Treadmill::new(MovingFrameConfig::default(), 0.0, 0.5, 0.42);
-        t.step(0.0, Some((0.4, -100.0)));
-        assert_eq!(t.step(0.5, Some((0.4, -100.0))).v_ref_mps, 0.0);
-        assert_eq!(t.step(1.0, Some((0.4, 100.0))).v_ref_mps, 0.5);
-        assert_eq!(t.step(1.5, Some((f64::NAN, 0.0))).v_ref_mps, 0.0);
+        t.step(MonoTime(0.0), Some((0.4, -100.0)));
+        assert_eq!(t.step(MonoTime(0.5), Some((0.4, -100.0))).v_ref_mps, 0.0);
+        assert_eq!(t.step(MonoTime(1.0), Some((0.4, 100.0))).v_ref_mps, 0.5);
+        assert_eq!(t.step(MonoTime(1.5), Some((f64::NAN, 0.0))).v_ref_mps, 0.0);
     }
 
     #[test]
     fn extrapolation_between_stamps_meets_the_next_stamp() {
         let mut t = Treadmill::new(MovingFrameConfig::default(), 0.3, 2.0, 0.42);
-        let mut prev = t.step(0.0, Some((0.4, 0.2)));
+        let mut prev = t.step(MonoTime(0.0), Some((0.4, 0.2)));
         for k in 1..500 {
-            let now = k as f64 * 0.05;
+            let now = MonoTime(k as f64 * 0.05);
             let m = t.step(now, Some((0.4, 0.2)));
             assert!((prev.travelled_at(now) - m.travelled_m).abs() < 1e-12);
             prev = m;

@@ -18,6 +18,7 @@
 use crate::geometry::Pose;
 use crate::FleetFile;
 use std::collections::{BTreeMap, BTreeSet};
+use timebase::Stamp;
 
 /// No lab is larger: a pose with a coordinate beyond this is an outlier even without an arena,
 /// so a first spoofed sample cannot become the reference every later one is measured from, m.
@@ -108,21 +109,31 @@ impl std::fmt::Display for PoseRejection {
     }
 }
 
-#[derive(Debug, Clone, Default)]
-struct Stream {
-    pinned: Option<(String, f64)>,
-    last: Option<(Pose, f64)>,
+#[derive(Debug, Clone)]
+struct Stream<T> {
+    pinned: Option<(String, T)>,
+    last: Option<(Pose, T)>,
     intruders: BTreeSet<String>,
 }
 
-/// Per-drone plausibility state.
-#[derive(Debug, Clone, Default)]
-pub struct PoseGate {
-    cfg: PoseGateConfig,
-    streams: BTreeMap<String, Stream>,
+impl<T> Default for Stream<T> {
+    fn default() -> Self {
+        Self {
+            pinned: None,
+            last: None,
+            intruders: BTreeSet::new(),
+        }
+    }
 }
 
-impl PoseGate {
+/// Per-drone plausibility state, on the receiver's clock `T`.
+#[derive(Debug, Clone)]
+pub struct PoseGate<T: Stamp> {
+    cfg: PoseGateConfig,
+    streams: BTreeMap<String, Stream<T>>,
+}
+
+impl<T: Stamp> PoseGate<T> {
     /// A gate with no drone seen yet.
     pub fn new(cfg: PoseGateConfig) -> Self {
         Self {
@@ -137,20 +148,20 @@ impl PoseGate {
     }
 
     /// Checks a finite lab pose of drone `id` from `publisher` (`None`: identity unknown, never
-    /// an impostor) received at `now_s` (receiver clock, s). `Ok` means act on it; it then
+    /// an impostor) received at `now` (receiver clock). `Ok` means act on it; it then
     /// becomes the drone's last accepted pose.
     pub fn check(
         &mut self,
         id: &str,
         pose: &Pose,
         publisher: Option<&str>,
-        now_s: f64,
+        now: T,
     ) -> Result<(), PoseRejection> {
         let cfg = self.cfg;
         let s = self.streams.entry(id.to_string()).or_default();
         if let Some(p) = publisher {
             match &s.pinned {
-                Some((pinned, last_s)) if pinned != p && now_s - last_s < cfg.repin_after_s => {
+                Some((pinned, last)) if pinned != p && now - *last < cfg.repin_after_s => {
                     let first_seen = s.intruders.insert(p.to_string());
                     return Err(PoseRejection::Impostor {
                         publisher: p.to_string(),
@@ -177,7 +188,7 @@ impl PoseGate {
             let distance_m =
                 ((pose.x - last.x).powi(2) + (pose.y - last.y).powi(2) + (pose.z - last.z).powi(2))
                     .sqrt();
-            let allowed_m = cfg.max_speed_mps * (now_s - at).max(0.0) + cfg.jump_slack_m;
+            let allowed_m = cfg.max_speed_mps * (now - at).max(0.0) + cfg.jump_slack_m;
             if distance_m > allowed_m {
                 return Err(PoseRejection::Jump {
                     distance_m,
@@ -186,9 +197,9 @@ impl PoseGate {
             }
         }
         if let Some(p) = publisher {
-            s.pinned = Some((p.to_string(), now_s));
+            s.pinned = Some((p.to_string(), now));
         }
-        s.last = Some((*pose, now_s));
+        s.last = Some((*pose, now));
         Ok(())
     }
 
@@ -205,6 +216,7 @@ impl PoseGate {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use timebase::MonoTime;
 
     fn at(x: f64, y: f64) -> Pose {
         Pose {
@@ -215,7 +227,7 @@ mod tests {
         }
     }
 
-    fn gate() -> PoseGate {
+    fn gate() -> PoseGate<MonoTime> {
         PoseGate::new(PoseGateConfig {
             arena_m: Some(([-2.0, -2.0, 0.0], [2.0, 2.0, 2.0])),
             arena_margin_m: 1.0,
@@ -231,7 +243,7 @@ mod tests {
         for k in 0..100 {
             let t = k as f64 * 0.01;
             assert_eq!(
-                g.check("cf1", &at(-1.0 + 0.5 * t, 0.0), Some("a"), t),
+                g.check("cf1", &at(-1.0 + 0.5 * t, 0.0), Some("a"), MonoTime(t)),
                 Ok(())
             );
         }
@@ -240,31 +252,35 @@ mod tests {
     #[test]
     fn one_far_sample_is_an_outlier_and_the_stream_goes_on() {
         let mut g = gate();
-        assert!(g.check("cf1", &at(0.0, 0.0), Some("a"), 0.0).is_ok());
-        let far = g.check("cf1", &at(1e30, 0.0), Some("a"), 0.01);
+        assert!(g
+            .check("cf1", &at(0.0, 0.0), Some("a"), MonoTime(0.0))
+            .is_ok());
+        let far = g.check("cf1", &at(1e30, 0.0), Some("a"), MonoTime(0.01));
         assert!(
             matches!(far, Err(PoseRejection::OutsideArena { .. })),
             "{far:?}"
         );
-        let jump = g.check("cf1", &at(1.5, 0.0), Some("a"), 0.02);
+        let jump = g.check("cf1", &at(1.5, 0.0), Some("a"), MonoTime(0.02));
         assert!(matches!(jump, Err(PoseRejection::Jump { .. })), "{jump:?}");
-        assert!(g.check("cf1", &at(0.01, 0.0), Some("a"), 0.03).is_ok());
+        assert!(g
+            .check("cf1", &at(0.01, 0.0), Some("a"), MonoTime(0.03))
+            .is_ok());
     }
 
     #[test]
     fn a_first_sample_beyond_any_lab_is_an_outlier_without_an_arena() {
-        let mut g = PoseGate::new(PoseGateConfig::default());
-        assert!(g.check("cf1", &at(1e30, 0.0), None, 0.0).is_err());
-        assert!(g.check("cf1", &at(0.0, 0.0), None, 0.01).is_ok());
+        let mut g = PoseGate::<MonoTime>::new(PoseGateConfig::default());
+        assert!(g.check("cf1", &at(1e30, 0.0), None, MonoTime(0.0)).is_err());
+        assert!(g.check("cf1", &at(0.0, 0.0), None, MonoTime(0.01)).is_ok());
     }
 
     #[test]
     fn a_real_move_during_a_gap_is_taken_back_once_reachable() {
         let mut g = gate();
-        assert!(g.check("cf1", &at(0.0, 0.0), None, 0.0).is_ok());
-        assert!(g.check("cf1", &at(1.0, 0.0), None, 0.1).is_err());
+        assert!(g.check("cf1", &at(0.0, 0.0), None, MonoTime(0.0)).is_ok());
+        assert!(g.check("cf1", &at(1.0, 0.0), None, MonoTime(0.1)).is_err());
         assert!(
-            g.check("cf1", &at(1.0, 0.0), None, 0.5).is_ok(),
+            g.check("cf1", &at(1.0, 0.0), None, MonoTime(0.5)).is_ok(),
             "2 m/s × 0.5 s covers 1 m"
         );
     }
@@ -272,8 +288,10 @@ mod tests {
     #[test]
     fn a_second_publisher_is_an_impostor_while_the_first_lives() {
         let mut g = gate();
-        assert!(g.check("cf2", &at(0.0, 0.0), Some("real"), 0.0).is_ok());
-        let r = g.check("cf2", &at(0.0, 0.1), Some("fake"), 0.01);
+        assert!(g
+            .check("cf2", &at(0.0, 0.0), Some("real"), MonoTime(0.0))
+            .is_ok());
+        let r = g.check("cf2", &at(0.0, 0.1), Some("fake"), MonoTime(0.01));
         assert_eq!(
             r,
             Err(PoseRejection::Impostor {
@@ -281,7 +299,7 @@ mod tests {
                 first_seen: true
             })
         );
-        let again = g.check("cf2", &at(0.0, 0.1), Some("fake"), 0.02);
+        let again = g.check("cf2", &at(0.0, 0.1), Some("fake"), MonoTime(0.02));
         assert!(matches!(
             again,
             Err(PoseRejection::Impostor {
@@ -289,10 +307,13 @@ mod tests {
                 ..
             })
         ));
-        assert!(g.check("cf2", &at(0.0, 0.0), Some("real"), 0.5).is_ok());
+        assert!(g
+            .check("cf2", &at(0.0, 0.0), Some("real"), MonoTime(0.5))
+            .is_ok());
         assert_eq!(g.pinned("cf2"), Some("real"));
         assert!(
-            g.check("cf2", &at(0.0, 0.0), Some("fake"), 1.4).is_err(),
+            g.check("cf2", &at(0.0, 0.0), Some("fake"), MonoTime(1.4))
+                .is_err(),
             "real spoke at 0.5 s"
         );
     }
@@ -300,16 +321,24 @@ mod tests {
     #[test]
     fn a_silent_pinned_publisher_is_replaced() {
         let mut g = gate();
-        assert!(g.check("cf2", &at(0.0, 0.0), Some("old"), 0.0).is_ok());
-        assert!(g.check("cf2", &at(0.0, 0.0), Some("new"), 1.5).is_ok());
+        assert!(g
+            .check("cf2", &at(0.0, 0.0), Some("old"), MonoTime(0.0))
+            .is_ok());
+        assert!(g
+            .check("cf2", &at(0.0, 0.0), Some("new"), MonoTime(1.5))
+            .is_ok());
         assert_eq!(g.pinned("cf2"), Some("new"));
     }
 
     #[test]
     fn drones_are_pinned_independently() {
         let mut g = gate();
-        assert!(g.check("cf1", &at(0.0, 0.0), Some("p1"), 0.0).is_ok());
-        assert!(g.check("cf2", &at(0.0, 0.5), Some("p2"), 0.0).is_ok());
+        assert!(g
+            .check("cf1", &at(0.0, 0.0), Some("p1"), MonoTime(0.0))
+            .is_ok());
+        assert!(g
+            .check("cf2", &at(0.0, 0.5), Some("p2"), MonoTime(0.0))
+            .is_ok());
         assert_eq!(g.pinned("cf1"), Some("p1"));
         assert_eq!(g.pinned("cf2"), Some("p2"));
     }

@@ -14,6 +14,7 @@
 
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, VecDeque};
+use timebase::Stamp;
 
 /// `fleet.pose_source`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -147,10 +148,19 @@ pub enum FrameVerdict {
     Wrong { log: Option<String> },
 }
 
-#[derive(Debug, Clone, Default)]
-struct Mismatch {
+#[derive(Debug, Clone)]
+struct Mismatch<T> {
     dropped: u64,
-    logged_at: Option<f64>,
+    logged_at: Option<T>,
+}
+
+impl<T> Default for Mismatch<T> {
+    fn default() -> Self {
+        Self {
+            dropped: 0,
+            logged_at: None,
+        }
+    }
 }
 
 /// The expected `header.frame_id` of every pose, and a count of the others per drone and
@@ -158,12 +168,12 @@ struct Mismatch {
 /// motion_capture_tracking always fill it, so an empty one comes from a publisher that does
 /// not say where its poses are, which is what the check is for.
 #[derive(Debug, Clone)]
-pub struct FrameCheck {
+pub struct FrameCheck<T: Stamp> {
     expected: String,
-    seen: BTreeMap<(String, String), Mismatch>,
+    seen: BTreeMap<(String, String), Mismatch<T>>,
 }
 
-impl FrameCheck {
+impl<T: Stamp> FrameCheck<T> {
     /// After the first error, a drone's wrong frame is logged again at most this often, s.
     pub const REPEAT_S: f64 = 10.0;
 
@@ -180,8 +190,8 @@ impl FrameCheck {
         &self.expected
     }
 
-    /// Judges drone `id`'s pose from `topic` in frame `frame_id`, at `now` s.
-    pub fn check(&mut self, id: &str, topic: &str, frame_id: &str, now: f64) -> FrameVerdict {
+    /// Judges drone `id`'s pose from `topic` in frame `frame_id`, at `now`.
+    pub fn check(&mut self, id: &str, topic: &str, frame_id: &str, now: T) -> FrameVerdict {
         if frame_id == self.expected {
             return FrameVerdict::Ok;
         }
@@ -215,14 +225,14 @@ impl FrameCheck {
 
 /// Measured pose rate per drone over a sliding window.
 #[derive(Debug, Clone)]
-pub struct PoseRateMeter {
+pub struct PoseRateMeter<T: Stamp> {
     window_s: f64,
-    arrivals: BTreeMap<String, VecDeque<f64>>,
-    /// When the meter began to listen, s: a rate is known once a full window has passed.
-    since: Option<f64>,
+    arrivals: BTreeMap<String, VecDeque<T>>,
+    /// When the meter began to listen: a rate is known once a full window has passed.
+    since: Option<T>,
 }
 
-impl PoseRateMeter {
+impl<T: Stamp> PoseRateMeter<T> {
     /// Rates over the last `window_s` s (> 0).
     pub fn new(window_s: f64) -> Self {
         Self {
@@ -232,13 +242,13 @@ impl PoseRateMeter {
         }
     }
 
-    /// The meter listens from `now` s (before it, no rate is known).
-    pub fn start(&mut self, now: f64) {
+    /// The meter listens from `now` (before it, no rate is known).
+    pub fn start(&mut self, now: T) {
         self.since.get_or_insert(now);
     }
 
-    /// Drone `id`'s pose accepted at `now` s.
-    pub fn record(&mut self, id: &str, now: f64) {
+    /// Drone `id`'s pose accepted at `now`.
+    pub fn record(&mut self, id: &str, now: T) {
         self.start(now);
         let q = self.arrivals.entry(id.to_string()).or_default();
         q.push_back(now);
@@ -249,7 +259,7 @@ impl PoseRateMeter {
 
     /// Poses per second of drone `id` over the window ending at `now`, Hz; `None` until a full
     /// window has passed since [`PoseRateMeter::start`]. A drone never heard from reads 0.
-    pub fn rate_hz(&self, id: &str, now: f64) -> Option<f64> {
+    pub fn rate_hz(&self, id: &str, now: T) -> Option<f64> {
         let since = self.since?;
         if now - since < self.window_s - 1e-9 {
             return None;
@@ -324,6 +334,7 @@ pub fn check_formation_rates<'a>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use timebase::{MonoTime, WallTime};
 
     #[test]
     fn the_source_names_its_topics() {
@@ -341,25 +352,33 @@ mod tests {
 
     #[test]
     fn a_wrong_frame_is_dropped_and_logged_once_per_drone_and_topic_then_rate_limited() {
-        let mut c = FrameCheck::new("world");
-        assert_eq!(c.check("cf1", "/poses", "world", 0.0), FrameVerdict::Ok);
-        let first = c.check("cf1", "/poses", "mocap", 0.0);
+        let mut c = FrameCheck::<WallTime>::new("world");
+        assert_eq!(
+            c.check("cf1", "/poses", "world", WallTime(0.0)),
+            FrameVerdict::Ok
+        );
+        let first = c.check("cf1", "/poses", "mocap", WallTime(0.0));
         let FrameVerdict::Wrong { log: Some(text) } = first else {
             panic!("first wrong frame not logged: {first:?}");
         };
         assert!(text.contains("WRONG FRAME") && text.contains("cf1") && text.contains("\"mocap\""));
         assert!(text.contains("fleet.pose_frame_id"), "{text}");
         for k in 1..100 {
-            let v = c.check("cf1", "/poses", "mocap", k as f64 * 0.01);
+            let v = c.check("cf1", "/poses", "mocap", WallTime(k as f64 * 0.01));
             assert_eq!(v, FrameVerdict::Wrong { log: None }, "logged again at {k}");
         }
         // another drone is logged on its own
         assert!(matches!(
-            c.check("cf2", "/poses", "", 0.5),
+            c.check("cf2", "/poses", "", WallTime(0.5)),
             FrameVerdict::Wrong { log: Some(_) }
         ));
         // and the first again after REPEAT_S, with its count
-        let again = c.check("cf1", "/poses", "mocap", FrameCheck::REPEAT_S);
+        let again = c.check(
+            "cf1",
+            "/poses",
+            "mocap",
+            WallTime(FrameCheck::<WallTime>::REPEAT_S),
+        );
         assert!(
             matches!(&again, FrameVerdict::Wrong { log: Some(t) } if t.contains("101 such")),
             "{again:?}"
@@ -371,16 +390,24 @@ mod tests {
 
     #[test]
     fn the_rate_is_counted_over_a_full_window_and_falls_to_zero_when_poses_stop() {
-        let mut m = PoseRateMeter::new(1.0);
-        m.start(0.0);
+        let mut m = PoseRateMeter::<MonoTime>::new(1.0);
+        m.start(MonoTime(0.0));
         for k in 0..120 {
-            m.record("cf1", k as f64 / 120.0);
+            m.record("cf1", MonoTime(k as f64 / 120.0));
         }
-        assert_eq!(m.rate_hz("cf1", 0.99), None, "window not full yet");
-        let r = m.rate_hz("cf1", 1.0);
+        assert_eq!(
+            m.rate_hz("cf1", MonoTime(0.99)),
+            None,
+            "window not full yet"
+        );
+        let r = m.rate_hz("cf1", MonoTime(1.0));
         assert!(r.is_some_and(|r| (r - 119.0).abs() <= 1.0), "{r:?}");
-        assert_eq!(m.rate_hz("cf2", 1.0), Some(0.0), "never heard from");
-        assert_eq!(m.rate_hz("cf1", 3.0), Some(0.0), "stopped");
+        assert_eq!(
+            m.rate_hz("cf2", MonoTime(1.0)),
+            Some(0.0),
+            "never heard from"
+        );
+        assert_eq!(m.rate_hz("cf1", MonoTime(3.0)), Some(0.0), "stopped");
     }
 
     #[test]

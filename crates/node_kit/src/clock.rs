@@ -7,41 +7,18 @@
 //!   use it: it never jumps when NTP steps the wall clock.
 //!
 //! Nodes take a [`Clock`] (copper-rs's `RobotClock` pattern): [`SystemClock`] in production,
-//! [`MockClock`] in tests, where time moves only when the test says so.
+//! [`MockClock`] in tests, where time moves only when the test says so. The time types live in
+//! the `timebase` crate (re-exported here) so that crates below `node_kit` use them too.
+//!
+//! Another time source is another [`Clock`]: a ROS `/clock` (simulation time, `use_sim_time`)
+//! clock reads both timebases from the latest `/clock` message and sleeps until `/clock`
+//! reaches the wanted time ([`Clock::sleep_until`]); nothing else in a node changes.
 
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
-/// Seconds since the Unix epoch on the wall (ROS) clock.
-#[derive(Debug, Clone, Copy, PartialEq, PartialOrd, Default)]
-pub struct WallTime(pub f64);
-
-/// Seconds since the clock's start on a monotonic clock.
-#[derive(Debug, Clone, Copy, PartialEq, PartialOrd, Default)]
-pub struct MonoTime(pub f64);
-
-impl WallTime {
-    /// Seconds since the Unix epoch.
-    pub fn secs(self) -> f64 {
-        self.0
-    }
-}
-
-impl MonoTime {
-    /// Seconds since the clock's start.
-    pub fn secs(self) -> f64 {
-        self.0
-    }
-    /// This time plus `d`.
-    pub fn after(self, d: Duration) -> Self {
-        Self(self.0 + d.as_secs_f64())
-    }
-    /// Time from `earlier` to `self` (zero if `earlier` is later).
-    pub fn since(self, earlier: MonoTime) -> Duration {
-        Duration::from_secs_f64((self.0 - earlier.0).max(0.0))
-    }
-}
+pub use timebase::{MonoTime, Stamp, WallTime};
 
 /// Longest sleep of an event loop, so the stop flag and `--duration` are seen promptly.
 pub const MAX_SLEEP: Duration = Duration::from_millis(100);
@@ -68,6 +45,16 @@ pub trait Clock: Send + Sync {
     /// The [`Instant`] at monotonic time `t`, for OS waits (an [`Instant`] never leaves the
     /// clock: outside it, time is [`MonoTime`]).
     fn instant(&self, t: MonoTime) -> Instant;
+
+    /// Blocks until monotonic time `t` (returns at once if it has passed). A test clock jumps
+    /// there instead.
+    fn sleep_until(&self, t: MonoTime) {
+        let at = self.instant(t);
+        let now = Instant::now();
+        if at > now {
+            std::thread::sleep(at - now);
+        }
+    }
 
     /// The monotonic time at which the wall clock reads `t` (assuming it does not step).
     fn mono_at(&self, t: WallTime) -> MonoTime {
@@ -149,6 +136,11 @@ impl Clock for MockClock {
     fn mono(&self) -> MonoTime {
         MonoTime(self.now_ns.load(Ordering::SeqCst) as f64 * 1e-9)
     }
+    /// Jumps to `t` if it is later (time never runs back by sleeping).
+    fn sleep_until(&self, t: MonoTime) {
+        let ns = (t.0.max(0.0) * 1e9) as u64;
+        self.now_ns.fetch_max(ns, Ordering::SeqCst);
+    }
     fn wall(&self) -> WallTime {
         WallTime(self.wall_at_zero_s + self.mono().0)
     }
@@ -191,6 +183,15 @@ mod tests {
         );
         assert_eq!(wait_deadline(&c, WallTime(105.0)) - base, MAX_SLEEP);
         assert_eq!(wait_deadline(&c, WallTime(f64::NAN)) - base, MAX_SLEEP);
+    }
+
+    #[test]
+    fn a_mock_clock_sleeps_by_jumping_and_never_back() {
+        let c = MockClock::new(0.0);
+        c.sleep_until(MonoTime(1.5));
+        assert_eq!(c.mono(), MonoTime(1.5));
+        c.sleep_until(MonoTime(1.0));
+        assert_eq!(c.mono(), MonoTime(1.5));
     }
 
     #[test]

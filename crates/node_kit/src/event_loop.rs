@@ -2,6 +2,10 @@
 //! wait until the next input or deadline, and the periodic stats line. A node supplies what
 //! differs as a [`NodeLoop`]; the loop owns only when things happen, so it is tested here with
 //! a [`crate::MockClock`] and a scripted node, without middleware.
+//!
+//! Input-driven nodes return the time of their next deadline from [`NodeLoop::next_due`]; a
+//! fixed-rate node (the bridge) returns its next period ([`FixedRate`]) and ends its run
+//! itself through [`NodeLoop::finished`].
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -55,14 +59,56 @@ pub trait NodeLoop {
     fn transport_alive(&self) -> bool {
         true
     }
+    /// True once the node has done its job (the bridge: every drone down); checked after
+    /// every cycle, the loop then ends with [`LoopEnd::Finished`].
+    fn finished(&self) -> bool {
+        false
+    }
+}
+
+/// A fixed-rate schedule for [`NodeLoop::next_due`]: the next cycle is due one period after
+/// the previous one was due; after an overrun it re-bases on the present instead of bursting
+/// to catch up.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FixedRate {
+    period_s: f64,
+    next: MonoTime,
+}
+
+impl FixedRate {
+    /// `rate_hz` (clamped to 0.1..=1000 Hz), the first cycle due one period after `now`.
+    pub fn new(rate_hz: f64, now: MonoTime) -> Self {
+        let period_s = 1.0 / rate_hz.clamp(0.1, 1000.0);
+        Self {
+            period_s,
+            next: now + period_s,
+        }
+    }
+    /// The period, s.
+    pub fn period_s(&self) -> f64 {
+        self.period_s
+    }
+    /// When the next cycle is to start, given that a cycle has just ended at `now`; moves the
+    /// schedule on by one period.
+    pub fn advance(&mut self, now: MonoTime) -> MonoTime {
+        if self.next > now {
+            let due = self.next;
+            self.next = due + self.period_s;
+            due
+        } else {
+            self.next = now + self.period_s;
+            now
+        }
+    }
 }
 
 /// When the loop does what.
 #[derive(Debug, Clone)]
 pub struct LoopConfig {
     /// Printed on stdout before the first cycle (endpoints exist; `anseroids launch` waits for
-    /// a line starting with `READY`).
-    pub ready_line: String,
+    /// a line starting with `READY`); `None`: the node announces itself (the bridge, once it
+    /// has ordered the take-off).
+    pub ready_line: Option<String>,
     /// Stop after this long (monotonic); `None`: until the stop flag.
     pub duration: Option<Duration>,
     /// Period of [`NodeLoop::report`].
@@ -75,7 +121,7 @@ impl LoopConfig {
     /// 10 s stats, discovery every second when `discover`.
     pub fn new(ready_line: impl Into<String>, duration_s: Option<f64>, discover: bool) -> Self {
         Self {
-            ready_line: ready_line.into(),
+            ready_line: Some(ready_line.into()),
             duration: duration_s
                 .filter(|d| d.is_finite() && *d >= 0.0)
                 .map(Duration::from_secs_f64),
@@ -94,6 +140,8 @@ pub enum LoopEnd {
     DurationElapsed,
     /// [`NodeLoop::transport_alive`] said no: the node publishes and hears nothing any more.
     TransportDead,
+    /// [`NodeLoop::finished`] said yes.
+    Finished,
 }
 
 /// Runs `node` until `stop` or the configured duration. `wait` blocks until an input
@@ -112,7 +160,9 @@ where
     W: FnMut(Instant) -> Result<Vec<usize>, N::Error>,
 {
     let start = clock.mono();
-    crate::ready::announce(&cfg.ready_line);
+    if let Some(line) = &cfg.ready_line {
+        crate::ready::announce(line);
+    }
     let mut woken = Woken::All;
     let mut last_full = start;
     let mut last_report = start;
@@ -143,6 +193,9 @@ where
             }
         }
         node.cycle(&woken, clock.wall())?;
+        if node.finished() {
+            return Ok(LoopEnd::Finished);
+        }
         let mono = clock.mono();
         if mono.since(last_report) >= cfg.stats_period {
             last_report = mono;
@@ -348,6 +401,58 @@ mod tests {
         let end = run(&mut node, &clock, idle(&clock), &cfg(10.0), &stop);
         assert_eq!(end, Ok(LoopEnd::TransportDead));
         assert_eq!(node.cycles, 3);
+    }
+
+    #[test]
+    fn a_node_that_is_finished_ends_the_loop_after_that_cycle() {
+        struct Lands {
+            cycles: usize,
+            rate: FixedRate,
+            due: MonoTime,
+            clock: MockClock,
+        }
+        impl NodeLoop for Lands {
+            type Error = String;
+            fn cycle(&mut self, _: &Woken, _: WallTime) -> Result<(), String> {
+                self.cycles += 1;
+                self.due = self.rate.advance(self.clock.mono());
+                Ok(())
+            }
+            fn next_due(&self, _now: MonoTime) -> Option<MonoTime> {
+                Some(self.due)
+            }
+            fn report(&mut self, _: WallTime) {}
+            fn finished(&self) -> bool {
+                self.cycles == 50
+            }
+        }
+        let clock = MockClock::new(0.0);
+        let mut node = Lands {
+            cycles: 0,
+            rate: FixedRate::new(100.0, clock.mono()),
+            due: MonoTime(0.0),
+            clock: clock.clone(),
+        };
+        let stop = AtomicBool::new(false);
+        let end = run(&mut node, &clock, idle(&clock), &cfg(10.0), &stop);
+        assert_eq!(end, Ok(LoopEnd::Finished));
+        assert_eq!(node.cycles, 50);
+        assert!(
+            (clock.mono().secs() - 0.49).abs() < 1e-6,
+            "{:?}",
+            clock.mono()
+        );
+    }
+
+    #[test]
+    fn a_fixed_rate_keeps_its_period_and_rebases_after_an_overrun() {
+        let mut r = FixedRate::new(100.0, MonoTime(0.0));
+        assert_eq!(r.advance(MonoTime(0.002)), MonoTime(0.01));
+        assert!((r.advance(MonoTime(0.012)).secs() - 0.02).abs() < 1e-12);
+        // a 50 ms overrun: due at once, then one period on, no burst of missed cycles
+        assert_eq!(r.advance(MonoTime(0.07)), MonoTime(0.07));
+        assert!((r.advance(MonoTime(0.071)).secs() - 0.08).abs() < 1e-12);
+        assert_eq!(FixedRate::new(1e6, MonoTime(0.0)).period_s(), 1e-3);
     }
 
     #[test]

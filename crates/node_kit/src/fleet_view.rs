@@ -5,9 +5,9 @@
 //! convert lab poses to the model plane the same way (the lab → model conversion happens here
 //! and nowhere else in either node, through [`fleet::LabFrame`]).
 //!
-//! Times: `stamp_s` is the pose's header stamp (s, publisher clock) and only orders samples and
-//! feeds the speed estimate; `now` is the receiving node's clock (s) and decides freshness, so a
-//! clock offset between machines cannot make a live drone look stale.
+//! Times, both [`WallTime`]: `stamp` is the pose's header stamp (publisher clock) and only
+//! orders samples and feeds the speed estimate; `now` is the receiving node's clock and decides
+//! freshness, so a clock offset between machines cannot make a live drone look stale.
 
 use std::collections::{BTreeMap, VecDeque};
 
@@ -17,12 +17,13 @@ use model::config::NeighbourSpeed;
 use model::{AgentModel, Source, Vector2};
 
 use crate::pacing::RateCap;
+use crate::WallTime;
 
 /// One accepted pose in the model plane.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PoseSample {
-    /// Header stamp, s (publisher clock).
-    pub stamp_s: f64,
+    /// Header stamp (publisher clock).
+    pub stamp: WallTime,
     /// Model-plane position, model m.
     pub pos: Vector2<f64>,
     /// Model-plane heading, rad, CCW from model +x, in (−π, π].
@@ -84,23 +85,23 @@ impl TrackerConfig {
 #[derive(Debug, Clone)]
 pub struct PoseTracker {
     history: VecDeque<PoseSample>,
-    last_recv_s: f64,
+    last_recv: WallTime,
 }
 
 impl PoseTracker {
     fn new() -> Self {
         Self {
             history: VecDeque::new(),
-            last_recv_s: f64::NEG_INFINITY,
+            last_recv: WallTime(f64::NEG_INFINITY),
         }
     }
 
-    /// Why a sample stamped `stamp_s` may not follow the newest one held, if it may not.
-    fn out_of_order(&self, stamp_s: f64) -> Option<PoseVerdict> {
+    /// Why a sample stamped `stamp` may not follow the newest one held, if it may not.
+    fn out_of_order(&self, stamp: WallTime) -> Option<PoseVerdict> {
         let last = self.history.back()?;
-        if stamp_s == last.stamp_s {
+        if stamp == last.stamp {
             Some(PoseVerdict::Duplicate)
-        } else if stamp_s < last.stamp_s {
+        } else if stamp < last.stamp {
             Some(PoseVerdict::OutOfOrder)
         } else {
             None
@@ -108,15 +109,12 @@ impl PoseTracker {
     }
 
     /// Adds a sample already checked finite, plausible and in stamp order.
-    fn push(&mut self, s: PoseSample, now: f64, cfg: &TrackerConfig) {
+    fn push(&mut self, s: PoseSample, now: WallTime, cfg: &TrackerConfig) {
         self.history.push_back(s);
-        self.last_recv_s = now;
-        let oldest_kept = s.stamp_s - cfg.window_s;
+        self.last_recv = now;
+        let oldest_kept = s.stamp - cfg.window_s;
         while self.history.len() > cfg.max_samples.max(2)
-            || self
-                .history
-                .front()
-                .is_some_and(|f| f.stamp_s < oldest_kept)
+            || self.history.front().is_some_and(|f| f.stamp < oldest_kept)
         {
             self.history.pop_front();
         }
@@ -127,14 +125,14 @@ impl PoseTracker {
         self.history.back()
     }
 
-    /// Receiver time of the newest accepted sample, s (−∞ if none).
-    pub fn last_recv_s(&self) -> f64 {
-        self.last_recv_s
+    /// Receiver time of the newest accepted sample (−∞ s if none).
+    pub fn last_recv(&self) -> WallTime {
+        self.last_recv
     }
 
     /// Fresh when the newest accepted pose arrived within `timeout_s` of `now`.
-    pub fn is_fresh(&self, now: f64, timeout_s: f64) -> bool {
-        !self.history.is_empty() && now - self.last_recv_s <= timeout_s
+    pub fn is_fresh(&self, now: WallTime, timeout_s: f64) -> bool {
+        !self.history.is_empty() && now - self.last_recv <= timeout_s
     }
 
     /// Forward speed, model m/s (≥ 0): the least-squares velocity over the window, projected on
@@ -149,14 +147,14 @@ impl PoseTracker {
         let nf = n as f64;
         let (mut st, mut sx, mut sy) = (0.0, 0.0, 0.0);
         for s in &self.history {
-            st += s.stamp_s;
+            st += s.stamp.secs();
             sx += s.pos.x;
             sy += s.pos.y;
         }
         let (tm, xm, ym) = (st / nf, sx / nf, sy / nf);
         let (mut stt, mut stx, mut sty) = (0.0, 0.0, 0.0);
         for s in &self.history {
-            let dt = s.stamp_s - tm;
+            let dt = s.stamp.secs() - tm;
             stt += dt * dt;
             stx += dt * (s.pos.x - xm);
             sty += dt * (s.pos.y - ym);
@@ -195,21 +193,21 @@ pub fn assumed_speed(measured: Option<f64>, rule: NeighbourSpeed, model: &AgentM
 pub struct FleetView {
     frame: LabFrame,
     /// Where the moving model frame is (still until the bridge says otherwise).
-    motion: FrameMotion,
+    motion: FrameMotion<WallTime>,
     cfg: TrackerConfig,
     drones: BTreeMap<String, PoseTracker>,
     fresh: BTreeMap<String, bool>,
     stats: PoseStats,
-    gate: PoseGate,
+    gate: PoseGate<WallTime>,
     /// One warning per drone and kind per second.
-    warn: RateCap,
+    warn: RateCap<WallTime>,
 }
 
 impl FleetView {
     pub fn new(frame: LabFrame, cfg: TrackerConfig) -> Self {
         Self {
             frame,
-            motion: FrameMotion::STILL,
+            motion: FrameMotion::still(),
             cfg,
             drones: BTreeMap::new(),
             fresh: BTreeMap::new(),
@@ -237,14 +235,14 @@ impl FleetView {
 
     /// Takes the bridge's newest model frame (`/anseroids/model_frame`): poses from now on
     /// convert through it. An older or non-finite one is ignored.
-    pub fn set_frame_motion(&mut self, m: FrameMotion) {
-        if m.is_finite() && m.stamp_s > self.motion.stamp_s {
+    pub fn set_frame_motion(&mut self, m: FrameMotion<WallTime>) {
+        if m.is_finite() && m.stamp > self.motion.stamp {
             self.motion = m;
         }
     }
 
     /// The model frame poses convert through.
-    pub fn frame_motion(&self) -> &FrameMotion {
+    pub fn frame_motion(&self) -> &FrameMotion<WallTime> {
         &self.motion
     }
 
@@ -253,11 +251,11 @@ impl FleetView {
         &self.frame
     }
 
-    /// Takes one pose of drone `id` (header stamp `stamp_s`, lab pose) received at `now` (s),
+    /// Takes one pose of drone `id` (header stamp `stamp`, lab pose) received at `now`,
     /// publisher unknown. A drone not seen before is taken in, whether or not the fleet file
     /// lists it.
-    pub fn on_pose(&mut self, id: &str, stamp_s: f64, pose: Pose, now: f64) -> PoseVerdict {
-        self.on_pose_from(id, stamp_s, pose, None, now)
+    pub fn on_pose(&mut self, id: &str, stamp: WallTime, pose: Pose, now: WallTime) -> PoseVerdict {
+        self.on_pose_from(id, stamp, pose, None, now)
     }
 
     /// [`FleetView::on_pose`] for a pose sent by `publisher` (its GID), which the drone's
@@ -265,12 +263,12 @@ impl FleetView {
     pub fn on_pose_from(
         &mut self,
         id: &str,
-        stamp_s: f64,
+        stamp: WallTime,
         pose: Pose,
         publisher: Option<&str>,
-        now: f64,
+        now: WallTime,
     ) -> PoseVerdict {
-        if !(pose.is_finite() && stamp_s.is_finite()) {
+        if !(pose.is_finite() && stamp.is_finite()) {
             self.stats.non_finite += 1;
             if self.warn.try_acquire(id, now) {
                 tracing::warn!(
@@ -279,7 +277,7 @@ impl FleetView {
                     y = pose.y,
                     z = pose.z,
                     yaw = pose.yaw,
-                    stamp_s,
+                    stamp_s = stamp.secs(),
                     dropped_so_far = self.stats.non_finite,
                     "non-finite pose dropped"
                 );
@@ -287,7 +285,7 @@ impl FleetView {
             return PoseVerdict::NonFinite;
         }
         // Stamp order first: a late or repeated sample must not become the gate's reference.
-        match self.drones.get(id).and_then(|t| t.out_of_order(stamp_s)) {
+        match self.drones.get(id).and_then(|t| t.out_of_order(stamp)) {
             Some(v @ PoseVerdict::Duplicate) => {
                 self.stats.duplicate += 1;
                 return v;
@@ -302,11 +300,9 @@ impl FleetView {
             return self.implausible(id, why, now);
         }
         // at the pose's own stamp: the frame moved on while it travelled
-        let (x, y, theta) = self
-            .frame
-            .lab_pose_to_model_at(&pose, &self.motion, stamp_s);
+        let (x, y, theta) = self.frame.lab_pose_to_model_at(&pose, &self.motion, stamp);
         let sample = PoseSample {
-            stamp_s,
+            stamp,
             pos: Vector2::new(x, y),
             theta,
         };
@@ -320,7 +316,7 @@ impl FleetView {
         PoseVerdict::Accepted
     }
 
-    fn implausible(&mut self, id: &str, why: PoseRejection, now: f64) -> PoseVerdict {
+    fn implausible(&mut self, id: &str, why: PoseRejection, now: WallTime) -> PoseVerdict {
         match &why {
             PoseRejection::Impostor {
                 publisher,
@@ -349,25 +345,25 @@ impl FleetView {
         }
     }
 
-    /// One pose message of drone `id` received at `now` (s): the pose, or why it held none
+    /// One pose message of drone `id` received at `now`: the pose, or why it held none
     /// (counted and warned about, see [`FleetView::reject`]).
     pub fn on_pose_msg(
         &mut self,
         id: &str,
-        stamp_s: f64,
+        stamp: WallTime,
         pose: Result<Pose, PoseError>,
         publisher: Option<&str>,
-        now: f64,
+        now: WallTime,
     ) -> PoseVerdict {
         match pose {
-            Ok(p) => self.on_pose_from(id, stamp_s, p, publisher, now),
+            Ok(p) => self.on_pose_from(id, stamp, p, publisher, now),
             Err(e) => self.reject(id, e, now),
         }
     }
 
     /// Counts a pose message of drone `id` that held no pose (NaN/inf, no orientation), with a
     /// warning at most once a second per drone.
-    pub fn reject(&mut self, id: &str, why: PoseError, now: f64) -> PoseVerdict {
+    pub fn reject(&mut self, id: &str, why: PoseError, now: WallTime) -> PoseVerdict {
         self.stats.non_finite += 1;
         if self.warn.try_acquire(id, now) {
             let what = match why {
@@ -380,14 +376,14 @@ impl FleetView {
     }
 
     /// Logs drones going stale or coming back since the last call; call once per tick.
-    pub fn update_freshness(&mut self, now: f64) {
+    pub fn update_freshness(&mut self, now: WallTime) {
         for (id, t) in &self.drones {
             let fresh = t.is_fresh(now, self.cfg.pose_timeout_s);
             let was = self.fresh.insert(id.clone(), fresh);
             match (was, fresh) {
                 (Some(true), false) => tracing::warn!(
                     drone = %id,
-                    age_s = now - t.last_recv_s(),
+                    age_s = now - t.last_recv(),
                     timeout_s = self.cfg.pose_timeout_s,
                     "pose stale; drone dropped from the fleet"
                 ),
@@ -413,7 +409,7 @@ impl FleetView {
     }
 
     /// State of `id` if its pose is fresh at `now`.
-    pub fn state(&self, id: &str, now: f64) -> Option<DroneState> {
+    pub fn state(&self, id: &str, now: WallTime) -> Option<DroneState> {
         let t = self.drones.get(id)?;
         if !t.is_fresh(now, self.cfg.pose_timeout_s) {
             return None;
@@ -427,7 +423,7 @@ impl FleetView {
     }
 
     /// Names of the fresh drones at `now`, in name order.
-    pub fn fresh_ids(&self, now: f64) -> Vec<&str> {
+    pub fn fresh_ids(&self, now: WallTime) -> Vec<&str> {
         self.drones
             .iter()
             .filter(|(_, t)| t.is_fresh(now, self.cfg.pose_timeout_s))
@@ -441,7 +437,7 @@ impl FleetView {
     pub fn sources_except(
         &self,
         receiver: &str,
-        now: f64,
+        now: WallTime,
         model: &AgentModel,
         rule: NeighbourSpeed,
     ) -> (Vec<String>, Vec<Source>) {
@@ -468,6 +464,7 @@ impl FleetView {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::WallTime as W;
 
     fn cfg() -> TrackerConfig {
         TrackerConfig {
@@ -489,9 +486,9 @@ mod tests {
         for k in 0..50 {
             let t = k as f64 * 0.01;
             let d = 0.4 * t;
-            v.on_pose("cf1", t, pose(d * th.cos(), d * th.sin(), th), t);
+            v.on_pose("cf1", W(t), pose(d * th.cos(), d * th.sin(), th), W(t));
         }
-        let s = v.state("cf1", 0.49).expect("fresh");
+        let s = v.state("cf1", W(0.49)).expect("fresh");
         let sp = s.speed.expect("speed");
         assert!((sp - 0.4).abs() < 1e-9, "speed {sp}");
         assert!((s.theta - th).abs() < 1e-12);
@@ -500,11 +497,11 @@ mod tests {
     #[test]
     fn speed_needs_two_samples_and_is_never_negative() {
         let mut v = FleetView::new(LabFrame::default(), cfg());
-        v.on_pose("cf1", 0.0, pose(0.0, 0.0, 0.0), 0.0);
-        assert_eq!(v.state("cf1", 0.0).and_then(|s| s.speed), None);
+        v.on_pose("cf1", W(0.0), pose(0.0, 0.0, 0.0), W(0.0));
+        assert_eq!(v.state("cf1", W(0.0)).and_then(|s| s.speed), None);
         // flying backwards relative to the yaw reads as 0, not a negative speed
-        v.on_pose("cf1", 0.1, pose(-0.05, 0.0, 0.0), 0.1);
-        assert_eq!(v.state("cf1", 0.1).and_then(|s| s.speed), Some(0.0));
+        v.on_pose("cf1", W(0.1), pose(-0.05, 0.0, 0.0), W(0.1));
+        assert_eq!(v.state("cf1", W(0.1)).and_then(|s| s.speed), Some(0.0));
     }
 
     #[test]
@@ -513,20 +510,20 @@ mod tests {
         for k in 0..10 {
             let t = k as f64 * 0.01;
             assert_eq!(
-                v.on_pose("cf1", t, pose(0.5 * t, 0.0, 0.0), t),
+                v.on_pose("cf1", W(t), pose(0.5 * t, 0.0, 0.0), W(t)),
                 PoseVerdict::Accepted
             );
         }
         // a late, wildly wrong sample with an old stamp, and a re-delivery of the newest
         assert_eq!(
-            v.on_pose("cf1", 0.03, pose(9.0, 9.0, 1.0), 0.1),
+            v.on_pose("cf1", W(0.03), pose(9.0, 9.0, 1.0), W(0.1)),
             PoseVerdict::OutOfOrder
         );
         assert_eq!(
-            v.on_pose("cf1", 0.09, pose(7.0, 7.0, 1.0), 0.1),
+            v.on_pose("cf1", W(0.09), pose(7.0, 7.0, 1.0), W(0.1)),
             PoseVerdict::Duplicate
         );
-        let s = v.state("cf1", 0.1).expect("fresh");
+        let s = v.state("cf1", W(0.1)).expect("fresh");
         assert!((s.speed.expect("speed") - 0.5).abs() < 1e-9);
         assert!((s.pos.x - 0.045).abs() < 1e-12 && s.theta == 0.0);
         let st = v.stats();
@@ -536,21 +533,24 @@ mod tests {
     #[test]
     fn nan_pose_is_dropped_and_counted() {
         let mut v = FleetView::new(LabFrame::default(), cfg());
-        v.on_pose("cf1", 0.0, pose(1.0, 2.0, 0.0), 0.0);
+        v.on_pose("cf1", W(0.0), pose(1.0, 2.0, 0.0), W(0.0));
         for bad in [
             pose(f64::NAN, 0.0, 0.0),
             pose(0.0, f64::INFINITY, 0.0),
             pose(0.0, 0.0, f64::NAN),
         ] {
-            assert_eq!(v.on_pose("cf1", 0.01, bad, 0.01), PoseVerdict::NonFinite);
+            assert_eq!(
+                v.on_pose("cf1", W(0.01), bad, W(0.01)),
+                PoseVerdict::NonFinite
+            );
         }
         assert_eq!(
-            v.on_pose("cf1", f64::NAN, pose(0.0, 0.0, 0.0), 0.01),
+            v.on_pose("cf1", W(f64::NAN), pose(0.0, 0.0, 0.0), W(0.01)),
             PoseVerdict::NonFinite
         );
         assert_eq!(v.stats().non_finite, 4);
         let s = v
-            .state("cf1", 0.02)
+            .state("cf1", W(0.02))
             .expect("still fresh from the good pose");
         assert_eq!(s.pos, Vector2::new(1.0, 2.0));
     }
@@ -558,13 +558,16 @@ mod tests {
     #[test]
     fn stale_drone_drops_out_after_the_timeout() {
         let mut v = FleetView::new(LabFrame::default(), cfg());
-        v.on_pose("cf1", 0.0, pose(0.0, 0.0, 0.0), 0.0);
-        assert!(v.state("cf1", 0.5).is_some(), "at the timeout: still fresh");
+        v.on_pose("cf1", W(0.0), pose(0.0, 0.0, 0.0), W(0.0));
         assert!(
-            v.state("cf1", 0.5001).is_none(),
+            v.state("cf1", W(0.5)).is_some(),
+            "at the timeout: still fresh"
+        );
+        assert!(
+            v.state("cf1", W(0.5001)).is_none(),
             "past the timeout: dropped"
         );
-        assert!(v.fresh_ids(0.6).is_empty());
+        assert!(v.fresh_ids(W(0.6)).is_empty());
     }
 
     #[test]
@@ -572,13 +575,19 @@ mod tests {
         let mut v = FleetView::new(LabFrame::default(), cfg());
         for k in 0..10 {
             let t = k as f64 * 0.01;
-            v.on_pose_from("cf2", t, pose(0.4 * t, 0.0, 0.0), Some("mocap"), t);
+            v.on_pose_from("cf2", W(t), pose(0.4 * t, 0.0, 0.0), Some("mocap"), W(t));
         }
-        let far = v.on_pose_from("cf2", 0.1, pose(1e30, 0.0, 0.0), Some("mocap"), 0.1);
+        let far = v.on_pose_from("cf2", W(0.1), pose(1e30, 0.0, 0.0), Some("mocap"), W(0.1));
         assert_eq!(far, PoseVerdict::Outlier);
-        let fake = v.on_pose_from("cf2", 0.11, pose(0.05, 0.2, 0.0), Some("impostor"), 0.11);
+        let fake = v.on_pose_from(
+            "cf2",
+            W(0.11),
+            pose(0.05, 0.2, 0.0),
+            Some("impostor"),
+            W(0.11),
+        );
         assert_eq!(fake, PoseVerdict::Impostor);
-        let s = v.state("cf2", 0.11).expect("fresh");
+        let s = v.state("cf2", W(0.11)).expect("fresh");
         assert!((s.pos.x - 0.036).abs() < 1e-12 && s.pos.y == 0.0, "{s:?}");
         let st = v.stats();
         assert_eq!((st.accepted, st.outlier, st.impostor), (10, 1, 1));
@@ -594,15 +603,20 @@ mod tests {
         };
         let mut v = FleetView::new(frame, cfg());
         // lab (1, 2) = origin + 2·R(90°)·(1, 0); lab yaw 90° = model heading 0
-        v.on_pose("cf1", 0.0, pose(1.0, 2.0, std::f64::consts::FRAC_PI_2), 0.0);
+        v.on_pose(
+            "cf1",
+            W(0.0),
+            pose(1.0, 2.0, std::f64::consts::FRAC_PI_2),
+            W(0.0),
+        );
         // moving 0.4 lab m/s along lab +y = 0.2 model m/s along model +x
         v.on_pose(
             "cf1",
-            0.1,
+            W(0.1),
             pose(1.0, 2.04, std::f64::consts::FRAC_PI_2),
-            0.1,
+            W(0.1),
         );
-        let s = v.state("cf1", 0.1).expect("fresh");
+        let s = v.state("cf1", W(0.1)).expect("fresh");
         assert!(
             (s.pos.x - 1.02).abs() < 1e-12 && s.pos.y.abs() < 1e-12,
             "{s:?}"
@@ -615,16 +629,16 @@ mod tests {
     fn a_drone_held_still_in_a_moving_frame_flies_at_the_frames_speed_in_the_model() {
         let mut v = FleetView::new(LabFrame::default(), cfg());
         v.set_frame_motion(FrameMotion {
-            stamp_s: 0.05,
+            stamp: WallTime(0.05),
             theta_g_rad: 0.0,
             travelled_m: 2.0,
             v_ref_mps: 0.4,
         });
         for k in 0..10 {
             let t = k as f64 * 0.01;
-            v.on_pose("cf1", t, pose(0.5, 0.0, 0.0), t);
+            v.on_pose("cf1", W(t), pose(0.5, 0.0, 0.0), W(t));
         }
-        let s = v.state("cf1", 0.09).expect("fresh");
+        let s = v.state("cf1", W(0.09)).expect("fresh");
         assert!(
             (s.pos.x - (2.5 + 0.4 * (0.09 - 0.05))).abs() < 1e-12,
             "{s:?}"
@@ -632,8 +646,8 @@ mod tests {
         assert!((s.speed.expect("speed") - 0.4).abs() < 1e-9);
         // an older frame message (a re-delivery) does not move the frame back
         v.set_frame_motion(FrameMotion {
-            stamp_s: 0.01,
-            ..FrameMotion::STILL
+            stamp: WallTime(0.01),
+            ..FrameMotion::still()
         });
         assert_eq!(v.frame_motion().travelled_m, 2.0);
     }

@@ -21,6 +21,8 @@ pub mod ready;
 pub mod startup;
 pub mod stop;
 
-pub use clock::{wait_deadline, Clock, MockClock, MonoTime, SystemClock, WallTime, MAX_SLEEP};
+pub use clock::{
+    wait_deadline, Clock, MockClock, MonoTime, Stamp, SystemClock, WallTime, MAX_SLEEP,
+};
 pub use logging::init_logging;
 pub use stop::stop_flag;

@@ -5,6 +5,7 @@
 //! else the receive time), all ns since the Unix epoch. [`Recorder::tick`] closes the current
 //! MCAP chunk every `flush_period_s` so a crash (SIGKILL, power loss) loses at most that much.
 
+use node_kit::MonoTime;
 use std::collections::HashMap;
 use std::path::Path;
 
@@ -212,7 +213,7 @@ pub struct Recorder {
     topics: HashMap<String, TopicId>,
     flush_period_s: f64,
     /// Node-clock time of the last flush, s (`None` before the first tick).
-    last_flush: Option<f64>,
+    last_flush: Option<MonoTime>,
     flushes: u64,
 }
 
@@ -309,9 +310,9 @@ impl Recorder {
         Ok(())
     }
 
-    /// Periodic work at node time `now` (s): flushes when `flush_period_s` has passed since
-    /// the last flush. Returns whether it flushed.
-    pub fn tick(&mut self, now: f64) -> Result<bool, RecorderError> {
+    /// Periodic work at node time `now`: flushes when `flush_period_s` has passed since the
+    /// last flush. Returns whether it flushed.
+    pub fn tick(&mut self, now: MonoTime) -> Result<bool, RecorderError> {
         match self.last_flush {
             None => {
                 self.last_flush = Some(now);

@@ -138,7 +138,6 @@ struct Recording<'a> {
     subs: &'a SuiteSubs,
     node: &'a RosNode,
     clock: SystemClock,
-    start: MonoTime,
     last_cycle: MonoTime,
 }
 
@@ -163,8 +162,7 @@ impl NodeLoop for Recording<'_> {
     fn cycle(&mut self, _woken: &Woken, _now: WallTime) -> anyhow::Result<()> {
         self.last_cycle = self.clock.mono();
         self.subs.drain_all(self.rec)?;
-        self.rec
-            .tick(self.clock.mono().since(self.start).as_secs_f64())?;
+        self.rec.tick(self.clock.mono())?;
         Ok(())
     }
 
@@ -203,7 +201,6 @@ pub fn run_loop(
         subs: &subs,
         node: &node,
         clock,
-        start: clock.mono(),
         last_cycle: clock.mono(),
     };
     // Launchers wait for the READY line before starting the publishers.

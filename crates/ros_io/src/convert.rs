@@ -1,5 +1,6 @@
 //! Message ↔ domain conversions every node shares: poses (lab frame), the model frame's
-//! motion and stamps.
+//! motion and stamps. A message stamp (`builtin_interfaces/Time`) becomes a [`WallTime`] and
+//! back here and nowhere else.
 
 use fleet::geometry::{pose_from_parts, quaternion_from_yaw, WORLD_FRAME_ID};
 use fleet::{FrameMotion, Pose, PoseError};
@@ -7,19 +8,25 @@ use msg::anseroids_msgs::msg::ModelFrame;
 use msg::builtin_interfaces::msg::Time;
 use msg::geometry_msgs::msg::{Point, PoseStamped, Quaternion};
 use msg::std_msgs::msg::Header;
+use timebase::WallTime;
 
-/// A message stamp for `t` (s since the Unix epoch, the ROS clock).
-pub fn stamp(t: f64) -> Time {
-    Time::from_nanos((t * 1e9) as i64)
+/// A message stamp for `t` (the ROS clock).
+pub fn stamp(t: WallTime) -> Time {
+    Time::from_nanos((t.secs() * 1e9) as i64)
 }
 
-/// A header stamp in s since the Unix epoch; an unset (zero) stamp is replaced by `now`
-/// (the publisher did not set it, so the receive time is the best estimate).
-pub fn stamp_or(st: &Time, now: f64) -> f64 {
+/// The time a message stamp says (s since the Unix epoch, the ROS clock).
+pub fn wall_time(st: &Time) -> WallTime {
+    WallTime(st.to_nanos() as f64 * 1e-9)
+}
+
+/// A header stamp; an unset (zero) stamp is replaced by `now` (the publisher did not set it,
+/// so the receive time is the best estimate).
+pub fn stamp_or(st: &Time, now: WallTime) -> WallTime {
     if st.sec == 0 && st.nanosec == 0 {
         now
     } else {
-        st.to_nanos() as f64 * 1e-9
+        wall_time(st)
     }
 }
 
@@ -54,11 +61,11 @@ pub fn pose_to_msg(p: &Pose, stamp: Time) -> PoseStamped {
     }
 }
 
-/// [`FrameMotion`] → anseroids_msgs/ModelFrame (frame `world`, stamped at `m.stamp_s`).
-pub fn frame_to_msg(m: &FrameMotion, moving: bool) -> ModelFrame {
+/// [`FrameMotion`] → anseroids_msgs/ModelFrame (frame `world`, stamped at `m.stamp`).
+pub fn frame_to_msg(m: &FrameMotion<WallTime>, moving: bool) -> ModelFrame {
     ModelFrame {
         header: Header {
-            stamp: stamp(m.stamp_s),
+            stamp: stamp(m.stamp),
             frame_id: WORLD_FRAME_ID.to_owned(),
         },
         moving,
@@ -70,13 +77,13 @@ pub fn frame_to_msg(m: &FrameMotion, moving: bool) -> ModelFrame {
 
 /// anseroids_msgs/ModelFrame → [`FrameMotion`]; `None` for a non-finite field or an unset
 /// stamp (the frame's position is only known at a time).
-pub fn frame_from_msg(m: &ModelFrame) -> Option<FrameMotion> {
+pub fn frame_from_msg(m: &ModelFrame) -> Option<FrameMotion<WallTime>> {
     let st = &m.header.stamp;
     if st.sec == 0 && st.nanosec == 0 {
         return None;
     }
     let f = FrameMotion {
-        stamp_s: st.to_nanos() as f64 * 1e-9,
+        stamp: wall_time(st),
         theta_g_rad: m.theta_g,
         travelled_m: m.travelled,
         v_ref_mps: m.v_ref,
@@ -90,12 +97,16 @@ mod tests {
 
     #[test]
     fn unset_stamp_is_replaced_by_receive_time() {
-        assert_eq!(stamp_or(&Time::default(), 12.5), 12.5);
+        let now = WallTime(12.5);
+        assert_eq!(stamp_or(&Time::default(), now), now);
         let t = Time {
             sec: 3,
             nanosec: 500_000_000,
         };
-        assert_eq!(stamp_or(&t, 12.5), 3.5);
+        assert_eq!(stamp_or(&t, now), WallTime(3.5));
+        assert_eq!(stamp(WallTime(3.5)), t);
+        // a measurement time before publication: the stamp moved back
+        assert_eq!(stamp(WallTime(2.0) - 0.5).to_nanos(), 1_500_000_000);
     }
 
     #[test]
@@ -106,7 +117,7 @@ mod tests {
             z: 0.5,
             yaw: 2.0,
         };
-        let back = pose_from_msg(&pose_to_msg(&p, stamp(1.0))).expect("valid");
+        let back = pose_from_msg(&pose_to_msg(&p, stamp(WallTime(1.0)))).expect("valid");
         assert!((back.yaw - p.yaw).abs() < 1e-12 && back.x == p.x && back.z == p.z);
     }
 
@@ -121,7 +132,7 @@ mod tests {
     #[test]
     fn a_model_frame_survives_the_wire_and_a_bad_one_is_refused() {
         let f = FrameMotion {
-            stamp_s: 1_700_000_000.25,
+            stamp: WallTime(1_700_000_000.25),
             theta_g_rad: 0.1,
             travelled_m: 12.5,
             v_ref_mps: 0.42,
@@ -129,7 +140,7 @@ mod tests {
         let m = frame_to_msg(&f, true);
         assert!(m.moving);
         let back = frame_from_msg(&m).expect("valid");
-        assert!((back.stamp_s - f.stamp_s).abs() < 1e-6);
+        assert!((back.stamp - f.stamp).abs() < 1e-6);
         assert_eq!((back.travelled_m, back.v_ref_mps), (12.5, 0.42));
         let nan = ModelFrame {
             v_ref: f64::NAN,

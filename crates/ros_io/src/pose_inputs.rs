@@ -16,8 +16,9 @@ use msg::geometry_msgs::msg::PoseStamped;
 use msg::motion_capture_tracking_interfaces::msg::NamedPoseArray;
 use msg::tf2_msgs::msg::TFMessage;
 
-use crate::convert::{frame_from_msg, pose_from_msg, stamp_or};
+use crate::convert::{frame_from_msg, pose_from_msg, stamp_or, wall_time};
 use crate::{qos, Registrar, RosError, RosNode, Subscription, Waiter};
+use timebase::WallTime;
 
 /// DDS type name of `geometry_msgs/msg/PoseStamped` as discovery reports it.
 const POSE_DDS_TYPE: &str = "geometry_msgs::msg::dds_::PoseStamped_";
@@ -79,9 +80,10 @@ impl NamedSub {
     /// `None`, publisher): a `/poses` entry under its array's header, a `/tf` transform
     /// under its own.
     #[allow(clippy::type_complexity)]
-    fn take_entries(&self) -> Result<Vec<(String, PoseStamped, Option<f64>, String)>, RosError> {
-        let recv =
-            |t: Option<msg::builtin_interfaces::msg::Time>| t.map(|t| t.to_nanos() as f64 * 1e-9);
+    fn take_entries(
+        &self,
+    ) -> Result<Vec<(String, PoseStamped, Option<WallTime>, String)>, RosError> {
+        let recv = |t: Option<msg::builtin_interfaces::msg::Time>| t.map(|t| wall_time(&t));
         let mut out = Vec::new();
         match self {
             NamedSub::Mocap(s) => {
@@ -154,7 +156,7 @@ pub(crate) struct DdsPoses {
     subs: BTreeMap<String, Subscription<PoseStamped>>,
     /// `Some` with `pose_source: mocap` (then `subs` stays empty).
     mocap: Option<MocapInput>,
-    frames: FrameCheck,
+    frames: FrameCheck<WallTime>,
     /// The bridge's model frame (latched: a late joiner gets the newest at once).
     frame: Subscription<ModelFrame>,
     discover: bool,
@@ -173,13 +175,13 @@ pub(crate) struct DdsPoses {
 pub struct PoseArrival {
     /// Drone name.
     pub id: String,
-    /// Header stamp, s (a zero stamp replaced by the receive time).
-    pub stamp_s: f64,
+    /// Header stamp (a zero stamp replaced by the receive time).
+    pub stamp: WallTime,
     /// The pose, lab frame, or why the message holds none.
     pub pose: Result<Pose, PoseError>,
-    /// When RustDDS received it in this process (wall clock, s since the Unix epoch); the drain
-    /// time if the middleware gave none.
-    pub recv_s: f64,
+    /// When RustDDS received it in this process (wall clock); the drain time if the
+    /// middleware gave none.
+    pub recv: WallTime,
     /// The publisher's GID as ROS prints it (tells a second publisher on the topic apart).
     pub publisher: String,
 }
@@ -290,13 +292,13 @@ impl PoseInputs {
 
     /// Drains every drone's poses, in arrival order per drone. A read error on one topic is
     /// logged and that topic skipped for this call.
-    pub fn drain_timed(&mut self, now: f64) -> Vec<PoseArrival> {
+    pub fn drain_timed(&mut self, now: WallTime) -> Vec<PoseArrival> {
         self.drain_where(|_| true, now)
     }
 
     /// Like [`PoseInputs::drain_timed`], only the drones `pick` selects (by name); the
     /// others' poses wait for a later call.
-    pub fn drain_where(&mut self, pick: impl Fn(&str) -> bool, now: f64) -> Vec<PoseArrival> {
+    pub fn drain_where(&mut self, pick: impl Fn(&str) -> bool, now: WallTime) -> Vec<PoseArrival> {
         match &mut self.inner {
             Inner::Dds(d) => d.drain_where(pick, now),
             Inner::View(f) => f.drain_where(pick),
@@ -304,7 +306,7 @@ impl PoseInputs {
     }
 
     /// Like [`PoseInputs::drain_timed`], only what the waiter keys in `keys` signalled.
-    pub fn drain_keys(&mut self, keys: &[usize], now: f64) -> Vec<PoseArrival> {
+    pub fn drain_keys(&mut self, keys: &[usize], now: WallTime) -> Vec<PoseArrival> {
         match &mut self.inner {
             Inner::Dds(d) => d.drain_keys(keys, now),
             Inner::View(f) => match keys.contains(&POSE_WAIT_KEY) {
@@ -502,7 +504,7 @@ impl DdsPoses {
 
     /// The newest valid model frame received since the last call (drain it before the poses
     /// it converts). A bad message is logged and skipped.
-    pub(crate) fn drain_frame(&self) -> Option<FrameMotion> {
+    pub(crate) fn drain_frame(&self) -> Option<FrameMotion<WallTime>> {
         match self.frame.try_recv_all() {
             Ok(msgs) => msgs
                 .iter()
@@ -516,7 +518,7 @@ impl DdsPoses {
                     }
                     f
                 })
-                .max_by(|a, b| a.stamp_s.total_cmp(&b.stamp_s)),
+                .max_by(|a, b| a.stamp.secs().total_cmp(&b.stamp.secs())),
             Err(e) => {
                 tracing::warn!(topic = MODEL_FRAME_TOPIC, error = %e, "model frame read failed");
                 None
@@ -526,7 +528,7 @@ impl DdsPoses {
 
     /// Drains every subscription, in arrival order per drone. A read error on one topic is
     /// logged and that topic skipped for this call.
-    pub(crate) fn drain_timed(&mut self, now: f64) -> Vec<PoseArrival> {
+    pub(crate) fn drain_timed(&mut self, now: WallTime) -> Vec<PoseArrival> {
         self.drain_where(|_| true, now)
     }
 
@@ -535,7 +537,7 @@ impl DdsPoses {
     pub(crate) fn drain_where(
         &mut self,
         pick: impl Fn(&str) -> bool,
-        now: f64,
+        now: WallTime,
     ) -> Vec<PoseArrival> {
         let mut out = Vec::new();
         if self.mocap.is_some() {
@@ -555,7 +557,7 @@ impl DdsPoses {
 
     /// Like [`PoseInputs::drain_timed`], only the subscriptions whose waiter key is in `keys`
     /// (those a wake-up reported; the others have nothing new unless they are not attached).
-    pub(crate) fn drain_keys(&mut self, keys: &[usize], now: f64) -> Vec<PoseArrival> {
+    pub(crate) fn drain_keys(&mut self, keys: &[usize], now: WallTime) -> Vec<PoseArrival> {
         if self.mocap.is_some() {
             return match keys.contains(&POSE_WAIT_KEY) {
                 true => self.drain_timed(now),
@@ -572,7 +574,7 @@ impl DdsPoses {
     }
 
     /// Sorts every `/poses` array received into the drones' pending queues.
-    fn drain_mocap(&mut self, now: f64) {
+    fn drain_mocap(&mut self, now: WallTime) {
         let (Some(m), discover) = (&mut self.mocap, self.discover) else {
             return;
         };
@@ -603,9 +605,9 @@ impl DdsPoses {
                 q.pop_front();
             }
             q.push_back(PoseArrival {
-                stamp_s: stamp_or(&msg.header.stamp, now),
+                stamp: stamp_or(&msg.header.stamp, now),
                 pose: pose_from_msg(&msg),
-                recv_s: recv.unwrap_or(now),
+                recv: recv.unwrap_or(now),
                 publisher,
                 id,
             });
@@ -615,8 +617,8 @@ impl DdsPoses {
     fn drain_one(
         id: &str,
         sub: &Subscription<PoseStamped>,
-        frames: &mut FrameCheck,
-        now: f64,
+        frames: &mut FrameCheck<WallTime>,
+        now: WallTime,
         out: &mut Vec<PoseArrival>,
     ) {
         match sub.try_recv_all() {
@@ -625,14 +627,14 @@ impl DdsPoses {
                     if !frame_ok(frames, id, sub.topic(), &rx.message.header.frame_id, now) {
                         continue;
                     }
-                    let stamp_s = stamp_or(&rx.message.header.stamp, now);
+                    let stamp = stamp_or(&rx.message.header.stamp, now);
                     let pose = pose_from_msg(&rx.message);
-                    let recv_s = rx.received_time.map_or(now, |t| t.to_nanos() as f64 * 1e-9);
+                    let recv = rx.received_time.map_or(now, |t| wall_time(&t));
                     out.push(PoseArrival {
                         id: id.to_string(),
-                        stamp_s,
+                        stamp,
                         pose,
-                        recv_s,
+                        recv,
                         publisher: rx.publisher,
                     });
                 }
@@ -644,7 +646,13 @@ impl DdsPoses {
 
 /// Whether drone `id`'s pose from `topic` is in the expected frame; the error is logged as
 /// [`FrameCheck`] decides.
-fn frame_ok(frames: &mut FrameCheck, id: &str, topic: &str, frame_id: &str, now: f64) -> bool {
+fn frame_ok(
+    frames: &mut FrameCheck<WallTime>,
+    id: &str,
+    topic: &str,
+    frame_id: &str,
+    now: WallTime,
+) -> bool {
     match frames.check(id, topic, frame_id, now) {
         FrameVerdict::Ok => true,
         FrameVerdict::Wrong { log } => {

@@ -23,6 +23,7 @@ use std::time::{Duration, Instant};
 
 use fleet::{FrameMotion, PoseSourceSettings};
 use ros2_client::dds::rustdds::mio1;
+use timebase::WallTime;
 
 use crate::pose_inputs::{DdsPoses, PoseArrival};
 use crate::{RosError, RosNode, Waiter, POSE_WAIT_KEY};
@@ -297,9 +298,11 @@ fn start(
 /// node sees that itself and ends) or the waiter fails.
 fn run(mut node: RosNode, mut inputs: DdsPoses, mut waiter: Waiter, hub: &Hub) {
     let wall = || {
-        std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map_or(0.0, |d| d.as_secs_f64())
+        WallTime(
+            std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0.0, |d| d.as_secs_f64()),
+        )
     };
     let mut keys: Option<Vec<usize>> = None;
     loop {
@@ -342,14 +345,14 @@ mod tests {
     fn arrival(id: &str, stamp_s: f64) -> PoseArrival {
         PoseArrival {
             id: id.into(),
-            stamp_s,
+            stamp: WallTime(stamp_s),
             pose: Ok(Pose {
                 x: stamp_s,
                 y: 0.0,
                 z: 0.5,
                 yaw: 0.0,
             }),
-            recv_s: stamp_s,
+            recv: WallTime(stamp_s),
             publisher: "gid".into(),
         }
     }
@@ -390,14 +393,14 @@ mod tests {
         let ctrl = feed(&hub, &["cf1", "cf2"], false);
         let only_cf1 = feed(&hub, &["cf1"], false);
         let frame = FrameMotion {
-            stamp_s: 1.0,
-            ..FrameMotion::STILL
+            stamp: WallTime(1.0),
+            ..FrameMotion::still()
         };
         hub.fan_out(&[arrival("cf1", 1.0), arrival("cf2", 1.0)], Some(frame));
         hub.fan_out(&[arrival("cf1", 2.0), arrival("cf3", 2.0)], None);
         let stamps = |v: Vec<PoseArrival>| {
             v.iter()
-                .map(|a| (a.id.clone(), a.stamp_s))
+                .map(|a| (a.id.clone(), a.stamp.secs()))
                 .collect::<Vec<_>>()
         };
         assert_eq!(
@@ -441,8 +444,8 @@ mod tests {
             KEEP_LAST,
             "a KEEP_LAST(10) reader would hold the newest 10"
         );
-        assert_eq!(got[0].stamp_s, 15.0);
-        assert_eq!(got[KEEP_LAST - 1].stamp_s, 24.0);
+        assert_eq!(got[0].stamp, WallTime(15.0));
+        assert_eq!(got[KEEP_LAST - 1].stamp, WallTime(24.0));
     }
 
     #[test]

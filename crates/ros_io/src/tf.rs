@@ -15,6 +15,7 @@ use msg::geometry_msgs::msg::{
 };
 use msg::std_msgs::msg::Header;
 use msg::tf2_msgs::msg::TFMessage;
+use timebase::WallTime;
 
 use crate::convert::{quaternion_msg, stamp};
 use crate::{qos, Publisher, RosError, RosNode};
@@ -33,12 +34,12 @@ pub fn tf_reader_qos() -> qos::QosProfile {
 }
 
 /// One transform `parent → child`: `translation` (m) and `rotation` (x, y, z, w) of the
-/// child frame in the parent frame, at `stamp_s` (s, the ROS clock).
+/// child frame in the parent frame, at `stamp` (the ROS clock).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Frame {
     pub parent: String,
     pub child: String,
-    pub stamp_s: f64,
+    pub stamp: WallTime,
     pub translation: [f64; 3],
     pub rotation: [f64; 4],
 }
@@ -50,7 +51,7 @@ impl Frame {
         let [qx, qy, qz, qw] = self.rotation;
         TransformStamped {
             header: Header {
-                stamp: stamp(self.stamp_s),
+                stamp: stamp(self.stamp),
                 frame_id: self.parent.clone(),
             },
             child_frame_id: self.child.clone(),
@@ -67,17 +68,17 @@ impl Frame {
     }
 }
 
-/// `world → model` at `t_s`: the model plane's origin and axes in the lab (the static `lab`
+/// `world → model` at `t`: the model plane's origin and axes in the lab (the static `lab`
 /// transform, then the distance the moving frame has travelled along θ_g). One model metre is
 /// `lab.scale` lab metres, which a rigid transform cannot say: the frame is exact at scale 1,
 /// and its origin and axes are right at any scale.
-pub fn model_frame(lab: &LabFrame, motion: &FrameMotion, t_s: f64) -> Frame {
-    let (x, y) = lab.model_to_lab_xy_at(0.0, 0.0, motion, t_s);
+pub fn model_frame(lab: &LabFrame, motion: &FrameMotion<WallTime>, t: WallTime) -> Frame {
+    let (x, y) = lab.model_to_lab_xy_at(0.0, 0.0, motion, t);
     let q = quaternion_msg(lab.model_to_lab_heading(0.0));
     Frame {
         parent: fleet::geometry::WORLD_FRAME_ID.to_owned(),
         child: MODEL_FRAME_ID.to_owned(),
-        stamp_s: t_s,
+        stamp: t,
         translation: [x, y, 0.0],
         rotation: [q.x, q.y, q.z, q.w],
     }
@@ -139,8 +140,8 @@ mod tests {
             heading_rad: std::f64::consts::FRAC_PI_2,
             scale: 1.0,
         };
-        let still = FrameMotion::STILL;
-        let f = model_frame(&lab, &still, 10.0);
+        let still = FrameMotion::still();
+        let f = model_frame(&lab, &still, WallTime(10.0));
         assert_eq!((f.parent.as_str(), f.child.as_str()), ("world", "model"));
         assert!((f.translation[0] - 1.0).abs() < 1e-12 && (f.translation[1] - 2.0).abs() < 1e-12);
         // yaw 90°: (0, 0, sin 45°, cos 45°)

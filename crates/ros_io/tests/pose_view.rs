@@ -10,6 +10,7 @@ use std::time::{Duration, Instant};
 
 use msg::geometry_msgs::msg::PoseStamped;
 use ros_io::{qos, PoseInputs, RosNode, StallGuard, Waiter};
+use timebase::WallTime;
 
 mod support;
 use support::participants_in_process;
@@ -94,13 +95,13 @@ fn composed_nodes_get_every_pose_while_the_process_takes_each_sample_once() {
         let keys = wake_w
             .wait_until(Instant::now() + Duration::from_millis(20))
             .expect("wait");
-        for a in wake.drain_keys(&keys, 0.0) {
+        for a in wake.drain_keys(&keys, WallTime(0.0)) {
             *wake_got.entry(a.id).or_insert(0) += 1;
         }
         if !ctrl_w.wait_until(Instant::now()).expect("wait").is_empty() {
             ctrl_woken_on_own += 1;
         }
-        for a in ctrl.drain_timed(0.0) {
+        for a in ctrl.drain_timed(WallTime(0.0)) {
             assert!(a.pose.is_ok(), "{a:?}");
             *ctrl_got.entry(a.id).or_insert(0) += 1;
         }

@@ -25,8 +25,9 @@ use crazyflie_lib::{Crazyflie, NoTocCache, Value};
 use crazyflie_link::LinkContext;
 use crazyswarm2::firmware_units::cflib_rs_yaw_rate_degps;
 use crazyswarm2::wire::{battery_voltage_checked, BatteryError};
-use crazyswarm2::{DroneId, DroneOp, FullStateSetpoint, HoverSetpoint, VelocityWorldSetpoint};
+use crazyswarm2::{DroneId, DroneOp};
 use fleet::FirmwareController;
+use node_kit::MonoTime;
 use std::collections::{BTreeMap, HashMap};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
@@ -367,7 +368,7 @@ async fn run_link(
 }
 
 impl FleetBackend for CrazyflieBackend {
-    fn connect(&mut self, id: &DroneId, _now: f64) -> Result<(), BackendError> {
+    fn connect(&mut self, id: &DroneId, _now: MonoTime) -> Result<(), BackendError> {
         let uri = self
             .uris
             .get(id)
@@ -408,34 +409,11 @@ impl FleetBackend for CrazyflieBackend {
         self.links.insert(id.clone(), Link { tx, status });
         Ok(())
     }
-    fn send_velocity_world(
-        &mut self,
-        id: &DroneId,
-        sp: &VelocityWorldSetpoint,
-        _now: f64,
-    ) -> Result<(), BackendError> {
-        self.queue(id, DroneOp::VelocityWorld(*sp))
+    fn send(&mut self, id: &DroneId, op: &DroneOp, _now: MonoTime) -> Result<(), BackendError> {
+        // the link task turns each request into its packet (`send` above)
+        self.queue(id, *op)
     }
-    fn send_hover(
-        &mut self,
-        id: &DroneId,
-        sp: &HoverSetpoint,
-        _now: f64,
-    ) -> Result<(), BackendError> {
-        self.queue(id, DroneOp::Hover(*sp))
-    }
-    fn send_full_state(
-        &mut self,
-        id: &DroneId,
-        sp: &FullStateSetpoint,
-        _now: f64,
-    ) -> Result<(), BackendError> {
-        self.queue(id, DroneOp::FullState(*sp))
-    }
-    fn arm(&mut self, id: &DroneId, arm: bool, _now: f64) -> Result<(), BackendError> {
-        self.queue(id, DroneOp::Arm(arm))
-    }
-    fn firmware_controller(&mut self, id: &DroneId, _now: f64) -> ControllerRead {
+    fn firmware_controller(&mut self, id: &DroneId, _now: MonoTime) -> ControllerRead {
         let Some(link) = self.links.get(id) else {
             return ControllerRead::Unknown;
         };
@@ -448,48 +426,7 @@ impl FleetBackend for CrazyflieBackend {
             Err(_) => ControllerRead::Unknown,
         }
     }
-    fn takeoff(
-        &mut self,
-        id: &DroneId,
-        height_m: f64,
-        duration_s: f64,
-        _now: f64,
-    ) -> Result<(), BackendError> {
-        self.queue(
-            id,
-            DroneOp::Takeoff {
-                height_m,
-                duration_s,
-            },
-        )
-    }
-    fn land(
-        &mut self,
-        id: &DroneId,
-        height_m: f64,
-        duration_s: f64,
-        _now: f64,
-    ) -> Result<(), BackendError> {
-        self.queue(
-            id,
-            DroneOp::Land {
-                height_m,
-                duration_s,
-            },
-        )
-    }
-    fn notify_setpoints_stop(
-        &mut self,
-        id: &DroneId,
-        remain_valid_ms: u32,
-        _now: f64,
-    ) -> Result<(), BackendError> {
-        self.queue(id, DroneOp::NotifySetpointsStop { remain_valid_ms })
-    }
-    fn emergency_stop(&mut self, id: &DroneId, _now: f64) -> Result<(), BackendError> {
-        self.queue(id, DroneOp::EmergencyStop)
-    }
-    fn poll_telemetry(&mut self, id: &DroneId, _now: f64) -> Result<Telemetry, BackendError> {
+    fn poll_telemetry(&mut self, id: &DroneId, _now: MonoTime) -> Result<Telemetry, BackendError> {
         let Some(link) = self.links.get(id) else {
             return if self.uris.contains_key(id) {
                 Ok(Telemetry::default())
@@ -591,9 +528,12 @@ mod tests {
                 status: status.clone(),
             },
         );
-        assert_eq!(b.poll_telemetry(&id, 0.0).map(|t| t.battery_v), Ok(None));
+        assert_eq!(
+            b.poll_telemetry(&id, MonoTime(0.0)).map(|t| t.battery_v),
+            Ok(None)
+        );
         assert!(on_vbat_sample(&status, Ok(sample(Some(Value::F32(3.1))))));
-        let t = b.poll_telemetry(&id, 0.5).expect("telemetry");
+        let t = b.poll_telemetry(&id, MonoTime(0.5)).expect("telemetry");
         assert_eq!(
             (t.link, t.battery_v.map(|v| (v * 100.0).round())),
             (LinkState::Connected, Some(310.0))
@@ -611,12 +551,12 @@ mod tests {
             [(id.clone(), uri)],
             CrazyflieOptions::default(),
         );
-        b.connect(&id, 0.0).expect("radio present");
+        b.connect(&id, MonoTime(0.0)).expect("radio present");
         let t0 = std::time::Instant::now();
         while t0.elapsed() < Duration::from_secs(15) {
             if let Ok(Telemetry {
                 battery_v: Some(v), ..
-            }) = b.poll_telemetry(&id, 0.0)
+            }) = b.poll_telemetry(&id, MonoTime(0.0))
             {
                 assert!((3.0..=4.4).contains(&v), "{v}");
                 return;

@@ -19,10 +19,9 @@
 
 use crate::backend::{BackendError, ControllerRead, FleetBackend, LinkState, Telemetry};
 use crazyswarm2::wire;
-use crazyswarm2::{
-    Crazyswarm2Server, DroneId, DroneOp, FullStateSetpoint, HoverSetpoint, VelocityWorldSetpoint,
-};
+use crazyswarm2::{Crazyswarm2Server, DroneId, DroneOp};
 use msg::crazyflie_interfaces::msg::{FullState, Hover, Status, VelocityWorld};
+use node_kit::MonoTime;
 use std::collections::{BTreeMap, VecDeque};
 
 /// Handle of one sent request, unique per transport.
@@ -79,7 +78,7 @@ impl Default for Cs2Options {
 struct InFlight {
     req: DroneOp,
     ticket: Ticket,
-    sent_at: f64,
+    sent_at: MonoTime,
 }
 
 #[derive(Debug, Default)]
@@ -88,12 +87,12 @@ struct DroneBook {
     queue: VecDeque<DroneOp>,
     in_flight: Option<InFlight>,
     failed: Option<String>,
-    last_estop_at: Option<f64>,
+    last_estop_at: Option<MonoTime>,
     answered: Vec<DroneOp>,
     /// Latest plausible `/<id>/status` battery voltage, V.
     battery_v: Option<f64>,
-    /// Bridge time of the last implausible-voltage warning, s (rate limit 1/s).
-    warned_at: Option<f64>,
+    /// Bridge time of the last implausible-voltage warning (rate limit 1/s).
+    warned_at: Option<MonoTime>,
 }
 
 /// The crazyswarm2-protocol backend (see the module docs).
@@ -102,7 +101,7 @@ pub struct Crazyswarm2Backend<T: Cs2Transport> {
     transport: T,
     opts: Cs2Options,
     drones: BTreeMap<DroneId, DroneBook>,
-    last_pump: Option<f64>,
+    last_pump: Option<MonoTime>,
     /// `stabilizer.controller` as the server's parameters told it (see
     /// [`Self::set_controllers`]).
     controllers: BTreeMap<DroneId, fleet::FirmwareController>,
@@ -152,7 +151,7 @@ impl<T: Cs2Transport> Crazyswarm2Backend<T> {
 
     /// Collect responses, fail timed-out requests and send queued ones. Idempotent per `now`;
     /// also run from [`FleetBackend::poll_telemetry`], so the bridge drives it every tick.
-    pub fn pump(&mut self, now: f64) {
+    pub fn pump(&mut self, now: MonoTime) {
         self.last_pump = Some(now);
         for (id, ticket) in self.transport.poll_responses() {
             let Some(d) = self.drones.get_mut(&id) else {
@@ -205,7 +204,7 @@ impl<T: Cs2Transport> Crazyswarm2Backend<T> {
 
     /// Send queued requests of one drone until one is in flight or the queue is empty.
     /// Returns the error of the first refused send, if any.
-    fn send_next(&mut self, id: &DroneId, now: f64) -> Option<BackendError> {
+    fn send_next(&mut self, id: &DroneId, now: MonoTime) -> Option<BackendError> {
         let mut first_err = None;
         loop {
             let Some(d) = self.drones.get_mut(id) else {
@@ -238,141 +237,9 @@ impl<T: Cs2Transport> Crazyswarm2Backend<T> {
         }
     }
 
-    fn book(&mut self, id: &DroneId) -> Result<&mut DroneBook, BackendError> {
-        let d = self
-            .drones
-            .get_mut(id)
-            .ok_or_else(|| BackendError::UnknownDrone { id: id.clone() })?;
-        if !d.connected {
-            return Err(BackendError::NotConnected { id: id.clone() });
-        }
-        Ok(d)
-    }
-
-    fn enqueue(&mut self, id: &DroneId, req: DroneOp, now: f64) -> Result<(), BackendError> {
-        self.book(id)?.queue.push_back(req);
-        match self.send_next(id, now) {
-            Some(e) => Err(e),
-            None => Ok(()),
-        }
-    }
-
-    fn stream_result(&mut self, id: &DroneId, r: Result<(), String>) -> Result<(), BackendError> {
-        let d = self.book(id)?;
-        if let Some(reason) = d.failed.clone() {
-            return Err(BackendError::LinkLost {
-                id: id.clone(),
-                reason,
-            });
-        }
-        r.map_err(|reason| BackendError::LinkLost {
-            id: id.clone(),
-            reason,
-        })
-    }
-}
-
-impl<T: Cs2Transport> FleetBackend for Crazyswarm2Backend<T> {
-    fn connect(&mut self, id: &DroneId, _now: f64) -> Result<(), BackendError> {
-        if !self.drones.contains_key(id) || !self.transport.has_drone(id) {
-            return Err(BackendError::UnknownDrone { id: id.clone() });
-        }
-        if !self.transport.is_ready(id) {
-            return Err(BackendError::LinkLost {
-                id: id.clone(),
-                reason: format!("no crazyswarm2 server answers /{id}/takeoff (services not found)"),
-            });
-        }
-        if let Some(d) = self.drones.get_mut(id) {
-            d.connected = true;
-        }
-        Ok(())
-    }
-
-    fn send_velocity_world(
-        &mut self,
-        id: &DroneId,
-        sp: &VelocityWorldSetpoint,
-        _now: f64,
-    ) -> Result<(), BackendError> {
-        self.book(id)?;
-        let msg = wire::velocity_world_to_msg(sp, self.opts.server);
-        let r = self.transport.publish_velocity_world(id, msg);
-        self.stream_result(id, r)
-    }
-
-    fn send_hover(
-        &mut self,
-        id: &DroneId,
-        sp: &HoverSetpoint,
-        _now: f64,
-    ) -> Result<(), BackendError> {
-        self.book(id)?;
-        let r = self.transport.publish_hover(id, wire::hover_to_msg(sp));
-        self.stream_result(id, r)
-    }
-
-    fn send_full_state(
-        &mut self,
-        id: &DroneId,
-        sp: &FullStateSetpoint,
-        _now: f64,
-    ) -> Result<(), BackendError> {
-        self.book(id)?;
-        let r = self
-            .transport
-            .publish_full_state(id, wire::full_state_to_msg(sp));
-        self.stream_result(id, r)
-    }
-
-    fn arm(&mut self, id: &DroneId, arm: bool, now: f64) -> Result<(), BackendError> {
-        self.enqueue(id, DroneOp::Arm(arm), now)
-    }
-
-    fn takeoff(
-        &mut self,
-        id: &DroneId,
-        height_m: f64,
-        duration_s: f64,
-        now: f64,
-    ) -> Result<(), BackendError> {
-        self.enqueue(
-            id,
-            DroneOp::Takeoff {
-                height_m,
-                duration_s,
-            },
-            now,
-        )
-    }
-
-    fn land(
-        &mut self,
-        id: &DroneId,
-        height_m: f64,
-        duration_s: f64,
-        now: f64,
-    ) -> Result<(), BackendError> {
-        self.enqueue(
-            id,
-            DroneOp::Land {
-                height_m,
-                duration_s,
-            },
-            now,
-        )
-    }
-
-    fn notify_setpoints_stop(
-        &mut self,
-        id: &DroneId,
-        remain_valid_ms: u32,
-        now: f64,
-    ) -> Result<(), BackendError> {
-        self.enqueue(id, DroneOp::NotifySetpointsStop { remain_valid_ms }, now)
-    }
-
-    fn emergency_stop(&mut self, id: &DroneId, now: f64) -> Result<(), BackendError> {
+    /// Emergency stop: past the queue (dropping what waits), re-sent at most every
+    /// [`Cs2Options::estop_resend_s`] until answered.
+    fn emergency_stop(&mut self, id: &DroneId, now: MonoTime) -> Result<(), BackendError> {
         // The bridge skips telemetry after an emergency stop, so collect answers here.
         if self.last_pump != Some(now) {
             self.pump(now);
@@ -411,13 +278,89 @@ impl<T: Cs2Transport> FleetBackend for Crazyswarm2Backend<T> {
         }
     }
 
-    fn firmware_controller(&mut self, id: &DroneId, _now: f64) -> ControllerRead {
+    fn book(&mut self, id: &DroneId) -> Result<&mut DroneBook, BackendError> {
+        let d = self
+            .drones
+            .get_mut(id)
+            .ok_or_else(|| BackendError::UnknownDrone { id: id.clone() })?;
+        if !d.connected {
+            return Err(BackendError::NotConnected { id: id.clone() });
+        }
+        Ok(d)
+    }
+
+    fn enqueue(&mut self, id: &DroneId, req: DroneOp, now: MonoTime) -> Result<(), BackendError> {
+        self.book(id)?.queue.push_back(req);
+        match self.send_next(id, now) {
+            Some(e) => Err(e),
+            None => Ok(()),
+        }
+    }
+
+    fn stream_result(&mut self, id: &DroneId, r: Result<(), String>) -> Result<(), BackendError> {
+        let d = self.book(id)?;
+        if let Some(reason) = d.failed.clone() {
+            return Err(BackendError::LinkLost {
+                id: id.clone(),
+                reason,
+            });
+        }
+        r.map_err(|reason| BackendError::LinkLost {
+            id: id.clone(),
+            reason,
+        })
+    }
+}
+
+impl<T: Cs2Transport> FleetBackend for Crazyswarm2Backend<T> {
+    fn connect(&mut self, id: &DroneId, _now: MonoTime) -> Result<(), BackendError> {
+        if !self.drones.contains_key(id) || !self.transport.has_drone(id) {
+            return Err(BackendError::UnknownDrone { id: id.clone() });
+        }
+        if !self.transport.is_ready(id) {
+            return Err(BackendError::LinkLost {
+                id: id.clone(),
+                reason: format!("no crazyswarm2 server answers /{id}/takeoff (services not found)"),
+            });
+        }
+        if let Some(d) = self.drones.get_mut(id) {
+            d.connected = true;
+        }
+        Ok(())
+    }
+
+    fn send(&mut self, id: &DroneId, op: &DroneOp, now: MonoTime) -> Result<(), BackendError> {
+        let published = match *op {
+            DroneOp::VelocityWorld(sp) => {
+                self.book(id)?;
+                let msg = wire::velocity_world_to_msg(&sp, self.opts.server);
+                self.transport.publish_velocity_world(id, msg)
+            }
+            DroneOp::Hover(sp) => {
+                self.book(id)?;
+                self.transport.publish_hover(id, wire::hover_to_msg(&sp))
+            }
+            DroneOp::FullState(sp) => {
+                self.book(id)?;
+                let msg = wire::full_state_to_msg(&sp);
+                self.transport.publish_full_state(id, msg)
+            }
+            DroneOp::EmergencyStop => return self.emergency_stop(id, now),
+            DroneOp::Arm(_)
+            | DroneOp::Takeoff { .. }
+            | DroneOp::Land { .. }
+            | DroneOp::NotifySetpointsStop { .. } => return self.enqueue(id, *op, now),
+        };
+        self.stream_result(id, published)
+    }
+
+    fn firmware_controller(&mut self, id: &DroneId, _now: MonoTime) -> ControllerRead {
         self.controllers
             .get(id)
             .map_or(ControllerRead::Unknown, |c| ControllerRead::Known(*c))
     }
 
-    fn poll_telemetry(&mut self, id: &DroneId, now: f64) -> Result<Telemetry, BackendError> {
+    fn poll_telemetry(&mut self, id: &DroneId, now: MonoTime) -> Result<Telemetry, BackendError> {
         if self.last_pump != Some(now) {
             self.pump(now);
         }
@@ -440,6 +383,24 @@ impl<T: Cs2Transport> FleetBackend for Crazyswarm2Backend<T> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crazyswarm2::VelocityWorldSetpoint;
+    use node_kit::MonoTime as M;
+
+    fn takeoff(height_m: f64, duration_s: f64) -> DroneOp {
+        DroneOp::Takeoff {
+            height_m,
+            duration_s,
+        }
+    }
+
+    fn land(height_m: f64, duration_s: f64) -> DroneOp {
+        DroneOp::Land {
+            height_m,
+            duration_s,
+        }
+    }
+
+    const NOTIFY: DroneOp = DroneOp::NotifySetpointsStop { remain_valid_ms: 0 };
 
     /// Records everything; refuses or swallows requests per drone on demand.
     #[derive(Debug, Default)]
@@ -521,13 +482,13 @@ mod tests {
         let mut b =
             Crazyswarm2Backend::new(t, ["a", "b"].map(DroneId::from), Cs2Options::default());
         for id in ["a", "b"].map(DroneId::from) {
-            let _ = b.connect(&id, 0.0);
+            let _ = b.connect(&id, M(0.0));
         }
         b
     }
 
     fn link(b: &mut Crazyswarm2Backend<FakeTransport>, id: &DroneId, now: f64) -> LinkState {
-        b.poll_telemetry(id, now)
+        b.poll_telemetry(id, M(now))
             .map(|t| t.link)
             .unwrap_or(LinkState::Disconnected)
     }
@@ -536,15 +497,15 @@ mod tests {
     fn land_waits_for_the_notify_response_so_the_server_sees_notify_first() {
         let mut b = backend(FakeTransport::default());
         let a = DroneId::from("a");
-        assert!(b.notify_setpoints_stop(&a, 0, 1.0).is_ok());
-        assert!(b.land(&a, 0.0, 3.0, 1.0).is_ok());
+        assert!(b.send(&a, &NOTIFY, M(1.0)).is_ok());
+        assert!(b.send(&a, &land(0.0, 3.0), M(1.0)).is_ok());
         assert_eq!(
             b.transport().sent_for(&a),
             vec![DroneOp::NotifySetpointsStop { remain_valid_ms: 0 }],
             "land must not be on the wire before notify is answered"
         );
         b.transport_mut().answer_all(&DroneId::from("none"));
-        b.pump(1.05);
+        b.pump(M(1.05));
         assert_eq!(
             b.transport().sent_for(&a),
             vec![
@@ -562,11 +523,11 @@ mod tests {
     fn timeout_marks_only_the_silent_drone_failed() {
         let mut b = backend(FakeTransport::default());
         let (a, bb) = (DroneId::from("a"), DroneId::from("b"));
-        assert!(b.takeoff(&a, 0.5, 2.0, 0.0).is_ok());
-        assert!(b.takeoff(&bb, 0.5, 2.0, 0.0).is_ok());
+        assert!(b.send(&a, &takeoff(0.5, 2.0), M(0.0)).is_ok());
+        assert!(b.send(&bb, &takeoff(0.5, 2.0), M(0.0)).is_ok());
         // b answers, a stays silent
         b.transport_mut().answer_all(&a);
-        b.pump(0.5);
+        b.pump(M(0.5));
         assert_eq!(
             link(&mut b, &a, 0.5),
             LinkState::Connected,
@@ -583,13 +544,13 @@ mod tests {
         // streaming to the failed drone reports the error (the bridge drops it), b is fine
         let sp = VelocityWorldSetpoint::default();
         assert!(matches!(
-            b.send_velocity_world(&a, &sp, 1.3),
+            b.send(&a, &DroneOp::VelocityWorld(sp), M(1.3)),
             Err(BackendError::LinkLost { .. })
         ));
-        assert!(b.send_velocity_world(&bb, &sp, 1.3).is_ok());
+        assert!(b.send(&bb, &DroneOp::VelocityWorld(sp), M(1.3)).is_ok());
         // a late answer to the given-up request does not revive it
         b.transport_mut().answer_all(&bb);
-        b.pump(1.4);
+        b.pump(M(1.4));
         assert_eq!(link(&mut b, &a, 1.4), LinkState::Failed);
     }
 
@@ -602,10 +563,10 @@ mod tests {
         let mut b = backend(t);
         let (a, bb) = (DroneId::from("a"), DroneId::from("b"));
         assert!(matches!(
-            b.takeoff(&a, 0.5, 2.0, 0.0),
+            b.send(&a, &takeoff(0.5, 2.0), M(0.0)),
             Err(BackendError::Refused { .. })
         ));
-        assert!(b.takeoff(&bb, 0.5, 2.0, 0.0).is_ok());
+        assert!(b.send(&bb, &takeoff(0.5, 2.0), M(0.0)).is_ok());
         assert_eq!(link(&mut b, &a, 0.01), LinkState::Failed);
         assert_eq!(link(&mut b, &bb, 0.01), LinkState::Connected);
     }
@@ -614,10 +575,10 @@ mod tests {
     fn emergency_skips_the_queue_and_is_rate_limited() {
         let mut b = backend(FakeTransport::default());
         let a = DroneId::from("a");
-        assert!(b.notify_setpoints_stop(&a, 0, 0.0).is_ok());
-        assert!(b.land(&a, 0.0, 3.0, 0.0).is_ok());
-        assert!(b.emergency_stop(&a, 0.01).is_ok());
-        assert!(b.emergency_stop(&a, 0.02).is_ok());
+        assert!(b.send(&a, &NOTIFY, M(0.0)).is_ok());
+        assert!(b.send(&a, &land(0.0, 3.0), M(0.0)).is_ok());
+        assert!(b.send(&a, &DroneOp::EmergencyStop, M(0.01)).is_ok());
+        assert!(b.send(&a, &DroneOp::EmergencyStop, M(0.02)).is_ok());
         let sent = b.transport().sent_for(&a);
         assert_eq!(
             sent,
@@ -627,8 +588,8 @@ mod tests {
             ],
             "sent at once, once; the queued land is dropped"
         );
-        b.pump(0.6);
-        assert!(b.emergency_stop(&a, 0.6).is_ok());
+        b.pump(M(0.6));
+        assert!(b.send(&a, &DroneOp::EmergencyStop, M(0.6)).is_ok());
         assert_eq!(
             b.transport().sent_for(&a).len(),
             3,
@@ -636,7 +597,7 @@ mod tests {
         );
         b.transport_mut().answer_all(&DroneId::from("none"));
         // no explicit pump: emergency_stop collects the answer itself
-        assert!(b.emergency_stop(&a, 1.5).is_ok());
+        assert!(b.send(&a, &DroneOp::EmergencyStop, M(1.5)).is_ok());
         assert_eq!(b.transport().sent_for(&a).len(), 3, "confirmed: no more");
     }
 
@@ -650,7 +611,7 @@ mod tests {
             vz_mps: 0.05,
             yaw_rate_radps: 0.5,
         };
-        assert!(b.send_velocity_world(&a, &sp, 0.0).is_ok());
+        assert!(b.send(&a, &DroneOp::VelocityWorld(sp), M(0.0)).is_ok());
         let (_, m) = &b.transport().vel[0];
         assert!(
             (m.yaw_rate - 28.647_89).abs() < 1e-3,
@@ -668,13 +629,13 @@ mod tests {
         };
         let mut b =
             Crazyswarm2Backend::new(t, ["a", "b"].map(DroneId::from), Cs2Options::default());
-        assert!(b.connect(&DroneId::from("a"), 0.0).is_ok());
+        assert!(b.connect(&DroneId::from("a"), M(0.0)).is_ok());
         assert!(matches!(
-            b.connect(&DroneId::from("b"), 0.0),
+            b.connect(&DroneId::from("b"), M(0.0)),
             Err(BackendError::LinkLost { .. })
         ));
         assert!(matches!(
-            b.takeoff(&DroneId::from("b"), 0.5, 2.0, 0.0),
+            b.send(&DroneId::from("b"), &takeoff(0.5, 2.0), M(0.0)),
             Err(BackendError::NotConnected { .. })
         ));
     }
@@ -684,7 +645,7 @@ mod tests {
         let mut b = backend(FakeTransport::default());
         let (a, bb) = (DroneId::from("a"), DroneId::from("b"));
         let battery = |b: &mut Crazyswarm2Backend<FakeTransport>, id: &DroneId, now: f64| {
-            b.poll_telemetry(id, now).ok().and_then(|t| t.battery_v)
+            b.poll_telemetry(id, M(now)).ok().and_then(|t| t.battery_v)
         };
         assert_eq!(battery(&mut b, &a, 0.0), None, "no status yet: unknown");
         b.transport_mut().status.push((a.clone(), status(3.9)));
@@ -731,8 +692,8 @@ mod tests {
             Cs2Options::default(),
         );
         let mut bridge = Bridge::new(cfg, t).expect("valid config");
-        assert!(bridge.connect_all(0.0).iter().all(|(_, r)| r.is_ok()));
-        bridge.start(0.0);
+        assert!(bridge.connect_all(M(0.0)).iter().all(|(_, r)| r.is_ok()));
+        bridge.start(M(0.0));
         let cmd = UnicycleCommand {
             v_mps: 0.3,
             omega_radps: 0.0,
@@ -748,14 +709,14 @@ mod tests {
         let mut vel_at: Vec<(f64, DroneId)> = Vec::new();
         let mut k = 0_u32;
         loop {
-            let now = f64::from(k) * 0.01;
-            if now > end {
+            let now = M(f64::from(k) * 0.01);
+            if now.secs() > end {
                 break;
             }
             k += 1;
             // crazyswarm2 status at 2 Hz: b's battery reads critical from `low_from` on.
             if k.is_multiple_of(50) {
-                let vb = if now >= low_from { 3.0 } else { 3.9 };
+                let vb = if now.secs() >= low_from { 3.0 } else { 3.9 };
                 let tr = bridge.backend_mut().transport_mut();
                 tr.status.push((a.clone(), status(3.9)));
                 tr.status.push((bb.clone(), status(vb)));
@@ -764,7 +725,11 @@ mod tests {
             let before = bridge.backend().transport().vel.len();
             bridge.tick(now, &cmds, &poses);
             let tr = bridge.backend_mut().transport_mut();
-            vel_at.extend(tr.vel[before..].iter().map(|(id, _)| (now, id.clone())));
+            vel_at.extend(
+                tr.vel[before..]
+                    .iter()
+                    .map(|(id, _)| (now.secs(), id.clone())),
+            );
             tr.answer_all(&DroneId::from("none"));
         }
         let sent_b = bridge.backend().transport().sent_for(&bb);

@@ -2,16 +2,17 @@
 //! (connects apart, in [`FakeBackend::connects`]), and faults can be injected per drone.
 
 use super::{BackendError, FleetBackend, LinkState, Telemetry};
-use crazyswarm2::{DroneId, DroneOp, FullStateSetpoint, HoverSetpoint, VelocityWorldSetpoint};
+use crazyswarm2::{DroneId, DroneOp};
+use node_kit::MonoTime;
 use std::collections::BTreeMap;
 
 /// A recorded call.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FakeCall {
-    /// Bridge time of the call, s.
-    pub t: f64,
-    /// Time the drone would act on it (`t` + injected delay), s; `None` if lost or refused.
-    pub delivered_at: Option<f64>,
+    /// Bridge time of the call.
+    pub t: MonoTime,
+    /// Time the drone would act on it (`t` + injected delay); `None` if lost or refused.
+    pub delivered_at: Option<MonoTime>,
     /// Drone.
     pub id: DroneId,
     /// What.
@@ -37,7 +38,7 @@ pub struct FakeFaults {
 #[derive(Debug, Default)]
 pub struct FakeBackend {
     calls: Vec<FakeCall>,
-    connects: Vec<(f64, DroneId, bool)>,
+    connects: Vec<(MonoTime, DroneId, bool)>,
     faults: BTreeMap<DroneId, FakeFaults>,
     battery_v: BTreeMap<DroneId, f64>,
     connected: BTreeMap<DroneId, bool>,
@@ -56,8 +57,8 @@ impl FakeBackend {
     pub fn set_battery(&mut self, id: &DroneId, volts: f64) {
         self.battery_v.insert(id.clone(), volts);
     }
-    /// Every `connect` so far, in order: (bridge time s, drone, returned `Ok`).
-    pub fn connects(&self) -> &[(f64, DroneId, bool)] {
+    /// Every `connect` so far, in order: (bridge time, drone, returned `Ok`).
+    pub fn connects(&self) -> &[(MonoTime, DroneId, bool)] {
         &self.connects
     }
     /// Every operation so far, in order.
@@ -90,7 +91,7 @@ impl FakeBackend {
         }
     }
 
-    fn record(&mut self, id: &DroneId, op: DroneOp, now: f64) -> Result<(), BackendError> {
+    fn record(&mut self, id: &DroneId, op: DroneOp, now: MonoTime) -> Result<(), BackendError> {
         let f = self.faults.get(id).copied().unwrap_or_default();
         let result = self.fault_result(id);
         let delivered_at = match (&result, f.lose_commands) {
@@ -109,7 +110,7 @@ impl FakeBackend {
 }
 
 impl FleetBackend for FakeBackend {
-    fn connect(&mut self, id: &DroneId, now: f64) -> Result<(), BackendError> {
+    fn connect(&mut self, id: &DroneId, now: MonoTime) -> Result<(), BackendError> {
         let r = self.fault_result(id);
         self.connects.push((now, id.clone(), r.is_ok()));
         if r.is_ok() {
@@ -117,77 +118,10 @@ impl FleetBackend for FakeBackend {
         }
         r
     }
-    fn send_velocity_world(
-        &mut self,
-        id: &DroneId,
-        sp: &VelocityWorldSetpoint,
-        now: f64,
-    ) -> Result<(), BackendError> {
-        self.record(id, DroneOp::VelocityWorld(*sp), now)
+    fn send(&mut self, id: &DroneId, op: &DroneOp, now: MonoTime) -> Result<(), BackendError> {
+        self.record(id, *op, now)
     }
-    fn send_hover(
-        &mut self,
-        id: &DroneId,
-        sp: &HoverSetpoint,
-        now: f64,
-    ) -> Result<(), BackendError> {
-        self.record(id, DroneOp::Hover(*sp), now)
-    }
-    fn send_full_state(
-        &mut self,
-        id: &DroneId,
-        sp: &FullStateSetpoint,
-        now: f64,
-    ) -> Result<(), BackendError> {
-        self.record(id, DroneOp::FullState(*sp), now)
-    }
-    fn arm(&mut self, id: &DroneId, arm: bool, now: f64) -> Result<(), BackendError> {
-        self.record(id, DroneOp::Arm(arm), now)
-    }
-    fn takeoff(
-        &mut self,
-        id: &DroneId,
-        height_m: f64,
-        duration_s: f64,
-        now: f64,
-    ) -> Result<(), BackendError> {
-        self.record(
-            id,
-            DroneOp::Takeoff {
-                height_m,
-                duration_s,
-            },
-            now,
-        )
-    }
-    fn land(
-        &mut self,
-        id: &DroneId,
-        height_m: f64,
-        duration_s: f64,
-        now: f64,
-    ) -> Result<(), BackendError> {
-        self.record(
-            id,
-            DroneOp::Land {
-                height_m,
-                duration_s,
-            },
-            now,
-        )
-    }
-    fn notify_setpoints_stop(
-        &mut self,
-        id: &DroneId,
-        remain_valid_ms: u32,
-        now: f64,
-    ) -> Result<(), BackendError> {
-        self.record(id, DroneOp::NotifySetpointsStop { remain_valid_ms }, now)
-    }
-    fn emergency_stop(&mut self, id: &DroneId, now: f64) -> Result<(), BackendError> {
-        self.record(id, DroneOp::EmergencyStop, now)
-    }
-    fn poll_telemetry(&mut self, id: &DroneId, _now: f64) -> Result<Telemetry, BackendError> {
+    fn poll_telemetry(&mut self, id: &DroneId, _now: MonoTime) -> Result<Telemetry, BackendError> {
         let f = self.faults.get(id).copied().unwrap_or_default();
         if f.link_down {
             return Ok(Telemetry {

@@ -3,8 +3,9 @@
 
 use super::{BackendError, ControllerRead, FleetBackend, LinkState, Telemetry};
 use crazyswarm2::sim::{MockConfig, MockDynamics};
-use crazyswarm2::{DroneId, FullStateSetpoint, HoverSetpoint, VelocityWorldSetpoint};
+use crazyswarm2::{DroneId, DroneOp};
 use fleet::Pose;
+use node_kit::MonoTime;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::collections::BTreeMap;
@@ -19,7 +20,7 @@ pub struct MockFleet {
     rng: ChaCha8Rng,
     pose_noise_m: f64,
     drop_rate: f64,
-    last_step: Option<f64>,
+    last_step: Option<MonoTime>,
 }
 
 impl MockFleet {
@@ -50,8 +51,8 @@ impl MockFleet {
     pub fn set_battery(&mut self, id: &DroneId, volts: f64) {
         self.battery_v.insert(id.clone(), volts);
     }
-    /// Advance every drone to `now` s.
-    pub fn step_to(&mut self, now: f64) {
+    /// Advance every drone to `now`.
+    pub fn step_to(&mut self, now: MonoTime) {
         let dt = self.last_step.map_or(0.0, |t| now - t);
         self.last_step = Some(now);
         for d in self.drones.values_mut() {
@@ -77,6 +78,19 @@ impl MockFleet {
         }
         out
     }
+    /// `f` applied to a connected drone, unless the packet is dropped (the sender cannot
+    /// tell: no ack for setpoints).
+    fn deliver(
+        &mut self,
+        id: &DroneId,
+        f: impl FnOnce(&mut MockDynamics),
+    ) -> Result<(), BackendError> {
+        if let Some(d) = self.get(id)? {
+            f(d);
+        }
+        Ok(())
+    }
+
     /// `Ok(None)`: the packet was dropped (the sender cannot tell; no ack for setpoints).
     fn get(&mut self, id: &DroneId) -> Result<Option<&mut MockDynamics>, BackendError> {
         if !self.connected.get(id).copied().unwrap_or(false) {
@@ -96,95 +110,49 @@ impl MockFleet {
 }
 
 impl FleetBackend for MockFleet {
-    fn connect(&mut self, id: &DroneId, _now: f64) -> Result<(), BackendError> {
+    fn connect(&mut self, id: &DroneId, _now: MonoTime) -> Result<(), BackendError> {
         if !self.drones.contains_key(id) {
             return Err(BackendError::UnknownDrone { id: id.clone() });
         }
         self.connected.insert(id.clone(), true);
         Ok(())
     }
-    fn send_velocity_world(
-        &mut self,
-        id: &DroneId,
-        sp: &VelocityWorldSetpoint,
-        now: f64,
-    ) -> Result<(), BackendError> {
-        self.get(id)
-            .map(|d| d.into_iter().for_each(|d| d.set_velocity_world(*sp, now)))
-    }
-    fn send_hover(
-        &mut self,
-        id: &DroneId,
-        sp: &HoverSetpoint,
-        now: f64,
-    ) -> Result<(), BackendError> {
-        self.get(id)
-            .map(|d| d.into_iter().for_each(|d| d.set_hover(*sp, now)))
-    }
-    fn send_full_state(
-        &mut self,
-        id: &DroneId,
-        sp: &FullStateSetpoint,
-        now: f64,
-    ) -> Result<(), BackendError> {
-        self.get(id)
-            .map(|d| d.into_iter().for_each(|d| d.set_full_state(*sp, now)))
-    }
-    fn arm(&mut self, id: &DroneId, arm: bool, _now: f64) -> Result<(), BackendError> {
-        self.get(id).map(|d| d.into_iter().for_each(|d| d.arm(arm)))
-    }
-    fn takeoff(
-        &mut self,
-        id: &DroneId,
-        height_m: f64,
-        duration_s: f64,
-        now: f64,
-    ) -> Result<(), BackendError> {
-        self.get(id).map(|d| {
-            if let Some(d) = d {
+    fn send(&mut self, id: &DroneId, op: &DroneOp, now: MonoTime) -> Result<(), BackendError> {
+        match *op {
+            DroneOp::VelocityWorld(sp) => self.deliver(id, |d| d.set_velocity_world(sp, now)),
+            DroneOp::Hover(sp) => self.deliver(id, |d| d.set_hover(sp, now)),
+            DroneOp::FullState(sp) => self.deliver(id, |d| d.set_full_state(sp, now)),
+            DroneOp::Arm(arm) => self.deliver(id, |d| d.arm(arm)),
+            DroneOp::Takeoff {
+                height_m,
+                duration_s,
+            } => self.deliver(id, |d| {
                 d.takeoff(height_m, duration_s, now);
-            }
-        })
-    }
-    fn land(
-        &mut self,
-        id: &DroneId,
-        height_m: f64,
-        duration_s: f64,
-        now: f64,
-    ) -> Result<(), BackendError> {
-        self.get(id).map(|d| {
-            if let Some(d) = d {
+            }),
+            DroneOp::Land {
+                height_m,
+                duration_s,
+            } => self.deliver(id, |d| {
                 d.land(height_m, duration_s, now);
-            }
-        })
-    }
-    fn notify_setpoints_stop(
-        &mut self,
-        id: &DroneId,
-        _remain_valid_ms: u32,
-        _now: f64,
-    ) -> Result<(), BackendError> {
-        self.get(id)
-            .map(|d| d.into_iter().for_each(|d| d.notify_setpoints_stop()))
-    }
-    fn emergency_stop(&mut self, id: &DroneId, _now: f64) -> Result<(), BackendError> {
-        // Never dropped in the model: the real bridge repeats it every tick anyway.
-        match self.drones.get_mut(id) {
-            Some(d) => {
-                d.emergency_stop();
-                Ok(())
-            }
-            None => Err(BackendError::UnknownDrone { id: id.clone() }),
+            }),
+            DroneOp::NotifySetpointsStop { .. } => self.deliver(id, |d| d.notify_setpoints_stop()),
+            // Never dropped in the model: the real bridge repeats it every tick anyway.
+            DroneOp::EmergencyStop => match self.drones.get_mut(id) {
+                Some(d) => {
+                    d.emergency_stop();
+                    Ok(())
+                }
+                None => Err(BackendError::UnknownDrone { id: id.clone() }),
+            },
         }
     }
-    fn firmware_controller(&mut self, id: &DroneId, _now: f64) -> ControllerRead {
+    fn firmware_controller(&mut self, id: &DroneId, _now: MonoTime) -> ControllerRead {
         match self.drones.get(id) {
             Some(d) => ControllerRead::Known(d.config().controller),
             None => ControllerRead::Unknown,
         }
     }
-    fn poll_telemetry(&mut self, id: &DroneId, _now: f64) -> Result<Telemetry, BackendError> {
+    fn poll_telemetry(&mut self, id: &DroneId, _now: MonoTime) -> Result<Telemetry, BackendError> {
         if !self.drones.contains_key(id) {
             return Err(BackendError::UnknownDrone { id: id.clone() });
         }

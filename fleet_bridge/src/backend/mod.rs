@@ -3,7 +3,6 @@
 //! Every method must return quickly (non-blocking or bounded by a short timeout) so one failing
 //! drone never stalls the others: a backend queues work per drone and reports failures later
 //! through [`FleetBackend::poll_telemetry`] if it cannot tell at once.
-
 //!
 //! - [`crazyswarm2`]: crazyswarm2's per-drone topics and services (fleet backends `mock` and
 //!   `crazyswarm2`), over an injected transport;
@@ -11,9 +10,11 @@
 //! - `fake`, `mock` (feature `in-process`): a recording fake with fault injection and
 //!   in-process simulated Crazyflies, for tests.
 //!
-//! Every backend is asked for the same requests, [`crazyswarm2::DroneOp`] (setpoints in SI).
+//! Every backend is asked for the same requests, [`DroneOp`] (setpoints in SI), through one
+//! method, [`FleetBackend::send`]: each backend has one `match` over them.
 
-use ::crazyswarm2::{DroneId, FullStateSetpoint, HoverSetpoint, VelocityWorldSetpoint};
+use ::crazyswarm2::{DroneId, DroneOp};
+use node_kit::MonoTime;
 
 #[cfg(feature = "crazyflie")]
 pub mod crazyflie;
@@ -141,64 +142,19 @@ pub enum ControllerRead {
     Unknown,
 }
 
-/// Per-drone operations. `now` is the bridge clock, s.
+/// Per-drone operations. `now` is the bridge's monotonic clock.
 pub trait FleetBackend {
     /// Open (or start opening) the link. Must not block for long.
-    fn connect(&mut self, id: &DroneId, now: f64) -> Result<(), BackendError>;
-    /// Stream a velocity-world setpoint (SI; converted at the wire by the backend).
-    fn send_velocity_world(
-        &mut self,
-        id: &DroneId,
-        sp: &VelocityWorldSetpoint,
-        now: f64,
-    ) -> Result<(), BackendError>;
-    /// Stream a hover setpoint (SI).
-    fn send_hover(
-        &mut self,
-        id: &DroneId,
-        sp: &HoverSetpoint,
-        now: f64,
-    ) -> Result<(), BackendError>;
-    /// Stream a full-state setpoint (SI).
-    fn send_full_state(
-        &mut self,
-        id: &DroneId,
-        sp: &FullStateSetpoint,
-        now: f64,
-    ) -> Result<(), BackendError>;
-    /// Arm (`true`) or disarm the motors; the bridge arms drones that need it (brushless)
-    /// right before their take-off, and a backend orders the two.
-    fn arm(&mut self, id: &DroneId, arm: bool, now: f64) -> Result<(), BackendError>;
-    /// High-level commander take-off to `height_m` (m, absolute) over `duration_s` (s).
-    fn takeoff(
-        &mut self,
-        id: &DroneId,
-        height_m: f64,
-        duration_s: f64,
-        now: f64,
-    ) -> Result<(), BackendError>;
-    /// High-level commander land to `height_m` (m) over `duration_s` (s).
-    fn land(
-        &mut self,
-        id: &DroneId,
-        height_m: f64,
-        duration_s: f64,
-        now: f64,
-    ) -> Result<(), BackendError>;
-    /// Hand control from streamed setpoints back to the high-level commander; the last setpoint
-    /// stays valid for `remain_valid_ms` ms.
-    fn notify_setpoints_stop(
-        &mut self,
-        id: &DroneId,
-        remain_valid_ms: u32,
-        now: f64,
-    ) -> Result<(), BackendError>;
-    /// Cut the motors now; the drone locks until reboot.
-    fn emergency_stop(&mut self, id: &DroneId, now: f64) -> Result<(), BackendError>;
+    fn connect(&mut self, id: &DroneId, now: MonoTime) -> Result<(), BackendError>;
+    /// One request to one drone: a streamed setpoint (SI; converted at the wire by the
+    /// backend) or a high-level command. Must not block: a backend queues what it cannot send
+    /// at once, and orders arming before the take-off that follows it and
+    /// notify-setpoints-stop before the land that follows it.
+    fn send(&mut self, id: &DroneId, op: &DroneOp, now: MonoTime) -> Result<(), BackendError>;
     /// Latest telemetry (never waits for the drone).
-    fn poll_telemetry(&mut self, id: &DroneId, now: f64) -> Result<Telemetry, BackendError>;
+    fn poll_telemetry(&mut self, id: &DroneId, now: MonoTime) -> Result<Telemetry, BackendError>;
     /// The drone's firmware controller as far as the backend knows it (never waits).
-    fn firmware_controller(&mut self, _id: &DroneId, _now: f64) -> ControllerRead {
+    fn firmware_controller(&mut self, _id: &DroneId, _now: MonoTime) -> ControllerRead {
         ControllerRead::Unknown
     }
 }

@@ -107,7 +107,7 @@ fn tick_flushes_once_per_period() {
     let mut rec = Recorder::create(&tmp.path().join("b"), &[], opts).unwrap();
     let flushed: Vec<bool> = [0.0, 0.2, 0.49, 0.5, 0.7, 1.01]
         .iter()
-        .map(|&t| rec.tick(t).unwrap())
+        .map(|&t| rec.tick(MonoTime(t)).unwrap())
         .collect();
     assert_eq!(flushed, vec![false, false, false, true, false, true]);
     assert_eq!(rec.flushes(), 2);
@@ -129,9 +129,9 @@ fn flushed_messages_survive_a_crash_without_finish() {
     let mut rec = Recorder::create(&dir, &["cf1".into()], opts).unwrap();
     rec.record("/cf1/pose", &pose(3.0, T0 as i64), T0, None)
         .unwrap();
-    rec.tick(0.0).unwrap();
+    rec.tick(MonoTime(0.0)).unwrap();
     let before = std::fs::metadata(dir.join("bag_0.mcap")).unwrap().len();
-    assert!(rec.tick(1.0).unwrap());
+    assert!(rec.tick(MonoTime(1.0)).unwrap());
     let mcap = std::fs::read(dir.join("bag_0.mcap")).unwrap();
     std::mem::forget(rec); // no Drop: as if SIGKILLed
                            // The schema name and the chunk were written to the file before the crash.
