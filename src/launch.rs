@@ -354,81 +354,159 @@ pub fn launch(o: &LaunchOptions) -> anyhow::Result<LaunchReport> {
     }
     let logs = o.out.join("logs");
     std::fs::create_dir_all(&logs).with_context(|| format!("creating {}", logs.display()))?;
-    let fleet_arg = o.fleet.display().to_string();
-    let ids: Vec<String> = fleet.drones().iter().map(|d| d.name.clone()).collect();
     say(&format!(
         "fleet {} ({} drones, backend {:?}) on ROS_DOMAIN_ID={domain_id}, formation {} s, out {}",
         fleet.fleet.name,
-        ids.len(),
+        fleet.drones().len(),
         fleet.fleet.backend,
         o.duration_s,
         o.out.display()
     ));
-    let base = |name: &str| -> Vec<String> {
-        vec![
-            "--fleet".into(),
-            fleet_arg.clone(),
-            "--log-prefix".into(),
-            name.into(),
-        ]
-    };
     let t_start = Instant::now();
-    let mut restarts = Restarts {
-        exe: exe.clone(),
-        domain_id,
-        logs: logs.clone(),
-        nodes: std::collections::HashMap::new(),
+    let mut graph = Graph::start(o, &fleet, &exe, domain_id, &logs, &bag_dir, &stop)?;
+    let estop = EstopKey::start(domain_id);
+    // Watch until the bridge is done, Ctrl-C, or the hard deadline (the bridge's own
+    // service wait of 30 s, take-off, formation, landing deadline of 10 s, plus slack).
+    let deadline = Duration::from_secs_f64(o.duration_s + fleet.lab.takeoff_s + 30.0 + 10.0 + 15.0);
+    let watched = graph.supervise(deadline, &stop, estop.as_ref())?;
+    let bridge_ok = graph.stop(&watched, t_start);
+    let seen = RunFaults {
+        died: watched.unexpected.clone(),
+        transport_restarts: graph.transport_restarts(),
     };
-    let mut recorder = {
-        let mut a = base("recorder");
-        a.extend(["--out".into(), bag_dir.display().to_string()]);
-        restarts.spawn_ready("recorder", "recorder", a, Duration::from_secs(15), &stop)?
+    let summary_written = match summarise(&fleet, &o.out, &bag_dir, o.plots, &seen) {
+        Ok(()) => true,
+        Err(e) => {
+            say(&format!("no summary: {e:#}"));
+            false
+        }
     };
-    let mut mock = None;
-    if fleet.fleet.backend == BackendKind::Mock {
-        mock = Some(restarts.spawn_ready(
-            "mock_fleet",
-            "mock-fleet",
-            base("mock_fleet"),
-            Duration::from_secs(20),
-            &stop,
-        )?);
-    }
-    let mut processes = o.processes.unwrap_or(fleet.fleet.processes);
-    if processes == Processes::PerHostWithBridge && fleet.fleet.backend == BackendKind::Crazyflie {
-        say(
-            "fleet.processes per_host_with_bridge: the radio bridge is its own binary, so it \
-             keeps its own process (per_host)",
-        );
-        processes = Processes::PerHost;
-    }
-    let local: &[String] = if o.local_controllers { &ids } else { &[] };
-    // The composed process stands where the wake node would (with the bridge: the bridge).
-    let mut wake = None;
-    let mut controllers = Vec::new();
-    match processes {
-        Processes::PerNode => {
-            wake = Some(restarts.spawn("wake_sim", "wake-sim", base("wake_sim"))?);
-            for id in local {
-                let name = format!("{id}/anseroid");
-                let mut a = base(&name);
-                a.extend(["--id".into(), id.clone()]);
-                controllers.push(restarts.spawn(&name, "anseroid", a)?);
+    Ok(LaunchReport {
+        unexpected_exits: watched.unexpected,
+        bridge_ok,
+        summary_written,
+    })
+}
+
+/// How the bridge (or the composed process standing where it would) is started, again after a
+/// start-up stall.
+struct BridgeSpawn {
+    exe: PathBuf,
+    kind: &'static str,
+    name: &'static str,
+    args: Vec<String>,
+}
+
+/// The running node graph: every child process of a launch.
+struct Graph {
+    recorder: NodeProc,
+    mock: Option<NodeProc>,
+    /// The wake node, or the composed process of `per_host` standing where it would.
+    wake: Option<NodeProc>,
+    controllers: Vec<NodeProc>,
+    bridge: NodeProc,
+    bridge_spawn: BridgeSpawn,
+    bridge_restarts: u32,
+    restarts: Restarts,
+}
+
+/// What the supervision loop saw.
+struct Watched {
+    /// The bridge's exit, if it exited by itself (done, or failed).
+    bridge_status: Option<std::process::ExitStatus>,
+    /// Nodes that died before shutdown: (name, status in words).
+    unexpected: Vec<(String, String)>,
+    /// Ctrl-C ended the flight.
+    interrupted: bool,
+    /// The bridge's CPU seconds as last read while it ran.
+    bridge_cpu: Option<f64>,
+}
+
+impl Graph {
+    /// The start sequence (see the module doc): recorder and mock fleet each up to READY, then
+    /// the wake node, the controllers (or the composed process) and the bridge.
+    fn start(
+        o: &LaunchOptions,
+        fleet: &FleetFile,
+        exe: &Path,
+        domain_id: u16,
+        logs: &Path,
+        bag_dir: &Path,
+        stop: &AtomicBool,
+    ) -> anyhow::Result<Self> {
+        let t_start = Instant::now();
+        let fleet_arg = o.fleet.display().to_string();
+        let ids: Vec<String> = fleet.drones().iter().map(|d| d.name.clone()).collect();
+        let base = |name: &str| -> Vec<String> {
+            vec![
+                "--fleet".into(),
+                fleet_arg.clone(),
+                "--log-prefix".into(),
+                name.into(),
+            ]
+        };
+        let mut restarts = Restarts {
+            exe: exe.to_path_buf(),
+            domain_id,
+            logs: logs.to_path_buf(),
+            nodes: std::collections::HashMap::new(),
+        };
+        let recorder = {
+            let mut a = base("recorder");
+            a.extend(["--out".into(), bag_dir.display().to_string()]);
+            restarts.spawn_ready("recorder", "recorder", a, Duration::from_secs(15), stop)?
+        };
+        let mut mock = None;
+        if fleet.fleet.backend == BackendKind::Mock {
+            mock = Some(restarts.spawn_ready(
+                "mock_fleet",
+                "mock-fleet",
+                base("mock_fleet"),
+                Duration::from_secs(20),
+                stop,
+            )?);
+        }
+        let mut processes = o.processes.unwrap_or(fleet.fleet.processes);
+        if processes == Processes::PerHostWithBridge
+            && fleet.fleet.backend == BackendKind::Crazyflie
+        {
+            say(
+                "fleet.processes per_host_with_bridge: the radio bridge is its own binary, so it \
+                 keeps its own process (per_host)",
+            );
+            processes = Processes::PerHost;
+        }
+        let local: &[String] = if o.local_controllers { &ids } else { &[] };
+        // The composed process stands where the wake node would (with the bridge: the bridge).
+        let mut wake = None;
+        let mut controllers = Vec::new();
+        match processes {
+            Processes::PerNode => {
+                wake = Some(restarts.spawn("wake_sim", "wake-sim", base("wake_sim"))?);
+                for id in local {
+                    let name = format!("{id}/anseroid");
+                    let mut a = base(&name);
+                    a.extend(["--id".into(), id.clone()]);
+                    controllers.push(restarts.spawn(&name, "anseroid", a)?);
+                }
             }
+            Processes::PerHost => {
+                let a = crate::compose::composed_argv(&fleet_arg, local, None);
+                wake = Some(restarts.spawn(COMPOSED_NAME, "composed", a)?);
+            }
+            Processes::PerHostWithBridge => {}
         }
-        Processes::PerHost => {
-            let a = crate::compose::composed_argv(&fleet_arg, local, None);
-            wake = Some(restarts.spawn(COMPOSED_NAME, "composed", a)?);
-        }
-        Processes::PerHostWithBridge => {}
-    }
-    // Direct radio links need crazyflie-lib (and tokio), which only the bridge's own binary links
-    // (`cargo build --release -p fleet_bridge --features crazyflie`): every other node, the
-    // controllers above all, stays free of them.
-    let (bridge_exe, bridge_kind, bridge_name, bridge_args) =
-        if processes == Processes::PerHostWithBridge {
+        // Direct radio links need crazyflie-lib (and tokio), which only the bridge's own binary
+        // links (`cargo build --release -p fleet_bridge --features crazyflie`): every other
+        // node, the controllers above all, stays free of them.
+        let bridge_spawn = if processes == Processes::PerHostWithBridge {
             let a = crate::compose::composed_argv(&fleet_arg, local, Some(o.duration_s));
-            (exe.clone(), "composed", COMPOSED_NAME, a)
+            BridgeSpawn {
+                exe: exe.to_path_buf(),
+                kind: "composed",
+                name: COMPOSED_NAME,
+                args: a,
+            }
         } else {
             let mut a = base("fleet_bridge");
             a.extend(["--duration".into(), o.duration_s.to_string()]);
@@ -440,204 +518,243 @@ pub fn launch(o: &LaunchOptions) -> anyhow::Result<LaunchReport> {
                  cargo build --release -p fleet_bridge --features crazyflie",
                     exe.display()
                 );
-                (b, "", "fleet_bridge", a)
+                BridgeSpawn {
+                    exe: b,
+                    kind: "",
+                    name: "fleet_bridge",
+                    args: a,
+                }
             } else {
-                (exe.clone(), "fleet-bridge", "fleet_bridge", a)
-            }
-        };
-    let spawn_bridge = || {
-        spawn(
-            &bridge_exe,
-            bridge_name,
-            bridge_kind,
-            &bridge_args,
-            domain_id,
-            &logs,
-        )
-    };
-    let mut bridge = spawn_bridge()?;
-    let mut bridge_restarts = 0;
-    let processes_started =
-        2 + usize::from(wake.is_some()) + controllers.len() + usize::from(mock.is_some());
-    say(&format!(
-        "{processes_started} processes started in {:.1} s (fleet.processes {})",
-        t_start.elapsed().as_secs_f64(),
-        processes.as_str()
-    ));
-    let estop = EstopKey::start(domain_id);
-
-    // Watch until the bridge is done, Ctrl-C, or the hard deadline (the bridge's own
-    // service wait of 30 s, take-off, formation, landing deadline of 10 s, plus slack).
-    let deadline = Duration::from_secs_f64(o.duration_s + fleet.lab.takeoff_s + 30.0 + 10.0 + 15.0);
-    let mut watch_start = Instant::now();
-    let mut unexpected = Vec::new();
-    let mut bridge_status = None;
-    let mut interrupted = false;
-    // the bridge's CPU is read while it runs: it has exited when the others' is read
-    let mut bridge_cpu = None;
-    loop {
-        if let Some(s) = bridge.poll() {
-            if bridge_restarts < STARTUP_RESTARTS
-                && stalled_at_startup(&mut bridge, &logs, bridge_restarts + 1)
-            {
-                bridge_restarts += 1;
-                say(&format!(
-                    "fleet_bridge stalled while creating its endpoints (middleware), before \
-                     commanding anything: starting it again ({bridge_restarts} of \
-                     {STARTUP_RESTARTS})"
-                ));
-                bridge = spawn_bridge()?;
-                watch_start = Instant::now();
-                continue;
-            }
-            bridge_status = Some(s);
-            break;
-        }
-        if let Some(k) = &estop {
-            k.poll();
-        }
-        if stop.load(Ordering::SeqCst) {
-            say("Ctrl-C: landing the fleet");
-            interrupted = true;
-            break;
-        }
-        if watch_start.elapsed() > deadline {
-            say(&format!(
-                "fleet_bridge still running after {:.0} s: stopping it",
-                deadline.as_secs_f64()
-            ));
-            break;
-        }
-        let others = std::iter::once(&mut recorder)
-            .chain(mock.iter_mut())
-            .chain(wake.iter_mut())
-            .chain(controllers.iter_mut());
-        for p in others {
-            if !p.reported {
-                if let Some(s) = p.poll() {
-                    if restarts.restart_if_stalled(p)? {
-                        continue;
-                    }
-                    p.reported = true;
-                    let d = describe(&s);
-                    say(&format!(
-                        "{} exited unexpectedly ({d}); the others keep running",
-                        p.name
-                    ));
-                    unexpected.push((p.name.clone(), d));
+                BridgeSpawn {
+                    exe: exe.to_path_buf(),
+                    kind: "fleet-bridge",
+                    name: "fleet_bridge",
+                    args: a,
                 }
             }
-        }
-        bridge_cpu = procs::cpu_seconds(bridge.pid()).or(bridge_cpu);
-        std::thread::sleep(Duration::from_millis(100));
-    }
-    let mut killed = Vec::new();
-    let mut cpu_total = 0.0;
-    let mut cpu_parts = Vec::new();
-    for p in std::iter::once(&recorder)
-        .chain(mock.iter())
-        .chain(wake.iter())
-        .chain([&bridge])
-        .chain(controllers.iter())
-    {
-        let last = if std::ptr::eq(p, &bridge) {
-            bridge_cpu
-        } else {
-            None
         };
-        if let Some(c) = procs::cpu_seconds(p.pid()).or(last) {
-            cpu_total += c;
-            cpu_parts.push(format!("{} {c:.1}", p.name));
-        }
-    }
-    let wall = t_start.elapsed().as_secs_f64();
-    say(&format!(
-        "CPU so far: {cpu_total:.1} s over {wall:.1} s wall ({:.0}% of one core): {}",
-        100.0 * cpu_total / wall.max(1e-9),
-        cpu_parts.join(", ")
-    ));
-    // The bridge lands the drones on SIGINT; its own land deadline is 10 s.
-    let bridge_status = match bridge_status {
-        Some(s) => s,
-        None => {
-            bridge.signal(libc::SIGINT);
-            match bridge.wait_for(Duration::from_secs(15)) {
-                Some(s) => s,
-                None => {
-                    say("fleet_bridge did not exit within 15 s of SIGINT: SIGKILL");
-                    killed.push(bridge.name.clone());
-                    bridge.kill().unwrap_or_else(|| {
-                        std::os::unix::process::ExitStatusExt::from_raw(libc::SIGKILL)
-                    })
-                }
-            }
-        }
-    };
-    bridge.reported = true;
-    let bridge_ok = bridge_status.success();
-    say(&format!(
-        "fleet_bridge finished ({})",
-        describe(&bridge_status)
-    ));
-    let t = Duration::from_secs(3);
-    killed.extend(stop_group(
-        &mut controllers.iter_mut().collect::<Vec<_>>(),
-        t,
-    ));
-    killed.extend(stop_group(&mut wake.iter_mut().collect::<Vec<_>>(), t));
-    if let Some(m) = mock.as_mut() {
-        killed.extend(stop_group(&mut [m], t));
-    }
-    // The recorder finishes the bag (summary, metadata.yaml) on SIGINT: give it time.
-    killed.extend(stop_group(&mut [&mut recorder], Duration::from_secs(10)));
-    for p in std::iter::once(&mut recorder)
-        .chain(mock.iter_mut())
-        .chain(wake.iter_mut())
-        .chain([&mut bridge])
-        .chain(controllers.iter_mut())
-    {
-        p.join_output();
-    }
-    if let Some(s) = recorder.status.filter(|s| !s.success()) {
-        say(&format!("recorder ended with {}", describe(&s)));
-    }
-    say(&format!(
-        "all nodes stopped after {:.1} s{}",
-        t_start.elapsed().as_secs_f64(),
-        if interrupted { " (interrupted)" } else { "" }
-    ));
-    if !killed.is_empty() {
-        say(&format!("SIGKILLed: {}", killed.join(", ")));
-    }
-    let restarted: BTreeMap<String, usize> = std::iter::once(&recorder)
-        .chain(mock.iter())
-        .chain(wake.iter())
-        .chain([&bridge])
-        .chain(controllers.iter())
-        .map(|p| (p.name.clone(), p.transport_restarts.load(Ordering::SeqCst)))
-        .filter(|(_, n)| *n > 0)
-        .collect();
-    for (name, n) in &restarted {
+        let bridge = bridge_spawn.spawn(domain_id, logs)?;
+        let processes_started =
+            2 + usize::from(wake.is_some()) + controllers.len() + usize::from(mock.is_some());
         say(&format!(
-            "{name} restarted its DDS transport {n} time(s) in flight"
+            "{processes_started} processes started in {:.1} s (fleet.processes {})",
+            t_start.elapsed().as_secs_f64(),
+            processes.as_str()
+        ));
+        Ok(Self {
+            recorder,
+            mock,
+            wake,
+            controllers,
+            bridge,
+            bridge_spawn,
+            bridge_restarts: 0,
+            restarts,
+        })
+    }
+
+    /// Every node but the bridge.
+    fn others_mut(&mut self) -> impl Iterator<Item = &mut NodeProc> {
+        std::iter::once(&mut self.recorder)
+            .chain(self.mock.iter_mut())
+            .chain(self.wake.iter_mut())
+            .chain(self.controllers.iter_mut())
+    }
+
+    /// Every node, the bridge among them, in start order.
+    fn all(&self) -> impl Iterator<Item = &NodeProc> {
+        std::iter::once(&self.recorder)
+            .chain(self.mock.iter())
+            .chain(self.wake.iter())
+            .chain([&self.bridge])
+            .chain(self.controllers.iter())
+    }
+
+    /// The supervision loop: until the bridge exits (done, or failed after its start-up
+    /// restarts), Ctrl-C, or `deadline`; restarts stalled nodes and reports the others' deaths.
+    fn supervise(
+        &mut self,
+        deadline: Duration,
+        stop: &AtomicBool,
+        estop: Option<&EstopKey>,
+    ) -> anyhow::Result<Watched> {
+        let mut watch_start = Instant::now();
+        let mut w = Watched {
+            bridge_status: None,
+            unexpected: Vec::new(),
+            interrupted: false,
+            bridge_cpu: None,
+        };
+        let logs = self.restarts.logs.clone();
+        loop {
+            if let Some(s) = self.bridge.poll() {
+                if self.bridge_restarts < STARTUP_RESTARTS
+                    && stalled_at_startup(&mut self.bridge, &logs, self.bridge_restarts + 1)
+                {
+                    self.bridge_restarts += 1;
+                    say(&format!(
+                        "fleet_bridge stalled while creating its endpoints (middleware), before \
+                         commanding anything: starting it again ({} of {STARTUP_RESTARTS})",
+                        self.bridge_restarts
+                    ));
+                    self.bridge = self.bridge_spawn.spawn(self.restarts.domain_id, &logs)?;
+                    watch_start = Instant::now();
+                    continue;
+                }
+                w.bridge_status = Some(s);
+                break;
+            }
+            if let Some(k) = estop {
+                k.poll();
+            }
+            if stop.load(Ordering::SeqCst) {
+                say("Ctrl-C: landing the fleet");
+                w.interrupted = true;
+                break;
+            }
+            if watch_start.elapsed() > deadline {
+                say(&format!(
+                    "fleet_bridge still running after {:.0} s: stopping it",
+                    deadline.as_secs_f64()
+                ));
+                break;
+            }
+            let Self {
+                recorder,
+                mock,
+                wake,
+                controllers,
+                restarts,
+                ..
+            } = self;
+            let others = std::iter::once(recorder)
+                .chain(mock.iter_mut())
+                .chain(wake.iter_mut())
+                .chain(controllers.iter_mut());
+            for p in others {
+                if p.reported {
+                    continue;
+                }
+                let Some(s) = p.poll() else { continue };
+                if restarts.restart_if_stalled(p)? {
+                    continue;
+                }
+                p.reported = true;
+                let d = describe(&s);
+                say(&format!(
+                    "{} exited unexpectedly ({d}); the others keep running",
+                    p.name
+                ));
+                w.unexpected.push((p.name.clone(), d));
+            }
+            w.bridge_cpu = procs::cpu_seconds(self.bridge.pid()).or(w.bridge_cpu);
+            std::thread::sleep(Duration::from_millis(100));
+        }
+        Ok(w)
+    }
+
+    /// The stop sequence: the CPU used so far, then SIGINT the bridge (it lands) and wait, then
+    /// the controllers, the wake node, the mock fleet and last the recorder (so the landing is
+    /// in the bag); SIGKILL after timeouts. True when the bridge exited 0 (landed).
+    fn stop(&mut self, w: &Watched, t_start: Instant) -> bool {
+        self.say_cpu(w.bridge_cpu, t_start);
+        let mut killed = Vec::new();
+        // The bridge lands the drones on SIGINT; its own land deadline is 10 s.
+        let bridge_status = match w.bridge_status {
+            Some(s) => s,
+            None => {
+                self.bridge.signal(libc::SIGINT);
+                match self.bridge.wait_for(Duration::from_secs(15)) {
+                    Some(s) => s,
+                    None => {
+                        say("fleet_bridge did not exit within 15 s of SIGINT: SIGKILL");
+                        killed.push(self.bridge.name.clone());
+                        self.bridge.kill().unwrap_or_else(|| {
+                            std::os::unix::process::ExitStatusExt::from_raw(libc::SIGKILL)
+                        })
+                    }
+                }
+            }
+        };
+        self.bridge.reported = true;
+        say(&format!(
+            "fleet_bridge finished ({})",
+            describe(&bridge_status)
+        ));
+        let t = Duration::from_secs(3);
+        killed.extend(stop_group(
+            &mut self.controllers.iter_mut().collect::<Vec<_>>(),
+            t,
+        ));
+        killed.extend(stop_group(&mut self.wake.iter_mut().collect::<Vec<_>>(), t));
+        if let Some(m) = self.mock.as_mut() {
+            killed.extend(stop_group(&mut [m], t));
+        }
+        // The recorder finishes the bag (summary, metadata.yaml) on SIGINT: give it time.
+        killed.extend(stop_group(
+            &mut [&mut self.recorder],
+            Duration::from_secs(10),
+        ));
+        self.others_mut().for_each(NodeProc::join_output);
+        self.bridge.join_output();
+        if let Some(s) = self.recorder.status.filter(|s| !s.success()) {
+            say(&format!("recorder ended with {}", describe(&s)));
+        }
+        say(&format!(
+            "all nodes stopped after {:.1} s{}",
+            t_start.elapsed().as_secs_f64(),
+            if w.interrupted { " (interrupted)" } else { "" }
+        ));
+        if !killed.is_empty() {
+            say(&format!("SIGKILLed: {}", killed.join(", ")));
+        }
+        bridge_status.success()
+    }
+
+    /// The launcher's CPU line: every node's CPU seconds so far (the bridge's as last read
+    /// while it ran, if it has exited).
+    fn say_cpu(&self, bridge_cpu: Option<f64>, t_start: Instant) {
+        let mut cpu_total = 0.0;
+        let mut cpu_parts = Vec::new();
+        for p in self.all() {
+            let last = if std::ptr::eq(p, &self.bridge) {
+                bridge_cpu
+            } else {
+                None
+            };
+            if let Some(c) = procs::cpu_seconds(p.pid()).or(last) {
+                cpu_total += c;
+                cpu_parts.push(format!("{} {c:.1}", p.name));
+            }
+        }
+        let wall = t_start.elapsed().as_secs_f64();
+        say(&format!(
+            "CPU so far: {cpu_total:.1} s over {wall:.1} s wall ({:.0}% of one core): {}",
+            100.0 * cpu_total / wall.max(1e-9),
+            cpu_parts.join(", ")
         ));
     }
-    let seen = RunFaults {
-        died: unexpected.clone(),
-        transport_restarts: restarted,
-    };
-    let summary_written = match summarise(&fleet, &o.out, &bag_dir, o.plots, &seen) {
-        Ok(()) => true,
-        Err(e) => {
-            say(&format!("no summary: {e:#}"));
-            false
+
+    /// Nodes that restarted their DDS transport in-process, and how often (each said so).
+    fn transport_restarts(&self) -> BTreeMap<String, usize> {
+        let restarted: BTreeMap<String, usize> = self
+            .all()
+            .map(|p| (p.name.clone(), p.transport_restarts.load(Ordering::SeqCst)))
+            .filter(|(_, n)| *n > 0)
+            .collect();
+        for (name, n) in &restarted {
+            say(&format!(
+                "{name} restarted its DDS transport {n} time(s) in flight"
+            ));
         }
-    };
-    Ok(LaunchReport {
-        unexpected_exits: unexpected,
-        bridge_ok,
-        summary_written,
-    })
+        restarted
+    }
+}
+
+impl BridgeSpawn {
+    fn spawn(&self, domain_id: u16, logs: &Path) -> anyhow::Result<NodeProc> {
+        spawn(&self.exe, self.name, self.kind, &self.args, domain_id, logs)
+    }
 }
 
 /// What the launcher itself saw go wrong with the nodes.
