@@ -99,6 +99,8 @@ pub struct Simulator<'s> {
     workers: Option<Workers>,
     /// The others as the agents see them, when the scenario asks for noise or delay.
     perception: Option<Perceived>,
+    /// The true positions, sorted by [`snapshot::min_sep2`] (a buffer kept from step to step).
+    sweep: Vec<Vector2<f64>>,
 }
 
 impl<'s> Simulator<'s> {
@@ -165,6 +167,7 @@ impl<'s> Simulator<'s> {
                     scenario.agents.len(),
                 )
             }),
+            sweep: Vec::new(),
         }
     }
 

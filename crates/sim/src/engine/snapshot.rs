@@ -120,14 +120,41 @@ pub(super) struct Snapshot {
 
 impl Snapshot {
     /// Smallest squared distance between two of the true states, m² (the planners measure
-    /// it to what they see, which noise and delay move).
-    pub(super) fn true_min_sep2(&self) -> f64 {
-        let mut m = f64::INFINITY;
-        for (k, a) in self.states.iter().enumerate() {
-            for b in &self.states[k + 1..] {
-                m = m.min((a.pos - b.pos).norm_squared());
-            }
-        }
-        m
+    /// it to what they see, which noise and delay move): [`min_sep2`] over them.
+    pub(super) fn true_min_sep2(&self, buf: &mut Vec<Vector2<f64>>) -> f64 {
+        buf.clear();
+        buf.extend(self.states.iter().map(|s| s.pos));
+        min_sep2(buf)
     }
+}
+
+/// Smallest squared distance between two of `points` (m²; ∞ with fewer than two), the same
+/// value as comparing every pair, by a sweep along the axis of the larger spread (sorts
+/// `points`): a pair is compared only while its gap along that axis alone is below the
+/// smallest distance so far. O(N log N) for a line, O(N·√N) for a square grid, instead of
+/// N²/2 pairs. Exact: the squared gap along the axis is one term of the squared distance,
+/// and both round the same, so no pair the sweep skips could be nearer.
+pub(super) fn min_sep2(points: &mut [Vector2<f64>]) -> f64 {
+    let spread = |f: fn(&Vector2<f64>) -> f64| {
+        let (lo, hi) = points
+            .iter()
+            .map(f)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                (lo.min(v), hi.max(v))
+            });
+        hi - lo
+    };
+    let axis = usize::from(spread(|p| p.y) > spread(|p| p.x));
+    points.sort_unstable_by(|a, b| a[axis].total_cmp(&b[axis]));
+    let mut m = f64::INFINITY;
+    for (k, a) in points.iter().enumerate() {
+        for b in &points[k + 1..] {
+            let gap = b[axis] - a[axis];
+            if gap * gap >= m {
+                break;
+            }
+            m = m.min((a - b).norm_squared());
+        }
+    }
+    m
 }

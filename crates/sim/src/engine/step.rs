@@ -37,7 +37,7 @@ impl<'s> Simulator<'s> {
         outs.clear();
         let res = self.plan_all(&mut outs);
         let res = match (res, self.perception.is_some()) {
-            (Ok(_), true) => Ok(self.snap.true_min_sep2()),
+            (Ok(_), true) => Ok(self.snap.true_min_sep2(&mut self.sweep)),
             (r, _) => r,
         };
         if let Ok(min_sep2) = res {

@@ -140,3 +140,33 @@ fn spatial_grid_finds_every_wake_the_exhaustive_search_finds() {
     );
     assert!((grid.min_separation - brute.min_separation).abs() < 1e-12);
 }
+
+#[test]
+fn the_separation_sweep_finds_the_same_nearest_pair_as_every_pair() {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+    for round in 0..60 {
+        let n = rng.gen_range(0..200);
+        let off = Vector2::new(rng.gen_range(-1e3..1e3), rng.gen_range(-1e3..1e3));
+        // Lines either way, grids with exact ties (and duplicates), clouds.
+        let mut pts: Vec<Vector2<f64>> = (0..n)
+            .map(|j| match round % 4 {
+                0 => off + Vector2::new(0.0, 0.5 * j as f64),
+                1 => off + Vector2::new(0.3 * j as f64, 1e-3 * rng.gen::<f64>()),
+                2 => off + Vector2::new((j % 5) as f64 * 0.5, (j / 5 % 7) as f64 * 0.5),
+                _ => off + Vector2::new(rng.gen_range(-9.0..9.0), rng.gen_range(-3.0..3.0)),
+            })
+            .collect();
+        let mut every = f64::INFINITY;
+        for (k, a) in pts.iter().enumerate() {
+            for b in &pts[k + 1..] {
+                every = every.min((a - b).norm_squared());
+            }
+        }
+        assert_eq!(
+            snapshot::min_sep2(&mut pts).to_bits(),
+            every.to_bits(),
+            "round {round}, n = {n}"
+        );
+    }
+}
