@@ -108,7 +108,12 @@ enum Cmd {
         /// Fleet file (YAML), e.g. config/fleet_testbed5.yaml.
         fleet: PathBuf,
         /// Formation flight time, s, once every drone is up (take-off and landing come on top).
-        #[arg(long, default_value_t = 60.0)]
+        #[arg(
+            long,
+            default_value_t = 60.0,
+            value_parser = node_kit::args::seconds,
+            allow_negative_numbers = true
+        )]
         duration: f64,
         /// Output folder: bag/, logs/, summary.json, trajectory.csv, plots.
         #[arg(long, default_value = "runs/launch")]

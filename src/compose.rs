@@ -9,13 +9,12 @@
 //! process exits with [`EXIT_NODE_PANICKED`]. With the bridge inside, its exit code is the
 //! process's, and its end stops the rest.
 
-use std::path::PathBuf;
+use node_kit::args::CommonArgs;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 use anyhow::Context as _;
-use clap::Parser as _;
 
 /// Exit code of a composed process one of whose nodes panicked (Rust's own panic code).
 pub const EXIT_NODE_PANICKED: u8 = 101;
@@ -25,11 +24,12 @@ pub const EXIT_NODE_PANICKED: u8 = 101;
 const STOP_GRACE: Duration = Duration::from_secs(15);
 
 /// Command line of `anseroids node composed`.
-#[derive(Debug, Clone, clap::Args)]
+#[derive(Debug, Clone, PartialEq, clap::Args)]
 pub struct ComposedArgs {
-    /// Fleet file (YAML), e.g. config/fleet_testbed5.yaml.
-    #[arg(long)]
-    pub fleet: PathBuf,
+    /// `--fleet`, `--duration` (with the bridge: its formation flight time; without it: stop
+    /// after this long), `--log-prefix`.
+    #[command(flatten)]
+    pub common: CommonArgs,
     /// Drones whose controllers this process runs (comma separated), e.g. cf1,cf2.
     #[arg(long, value_delimiter = ',')]
     pub controllers: Vec<String>,
@@ -39,9 +39,23 @@ pub struct ComposedArgs {
     /// Also run the bridge (its exit code becomes the process's).
     #[arg(long)]
     pub bridge: bool,
-    /// With the bridge: its formation flight time, s. Without it: stop after this long, s.
-    #[arg(long)]
-    pub duration: Option<f64>,
+}
+
+impl ComposedArgs {
+    /// These arguments as a child process gets them (after `node composed`).
+    pub fn to_argv(&self) -> Vec<String> {
+        let mut a = self.common.to_argv();
+        if self.wake {
+            a.push("--wake".into());
+        }
+        if !self.controllers.is_empty() {
+            a.extend(["--controllers".into(), self.controllers.join(",")]);
+        }
+        if self.bridge {
+            a.push("--bridge".into());
+        }
+        a
+    }
 }
 
 /// The arguments of `anseroids node composed` (after `node composed`): the wake node, the
@@ -51,14 +65,14 @@ pub fn composed_argv(
     controllers: &[String],
     bridge_duration_s: Option<f64>,
 ) -> Vec<String> {
-    let mut a = vec!["--fleet".to_string(), fleet.to_string(), "--wake".into()];
-    if !controllers.is_empty() {
-        a.extend(["--controllers".into(), controllers.join(",")]);
+    ComposedArgs {
+        common: CommonArgs::new(fleet)
+            .with_duration(bridge_duration_s.map(std::time::Duration::from_secs_f64)),
+        controllers: controllers.to_vec(),
+        wake: true,
+        bridge: bridge_duration_s.is_some(),
     }
-    if let Some(d) = bridge_duration_s {
-        a.extend(["--bridge".into(), "--duration".into(), d.to_string()]);
-    }
-    a
+    .to_argv()
 }
 
 /// How one member node ended.
@@ -199,55 +213,29 @@ fn node_member(name: String, run: impl FnOnce() -> anyhow::Result<()> + Send + '
     }
 }
 
-/// The members `args` asks for, each parsed from the same arguments its own process gets.
+/// The members `args` asks for, each with the arguments its own process gets.
 fn members(args: &ComposedArgs) -> anyhow::Result<Vec<Member>> {
-    let fleet = args.fleet.display().to_string();
-    let duration: Vec<String> = args
-        .duration
-        .map(|d| vec!["--duration".into(), d.to_string()])
-        .unwrap_or_default();
-    // `binary --fleet F --log-prefix P [extra] [--duration D]`; with the bridge, only the bridge
-    // takes the duration (its formation time; its end stops the rest)
-    let argv = |binary: &str, prefix: &str, extra: &[String], timed: bool| {
-        let mut a = vec![
-            binary.to_string(),
-            "--fleet".into(),
-            fleet.clone(),
-            "--log-prefix".into(),
-            prefix.into(),
-        ];
-        a.extend_from_slice(extra);
-        if timed {
-            a.extend_from_slice(&duration);
-        }
-        a
+    // with the bridge, only the bridge takes the duration (its formation time; its end stops
+    // the rest)
+    let common = |prefix: &str, timed: bool| {
+        CommonArgs::new(args.common.fleet.clone())
+            .with_duration(args.common.duration.filter(|_| timed))
+            .with_log_prefix(prefix)
     };
     let mut out = Vec::new();
     if args.wake {
-        let a = wake_sim_node::NodeArgs::try_parse_from(argv(
-            "wake_sim",
-            "wake_sim",
-            &[],
-            !args.bridge,
-        ))?;
+        let a = wake_sim_node::NodeArgs::new(common("wake_sim", !args.bridge));
         out.push(node_member("wake_sim".into(), move || {
             wake_sim_node::run(a)
         }));
     }
     for id in &args.controllers {
         let name = format!("{id}/anseroid");
-        let extra = ["--id".to_string(), id.clone()];
-        let a =
-            anseroid_node::NodeArgs::try_parse_from(argv("anseroid", &name, &extra, !args.bridge))?;
+        let a = anseroid_node::NodeArgs::new(common(&name, !args.bridge), id.clone());
         out.push(node_member(name, move || anseroid_node::run(a)));
     }
     if args.bridge {
-        let a = fleet_bridge::NodeArgs::try_parse_from(argv(
-            "fleet_bridge",
-            "fleet_bridge",
-            &[],
-            true,
-        ))?;
+        let a = fleet_bridge::NodeArgs::new(common("fleet_bridge", true));
         out.push(Member {
             name: "fleet_bridge".into(),
             primary: true,
@@ -295,6 +283,7 @@ pub fn run(args: &ComposedArgs) -> anyhow::Result<u8> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use clap::Parser as _;
 
     fn member(name: &str, primary: bool, run: impl FnOnce() -> u8 + Send + 'static) -> Member {
         Member {
@@ -386,7 +375,7 @@ mod tests {
             .expect("parses");
         assert_eq!(c.args.controllers, ids);
         assert!(c.args.wake && c.args.bridge);
-        assert_eq!(c.args.duration, Some(30.0));
+        assert_eq!(c.args.common.duration, Some(Duration::from_secs(30)));
         let bare = composed_argv("f.yaml", &[], None);
         let c = Cmd::try_parse_from(std::iter::once("composed".to_string()).chain(bare))
             .expect("parses");
@@ -394,13 +383,13 @@ mod tests {
     }
 
     #[test]
-    fn members_are_parsed_from_the_arguments_their_own_processes_get() {
+    fn members_get_the_arguments_their_own_processes_get() {
         let args = ComposedArgs {
-            fleet: PathBuf::from("config/fleet_testbed5.yaml"),
+            common: CommonArgs::new("config/fleet_testbed5.yaml")
+                .with_duration(Some(Duration::from_secs(30))),
             controllers: vec!["cf1".into(), "cf2".into()],
             wake: true,
             bridge: true,
-            duration: Some(30.0),
         };
         let m = members(&args).expect("parses");
         let names: Vec<(&str, bool)> = m.iter().map(|m| (m.name.as_str(), m.primary)).collect();

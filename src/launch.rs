@@ -29,6 +29,7 @@ use std::time::{Duration, Instant};
 use anyhow::Context as _;
 use fleet::fleet_file::{BackendKind, Processes};
 use fleet::FleetFile;
+use node_kit::args::CommonArgs;
 
 use procs::{describe, spawn, stop_group, NodeProc};
 
@@ -437,14 +438,7 @@ impl Graph {
         let t_start = Instant::now();
         let fleet_arg = o.fleet.display().to_string();
         let ids: Vec<String> = fleet.drones().iter().map(|d| d.name.clone()).collect();
-        let base = |name: &str| -> Vec<String> {
-            vec![
-                "--fleet".into(),
-                fleet_arg.clone(),
-                "--log-prefix".into(),
-                name.into(),
-            ]
-        };
+        let base = |name: &str| CommonArgs::new(&o.fleet).with_log_prefix(name).to_argv();
         let mut restarts = Restarts {
             exe: exe.to_path_buf(),
             domain_id,
@@ -508,8 +502,10 @@ impl Graph {
                 args: a,
             }
         } else {
-            let mut a = base("fleet_bridge");
-            a.extend(["--duration".into(), o.duration_s.to_string()]);
+            let a = CommonArgs::new(&o.fleet)
+                .with_log_prefix("fleet_bridge")
+                .with_duration(Some(Duration::from_secs_f64(o.duration_s)))
+                .to_argv();
             if fleet.fleet.backend == BackendKind::Crazyflie {
                 let b = exe.with_file_name("fleet_bridge");
                 anyhow::ensure!(

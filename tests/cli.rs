@@ -217,3 +217,37 @@ fn reproduce_without_the_scenario_files_names_the_missing_file_and_fails() {
     );
     assert!(!out.join("report/REPORT.md").exists());
 }
+
+/// `--duration nan` used to run the controller, wake and recorder nodes forever (the event
+/// loop dropped it): every node and the launcher now refuse a NaN or negative time on parse,
+/// naming the argument and the reason, before any ROS set-up.
+#[test]
+fn every_node_refuses_a_nan_or_negative_duration_naming_it() {
+    let fleet = repo("config/fleet_testbed5.yaml");
+    let fleet = fleet.to_str().unwrap();
+    let out = tempdir("bad-duration");
+    let out = out.to_str().unwrap();
+    let nodes: [&[&str]; 7] = [
+        &["node", "anseroid", "--fleet", fleet, "--id", "cf1"],
+        &["node", "wake-sim", "--fleet", fleet],
+        &["node", "mock-fleet", "--fleet", fleet],
+        &["node", "fleet-bridge", "--fleet", fleet],
+        &["node", "recorder", "--fleet", fleet, "--out", out],
+        &["node", "composed", "--fleet", fleet, "--wake"],
+        &["launch", fleet, "--out", out],
+    ];
+    for node in nodes {
+        for (bad, why) in [
+            (&["--duration", "nan"][..], "NaN"),
+            (&["--duration", "-5"], "negative"),
+            (&["--duration=-5"], "negative"),
+        ] {
+            let args: Vec<&str> = node.iter().chain(bad).copied().collect();
+            let err = run_err(&args);
+            assert!(
+                err.contains("--duration") && err.contains(why),
+                "{args:?}: {err}"
+            );
+        }
+    }
+}

@@ -19,9 +19,8 @@
 pub mod logic;
 pub mod ros;
 
-use std::path::PathBuf;
-
 use clap::Parser;
+use node_kit::args::{CommonArgs, DiscoveryArgs};
 
 /// Command line of `anseroid_node` (also `anseroids node anseroid ...`).
 #[derive(Debug, Clone, Parser)]
@@ -30,42 +29,49 @@ use clap::Parser;
     about = "One drone's flocking controller: /<id>/cmd_vel, /<id>/controller_status"
 )]
 pub struct NodeArgs {
-    /// Fleet file (e.g. config/fleet_testbed5.yaml).
-    #[arg(long)]
-    pub fleet: PathBuf,
+    /// `--fleet`, `--duration`, `--log-prefix` (default prefix: the id).
+    #[command(flatten)]
+    pub common: CommonArgs,
     /// This drone's name (namespace of its topics), e.g. cf1. Need not be in the fleet file.
     #[arg(long)]
     pub id: String,
-    /// Stop after this many seconds (default: run until SIGINT/SIGTERM).
-    #[arg(long)]
-    pub duration: Option<f64>,
-    /// Tag added to every log line of this node (default: the id).
-    #[arg(long)]
-    pub log_prefix: Option<String>,
-    /// Further drone names to subscribe `/<id>/pose` for, beyond the fleet file (comma separated).
-    #[arg(long, value_delimiter = ',')]
-    pub extra_ids: Vec<String>,
-    /// Do not scan DDS discovery for new `/<id>/pose` topics (fleet + --extra-ids only).
-    #[arg(long)]
-    pub no_discovery: bool,
+    /// `--extra-ids`, `--no-discovery`.
+    #[command(flatten)]
+    pub discovery: DiscoveryArgs,
+}
+
+impl NodeArgs {
+    /// Drone `id`'s controller with `common`, discovering further drones.
+    pub fn new(common: CommonArgs, id: impl Into<String>) -> Self {
+        Self {
+            common,
+            id: id.into(),
+            discovery: DiscoveryArgs::default(),
+        }
+    }
 }
 
 /// Runs drone `args.id`'s controller until SIGINT/SIGTERM (or `--duration`). Errors: unreadable
 /// fleet file, invalid id (not a ROS name), ROS node creation failures.
 pub fn run(args: NodeArgs) -> anyhow::Result<()> {
-    let prefix = args.log_prefix.clone().unwrap_or_else(|| args.id.clone());
+    let prefix = args.common.prefix_or(&args.id);
     let span = tracing::info_span!("node", tag = %prefix);
     let _g = span.enter();
     if ros_io::pose_topic_id(&format!("rt/{}/pose", args.id)) != Some(args.id.as_str()) {
         anyhow::bail!("--id {:?} is not a valid ROS name segment", args.id);
     }
     // with the ROS parameters given for the node ros.rs creates, /<id>/anseroid
-    let fleet = ros_io::load_fleet(&args.fleet, &format!("/{}", args.id), "anseroid")?;
+    let fleet = ros_io::load_fleet(&args.common.fleet, &format!("/{}", args.id), "anseroid")?;
     let mut ids: Vec<String> = fleet.drones().iter().map(|d| d.name.clone()).collect();
     if !ids.contains(&args.id) {
         tracing::warn!(drone = %args.id, "not in the fleet file: flying the fleet's default params");
     }
-    for e in args.extra_ids.iter().chain(std::iter::once(&args.id)) {
+    for e in args
+        .discovery
+        .extra_ids
+        .iter()
+        .chain(std::iter::once(&args.id))
+    {
         if !ids.contains(e) {
             ids.push(e.clone());
         }
@@ -77,7 +83,7 @@ pub fn run(args: NodeArgs) -> anyhow::Result<()> {
     let logic = logic::AnseroidLogic::from_fleet(&fleet, &args.id);
     tracing::info!(
         fleet = %fleet.fleet.name,
-        file = %args.fleet.display(),
+        file = %args.common.fleet.display(),
         drone = %args.id,
         v_iso = fleet.model.v_iso,
         pose_timeout_s = fleet.fleet.pose_timeout_s,
@@ -87,9 +93,9 @@ pub fn run(args: NodeArgs) -> anyhow::Result<()> {
         logic,
         ids,
         fleet.fleet.rate_hz,
-        !args.no_discovery,
+        !args.discovery.no_discovery,
         &fleet.fleet.pose_settings(),
-        args.duration,
+        args.common.duration,
         &stop,
     )
 }

@@ -315,7 +315,7 @@ impl NodeLoop for Controller {
     }
 }
 
-/// Runs drone `logic.id()`'s controller until `stop` or `duration_s`.
+/// Runs drone `logic.id()`'s controller until `stop` or `duration`.
 ///
 /// Event-driven: the thread sleeps until its wake field arrives, or its own pose while no field
 /// streams in (the neighbours' poses are read on each wake-up, without waking it; on a field,
@@ -328,7 +328,7 @@ pub(crate) fn run_loop(
     rate_hz: f64,
     discover: bool,
     pose: &fleet::PoseSourceSettings,
-    duration_s: Option<f64>,
+    duration: Option<std::time::Duration>,
     stop: &std::sync::atomic::AtomicBool,
 ) -> anyhow::Result<()> {
     use anyhow::Context as _;
@@ -384,7 +384,7 @@ pub(crate) fn run_loop(
         published: 0,
     };
     // Endpoints exist: a later exit is not a start-up stall (see `anseroids launch`).
-    let cfg = LoopConfig::new(format!("READY anseroid drone={id}"), duration_s, discover);
+    let cfg = LoopConfig::new(format!("READY anseroid drone={id}"), duration, discover);
     let clock = c.clock;
     let end = event_loop::run(
         &mut c,

@@ -102,6 +102,15 @@ pub struct BridgeConfig {
     pub notify_stop_remain_valid_ms: u32,
 }
 
+/// A crazyswarm2 service call without answer after this long fails its drone, s
+/// (`--service-timeout`).
+pub const SERVICE_TIMEOUT_S: f64 = 1.0;
+/// Longest wait for every drone's crazyswarm2 services at start-up, s (`--wait-services`).
+pub const WAIT_SERVICES_S: f64 = 30.0;
+/// After landing starts, the bridge gives up on drones not down after this long, s
+/// (`--land-deadline`).
+pub const LAND_DEADLINE_S: f64 = 10.0;
+
 fn default_takeoff_s() -> f64 {
     2.5
 }

@@ -56,7 +56,7 @@ use crate::ros::{run_bridge, BridgeRosOptions};
 use anyhow::Context as _;
 use clap::Parser;
 use crazyswarm2::Crazyswarm2Server;
-use std::path::PathBuf;
+use node_kit::args::{positive_seconds, CommonArgs};
 
 /// Command line of the `fleet_bridge` node.
 #[derive(Debug, Clone, Parser)]
@@ -65,30 +65,52 @@ use std::path::PathBuf;
     about = "Unicycle commands → Crazyflie setpoints, flight sequencing and lab safety"
 )]
 pub struct NodeArgs {
-    /// Fleet file (YAML), e.g. config/fleet_testbed5.yaml.
-    #[arg(long)]
-    pub fleet: PathBuf,
-    /// Formation flight time, s, counted from when every drone is up; then land and exit.
-    /// Without it the bridge flies until SIGINT/SIGTERM.
-    #[arg(long)]
-    pub duration: Option<f64>,
-    /// Prefix shown on every log line of this node.
-    #[arg(long, default_value = "")]
-    pub log_prefix: String,
+    /// `--fleet`, `--duration` (the formation flight, counted from when every drone is up;
+    /// then land and exit; without it the bridge flies until SIGINT/SIGTERM), `--log-prefix`.
+    #[command(flatten)]
+    pub common: CommonArgs,
     /// crazyswarm2 server flavour (sign of VelocityWorld.yaw_rate): `cflib` sends
     /// +degrees(ω), `cpp` −degrees(ω). The mock fleet follows `cflib`.
     #[arg(long, value_enum, default_value_t = Crazyswarm2Server::Cflib)]
     pub server: Crazyswarm2Server,
     /// A crazyswarm2 service call without answer after this long fails its drone, s.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(
+        long,
+        default_value_t = config::SERVICE_TIMEOUT_S,
+        value_parser = positive_seconds,
+        allow_negative_numbers = true
+    )]
     pub service_timeout: f64,
     /// Bound on waiting for every drone's crazyswarm2 services at startup, s. A drone still
     /// missing then is reported and stays on the ground; the others fly.
-    #[arg(long, default_value_t = 30.0)]
+    #[arg(
+        long,
+        default_value_t = config::WAIT_SERVICES_S,
+        value_parser = positive_seconds,
+        allow_negative_numbers = true
+    )]
     pub wait_services: f64,
     /// After landing starts, exit with code 4 if not all down after this long, s.
-    #[arg(long, default_value_t = 10.0)]
+    #[arg(
+        long,
+        default_value_t = config::LAND_DEADLINE_S,
+        value_parser = positive_seconds,
+        allow_negative_numbers = true
+    )]
     pub land_deadline: f64,
+}
+
+impl NodeArgs {
+    /// The bridge with `common` and every other argument at its default.
+    pub fn new(common: CommonArgs) -> Self {
+        Self {
+            common,
+            server: Crazyswarm2Server::Cflib,
+            service_timeout: config::SERVICE_TIMEOUT_S,
+            wait_services: config::WAIT_SERVICES_S,
+            land_deadline: config::LAND_DEADLINE_S,
+        }
+    }
 }
 
 /// A run that ended other than by a normal landing (carries the process exit code).
@@ -102,14 +124,6 @@ pub fn exit_code(r: &anyhow::Result<()>) -> i32 {
         Ok(()) => 0,
         Err(e) => e.downcast_ref::<RunEnded>().map_or(1, |r| r.0.code()),
     }
-}
-
-fn positive(name: &str, v: f64) -> anyhow::Result<()> {
-    anyhow::ensure!(
-        v.is_finite() && v > 0.0,
-        "--{name} must be finite and > 0 (got {v})"
-    );
-    Ok(())
 }
 
 /// Fails with a message naming the cargo feature when `kind` is `crazyflie` and this build
@@ -126,20 +140,11 @@ pub fn check_backend_available(kind: fleet::fleet_file::BackendKind) -> anyhow::
 
 /// Run the bridge node with already-parsed arguments.
 pub fn run(args: NodeArgs) -> anyhow::Result<()> {
-    if let Some(d) = args.duration {
-        anyhow::ensure!(
-            d.is_finite() && d >= 0.0,
-            "--duration must be finite and >= 0 (got {d})"
-        );
-    }
-    positive("service-timeout", args.service_timeout)?;
-    positive("wait-services", args.wait_services)?;
-    positive("land-deadline", args.land_deadline)?;
-    let span = tracing::info_span!("fleet_bridge", prefix = %args.log_prefix);
+    let span = tracing::info_span!("fleet_bridge", prefix = %args.common.prefix_or(""));
     let _g = span.enter();
     // with the ROS parameters given for the node ros.rs creates, /fleet_bridge
-    let fleet = ros_io::load_fleet(&args.fleet, "/", "fleet_bridge")
-        .with_context(|| format!("loading fleet file {}", args.fleet.display()))?;
+    let fleet = ros_io::load_fleet(&args.common.fleet, "/", "fleet_bridge")
+        .with_context(|| format!("loading fleet file {}", args.common.fleet.display()))?;
     check_backend_available(fleet.fleet.backend)?;
     let opts = BridgeRosOptions {
         cs2: Cs2Options {
@@ -149,7 +154,7 @@ pub fn run(args: NodeArgs) -> anyhow::Result<()> {
         },
         wait_services_s: args.wait_services,
         run: RunOptions {
-            duration_s: args.duration,
+            duration_s: args.common.duration.map(|d| d.as_secs_f64()),
             land_deadline_s: args.land_deadline,
             ..RunOptions::default()
         },
@@ -168,7 +173,7 @@ mod tests {
     fn args_parse_from_an_iterator_with_defaults() {
         let a = NodeArgs::try_parse_from(["fleet_bridge", "--fleet", "f.yaml", "--duration", "5"]);
         let Ok(a) = a else { panic!("{a:?}") };
-        assert_eq!(a.duration, Some(5.0));
+        assert_eq!(a.common.duration, Some(std::time::Duration::from_secs(5)));
         assert_eq!(a.server, Crazyswarm2Server::Cflib);
         assert_eq!(a.service_timeout, 1.0);
         let a = NodeArgs::try_parse_from(["fleet_bridge", "--fleet", "f.yaml", "--server", "cpp"]);

@@ -22,7 +22,7 @@ use crate::ros::run_mock_fleet;
 use anyhow::Context as _;
 use clap::Parser;
 use crazyswarm2::Crazyswarm2Server;
-use std::path::PathBuf;
+use node_kit::args::CommonArgs;
 
 /// Command line of the `mock_fleet` node.
 #[derive(Debug, Clone, Parser)]
@@ -31,15 +31,9 @@ use std::path::PathBuf;
     about = "Simulated Crazyflies behind crazyswarm2's topics and services"
 )]
 pub struct NodeArgs {
-    /// Fleet file (YAML); uses its drones and its `mock` section.
-    #[arg(long)]
-    pub fleet: PathBuf,
-    /// Stop after this long, s (default: until SIGINT/SIGTERM).
-    #[arg(long)]
-    pub duration: Option<f64>,
-    /// Prefix shown on every log line of this node.
-    #[arg(long, default_value = "")]
-    pub log_prefix: String,
+    /// `--fleet` (its drones and its `mock` section), `--duration`, `--log-prefix`.
+    #[command(flatten)]
+    pub common: CommonArgs,
     /// Which server's VelocityWorld.yaw_rate sign to execute (`cflib`: +deg/s is CCW).
     #[arg(long, value_enum, default_value_t = Crazyswarm2Server::Cflib)]
     pub server: Crazyswarm2Server,
@@ -47,18 +41,12 @@ pub struct NodeArgs {
 
 /// Run the mock fleet node with already-parsed arguments.
 pub fn run(args: NodeArgs) -> anyhow::Result<()> {
-    if let Some(d) = args.duration {
-        anyhow::ensure!(
-            d.is_finite() && d >= 0.0,
-            "--duration must be finite and >= 0 (got {d})"
-        );
-    }
-    let span = tracing::info_span!("mock_fleet", prefix = %args.log_prefix);
+    let span = tracing::info_span!("mock_fleet", prefix = %args.common.prefix_or(""));
     let _g = span.enter();
     // with the ROS parameters given for the node ros.rs creates, /mock_fleet
-    let fleet = ros_io::load_fleet(&args.fleet, "/", "mock_fleet")
-        .with_context(|| format!("loading fleet file {}", args.fleet.display()))?;
+    let fleet = ros_io::load_fleet(&args.common.fleet, "/", "mock_fleet")
+        .with_context(|| format!("loading fleet file {}", args.common.fleet.display()))?;
     let mut cfg = MockNodeConfig::from_fleet(&fleet.mock);
     cfg.server = args.server;
-    run_mock_fleet(&fleet, cfg, args.duration)
+    run_mock_fleet(&fleet, cfg, args.common.duration)
 }

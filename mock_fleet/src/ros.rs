@@ -113,11 +113,11 @@ fn serve<S: msg::RosService>(
     }
 }
 
-/// Run the mock fleet node for `duration_s` s (`None` = until SIGINT/SIGTERM).
+/// Run the mock fleet node for `duration` (`None` = until SIGINT/SIGTERM).
 pub fn run_mock_fleet(
     fleet: &FleetFile,
     cfg: MockNodeConfig,
-    duration_s: Option<f64>,
+    duration: Option<Duration>,
 ) -> anyhow::Result<()> {
     // Without a handler the node still runs (to --duration or SIGKILL), as before.
     let stop = node_kit::stop_flag().unwrap_or_else(|e| {
@@ -221,7 +221,7 @@ pub fn run_mock_fleet(
     };
     let cfg = LoopConfig::new(
         format!("READY mock_fleet drones={}", m.io.len()),
-        duration_s,
+        duration,
         false,
     );
     // No waiter: the fleet runs at its pose rate, sleeping in between.

@@ -11,9 +11,8 @@
 pub mod logic;
 pub mod ros;
 
-use std::path::PathBuf;
-
 use clap::Parser;
+use node_kit::args::{CommonArgs, DiscoveryArgs};
 
 /// Command line of `wake_sim_node` (also `anseroids node wake_sim ...`).
 #[derive(Debug, Clone, Parser)]
@@ -22,33 +21,34 @@ use clap::Parser;
     about = "Publishes each drone's wake field /<id>/wake"
 )]
 pub struct NodeArgs {
-    /// Fleet file (e.g. config/fleet_testbed5.yaml).
-    #[arg(long)]
-    pub fleet: PathBuf,
-    /// Stop after this many seconds (default: run until SIGINT/SIGTERM).
-    #[arg(long)]
-    pub duration: Option<f64>,
-    /// Tag added to every log line of this node (e.g. when a launcher merges outputs).
-    #[arg(long)]
-    pub log_prefix: Option<String>,
-    /// Further drone names to subscribe `/<id>/pose` for, beyond the fleet file (comma separated).
-    #[arg(long, value_delimiter = ',')]
-    pub extra_ids: Vec<String>,
-    /// Do not scan DDS discovery for new `/<id>/pose` topics (fleet + --extra-ids only).
-    #[arg(long)]
-    pub no_discovery: bool,
+    /// `--fleet`, `--duration`, `--log-prefix` (default prefix: `wake_sim`).
+    #[command(flatten)]
+    pub common: CommonArgs,
+    /// `--extra-ids`, `--no-discovery`.
+    #[command(flatten)]
+    pub discovery: DiscoveryArgs,
+}
+
+impl NodeArgs {
+    /// The wake node with `common`, discovering further drones.
+    pub fn new(common: CommonArgs) -> Self {
+        Self {
+            common,
+            discovery: DiscoveryArgs::default(),
+        }
+    }
 }
 
 /// Runs the wake node until SIGINT/SIGTERM (or `--duration`). Errors: unreadable fleet file,
 /// ROS node creation failures.
 pub fn run(args: NodeArgs) -> anyhow::Result<()> {
-    let prefix = args.log_prefix.clone().unwrap_or_else(|| "wake_sim".into());
+    let prefix = args.common.prefix_or("wake_sim");
     let span = tracing::info_span!("node", tag = %prefix);
     let _g = span.enter();
     // with the ROS parameters given for the node ros.rs creates, /wake_sim
-    let fleet = ros_io::load_fleet(&args.fleet, "/", "wake_sim")?;
+    let fleet = ros_io::load_fleet(&args.common.fleet, "/", "wake_sim")?;
     let mut ids: Vec<String> = fleet.drones().iter().map(|d| d.name.clone()).collect();
-    for e in &args.extra_ids {
+    for e in &args.discovery.extra_ids {
         if !ids.contains(e) {
             ids.push(e.clone());
         }
@@ -57,7 +57,7 @@ pub fn run(args: NodeArgs) -> anyhow::Result<()> {
     let logic = logic::WakeLogic::from_fleet(&fleet);
     tracing::info!(
         fleet = %fleet.fleet.name,
-        file = %args.fleet.display(),
+        file = %args.common.fleet.display(),
         pose_timeout_s = fleet.fleet.pose_timeout_s,
         neighbour_speed = ?fleet.controller_config.neighbour_speed,
         "wake_sim_node starting"
@@ -66,9 +66,9 @@ pub fn run(args: NodeArgs) -> anyhow::Result<()> {
         logic,
         ids,
         fleet.fleet.rate_hz,
-        !args.no_discovery,
+        !args.discovery.no_discovery,
         &fleet.fleet.pose_settings(),
-        args.duration,
+        args.common.duration,
         &stop,
     )
 }

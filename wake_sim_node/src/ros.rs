@@ -186,7 +186,7 @@ impl NodeLoop for WakeNode {
     }
 }
 
-/// Runs the wake node until `stop` or `duration_s`.
+/// Runs the wake node until `stop` or `duration`.
 ///
 /// Event-driven: the thread sleeps until a pose arrives; a drone's field is computed (from the
 /// newest poses of all) and published as soon as a new pose of that drone is in, at most
@@ -200,7 +200,7 @@ pub(crate) fn run_loop(
     rate_hz: f64,
     discover: bool,
     pose: &fleet::PoseSourceSettings,
-    duration_s: Option<f64>,
+    duration: Option<Duration>,
     stop: &std::sync::atomic::AtomicBool,
 ) -> anyhow::Result<()> {
     use anyhow::Context as _;
@@ -247,7 +247,7 @@ pub(crate) fn run_loop(
     // Endpoints exist: a later exit is not a start-up stall (see `anseroids launch`).
     let cfg = LoopConfig::new(
         format!("READY wake_sim drones={}", fleet_ids.len()),
-        duration_s,
+        duration,
         discover,
     );
     let end = event_loop::run(

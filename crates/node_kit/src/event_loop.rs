@@ -118,13 +118,12 @@ pub struct LoopConfig {
 }
 
 impl LoopConfig {
-    /// 10 s stats, discovery every second when `discover`.
-    pub fn new(ready_line: impl Into<String>, duration_s: Option<f64>, discover: bool) -> Self {
+    /// 10 s stats, discovery every second when `discover` (a `--duration` is checked as it
+    /// is parsed: [`crate::args::duration`]).
+    pub fn new(ready_line: impl Into<String>, duration: Option<Duration>, discover: bool) -> Self {
         Self {
             ready_line: Some(ready_line.into()),
-            duration: duration_s
-                .filter(|d| d.is_finite() && *d >= 0.0)
-                .map(Duration::from_secs_f64),
+            duration,
             stats_period: Duration::from_secs(10),
             discovery_period: discover.then_some(Duration::from_secs(1)),
         }
@@ -282,7 +281,11 @@ mod tests {
     }
 
     fn cfg(duration_s: f64) -> LoopConfig {
-        LoopConfig::new("READY test", Some(duration_s), true)
+        LoopConfig::new(
+            "READY test",
+            Some(Duration::from_secs_f64(duration_s)),
+            true,
+        )
     }
 
     #[test]

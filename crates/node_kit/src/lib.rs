@@ -5,12 +5,14 @@
 //! - [`fleet_view`]: pose tracking (speed estimate, freshness, NaN rejection, lab → model);
 //! - [`pacing`]: per-key rate caps and the publish schedule of event-driven nodes;
 //! - [`latency`]: latency percentiles for the periodic stats lines;
+//! - [`args`]: the command-line arguments every node shares ([`args::CommonArgs`]);
 //! - [`event_loop`]: the one loop every node runs ([`event_loop::NodeLoop`] callbacks);
 //! - [`clock`]: [`clock::WallTime`], [`clock::MonoTime`], [`clock::Clock`] with a mock;
 //! - [`stop`], [`logging`]: process-wide signal handling and `tracing` set-up;
 //! - [`ready`]: the `READY` line (counted, not printed, in a composed process);
 //! - [`startup`]: the start-up watchdog (a stalled middleware start-up ends the process).
 
+pub mod args;
 pub mod clock;
 pub mod event_loop;
 pub mod fleet_view;

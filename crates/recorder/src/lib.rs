@@ -21,6 +21,7 @@ pub mod ros;
 use std::path::PathBuf;
 
 use clap::Parser;
+use node_kit::args::CommonArgs;
 
 pub use logic::{MsgType, Recorder, RecorderError, RecorderOptions, Stamped, SuiteTopic};
 pub use ros::EXIT_STARTUP_STALLED;
@@ -32,37 +33,33 @@ pub use ros::EXIT_STARTUP_STALLED;
     about = "Records every suite topic of every fleet drone into a rosbag2 (MCAP) folder"
 )]
 pub struct RecorderArgs {
-    /// Fleet file (its drones' topics are recorded).
-    #[arg(long)]
-    pub fleet: PathBuf,
+    /// `--fleet` (its drones' topics are recorded), `--duration`, `--log-prefix`.
+    #[command(flatten)]
+    pub common: CommonArgs,
     /// Bag folder to create (must be absent or empty).
     #[arg(long)]
     pub out: PathBuf,
-    /// Stop after this many seconds (default: until SIGINT/SIGTERM).
-    #[arg(long)]
-    pub duration: Option<f64>,
-    /// Tag added to every log line of this node.
-    #[arg(long)]
-    pub log_prefix: Option<String>,
     /// Further drone names to record, beyond the fleet file (comma separated).
     #[arg(long, value_delimiter = ',')]
     pub extra_ids: Vec<String>,
     /// Close the current MCAP chunk at least this often, s (what a crash can lose).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(
+        long,
+        default_value_t = 1.0,
+        value_parser = node_kit::args::positive_seconds,
+        allow_negative_numbers = true
+    )]
     pub flush_period: f64,
 }
 
 /// Records until SIGINT/SIGTERM (or `--duration`), then finishes the bag. Errors: unreadable
 /// fleet file, bag folder not empty, ROS node creation, disk errors.
 pub fn run(args: RecorderArgs) -> anyhow::Result<()> {
-    let prefix = args.log_prefix.clone().unwrap_or_else(|| "recorder".into());
+    let prefix = args.common.prefix_or("recorder");
     let span = tracing::info_span!("node", tag = %prefix);
     let _g = span.enter();
-    if !(args.flush_period > 0.0 && args.flush_period.is_finite()) {
-        anyhow::bail!("--flush-period must be a positive number of seconds");
-    }
     // with the ROS parameters given for the node ros.rs creates, /recorder
-    let fleet = ros_io::load_fleet(&args.fleet, "/", "recorder")?;
+    let fleet = ros_io::load_fleet(&args.common.fleet, "/", "recorder")?;
     let mut ids: Vec<String> = fleet.drones().iter().map(|d| d.name.clone()).collect();
     for e in &args.extra_ids {
         if !ids.contains(e) {
@@ -88,6 +85,6 @@ pub fn run(args: RecorderArgs) -> anyhow::Result<()> {
         fleet::PoseSource::PerDrone => {}
     }
     tracing::info!(bag = %args.out.display(), fleet = %fleet.fleet.name, "recorder starting");
-    ros::run_loop(rec, io, args.duration, &stop)?;
+    ros::run_loop(rec, io, args.common.duration, &stop)?;
     Ok(())
 }

@@ -179,12 +179,12 @@ impl NodeLoop for Recording<'_> {
     }
 }
 
-/// Records what `io` receives into `rec` until `stop` is set or `duration_s` has passed,
+/// Records what `io` receives into `rec` until `stop` is set or `duration` has passed,
 /// then finishes the bag (metadata.yaml, MCAP summary).
 pub fn run_loop(
     mut rec: Recorder,
     io: RecorderIo,
-    duration_s: Option<f64>,
+    duration: Option<std::time::Duration>,
     stop: &AtomicBool,
 ) -> anyhow::Result<BagSummary> {
     let RecorderIo { node, subs } = io;
@@ -206,7 +206,7 @@ pub fn run_loop(
     // Launchers wait for the READY line before starting the publishers.
     let mut cfg = LoopConfig::new(
         format!("READY recorder topics={}", drones * SuiteTopic::ALL.len()),
-        duration_s,
+        duration,
         false,
     );
     cfg.stats_period = Duration::from_secs(5);
