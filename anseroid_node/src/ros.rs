@@ -155,7 +155,6 @@ impl Stages {
 /// The controller node in the event loop: its endpoints, logic and counters.
 struct Controller {
     id: String,
-    node: RosNode,
     poses: PoseInputs,
     wake: Subscription<WakeField>,
     cmd: Publisher<Twist>,
@@ -172,6 +171,9 @@ struct Controller {
     stages: Stages,
     triggers: [u64; 3],
     published: u64,
+    /// Last, so the endpoints above are dropped before it: an endpoint dropped after its
+    /// participant logs a RustDDS ERROR as it is removed (a clean stop looked like a failure).
+    node: RosNode,
 }
 
 impl Controller {

@@ -387,7 +387,6 @@ fn endpoints(
 const MAX_TRANSPORT_RESTARTS: u32 = 5;
 
 struct BridgeIo {
-    node: RosNode,
     ids: Vec<DroneId>,
     style: ServiceStyle,
     source: PoseSource,
@@ -397,6 +396,9 @@ struct BridgeIo {
     restarts: u32,
     /// The node's one clock: the loop runs on it, and it stamps what is published.
     clock: SystemClock,
+    /// Last, so the endpoints above are dropped before it: an endpoint dropped after its
+    /// participant logs a RustDDS ERROR as it is removed (a clean stop looked like a failure).
+    node: RosNode,
 }
 
 impl BridgeIo {

@@ -244,7 +244,6 @@ pub fn run_mock_fleet(
 
 /// The mock fleet in the event loop: a fixed-rate node (a cycle before its slot does nothing).
 struct MockLoop {
-    node: RosNode,
     io: Vec<MockIo>,
     params: Option<ServiceServer<GetParameters>>,
     /// `/poses` (`fleet.pose_source: mocap`).
@@ -258,6 +257,9 @@ struct MockLoop {
     period: Duration,
     /// Start of the next cycle's slot; after an overrun it re-bases instead of bursting.
     next: MonoTime,
+    /// Last, so the endpoints above are dropped before it: an endpoint dropped after its
+    /// participant logs a RustDDS ERROR as it is removed (a clean stop looked like a failure).
+    node: RosNode,
 }
 
 impl NodeLoop for MockLoop {

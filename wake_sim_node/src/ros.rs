@@ -55,7 +55,6 @@ pub fn wake_msg(o: &WakeOutput, now: WallTime) -> WakeField {
 
 /// The wake node in the event loop: its endpoints, logic and counters.
 struct WakeNode {
-    node: RosNode,
     inputs: PoseInputs,
     pubs: BTreeMap<String, Publisher<WakeField>>,
     logic: WakeLogic,
@@ -72,6 +71,9 @@ struct WakeNode {
     tf: ros_io::tf::TfBroadcaster,
     /// When world → model was last sent (it is sent at most [`MODEL_TF_PERIOD`] apart).
     last_tf: Option<MonoTime>,
+    /// Last, so the endpoints above are dropped before it: an endpoint dropped after its
+    /// participant logs a RustDDS ERROR as it is removed (a clean stop looked like a failure).
+    node: RosNode,
 }
 
 /// world → model goes out at 20 Hz at most: TF interpolates between, and the frame moves

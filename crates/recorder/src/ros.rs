@@ -70,8 +70,10 @@ pub use ros_io::EXIT_STARTUP_STALLED;
 
 /// The recorder's node and its subscriptions to every suite topic of the fleet.
 pub struct RecorderIo {
-    node: RosNode,
     subs: SuiteSubs,
+    /// Last, so the endpoints above are dropped before it: an endpoint dropped after its
+    /// participant logs a RustDDS ERROR as it is removed (a clean stop looked like a failure).
+    node: RosNode,
 }
 
 /// One subscription per drone to each suite topic.
@@ -229,6 +231,9 @@ pub fn run_loop(
         bag = %summary.dir.display(),
         "bag finished"
     );
+    // the subscriptions before their participant (see `RecorderIo::node`)
+    drop(subs);
+    drop(node);
     // the bag keeps what was heard; then the launcher hears that nothing more was
     if end == LoopEnd::TransportDead {
         ros_io::exit_transport_dead("recorder");
