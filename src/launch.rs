@@ -366,9 +366,10 @@ pub fn launch(o: &LaunchOptions) -> anyhow::Result<LaunchReport> {
     let t_start = Instant::now();
     let mut graph = Graph::start(o, &fleet, &exe, domain_id, &logs, &bag_dir, &stop)?;
     let estop = EstopKey::start(domain_id);
-    // Watch until the bridge is done, Ctrl-C, or the hard deadline (the bridge's own
-    // service wait of 30 s, take-off, formation, landing deadline of 10 s, plus slack).
-    let deadline = Duration::from_secs_f64(o.duration_s + fleet.lab.takeoff_s + 30.0 + 10.0 + 15.0);
+    // Watch until the bridge is done, Ctrl-C, or the hard deadline: the longest the bridge's
+    // run can take (its service wait, take-off, formation, landing deadline), plus slack.
+    let deadline =
+        Duration::from_secs_f64(fleet_bridge::config::run_bound_s(&fleet, o.duration_s) + 15.0);
     let watched = graph.supervise(deadline, &stop, estop.as_ref())?;
     let bridge_ok = graph.stop(&watched, t_start);
     let seen = RunFaults {
@@ -655,15 +656,19 @@ impl Graph {
     fn stop(&mut self, w: &Watched, t_start: Instant) -> bool {
         self.say_cpu(w.bridge_cpu, t_start);
         let mut killed = Vec::new();
-        // The bridge lands the drones on SIGINT; its own land deadline is 10 s.
+        // The bridge lands the drones on SIGINT, within its own land deadline.
+        let land_bound = Duration::from_secs_f64(fleet_bridge::config::LAND_DEADLINE_S + 5.0);
         let bridge_status = match w.bridge_status {
             Some(s) => s,
             None => {
                 self.bridge.signal(libc::SIGINT);
-                match self.bridge.wait_for(Duration::from_secs(15)) {
+                match self.bridge.wait_for(land_bound) {
                     Some(s) => s,
                     None => {
-                        say("fleet_bridge did not exit within 15 s of SIGINT: SIGKILL");
+                        say(&format!(
+                            "fleet_bridge did not exit within {:.0} s of SIGINT: SIGKILL",
+                            land_bound.as_secs_f64()
+                        ));
                         killed.push(self.bridge.name.clone());
                         self.bridge.kill().unwrap_or_else(|| {
                             std::os::unix::process::ExitStatusExt::from_raw(libc::SIGKILL)

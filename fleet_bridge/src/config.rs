@@ -111,8 +111,16 @@ pub const WAIT_SERVICES_S: f64 = 30.0;
 /// (`--land-deadline`).
 pub const LAND_DEADLINE_S: f64 = 10.0;
 
+/// The longest a bridge run at its default deadlines can take, s: the service wait, take-off,
+/// `formation_s` of formation flight, then the landing deadline. What a launcher waits for.
+pub fn run_bound_s(fleet: &FleetFile, formation_s: f64) -> f64 {
+    WAIT_SERVICES_S + fleet.lab.takeoff_s + formation_s + LAND_DEADLINE_S
+}
+
+// Take-off and the lab speed cap default to the fleet file's (`lab.takeoff_s`,
+// `lab.max_speed_mps`): one default, in the file's schema.
 fn default_takeoff_s() -> f64 {
-    2.5
+    fleet::fleet_file::LabConfig::default().takeoff_s
 }
 fn default_land_s() -> f64 {
     3.0

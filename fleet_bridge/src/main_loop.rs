@@ -299,7 +299,7 @@ pub struct DiscoveryPolicy {
 impl Default for DiscoveryPolicy {
     fn default() -> Self {
         Self {
-            deadline_s: 30.0,
+            deadline_s: crate::config::WAIT_SERVICES_S,
             first_retry_s: 0.1,
             max_retry_s: 1.0,
             first_report_s: 2.0,

@@ -69,7 +69,7 @@ impl Default for RunOptions {
         Self {
             duration_s: None,
             health_period_s: 0.1,
-            land_deadline_s: 8.0,
+            land_deadline_s: crate::config::LAND_DEADLINE_S,
             estop_grace_s: 1.0,
         }
     }

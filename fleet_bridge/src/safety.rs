@@ -79,7 +79,8 @@ impl Default for CommandLimits {
             v_max_mps: 2.0,
             omega_max_radps: 1.0,
             accel_max_mps2: None,
-            lab_speed_max_mps: 2.0,
+            // the fleet file's `lab.max_speed_mps`: one default, in the file's schema
+            lab_speed_max_mps: fleet::fleet_file::LabConfig::default().max_speed_mps,
         }
     }
 }

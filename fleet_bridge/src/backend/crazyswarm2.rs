@@ -68,7 +68,7 @@ impl Default for Cs2Options {
     fn default() -> Self {
         Self {
             server: Crazyswarm2Server::Cflib,
-            service_timeout_s: 1.0,
+            service_timeout_s: crate::config::SERVICE_TIMEOUT_S,
             estop_resend_s: 0.5,
         }
     }

@@ -129,14 +129,6 @@ impl FleetBackend for FakeBackend {
                 link: LinkState::Failed,
             });
         }
-        let link = if self.connected.get(id).copied().unwrap_or(false) {
-            LinkState::Connected
-        } else {
-            LinkState::Disconnected
-        };
-        Ok(Telemetry {
-            battery_v: Some(self.battery_v.get(id).copied().unwrap_or(4.0)),
-            link,
-        })
+        Ok(Telemetry::simulated(id, &self.connected, &self.battery_v))
     }
 }

@@ -1,7 +1,7 @@
 //! [`MockFleet`]: simulated Crazyflies ([`crazyswarm2::sim::MockDynamics`]) behind the
 //! [`FleetBackend`] trait, in process, for the bridge's closed-loop tests (feature `in-process`).
 
-use super::{BackendError, ControllerRead, FleetBackend, LinkState, Telemetry};
+use super::{BackendError, ControllerRead, FleetBackend, Telemetry};
 use crazyswarm2::sim::{MockConfig, MockDynamics};
 use crazyswarm2::{DroneId, DroneOp};
 use fleet::Pose;
@@ -156,14 +156,6 @@ impl FleetBackend for MockFleet {
         if !self.drones.contains_key(id) {
             return Err(BackendError::UnknownDrone { id: id.clone() });
         }
-        let link = if self.connected.get(id).copied().unwrap_or(false) {
-            LinkState::Connected
-        } else {
-            LinkState::Disconnected
-        };
-        Ok(Telemetry {
-            battery_v: Some(self.battery_v.get(id).copied().unwrap_or(4.0)),
-            link,
-        })
+        Ok(Telemetry::simulated(id, &self.connected, &self.battery_v))
     }
 }

@@ -15,6 +15,7 @@
 
 use ::crazyswarm2::{DroneId, DroneOp};
 use node_kit::MonoTime;
+use std::collections::BTreeMap;
 
 #[cfg(feature = "crazyflie")]
 pub mod crazyflie;
@@ -128,6 +129,23 @@ impl Telemetry {
     /// True when the link is up.
     pub fn link_ok(&self) -> bool {
         self.link == LinkState::Connected
+    }
+
+    /// What a simulated drone reports: connected once `connect` ran, its battery as set
+    /// (a full 4.0 V until then). Shared by the test double and the mock backend.
+    pub(crate) fn simulated(
+        id: &DroneId,
+        connected: &BTreeMap<DroneId, bool>,
+        battery_v: &BTreeMap<DroneId, f64>,
+    ) -> Self {
+        let link = match connected.get(id).copied().unwrap_or(false) {
+            true => LinkState::Connected,
+            false => LinkState::Disconnected,
+        };
+        Telemetry {
+            battery_v: Some(battery_v.get(id).copied().unwrap_or(4.0)),
+            link,
+        }
     }
 }
 
