@@ -9,96 +9,70 @@ use fleet::{
     FirmwareController, FleetFile, FrameMode, LabFrame, MovingFrameConfig, PoseGateConfig,
     SetpointKind,
 };
-use serde::{Deserialize, Serialize};
 
 /// One drone in the bridge configuration.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct DroneConfig {
     /// Name (crazyflies.yaml key).
     pub id: DroneId,
     /// Flight height, m above the lab floor.
     pub flight_height_m: f64,
     /// Per-drone critical battery voltage, V (overrides `battery.critical_v`).
-    #[serde(default)]
     pub battery_critical_v: Option<f64>,
     /// Armed (`/<id>/arm`) before take-off: brushless and Bolt-based drones.
-    #[serde(default)]
     pub needs_arming: bool,
     /// The lab file's `stabilizer.controller` for this drone and the field it came from: what
     /// the pre-flight check assumes when the drone itself does not say.
-    #[serde(default)]
     pub lab_controller: Option<(FirmwareController, String)>,
 }
 
 /// Bridge configuration.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct BridgeConfig {
     /// Drones to fly.
     pub drones: Vec<DroneConfig>,
     /// Model plane placement in the lab.
-    #[serde(default)]
     pub frame: LabFrame,
     /// `moving`: the model plane slides through the lab along θ_g, and this bridge owns its
     /// state ([`fleet::Treadmill`]) and publishes it.
-    #[serde(default)]
     pub frame_mode: FrameMode,
     /// Tuning of the moving frame.
-    #[serde(default)]
     pub moving_frame: MovingFrameConfig,
     /// Flight direction θ_g, rad in the model plane (`controller.theta_g`): where the moving
     /// frame travels.
-    #[serde(default)]
     pub theta_g_rad: f64,
     /// The speed the moving frame starts at, model m/s: the isolated optimum v*₀.
-    #[serde(default)]
     pub cruise_mps: f64,
     /// The streamed setpoint type of formation flight and of the hold the watchdog falls
     /// back to.
-    #[serde(default)]
     pub setpoint: SetpointKind,
     /// The `full_state` position reference's bounds.
-    #[serde(default)]
     pub full_state: FullStateConfig,
     /// Altitude hold used while streaming velocity setpoints.
-    #[serde(default)]
     pub altitude: AltitudeHold,
     /// High-level take-off duration, s.
-    #[serde(default = "default_takeoff_s")]
     pub takeoff_duration_s: f64,
     /// High-level land duration, s.
-    #[serde(default = "default_land_s")]
     pub land_duration_s: f64,
     /// Height the land segment ends at, m.
-    #[serde(default)]
     pub land_height_m: f64,
     /// Extra wait after a high-level segment, s.
-    #[serde(default = "default_settle_s")]
     pub settle_s: f64,
     /// Command watchdog.
-    #[serde(default)]
     pub watchdog: WatchdogConfig,
     /// Geofence box.
-    #[serde(default)]
     pub geofence: Geofence,
     /// Keep-out radius around every other airborne drone.
-    #[serde(default)]
     pub separation: SeparationGuard,
     /// The drones' own speed and turn-rate limits, enforced on every command.
-    #[serde(default)]
     pub limits: CommandLimits,
     /// Plausibility of incoming poses (`fleet::pose_gate`), the geofence as its arena.
-    #[serde(default)]
     pub pose_gate: PoseGateConfig,
     /// Battery rule.
-    #[serde(default)]
     pub battery: BatteryConfig,
     /// A drone whose backend calls keep failing this long is dropped as lost, s.
-    #[serde(default = "default_link_timeout_s")]
     pub link_timeout_s: f64,
     /// `remain_valid_ms` passed with notify-setpoints-stop before landing, ms.
-    #[serde(default)]
     pub notify_stop_remain_valid_ms: u32,
 }
 
