@@ -355,6 +355,31 @@ fn the_pose_source_defaults_to_per_drone_in_world_and_mocap_reads_with_its_bound
     assert!(ok.is_ok_and(|f| f.fleet.pose_frame_id == "mocap" && f.fleet.pose_rate_min_hz == 8.0));
 }
 
+/// The scale benchmark's largest fleet: 50 drones 0.5 m apart across its hall, flying the one
+/// controller like fleet_31 (no `controller:` section).
+#[test]
+fn fleet_50_is_a_line_of_50_in_its_hall_on_the_one_controller() {
+    let f = FleetFile::load(&repo("config/fleet_50.yaml")).expect("valid");
+    let f31 = FleetFile::load(&repo("config/fleet_31.yaml")).expect("valid");
+    assert_eq!(
+        f.controller, f31.controller,
+        "the one controller, as fleet_31"
+    );
+    assert_eq!(f.model, f31.model, "fleet_31's model");
+    let mut ys: Vec<f64> = f.drones().iter().map(|d| d.initial_position[1]).collect();
+    assert_eq!(ys.len(), 50);
+    ys.sort_by(f64::total_cmp);
+    assert!(
+        ys.windows(2).all(|w| (w[1] - w[0] - 0.5).abs() < 1e-9),
+        "0.5 m apart: {ys:?}"
+    );
+    let arena = f.lab.arena.expect("an arena");
+    assert!(
+        arena.min[1] < ys[0] - 1.0 && arena.max[1] > ys[49] + 1.0,
+        "the line fits across"
+    );
+}
+
 #[test]
 fn processes_default_to_one_per_node_and_fleet_31_is_a_line_of_31_in_its_hall() {
     use fleet::fleet_file::Processes;
