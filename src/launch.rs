@@ -19,6 +19,7 @@
 
 pub mod procs;
 pub mod replay;
+pub mod respawn;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -265,6 +266,26 @@ impl Restarts {
         Ok(true)
     }
 
+    /// Starts `p` (dead in flight) again with the arguments it was first started with,
+    /// keeping its log as `<name>.died-<attempt>.log`.
+    fn respawn(&mut self, p: &mut NodeProc, attempt: u32) -> anyhow::Result<()> {
+        let Some(r) = self.nodes.get(&p.name) else {
+            anyhow::bail!("{} was not started through the launcher's restarts", p.name);
+        };
+        p.join_output();
+        let from = procs::log_path(&self.logs, &p.name);
+        let _ = std::fs::rename(&from, from.with_extension(format!("died-{attempt}.log")));
+        *p = spawn(
+            &self.exe,
+            &p.name,
+            r.kind,
+            &r.args,
+            self.domain_id,
+            &self.logs,
+        )?;
+        Ok(())
+    }
+
     /// Spawns `name` and waits up to `timeout` for its READY, starting it again after a
     /// start-up stall; says so if it is not READY in the end.
     fn spawn_ready(
@@ -375,6 +396,7 @@ pub fn launch(o: &LaunchOptions) -> anyhow::Result<LaunchReport> {
     let seen = RunFaults {
         died: watched.unexpected.clone(),
         transport_restarts: graph.transport_restarts(),
+        respawns: graph.respawns.clone(),
     };
     let summary_written = match summarise(&fleet, &o.out, &bag_dir, o.plots, &seen) {
         Ok(()) => true,
@@ -410,6 +432,11 @@ struct Graph {
     bridge_spawn: BridgeSpawn,
     bridge_restarts: u32,
     restarts: Restarts,
+    respawner: respawn::Respawner,
+    /// Dead nodes waiting for their restart: name → when it is due.
+    pending: BTreeMap<String, Instant>,
+    /// Every respawn so far.
+    respawns: Vec<respawn::Respawned>,
 }
 
 /// What the supervision loop saw.
@@ -547,6 +574,9 @@ impl Graph {
             bridge_spawn,
             bridge_restarts: 0,
             restarts,
+            respawner: respawn::Respawner::new(fleet.fleet.respawn),
+            pending: BTreeMap::new(),
+            respawns: Vec::new(),
         })
     }
 
@@ -622,6 +652,9 @@ impl Graph {
                 wake,
                 controllers,
                 restarts,
+                respawner,
+                pending,
+                respawns,
                 ..
             } = self;
             let others = std::iter::once(recorder)
@@ -632,12 +665,61 @@ impl Graph {
                 if p.reported {
                     continue;
                 }
+                if let Some(due) = pending.get(&p.name) {
+                    if Instant::now() >= *due {
+                        pending.remove(&p.name);
+                        let attempt = respawns.iter().filter(|r| r.node == p.name).count();
+                        restarts.respawn(p, u32::try_from(attempt).unwrap_or(u32::MAX))?;
+                        say(&format!("{} started again (respawn {attempt})", p.name));
+                    }
+                    continue;
+                }
+                if p.ready.load(Ordering::SeqCst) {
+                    if let Some(r) = respawns
+                        .iter_mut()
+                        .rev()
+                        .find(|r| r.node == p.name && r.back_ns.is_none())
+                    {
+                        r.back_ns = Some(respawn::wall_ns());
+                        say(&format!(
+                            "{} is back (READY {:.2} s after its death)",
+                            p.name,
+                            r.back_ns.unwrap_or(r.died_ns).saturating_sub(r.died_ns) as f64 * 1e-9
+                        ));
+                    }
+                }
                 let Some(s) = p.poll() else { continue };
                 if restarts.restart_if_stalled(p)? {
                     continue;
                 }
-                p.reported = true;
                 let d = describe(&s);
+                match respawner.on_death(&p.name) {
+                    respawn::Decision::Restart { after_s, attempt } => {
+                        say(&format!(
+                            "{} died in flight ({d}): starting it again in {after_s:.1} s \
+                             (respawn {attempt} of {})",
+                            p.name,
+                            respawner.tries()
+                        ));
+                        respawns.push(respawn::Respawned {
+                            node: p.name.clone(),
+                            died_ns: respawn::wall_ns(),
+                            back_ns: None,
+                        });
+                        pending.insert(
+                            p.name.clone(),
+                            Instant::now() + Duration::from_secs_f64(after_s),
+                        );
+                        continue;
+                    }
+                    respawn::Decision::GiveUp { tries } => say(&format!(
+                        "{} died in flight ({d}) after {tries} respawn(s): no more tries \
+                         (fleet.respawn.tries)",
+                        p.name
+                    )),
+                    respawn::Decision::NotRespawned => {}
+                }
+                p.reported = true;
                 say(&format!(
                     "{} exited unexpectedly ({d}); the others keep running",
                     p.name
@@ -646,6 +728,11 @@ impl Graph {
             }
             w.bridge_cpu = procs::cpu_seconds(self.bridge.pid()).or(w.bridge_cpu);
             std::thread::sleep(Duration::from_millis(100));
+        }
+        // died, and the flight ended before its restart was due
+        for name in std::mem::take(&mut self.pending).into_keys() {
+            w.unexpected
+                .push((name, "died in flight; its respawn was still due".into()));
         }
         Ok(w)
     }
@@ -765,6 +852,8 @@ pub struct RunFaults {
     pub died: Vec<(String, String)>,
     /// Nodes that restarted their DDS transport in-process, and how often.
     pub transport_restarts: BTreeMap<String, usize>,
+    /// Nodes that died in flight and were started again (`fleet.respawn`).
+    pub respawns: Vec<respawn::Respawned>,
 }
 
 /// Reads `bag_dir` back and writes summary.json, trajectory.csv and (optionally) the plots to
@@ -781,7 +870,13 @@ pub fn summarise(
     plots: bool,
     seen: &RunFaults,
 ) -> anyhow::Result<()> {
-    let died: Vec<String> = seen.died.iter().map(|(n, _)| n.clone()).collect();
+    // a respawned controller whose drone landed before it was back died all the same
+    let died: Vec<String> = seen
+        .died
+        .iter()
+        .map(|(n, _)| n.clone())
+        .chain(seen.respawns.iter().map(|r| r.node.clone()))
+        .collect();
     let mut flight = replay::read_flight(bag_dir, fleet)?;
     for (id, (_, why)) in flight.left.iter_mut() {
         if why.starts_with("watchdog") && died.iter().any(|n| *n == format!("{id}/anseroid")) {
@@ -860,6 +955,7 @@ pub fn summarise(
         && flight.never_flew.is_empty()
         && died.is_empty()
         && seen.transport_restarts.is_empty()
+        && seen.respawns.is_empty()
         && flight.faults.is_empty())
     {
         "faults"
@@ -878,6 +974,28 @@ pub fn summarise(
         "emergency_stop_s": flight.emergency_stop_s,
         "bridge": flight.faults,
     });
+    let drones: Vec<String> = fleet.drones().iter().map(|d| d.name.clone()).collect();
+    let shapes: Vec<(f64, bool)> = result
+        .shapes
+        .iter()
+        .map(|(t, s)| (*t, *s == sim::analysis::Shape::V))
+        .collect();
+    let respawns: Vec<respawn::RespawnFigures> = seen
+        .respawns
+        .iter()
+        .map(|r| respawn::figures(r, flight.t0_ns, &flight.cmd_ns, &drones, &shapes))
+        .collect();
+    let fmt = |v: Option<f64>| v.map_or("never".to_string(), |t| format!("{t:.2} s"));
+    for r in &respawns {
+        say(&format!(
+            "respawn of {}: died {:.2} s, READY {}, commands again {}, V again {}",
+            r.node,
+            r.died_s,
+            fmt(r.back_s),
+            fmt(r.commands_s),
+            fmt(r.v_again_s)
+        ));
+    }
     let lab_report = LabReport::of(fleet, &flight);
     if let Some(line) = lab_report.line() {
         say(&line);
@@ -906,6 +1024,9 @@ pub fn summarise(
         m.insert("verdict".into(), verdict.into());
         m.insert("final_shape".into(), final_shape.clone());
         m.insert("faults".into(), faults.clone());
+        // Nodes started again in flight (fleet.respawn): died, back (READY), commands again,
+        // and the next V, flight s.
+        m.insert("respawns".into(), serde_json::to_value(&respawns)?);
         // How often the bridge's last line of defence held a drone, per drone (none: empty).
         m.insert(
             "separation_guard_reports".into(),
@@ -942,6 +1063,7 @@ pub fn summarise(
             "lab": lab,
             "poses": poses,
             "faults": faults,
+            "respawns": respawns,
             "out": out.display().to_string(),
         }))?
     );

@@ -709,3 +709,101 @@ fn eight_drones_from_a_floor_grid_fly_one_v_with_every_follower_seated() {
     }
     assert_guard_idle(&summary);
 }
+
+/// The pid of the child of `parent` whose command line holds every one of `needles`.
+fn child_pid(parent: u32, needles: &[&str]) -> Option<i32> {
+    for e in std::fs::read_dir("/proc").ok()?.flatten() {
+        let Ok(pid) = e.file_name().to_string_lossy().parse::<i32>() else {
+            continue;
+        };
+        let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).unwrap_or_default();
+        let ppid = stat
+            .rfind(')')
+            .and_then(|i| stat[i + 2..].split_whitespace().nth(1))
+            .and_then(|p| p.parse::<u32>().ok());
+        if ppid != Some(parent) {
+            continue;
+        }
+        let cmd = std::fs::read(format!("/proc/{pid}/cmdline")).unwrap_or_default();
+        let cmd = String::from_utf8_lossy(&cmd).replace('\0', " ");
+        if needles.iter().all(|n| cmd.contains(n)) {
+            return Some(pid);
+        }
+    }
+    None
+}
+
+#[test]
+fn a_controller_killed_in_flight_is_respawned_takes_its_drone_back_and_the_v_reforms() {
+    let _one = one_flight();
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("run");
+    let domain = (domain_id() + 10).to_string();
+    // testbed5 with respawn on (fleet.respawn, off by default)
+    let text = std::fs::read_to_string(repo().join("config/fleet_testbed5.yaml")).unwrap();
+    let text = text.replacen("\nfleet:\n", "\nfleet:\n  respawn: {tries: 3}\n", 1);
+    assert!(text.contains("respawn: {tries: 3}"));
+    let fleet = tmp.path().join("fleet_testbed5_respawn.yaml");
+    std::fs::write(&fleet, text).unwrap();
+    let args = ["--duration", "30", "--no-plots", "--domain-id", &domain];
+    let child = launch_child(&fleet, &args, &out, &[]);
+    let launcher = child.id();
+    let bridge_log = out.join("logs/fleet_bridge.log");
+    let end = Instant::now() + Duration::from_secs(90);
+    while !std::fs::read_to_string(&bridge_log)
+        .unwrap_or_default()
+        .contains("every drone up: formation flight")
+    {
+        assert!(
+            Instant::now() < end,
+            "no formation flight\n{}",
+            log_tails(&out)
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    // into the V, then the follower cf5's controller dies without a word
+    std::thread::sleep(Duration::from_secs(8));
+    let pid = child_pid(launcher, &["anseroid", "--id cf5"]).expect("cf5's controller");
+    unsafe { libc::kill(pid, libc::SIGKILL) };
+    let (status, _stdout, stderr) = wait_bounded(child, Duration::from_secs(150));
+    let lines = launcher_lines(&stderr).join("\n");
+    assert!(
+        status.success(),
+        "launch exited {status}\n{lines}\n{}",
+        log_tails(&out)
+    );
+    assert!(lines.contains("cf5/anseroid died in flight"), "{lines}");
+    let s = read_summary(&out);
+    let r = s["respawns"].as_array().expect("respawns");
+    assert_eq!(r.len(), 1, "{s:#}");
+    assert_eq!(r[0]["node"], "cf5/anseroid");
+    let died = r[0]["died_s"].as_f64().unwrap();
+    let back = r[0]["back_s"].as_f64().expect("READY again");
+    let commands = r[0]["commands_s"].as_f64().expect("commands again");
+    let v_again = r[0]["v_again_s"].as_f64().expect("a V again");
+    let hold = 5.0; // lab.command_hold_s, the default
+    assert!(died < back && back <= commands, "{r:?}");
+    assert!(
+        commands - died < hold,
+        "commands again within the hold: {r:?}"
+    );
+    assert!(v_again >= commands, "{r:?}");
+    eprintln!(
+        "respawn figures: commands again {:.2} s after the death, READY {:.2} s, V again {:.2} s",
+        commands - died,
+        back - died,
+        v_again - died
+    );
+    assert!(
+        s["faults"]["left"].get("cf5").is_none(),
+        "cf5 never landed: {s:#}"
+    );
+    assert_eq!(
+        s["faults"]["bridge"]["cf5"]["intruder_commands"]
+            .as_u64()
+            .unwrap_or(0),
+        0
+    );
+    assert_eq!(s["final_shape"], "V", "{s:#}");
+    assert_eq!(s["verdict"], "faults", "a respawn is a fault handled");
+}

@@ -289,6 +289,8 @@ pub fn bridge_config_from_fleet(f: &FleetFile) -> Result<BridgeConfig, ConfigErr
     cfg.setpoint = f.lab.setpoint;
     cfg.full_state = f.lab.full_state;
     cfg.separation.radius_m = f.lab.separation_m;
+    // hover while a dead controller is respawned, then land
+    cfg.watchdog.land_after_s = f.lab.command_hold_s;
     let lim = &f.model.params.limits;
     cfg.limits = CommandLimits {
         v_max_mps: lim.v_max,

@@ -97,9 +97,11 @@ pub struct BridgeNode<B: FleetBackend> {
     cmds: Vec<(DroneId, UnicycleCommand, MonoTime)>,
     poses: BTreeMap<DroneId, Pose>,
     gate: PoseGate<MonoTime>,
-    /// The one writer each drone's `cmd_vel` is accepted from: the first heard. Never
-    /// replaced: a drone whose controller changes identity hovers, then lands (watchdog).
-    cmd_writer: BTreeMap<DroneId, String>,
+    /// The one writer each drone's `cmd_vel` is accepted from (the first heard) and when it
+    /// was last heard. Replaced by the next writer only once the pinned one has been silent
+    /// so long that the watchdog hovers the drone (`watchdog.hover_after_s`, 0.25 s): a respawned controller has a new identity and
+    /// takes its hovering drone back; a second writer beside a live one is an intruder.
+    cmd_writer: BTreeMap<DroneId, (String, MonoTime)>,
     /// At most one warning per second per drone and kind.
     warn: RateCap<MonoTime>,
     last_health: Option<MonoTime>,
@@ -222,19 +224,29 @@ impl<B: FleetBackend> BridgeNode<B> {
         ok
     }
     /// `/<id>/cmd_vel` from `writer` (its GID; `None` = unknown, accepted) received at `now`
-    /// (the stamp: Twist has no header). Only the first writer heard per drone is obeyed.
+    /// (the stamp: Twist has no header). Only the first writer heard per drone is obeyed, until it
+    /// falls silent for `watchdog.hover_after_s`: then the next one (a respawned controller).
     pub fn on_twist(&mut self, id: &DroneId, t: &Twist, writer: Option<&str>, now: MonoTime) {
         if let Some(w) = writer {
-            let pinned = self
-                .cmd_writer
-                .entry(id.clone())
-                .or_insert_with(|| w.to_string());
-            if pinned != w {
-                self.bridge.note_intruder_command(id);
-                if self.warn.try_acquire(&format!("intruder/{id}"), now) {
-                    tracing::error!(drone = %id, intruder = w, pinned = %pinned, "INTRUDER: a second writer on cmd_vel; its commands are dropped");
+            // once the watchdog holds the drone, nobody commands it: the next writer may
+            let repin_after_s = self.bridge.config().watchdog.hover_after_s;
+            match self.cmd_writer.get_mut(id) {
+                Some((pinned, last)) if pinned == w => *last = now,
+                Some((pinned, last)) if now - *last < repin_after_s => {
+                    self.bridge.note_intruder_command(id);
+                    if self.warn.try_acquire(&format!("intruder/{id}"), now) {
+                        tracing::error!(drone = %id, intruder = w, pinned = %pinned, "INTRUDER: a second writer on cmd_vel; its commands are dropped");
+                    }
+                    return;
                 }
-                return;
+                Some((pinned, last)) => {
+                    tracing::warn!(drone = %id, writer = w, former = %pinned, silent_s = now - *last, "cmd_vel from a new writer after the pinned one fell silent (a respawned controller): obeying it");
+                    *pinned = w.to_string();
+                    *last = now;
+                }
+                None => {
+                    self.cmd_writer.insert(id.clone(), (w.to_string(), now));
+                }
             }
         }
         match messages::twist_to_command(t) {
@@ -532,6 +544,74 @@ mod tests {
         }
         let h = health_of(&out, "cf1").map(|h| h.faults);
         assert!(h.is_some_and(|f| f.intruder_commands >= 100), "{h:?}");
+    }
+
+    #[test]
+    fn a_respawned_controller_with_a_new_identity_takes_its_hovering_drone_back() {
+        let mut n = node(None);
+        n.start(M(0.0));
+        let id = DroneId::from("cf1");
+        // cf1's controller dies at 2 s (silent), a new one (another GID) commands from 3.5 s
+        let mut t = M(0.0);
+        let mut out = Vec::new();
+        let mut reasons = Vec::new();
+        while t.secs() < 5.0 {
+            t += 0.01;
+            for (k, d) in ["cf1", "cf2"].map(DroneId::from).iter().enumerate() {
+                let mut p = pose(0.3);
+                p.pose.position.y = k as f64;
+                n.on_pose(d, &p, Some("mocap"), t);
+                let writer = match (d == &id, t.secs()) {
+                    (true, s) if s < 2.0 => Some("ctrl-cf1"),
+                    (true, s) if s < 3.5 => None,
+                    (true, _) => Some("ctrl-cf1-respawned"),
+                    (false, _) => Some("ctrl-cf2"),
+                };
+                if let Some(w) = writer {
+                    n.on_twist(d, &twist(0.4, 0.5), Some(w), t);
+                }
+            }
+            out.push(n.tick(t));
+            if let Some(h) = health_of(&out, "cf1") {
+                reasons.push((t.secs(), h.phase, h.reason));
+            }
+        }
+        let hovered = reasons
+            .iter()
+            .any(|(s, _, r)| *s > 2.5 && *s < 3.5 && *r == Some(SafetyReason::WatchdogHover));
+        assert!(hovered, "hovered while its controller was away");
+        let last = reasons.last().expect("health");
+        assert!(
+            matches!(last.1, FlightPhase::Formation { .. }) && last.2.is_none(),
+            "flies formation on the new controller's commands: {last:?}"
+        );
+        let h = health_of(&out, "cf1").map(|h| h.faults);
+        assert!(
+            h.is_some_and(|f| f.intruder_commands == 0),
+            "the new writer is no intruder: {h:?}"
+        );
+        let sps = velocity_setpoints(&n, "cf1");
+        let last_sp = sps.last().expect("setpoints");
+        assert!((last_sp.yaw_rate_radps - 0.5).abs() < 1e-12, "{last_sp:?}");
+    }
+
+    #[test]
+    fn a_second_writer_while_the_first_lives_stays_an_intruder_for_good() {
+        let mut n = node(None);
+        n.start(M(0.0));
+        let id = DroneId::from("cf1");
+        // the rogue writes for 3 s beside the live controller: never pinned
+        let out = fly_with(&mut n, 0.0, 3.0, |n, t| {
+            n.on_twist(&id, &twist(50.0, 100.0), Some("rogue"), t)
+        });
+        let h = health_of(&out, "cf1").map(|h| h.faults);
+        assert!(h.is_some_and(|f| f.intruder_commands >= 250), "{h:?}");
+        for sp in velocity_setpoints(&n, "cf1") {
+            assert!(
+                (sp.yaw_rate_radps - 0.5).abs() < 1e-12,
+                "rogue got through: {sp:?}"
+            );
+        }
     }
 
     #[test]

@@ -64,6 +64,8 @@ struct Streams {
     separation_reports: u64,
     /// The bridge's measured pose rates in FLYING health reports, Hz.
     pose_rates: Vec<f64>,
+    /// `cmd_vel` log times, ns.
+    cmd_ns: Vec<u64>,
 }
 
 /// A drone's pose rate as the bridge measured it over the flight, Hz (FLYING reports).
@@ -109,6 +111,10 @@ pub struct Flight {
     pub frame_moving: bool,
     /// Per drone, the pose rate the bridge measured while it flew (drones with a rate).
     pub pose_rates: BTreeMap<String, PoseRate>,
+    /// t = 0 of the flight (the first FLYING health, else the first status), log ns.
+    pub t0_ns: u64,
+    /// Each drone's `cmd_vel` log times, ns (when its controller commanded).
+    pub cmd_ns: BTreeMap<String, Vec<u64>>,
 }
 
 /// The reason name a health report carries (`"watchdog_land: backend …"` → `watchdog_land`).
@@ -216,6 +222,7 @@ pub fn read_flight(dir: &std::path::Path, fleet: &FleetFile) -> Result<Flight, R
                 Ok(p) => take_pose(id, &p),
                 Err(_) => undecodable += 1,
             },
+            "cmd_vel" => streams.entry(id.to_owned()).or_default().cmd_ns.push(t),
             "controller_status" => match msg::cdr::from_slice::<ControllerStatus>(&m.data) {
                 Ok(st) => streams
                     .entry(id.to_owned())
@@ -341,6 +348,10 @@ pub fn read_flight(dir: &std::path::Path, fleet: &FleetFile) -> Result<Flight, R
         .map(|(id, s)| (id.clone(), (s.separation_reports, s.flying_reports)))
         .collect();
     let mut agents = Vec::new();
+    let cmd_ns = streams
+        .iter_mut()
+        .map(|(id, s)| (id.clone(), std::mem::take(&mut s.cmd_ns)))
+        .collect();
     for (id, mut s) in streams {
         s.poses.sort_by_key(|p| p.0);
         s.statuses.sort_by_key(|p| p.0);
@@ -419,6 +430,8 @@ pub fn read_flight(dir: &std::path::Path, fleet: &FleetFile) -> Result<Flight, R
         frame_last,
         frame_moving,
         pose_rates,
+        t0_ns,
+        cmd_ns,
     })
 }
 

@@ -95,6 +95,49 @@ pub struct FleetSection {
     /// How `anseroids launch` groups this host's nodes into processes.
     #[serde(default)]
     pub processes: Processes,
+    /// How `anseroids launch` restarts a controller, the wake node or the composed process
+    /// that dies in flight.
+    #[serde(default)]
+    pub respawn: RespawnConfig,
+}
+
+/// `fleet.respawn`: `anseroids launch` restarts a controller, the wake node or the composed
+/// process of `per_host` that dies in flight, as `ros2 launch`'s `respawn` does, with a bound
+/// on the tries and a growing delay. The drone of a dead controller hovers meanwhile (for up
+/// to `lab.command_hold_s`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RespawnConfig {
+    /// Restarts per node over the flight (0, the default: none, a dead node stays dead).
+    #[serde(default = "default_respawn_tries")]
+    pub tries: u32,
+    /// Delay before the first restart of a node, s; doubled before each further one.
+    #[serde(default = "default_respawn_backoff")]
+    pub backoff_s: f64,
+}
+
+impl Default for RespawnConfig {
+    fn default() -> Self {
+        Self {
+            tries: default_respawn_tries(),
+            backoff_s: default_respawn_backoff(),
+        }
+    }
+}
+
+/// Most restarts a node may be given: a node that keeps dying needs a person, not a loop.
+pub const MAX_RESPAWN_TRIES: u32 = 10;
+/// Longest first delay before a restart, s (its drone lands after `lab.command_hold_s`).
+pub const MAX_RESPAWN_BACKOFF_S: f64 = 10.0;
+
+/// Off, as `ros2 launch`'s `respawn` is: a death stays visible (its drone lands) unless the
+/// file asks for restarts.
+fn default_respawn_tries() -> u32 {
+    0
+}
+/// Short: the drone of a dead controller hovers on the bridge's hold meanwhile.
+fn default_respawn_backoff() -> f64 {
+    0.2
 }
 
 /// `fleet.processes`: how `anseroids launch` groups this host's nodes into processes. Node
@@ -240,6 +283,10 @@ pub struct LabConfig {
     /// brushless (see [`needs_arming`]).
     #[serde(default)]
     pub arm_types: Vec<String>,
+    /// A drone whose commands stop (its controller died, or is being respawned) hovers in
+    /// place under the bridge's watchdog this long after its last command, then lands, s.
+    #[serde(default = "default_command_hold")]
+    pub command_hold_s: f64,
 }
 
 /// The `full_state` setpoint's position reference: advanced by the commanded velocity every
@@ -326,9 +373,21 @@ impl Default for LabConfig {
             setpoint: SetpointKind::default(),
             full_state: FullStateConfig::default(),
             arm_types: Vec::new(),
+            command_hold_s: default_command_hold(),
         }
     }
 }
+
+/// Long enough for `anseroids launch` to respawn a dead controller (measured: commands again
+/// 0.43 s after a SIGKILL, docs/faults.md; ten times that with room for the backoff), short enough that a drone nobody commands
+/// does not hover long in a net.
+fn default_command_hold() -> f64 {
+    5.0
+}
+/// The watchdog hovers a drone after 0.25 s without a command: the hold must be longer.
+pub const MIN_COMMAND_HOLD_S: f64 = 0.5;
+/// Longest hold: a drone nobody commands should not hover for minutes.
+pub const MAX_COMMAND_HOLD_S: f64 = 60.0;
 
 /// Two enabled drones whose initial positions are horizontally closer than this, m, start at
 /// the same spot: refused even when `lab.separation_m` is 0 (the guard off).
@@ -656,6 +715,23 @@ impl FleetFile {
         f.pose_settings()
             .validate(f.pose_timeout_s)
             .map_err(|(field, r)| invalid(field, r))?;
+        if f.respawn.tries > MAX_RESPAWN_TRIES {
+            return Err(invalid(
+                "fleet.respawn.tries",
+                format!(
+                    "must be at most {MAX_RESPAWN_TRIES} (got {}): a node that keeps dying \
+                     needs a person",
+                    f.respawn.tries
+                ),
+            ));
+        }
+        let b = f.respawn.backoff_s;
+        if !(b.is_finite() && (0.0..=MAX_RESPAWN_BACKOFF_S).contains(&b)) {
+            return Err(invalid(
+                "fleet.respawn.backoff_s",
+                format!("must be in [0, {MAX_RESPAWN_BACKOFF_S}] s (got {b})"),
+            ));
+        }
         let lab = raw.lab;
         if !(lab.scale.is_finite() && lab.scale > 0.0) {
             return Err(invalid("lab.scale", "must be finite and > 0".into()));
@@ -699,6 +775,16 @@ impl FleetFile {
         lab.moving_frame
             .validate()
             .map_err(|(f, r)| invalid(f, r))?;
+        let h = lab.command_hold_s;
+        if !(h.is_finite() && (MIN_COMMAND_HOLD_S..=MAX_COMMAND_HOLD_S).contains(&h)) {
+            return Err(invalid(
+                "lab.command_hold_s",
+                format!(
+                    "must be in [{MIN_COMMAND_HOLD_S}, {MAX_COMMAND_HOLD_S}] s (got {h}): the \
+                     watchdog hovers a drone after 0.25 s without commands and lands it then"
+                ),
+            ));
+        }
         if lab.frame == FrameMode::Moving && lab.arena.is_none() {
             return Err(invalid(
                 "lab.frame",

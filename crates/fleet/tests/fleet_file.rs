@@ -247,6 +247,21 @@ const INVALID: &[(&str, &str, &str)] = &[
         "per_host_with_bridge",
     ),
     (
+        "respawn_tries_too_many.yaml",
+        "fleet.respawn.tries",
+        "must be at most 10 (got 50)",
+    ),
+    (
+        "respawn_backoff_negative.yaml",
+        "fleet.respawn.backoff_s",
+        "must be in [0, 10] s (got -1)",
+    ),
+    (
+        "command_hold_too_short.yaml",
+        "lab.command_hold_s",
+        "must be in [0.5, 60] s (got 0.1)",
+    ),
+    (
         "height_above_geofence.yaml",
         "lab.flight_height_m",
         "2 m is not inside the arena's z range (0, 1.5) m",
@@ -411,4 +426,20 @@ fn processes_default_to_one_per_node_and_fleet_31_is_a_line_of_31_in_its_hall() 
     assert!("per_drone"
         .parse::<Processes>()
         .is_err_and(|e| e.contains("per_host")));
+}
+
+#[test]
+fn respawn_and_command_hold_read_from_the_file_with_defaults_that_fit_a_respawn() {
+    let f = FleetFile::load(&repo("crates/fleet/tests/data/valid/respawn.yaml")).expect("valid");
+    assert_eq!(f.fleet.respawn.tries, 2);
+    assert_eq!(f.fleet.respawn.backoff_s, 0.5);
+    assert_eq!(f.lab.command_hold_s, 8.0);
+    let d = FleetFile::load(&repo("config/fleet_testbed5.yaml")).expect("valid");
+    assert_eq!(d.fleet.respawn, fleet::fleet_file::RespawnConfig::default());
+    assert_eq!(
+        d.fleet.respawn.tries, 0,
+        "off unless asked for, as in ros2 launch"
+    );
+    // three respawns' backoff (0.2 + 0.4 + 0.8 s) and a start (0.43 s measured) fit the hold
+    assert!(d.lab.command_hold_s >= 1.4 + 3.0 * 0.43);
 }
