@@ -202,3 +202,13 @@ pub fn median(xs: &[f64]) -> Option<f64> {
         0.5 * (v[n / 2 - 1] + v[n / 2])
     })
 }
+
+/// How many of `n` (seeds, flights, runs) show something, `k` of them, in words: "all n",
+/// "none of the n" or "k of n".
+pub fn share_text(k: usize, n: usize) -> String {
+    match k {
+        _ if k == n && n > 1 => format!("all {n}"),
+        0 if n > 1 => format!("none of the {n}"),
+        _ => format!("{k} of {n}"),
+    }
+}

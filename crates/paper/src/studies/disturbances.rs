@@ -20,7 +20,7 @@ use sim::Scenario;
 
 /// The scenario file, under `config/studies/`.
 pub const FILE: &str = "disturbances.yaml";
-/// When an agent leaves or joins, s (testbed5's V stands by 4 s in every seed).
+/// When an agent leaves or joins, s (the report counts the seeds whose V stands by then).
 pub const EVENT_S: f64 = 8.0;
 /// The seeds of the report.
 pub const SEEDS: std::ops::RangeInclusive<u64> = 1..=12;
@@ -33,6 +33,11 @@ pub const SETTLE_BAND: f64 = 0.1;
 /// The final flock mean E is its mean over the run's last this many seconds.
 pub const SETTLE_FINAL_S: f64 = 2.0;
 
+/// A joiner appears this many μ behind the rearmost agent…
+pub const JOIN_BEHIND_MU: f64 = 2.0;
+/// …and this many half spans b outside it.
+pub const JOIN_OUTSIDE_B: f64 = 2.0;
+
 /// Which disturbance.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Event {
@@ -42,7 +47,8 @@ pub enum Event {
     RemoveMiddle,
     /// The rearmost agent (a chain end) leaves.
     RemoveEnd,
-    /// A sixth agent appears 2μ behind and 2b outside the rearmost.
+    /// One more agent appears [`JOIN_BEHIND_MU`] μ behind and [`JOIN_OUTSIDE_B`] b outside the
+    /// rearmost.
     Join,
 }
 
@@ -153,7 +159,10 @@ fn roles(r: &RunResult, sc: &Scenario) -> Option<([usize; 3], (f64, f64))> {
         -1.0
     };
     let p = &sc.file.params;
-    let (along, lat) = (end.along - 2.0 * p.mu, lateral(pe) + outward * 2.0 * p.b);
+    let (along, lat) = (
+        end.along - JOIN_BEHIND_MU * p.mu,
+        lateral(pe) + outward * JOIN_OUTSIDE_B * p.b,
+    );
     let joiner = (along * cs - lat * sn, along * sn + lat * cs);
     Some(([front.agent, middle.agent, end.agent], joiner))
 }
@@ -380,8 +389,57 @@ pub fn measure(ctx: &StudyContext, seeds: &[u64]) -> Result<Disturbances, PaperE
 /// The study's plot file name.
 pub const FIGURE: &str = "study_disturbances.png";
 
+/// "median s (lo–hi s)" of `v`, "–" for none.
+fn median_range_text(v: &[f64]) -> String {
+    let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    match median(v) {
+        Some(m) => format!("{m:.1} s ({lo:.1}–{hi:.1} s)"),
+        None => "–".into(),
+    }
+}
+
+/// The table row and the claim's measured text of one event over its seeds `rs`.
+fn event_summary(ev: Event, rs: &[&EventRun]) -> (String, String) {
+    let rec: Vec<f64> = rs.iter().filter_map(|e| e.recovery_s).collect();
+    let settle: Vec<f64> = rs.iter().filter_map(|e| e.settle_s).collect();
+    let lost: Vec<f64> = rs.iter().map(|e| e.energy_lost_pct).collect();
+    let (rec_text, settle_text) = (median_range_text(&rec), median_range_text(&settle));
+    let llo = lost.iter().copied().fold(f64::INFINITY, f64::min);
+    let lhi = lost.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let lost_text = format!(
+        "{:+.1} % ({llo:+.1} to {lhi:+.1} %)",
+        median(&lost).unwrap_or(f64::NAN)
+    );
+    let row = format!(
+        "| {} | {} of {} | {rec_text} | {settle_text} | {lost_text} |\n",
+        ev.name(),
+        rec.len(),
+        rs.len()
+    );
+    let mut ours = format!(
+        "formation again in {} seeds, after {rec_text}; flock mean E settled after \
+         {settle_text}; energy lost {lost_text} of the others' drag work from the event on",
+        super::common::share_text(rec.len(), rs.len()),
+    );
+    if ev == Event::Join {
+        let js: Vec<f64> = rs.iter().filter_map(|e| e.joiner_saving_pct).collect();
+        if let Some(m) = median(&js) {
+            ours += &format!(
+                "; the joiner saves {m:.1} % (median, last {} s)",
+                sim::engine::SAVING_WINDOW_S
+            );
+        }
+    }
+    (row, ours)
+}
+
 /// Writes the plot and returns the report section.
 pub fn section(ctx: &StudyContext, d: &Disturbances) -> Result<Section, PaperError> {
+    let duration = StudyFile::load(ctx, FILE)?
+        .scenario(&[], 1)?
+        .file
+        .duration_s;
     let path = ctx.out.join(FIGURE);
     let mut figures = Vec::new();
     if !d.traces.is_empty() {
@@ -400,66 +458,23 @@ pub fn section(ctx: &StudyContext, d: &Disturbances) -> Result<Section, PaperErr
     let command = "cargo run --release -p paper --example studies -- --out DIR disturbances";
     let mut claims = Vec::new();
     let mut table = String::from(
-        "| event | recovered | recovery time, median (range) | E settled after, median (range) | energy lost, median (range) |\n|---|---|---|---|---|\n",
+        "| event | recovered | recovery time, median (range) | E settled after, median (range) \
+         | energy lost, median (range) |\n|---|---|---|---|---|\n",
     );
     for ev in Event::ALL {
         let rs: Vec<&EventRun> = d.events.iter().filter(|e| e.event == ev).collect();
         if rs.is_empty() {
             continue;
         }
-        let rec: Vec<f64> = rs.iter().filter_map(|e| e.recovery_s).collect();
-        let lost: Vec<f64> = rs.iter().map(|e| e.energy_lost_pct).collect();
-        let range = |v: &[f64]| {
-            let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
-            let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            (lo, hi)
+        let (row, ours) = event_summary(ev, &rs);
+        table += &row;
+        let what = match ev {
+            Event::Join => "added",
+            _ => "removed",
         };
-        let rec_text = match median(&rec) {
-            Some(m) => {
-                let (lo, hi) = range(&rec);
-                format!("{m:.1} s ({lo:.1}–{hi:.1} s)")
-            }
-            None => "–".into(),
-        };
-        let settle: Vec<f64> = rs.iter().filter_map(|e| e.settle_s).collect();
-        let settle_text = match median(&settle) {
-            Some(m) => {
-                let (lo, hi) = range(&settle);
-                format!("{m:.1} s ({lo:.1}–{hi:.1} s)")
-            }
-            None => "–".into(),
-        };
-        let (llo, lhi) = range(&lost);
-        let lost_text = format!(
-            "{:+.1} % ({llo:+.1} to {lhi:+.1} %)",
-            median(&lost).unwrap_or(f64::NAN)
-        );
-        table += &format!(
-            "| {} | {} of {} | {rec_text} | {settle_text} | {lost_text} |\n",
-            ev.name(),
-            rec.len(),
-            rs.len()
-        );
-        let mut ours = format!(
-            "formation again in {} of {} seeds, after {rec_text}; flock mean E settled after {settle_text}; energy lost {lost_text} of the others' drag work from the event on",
-            rec.len(),
-            rs.len()
-        );
-        if ev == Event::Join {
-            let js: Vec<f64> = rs.iter().filter_map(|e| e.joiner_saving_pct).collect();
-            if let Some(m) = median(&js) {
-                ours += &format!("; the joiner saves {m:.1} % (median, last 5 s)");
-            }
-        }
         claims.push(Claim {
             id: format!("study.disturbances.{}", ev.id()),
-            claim: format!(
-                "the V recovers after an agent is {}",
-                match ev {
-                    Event::Join => "added",
-                    _ => "removed",
-                }
-            ) + &format!(" ({})", ev.name()),
+            claim: format!("the V recovers after an agent is {what} ({})", ev.name()),
             paper: "– (future work)".into(),
             ours,
             command: command.into(),
@@ -467,7 +482,8 @@ pub fn section(ctx: &StudyContext, d: &Disturbances) -> Result<Section, PaperErr
         });
     }
     let mut ptable = String::from(
-        "| perception | V (every follower saving) | mean follower saving | median time to V |\n|---|---|---|---|\n",
+        "| perception | V (every follower saving) | mean follower saving | median time to V |\n\
+         |---|---|---|---|\n",
     );
     for p in &d.perception {
         let label = perception_label(p);
@@ -504,11 +520,29 @@ pub fn section(ctx: &StudyContext, d: &Disturbances) -> Result<Section, PaperErr
             verdict: Verdict::Measured,
         });
     }
-    let body = format!(
-        "testbed5's five drones under the one controller (`config/studies/disturbances.yaml`), seeds {}–{}, 20 s. At t = {EVENT_S} s, in the {} seeds whose flock is a V then, one agent leaves (the front one, the one just behind it, or the rearmost) or a sixth appears 2μ behind and 2b outside the rearmost. *Recovery time*: from the event to the start of the last uninterrupted V/echelon (shapes every 0.5 s; 0 = never broke). *E settled*: from the event until the flock's mean E stays within 10 % of its mean over the last 2 s (the shape rule can see a V while the seats are still being retaken). *Energy lost*: the drag work ∫F·v dt of the agents in both runs from the event to the end, disturbed minus undisturbed, as % of the undisturbed (it holds the lasting change too: the new front agent has no upwash).\n\n{table}\nPerception (`perception:` in the scenario file): every agent sees the others' broadcast poses with Gaussian position noise σ per coordinate (drawn per agent and step, seeded) or a delay τ; its own state is exact. Same seeds, 20 s.\n\n{ptable}",
+    let (first, last) = (
         d.seeds.first().copied().unwrap_or(0),
         d.seeds.last().copied().unwrap_or(0),
-        d.v_at_event.len(),
+    );
+    let v_seeds = d.v_at_event.len();
+    let every = sim::run::SHAPE_SAMPLE_S;
+    let band = 100.0 * SETTLE_BAND;
+    let body = format!(
+        "testbed5's five drones under the one controller (`config/studies/{FILE}`), seeds \
+         {first}–{last}, {duration:.0} s. At t = {EVENT_S} s, in the {v_seeds} seeds whose \
+         flock is a V then, one agent leaves (the front one, the one just behind it, or the \
+         rearmost) or one more appears {JOIN_BEHIND_MU}μ behind and {JOIN_OUTSIDE_B}b outside \
+         the rearmost. *Recovery time*: from the event to the start of the last uninterrupted \
+         V/echelon (shapes every {every} s; 0 = never broke). *E settled*: from the event \
+         until the flock's mean E stays within {band:.0} % of its mean over the last \
+         {SETTLE_FINAL_S} s (the shape rule can see a V while the seats are still being \
+         retaken). *Energy lost*: the drag work ∫F·v dt of the agents in both runs from the \
+         event to the end, disturbed minus undisturbed, as % of the undisturbed (it holds the \
+         lasting change too: the new front agent has no upwash).\n\n{table}\n\
+         Perception (`perception:` in the scenario file): every agent sees the others' \
+         broadcast poses with Gaussian position noise σ per coordinate (drawn per agent and \
+         step, seeded) or a delay τ; its own state is exact. Same seeds, {duration:.0} s.\
+         \n\n{ptable}",
     );
     Ok(Section {
         id: "study.disturbances".into(),
@@ -536,4 +570,43 @@ fn perception_label(p: &PerceptionRow) -> String {
 pub fn run(ctx: &StudyContext) -> Result<Section, PaperError> {
     let seeds: Vec<u64> = SEEDS.collect();
     section(ctx, &measure(ctx, &seeds)?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn run(seed: u64, recovery_s: Option<f64>) -> EventRun {
+        EventRun {
+            event: Event::RemoveFront,
+            seed,
+            agent: "a0".into(),
+            recovery_s,
+            settle_s: Some(2.0),
+            energy_lost_j: 1.0,
+            energy_lost_pct: 5.0,
+            joiner_saving_pct: None,
+        }
+    }
+
+    #[test]
+    fn a_seed_without_the_formation_back_turns_all_seeds_into_a_count() {
+        let every = [run(1, Some(1.0)), run(2, Some(3.0)), run(3, Some(2.0))];
+        let (row, ours) = event_summary(Event::RemoveFront, &every.iter().collect::<Vec<_>>());
+        assert!(ours.starts_with("formation again in all 3 seeds"), "{ours}");
+        assert!(row.contains("| 3 of 3 | 2.0 s (1.0–3.0 s) |"), "{row}");
+        let some = [run(1, Some(1.0)), run(2, None), run(3, Some(2.0))];
+        let (row, ours) = event_summary(Event::RemoveFront, &some.iter().collect::<Vec<_>>());
+        assert!(
+            ours.starts_with("formation again in 2 of 3 seeds"),
+            "{ours}"
+        );
+        assert!(row.contains("| 2 of 3 |"), "{row}");
+        let none = [run(1, None), run(2, None)];
+        let (_, ours) = event_summary(Event::RemoveFront, &none.iter().collect::<Vec<_>>());
+        assert!(
+            ours.starts_with("formation again in none of the 2 seeds, after –"),
+            "{ours}"
+        );
+    }
 }

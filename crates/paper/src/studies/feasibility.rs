@@ -298,10 +298,64 @@ fn heatmap(
     }
 }
 
+/// "lo–hi" of `v` at 2 decimals, "–" for none.
+fn span_text(v: &[f64]) -> String {
+    let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    match v.len() {
+        0 => "–".into(),
+        _ if format!("{lo:.2}") == format!("{hi:.2}") => format!("{lo:.2}"),
+        _ => format!("{lo:.2}–{hi:.2}"),
+    }
+}
+
+/// What slice (b, κ) shows of the equilibrium along κ, read off its cells: where the seat
+/// sits up to `kappa_star` (1/m), and whether a half span loses it and finds it again at a
+/// larger κ (existence not monotone in κ).
+fn kappa_text(a: &Slice, kappa_star: f64) -> String {
+    let mut inner = Vec::new();
+    let mut outer = Vec::new();
+    let mut regained = 0;
+    for i in 0..a.xs.len() {
+        let column: Vec<&Cell> = (0..a.ys.len()).filter_map(|j| a.cell(i, j)).collect();
+        let mut lost = false;
+        let mut again = false;
+        for c in column {
+            match c.equilibrium {
+                Some((y, _)) if lost => {
+                    again = true;
+                    outer.push(y);
+                }
+                Some((y, _)) if c.y <= kappa_star * (1.0 + 1e-9) => inner.push(y),
+                Some(_) => {}
+                None => lost = true,
+            }
+        }
+        regained += usize::from(again);
+    }
+    let mut s = format!("up to κ* the seat sits at y*/b {}", span_text(&inner));
+    if regained > 0 {
+        s += &format!(
+            "; past the corner of κ|M| where M changes sign (Lemma 4) a second, outer seat \
+             (y*/b {}) appears at a larger κ for {} half spans, so existence is not monotone \
+             in κ (tables below)",
+            span_text(&outer),
+            super::common::share_text(regained, a.xs.len()),
+        );
+    } else {
+        s += "; no half span of the slice finds an equilibrium again at a larger κ once it \
+              has lost it";
+    }
+    s
+}
+
 /// Writes the plots and returns the report section.
 pub fn section(ctx: &StudyContext, f: &Feasibility, seeds: usize) -> Result<Section, PaperError> {
+    let sc = StudyFile::load(ctx, FILE)?.scenario(&[], 1)?;
+    let title =
+        format!("V or echelon in seeds 1–{seeds} (colour), Theorem 2 equilibrium (eq / no eq)");
     let mut figures = Vec::new();
-    for (name, slice, xl, yl, fx, fy, title) in [
+    for (name, slice, xl, yl, fx, fy) in [
         (
             "study_feasibility_b_kappa.png",
             &f.a,
@@ -309,7 +363,6 @@ pub fn section(ctx: &StudyContext, f: &Feasibility, seeds: usize) -> Result<Sect
             "κ (1/m)",
             &(|x: f64| format!("{x:.2}")) as &dyn Fn(f64) -> String,
             &(|y: f64| format!("{y:.3}")) as &dyn Fn(f64) -> String,
-            "V or echelon in seeds 1–3 (colour), Theorem 2 equilibrium (eq / no eq)",
         ),
         (
             "study_feasibility_core_wake.png",
@@ -318,11 +371,10 @@ pub fn section(ctx: &StudyContext, f: &Feasibility, seeds: usize) -> Result<Sect
             "μ/σ",
             &(|x: f64| format!("{x:.4}")) as &dyn Fn(f64) -> String,
             &(|y: f64| format!("{y:.2}")) as &dyn Fn(f64) -> String,
-            "V or echelon in seeds 1–3 (colour), Theorem 2 equilibrium (eq / no eq)",
         ),
     ] {
         let path = ctx.out.join(name);
-        let style = plots::PlotStyle::default().with_title(title);
+        let style = plots::PlotStyle::default().with_title(title.as_str());
         plots::plot_heatmap(&path, &heatmap(slice, seeds, xl, yl, fx, fy), &style)
             .map_err(|e| figure_err(&path, e))?;
         figures.push(name.to_string());
@@ -346,21 +398,44 @@ pub fn section(ctx: &StudyContext, f: &Feasibility, seeds: usize) -> Result<Sect
         let (nn, fn_, tn) = count(s, false);
         claims.push(Claim {
             id: format!("study.feasibility.{id}"),
-            claim: format!("where Theorem 2's equilibrium exists and where the V emerges, over {name}"),
+            claim: format!(
+                "where Theorem 2's equilibrium exists and where the V emerges, over {name}"
+            ),
             paper: "– (future work; Theorem 2 needs κ small enough)".into(),
             ours: format!(
-                "equilibrium in {ne} of {} cells, formation in {fe} of {te} runs there; no equilibrium in {nn} cells, formation in {fn_} of {tn} runs there",
+                "equilibrium in {ne} of {} cells, formation in {fe} of {te} runs there; \
+                 no equilibrium in {nn} cells, formation in {fn_} of {tn} runs there",
                 s.cells.len()
             ),
             command: command.into(),
             verdict: Verdict::Measured,
         });
     }
-    let body = format!(
-        "Two slices of the parameter space around testbed5, flown by its former controller (pinned in the file: Theorem 2 is about the constraint-driven controller without our seat seeking, heading hold or separation rows) (`config/studies/feasibility.yaml`, 15 s, seeds 1–{seeds} per cell). *Theorem 2*: the equilibrium exists when, at the wake's streamwise peak, κ|m₀(y)| − w₀(y) has a negative interior minimum over y ∈ (√2 b, 12 b) (scanned on {SCAN_POINTS} points); the seat near 2b (y*/b 1.9–2.2) exists up to κ* = {:.3} m⁻¹ at the file's parameters (b = 0.2 m); past the corner of κ|M| where M changes sign (Lemma 4) a second, outer seat (y*/b 2.2–4) appears at larger κ, so existence is not monotone in κ (tables below). The corner itself, where the least E sits for large κ, has no ∇E = 0 and does not count. *Simulation*: the cell's colour is the share of seeds ending in a V or echelon in which every follower saves energy. Slice 1 varies b (the line's spacing kept at {SPACING_B} b) and κ (0–3 κ*); slice 2 varies the core (Γ/Ω = 2π r*², Γ fixed) and the wake's streamwise shape (μ/σ, μ fixed) at κ = 0, where Theorem 2's equilibrium always exists.",
-        f.kappa_star
+    let duration = sc.file.duration_s;
+    let (b, ks) = (sc.file.params.b, f.kappa_star);
+    let along_kappa = kappa_text(&f.a, ks);
+    let kappa_lo = KAPPA_OF_STAR.iter().copied().fold(f64::INFINITY, f64::min);
+    let kappa_hi = KAPPA_OF_STAR
+        .iter()
+        .copied()
+        .fold(f64::NEG_INFINITY, f64::max);
+    let b_eq = f.b.cells.iter().filter(|c| c.equilibrium.is_some()).count();
+    let b_eq = super::common::share_text(b_eq, f.b.cells.len());
+    let mut body = format!(
+        "Two slices of the parameter space around testbed5, flown by its former controller \
+         (pinned in the file: Theorem 2 is about the constraint-driven controller without our \
+         seat seeking, heading hold or separation rows) (`config/studies/{FILE}`, \
+         {duration:.0} s, seeds 1–{seeds} per cell). *Theorem 2*: the equilibrium exists \
+         when, at the wake's streamwise peak, κ|m₀(y)| − w₀(y) has a negative interior \
+         minimum over y ∈ (√2 b, {SCAN_TO_B} b) (scanned on {SCAN_POINTS} points); at the \
+         file's parameters (b = {b} m) it exists up to κ* = {ks:.3} m⁻¹ (bisection from \
+         κ = 0); {along_kappa}. The corner itself, where the least E sits for large κ, has no \
+         ∇E = 0 and does not count. *Simulation*: the cell's colour is the share of seeds \
+         ending in a V or echelon in which every follower saves energy. Slice 1 varies b \
+         (the line's spacing kept at {SPACING_B} b) and κ ({kappa_lo}–{kappa_hi} κ*); slice \
+         2 varies the core (Γ/Ω = 2π r*², Γ fixed) and the wake's streamwise shape (μ/σ, μ \
+         fixed) at κ = 0, where Theorem 2's equilibrium exists in {b_eq} cells.",
     );
-    let mut body = body;
     for (name, s, fx) in [
         ("b (m) \\ κ (1/m)", &f.a, 3usize),
         ("Γ/Ω (m²) \\ μ/σ", &f.b, 2),
@@ -397,4 +472,46 @@ pub fn section(ctx: &StudyContext, f: &Feasibility, seeds: usize) -> Result<Sect
 pub fn run(ctx: &StudyContext) -> Result<Section, PaperError> {
     let f = measure(ctx, &SEEDS)?;
     section(ctx, &f, SEEDS.len())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A slice of one half span over κ = 0, 1, 2, 3 (1/m) with these equilibria (y*/b).
+    fn column(eq: [Option<f64>; 4]) -> Slice {
+        Slice {
+            xs: vec![0.2],
+            ys: vec![0.0, 1.0, 2.0, 3.0],
+            cells: eq
+                .iter()
+                .zip(0..)
+                .map(|(e, j)| Cell {
+                    x: 0.2,
+                    y: f64::from(j),
+                    equilibrium: e.map(|y| (y, -1.0)),
+                    formed: 0,
+                })
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn an_outer_seat_is_reported_only_when_a_half_span_finds_its_equilibrium_again() {
+        let again = column([Some(1.9), Some(2.1), None, Some(3.5)]);
+        let text = kappa_text(&again, 1.0);
+        assert!(
+            text.starts_with("up to κ* the seat sits at y*/b 1.90–2.10"),
+            "{text}"
+        );
+        assert!(text.contains("outer seat (y*/b 3.50)"), "{text}");
+        assert!(text.contains("not monotone"), "{text}");
+        let monotone = column([Some(1.9), Some(2.1), None, None]);
+        let text = kappa_text(&monotone, 1.0);
+        assert!(!text.contains("not monotone"), "{text}");
+        assert!(
+            text.contains("no half span of the slice finds an equilibrium again"),
+            "{text}"
+        );
+    }
 }

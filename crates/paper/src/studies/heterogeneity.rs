@@ -179,45 +179,9 @@ pub fn measure(ctx: &StudyContext) -> Result<Heterogeneity, PaperError> {
     Ok(Heterogeneity { flocks })
 }
 
-/// Writes the plot and returns the report section.
-pub fn section(ctx: &StudyContext, h: &Heterogeneity) -> Result<Section, PaperError> {
-    let path = ctx.out.join(FIGURE);
-    let rows: Vec<(String, Vec<f64>)> = h
-        .flocks
-        .iter()
-        .map(|f| (f.label(), f.saving_pct.clone()))
-        .collect();
-    let columns = ["front p0", "inner p1", "inner p2", "outer p3", "outer p4"];
-    let map = super::common::saving_map(
-        columns.iter().map(|c| c.to_string()).collect(),
-        &rows,
-        "seat",
-        "flock",
-    );
-    let style = plots::PlotStyle {
-        width_px: 1800,
-        ..plots::PlotStyle::default()
-    }
-    .with_title("energy saving per seat, last 5 s of 25 s (testbed5, approximate V)");
-    plots::plot_heatmap(&path, &map, &style).map_err(|e| figure_err(&path, e))?;
-
-    let command = "cargo run --release -p paper --example studies -- --out DIR heterogeneity";
-    let mut table = String::from(
-        "| flock | front speed | shape | saving per seat p0 … p4 |\n|---|---|---|---|\n",
-    );
-    for f in &h.flocks {
-        table += &format!(
-            "| {} | {:.3} m/s | {:?} | {} |\n",
-            f.label(),
-            f.front_speed,
-            f.shape,
-            f.saving_pct
-                .iter()
-                .map(|v| format!("{v:.1} %"))
-                .collect::<Vec<_>>()
-                .join(" / ")
-        );
-    }
+/// The claims of `h`: per spread, seat by seat against the homogeneous flock and agent by
+/// agent against the reversed order, each verdict read off the savings.
+fn claims_of(h: &Heterogeneity, command: &str) -> Vec<Claim> {
     let mut claims = Vec::new();
     for s in Spread::ALL {
         let (Some(hom), Some(slow), Some(fast)) = (h.homogeneous(), h.of(s, true), h.of(s, false))
@@ -239,51 +203,140 @@ pub fn section(ctx: &StudyContext, h: &Heterogeneity) -> Result<Section, PaperEr
         } else {
             ("slowest", "fastest")
         };
+        let spread = s.name();
+        let verdict = |all: bool| {
+            if all {
+                Verdict::Reproduced
+            } else {
+                Verdict::Differs
+            }
+        };
         claims.push(Claim {
-            id: format!("study.heterogeneity.{}.vs_homogeneous", s.name().to_lowercase()),
-            claim: format!(
-                "with a spread in {} and the {slow_word} agent in front, every follower saves more than the same seat of the homogeneous flock",
-                s.name()
+            id: format!(
+                "study.heterogeneity.{}.vs_homogeneous",
+                spread.to_lowercase()
             ),
-            paper: "heterogeneity, slowest in front, improves every UAV's fuel consumption (Sec. On Heterogeneity; no figure)".into(),
+            claim: format!(
+                "with a spread in {spread} and the {slow_word} agent in front, every follower \
+                 saves more than the same seat of the homogeneous flock"
+            ),
+            paper: "heterogeneity, slowest in front, improves every UAV's fuel consumption \
+                    (Sec. On Heterogeneity; no figure)"
+                .into(),
             ours: format!(
-                "{gaining} of 4 followers gain more than {GAIN_PP} pp (seats p1…p4: {} pp; front speed {:.3} vs {:.3} m/s; final shape {:?})",
+                "{gaining} of {} followers gain more than {GAIN_PP} pp (seats p1…p{}: {} pp; \
+                 front speed {:.3} vs {:.3} m/s; final shape {:?})",
+                n - 1,
+                n - 1,
                 diff.join(", "),
                 slow.front_speed,
                 hom.front_speed,
                 slow.shape,
             ),
             command: command.into(),
-            verdict: if gaining == n - 1 {
-                Verdict::Reproduced
-            } else {
-                Verdict::Differs
-            },
+            verdict: verdict(gaining == n - 1),
         });
         let per_agent: Vec<String> = (0..n)
             .map(|k| format!("{:+.1}", slow.saving_pct[k] - fast.saving_pct[n - 1 - k]))
             .collect();
         claims.push(Claim {
-            id: format!("study.heterogeneity.{}.vs_reversed", s.name().to_lowercase()),
+            id: format!("study.heterogeneity.{}.vs_reversed", spread.to_lowercase()),
             claim: format!(
-                "with a spread in {}, every agent saves more with the {slow_word} in front than with the {fast_word} in front",
-                s.name()
+                "with a spread in {spread}, every agent saves more with the {slow_word} in \
+                 front than with the {fast_word} in front"
             ),
             paper: "the slowest agents belong in front (Sec. On Heterogeneity; no figure)".into(),
             ours: format!(
-                "{agent_gain} of 5 agents save more than {GAIN_PP} pp more ({slow_word} first … {fast_word}: {} pp)",
+                "{agent_gain} of {n} agents save more than {GAIN_PP} pp more ({slow_word} \
+                 first … {fast_word}: {} pp)",
                 per_agent.join(", ")
             ),
             command: command.into(),
-            verdict: if agent_gain == n {
-                Verdict::Reproduced
-            } else {
-                Verdict::Differs
-            },
+            verdict: verdict(agent_gain == n),
         });
     }
+    claims
+}
+
+/// The front seat's saving over every flock of `h`, in words: none in any flock (below
+/// [`GAIN_PP`]: it has no upwash), or how much at most.
+fn front_text(h: &Heterogeneity) -> String {
+    let most = h
+        .flocks
+        .iter()
+        .filter_map(|f| f.saving_pct.first().copied())
+        .fold(f64::NEG_INFINITY, f64::max);
+    if most < GAIN_PP {
+        "the front agent saves nothing in any flock: it has no upwash".into()
+    } else {
+        format!("the front agent saves up to {most:.1} % in one flock")
+    }
+}
+
+/// Writes the plot and returns the report section.
+pub fn section(ctx: &StudyContext, h: &Heterogeneity) -> Result<Section, PaperError> {
+    let duration = StudyFile::load(ctx, FILE)?
+        .scenario(&[], 0)?
+        .file
+        .duration_s;
+    let window = sim::engine::SAVING_WINDOW_S;
+    let path = ctx.out.join(FIGURE);
+    let rows: Vec<(String, Vec<f64>)> = h
+        .flocks
+        .iter()
+        .map(|f| (f.label(), f.saving_pct.clone()))
+        .collect();
+    let columns = ["front p0", "inner p1", "inner p2", "outer p3", "outer p4"];
+    let map = super::common::saving_map(
+        columns.iter().map(|c| c.to_string()).collect(),
+        &rows,
+        "seat",
+        "flock",
+    );
+    let style = plots::PlotStyle {
+        width_px: 1800,
+        ..plots::PlotStyle::default()
+    }
+    .with_title(format!(
+        "energy saving per seat, last {window} s of {duration} s (testbed5, approximate V)"
+    ));
+    plots::plot_heatmap(&path, &map, &style).map_err(|e| figure_err(&path, e))?;
+
+    let command = "cargo run --release -p paper --example studies -- --out DIR heterogeneity";
+    let mut table = String::from(
+        "| flock | front speed | shape | saving per seat p0 … p4 |\n|---|---|---|---|\n",
+    );
+    for f in &h.flocks {
+        table += &format!(
+            "| {} | {:.3} m/s | {:?} | {} |\n",
+            f.label(),
+            f.front_speed,
+            f.shape,
+            f.saving_pct
+                .iter()
+                .map(|v| format!("{v:.1} %"))
+                .collect::<Vec<_>>()
+                .join(" / ")
+        );
+    }
+    let claims = claims_of(h, command);
+    let factors = |f: &[f64]| {
+        let (a, b) = (f.first().copied(), f.last().copied());
+        format!("{}×–{}×", a.unwrap_or(f64::NAN), b.unwrap_or(f64::NAN))
+    };
+    let (v, l) = (factors(&V_FACTORS), factors(&L_FACTORS));
+    let (n, front) = (SEATS.len(), front_text(h));
     let body = format!(
-        "Five agents with testbed5's parameters and its former controller (pinned in the file: the paper's claim is about its constraint-driven controller, without our seat seeking, heading hold or separation rows), started in v5_approx's approximate V (`config/studies/heterogeneity.yaml`), 25 s. A spread gives the five agents isolated v* of 0.9×–1.1× (through C₁ or C₂) or weights 1.2×–0.8× (L; v* in isolation unchanged, lower in upwash for the heavier); the slowest (heaviest) sits in front and the fastest (lightest) in an outer seat, or the reverse. Savings are each agent's drag saving against its own isolated flight at its own v*, over the last 5 s. The paper's claim is read seat by seat against the homogeneous flock (the front agent saves nothing in any flock: it has no upwash), and agent by agent against the reversed order.\n\n{table}"
+        "{n} agents with testbed5's parameters and its former controller (pinned in the file: \
+         the paper's claim is about its constraint-driven controller, without our seat \
+         seeking, heading hold or separation rows), started in v5_approx's approximate V \
+         (`config/studies/{FILE}`), {duration:.0} s. A spread gives the agents isolated v* of \
+         {v} (through C₁ or C₂) or weights {l} (L; v* in isolation unchanged, lower in upwash \
+         for the heavier); the slowest (heaviest) sits in front and the fastest (lightest) in \
+         an outer seat, or the reverse. Savings are each agent's drag saving against its own \
+         isolated flight at its own v*, over the last {window} s. The paper's claim is read \
+         seat by seat against the homogeneous flock ({front}), and agent by agent against the \
+         reversed order.\n\n{table}"
     );
     Ok(Section {
         id: "study.heterogeneity".into(),
@@ -297,4 +350,61 @@ pub fn section(ctx: &StudyContext, h: &Heterogeneity) -> Result<Section, PaperEr
 /// The study as the report shows it.
 pub fn run(ctx: &StudyContext) -> Result<Section, PaperError> {
     section(ctx, &measure(ctx)?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn flock(spread: Option<Spread>, slowest_front: bool, saving: [f64; 5]) -> Flock {
+        Flock {
+            spread,
+            slowest_front,
+            saving_pct: saving.to_vec(),
+            front_speed: 0.42,
+            shape: sim::Shape::V,
+        }
+    }
+
+    /// The homogeneous flock and a C₁ spread whose slowest-front flock saves `slow`.
+    fn study(slow: [f64; 5]) -> Heterogeneity {
+        Heterogeneity {
+            flocks: vec![
+                flock(None, true, [0.0, 10.0, 10.0, 8.0, 8.0]),
+                flock(Some(Spread::C1), true, slow),
+                flock(Some(Spread::C1), false, [0.0, 5.0, 5.0, 5.0, 5.0]),
+            ],
+        }
+    }
+
+    fn verdict(h: &Heterogeneity, id: &str) -> Verdict {
+        let claims = claims_of(h, "cmd");
+        let c = claims.iter().find(|c| c.id == id).expect("claim");
+        c.verdict.clone()
+    }
+
+    #[test]
+    fn every_follower_gaining_reproduces_the_paper_and_one_seat_short_differs() {
+        let id = "study.heterogeneity.c1.vs_homogeneous";
+        let all = study([0.0, 11.0, 11.0, 9.0, 9.0]);
+        assert_eq!(verdict(&all, id), Verdict::Reproduced);
+        let short = study([0.0, 11.0, 11.0, 9.0, 7.0]);
+        assert_eq!(verdict(&short, id), Verdict::Differs);
+        // Against the reversed order the front agent (0 % both ways) cannot gain.
+        assert_eq!(
+            verdict(&all, "study.heterogeneity.c1.vs_reversed"),
+            Verdict::Differs
+        );
+    }
+
+    #[test]
+    fn the_front_agent_is_said_to_save_nothing_only_when_no_flock_s_front_saves() {
+        let h = study([0.0, 11.0, 11.0, 9.0, 9.0]);
+        assert!(front_text(&h).contains("saves nothing in any flock"));
+        let h = study([2.5, 11.0, 11.0, 9.0, 9.0]);
+        assert_eq!(
+            front_text(&h),
+            "the front agent saves up to 2.5 % in one flock"
+        );
+    }
 }

@@ -374,18 +374,23 @@ pub fn measure_file(
 /// The per-flight table of `flights`.
 fn flights_table(flights: &[Flight]) -> String {
     let mut table = String::from(
-        "| seed | leader switch | saving per agent | spread | least | mean | max/min benefit ∫E dt | front changes | mean speed | in formation | longest break | final shape | min separation | footprint (across × along) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| seed | leader switch | saving per agent | spread | least | mean | \
+         max/min benefit ∫E dt | front changes | mean speed | in formation | longest break | \
+         final shape | min separation | footprint (across × along) |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for f in flights {
+        let savings = f
+            .saving_pct
+            .iter()
+            .map(|v| format!("{v:.1}"))
+            .collect::<Vec<_>>()
+            .join(" / ");
         table += &format!(
-            "| {} | {} | {} | {:.1} pp | {:.1} % | {:.1} % | {} | {} | {:.3} m/s | {:.0} % | {:.1} s | {:?} | {:.2} m | {:.1} × {:.1} m |\n",
+            "| {} | {} | {savings} | {:.1} pp | {:.1} % | {:.1} % | {} | {} | {:.3} m/s | \
+             {:.0} % | {:.1} s | {:?} | {:.2} m | {:.1} × {:.1} m |\n",
             f.seed,
             f.rule.name(),
-            f.saving_pct
-                .iter()
-                .map(|v| format!("{v:.1}"))
-                .collect::<Vec<_>>()
-                .join(" / "),
             f.saving_spread_pp(),
             f.least_saving_pct(),
             f.mean_saving_pct(),
@@ -422,14 +427,9 @@ fn ratio_range(fs: &[&Flight]) -> String {
     }
 }
 
-/// "every one of the n" or "k of n" flights among `fs` for which `ok` holds.
+/// "all n" or "k of n" flights among `fs` for which `ok` holds.
 fn count_of(fs: &[&Flight], ok: impl Fn(&Flight) -> bool) -> String {
-    let k = fs.iter().filter(|f| ok(f)).count();
-    if k == fs.len() && k > 1 {
-        format!("all {k}")
-    } else {
-        format!("{k} of {}", fs.len())
-    }
+    super::common::share_text(fs.iter().filter(|f| ok(f)).count(), fs.len())
 }
 
 /// Seeds of `fs` as "a–b" or a list.
@@ -451,7 +451,10 @@ fn size_of(f: &Flight) -> usize {
 /// The table over sizes: one row per size and rule among `all` (no rule, the peel-off).
 fn sizes_table(all: &[&Flight], sizes: &[usize]) -> String {
     let mut t = String::from(
-        "| agents | leader switch | seeds | front changes | in formation | longest break | final V | min separation | saving spread | least saving | flock mean | max/min benefit ∫E dt | footprint across |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| agents | leader switch | seeds | front changes | in formation | longest break | \
+         final V | min separation | saving spread | least saving | flock mean | \
+         max/min benefit ∫E dt | footprint across |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for &n in sizes {
         for rule in [Rule::Off, Rule::PeelOff] {
@@ -464,7 +467,8 @@ fn sizes_table(all: &[&Flight], sizes: &[usize]) -> String {
                 continue;
             }
             t += &format!(
-                "| {n} | {} | {} | {} | {} % | {} s | {} | {} m | {} pp | {} % | {:.1} % | {} | {} m |\n",
+                "| {n} | {} | {} | {} | {} % | {} s | {} | {} m | {} pp | {} % | {:.1} % | {} | \
+                 {} m |\n",
                 rule.name(),
                 seeds_of(&fs),
                 range_of(&fs, |f| f.front_changes as f64, 0),
@@ -486,13 +490,28 @@ fn sizes_table(all: &[&Flight], sizes: &[usize]) -> String {
 /// The file's rule in words, from its settings (`ls`) and the heading band `epsilon` (rad).
 fn describe_rule(ls: &model::LeaderSwitch, epsilon: f64) -> String {
     let mut d = format!(
-        "an agent that has flown {:.0} s at the front (nobody ahead) with E ≈ 0 (E > −{} W_seat)",
+        "an agent that has flown {:.0} s at the front (nobody ahead) with E ≈ 0 \
+         (E > −{} W_seat)",
         ls.after_s, ls.lead_below
     );
     if let Some(p) = &ls.peel_off {
         d += &format!(
-            " steps out of the V at {} v*₀, {} rad off θ_g (beyond the heading band ε = {epsilon}) toward the side with fewer agents, until it is {} m outside the flock; drops back on θ_g at {} v*₀ until it is {} m behind the rearmost agent; then steps in to the seat behind the outermost agent on its side (μ behind it, the seat's offset outside it) and flies on under the controller once within {} m of it, or after {:.0} s. A free agent (at the front, or with E > −{} W_seat) that is not yielding turns back to θ_g with a {} s time constant",
-            p.out_speed, p.heading, p.side_m, ls.yield_speed, p.behind_m, p.join_m, ls.max_yield_s, ls.lead_below, model::controller::RECENTRE_S,
+            " steps out of the V at {} v*₀, {} rad off θ_g (beyond the heading band \
+             ε = {epsilon}) toward the side with fewer agents, until it is {} m outside the \
+             flock; drops back on θ_g at {} v*₀ until it is {} m behind the rearmost agent; \
+             then steps in to the seat behind the outermost agent on its side (μ behind it, \
+             the seat's offset outside it) and flies on under the controller once within {} m \
+             of it, or after {:.0} s. A free agent (at the front, or with E > −{} W_seat) that \
+             is not yielding turns back to θ_g with a {} s time constant",
+            p.out_speed,
+            p.heading,
+            p.side_m,
+            ls.yield_speed,
+            p.behind_m,
+            p.join_m,
+            ls.max_yield_s,
+            ls.lead_below,
+            model::controller::RECENTRE_S,
         );
     } else {
         d += &format!(
@@ -514,7 +533,9 @@ fn compare_rule(rule: Rule, fs: &[&Flight], off: &[&Flight]) -> String {
     let never = fs.iter().all(|f| f.front_changes == 0);
     let slower = mean_of(fs, |f| f.mean_speed) < mean_of(off, |f| f.mean_speed) - 0.005;
     let mut s = format!(
-        "**{}**: front changes {}, flock speed {} m/s (no rule {}), saving spread {} pp, least saving {} %, flock mean {:.1} %, V or echelon {} % of the samples, min separation {} m",
+        "**{}**: front changes {}, flock speed {} m/s (no rule {}), saving spread {} pp, \
+         least saving {} %, flock mean {:.1} %, V or echelon {} % of the samples, \
+         min separation {} m",
         rule.name(),
         range_of(fs, |f| f.front_changes as f64, 0),
         range_of(fs, |f| f.mean_speed, 3),
@@ -526,11 +547,140 @@ fn compare_rule(rule: Rule, fs: &[&Flight], off: &[&Flight]) -> String {
         range_of(fs, |f| f.min_separation_m, 2),
     );
     if never && slower && rule != Rule::Floor {
-        s += ": the front never changes hands, the followers slow with the yielding leader (held to its wake, dE/dt ≤ ρ makes them brake with it)";
+        s += ": the front never changes hands, the followers slow with the yielding leader \
+              (held to its wake, dE/dt ≤ ρ makes them brake with it)";
     } else if never {
         s += ": the front never changes hands";
     }
     s
+}
+
+/// What the per-flight table shows of no rule (`off`) against the peel-off (`peel`), every
+/// comparison read off the flights.
+fn findings(off: &[&Flight], peel: &[&Flight]) -> String {
+    let mut s = format!(
+        "What the table shows. Without a rule the front changes {} times, the V or echelon \
+         stands {} % of the samples, the least-saving agent saves {} % and the spread of \
+         per-agent savings is {} pp (largest/smallest benefit ∫E dt {}). ",
+        range_of(off, |f| f.front_changes as f64, 0),
+        range_of(off, |f| 100.0 * f.formation_share, 0),
+        range_of(off, Flight::least_saving_pct, 1),
+        range_of(off, Flight::saving_spread_pp, 1),
+        ratio_range(off),
+    );
+    s += &format!(
+        "The peel-off hands the front over {} times, the formation stands {} % of the \
+         samples, its longest break lasts {} s and it ends as a V in {}; the drones keep {} m \
+         apart. The spread of savings is {} pp, the least-saving agent saves {} %, the \
+         largest/smallest benefit is {}. ",
+        range_of(peel, |f| f.front_changes as f64, 0),
+        range_of(peel, |f| 100.0 * f.formation_share, 0),
+        range_of(peel, |f| f.longest_break_s, 1),
+        count_of(peel, |f| f.final_shape == sim::Shape::V),
+        range_of(peel, |f| f.min_separation_m, 2),
+        range_of(peel, Flight::saving_spread_pp, 1),
+        range_of(peel, Flight::least_saving_pct, 1),
+        ratio_range(peel),
+    );
+    let (mean_peel, mean_off) = (
+        mean_of(peel, Flight::mean_saving_pct),
+        mean_of(off, Flight::mean_saving_pct),
+    );
+    s += &if mean_peel < mean_off {
+        format!(
+            "The price is the flock's mean saving, {mean_peel:.1} % against {mean_off:.1} % \
+             (the leaver's sprint and slow drop back, the seats lost while the V re-forms)"
+        )
+    } else {
+        format!(
+            "The flock's mean saving is {mean_peel:.1} % against {mean_off:.1} % without \
+             a rule"
+        )
+    };
+    let (wide_peel, wide_off) = (
+        range_of(peel, |f| f.footprint_m.0, 1),
+        range_of(off, |f| f.footprint_m.0, 1),
+    );
+    let wider = mean_of(peel, |f| f.footprint_m.0) > mean_of(off, |f| f.footprint_m.0);
+    s += &format!(
+        "{} the flock spreads over {wide_peel} m across θ_g ({wide_off} m without).\n\n",
+        if wider { ", and room:" } else { ";" }
+    );
+    s
+}
+
+/// One size of the summary: the peel-off's flights `on` and no rule's `off` at `k` agents;
+/// `sep_ok` says whether a flight kept the separation minimum.
+fn size_summary(
+    k: usize,
+    on: &[&Flight],
+    off: &[&Flight],
+    sep_ok: &dyn Fn(&Flight) -> bool,
+) -> String {
+    let mut s = format!(
+        "{k} agents (seeds {}): the front changed in {}, the flock stood at the end as a V in \
+         {}, nobody closer than the separation minimum in {}",
+        seeds_of(on),
+        count_of(on, |f| f.front_changes > 0),
+        count_of(on, |f| f.final_shape == sim::Shape::V),
+        count_of(on, sep_ok),
+    );
+    if off.is_empty() {
+        s += &format!(
+            "; least-saving agent {} % (no rule not flown)",
+            range_of(on, Flight::least_saving_pct, 1)
+        );
+    } else {
+        let off_spread = off
+            .iter()
+            .map(|f| f.saving_spread_pp())
+            .fold(f64::INFINITY, f64::min);
+        s += &format!(
+            ", the spread of savings below no rule's least ({off_spread:.1} pp) in {}; \
+             least-saving agent {} % (no rule {} %)",
+            count_of(on, |f| f.saving_spread_pp() < off_spread),
+            range_of(on, Flight::least_saving_pct, 1),
+            range_of(off, Flight::least_saving_pct, 1),
+        );
+    }
+    s
+}
+
+/// How the flights were flown, from the file's settings (`sc`) and the study's constants.
+fn method(sc: &Scenario, n: usize, rule: &str) -> String {
+    let ctrl = &sc.controller;
+    let sep_text = match ctrl.separation.map(|s| s.min_m) {
+        Some(m) => format!("its separation rows keep {m} m between centres"),
+        None => "no separation rows".into(),
+    };
+    let seated = ctrl
+        .leader_switch
+        .as_ref()
+        .map_or("(the file names no rule)".to_string(), |ls| {
+            format!("{}", ls.seated_above)
+        });
+    let duration = sc.file.duration_s;
+    let rules = Rule::ALL.len() - 1;
+    let (after, speed, max_yield) = (SLOW[2].1, SLOW[4].1, SLOW[3].1);
+    let every = sc.record_every_s;
+    format!(
+        "{n} drones under the one controller (the default: seat seeking, heading hold, \
+         {sep_text}) for {duration:.0} s (`config/studies/{FILE}`), without \
+         `controller.leader_switch` and with {rules} rules. **Peel-off** (the file's rule, \
+         `peel_off`): {rule}. The yield's commands steer around the controller's QP, so its \
+         separation rows hold the others off the leaver, not the leaver off them. The rules \
+         that slow the leader where it is are kept for comparison: **slow down** (after \
+         {after} s at E ≈ 0 the agent flies at {speed} v*₀ until E ≤ −{seated} W_seat or \
+         {max_yield} s have passed, its turn rate the controller's), **+ side step** (turning \
+         to θ_g + {SIDE_STEP_RAD} rad while yielding) and **+ followers' floor** (an agent \
+         that is not yielding flies no slower than {FLOOR} v*₀, the yield at {FLOOR_YIELD} \
+         v*₀). Every rule reads only the agent's own E, clock and the poses of the others it \
+         already receives: decentralised, no messages, no roles, no knowledge of the flock's \
+         size. Saving: each agent's mean drag from {WARMUP_S:.0} s to the end (rows every \
+         {every} s; the first {WARMUP_S:.0} s hold the start from the line abreast) against \
+         isolated flight at v*₀; front changes and the longest break of the formation are \
+         counted from {WARMUP_S:.0} s on."
+    )
 }
 
 /// The report's section: `flights` of the file's five drones (every rule: the figure, the
@@ -574,14 +724,24 @@ pub fn section(
             .collect::<Vec<_>>()
             .join(", ")
     };
+    let per_seed_changes = |r: Rule| {
+        pick(r)
+            .iter()
+            .map(|f| f.front_changes.to_string())
+            .collect::<Vec<_>>()
+            .join("/")
+    };
     let seeds: Vec<u64> = pick(Rule::Off).iter().map(|f| f.seed).collect();
     let mut claims = vec![
         Claim {
             id: "study.leader_switch.spread".into(),
-            claim: "leader switching evens out the agents' energy over a 10-minute flight".into(),
+            claim: format!(
+                "leader switching evens out the agents' energy over a {duration:.0} s flight"
+            ),
             paper: "– (future work)".into(),
             ours: format!(
-                "spread of per-agent mean saving: {}; least-saving agent: {}; flock mean: {} (means over seeds {seeds:?})",
+                "spread of per-agent mean saving: {}; least-saving agent: {}; flock mean: {} \
+                 (means over seeds {seeds:?})",
                 per_rule(&Flight::saving_spread_pp, " pp"),
                 per_rule(&Flight::least_saving_pct, " %"),
                 per_rule(&Flight::mean_saving_pct, " %"),
@@ -597,15 +757,7 @@ pub fn section(
                 "front changes holding {FRONT_HOLD_S} s, per seed: {}",
                 Rule::ALL
                     .iter()
-                    .map(|&r| format!(
-                        "{} {}",
-                        r.name(),
-                        pick(r)
-                            .iter()
-                            .map(|f| f.front_changes.to_string())
-                            .collect::<Vec<_>>()
-                            .join("/")
-                    ))
+                    .map(|&r| format!("{} {}", r.name(), per_seed_changes(r)))
                     .collect::<Vec<_>>()
                     .join(", "),
             ),
@@ -617,36 +769,10 @@ pub fn section(
         Some(ls) => describe_rule(ls, ctrl.epsilon),
         None => "(the file names no rule)".into(),
     };
-    let sep_text = match sep_min {
-        Some(m) => format!("its separation rows keep {m} m between centres"),
-        None => "no separation rows".into(),
-    };
     let (off, peel) = (pick(Rule::Off), pick(Rule::PeelOff));
-    let mut body = format!(
-        "{n} drones under the one controller (the default: seat seeking, heading hold, {sep_text}) for {duration:.0} s (`config/studies/{FILE}`), without `controller.leader_switch` and with four rules. **Peel-off** (the file's rule, `peel_off`): {rule}. The yield's commands steer around the controller's QP, so its separation rows hold the others off the leaver, not the leaver off them. Three rules that slow the leader where it is are kept for comparison: **slow down** (after {} s at E ≈ 0 the agent flies at {} v*₀ until E ≤ −0.5 W_seat or {} s have passed, its turn rate the controller's), **+ side step** (turning to θ_g + {SIDE_STEP_RAD} rad while yielding) and **+ followers' floor** (an agent that is not yielding flies no slower than {FLOOR} v*₀, the yield at {FLOOR_YIELD} v*₀). Every rule reads only the agent's own E, clock and the poses of the others it already receives: decentralised, no messages, no roles, no knowledge of the flock's size. Saving: each agent's mean drag from {WARMUP_S:.0} s to the end (rows every 0.1 s; the first minute holds the start from the line abreast) against isolated flight at v*₀; front changes and the longest break of the formation are counted from {WARMUP_S:.0} s on.\n\n{table}\n",
-        SLOW[2].1, SLOW[4].1, SLOW[3].1,
-    );
+    let mut body = format!("{}\n\n{table}\n", method(&sc, n, &rule));
     if !off.is_empty() && !peel.is_empty() {
-        body += &format!(
-            "What the table shows. Without a rule the front changes {} times, the V or echelon stands {} % of the samples, the least-saving agent saves {} % and the spread of per-agent savings is {} pp (largest/smallest benefit ∫E dt {}). The peel-off hands the front over {} times, the formation stands {} % of the samples, its longest break lasts {} s and it ends as a V in {}; the drones keep {} m apart. The spread of savings is {} pp, the least-saving agent saves {} %, the largest/smallest benefit is {}. The price is the flock's mean saving, {:.1} % against {:.1} % (the leaver's sprint and slow drop back, the seats lost while the V re-forms), and room: the flock spreads over {} m across θ_g ({} m without).\n\n",
-            range_of(&off, |f| f.front_changes as f64, 0),
-            range_of(&off, |f| 100.0 * f.formation_share, 0),
-            range_of(&off, Flight::least_saving_pct, 1),
-            range_of(&off, Flight::saving_spread_pp, 1),
-            ratio_range(&off),
-            range_of(&peel, |f| f.front_changes as f64, 0),
-            range_of(&peel, |f| 100.0 * f.formation_share, 0),
-            range_of(&peel, |f| f.longest_break_s, 1),
-            count_of(&peel, |f| f.final_shape == sim::Shape::V),
-            range_of(&peel, |f| f.min_separation_m, 2),
-            range_of(&peel, Flight::saving_spread_pp, 1),
-            range_of(&peel, Flight::least_saving_pct, 1),
-            ratio_range(&peel),
-            mean_of(&peel, Flight::mean_saving_pct),
-            mean_of(&off, Flight::mean_saving_pct),
-            range_of(&peel, |f| f.footprint_m.0, 1),
-            range_of(&off, |f| f.footprint_m.0, 1),
-        );
+        body += &findings(&off, &peel);
         let others: Vec<String> = [Rule::Slow, Rule::SideStep, Rule::Floor]
             .iter()
             .filter_map(|&r| {
@@ -675,38 +801,27 @@ pub fn section(
                     .collect()
             };
             let (on, off) = (at(Rule::PeelOff), at(Rule::Off));
-            if on.is_empty() {
-                continue;
+            if !on.is_empty() {
+                per_size.push(size_summary(k, &on, &off, &sep_ok));
             }
-            let off_spread = off
-                .iter()
-                .map(|f| f.saving_spread_pp())
-                .fold(f64::INFINITY, f64::min);
-            per_size.push(format!(
-                "{k} agents (seeds {}): the front changed in {}, the formation re-formed and stood at the end as a V in {}, nobody closer than the separation minimum in {}, the spread of savings below no rule's least ({off_spread:.1} pp) in {}; least-saving agent {} % (no rule {} %)",
-                seeds_of(&on),
-                count_of(&on, |f| f.front_changes > 0),
-                count_of(&on, |f| f.final_shape == sim::Shape::V),
-                count_of(&on, sep_ok),
-                count_of(&on, |f| f.saving_spread_pp() < off_spread),
-                range_of(&on, Flight::least_saving_pct, 1),
-                range_of(&off, Flight::least_saving_pct, 1),
-            ));
         }
         let ours = per_size.join("; ");
         body += &format!(
-            "\n\n**One setting at every size** (the file's, the flock grown with `--set line_abreast.count=N`, {duration:.0} s; no rule on the seeds shown):\n\n{}\n{ours}.",
+            "\n\n**One setting at every size** (the file's, the flock grown with \
+             `--set line_abreast.count=N`, {duration:.0} s; no rule on the seeds shown):\
+             \n\n{}\n{ours}.",
             sizes_table(&all, &sizes),
         );
+        let sizes_text = sizes
+            .iter()
+            .map(usize::to_string)
+            .collect::<Vec<_>>()
+            .join(", ");
         claims.push(Claim {
             id: "study.leader_switch.sizes".into(),
             claim: format!(
-                "one peel-off setting hands over the front, re-forms the V and evens the energy at {} agents",
-                sizes
-                    .iter()
-                    .map(usize::to_string)
-                    .collect::<Vec<_>>()
-                    .join(", ")
+                "one peel-off setting hands over the front, re-forms the V and evens the \
+                 energy at {sizes_text} agents"
             ),
             paper: "– (future work)".into(),
             ours,
@@ -743,4 +858,73 @@ pub fn run(ctx: &StudyContext) -> Result<Section, PaperError> {
         )?);
     }
     section(ctx, &measure(ctx, &SEEDS, None)?, &more)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A flight of `rule` whose agents save `saving` %, its other figures fixed.
+    fn flight(rule: Rule, seed: u64, saving: &[f64], front_changes: usize) -> Flight {
+        Flight {
+            seed,
+            rule,
+            saving_pct: saving.to_vec(),
+            total_cost: saving.iter().map(|s| -s - 1.0).collect(),
+            front_changes,
+            longest_break_s: 10.0,
+            mean_speed: 0.42,
+            formation_share: 0.9,
+            final_shape: sim::Shape::V,
+            min_separation_m: 0.4,
+            footprint_m: (2.0, 3.0),
+        }
+    }
+
+    #[test]
+    fn the_price_in_mean_saving_is_named_only_when_the_peel_off_saves_less() {
+        let off = flight(Rule::Off, 1, &[0.0, 10.0, 12.0], 0);
+        let costly = flight(Rule::PeelOff, 1, &[4.0, 6.0, 8.0], 2);
+        let cheap = flight(Rule::PeelOff, 1, &[9.0, 10.0, 11.0], 2);
+        let text = findings(&[&off], &[&costly]);
+        assert!(
+            text.contains("The price is the flock's mean saving, 6.0 %"),
+            "{text}"
+        );
+        let text = findings(&[&off], &[&cheap]);
+        assert!(!text.contains("price"), "{text}");
+        assert!(
+            text.contains("mean saving is 10.0 % against 7.3 %"),
+            "{text}"
+        );
+    }
+
+    fn refs(fs: &[Flight]) -> Vec<&Flight> {
+        fs.iter().collect()
+    }
+
+    #[test]
+    fn a_size_summary_counts_the_seeds_that_handed_over_instead_of_claiming_all() {
+        let off = [flight(Rule::Off, 1, &[0.0, 10.0, 12.0], 0)];
+        let every: Vec<Flight> = (1..=3)
+            .map(|s| flight(Rule::PeelOff, s, &[5.0, 6.0, 7.0], 2))
+            .collect();
+        let mut some = every.clone();
+        some[1].front_changes = 0;
+        some[2].final_shape = sim::Shape::Echelon;
+        let yes = |_: &Flight| true;
+        let text = size_summary(3, &refs(&every), &refs(&off), &yes);
+        assert!(text.contains("the front changed in all 3"), "{text}");
+        assert!(text.contains("as a V in all 3"), "{text}");
+        let text = size_summary(3, &refs(&some), &refs(&off), &yes);
+        assert!(text.contains("the front changed in 2 of 3"), "{text}");
+        assert!(text.contains("as a V in 2 of 3"), "{text}");
+        let no = |_: &Flight| false;
+        let text = size_summary(3, &refs(&some), &[], &no);
+        assert!(
+            text.contains("separation minimum in none of the 3"),
+            "{text}"
+        );
+        assert!(text.contains("no rule not flown"), "{text}");
+    }
 }
