@@ -165,7 +165,7 @@ pub fn fly(fleet: &FleetFile, formation_s: f64) -> Result<InprocFlight, InprocEr
 }
 
 /// The offline simulator's summary of an in-process flight (shape, emergence, savings).
-pub fn summarise(
+pub fn summarise_inproc(
     fleet: &FleetFile,
     flight: InprocFlight,
 ) -> Result<sim::RunResult, model::ModelError> {
@@ -174,7 +174,7 @@ pub fn summarise(
         .iter()
         .filter_map(|a| a.samples.last().map(|s| s.t))
         .fold(0.0, f64::max);
-    sim::recorded::summarise(&sim::recorded::Recording {
+    sim::recorded::summarise_recording(&sim::recorded::Recording {
         name: &fleet.fleet.name,
         params: &fleet.params,
         controller: &fleet.controller,

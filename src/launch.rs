@@ -398,7 +398,7 @@ pub fn launch(o: &LaunchOptions) -> anyhow::Result<LaunchReport> {
         transport_restarts: graph.transport_restarts(),
         respawns: graph.respawns.clone(),
     };
-    let summary_written = match summarise(&fleet, &o.out, &bag_dir, o.plots, &seen) {
+    let summary_written = match summarise_bag(&fleet, &o.out, &bag_dir, o.plots, &seen) {
         Ok(()) => true,
         Err(e) => {
             say(&format!("no summary: {e:#}"));
@@ -863,7 +863,7 @@ pub struct RunFaults {
 /// The verdict: `emergency_stop` (then also the `final_shape`: an e-stopped flight is never a
 /// V), `faults` when a drone left early, a node died or the bridge refused or cut anything, else
 /// `ok`.
-pub fn summarise(
+pub fn summarise_bag(
     fleet: &FleetFile,
     out: &Path,
     bag_dir: &Path,
@@ -937,7 +937,7 @@ pub fn summarise(
         dt: fleet.dt(),
         agents: std::mem::take(&mut flight.agents),
     };
-    let result = sim::recorded::summarise(&rec).context("summarising the flight")?;
+    let result = sim::recorded::summarise_recording(&rec).context("summarising the flight")?;
     for (id, (t, why)) in &flight.left {
         say(&format!(
             "{id} left the formation at {t:.1} s ({why}); judged without it from then on"

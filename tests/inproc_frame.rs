@@ -77,8 +77,8 @@ fn a_moving_frame_flies_the_same_formation_as_a_fixed_one_inside_the_arena() {
     );
 
     let (m, x) = (
-        inproc::summarise(&moving, m).expect("summary"),
-        inproc::summarise(&fixed, x).expect("summary"),
+        inproc::summarise_inproc(&moving, m).expect("summary"),
+        inproc::summarise_inproc(&fixed, x).expect("summary"),
     );
     assert_eq!(m.summary.final_shape, Shape::V, "moving: {:?}", m.summary);
     assert_eq!(m.summary.final_shape, x.summary.final_shape);
@@ -107,7 +107,7 @@ fn the_papers_eleven_drones_form_a_v_through_the_graphs_logic_inside_the_arena()
         .fold(f64::MIN, f64::max);
     eprintln!("closest to the net: {:.3} m inside", -worst);
     assert!(worst <= 0.0, "a drone flew {worst:.3} m outside the arena");
-    let r = inproc::summarise(&f, flight).expect("summary");
+    let r = inproc::summarise_inproc(&f, flight).expect("summary");
     let s = &r.summary;
     eprintln!(
         "flock11 in-process: {:?} from {:?} s, lead {:?} m, steady {:?}, closest {:.3} m",

@@ -6,7 +6,7 @@
 //! robustness BASE.yaml SEEDS [FILTER...] [--set key=value ...]
 //! ```
 
-use sim::robustness::{run_matrix, standard_families, summarise_families, to_markdown};
+use sim::robustness::{run_matrix, standard_families, summarise_by_family, to_markdown};
 use sim::scenario::ScenarioFile;
 use sim::sweep;
 use std::error::Error;
@@ -87,7 +87,7 @@ fn main() -> Result<(), Box<dyn Error>> {
             );
         }
     }
-    let rows = summarise_families(&families, &runs);
+    let rows = summarise_by_family(&families, &runs);
     print!("{}", to_markdown(&rows));
     println!();
     print!(

@@ -84,7 +84,7 @@ fn leaders(states: &[(usize, Sample)], model: &AgentModel) -> Vec<(Option<usize>
 
 /// Judges a recorded flight: the same summary fields and figures as an offline run. Every
 /// agent flies the fleet's default parameters (the fleet file has no per-drone overrides).
-pub fn summarise(rec: &Recording) -> Result<RunResult, ModelError> {
+pub fn summarise_recording(rec: &Recording) -> Result<RunResult, ModelError> {
     let model = rec.params.to_model()?;
     let mu = rec.params.mu;
     let theta_g = rec.controller.theta_g;

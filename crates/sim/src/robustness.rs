@@ -511,7 +511,7 @@ fn median(mut xs: Vec<f64>) -> Option<f64> {
 }
 
 /// The runs grouped by family, in the order of `families`.
-pub fn summarise_families(families: &[Family], runs: &[RunFigures]) -> Vec<FamilyRow> {
+pub fn summarise_by_family(families: &[Family], runs: &[RunFigures]) -> Vec<FamilyRow> {
     families
         .iter()
         .filter_map(|f| {
@@ -772,7 +772,7 @@ pub fn run_and_write(
         .collect::<Result<_, _>>()
         .map_err(RunError::Sim)?;
     let wall = t0.elapsed().as_secs_f64();
-    let rows = summarise_families(families, &runs);
+    let rows = summarise_by_family(families, &runs);
     let checks = targets(&rows);
     std::fs::create_dir_all(dir).map_err(|e| RunError::Io(dir.display().to_string(), e))?;
     let md = format!(

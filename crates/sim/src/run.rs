@@ -263,7 +263,7 @@ fn run_sim(
         formations.push((sim.t, formation_now(&sim)));
     }
     let shapes: Vec<(f64, Shape)> = formations.iter().map(|(t, f)| (*t, f.shape)).collect();
-    let summary = summarise(&sim, &shapes, &rows);
+    let summary = summarise_sim(&sim, &shapes, &rows);
     Ok(RunResult {
         summary,
         ids: sim.agents.iter().map(|a| a.id.clone()).collect(),
@@ -314,7 +314,7 @@ fn formation_now(sim: &Simulator) -> Formation {
     formation(&placed, sc.controller.theta_g, sc.file.params.mu)
 }
 
-fn summarise(sim: &Simulator, shapes: &[(f64, Shape)], rows: &[TrajRow]) -> Summary {
+fn summarise_sim(sim: &Simulator, shapes: &[(f64, Shape)], rows: &[TrajRow]) -> Summary {
     let sc = sim.scenario();
     let f = &sc.file;
     let p = &f.params;

@@ -4,7 +4,7 @@
 
 use model::{order_seen, perceive, step_perceived, Scratch, Source};
 use sim::engine::Simulator;
-use sim::robustness::{run_matrix, standard_families, summarise_families, Family, Start, Variant};
+use sim::robustness::{run_matrix, standard_families, summarise_by_family, Family, Start, Variant};
 use sim::Scenario;
 use std::path::Path;
 
@@ -108,7 +108,7 @@ fn the_standard_families_cover_the_starts_the_issue_lists() {
     ] {
         assert!(names.contains(&n), "{n} missing");
     }
-    let rows = summarise_families(&fams, &[]);
+    let rows = summarise_by_family(&fams, &[]);
     assert!(rows.is_empty(), "no runs, no rows");
 }
 
