@@ -24,6 +24,12 @@ fn tmp(name: &str) -> PathBuf {
 /// Reads the file back and checks PNG signature + IHDR width/height.
 fn assert_png(path: &PathBuf, w: u32, h: u32) -> Vec<u8> {
     let bytes = std::fs::read(path).unwrap();
+    assert_png_bytes(&bytes, w, h);
+    bytes
+}
+
+/// Checks PNG signature + IHDR width/height of encoded bytes.
+fn assert_png_bytes(bytes: &[u8], w: u32, h: u32) {
     assert!(
         bytes.len() > 1000,
         "suspiciously small PNG: {} bytes",
@@ -33,17 +39,46 @@ fn assert_png(path: &PathBuf, w: u32, h: u32) -> Vec<u8> {
     assert_eq!(&bytes[12..16], b"IHDR");
     let be = |i: usize| u32::from_be_bytes([bytes[i], bytes[i + 1], bytes[i + 2], bytes[i + 3]]);
     assert_eq!((be(16), be(20)), (w, h));
-    bytes
 }
 
-/// Decodes to RGB and counts pixels that are clearly not white.
-fn ink(bytes: &[u8]) -> usize {
+/// Decodes to RGB pixels.
+fn pixels(bytes: &[u8]) -> Vec<[u8; 3]> {
     let mut dec = png::Decoder::new(bytes).read_info().unwrap();
     let mut buf = vec![0; dec.output_buffer_size()];
     let info = dec.next_frame(&mut buf).unwrap();
     buf[..info.buffer_size()]
         .chunks(3)
+        .map(|p| [p[0], p[1], p[2]])
+        .collect()
+}
+
+/// Pixels that are clearly not white.
+fn ink(bytes: &[u8]) -> usize {
+    pixels(bytes)
+        .iter()
         .filter(|p| p.iter().any(|&c| c < 200))
+        .count()
+}
+
+/// Columns (x, px) holding a pixel in a clear colour ([`colour`]), sorted.
+fn colour_columns(bytes: &[u8], width: usize) -> Vec<usize> {
+    let mut xs: Vec<usize> = pixels(bytes)
+        .iter()
+        .enumerate()
+        .filter(|(_, p)| p.iter().max().unwrap_or(&0) - p.iter().min().unwrap_or(&0) > 80)
+        .map(|(k, _)| k % width)
+        .collect();
+    xs.sort_unstable();
+    xs.dedup();
+    xs
+}
+
+/// Pixels in a clear colour (not white, grey or black): the data, never the axes, grid or
+/// text, which are drawn in greys.
+fn colour(bytes: &[u8]) -> usize {
+    pixels(bytes)
+        .iter()
+        .filter(|p| p.iter().max().unwrap_or(&0) - p.iter().min().unwrap_or(&0) > 80)
         .count()
 }
 
@@ -78,7 +113,15 @@ fn tracks_skip_nan_samples() {
     tr.agents[0].x[3] = f64::NAN;
     tr.agents[1].y[10] = f64::INFINITY;
     let png = render_tracks(&tr, &small()).unwrap();
-    assert_eq!(png[..8], PNG_SIGNATURE);
+    assert_png_bytes(&png, 480, 320);
+    // The tracks around the dropped samples are still drawn.
+    let full = render_tracks(&tracks(), &small()).unwrap();
+    assert!(
+        colour(&png) > colour(&full) / 2,
+        "{} vs {}",
+        colour(&png),
+        colour(&full)
+    );
 }
 
 #[test]
@@ -122,7 +165,11 @@ fn single_point_track_still_renders() {
         snapshot_times: vec![0.0],
         outline: None,
     };
-    render_tracks(&tr, &small()).unwrap();
+    let png = render_tracks(&tr, &small()).unwrap();
+    assert_png_bytes(&png, 480, 320);
+    // The one sample sits mid-plot (the range is centred on it), left of the side legend.
+    let xs = colour_columns(&png, 480);
+    assert!(xs.iter().any(|x| (160..320).contains(x)), "{xs:?}");
 }
 
 fn costs() -> CostSeries {
@@ -185,7 +232,11 @@ fn constant_series_gets_a_valid_axis() {
         t: vec![0.0, 1.0],
         agents: vec![("a".into(), vec![0.0, 0.0])],
     };
-    render_costs(&c, &small()).unwrap();
+    let png = render_costs(&c, &small()).unwrap();
+    assert_png_bytes(&png, 480, 320);
+    // The flat line is drawn across the plot: coloured pixels in over half the columns.
+    let xs = colour_columns(&png, 480);
+    assert!(xs.len() > 240, "{} columns", xs.len());
 }
 
 #[test]
