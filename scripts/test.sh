@@ -24,11 +24,13 @@ if [[ "${SKIP_ROS:-0}" != 1 ]]; then
   . scripts/ros-env.sh
 fi
 
-step "cargo fmt --check and cargo clippy (warnings are errors)"
+step "cargo fmt --check, cargo clippy and cargo doc (warnings are errors)"
 rustup component add rustfmt clippy >/dev/null 2>&1 || true
 cargo fmt --all --check
 cargo clippy --workspace --all-targets --quiet -- -D warnings
 cargo clippy -p fleet_bridge --features crazyflie --all-targets --quiet -- -D warnings
+# Broken intra-doc links and stray HTML in doc comments fail here, not in a reader's browser.
+RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
 
 step "cargo test --workspace (disk: $(disk) free)"
 cargo test --workspace --quiet

@@ -110,7 +110,7 @@ fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
 }
 
 /// Runs every member on its own thread until they end: a panic, or the primary's end, raises
-/// `stop` for the others, which get [`STOP_GRACE`] to finish. Without a primary the code is 0
+/// `stop` for the others, which get `STOP_GRACE` to finish. Without a primary the code is 0
 /// when every member exited 0, else 1; a panic makes it [`EXIT_NODE_PANICKED`].
 pub fn run_members(members: Vec<Member>, stop: &AtomicBool) -> anyhow::Result<Outcome> {
     let (tx, rx) = mpsc::channel::<(String, bool, MemberEnd)>();

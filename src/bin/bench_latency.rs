@@ -21,7 +21,7 @@
 //! - the controller's solve time (`solve_time_us`) and what triggered its steps;
 //! - the command rate each drone got (cmd_vel received here per second: the slowest drone and
 //!   the median);
-//! - CPU (user + system, /proc/<pid>/stat) of every child and of this listener over the run;
+//! - CPU (user + system, `/proc/<pid>/stat`) of every child and of this listener over the run;
 //! - the DDS samples each process took per control period (from its `ros_io::stats` log lines),
 //!   by message type, and their sum over the graph: the deliveries per cycle;
 //! - the load average (/proc/loadavg) before and after.

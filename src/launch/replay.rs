@@ -1,4 +1,4 @@
-//! Bag → [`Recording`]: turns a launched flight's `/<id>/pose` + `/<id>/controller_status` (+ health)
+//! Bag → [`sim::recorded::Recording`]: turns a launched flight's `/<id>/pose` + `/<id>/controller_status` (+ health)
 //! into the per-agent samples the offline simulator's summary and figures take.
 //!
 //! Time: t = 0 at the start of formation flight, i.e. the first `/<id>/health` with state

@@ -2,7 +2,7 @@
 //! publishes for each fresh drone the wake field `/<id>/wake` (anseroids_msgs/WakeField: W, M,
 //! E, gradients and ∂/∂t in the model plane, contributors, upwash speed) computed with
 //! [`model::fields_at`] from the newest poses of all other fresh drones, as soon as
-//! a new pose of that drone arrives, at most at the fleet rate per drone ([`pacing`]).
+//! a new pose of that drone arrives, at most at the fleet rate per drone ([`node_kit::pacing`]).
 //!
 //! - [`logic`]: [`logic::WakeLogic`], pure and clock-injected (pose tracking is
 //!   `node_kit::fleet_view`, shared with `anseroid_node`);

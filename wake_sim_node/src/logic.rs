@@ -1,5 +1,5 @@
 //! The wake simulation, without middleware: poses in ([`WakeLogic::on_pose`]), one wake field
-//! per fresh drone out ([`WakeLogic::tick`]). Model plane throughout (see [`crate::fleet_view`]).
+//! per fresh drone out ([`WakeLogic::tick`]). Model plane throughout (see [`node_kit::fleet_view`]).
 
 use fleet::FleetFile;
 use model::config::NeighbourSpeed;

@@ -255,7 +255,7 @@ impl Recorder {
         Ok(())
     }
 
-    /// Adds `/tf` (tf2_msgs/TFMessage: every drone's world → <id>; `fleet.pose_source: tf`),
+    /// Adds `/tf` (tf2_msgs/TFMessage: every drone's world → `<id>`; `fleet.pose_source: tf`),
     /// idempotent.
     pub fn add_tf(&mut self) -> Result<(), RecorderError> {
         self.topic_id(

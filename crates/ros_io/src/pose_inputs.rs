@@ -130,7 +130,7 @@ struct MocapInput {
     registered: bool,
 }
 
-/// Every drone's poses for one node: its own subscriptions ([`DdsPoses`]), or in a composed
+/// Every drone's poses for one node: its own subscriptions (`DdsPoses`), or in a composed
 /// process the process's one pose view ([`crate::pose_view`]), which subscribes each pose
 /// topic once for all the process's nodes. Both deliver the same poses through the same calls.
 pub struct PoseInputs {

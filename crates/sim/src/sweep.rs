@@ -3,7 +3,7 @@
 //!
 //! A setting is a list of overrides of the scenario file, each a dotted key path and a YAML
 //! value (`controller.rho=-2`); `--set key=a,b,c` gives one setting per value, several `--set`
-//! their product. Every run is an ordinary [`crate::run`] of the overridden file, validated the
+//! their product. Every run is an ordinary [`crate::run()`] of the overridden file, validated the
 //! same way (an override that makes the file invalid is an error naming the key).
 
 use crate::analysis::Shape;

@@ -150,7 +150,7 @@ pub struct Surroundings {
     /// x of the outermost agent to the left and to the right.
     pub left_x: f64,
     pub right_x: f64,
-    /// Agents with y > [`LEVEL_M`] and with y < −[`LEVEL_M`].
+    /// Agents with y > `LEVEL_M` and with y < −`LEVEL_M`.
     pub n_left: u32,
     pub n_right: u32,
 }
@@ -458,12 +458,12 @@ impl LeaderSwitch {
 
     /// A yielding agent's command: the yield speed within the agent's speed range for the
     /// step (bounds and acceleration); the controller's turn rate, or with a
-    /// `yield_heading` a turn toward θ_g + `yield_heading` at 1/[`YIELD_TURN_S`] of the
+    /// `yield_heading` a turn toward θ_g + `yield_heading` at 1/`YIELD_TURN_S` of the
     /// heading error, within ±ω_max.
     ///
     /// A peel-off steps out toward θ_g ± `heading` at `out_speed`·v*₀, drops back on θ_g at
     /// `yield_speed`·v*₀ and steps in toward the seat at the end of its arm (speed and
-    /// heading offset proportional to the gap, [`SEAT_GAIN`]; the offset within
+    /// heading offset proportional to the gap, `SEAT_GAIN`; the offset within
     /// ±`in_heading`, the speed within 0.5–`out_speed` v*₀).
     #[allow(clippy::too_many_arguments)]
     pub fn yield_command(

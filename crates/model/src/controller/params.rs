@@ -174,7 +174,7 @@ pub enum ConstraintForm {
     /// with the others advanced at their assumed speeds, solved by SQP (each subproblem the
     /// linearised QP of the current iterate), then the paper's violation check: a command that
     /// still violates the constraint falls back to Problem 2. Needs the sources, not only
-    /// the fields (see [`step_with_sources`]).
+    /// the fields (see [`step_with_sources`](crate::controller::step_with_sources)).
     NextState,
 }
 
