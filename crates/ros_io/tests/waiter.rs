@@ -81,11 +81,12 @@ fn waiter_sleeps_to_the_deadline_without_data_and_wakes_on_a_sample() {
     // a sample wakes it with the subscription's key, and is then there to take
     let mut got = Vec::new();
     let give_up = Instant::now() + Duration::from_secs(20);
-    let mut woken = false;
+    let (mut woken, mut sent) = (false, 0);
     while got.is_empty() && Instant::now() < give_up {
         let mut tw = Twist::default();
         tw.linear.x = 0.25;
         p.publisher.publish(tw).expect("publish");
+        sent += 1;
         let keys = p
             .waiter
             .wait_until(Instant::now() + Duration::from_secs(2))
@@ -99,15 +100,33 @@ fn waiter_sleeps_to_the_deadline_without_data_and_wakes_on_a_sample() {
         got[0].received_time.is_some(),
         "RustDDS gives a receive time"
     );
+    // Reliable, depth 10: a sample sent before the first arrived is still on its way; take it
+    // too, so that nothing is in flight from here on.
+    let rest = Instant::now() + Duration::from_secs(10);
+    while got.len() < sent && Instant::now() < rest {
+        p.waiter
+            .wait_until(Instant::now() + Duration::from_millis(200))
+            .expect("wait");
+        got.extend(p.sub.try_recv_all().expect("take"));
+    }
+    assert_eq!(got.len(), sent, "every sample sent arrives once");
 
-    // drained: the next wait is quiet again (edge-triggered, no stale readiness)
-    let keys = p
+    // Drained, nothing in flight: one wake-up for a sample already taken may follow (the
+    // Waiter's docs), with nothing to take; the wait after it is quiet (edge-triggered: no
+    // readiness left standing).
+    let first = p
+        .waiter
+        .wait_until(Instant::now() + Duration::from_millis(100))
+        .expect("wait");
+    let left = p.sub.try_recv_all().expect("take");
+    assert!(left.is_empty(), "{} samples after a full drain", left.len());
+    let second = p
         .waiter
         .wait_until(Instant::now() + Duration::from_millis(100))
         .expect("wait");
     assert!(
-        keys.is_empty() || p.sub.try_recv_all().map(|v| v.is_empty()).unwrap_or(false),
-        "woken by {keys:?} with data left after a full drain"
+        second.is_empty(),
+        "readiness left standing after a full drain: woken by {first:?}, then {second:?}"
     );
 }
 
