@@ -1,7 +1,6 @@
 //! The `anseroids` command as a user meets it: outputs on success, one clear line and a
 //! non-zero exit on bad input.
 
-use std::path::Path;
 use std::process::Command;
 
 fn bin() -> Command {
@@ -26,9 +25,7 @@ fn run_err(args: &[&str]) -> String {
     String::from_utf8_lossy(&st.stderr).into_owned()
 }
 
-fn repo(p: &str) -> std::path::PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join(p)
-}
+use repo_files::path as repo;
 
 #[test]
 fn sim_writes_summary_trajectory_and_plots() {

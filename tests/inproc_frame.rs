@@ -2,16 +2,11 @@
 //! graph's node logics in one process (`anseroids::inproc`), the same fleet in a fixed frame
 //! (on a long hall's geofence) and in a moving one (in the 4 m arena).
 
-use std::path::Path;
-
 use anseroids::inproc;
 use fleet::{FleetFile, FrameMode};
 use sim::Shape;
 
-fn testbed5() -> FleetFile {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/fleet_testbed5.yaml");
-    FleetFile::load(&p).expect("testbed fleet file loads")
-}
+use repo_files::testbed5;
 
 /// Seat offsets (model m) of every drone from the front one at the end, in agent order.
 fn seats(r: &sim::RunResult) -> Vec<(f64, f64)> {
@@ -95,8 +90,7 @@ fn a_moving_frame_flies_the_same_formation_as_a_fixed_one_inside_the_arena() {
 
 #[test]
 fn the_papers_eleven_drones_form_a_v_through_the_graphs_logic_inside_the_arena() {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/fleet_flock11.yaml");
-    let f = FleetFile::load(&p).expect("flock11 fleet file loads");
+    let f = repo_files::fleet("fleet_flock11.yaml");
     let flight = inproc::fly(&f, 60.0).expect("in-process flight");
     let arena = f.lab.arena.expect("arena");
     let worst = flight

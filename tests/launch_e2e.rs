@@ -4,7 +4,7 @@
 //! set ANSEROIDS_SKIP_ROSBAGS=1 to skip only that part. About 45 s wall on 2 cores.
 
 use std::io::Read;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -61,9 +61,7 @@ fn log_tails(out: &Path) -> String {
     s
 }
 
-fn repo() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
+use repo_files::root as repo;
 
 /// Own domain per run so parallel runs and other tests do not cross-talk.
 fn domain_id() -> u16 {

@@ -3,7 +3,6 @@
 //! own step (the two node crates meet only here and on the wire).
 
 use node_kit::WallTime;
-use std::path::Path;
 
 use anseroid_node::logic::{AnseroidLogic, FieldSource, TickOutput, WakeInput};
 use fleet::{FleetFile, Pose};
@@ -15,8 +14,7 @@ use wake_sim_node::logic::WakeLogic;
 /// bound, seat target, seat seeking, heading hold or separation rows), so the model's answer
 /// needs no speed estimate.
 fn paper_fleet() -> FleetFile {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/fleet_testbed5.yaml");
-    let mut f = FleetFile::load(&p).expect("testbed fleet file loads");
+    let mut f = repo_files::testbed5();
     f.controller_config.seat_seeking = None;
     f.controller_config.heading_hold_s = None;
     f.controller_config.separation = None;

@@ -409,14 +409,11 @@ pub(crate) fn run_loop(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use fleet::FleetFile;
     use fleet::Pose;
 
     #[test]
     fn status_carries_the_commands_latency_and_is_stamped_when_it_was_sent() {
-        let p =
-            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../config/fleet_testbed5.yaml");
-        let f = FleetFile::load(&p).expect("testbed fleet file loads");
+        let f = repo_files::testbed5();
         let mut l = AnseroidLogic::from_fleet(&f, "cf1");
         for k in 0..10 {
             let t = WallTime(100.0 + k as f64 * 0.01);

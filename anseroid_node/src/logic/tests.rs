@@ -2,12 +2,8 @@ use super::*;
 use fleet::Pose;
 use model::{step, Source, Vector2};
 use node_kit::WallTime as W;
-use std::path::Path;
 
-fn testbed5() -> FleetFile {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../config/fleet_testbed5.yaml");
-    FleetFile::load(&p).expect("testbed fleet file loads")
-}
+use repo_files::testbed5;
 
 /// The testbed's fleet with the paper's controller (ρ = 0, neighbours at v*₀, no speed-change
 /// bound, seat target, seat seeking, heading hold or separation rows): these tests compare the

@@ -5,14 +5,9 @@ mod support;
 
 use fleet::FleetFile;
 use proptest::prelude::*;
-use std::path::PathBuf;
 use support::yaml_mutations::{apply, mutations};
 
-fn repo(p: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../..")
-        .join(p)
-}
+use repo_files::path as repo;
 
 proptest! {
     // 256 cases run in a few seconds in a debug build.

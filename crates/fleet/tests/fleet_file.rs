@@ -3,13 +3,9 @@ mod refused;
 
 use fleet::{FleetFile, FrameMode};
 use refused::refused;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-fn repo(p: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../..")
-        .join(p)
-}
+use repo_files::path as repo;
 
 #[test]
 fn the_testbed_fleet_file_loads_with_five_drones() {

@@ -267,7 +267,7 @@ fn pose_logging_off_and_a_missing_controller_are_gaps() {
 
 #[test]
 fn the_example_lab_file_loads_and_crazyswarm2_needs_nothing_more() {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../config/crazyflies_lab.yaml");
+    let path = repo_files::config("crazyflies_lab.yaml");
     let r = Registry::load(&path).expect("config/crazyflies_lab.yaml");
     assert_eq!(r.version(), 3);
     assert_eq!(

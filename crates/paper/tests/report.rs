@@ -3,7 +3,6 @@
 //! same seeds and the same checks, `sim::checks`), then read by each test.
 
 use paper::{render, Report, Section, StudyContext, Verdict, GUARDED};
-use std::path::Path;
 use std::sync::OnceLock;
 
 struct Built {
@@ -18,7 +17,7 @@ fn built() -> &'static Built {
         let ctx = StudyContext {
             out: dir.path().to_path_buf(),
             jobs: std::thread::available_parallelism().map_or(1, |n| n.get()),
-            config_dir: Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config"),
+            config_dir: repo_files::config_dir(),
         };
         let sections = paper::sections(&ctx).expect("the report's sections");
         Built { dir, sections }
@@ -153,7 +152,7 @@ fn report_md_counts_each_verdict_and_report_json_holds_every_claim() {
 
 #[test]
 fn every_guarding_test_the_report_names_exists_in_the_scenario_tests() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../sim/tests/scenarios.rs");
+    let path = repo_files::path("crates/sim/tests/scenarios.rs");
     let text = std::fs::read_to_string(&path).expect("scenarios.rs");
     for (id, test) in GUARDED {
         let name = test.trim_start_matches("scenarios.rs: ");

@@ -1,7 +1,7 @@
 //! The future-work studies' headline figures, on a few seeds (the report runs them all).
 
 use paper::studies::{disturbances, StudyContext};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 fn ctx(name: &str) -> StudyContext {
     let out = std::env::temp_dir().join(format!("paper-studies-{name}-{}", std::process::id()));
@@ -9,7 +9,7 @@ fn ctx(name: &str) -> StudyContext {
     StudyContext {
         out,
         jobs: 2,
-        config_dir: Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config"),
+        config_dir: repo_files::config_dir(),
     }
 }
 
