@@ -9,7 +9,7 @@ use msg::std_msgs::msg::Header;
 use node_kit::event_loop::{self, LoopConfig, LoopEnd, NodeLoop, Woken};
 use node_kit::fleet_view::PoseVerdict;
 use node_kit::latency::LatencyWindow;
-use node_kit::{Clock, MonoTime, SystemClock, WallTime};
+use node_kit::{Clock, MonoTime, NodeClock, WallTime};
 use ros_io::convert::{stamp, wall_time};
 use ros_io::{build_node, qos, Waiter};
 use ros_io::{PoseInputs, Publisher, RosNode, Subscription};
@@ -161,7 +161,7 @@ struct Controller {
     stat: Publisher<ControllerStatus>,
     logic: AnseroidLogic,
     schedule: StepSchedule,
-    clock: SystemClock,
+    clock: NodeClock,
     /// (stamp, arrival) of the newest accepted own pose
     own_pose: Option<(WallTime, WallTime)>,
     /// header stamp (wake node clock = this host's) of the newest accepted own field
@@ -327,9 +327,8 @@ impl NodeLoop for Controller {
 pub(crate) fn run_loop(
     logic: AnseroidLogic,
     fleet_ids: Vec<String>,
-    rate_hz: f64,
     discover: bool,
-    pose: &fleet::PoseSourceSettings,
+    fleet: &fleet::FleetFile,
     duration: Option<std::time::Duration>,
     stop: &std::sync::atomic::AtomicBool,
 ) -> anyhow::Result<()> {
@@ -337,7 +336,9 @@ pub(crate) fn run_loop(
 
     let id = logic.id().to_string();
     let setup_id = id.clone();
-    let pose = pose.clone();
+    let rate_hz = fleet.fleet.rate_hz;
+    let pose = fleet.fleet.pose_settings();
+    let use_sim_time = ros_io::clock::use_sim_time(fleet, &format!("/{id}"), "anseroid");
     let (node, (mut poses, mut wake, cmd, stat)) =
         build_node(&format!("/{id}"), "anseroid", move |node| {
             let id = &setup_id;
@@ -356,6 +357,8 @@ pub(crate) fn run_loop(
             Ok((poses, wake, cmd, stat))
         })
         .context("starting the ROS node")?;
+    let mut node = node;
+    let clock = ros_io::clock::node_clock(&mut node, use_sim_time)?;
     let mut waiter = Waiter::new()?;
     poses.attach(&waiter, Some(&id))?;
     waiter.add(&mut wake, WAKE_WAIT_KEY)?;
@@ -376,7 +379,7 @@ pub(crate) fn run_loop(
         stat,
         logic,
         schedule: StepSchedule::new(rate_hz),
-        clock: SystemClock::new(),
+        clock: clock.clone(),
         own_pose: None,
         wake_stamp: WallTime(f64::NAN),
         pose_to_cmd: LatencyWindow::default(),
@@ -387,7 +390,6 @@ pub(crate) fn run_loop(
     };
     // Endpoints exist: a later exit is not a start-up stall (see `anseroids launch`).
     let cfg = LoopConfig::new(format!("READY anseroid drone={id}"), duration, discover);
-    let clock = c.clock;
     let end = event_loop::run(
         &mut c,
         &clock,

@@ -158,6 +158,7 @@ pub fn run(args: NodeArgs) -> anyhow::Result<()> {
             land_deadline_s: args.land_deadline,
             ..RunOptions::default()
         },
+        use_sim_time: ros_io::clock::use_sim_time(&fleet, "/", "fleet_bridge"),
     };
     match run_bridge(&fleet, opts)? {
         Exit::Done => Ok(()),

@@ -198,6 +198,11 @@ impl<I: LoopIo, B: FleetBackend, C: Clock> NodeLoop for BridgeLoop<'_, I, B, C> 
 
     fn cycle(&mut self, _woken: &Woken, _wall: WallTime) -> Result<(), Infallible> {
         let now = self.clock.mono();
+        // A sim clock whose /clock stalled wakes the wait before the cycle is due (so a
+        // signal is still seen): no cycle until sim time moves on.
+        if now + 1e-6 < self.due.get() && self.io.signals() == self.signals_seen {
+            return Ok(());
+        }
         self.exit = self.run_cycle(now);
         self.due.set(self.rate.advance(self.clock.mono()));
         Ok(())

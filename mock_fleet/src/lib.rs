@@ -37,6 +37,11 @@ pub struct NodeArgs {
     /// Which server's VelocityWorld.yaw_rate sign to execute (`cflib`: +deg/s is CCW).
     #[arg(long, value_enum, default_value_t = Crazyswarm2Server::Cflib)]
     pub server: Crazyswarm2Server,
+    /// Be the simulator the other nodes' sim time comes from: run at this many sim s per real
+    /// s (0.5: half speed), counted from sim 0 s, and publish it on `/clock`
+    /// (rosgraph_msgs/Clock) every cycle. The others need `use_sim_time`.
+    #[arg(long)]
+    pub clock_rate: Option<f64>,
 }
 
 /// Run the mock fleet node with already-parsed arguments.
@@ -48,5 +53,15 @@ pub fn run(args: NodeArgs) -> anyhow::Result<()> {
         .with_context(|| format!("loading fleet file {}", args.common.fleet.display()))?;
     let mut cfg = MockNodeConfig::from_fleet(&fleet.mock);
     cfg.server = args.server;
-    run_mock_fleet(&fleet, cfg, args.common.duration)
+    if let Some(r) = args.clock_rate {
+        anyhow::ensure!(
+            r.is_finite() && (1e-3..=1e3).contains(&r),
+            "--clock-rate must be in 0.001..=1000 sim s per real s (got {r})"
+        );
+    }
+    let time = ros::MockTime {
+        use_sim_time: ros_io::clock::use_sim_time(&fleet, "/", "mock_fleet"),
+        clock_rate: args.clock_rate,
+    };
+    run_mock_fleet(&fleet, cfg, time, args.common.duration)
 }

@@ -17,7 +17,7 @@ use msg::std_msgs::msg::Header;
 use msg::std_srvs::srv::Empty;
 use node_kit::event_loop::{self, LoopConfig, LoopEnd, NodeLoop, Woken};
 use node_kit::startup::StartupWatchdog;
-use node_kit::{Clock, MonoTime, SystemClock, WallTime};
+use node_kit::{Clock, MonoTime, NodeClock, ScaledClock, WallTime};
 use ros_io::{
     build_node, convert, qos, Publisher, RosNode, ServiceServer, ServiceStyle, Subscription,
 };
@@ -113,10 +113,21 @@ fn serve<S: msg::RosService>(
     }
 }
 
+/// Which time the mock fleet runs on.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct MockTime {
+    /// Read `/clock` (another simulator's time).
+    pub use_sim_time: bool,
+    /// Be the simulator: run at this many sim s per real s from sim 0 and publish it on
+    /// `/clock` (wins over `use_sim_time`).
+    pub clock_rate: Option<f64>,
+}
+
 /// Run the mock fleet node for `duration` (`None` = until SIGINT/SIGTERM).
 pub fn run_mock_fleet(
     fleet: &FleetFile,
     cfg: MockNodeConfig,
+    time: MockTime,
     duration: Option<Duration>,
 ) -> anyhow::Result<()> {
     // Without a handler the node still runs (to --duration or SIGKILL), as before.
@@ -158,8 +169,13 @@ pub fn run_mock_fleet(
         .pose_frame_id
         .clone()
         .unwrap_or_else(|| fleet.fleet.pose_frame_id.clone());
-    let (node, (io, params, mocap, tf)) = build_node("/", "mock_fleet", move |node| {
+    let publish_clock = time.clock_rate.is_some();
+    let (node, (io, params, mocap, tf, clock_out)) = build_node("/", "mock_fleet", move |node| {
         node.set_service_style(style);
+        let clock_out = match publish_clock {
+            true => Some(ros_io::clock::ClockPublisher::new(node)?),
+            false => None,
+        };
         let q = qos::reliable(10);
         let mocap = match source {
             // motion_capture_tracking's `topics.poses.qos.mode: sensor`
@@ -194,8 +210,16 @@ pub fn run_mock_fleet(
             true => Some(node.server::<GetParameters>(GET_PARAMETERS)?),
             false => None,
         };
-        Ok((io, params, mocap, tf))
+        Ok((io, params, mocap, tf, clock_out))
     })?;
+    let mut node = node;
+    // The simulator's own time, published on /clock; or, reading it, another simulator's.
+    let clock = match time.clock_rate {
+        Some(rate) => NodeClock::Scaled(ScaledClock::new(rate, WallTime(0.0))),
+        None => ros_io::clock::node_clock_with_progress(&mut node, time.use_sim_time, &|| {
+            watchdog.progress()
+        })?,
+    };
     watchdog.finish();
     tracing::info!(
         drones = io.len(),
@@ -205,7 +229,7 @@ pub fn run_mock_fleet(
         latency_s = fleet.mock.latency_s,
         "mock fleet serving"
     );
-    let clock = SystemClock::new();
+    tracing::info!(time = %clock.describe(), publishes_clock = clock_out.is_some(), "mock fleet clock");
     let period = Duration::from_secs_f64(1.0 / fleet.mock.pose_rate_hz.clamp(0.1, 1000.0));
     let mut m = MockLoop {
         node,
@@ -215,9 +239,10 @@ pub fn run_mock_fleet(
         tf,
         frame_id,
         logic,
-        clock,
-        period,
         next: clock.mono().after(period),
+        clock: clock.clone(),
+        period,
+        clock_out,
     };
     let cfg = LoopConfig::new(
         format!("READY mock_fleet drones={}", m.io.len()),
@@ -253,7 +278,9 @@ struct MockLoop {
     /// `header.frame_id` of every pose published.
     frame_id: String,
     logic: MockFleetNode,
-    clock: SystemClock,
+    clock: NodeClock,
+    /// `/clock`, when this mock is the simulator whose time the others run on.
+    clock_out: Option<ros_io::clock::ClockPublisher>,
     period: Duration,
     /// Start of the next cycle's slot; after an overrun it re-bases instead of bursting.
     next: MonoTime,
@@ -267,6 +294,11 @@ impl NodeLoop for MockLoop {
 
     fn cycle(&mut self, _woken: &Woken, _wall: WallTime) -> anyhow::Result<()> {
         let mono = self.clock.mono();
+        if let Some(c) = &self.clock_out {
+            if let Err(e) = c.publish(self.clock.wall()) {
+                tracing::debug!("/clock: {e}");
+            }
+        }
         if mono < self.next {
             // between measurements: only samples whose latency just elapsed
             let due = self.logic.release(mono);

@@ -65,9 +65,8 @@ pub fn run(args: NodeArgs) -> anyhow::Result<()> {
     ros::run_loop(
         logic,
         ids,
-        fleet.fleet.rate_hz,
         !args.discovery.no_discovery,
-        &fleet.fleet.pose_settings(),
+        &fleet,
         args.common.duration,
         &stop,
     )

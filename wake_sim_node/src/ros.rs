@@ -12,7 +12,7 @@ use node_kit::event_loop::{self, LoopConfig, LoopEnd, NodeLoop, Woken};
 use node_kit::fleet_view::PoseVerdict;
 use node_kit::latency::LatencyWindow;
 use node_kit::pacing::{PublishSchedule, RATE_HEADROOM};
-use node_kit::{Clock, MonoTime, SystemClock, WallTime};
+use node_kit::{Clock, MonoTime, NodeClock, WallTime};
 use ros_io::convert::stamp;
 use ros_io::{build_node, qos, PoseInputs, Publisher, RosNode, Waiter};
 
@@ -59,7 +59,7 @@ struct WakeNode {
     pubs: BTreeMap<String, Publisher<WakeField>>,
     logic: WakeLogic,
     schedule: PublishSchedule<WallTime>,
-    clock: SystemClock,
+    clock: NodeClock,
     /// Freshness is logged once per control period.
     period: Duration,
     last_freshness: MonoTime,
@@ -199,16 +199,17 @@ impl NodeLoop for WakeNode {
 pub(crate) fn run_loop(
     logic: WakeLogic,
     fleet_ids: Vec<String>,
-    rate_hz: f64,
     discover: bool,
-    pose: &fleet::PoseSourceSettings,
+    fleet: &fleet::FleetFile,
     duration: Option<Duration>,
     stop: &std::sync::atomic::AtomicBool,
 ) -> anyhow::Result<()> {
     use anyhow::Context as _;
 
     let ids = fleet_ids.clone();
-    let pose = pose.clone();
+    let rate_hz = fleet.fleet.rate_hz;
+    let pose = fleet.fleet.pose_settings();
+    let use_sim_time = ros_io::clock::use_sim_time(fleet, "/", "wake_sim");
     let (node, (mut inputs, pubs, tf)) = build_node("/", "wake_sim", move |node| {
         let inputs = PoseInputs::new(node, ids.iter().map(String::as_str), discover, &pose)?;
         let tf = ros_io::tf::TfBroadcaster::new(node)?;
@@ -220,6 +221,8 @@ pub(crate) fn run_loop(
         Ok((inputs, pubs, tf))
     })
     .context("starting the ROS node")?;
+    let mut node = node;
+    let clock = ros_io::clock::node_clock(&mut node, use_sim_time)?;
     let mut waiter = Waiter::new()?;
     inputs.attach(&waiter, None)?;
     tracing::info!(
@@ -230,14 +233,13 @@ pub(crate) fn run_loop(
         discovery = inputs.discovers(),
         "wake_sim_node running (event-driven: a field per new pose of each drone, capped near rate_hz)"
     );
-    let clock = SystemClock::new();
     let mut w = WakeNode {
         node,
         inputs,
         pubs,
         logic,
         schedule: PublishSchedule::new(rate_hz * RATE_HEADROOM, PUBLISH_BURST),
-        clock,
+        clock: clock.clone(),
         period: Duration::from_secs_f64(1.0 / rate_hz.max(1e-3)),
         last_freshness: clock.mono(),
         latency: LatencyWindow::default(),

@@ -99,6 +99,12 @@ pub struct FleetSection {
     /// that dies in flight.
     #[serde(default)]
     pub respawn: RespawnConfig,
+    /// Every node takes its time from `/clock` (rosgraph_msgs/Clock, a simulator's time) instead
+    /// of the system clock: stamps, rates, timeouts and watchdogs run in sim time. The ROS
+    /// parameter `use_sim_time` (`--ros-args -p use_sim_time:=true`, `launch --use-sim-time`)
+    /// overrides it per node.
+    #[serde(default)]
+    pub use_sim_time: bool,
 }
 
 /// `fleet.respawn`: `anseroids launch` restarts a controller, the wake node or the composed

@@ -258,6 +258,11 @@ const INVALID: &[(&str, &str, &str)] = &[
         "must be in [0.5, 60] s (got 0.1)",
     ),
     (
+        "use_sim_time_not_bool.yaml",
+        "fleet.use_sim_time",
+        "sometimes",
+    ),
+    (
         "height_above_geofence.yaml",
         "lab.flight_height_m",
         "2 m is not inside the arena's z range (0, 1.5) m",
@@ -388,6 +393,21 @@ fn fleet_50_is_a_line_of_50_in_its_hall_on_the_one_controller() {
     assert!(
         arena.min[1] < ys[0] - 1.0 && arena.max[1] > ys[49] + 1.0,
         "the line fits across"
+    );
+}
+
+#[test]
+fn nodes_run_on_the_system_clock_unless_the_file_asks_for_sim_time() {
+    let f = FleetFile::load(&repo("config/fleet_testbed5.yaml")).expect("valid");
+    assert!(!f.fleet.use_sim_time);
+    let s =
+        FleetFile::load(&repo("crates/fleet/tests/data/fleet_use_sim_time.yaml")).expect("valid");
+    assert!(s.fleet.use_sim_time);
+    let p = s.parameters();
+    assert!(
+        p.iter()
+            .any(|p| p.name == "fleet.use_sim_time" && p.value == fleet::ParamValue::Bool(true)),
+        "offered as a ROS parameter"
     );
 }
 

@@ -8,6 +8,7 @@
 //! - [`args`]: the command-line arguments every node shares ([`args::CommonArgs`]);
 //! - [`event_loop`]: the one loop every node runs ([`event_loop::NodeLoop`] callbacks);
 //! - [`clock`]: [`clock::WallTime`], [`clock::MonoTime`], [`clock::Clock`] with a mock;
+//! - [`sim_time`]: `use_sim_time` (`/clock`) and the [`NodeClock`] a node picks at start-up;
 //! - [`stop`], [`logging`]: process-wide signal handling and `tracing` set-up;
 //! - [`ready`]: the `READY` line (counted, not printed, in a composed process);
 //! - [`startup`]: the start-up watchdog (a stalled middleware start-up ends the process).
@@ -20,6 +21,7 @@ pub mod latency;
 pub mod logging;
 pub mod pacing;
 pub mod ready;
+pub mod sim_time;
 pub mod startup;
 pub mod stop;
 
@@ -27,4 +29,5 @@ pub use clock::{
     wait_deadline, Clock, MockClock, MonoTime, Stamp, SystemClock, WallTime, MAX_SLEEP,
 };
 pub use logging::init_logging;
+pub use sim_time::{NoClock, NodeClock, ScaledClock, SimClock, SimStartError, FIRST_CLOCK_WAIT};
 pub use stop::stop_flag;

@@ -85,6 +85,7 @@ pub fn run(args: RecorderArgs) -> anyhow::Result<()> {
         fleet::PoseSource::PerDrone => {}
     }
     tracing::info!(bag = %args.out.display(), fleet = %fleet.fleet.name, "recorder starting");
-    ros::run_loop(rec, io, args.common.duration, &stop)?;
+    let sim = ros_io::clock::use_sim_time(&fleet, "/", "recorder");
+    ros::run_loop(rec, io, args.common.duration, sim, &stop)?;
     Ok(())
 }

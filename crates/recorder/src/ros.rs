@@ -2,7 +2,7 @@
 //! drained every few milliseconds into [`Recorder`].
 
 use std::sync::atomic::AtomicBool;
-use std::time::{Duration, SystemTime, UNIX_EPOCH};
+use std::time::Duration;
 
 use bag::BagSummary;
 use msg::anseroids_msgs::msg::{ControllerStatus, DroneHealth, ModelFrame, WakeField};
@@ -12,7 +12,7 @@ use msg::motion_capture_tracking_interfaces::msg::NamedPoseArray;
 use msg::tf2_msgs::msg::TFMessage;
 use msg::RosMessage;
 use node_kit::event_loop::{self, LoopConfig, LoopEnd, NodeLoop, Woken};
-use node_kit::{Clock, MonoTime, SystemClock, WallTime};
+use node_kit::{Clock, MonoTime, NodeClock, WallTime};
 use ros_io::{qos, RosError, RosNode, Subscription};
 
 use crate::logic::{Recorder, Stamped, SuiteTopic};
@@ -21,11 +21,14 @@ use crate::logic::{Recorder, Stamped, SuiteTopic};
 /// late by up to this much (s).
 pub const DRAIN_PERIOD: Duration = Duration::from_millis(5);
 
-fn now_ns() -> u64 {
-    SystemTime::now()
-        .duration_since(UNIX_EPOCH)
-        .map(|d| u64::try_from(d.as_nanos()).unwrap_or(u64::MAX))
-        .unwrap_or(0)
+/// `t` in ns (the bag's receive times: the node clock, sim time with `use_sim_time`).
+fn ns_of(t: WallTime) -> u64 {
+    let ns = t.secs() * 1e9;
+    if ns.is_finite() && ns > 0.0 {
+        ns.min(u64::MAX as f64) as u64
+    } else {
+        0
+    }
 }
 
 struct Subs<T: RosMessage>(Vec<Subscription<T>>);
@@ -51,11 +54,11 @@ impl<T: RosMessage + Stamped> Subs<T> {
         ))
     }
 
-    fn drain(&self, rec: &mut Recorder) -> anyhow::Result<usize> {
+    fn drain(&self, rec: &mut Recorder, clock: &NodeClock) -> anyhow::Result<usize> {
         let mut n = 0;
         for s in &self.0 {
             let batch = s.try_recv_all()?;
-            let recv = now_ns();
+            let recv = ns_of(clock.wall());
             for m in batch {
                 let src = m.source_time.and_then(|t| u64::try_from(t.to_nanos()).ok());
                 rec.record(s.topic(), &m.message, recv, src)?;
@@ -139,22 +142,22 @@ struct Recording<'a> {
     rec: &'a mut Recorder,
     subs: &'a SuiteSubs,
     node: &'a RosNode,
-    clock: SystemClock,
+    clock: NodeClock,
     last_cycle: MonoTime,
 }
 
 impl SuiteSubs {
-    fn drain_all(&self, rec: &mut Recorder) -> anyhow::Result<usize> {
-        Ok(self.poses.drain(rec)?
-            + self.wakes.drain(rec)?
-            + self.cmds.drain(rec)?
-            + self.status.drain(rec)?
-            + self.vw.drain(rec)?
-            + self.full.drain(rec)?
-            + self.health.drain(rec)?
-            + self.frame.drain(rec)?
-            + self.mocap.drain(rec)?
-            + self.tf.drain(rec)?)
+    fn drain_all(&self, rec: &mut Recorder, c: &NodeClock) -> anyhow::Result<usize> {
+        Ok(self.poses.drain(rec, c)?
+            + self.wakes.drain(rec, c)?
+            + self.cmds.drain(rec, c)?
+            + self.status.drain(rec, c)?
+            + self.vw.drain(rec, c)?
+            + self.full.drain(rec, c)?
+            + self.health.drain(rec, c)?
+            + self.frame.drain(rec, c)?
+            + self.mocap.drain(rec, c)?
+            + self.tf.drain(rec, c)?)
     }
 }
 
@@ -163,7 +166,7 @@ impl NodeLoop for Recording<'_> {
 
     fn cycle(&mut self, _woken: &Woken, _now: WallTime) -> anyhow::Result<()> {
         self.last_cycle = self.clock.mono();
-        self.subs.drain_all(self.rec)?;
+        self.subs.drain_all(self.rec, &self.clock)?;
         self.rec.tick(self.clock.mono())?;
         Ok(())
     }
@@ -187,9 +190,12 @@ pub fn run_loop(
     mut rec: Recorder,
     io: RecorderIo,
     duration: Option<std::time::Duration>,
+    use_sim_time: bool,
     stop: &AtomicBool,
 ) -> anyhow::Result<BagSummary> {
-    let RecorderIo { node, subs } = io;
+    let RecorderIo { mut node, subs } = io;
+    // READY before any simulator runs: the clock reads 0 until /clock speaks
+    let clock = ros_io::clock::node_clock_nowait(&mut node, use_sim_time)?;
     let drones = subs.poses.0.len();
     tracing::info!(
         domain = node.domain_id(),
@@ -197,12 +203,11 @@ pub fn run_loop(
         topics = drones * SuiteTopic::ALL.len(),
         "recorder subscribed"
     );
-    let clock = SystemClock::new();
     let mut r = Recording {
         rec: &mut rec,
         subs: &subs,
         node: &node,
-        clock,
+        clock: clock.clone(),
         last_cycle: clock.mono(),
     };
     // Launchers wait for the READY line before starting the publishers.
@@ -224,7 +229,7 @@ pub fn run_loop(
         stop,
     )?;
     // What arrived between the last drain and the stop request.
-    subs.drain_all(&mut rec)?;
+    subs.drain_all(&mut rec, &clock)?;
     let summary = rec.finish()?;
     tracing::info!(
         messages = summary.metadata.message_count,

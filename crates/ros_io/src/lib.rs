@@ -18,7 +18,7 @@
 //!   [`PoseInputs`] uses to subscribe drones that appear later.
 //!
 //! Modules by endpoint kind: [`node`] (node, start-up stall guard), [`pubsub`], [`service`],
-//! [`waiter`], [`graph`]; plus [`qos`], [`convert`] (messages ↔ `fleet` types),
+//! [`waiter`], [`graph`], [`clock`] (`/clock`, sim time); plus [`qos`], [`convert`] (messages ↔ `fleet` types),
 //! [`pose_inputs`] and [`stats`] (DDS samples taken per process).
 //!
 //! ```no_run
@@ -35,6 +35,7 @@
 //! # Ok(()) }
 //! ```
 
+pub mod clock;
 pub mod convert;
 pub mod domain;
 pub mod error;

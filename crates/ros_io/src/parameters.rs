@@ -65,6 +65,26 @@ pub fn load_fleet(
 /// The built-in parameter every ROS node has.
 pub const USE_SIM_TIME: &str = "use_sim_time";
 
+/// `use_sim_time` as the process's `--ros-args` (`-p`, `--params-file`) set it for the node a
+/// program creates as `namespace`/`name`; `None` when they do not (the fleet file's
+/// `fleet.use_sim_time` decides). A value that is not a boolean is taken as unset, with a
+/// warning.
+pub fn use_sim_time(namespace: &str, name: &str) -> Option<bool> {
+    let args = process_args();
+    let id = args.identity(namespace, name);
+    let p = args
+        .parameters_for(&id)
+        .into_iter()
+        .rfind(|p| p.name == USE_SIM_TIME)?;
+    match p.value {
+        ParamValue::Bool(b) => Some(b),
+        other => {
+            tracing::warn!(node = %id.fully_qualified(), value = ?other, "use_sim_time is not a boolean: ignored");
+            None
+        }
+    }
+}
+
 /// Node options for `id`: its offered fleet settings and `use_sim_time` declared, changes to
 /// the settings refused with the reason.
 pub(crate) fn node_options(id: &NodeIdentity) -> ros2_client::NodeOptions {

@@ -297,12 +297,14 @@ fn start(
 /// nodes ask for and discovers new ones. Ends when the participant's transport died (every
 /// node sees that itself and ends) or the waiter fails.
 fn run(mut node: RosNode, mut inputs: DdsPoses, mut waiter: Waiter, hub: &Hub) {
-    let wall = || {
-        WallTime(
+    // the process's sim time once its nodes run on /clock (`use_sim_time`)
+    let wall = || match node_kit::sim_time::process_sim_clock() {
+        Some(c) => node_kit::Clock::wall(&c),
+        None => WallTime(
             std::time::SystemTime::now()
                 .duration_since(std::time::UNIX_EPOCH)
                 .map_or(0.0, |d| d.as_secs_f64()),
-        )
+        ),
     };
     let mut keys: Option<Vec<usize>> = None;
     loop {

@@ -10,7 +10,7 @@ use msg::crazyflie_interfaces::msg::{FullState, Hover, Status, VelocityWorld};
 use msg::crazyflie_interfaces::srv::{Arm, Land, NotifySetpointsStop, Takeoff};
 use msg::std_srvs::srv::Empty;
 use node_kit::stop::signal_count;
-use node_kit::{Clock, SystemClock};
+use node_kit::{Clock, NodeClock, SystemClock};
 use ros_io::{convert, qos, Publisher, RequestId, RosError, RosNode, ServiceClient, Subscription};
 use std::collections::BTreeMap;
 use std::sync::{Arc, Mutex};
@@ -46,11 +46,11 @@ pub(super) struct RosCs2Transport {
     pub(super) drones: Cs2Endpoints,
     pub(super) next_ticket: u64,
     /// Stamps the setpoints.
-    pub(super) clock: SystemClock,
+    pub(super) clock: NodeClock,
 }
 
 impl RosCs2Transport {
-    pub(super) fn new(drones: Cs2Endpoints, clock: SystemClock) -> Self {
+    pub(super) fn new(drones: Cs2Endpoints, clock: NodeClock) -> Self {
         Self {
             drones,
             next_ticket: 0,
@@ -108,7 +108,8 @@ impl RosCs2Transport {
         let found = discover(
             &ids,
             policy,
-            &self.clock,
+            // finding services is a middleware wait: real time, whatever the flight runs on
+            &SystemClock::new(),
             |id| {
                 progress();
                 let io = view.get(id).ok_or_else(|| "unknown drone".to_owned())?;

@@ -22,7 +22,6 @@ use cs2::{Cs2Needs, RosCs2Transport};
 use fleet::fleet_file::BackendKind;
 use fleet::FleetFile;
 use node_kit::startup::StartupWatchdog;
-use node_kit::SystemClock;
 use params::read_controllers;
 use preflight::preflight;
 use ros_io::{build_node, ServiceStyle, EXIT_STARTUP_STALLED};
@@ -55,6 +54,8 @@ pub(crate) struct BridgeRosOptions {
     pub wait_services_s: f64,
     /// Run control.
     pub run: RunOptions,
+    /// Run on `/clock` (sim time) instead of the system clock.
+    pub use_sim_time: bool,
 }
 
 /// Run the bridge node on `fleet` until it ends; returns how.
@@ -96,6 +97,10 @@ pub(crate) fn run_bridge(fleet: &FleetFile, opts: BridgeRosOptions) -> anyhow::R
         endpoints(node, &setup_ids, cs2, style, source, &|| wd.progress())
     })
     .context("starting the ROS node")?;
+    let mut node = node;
+    let clock = ros_io::clock::node_clock_with_progress(&mut node, opts.use_sim_time, &|| {
+        watchdog.progress()
+    })?;
     let shared = eps.map(|e| Arc::new(Mutex::new(e)));
     let mut io = BridgeIo {
         node,
@@ -105,12 +110,12 @@ pub(crate) fn run_bridge(fleet: &FleetFile, opts: BridgeRosOptions) -> anyhow::R
         topics,
         cs2: shared.clone(),
         restarts: 0,
-        clock: SystemClock::new(),
+        clock,
     };
     let rate = fleet.fleet.rate_hz;
     match (backend, shared) {
         (BackendKind::Mock | BackendKind::Crazyswarm2, Some(shared)) => {
-            let mut transport = RosCs2Transport::new(shared, io.clock);
+            let mut transport = RosCs2Transport::new(shared, io.clock.clone());
             let policy = DiscoveryPolicy {
                 deadline_s: opts.wait_services_s,
                 ..DiscoveryPolicy::default()
@@ -212,7 +217,7 @@ fn run_node_loop<B: FleetBackend>(
     mut logic: BridgeNode<B>,
     rate_hz: f64,
 ) -> anyhow::Result<Exit> {
-    let clock = io.clock;
+    let clock = io.clock.clone();
     preflight(io, &mut logic, &clock)?;
     let (exit, _stats) = run_loop(io, &mut logic, rate_hz, &clock);
     // RustDDS sends from its own thread: give the final health (every drone's last state) time

@@ -13,7 +13,7 @@ use msg::motion_capture_tracking_interfaces::msg::NamedPoseArray;
 use msg::std_srvs::srv::{Empty, EmptyResponse};
 use msg::tf2_msgs::msg::TFMessage;
 use node_kit::stop::signal_count;
-use node_kit::{Clock, MonoTime, SystemClock};
+use node_kit::{Clock, MonoTime, NodeClock};
 use ros_io::{
     convert, qos, Publisher, RosError, RosNode, ServiceServer, ServiceStyle, StallGuard,
     Subscription,
@@ -94,7 +94,7 @@ pub(super) struct BridgeIo {
     pub(super) cs2: Option<Cs2Endpoints>,
     pub(super) restarts: u32,
     /// The node's one clock: the loop runs on it, and it stamps what is published.
-    pub(super) clock: SystemClock,
+    pub(super) clock: NodeClock,
     /// Last, so the endpoints above are dropped before it: an endpoint dropped after its
     /// participant logs a RustDDS ERROR as it is removed (a clean stop looked like a failure).
     pub(super) node: RosNode,
@@ -126,6 +126,7 @@ impl BridgeIo {
         )
         .map_err(|e| e.to_string())?;
         std::mem::forget(std::mem::replace(&mut self.node, node));
+        ros_io::clock::reattach(&mut self.node, &self.clock).map_err(|e| e.to_string())?;
         std::mem::forget(std::mem::replace(&mut self.topics, topics));
         if let (Some(shared), Some(mut fresh)) = (&self.cs2, eps) {
             let mut old = lock(shared);
