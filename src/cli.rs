@@ -134,6 +134,14 @@ enum Cmd {
         /// `fleet.processes`, else per_node).
         #[arg(long, value_parser = parse_processes)]
         processes: Option<fleet::fleet_file::Processes>,
+        /// Every node takes its time from /clock (`--ros-args -p use_sim_time:=true`; as the
+        /// fleet file's `fleet.use_sim_time`); with the mock fleet, the mock publishes it.
+        #[arg(long)]
+        use_sim_time: bool,
+        /// With the mock fleet: run the simulation at this many sim s per real s (0.5: half
+        /// speed), on sim time (implies --use-sim-time).
+        #[arg(long)]
+        clock_rate: Option<f64>,
     },
     /// Run one node of the suite in this process (see `anseroids node <name> --help`).
     Node {
@@ -214,7 +222,13 @@ pub fn main() -> ExitCode {
             no_plots,
             controllers_elsewhere,
             processes,
+            use_sim_time,
+            clock_rate,
         } => {
+            if let Some(r) = clock_rate.filter(|r| !(r.is_finite() && (1e-3..=1e3).contains(r))) {
+                eprintln!("error: --clock-rate must be in 0.001..=1000 sim s per real s (got {r})");
+                return ExitCode::from(2);
+            }
             let opts = launch::LaunchOptions {
                 fleet,
                 duration_s: duration,
@@ -224,6 +238,8 @@ pub fn main() -> ExitCode {
                 exe: None,
                 local_controllers: !controllers_elsewhere,
                 processes,
+                use_sim_time,
+                clock_rate,
             };
             return match launch::launch(&opts) {
                 Ok(r) => {

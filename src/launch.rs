@@ -54,6 +54,25 @@ pub struct LaunchOptions {
     pub local_controllers: bool,
     /// How the nodes are grouped into processes (default: the fleet file's `fleet.processes`).
     pub processes: Option<Processes>,
+    /// Every node on `/clock` (`--ros-args -p use_sim_time:=true`), as `fleet.use_sim_time`.
+    pub use_sim_time: bool,
+    /// With the mock fleet on sim time: the sim s per real s it runs and publishes `/clock` at
+    /// (default 1; implies `use_sim_time`).
+    pub clock_rate: Option<f64>,
+}
+
+impl LaunchOptions {
+    /// Whether the nodes run on sim time (the flag, the clock rate or the fleet file).
+    pub fn sim_time(&self, fleet: &FleetFile) -> bool {
+        self.use_sim_time || self.clock_rate.is_some() || fleet.fleet.use_sim_time
+    }
+    /// The mock fleet's sim s per real s (1 on the system clock).
+    pub fn mock_rate(&self, fleet: &FleetFile) -> f64 {
+        match self.sim_time(fleet) && fleet.fleet.backend == BackendKind::Mock {
+            true => self.clock_rate.unwrap_or(1.0),
+            false => 1.0,
+        }
+    }
 }
 
 /// How the launch went.
@@ -388,9 +407,11 @@ pub fn launch(o: &LaunchOptions) -> anyhow::Result<LaunchReport> {
     let mut graph = Graph::start(o, &fleet, &exe, domain_id, &logs, &bag_dir, &stop)?;
     let estop = EstopKey::start(domain_id);
     // Watch until the bridge is done, Ctrl-C, or the hard deadline: the longest the bridge's
-    // run can take (its service wait, take-off, formation, landing deadline), plus slack.
-    let deadline =
-        Duration::from_secs_f64(fleet_bridge::config::run_bound_s(&fleet, o.duration_s) + 15.0);
+    // run can take (its service wait, take-off, formation, landing deadline), plus slack; in
+    // sim s, so at the mock fleet's clock rate that many real s / rate.
+    let deadline = Duration::from_secs_f64(
+        (fleet_bridge::config::run_bound_s(&fleet, o.duration_s) + 15.0) / o.mock_rate(&fleet),
+    );
     let watched = graph.supervise(deadline, &stop, estop.as_ref())?;
     let bridge_ok = graph.stop(&watched, t_start);
     let seen = RunFaults {
@@ -466,7 +487,18 @@ impl Graph {
         let t_start = Instant::now();
         let fleet_arg = o.fleet.display().to_string();
         let ids: Vec<String> = fleet.drones().iter().map(|d| d.name.clone()).collect();
-        let base = |name: &str| CommonArgs::new(&o.fleet).with_log_prefix(name).to_argv();
+        // ROS's own way of putting a node on sim time; the section ends at `--`
+        let sim: Vec<String> = match o.sim_time(fleet) {
+            true => ["--ros-args", "-p", "use_sim_time:=true", "--"]
+                .map(String::from)
+                .to_vec(),
+            false => Vec::new(),
+        };
+        let base = |name: &str| -> Vec<String> {
+            let mut a = CommonArgs::new(&o.fleet).with_log_prefix(name).to_argv();
+            a.extend(sim.iter().cloned());
+            a
+        };
         let mut restarts = Restarts {
             exe: exe.to_path_buf(),
             domain_id,
@@ -483,7 +515,14 @@ impl Graph {
             mock = Some(restarts.spawn_ready(
                 "mock_fleet",
                 "mock-fleet",
-                base("mock_fleet"),
+                {
+                    let mut a = base("mock_fleet");
+                    if o.sim_time(fleet) {
+                        // the mock is the simulator: it publishes /clock
+                        a.extend(["--clock-rate".into(), o.mock_rate(fleet).to_string()]);
+                    }
+                    a
+                },
                 Duration::from_secs(20),
                 stop,
             )?);
@@ -513,7 +552,8 @@ impl Graph {
                 }
             }
             Processes::PerHost => {
-                let a = crate::compose::composed_argv(&fleet_arg, local, None);
+                let mut a = crate::compose::composed_argv(&fleet_arg, local, None);
+                a.extend(sim.iter().cloned());
                 wake = Some(restarts.spawn(COMPOSED_NAME, "composed", a)?);
             }
             Processes::PerHostWithBridge => {}
@@ -522,7 +562,8 @@ impl Graph {
         // links (`cargo build --release -p fleet_bridge --features crazyflie`): every other
         // node, the controllers above all, stays free of them.
         let bridge_spawn = if processes == Processes::PerHostWithBridge {
-            let a = crate::compose::composed_argv(&fleet_arg, local, Some(o.duration_s));
+            let mut a = crate::compose::composed_argv(&fleet_arg, local, Some(o.duration_s));
+            a.extend(sim.iter().cloned());
             BridgeSpawn {
                 exe: exe.to_path_buf(),
                 kind: "composed",
