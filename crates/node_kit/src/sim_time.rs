@@ -181,7 +181,7 @@ impl Clock for SimClock {
         WallTime(self.state().now)
     }
     /// When sim time is expected to reach `t`, at the rate `/clock` has been moving; never
-    /// earlier than [`MIN_WAIT`] from now while `t` is ahead (sim time moves only with
+    /// earlier than 1 ms (`MIN_WAIT`) from now while `t` is ahead (sim time moves only with
     /// messages), never later than [`MAX_SLEEP`] from now (a stalled simulator must not
     /// keep a node from its stop flag).
     fn instant(&self, t: MonoTime) -> Instant {
